@@ -1,0 +1,39 @@
+# One command to run the app, one to pass the tests; both set up .venv on first use.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+
+.PHONY: serve test test-fast lint bench browser clean
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --upgrade pip >/dev/null
+
+$(VENV)/.runtime: pyproject.toml | $(BIN)/python
+	$(BIN)/pip install -e .
+	touch $@
+
+$(VENV)/.dev: pyproject.toml | $(BIN)/python
+	$(BIN)/pip install -e '.[dev]'
+	touch $@ $(VENV)/.runtime
+
+serve: $(VENV)/.runtime  ## set up and run the app on the embedded SQLite default
+	$(BIN)/inhand serve
+
+browser:  ## Debian's chromium for the browser tests (Playwright cannot download one here)
+	@command -v chromium >/dev/null || (apt-get update && apt-get install -y chromium)
+
+test: $(VENV)/.dev browser  ## set up and pass the whole test suite
+	$(BIN)/pytest
+
+test-fast: $(VENV)/.dev  ## the suite without browser and slow tests
+	$(BIN)/pytest -m "not e2e and not slow"
+
+lint: $(VENV)/.dev
+	$(BIN)/ruff check app tests bench
+
+bench: $(VENV)/.dev  ## the benchmarks (never part of the tests)
+	$(BIN)/python -m bench --quick
+
+clean:
+	rm -rf $(VENV) *.egg-info .pytest_cache .hypothesis

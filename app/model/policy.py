@@ -1,0 +1,95 @@
+"""Stochastic grasp-transition policies q_ijfm = P(A_t = a_ij | S_t = g_i, T = g_f, O = o_m).
+
+The initial policy is proportional to the optimal Q (eqs. 15-16, III-A.2); the learned policy is
+its Dirichlet posterior given observed human transitions (eq. 17, III-B.1).
+
+A policy is a (M, N, N, N) float array, axes object, state, goal, action, plus a (M, N, N)
+status array, axes object, state, goal, saying what each parent set (S_t, T, O) is:
+DECIDED (a distribution over moves j != i), TERMINAL (state == goal: hold) or UNREACHABLE
+(no move has any value: no distribution, never NaN). Rows that are not DECIDED are all zero.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+#: Imaginary samples h_i behind the expert prior (paper IV uses 30).
+DEFAULT_PRIOR_STRENGTH = 30.0
+
+
+class ParentSetStatus(enum.IntEnum):
+    """What a parent set (state, goal, object) of the policy is."""
+
+    DECIDED = 0
+    TERMINAL = 1
+    UNREACHABLE = 2
+
+
+@dataclass(frozen=True, slots=True)
+class Policy:
+    """A stochastic policy: q (M, N, N, N) axes object, state, goal, action; status (M, N, N)."""
+
+    q: NDArray[np.float64]
+    status: NDArray[np.int8]
+
+    @property
+    def decided(self) -> NDArray[np.bool_]:
+        """(M, N, N) bool: parent sets with a distribution over moves."""
+        return self.status == ParentSetStatus.DECIDED
+
+
+def _terminal_mask(shape: tuple[int, ...]) -> NDArray[np.bool_]:
+    """(M, N, N) bool, True where state == goal."""
+    n_objects, n_grasps = shape[0], shape[1]
+    return np.broadcast_to(np.eye(n_grasps, dtype=bool), (n_objects, n_grasps, n_grasps))
+
+
+def normalize_rows(weights: NDArray[np.floating]) -> Policy:
+    """Given non-negative action weights (M, N, N, N) with zero on holds and terminal sets,
+    return the policy that normalises each parent set over actions (eq. 16)."""
+    totals = weights.sum(axis=-1)
+    terminal = _terminal_mask(weights.shape)
+    decided = (totals > 0) & ~terminal
+    q = np.divide(weights, totals[..., None], out=np.zeros_like(weights, dtype=np.float64),
+                  where=decided[..., None])
+    status = np.full(totals.shape, ParentSetStatus.UNREACHABLE, dtype=np.int8)
+    status[decided] = ParentSetStatus.DECIDED
+    status[terminal] = ParentSetStatus.TERMINAL
+    return Policy(q=q, status=status)
+
+
+def initial_policy(action_value: NDArray[np.floating]) -> Policy:
+    """Given Q (M, N, N, N) from `mdp.action_values`, return q0 = Q / sum_j Q (eqs. 15-16)."""
+    weights = np.array(action_value, dtype=np.float64)
+    weights[_terminal_mask(weights.shape)] = 0.0
+    return normalize_rows(weights)
+
+
+def posterior_policy(
+    prior: Policy,
+    counts: NDArray[np.integer] | NDArray[np.floating],
+    prior_strength: float | NDArray[np.floating] = DEFAULT_PRIOR_STRENGTH,
+) -> Policy:
+    """Return q = (h_i q0 + N_ij) / (h_i + N_i), the Dirichlet posterior mean (eq. 17).
+
+    counts : (M, N, N, N) observed N_ij(S_t, T, O), axes object, state, goal, action.
+    prior_strength : h_i, a scalar or anything broadcasting to (M, N, N) (per object or per
+        parent set). Where the prior has no distribution h_i counts as 0, so observed counts
+        alone define the posterior there. Counts on terminal sets or on holds are ignored.
+    """
+    strength = np.broadcast_to(np.asarray(prior_strength, dtype=np.float64), prior.status.shape)
+    if np.any(strength < 0):
+        raise ValueError("prior strength must be >= 0")
+    strength = np.where(prior.decided, strength, 0.0)
+    observed = np.array(counts, dtype=np.float64)
+    if observed.shape != prior.q.shape:
+        raise ValueError(f"counts must have shape {prior.q.shape}, got {observed.shape}")
+    if np.any(observed < 0):
+        raise ValueError("counts must be >= 0")
+    n_grasps = observed.shape[1]
+    observed[:, np.arange(n_grasps), :, np.arange(n_grasps)] = 0.0
+    return normalize_rows(strength[..., None] * prior.q + observed)
