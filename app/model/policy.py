@@ -4,7 +4,7 @@ The initial policy is proportional to the optimal Q (eqs. 15-16, III-A.2); the l
 its Dirichlet posterior given observed human transitions (eq. 17, III-B.1).
 
 A policy is a (M, N, N, N) float array, axes object, state, goal, action, plus a (M, N, N)
-status array, axes object, state, goal, saying what each parent set (S_t, T, O) is:
+status array, axes object, state, goal (or any selection of those rows), saying what each parent set (S_t, T, O) is:
 DECIDED (a distribution over moves j != i), TERMINAL (state == goal: hold) or UNREACHABLE
 (no move has any value: no distribution, never NaN). Rows that are not DECIDED are all zero.
 """
@@ -31,7 +31,9 @@ class ParentSetStatus(enum.IntEnum):
 
 @dataclass(frozen=True, slots=True)
 class Policy:
-    """A stochastic policy: q (M, N, N, N) axes object, state, goal, action; status (M, N, N)."""
+    """A stochastic policy: q (M, N, N, N) axes object, state, goal, action; status (M, N, N).
+
+    Any selection of parent-set rows, q (..., N) with status (...), is a Policy too."""
 
     q: NDArray[np.float64]
     status: NDArray[np.int8]
@@ -48,11 +50,10 @@ def _terminal_mask(shape: tuple[int, ...]) -> NDArray[np.bool_]:
     return np.broadcast_to(np.eye(n_grasps, dtype=bool), (n_objects, n_grasps, n_grasps))
 
 
-def normalize_rows(weights: NDArray[np.floating]) -> Policy:
-    """Given non-negative action weights (M, N, N, N) with zero on holds and terminal sets,
-    return the policy that normalises each parent set over actions (eq. 16)."""
+def normalize_rows(weights: NDArray[np.floating], terminal: NDArray[np.bool_]) -> Policy:
+    """Given non-negative action weights (..., N) and which parent sets (...) are terminal,
+    return the policy normalising each non-terminal parent set over its actions (eq. 16)."""
     totals = weights.sum(axis=-1)
-    terminal = _terminal_mask(weights.shape)
     decided = (totals > 0) & ~terminal
     q = np.divide(weights, totals[..., None], out=np.zeros_like(weights, dtype=np.float64),
                   where=decided[..., None])
@@ -65,8 +66,9 @@ def normalize_rows(weights: NDArray[np.floating]) -> Policy:
 def initial_policy(action_value: NDArray[np.floating]) -> Policy:
     """Given Q (M, N, N, N) from `mdp.action_values`, return q0 = Q / sum_j Q (eqs. 15-16)."""
     weights = np.array(action_value, dtype=np.float64)
-    weights[_terminal_mask(weights.shape)] = 0.0
-    return normalize_rows(weights)
+    terminal = _terminal_mask(weights.shape)
+    weights[terminal] = 0.0
+    return normalize_rows(weights, terminal)
 
 
 def posterior_policy(
@@ -76,20 +78,22 @@ def posterior_policy(
 ) -> Policy:
     """Return q = (h_i q0 + N_ij) / (h_i + N_i), the Dirichlet posterior mean (eq. 17).
 
-    counts : (M, N, N, N) observed N_ij(S_t, T, O), axes object, state, goal, action.
-    prior_strength : h_i, a scalar or anything broadcasting to (M, N, N) (per object or per
+    Works on whole tensors (M, N, N, N) or on any selection of parent-set rows (..., N), so a
+    demonstration recomputes only the parent sets it touched.
+    counts : observed N_ij(S_t, T, O) in the shape of prior.q (from `learning.count_tensor`,
+        which never records a hold).
+    prior_strength : h_i, a scalar or anything broadcasting to prior.status (per object or per
         parent set). Where the prior has no distribution h_i counts as 0, so observed counts
-        alone define the posterior there. Counts on terminal sets or on holds are ignored.
+        alone define the posterior there. Terminal parent sets stay terminal.
     """
     strength = np.broadcast_to(np.asarray(prior_strength, dtype=np.float64), prior.status.shape)
     if np.any(strength < 0):
         raise ValueError("prior strength must be >= 0")
-    strength = np.where(prior.decided, strength, 0.0)
-    observed = np.array(counts, dtype=np.float64)
+    observed = np.asarray(counts, dtype=np.float64)
     if observed.shape != prior.q.shape:
         raise ValueError(f"counts must have shape {prior.q.shape}, got {observed.shape}")
     if np.any(observed < 0):
         raise ValueError("counts must be >= 0")
-    n_grasps = observed.shape[1]
-    observed[:, np.arange(n_grasps), :, np.arange(n_grasps)] = 0.0
-    return normalize_rows(strength[..., None] * prior.q + observed)
+    strength = np.where(prior.decided, strength, 0.0)
+    terminal = prior.status == ParentSetStatus.TERMINAL
+    return normalize_rows(strength[..., None] * prior.q + observed, terminal)

@@ -24,5 +24,8 @@ def success_tensors(draw: st.DrawFn, max_objects: int = 2, max_grasps: int = 5) 
 
 @st.composite
 def count_tensors(draw: st.DrawFn, shape: tuple[int, ...]) -> np.ndarray:
-    """Random small observation counts N (M, N, N, N), mostly zero."""
-    return draw(arrays(np.int64, shape, elements=st.sampled_from([0, 0, 0, 0, 1, 2, 5])))
+    """Random small observation counts N (M, N, N, N), mostly zero, none on holds (j == i)."""
+    counts = draw(arrays(np.int64, shape, elements=st.sampled_from([0, 0, 0, 0, 1, 2, 5])))
+    n_grasps = shape[1]
+    counts[:, np.arange(n_grasps), :, np.arange(n_grasps)] = 0
+    return counts

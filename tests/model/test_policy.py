@@ -8,11 +8,12 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 from numpy.testing import assert_allclose, assert_array_equal
 
 from app.model import baseline
 from app.model.mdp import action_values, success_tensor
-from app.model.policy import ParentSetStatus, initial_policy, posterior_policy
+from app.model.policy import ParentSetStatus, Policy, initial_policy, posterior_policy
 from tests.model.strategies import count_tensors, success_tensors
 
 
@@ -101,6 +102,18 @@ def test_eq17_counts_alone_define_a_set_the_prior_called_unreachable() -> None:
     learned = posterior_policy(prior, counts, 30.0)
     assert learned.status[0, 2, 0] == ParentSetStatus.DECIDED
     assert_allclose(learned.q[0, 2, 0], [0.75, 0.25, 0.0])
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.data(), success_tensors())
+def test_eq17_posterior_of_selected_rows_equals_rows_of_whole_posterior(data, success) -> None:
+    prior = initial_policy(action_values(success, 3))
+    counts = data.draw(count_tensors(prior.q.shape))
+    whole = posterior_policy(prior, counts, 30.0)
+    rows = np.nonzero(data.draw(arrays(np.bool_, prior.status.shape)))
+    part = posterior_policy(Policy(prior.q[rows], prior.status[rows]), counts[rows], 30.0)
+    assert_allclose(part.q, whole.q[rows])
+    assert_array_equal(part.status, whole.status[rows])
 
 
 def test_per_parent_set_prior_strength_broadcasts() -> None:
