@@ -1,0 +1,75 @@
+"""The demonstration log: record, list, read and retract."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, Query
+
+from app.api.deps import CacheDep, ReadSessionDep, WriteSessionDep
+from app.api.schemas import (
+    DemonstrationCreate,
+    DemonstrationPage,
+    DemonstrationPublic,
+    DemonstrationRecorded,
+    ParentSetKey,
+)
+from app.db.tables import DemonstrationRow
+from app.services import demonstrations
+
+router = APIRouter(prefix="/demonstrations", tags=["demonstrations"])
+
+
+def _public(row: DemonstrationRow) -> DemonstrationPublic:
+    return DemonstrationPublic(
+        id=row.id, object=row.object_id, sequence=demonstrations.parse_sequence(row.sequence),
+        start=row.start, goal=row.goal, subject=row.subject, operator=row.operator,
+        notes=row.notes, created_at=row.created_at, retracted_at=row.retracted_at)
+
+
+@router.post("", response_model=DemonstrationRecorded, status_code=201)
+def record(
+    body: DemonstrationCreate, session: WriteSessionDep, cache: CacheDep
+) -> DemonstrationRecorded:
+    """Store an observed sequence; every transition updates its parent set's counts."""
+    recorded = demonstrations.record(
+        session=session, cache=cache, object_id=body.object, sequence=body.sequence,
+        subject=body.subject, notes=body.notes, operator=body.operator)
+    session.flush()
+    row = recorded.demonstration
+    return DemonstrationRecorded(
+        id=row.id, start=row.start, goal=row.goal,
+        updated=[ParentSetKey.model_validate(u, from_attributes=True) for u in recorded.updated],
+        novel=[ParentSetKey.model_validate(u, from_attributes=True) for u in recorded.novel])
+
+
+@router.get("", response_model=DemonstrationPage)
+def list_demonstrations(
+    session: ReadSessionDep,
+    object: Annotated[str | None, Query(max_length=64)] = None,
+    subject: Annotated[str | None, Query(max_length=1000)] = None,
+    include_retracted: bool = True,
+    offset: Annotated[int, Query(ge=0)] = 0,
+    limit: Annotated[int, Query(ge=1, le=1000)] = 50,
+) -> DemonstrationPage:
+    """Demonstrations, newest first, filtered by object and subject."""
+    rows, total = demonstrations.list_page(
+        session, object_id=object, subject=subject, include_retracted=include_retracted,
+        offset=offset, limit=limit)
+    return DemonstrationPage(items=[_public(r) for r in rows], total=total, offset=offset,
+                             limit=limit)
+
+
+@router.get("/{demonstration_id}", response_model=DemonstrationPublic)
+def get_demonstration(demonstration_id: int, session: ReadSessionDep) -> DemonstrationPublic:
+    """One demonstration."""
+    return _public(demonstrations.get(session, demonstration_id))
+
+
+@router.delete("/{demonstration_id}", response_model=DemonstrationPublic)
+def retract(
+    demonstration_id: int, session: WriteSessionDep, cache: CacheDep
+) -> DemonstrationPublic:
+    """Retract: subtract exactly what it added; the record stays, marked retracted."""
+    return _public(demonstrations.retract(session=session, cache=cache,
+                                          demonstration_id=demonstration_id))

@@ -1,0 +1,50 @@
+"""Exports of the learned policy tables and the hyperparameters behind them."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from fastapi import APIRouter, Response
+
+from app.api.deps import CacheDep, SnapshotDep, WriteSessionDep
+from app.api.schemas import HyperparametersPublic, HyperparametersUpdate, PolicyParam, PriorStrengthCreate
+from app.services import export, hyperparameters
+
+router = APIRouter(tags=["policy"])
+
+
+@router.get("/policy/export", response_class=Response,
+            responses={200: {"content": {t: {} for t in export.MEDIA_TYPES.values()}}})
+def export_policy(
+    snapshot: SnapshotDep, format: Literal["json", "csv", "npz"] = "json",
+    policy: PolicyParam = "learned",
+) -> Response:
+    """The policy tables as JSON, CSV or NPZ (same files as `inhand export`)."""
+    body = export.export(snapshot, format, policy)
+    filename = f"inhand-policy-{policy}-r{snapshot.revision}.{format}"
+    return Response(body, media_type=export.MEDIA_TYPES[format],
+                    headers={"Content-Disposition": f'attachment; filename="{filename}"'})
+
+
+@router.get("/settings", response_model=HyperparametersPublic)
+def read_settings(snapshot: SnapshotDep) -> HyperparametersPublic:
+    """Horizon, class probabilities and the default prior strength h_i."""
+    return HyperparametersPublic.model_validate(snapshot.hyperparameters, from_attributes=True)
+
+
+@router.put("/settings", response_model=HyperparametersPublic)
+def update_settings(body: HyperparametersUpdate, session: WriteSessionDep) -> HyperparametersPublic:
+    """Change prior strength, class probabilities or horizon; the policy is rebuilt."""
+    updated = hyperparameters.update(session=session, **body.model_dump(exclude_none=True))
+    return HyperparametersPublic.model_validate(updated, from_attributes=True)
+
+
+@router.put("/settings/prior-strength", status_code=204)
+def set_prior_strength(
+    body: PriorStrengthCreate, session: WriteSessionDep, cache: CacheDep
+) -> Response:
+    """Override h_i for one object, or for one parent set (state and goal)."""
+    hyperparameters.set_prior_strength(session=session, cache=cache, object_id=body.object,
+                                       prior_strength=body.prior_strength, state=body.state,
+                                       goal=body.goal)
+    return Response(status_code=204)

@@ -1,0 +1,171 @@
+"""Request and response bodies of the REST API (XCreate in, XPublic out)."""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, StrictInt
+
+GraspId = Annotated[StrictInt, Field(description="Feix taxonomy grasp number (1-33)")]
+PolicyParam = Literal["initial", "learned"]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class GraspPublic(BaseModel):
+    id: int
+    name: str
+    category: str
+    opposition: str
+    thumb: str
+    virtual_fingers: str
+
+
+class ObjectPublic(BaseModel):
+    id: str
+    name: str
+    shape: str
+    size: str
+    rationale: str
+    infeasible_grasps: list[int]
+
+
+class TransitionPublic(BaseModel):
+    object: str
+    from_grasp: int = Field(serialization_alias="from")
+    to_grasp: int = Field(serialization_alias="to")
+    transition_class: str = Field(serialization_alias="class")
+    p: float
+    overridden: bool
+
+
+class PlannedSequencePublic(BaseModel):
+    grasps: list[int]
+    policy_probability: float
+    success_probability: float
+
+
+class PlanPublic(BaseModel):
+    start: int
+    goal: int
+    object: str
+    policy: str
+    sequences: list[PlannedSequencePublic]
+
+
+class SamplesPublic(BaseModel):
+    start: int
+    goal: int
+    object: str
+    policy: str
+    seed: int
+    sequences: list[list[int]]
+
+
+class QueryPublic(BaseModel):
+    object: str
+    start: int
+    goal: int
+    normalized_entropy: float
+    entropy: float
+    actions: int
+    demonstrations: int
+
+
+class ParentSetEntropyPublic(BaseModel):
+    object: str
+    start: int
+    goal: int
+    initial: float
+    learned: float
+    demonstrations: int
+
+
+class DemonstrationCreate(_Strict):
+    object: str = Field(max_length=64, examples=["ball"])
+    sequence: list[GraspId] = Field(max_length=64, examples=[[22, 24, 29]])
+    subject: str = Field(max_length=1000, examples=["S1"])
+    notes: str = Field(default="", max_length=10000)
+    operator: str = Field(default="", max_length=1000)
+
+
+class ParentSetKey(BaseModel):
+    state: int
+    goal: int
+    action: int
+
+
+class DemonstrationRecorded(BaseModel):
+    id: int
+    start: int
+    goal: int
+    updated: list[ParentSetKey]
+    novel: list[ParentSetKey]
+
+
+class DemonstrationPublic(BaseModel):
+    id: int
+    object: str
+    sequence: list[int]
+    start: int
+    goal: int
+    subject: str
+    operator: str
+    notes: str
+    created_at: datetime
+    retracted_at: datetime | None
+
+
+class DemonstrationPage(BaseModel):
+    items: list[DemonstrationPublic]
+    total: int
+    offset: int
+    limit: int
+
+
+class TransitionOverrideCreate(_Strict):
+    transition_class: Literal["easy", "complex", "impossible"] = Field(
+        validation_alias="class", serialization_alias="class")
+    object: str | None = Field(default=None, max_length=64,
+                               description="one object id, or omitted for every object")
+    reason: str = Field(default="", max_length=4000)
+
+
+class TransitionOverridePublic(BaseModel):
+    scope: str
+    from_grasp: int = Field(serialization_alias="from")
+    to_grasp: int = Field(serialization_alias="to")
+    transition_class: str = Field(serialization_alias="class")
+    reason: str
+
+
+class HyperparametersPublic(BaseModel):
+    horizon: int
+    p_easy: float
+    p_complex: float
+    p_impossible: float
+    prior_strength: float
+
+
+class HyperparametersUpdate(_Strict):
+    horizon: StrictInt | None = Field(default=None, ge=1, le=8)
+    p_easy: float | None = Field(default=None, ge=0, le=1)
+    p_complex: float | None = Field(default=None, ge=0, le=1)
+    p_impossible: float | None = Field(default=None, ge=0, le=1)
+    prior_strength: float | None = Field(default=None, ge=0, le=1e6)
+
+
+class PriorStrengthCreate(_Strict):
+    object: str = Field(max_length=64)
+    state: StrictInt | None = None
+    goal: StrictInt | None = None
+    prior_strength: float = Field(ge=0, le=1e6)
+
+
+class Health(BaseModel):
+    status: Literal["ok"]
+    revision: int
+    database: str

@@ -1,0 +1,22 @@
+"""The `inhand` command line: the same services as the REST API, human-readable or --json."""
+
+from __future__ import annotations
+
+import typer
+
+from app.cli import database, demos, model_commands, serve
+
+app = typer.Typer(
+    help="Plan and learn in-hand manipulation as sequences of Feix grasp types.",
+    no_args_is_help=True,
+    add_completion=False,
+)
+model_commands.register(app)
+serve.register(app)
+app.add_typer(database.app, name="db")
+app.add_typer(demos.app, name="demo")
+
+
+def main() -> None:
+    """Entry point of the `inhand` script."""
+    app()

@@ -1,0 +1,115 @@
+"""`inhand demo`: record, list, retract and import demonstrations."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from app.cli.common import DatabaseOption, JsonOption, open_lab, print_json, user_errors
+from app.db.engine import session_scope
+from app.services import demonstrations
+from app.services.errors import InvalidInput
+
+app = typer.Typer(help="Record and manage demonstrations.", no_args_is_help=True)
+
+
+def _parse_cli_sequence(text: str) -> list[int]:
+    return demonstrations.parse_sequence(text.replace(",", "-"))
+
+
+@app.command()
+def add(
+    object: Annotated[str, typer.Option("--object", help="Object id.")],
+    sequence: Annotated[str, typer.Option("--sequence", help="Grasps, e.g. 22,24,29.")],
+    subject: Annotated[str, typer.Option("--subject", help="Subject id.")],
+    notes: Annotated[str, typer.Option("--notes")] = "",
+    database_url: DatabaseOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Record one demonstration."""
+    url, cache = open_lab(database_url)
+    with user_errors(), session_scope(url, write=True) as session:
+        recorded = demonstrations.record(
+            session=session, cache=cache, object_id=object,
+            sequence=_parse_cli_sequence(sequence), subject=subject, notes=notes,
+            operator="cli")
+        session.flush()
+        row = recorded.demonstration
+        result = {"id": row.id, "start": row.start, "goal": row.goal,
+                  "updated": recorded.updated, "novel": recorded.novel}
+    if as_json:
+        print_json(result)
+        return
+    typer.echo(f"demonstration {row.id}: {row.sequence} on {object}, "
+               f"{len(recorded.updated)} parent set(s) updated")
+    for u in recorded.novel:
+        typer.echo(f"  novel: {u.state} -> {u.action} (goal {u.goal}) the expert called impossible")
+
+
+@app.command("list")
+def list_command(
+    object: Annotated[str | None, typer.Option("--object")] = None,
+    subject: Annotated[str | None, typer.Option("--subject")] = None,
+    limit: Annotated[int, typer.Option("--limit")] = 50,
+    database_url: DatabaseOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """List demonstrations, newest first."""
+    url, _ = open_lab(database_url)
+    with session_scope(url, snapshot=True) as session:
+        rows, total = demonstrations.list_page(session, object_id=object, subject=subject,
+                                               limit=limit)
+        items = [{"id": r.id, "object": r.object_id, "sequence": r.sequence,
+                  "subject": r.subject, "created_at": r.created_at.isoformat(),
+                  "retracted_at": r.retracted_at.isoformat() if r.retracted_at else None}
+                 for r in rows]
+    if as_json:
+        print_json({"items": items, "total": total})
+        return
+    typer.echo(f"{total} demonstration(s)")
+    for item in items:
+        mark = "  retracted" if item["retracted_at"] else ""
+        typer.echo(f"{item['id']:>6}  {item['object']:<11} {item['sequence']:<20} "
+                   f"{item['subject']:<12} {item['created_at'][:19]}{mark}")
+
+
+@app.command()
+def retract(
+    demonstration_id: Annotated[int, typer.Argument(help="Demonstration id.")],
+    database_url: DatabaseOption = None,
+) -> None:
+    """Retract a demonstration: its counts are subtracted, the record stays."""
+    url, cache = open_lab(database_url)
+    with user_errors(), session_scope(url, write=True) as session:
+        demonstrations.retract(session=session, cache=cache, demonstration_id=demonstration_id)
+    typer.echo(f"demonstration {demonstration_id} retracted")
+
+
+@app.command("import")
+def import_command(
+    path: Annotated[Path, typer.Argument(help="CSV with columns object,sequence,subject.",
+                                         exists=True, dir_okay=False)],
+    database_url: DatabaseOption = None,
+) -> None:
+    """Import a CSV batch (sequence as 22-24-29): all rows or none, bad rows named by line."""
+    url, cache = open_lab(database_url)
+    with path.open(newline="", encoding="utf-8") as handle:
+        rows = list(csv.DictReader(handle))
+    missing = {"object", "sequence", "subject"} - set(rows[0] if rows else {})
+    if missing:
+        typer.echo(f"error: {path}: missing column(s) {', '.join(sorted(missing))}", err=True)
+        raise typer.Exit(2)
+    with user_errors(), session_scope(url, write=True) as session:
+        with typer.progressbar(list(enumerate(rows, start=2)), label="importing") as progress:
+            for line, row in progress:
+                try:
+                    demonstrations.record(
+                        session=session, cache=cache, object_id=row["object"].strip(),
+                        sequence=demonstrations.parse_sequence(row["sequence"]),
+                        subject=row["subject"], notes=row.get("notes") or "", operator="import")
+                except InvalidInput as error:
+                    raise InvalidInput(f"{path}:{line}: {error.message}", error.location) from None
+    typer.echo(f"imported {len(rows)} demonstration(s) from {path}")

@@ -1,0 +1,40 @@
+"""`inhand serve`: the REST API, the operator pages and the 3D viewer in one process."""
+
+from __future__ import annotations
+
+import os
+from typing import Annotated
+
+import typer
+import uvicorn
+
+from app.cli.common import DatabaseOption, resolve_url
+from app.config import get_settings
+from app.services.setup import prepare_database
+
+
+def serve(
+    host: Annotated[str, typer.Option(help="Address to bind (127.0.0.1: this machine only).")] = (
+        "127.0.0.1"),
+    port: Annotated[int, typer.Option(help="HTTP port of the API and pages.")] = 8000,
+    viewer_port: Annotated[int, typer.Option(help="Port of the 3D viewer; 0 runs without it.")] = (
+        8080),
+    workers: Annotated[int, typer.Option(help="Worker processes (use PostgreSQL for > 1).")] = 1,
+    database_url: DatabaseOption = None,
+) -> None:
+    """Migrate and seed the database, then serve the lab."""
+    url = resolve_url(database_url)
+    seeded = prepare_database(url, get_settings().seed_dir)
+    os.environ["INHAND_DATABASE_URL"] = url
+    os.environ["INHAND_VIEWER_PORT"] = str(viewer_port)
+    get_settings.cache_clear()
+    typer.echo(f"inhand: database {url}{' (seeded with the Feix taxonomy and nine objects)' if seeded else ''}")
+    typer.echo(f"inhand: open http://{host}:{port}/ to record demonstrations; "
+               f"REST API at http://{host}:{port}/api/v1, docs at http://{host}:{port}/docs")
+    uvicorn.run("app.main:create_app", factory=True, host=host, port=port, workers=workers,
+                log_level="info")
+
+
+def register(app: typer.Typer) -> None:
+    """Add `serve` to the CLI."""
+    app.command()(serve)

@@ -1,0 +1,153 @@
+"""SQLAlchemy tables of a lab: taxonomy seed, hyperparameters, demonstrations and counts."""
+
+from __future__ import annotations
+
+from datetime import datetime
+
+from sqlalchemy import (
+    BigInteger,
+    CheckConstraint,
+    DateTime,
+    Float,
+    ForeignKey,
+    Integer,
+    MetaData,
+    String,
+    Text,
+    UniqueConstraint,
+)
+from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
+
+NAMING_CONVENTION = {
+    "ix": "ix_%(column_0_label)s",
+    "uq": "uq_%(table_name)s_%(column_0_N_name)s",
+    "ck": "ck_%(table_name)s_%(constraint_name)s",
+    "fk": "fk_%(table_name)s_%(column_0_name)s_%(referred_table_name)s",
+    "pk": "pk_%(table_name)s",
+}
+
+
+class Base(DeclarativeBase):
+    """Declarative base with a naming convention (stable names for Alembic batch mode)."""
+
+    metadata = MetaData(naming_convention=NAMING_CONVENTION)
+
+
+class GraspRow(Base):
+    """A Feix grasp type (seed_data/grasps.csv)."""
+
+    __tablename__ = "grasps"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=False)
+    name: Mapped[str] = mapped_column(String(64))
+    category: Mapped[str] = mapped_column(String(16))
+    opposition: Mapped[str] = mapped_column(String(16))
+    thumb: Mapped[str] = mapped_column(String(16))
+    virtual_fingers: Mapped[str] = mapped_column(String(32))
+
+
+class ObjectRow(Base):
+    """One of the lab's object types (seed_data/objects.toml)."""
+
+    __tablename__ = "objects"
+
+    id: Mapped[str] = mapped_column(String(32), primary_key=True)
+    position: Mapped[int] = mapped_column(Integer, unique=True)
+    name: Mapped[str] = mapped_column(String(64))
+    shape: Mapped[str] = mapped_column(String(16))
+    size: Mapped[str] = mapped_column(String(16))
+    rationale: Mapped[str] = mapped_column(Text, default="")
+
+
+class InfeasibleGraspRow(Base):
+    """A grasp impossible for an object (III-A.1, the binary object influence)."""
+
+    __tablename__ = "infeasible_grasps"
+
+    object_id: Mapped[str] = mapped_column(ForeignKey("objects.id"), primary_key=True)
+    grasp_id: Mapped[int] = mapped_column(ForeignKey("grasps.id"), primary_key=True)
+
+
+class TransitionClassRow(Base):
+    """The expert class of a transition as derived by the rules (seed_data/transition_classes.csv)."""
+
+    __tablename__ = "transition_classes"
+
+    from_grasp: Mapped[int] = mapped_column(ForeignKey("grasps.id"), primary_key=True)
+    to_grasp: Mapped[int] = mapped_column(ForeignKey("grasps.id"), primary_key=True)
+    transition_class: Mapped[str] = mapped_column(String(16))
+    movements: Mapped[str] = mapped_column(Text, default="")
+    rule: Mapped[str] = mapped_column(Text, default="")
+
+
+class TransitionOverrideRow(Base):
+    """An expert override of a transition class; scope is an object id or '*' for all objects."""
+
+    __tablename__ = "transition_overrides"
+    __table_args__ = (UniqueConstraint("scope", "from_grasp", "to_grasp"),)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    scope: Mapped[str] = mapped_column(String(32))
+    from_grasp: Mapped[int] = mapped_column(ForeignKey("grasps.id"))
+    to_grasp: Mapped[int] = mapped_column(ForeignKey("grasps.id"))
+    transition_class: Mapped[str] = mapped_column(String(16))
+    reason: Mapped[str] = mapped_column(Text, default="")
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
+
+
+class HyperparametersRow(Base):
+    """The single row of policy hyperparameters and the lab's model revision."""
+
+    __tablename__ = "hyperparameters"
+    __table_args__ = (CheckConstraint("id = 1", name="single_row"),)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=False)
+    horizon: Mapped[int] = mapped_column(Integer)
+    p_easy: Mapped[float] = mapped_column(Float)
+    p_complex: Mapped[float] = mapped_column(Float)
+    p_impossible: Mapped[float] = mapped_column(Float)
+    prior_strength: Mapped[float] = mapped_column(Float)
+    #: Bumped by every write that changes the model; caches compare it (one row, so writers
+    #: serialise on it and counts can never be lost between concurrent submissions).
+    revision: Mapped[int] = mapped_column(BigInteger, default=0)
+
+
+class PriorStrengthOverrideRow(Base):
+    """h_i for one object (state = goal = 0) or one parent set (state, goal, object)."""
+
+    __tablename__ = "prior_strength_overrides"
+
+    object_id: Mapped[str] = mapped_column(ForeignKey("objects.id"), primary_key=True)
+    state: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=False)
+    goal: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=False)
+    prior_strength: Mapped[float] = mapped_column(Float)
+
+
+class DemonstrationRow(Base):
+    """One recorded human grasp sequence; retracted records stay, marked."""
+
+    __tablename__ = "demonstrations"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    object_id: Mapped[str] = mapped_column(ForeignKey("objects.id"), index=True)
+    sequence: Mapped[str] = mapped_column(String(256))
+    start: Mapped[int] = mapped_column(Integer)
+    goal: Mapped[int] = mapped_column(Integer)
+    subject: Mapped[str] = mapped_column(String(128), index=True)
+    operator: Mapped[str] = mapped_column(String(128), default="")
+    notes: Mapped[str] = mapped_column(Text, default="")
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), index=True)
+    retracted_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True), nullable=True)
+
+
+class CountRow(Base):
+    """N_ij(S_t, T, O): how often action `action` was observed in parent set (state, goal, object)."""
+
+    __tablename__ = "counts"
+    __table_args__ = (CheckConstraint("count >= 0", name="non_negative"),)
+
+    object_id: Mapped[str] = mapped_column(ForeignKey("objects.id"), primary_key=True)
+    state: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=False)
+    goal: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=False)
+    action: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=False)
+    count: Mapped[int] = mapped_column(Integer, default=0)

@@ -1,0 +1,62 @@
+"""The lab's grasps and objects as stored, with the id <-> array index translation."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from app.db.tables import GraspRow, InfeasibleGraspRow, ObjectRow
+from app.model.taxonomy import Grasp, GraspObject
+from app.services.errors import InvalidInput
+
+
+@dataclass(frozen=True, slots=True)
+class Catalog:
+    """Grasps ordered by id and objects ordered by position: array index = position in these."""
+
+    grasps: tuple[Grasp, ...]
+    objects: tuple[GraspObject, ...]
+
+    def grasp_index(self, grasp_id: object, location: tuple[str | int, ...]) -> int:
+        """The array index of a grasp id; InvalidInput naming `location` if there is none."""
+        if isinstance(grasp_id, int) and not isinstance(grasp_id, bool):
+            for index, grasp in enumerate(self.grasps):
+                if grasp.id == grasp_id:
+                    return index
+        raise InvalidInput(
+            f"unknown grasp {grasp_id!r}; allowed: integers "
+            f"{self.grasps[0].id}-{self.grasps[-1].id} (the Feix taxonomy numbers)",
+            location,
+        )
+
+    def object_index(self, object_id: object, location: tuple[str | int, ...]) -> int:
+        """The array index of an object id; InvalidInput naming `location` if there is none."""
+        for index, item in enumerate(self.objects):
+            if item.id == object_id:
+                return index
+        allowed = ", ".join(o.id for o in self.objects)
+        raise InvalidInput(f"unknown object {object_id!r}; allowed: {allowed}", location)
+
+    def grasp_ids(self, indices: tuple[int, ...] | list[int]) -> list[int]:
+        """Grasp ids of array indices."""
+        return [self.grasps[i].id for i in indices]
+
+
+def load_catalog(session: Session) -> Catalog:
+    """Read the grasps, objects and their infeasible grasps."""
+    grasps = tuple(
+        Grasp(id=r.id, name=r.name, category=r.category, opposition=r.opposition, thumb=r.thumb,
+              virtual_fingers=r.virtual_fingers)
+        for r in session.scalars(select(GraspRow).order_by(GraspRow.id))
+    )
+    infeasible: dict[str, set[int]] = {}
+    for row in session.scalars(select(InfeasibleGraspRow)):
+        infeasible.setdefault(row.object_id, set()).add(row.grasp_id)
+    objects = tuple(
+        GraspObject(id=r.id, name=r.name, shape=r.shape, size=r.size,
+                    infeasible_grasps=frozenset(infeasible.get(r.id, ())), rationale=r.rationale)
+        for r in session.scalars(select(ObjectRow).order_by(ObjectRow.position))
+    )
+    return Catalog(grasps=grasps, objects=objects)

@@ -1,0 +1,165 @@
+"""Recording and retracting demonstrations: log row and counts in one transaction (III-B.1)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from datetime import UTC, datetime
+
+from sqlalchemy import func, select
+from sqlalchemy.orm import Session
+
+from app.db.tables import CountRow, DemonstrationRow
+from app.model.learning import DemonstrationError, Observation, novel_observations, observations
+from app.services.errors import Conflict, InvalidInput, NotFound
+from app.services.lab_state import LabCache, LabSnapshot, bump_revision
+
+MAX_SUBJECT_LENGTH = 128
+MAX_NOTES_LENGTH = 4000
+
+
+@dataclass(frozen=True, slots=True)
+class ParentSetUpdate:
+    """A parent set a demonstration changed, in grasp ids: state, goal and the observed action."""
+
+    state: int
+    goal: int
+    action: int
+
+
+@dataclass(frozen=True, slots=True)
+class Recorded:
+    """What a stored demonstration contributed."""
+
+    demonstration: DemonstrationRow
+    updated: list[ParentSetUpdate]
+    novel: list[ParentSetUpdate]
+
+
+def format_sequence(grasp_ids: Sequence[int]) -> str:
+    """The stored form of a sequence: grasp ids joined by '-', e.g. '22-24-29'."""
+    return "-".join(str(g) for g in grasp_ids)
+
+
+def parse_sequence(text: str) -> list[int]:
+    """Grasp ids of a stored or CSV sequence '22-24-29'."""
+    try:
+        return [int(part) for part in text.strip().split("-")]
+    except ValueError:
+        raise InvalidInput(
+            f"sequence {text!r} is not grasp numbers joined by '-' (e.g. 22-24-29)", ("sequence",)
+        ) from None
+
+
+def _clean_label(value: str, field: str, required: bool, limit: int) -> str:
+    cleaned = value.strip()
+    if required and not cleaned:
+        raise InvalidInput(f"{field} must not be empty", ("body", field))
+    if len(cleaned) > limit:
+        raise InvalidInput(f"{field} is longer than {limit} characters", ("body", field))
+    if any(ord(c) < 32 and c not in "\t\n" for c in cleaned):
+        raise InvalidInput(f"{field} must not contain control characters", ("body", field))
+    return cleaned
+
+
+def interpret(snapshot: LabSnapshot, object_id: str, sequence: Sequence[int]) -> tuple[int, list[Observation]]:
+    """Validate a demonstration against the catalog and the horizon; return object index and
+    observations (grasp indices)."""
+    catalog = snapshot.catalog
+    object_index = catalog.object_index(object_id, ("body", "object"))
+    indices = [catalog.grasp_index(g, ("body", "sequence", k)) for k, g in enumerate(sequence)]
+    try:
+        observed = observations(indices, snapshot.hyperparameters.horizon)
+    except DemonstrationError as error:
+        raise InvalidInput(str(error), ("body", "sequence")) from None
+    return object_index, observed
+
+
+def _updates(snapshot: LabSnapshot, observed: Sequence[Observation]) -> list[ParentSetUpdate]:
+    ids = snapshot.catalog.grasps
+    return [ParentSetUpdate(ids[o.state].id, ids[o.goal].id, ids[o.action].id) for o in observed]
+
+
+def _add_counts(
+    session: Session, object_id: str, updates: Sequence[ParentSetUpdate], delta: int
+) -> None:
+    """Add delta to N[object, state, goal, action] for each update (rows created on demand)."""
+    for u in updates:
+        row = session.get(CountRow, (object_id, u.state, u.goal, u.action))
+        if row is None:
+            if delta < 0:
+                raise Conflict("stored counts disagree with the log; run `inhand db check`")
+            session.add(CountRow(object_id=object_id, state=u.state, goal=u.goal,
+                                 action=u.action, count=delta))
+            session.flush()  # a chain can repeat an observation: the next get must find it
+        else:
+            row.count += delta
+
+
+def record(
+    *, session: Session, cache: LabCache, object_id: str, sequence: Sequence[int], subject: str,
+    notes: str = "", operator: str = "",
+) -> Recorded:
+    """Store a demonstration and its counts; the cache learns of it when the session commits."""
+    snapshot = cache.current()
+    subject = _clean_label(subject, "subject", True, MAX_SUBJECT_LENGTH)
+    operator = _clean_label(operator, "operator", False, MAX_SUBJECT_LENGTH)
+    notes = _clean_label(notes, "notes", False, MAX_NOTES_LENGTH)
+    object_index, observed = interpret(snapshot, object_id, sequence)
+    updated = _updates(snapshot, observed)
+    novel = _updates(snapshot, novel_observations(snapshot.model.success, object_index, observed))
+    revision = bump_revision(session)
+    grasp_ids = [updated[0].state] + [u.action for u in updated]
+    row = DemonstrationRow(
+        object_id=object_id, sequence=format_sequence(grasp_ids), start=grasp_ids[0],
+        goal=grasp_ids[-1], subject=subject, operator=operator, notes=notes,
+        created_at=datetime.now(UTC),
+    )
+    session.add(row)
+    _add_counts(session, object_id, updated, +1)
+    cache.advance_after_commit(session, revision, object_index, observed, +1)
+    return Recorded(demonstration=row, updated=updated, novel=novel)
+
+
+def retract(*, session: Session, cache: LabCache, demonstration_id: int) -> DemonstrationRow:
+    """Mark a demonstration retracted and subtract exactly the counts it added."""
+    revision = bump_revision(session)
+    row = session.get(DemonstrationRow, demonstration_id)
+    if row is None:
+        raise NotFound(f"no demonstration {demonstration_id}", ("path", "demonstration_id"))
+    if row.retracted_at is not None:
+        raise Conflict(f"demonstration {demonstration_id} is already retracted",
+                       ("path", "demonstration_id"))
+    snapshot = cache.current()
+    object_index, observed = interpret(snapshot, row.object_id, parse_sequence(row.sequence))
+    row.retracted_at = datetime.now(UTC)
+    _add_counts(session, row.object_id, _updates(snapshot, observed), -1)
+    cache.advance_after_commit(session, revision, object_index, observed, -1)
+    return row
+
+
+def get(session: Session, demonstration_id: int) -> DemonstrationRow:
+    """One demonstration by id."""
+    row = session.get(DemonstrationRow, demonstration_id)
+    if row is None:
+        raise NotFound(f"no demonstration {demonstration_id}", ("path", "demonstration_id"))
+    return row
+
+
+def list_page(
+    session: Session, *, object_id: str | None = None, subject: str | None = None,
+    include_retracted: bool = True, offset: int = 0, limit: int = 50,
+) -> tuple[list[DemonstrationRow], int]:
+    """A page of demonstrations, newest first, and how many match in all."""
+    query = select(DemonstrationRow)
+    if object_id is not None:
+        query = query.where(DemonstrationRow.object_id == object_id)
+    if subject is not None:
+        query = query.where(DemonstrationRow.subject == subject)
+    if not include_retracted:
+        query = query.where(DemonstrationRow.retracted_at.is_(None))
+    total = session.scalar(select(func.count()).select_from(query.subquery())) or 0
+    rows = session.scalars(
+        query.order_by(DemonstrationRow.id.desc()).offset(offset).limit(limit)
+    ).all()
+    return list(rows), int(total)

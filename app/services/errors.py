@@ -1,0 +1,32 @@
+"""Errors the services raise; the API turns them into 4xx answers naming the field."""
+
+from __future__ import annotations
+
+
+class ServiceError(Exception):
+    """Base of the errors a caller can fix; `location` names the field (as in FastAPI's 422)."""
+
+    status_code = 400
+
+    def __init__(self, message: str, location: tuple[str | int, ...] = ()) -> None:
+        super().__init__(message)
+        self.message = message
+        self.location = location
+
+
+class InvalidInput(ServiceError):
+    """A value outside what is allowed."""
+
+    status_code = 422
+
+
+class NotFound(ServiceError):
+    """No such record."""
+
+    status_code = 404
+
+
+class Conflict(ServiceError):
+    """The request is valid but clashes with the stored state."""
+
+    status_code = 409

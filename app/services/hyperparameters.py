@@ -1,0 +1,61 @@
+"""Changing the policy hyperparameters: class probabilities, prior strength, horizon."""
+
+from __future__ import annotations
+
+from sqlalchemy.orm import Session
+
+from app.db.tables import HyperparametersRow, PriorStrengthOverrideRow
+from app.services.errors import InvalidInput
+from app.services.lab_state import Hyperparameters, LabCache, bump_revision, read_hyperparameters
+
+MAX_HORIZON = 8
+
+
+def update(
+    *, session: Session, horizon: int | None = None, p_easy: float | None = None,
+    p_complex: float | None = None, p_impossible: float | None = None,
+    prior_strength: float | None = None,
+) -> Hyperparameters:
+    """Change any of the hyperparameters; the model is rebuilt on the next read."""
+    bump_revision(session)
+    row = session.get_one(HyperparametersRow, 1)
+    for name, value in (("p_easy", p_easy), ("p_complex", p_complex),
+                        ("p_impossible", p_impossible)):
+        if value is not None:
+            if not 0.0 <= value <= 1.0:
+                raise InvalidInput(f"{name} must lie in [0, 1]", ("body", name))
+            setattr(row, name, value)
+    if prior_strength is not None:
+        if prior_strength < 0:
+            raise InvalidInput("prior_strength must be >= 0", ("body", "prior_strength"))
+        row.prior_strength = prior_strength
+    if horizon is not None:
+        if not 1 <= horizon <= MAX_HORIZON:
+            raise InvalidInput(f"horizon must be between 1 and {MAX_HORIZON}", ("body", "horizon"))
+        row.horizon = horizon
+    session.flush()
+    return read_hyperparameters(session)
+
+
+def set_prior_strength(
+    *, session: Session, cache: LabCache, object_id: str, prior_strength: float,
+    state: int | None = None, goal: int | None = None,
+) -> None:
+    """Override h_i for a whole object, or for one parent set (state and goal given)."""
+    catalog = cache.current().catalog
+    catalog.object_index(object_id, ("body", "object"))
+    if (state is None) != (goal is None):
+        raise InvalidInput("give both state and goal, or neither", ("body", "goal"))
+    if state is not None:
+        catalog.grasp_index(state, ("body", "state"))
+        catalog.grasp_index(goal, ("body", "goal"))
+    if prior_strength < 0:
+        raise InvalidInput("prior_strength must be >= 0", ("body", "prior_strength"))
+    bump_revision(session)
+    key = (object_id, state or 0, goal or 0)
+    row = session.get(PriorStrengthOverrideRow, key)
+    if row is None:
+        session.add(PriorStrengthOverrideRow(object_id=object_id, state=key[1], goal=key[2],
+                                             prior_strength=prior_strength))
+    else:
+        row.prior_strength = prior_strength

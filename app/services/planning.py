@@ -1,0 +1,82 @@
+"""Planning queries: the k best grasp sequences for (start, goal, object) under a policy."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from app.model.lab import PolicyName
+from app.model.planning import best_sequences, sample_sequences
+from app.services.errors import InvalidInput
+from app.services.lab_state import LabSnapshot
+
+MAX_K = 50
+MAX_SAMPLES = 1000
+
+
+@dataclass(frozen=True, slots=True)
+class PlannedSequencePublic:
+    """A sequence in grasp ids with its policy and success probabilities."""
+
+    grasps: list[int]
+    policy_probability: float
+    success_probability: float
+
+
+@dataclass(frozen=True, slots=True)
+class Plan:
+    """The answer to a planning query, best sequence first; empty when none is feasible."""
+
+    start: int
+    goal: int
+    object: str
+    policy: str
+    sequences: list[PlannedSequencePublic]
+
+
+def check_policy(policy: str) -> PolicyName:
+    if policy not in ("initial", "learned"):
+        raise InvalidInput(f"unknown policy {policy!r}; allowed: initial, learned",
+                           ("query", "policy"))
+    return policy  # type: ignore[return-value]
+
+
+def plan(
+    snapshot: LabSnapshot, *, start: int, goal: int, object_id: str, k: int = 3,
+    policy: str = "learned",
+) -> Plan:
+    """The k most probable sequences (exact, II-D) from start to goal within the horizon."""
+    name = check_policy(policy)
+    if not 1 <= k <= MAX_K:
+        raise InvalidInput(f"k must be between 1 and {MAX_K}", ("query", "k"))
+    catalog = snapshot.catalog
+    m = catalog.object_index(object_id, ("query", "object"))
+    i = catalog.grasp_index(start, ("query", "start"))
+    f = catalog.grasp_index(goal, ("query", "goal"))
+    model = snapshot.model
+    found = best_sequences(model.policy(name).q[m, :, f, :], model.success[m], i, f,
+                           model.horizon, k)
+    return Plan(
+        start=start, goal=goal, object=object_id, policy=name,
+        sequences=[PlannedSequencePublic(catalog.grasp_ids(s.grasps), s.policy_probability,
+                                         s.success_probability) for s in found],
+    )
+
+
+def sample(
+    snapshot: LabSnapshot, *, start: int, goal: int, object_id: str, n: int, seed: int,
+    policy: str = "learned",
+) -> list[list[int]]:
+    """n human-like sequences sampled from the stochastic policy (grasp ids), seeded."""
+    name = check_policy(policy)
+    if not 1 <= n <= MAX_SAMPLES:
+        raise InvalidInput(f"n must be between 1 and {MAX_SAMPLES}", ("query", "n"))
+    catalog = snapshot.catalog
+    m = catalog.object_index(object_id, ("query", "object"))
+    i = catalog.grasp_index(start, ("query", "start"))
+    f = catalog.grasp_index(goal, ("query", "goal"))
+    model = snapshot.model
+    sampled = sample_sequences(model.policy(name).q[m, :, f, :], i, f, model.horizon, n,
+                               np.random.default_rng(seed))
+    return [catalog.grasp_ids(chain) for chain in sampled.chains()]

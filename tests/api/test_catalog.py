@@ -1,0 +1,63 @@
+"""GET /grasps, /objects, /transitions; PUT /transitions/{from}/{to}."""
+
+from __future__ import annotations
+
+from fastapi.testclient import TestClient
+
+
+def test_grasps_are_the_33_of_the_feix_taxonomy(client: TestClient) -> None:
+    grasps = client.get("/api/v1/grasps").json()
+    assert [g["id"] for g in grasps] == list(range(1, 34))
+    assert grasps[0]["name"] == "Large Diameter"
+    assert grasps[32]["name"] == "Inferior Pincer"
+
+
+def test_objects_are_the_papers_nine(client: TestClient) -> None:
+    ids = [o["id"] for o in client.get("/api/v1/objects").json()]
+    assert ids == ["key", "mug_handle", "mug_body", "pen", "phone", "ball", "ladle", "book",
+                   "bottle"]
+
+
+def test_transitions_of_one_object_have_class_p_and_override_flag(client: TestClient) -> None:
+    rows = client.get("/api/v1/transitions", params={"object": "ball"}).json()
+    assert len(rows) == 33 * 32
+    probabilities = {"easy": 0.8, "complex": 0.2, "impossible": 0.0}
+    ball = {o["id"]: o for o in client.get("/api/v1/objects").json()}["ball"]
+    for row in rows:
+        assert set(row) == {"object", "from", "to", "class", "p", "overridden"}
+        blocked = row["from"] in ball["infeasible_grasps"] or row["to"] in ball["infeasible_grasps"]
+        assert row["p"] == (0.0 if blocked else probabilities[row["class"]])
+
+
+def test_unknown_object_is_a_422_naming_the_field(client: TestClient) -> None:
+    response = client.get("/api/v1/transitions", params={"object": "banana"})
+    assert response.status_code == 422
+    detail = response.json()["detail"][0]
+    assert detail["loc"] == ["query", "object"]
+    assert "ball" in detail["msg"]
+
+
+def test_override_changes_p_and_rebuilds_the_prior(client: TestClient) -> None:
+    before = client.get("/api/v1/plan", params={"start": 24, "goal": 14, "object": "ball"}).json()
+    response = client.put("/api/v1/transitions/24/14",
+                          json={"class": "impossible", "object": "ball", "reason": "test"})
+    assert response.status_code == 200, response.text
+    assert response.json()["class"] == "impossible"
+    rows = client.get("/api/v1/transitions", params={"object": "ball"}).json()
+    cell = next(r for r in rows if r["from"] == 24 and r["to"] == 14)
+    assert cell["p"] == 0.0 and cell["overridden"] is True
+    other = client.get("/api/v1/transitions", params={"object": "pen"}).json()
+    assert next(r for r in other if r["from"] == 24 and r["to"] == 14)["overridden"] is False
+    after = client.get("/api/v1/plan", params={"start": 24, "goal": 14, "object": "ball"}).json()
+    assert before["sequences"][0]["grasps"] == [24, 14]
+    assert after["sequences"][0]["grasps"] != [24, 14]
+
+
+def test_override_rejects_bad_class_and_same_grasp(client: TestClient) -> None:
+    bad = client.put("/api/v1/transitions/24/14", json={"class": "trivial"})
+    assert bad.status_code == 422
+    assert bad.json()["detail"][0]["loc"][-1] == "class"
+    same = client.put("/api/v1/transitions/24/24", json={"class": "easy"})
+    assert same.status_code == 422
+    unknown = client.put("/api/v1/transitions/24/99", json={"class": "easy"})
+    assert unknown.status_code == 422 and "1-33" in unknown.json()["detail"][0]["msg"]

@@ -1,0 +1,53 @@
+"""Shared fixtures: a migrated, seeded lab database per test and an API client on it.
+
+Set INHAND_TEST_DATABASE_URL to run the suite against PostgreSQL instead of a SQLite file.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from fastapi.testclient import TestClient
+
+from app.config import Settings
+from app.main import create_app
+from app.services.setup import prepare_database
+
+POSTGRES_URL = os.environ.get("INHAND_TEST_DATABASE_URL")
+
+
+@pytest.fixture(scope="session")
+def sqlite_template(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A SQLite database migrated and seeded once; tests get copies."""
+    path = tmp_path_factory.mktemp("template") / "lab.db"
+    prepare_database(f"sqlite:///{path}")
+    return path
+
+
+@pytest.fixture
+def database_url(tmp_path: Path, sqlite_template: Path) -> Iterator[str]:
+    """A fresh lab database at its seeded state."""
+    if POSTGRES_URL:
+        from tests.postgres import fresh_postgres_lab
+
+        yield from fresh_postgres_lab(POSTGRES_URL)
+        return
+    path = tmp_path / "lab.db"
+    shutil.copyfile(sqlite_template, path)
+    yield f"sqlite:///{path}"
+
+
+@pytest.fixture
+def settings(database_url: str) -> Settings:
+    return Settings(database_url=database_url, viewer_port=0)
+
+
+@pytest.fixture
+def client(settings: Settings) -> Iterator[TestClient]:
+    """An API client on a fresh lab (lifespan run, so the database is at head)."""
+    with TestClient(create_app(settings)) as test_client:
+        yield test_client
