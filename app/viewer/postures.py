@@ -1,0 +1,197 @@
+"""Hand postures for the 33 Feix grasp types, the viewer's object primitives, and joint-space
+interpolation between grasps.
+
+The paper (Sec. IV) executes a grasp sequence by interpolating joint angles from one grasp to
+the next; `interpolate` and `sequence_frames` do exactly that, linearly in joint space.
+Postures are stored in degrees in seed_data/hand/postures.toml and returned in radians.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from functools import cache
+from itertools import pairwise
+from pathlib import Path
+from typing import Any, Literal
+
+HAND_DIR = Path(__file__).resolve().parents[2] / "seed_data" / "hand"
+POSTURES_PATH = HAND_DIR / "postures.toml"
+OBJECTS_PATH = HAND_DIR / "objects.toml"
+
+Vec3 = tuple[float, float, float]
+JointConfig = dict[str, float]
+
+# The TOML stores each posture as one short list per digit; these are the joints of each list.
+JOINT_GROUPS: dict[str, tuple[str, ...]] = {
+    "wr": ("WRJ2", "WRJ1"),
+    "ff": ("FFJ4", "FFJ3", "FFJ2", "FFJ1"),
+    "mf": ("MFJ4", "MFJ3", "MFJ2", "MFJ1"),
+    "rf": ("RFJ4", "RFJ3", "RFJ2", "RFJ1"),
+    "lf": ("LFJ5", "LFJ4", "LFJ3", "LFJ2", "LFJ1"),
+    "th": ("THJ5", "THJ4", "THJ3", "THJ2", "THJ1"),
+}
+JOINT_NAMES: tuple[str, ...] = tuple(name for group in JOINT_GROUPS.values() for name in group)
+GRASP_IDS: tuple[int, ...] = tuple(range(1, 34))
+
+
+@dataclass(frozen=True)
+class Posture:
+    """One hand posture: joint angles (rad) and the frames of its two virtual fingers."""
+
+    key: str
+    name: str
+    joints: JointConfig
+    vf1: tuple[str, ...]
+    vf2: tuple[str, ...]
+    object_axis: Vec3
+
+
+@dataclass(frozen=True)
+class PostureSet:
+    """The open rest posture and one posture per grasp id 1..33."""
+
+    open: Posture
+    grasps: dict[int, Posture]
+
+
+@dataclass(frozen=True)
+class Primitive:
+    """A sphere (radius), cylinder along z (radius, length) or box (size) at an offset."""
+
+    shape: Literal["sphere", "cylinder", "box"]
+    color: tuple[int, int, int]
+    offset: Vec3
+    radius: float = 0.0
+    length: float = 0.0
+    size: Vec3 = (0.0, 0.0, 0.0)
+
+    def half_extent(self, axis: int) -> float:
+        """Given a local axis index 0..2, return the primitive's extent beyond its centre."""
+        if self.shape == "sphere":
+            return self.radius
+        if self.shape == "cylinder":
+            return self.length / 2 if axis == 2 else self.radius
+        return self.size[axis] / 2
+
+
+@dataclass(frozen=True)
+class HandObject:
+    """An object of the paper's Fig. 2 as a compound of primitives in its own frame."""
+
+    id: str
+    name: str
+    parts: tuple[Primitive, ...]
+
+    def half_thickness(self) -> float:
+        """Return the object's extent along its local x (the opposition axis) from its origin."""
+        return max(abs(part.offset[0]) + part.half_extent(0) for part in self.parts)
+
+
+def _posture(key: str, entry: Mapping[str, Any]) -> Posture:
+    """Given one TOML table, return its Posture with angles converted to radians."""
+    joints: JointConfig = {}
+    for group, names in JOINT_GROUPS.items():
+        values = entry[group]
+        if len(values) != len(names):
+            raise ValueError(f"posture {key}: '{group}' needs {len(names)} angles")
+        joints.update({n: math.radians(float(v)) for n, v in zip(names, values, strict=True)})
+    x, y, z = (float(v) for v in entry.get("object_axis", (1.0, 0.0, 0.0)))
+    return Posture(
+        key=key,
+        name=str(entry["name"]),
+        joints=joints,
+        vf1=tuple(str(frame) for frame in entry.get("vf1", ())),
+        vf2=tuple(str(frame) for frame in entry.get("vf2", ())),
+        object_axis=(x, y, z),
+    )
+
+
+def load_postures(path: Path = POSTURES_PATH) -> PostureSet:
+    """Given a postures TOML file, return its open posture and grasp postures."""
+    data = tomllib.loads(path.read_text(encoding="utf-8"))
+    grasps = {int(entry["id"]): _posture(str(entry["id"]), entry) for entry in data["grasp"]}
+    if sorted(grasps) != list(GRASP_IDS):
+        raise ValueError(f"{path}: expected postures for grasps 1..33, got {sorted(grasps)}")
+    return PostureSet(open=_posture("open", data["open"]), grasps=grasps)
+
+
+def load_objects(path: Path = OBJECTS_PATH) -> dict[str, HandObject]:
+    """Given an objects TOML file, return its objects by id."""
+    data = tomllib.loads(path.read_text(encoding="utf-8"))
+    objects: dict[str, HandObject] = {}
+    for entry in data["object"]:
+        parts = tuple(
+            Primitive(
+                shape=part["shape"],
+                color=tuple(part["color"]),
+                offset=tuple(part.get("offset", (0.0, 0.0, 0.0))),
+                radius=float(part.get("radius", 0.0)),
+                length=float(part.get("length", 0.0)),
+                size=tuple(part.get("size", (0.0, 0.0, 0.0))),
+            )
+            for part in entry["part"]
+        )
+        objects[entry["id"]] = HandObject(id=entry["id"], name=entry["name"], parts=parts)
+    return objects
+
+
+@cache
+def default_postures() -> PostureSet:
+    """Return the stored posture set (read once)."""
+    return load_postures()
+
+
+@cache
+def default_objects() -> dict[str, HandObject]:
+    """Return the stored object primitives (read once)."""
+    return load_objects()
+
+
+def grasp_posture(grasp_id: int) -> Posture:
+    """Given a grasp id 1..33, return its stored Posture record."""
+    return default_postures().grasps[grasp_id]
+
+
+def posture(grasp_id: int) -> JointConfig:
+    """Given a grasp id 1..33, return a copy of its joint angles in radians."""
+    return dict(grasp_posture(grasp_id).joints)
+
+
+def open_posture() -> JointConfig:
+    """Return a copy of the open rest posture's joint angles in radians."""
+    return dict(default_postures().open.joints)
+
+
+def hand_object(object_id: str) -> HandObject:
+    """Given an object id such as 'pen', return its primitives."""
+    return default_objects()[object_id]
+
+
+def interpolate(a: Mapping[str, float], b: Mapping[str, float], t: float) -> JointConfig:
+    """Given two configurations on the same joints and t in [0, 1], return (1-t)a + tb."""
+    if a.keys() != b.keys():
+        raise ValueError("configurations name different joints")
+    if not 0.0 <= t <= 1.0:
+        raise ValueError(f"t must be in [0, 1], got {t}")
+    return {name: a[name] + t * (b[name] - a[name]) for name in a}
+
+
+def sequence_frames(grasp_ids: Sequence[int], steps_per_transition: int) -> list[JointConfig]:
+    """Given a grasp sequence, return its frames: the first posture, then `steps` per move.
+
+    The result has 1 + (len(grasp_ids) - 1) * steps_per_transition frames (none if empty).
+    """
+    if steps_per_transition < 1:
+        raise ValueError("steps_per_transition must be at least 1")
+    if not grasp_ids:
+        return []
+    frames = [posture(grasp_ids[0])]
+    for previous, following in pairwise(grasp_ids):
+        a, b = posture(previous), posture(following)
+        frames.extend(
+            interpolate(a, b, k / steps_per_transition) for k in range(1, steps_per_transition + 1)
+        )
+    return frames
