@@ -1,0 +1,159 @@
+"""GET /plan, /plan/samples, /queries, /entropy, /policy/export, /settings, /healthz."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+
+import numpy as np
+import pytest
+from fastapi.testclient import TestClient
+
+API = "/api/v1"
+
+
+def test_plan_returns_best_first_with_both_probabilities(client: TestClient) -> None:
+    body = client.get(f"{API}/plan", params={"start": 24, "goal": 27, "object": "ball",
+                                             "k": 4}).json()
+    assert (body["start"], body["goal"], body["object"], body["policy"]) == (24, 27, "ball",
+                                                                             "learned")
+    probabilities = [s["policy_probability"] for s in body["sequences"]]
+    assert len(probabilities) == 4 and probabilities == sorted(probabilities, reverse=True)
+    for s in body["sequences"]:
+        assert s["grasps"][0] == 24 and s["grasps"][-1] == 27 and len(s["grasps"]) <= 6
+        assert 0 < s["success_probability"] <= 1
+
+
+def test_plan_from_goal_is_the_one_grasp_sequence(client: TestClient) -> None:
+    body = client.get(f"{API}/plan", params={"start": 24, "goal": 24, "object": "ball"}).json()
+    assert body["sequences"] == [{"grasps": [24], "policy_probability": 1.0,
+                                  "success_probability": 1.0}]
+
+
+def test_plan_with_no_feasible_sequence_is_an_empty_list(client: TestClient) -> None:
+    ball = {o["id"]: o for o in client.get(f"{API}/objects").json()}["ball"]
+    blocked = ball["infeasible_grasps"][0]
+    body = client.get(f"{API}/plan", params={"start": 24, "goal": blocked, "object": "ball"})
+    assert body.status_code == 200 and body.json()["sequences"] == []
+
+
+@pytest.mark.parametrize(
+    ("params", "field"),
+    [
+        ({"start": 99, "goal": 27, "object": "ball"}, "start"),
+        ({"start": 24, "goal": 0, "object": "ball"}, "goal"),
+        ({"start": 24, "goal": 27, "object": "spoon"}, "object"),
+        ({"start": 24, "goal": 27, "object": "ball", "k": 0}, "k"),
+        ({"start": 24, "goal": 27, "object": "ball", "policy": "best"}, "policy"),
+        ({"start": "x", "goal": 27, "object": "ball"}, "start"),
+        ({"goal": 27, "object": "ball"}, "start"),
+    ],
+)
+def test_plan_bad_input_names_the_field(client: TestClient, params, field) -> None:
+    response = client.get(f"{API}/plan", params=params)
+    assert response.status_code == 422
+    assert response.json()["detail"][0]["loc"] == ["query", field]
+
+
+def test_samples_are_seeded_chains_from_start(client: TestClient) -> None:
+    params = {"start": 24, "goal": 27, "object": "ball", "n": 50, "seed": 3}
+    first = client.get(f"{API}/plan/samples", params=params).json()
+    assert first == client.get(f"{API}/plan/samples", params=params).json()
+    assert len(first["sequences"]) == 50
+    assert all(s[0] == 24 and len(s) <= 6 for s in first["sequences"])
+
+
+def test_queries_are_ranked_by_normalised_entropy(client: TestClient) -> None:
+    ranked = client.get(f"{API}/queries", params={"object": "ball", "limit": 50}).json()
+    assert len(ranked) == 50
+    values = [q["normalized_entropy"] for q in ranked]
+    assert values == sorted(values, reverse=True)
+    assert all(q["object"] == "ball" and q["start"] != q["goal"] for q in ranked)
+    assert client.get(f"{API}/queries/next", params={"object": "ball"}).json() == ranked[0]
+
+
+def test_entropy_reports_both_policies(client: TestClient) -> None:
+    rows = client.get(f"{API}/entropy", params={"object": "ball"}).json()
+    assert rows and all(abs(r["initial"] - r["learned"]) < 1e-12 for r in rows)
+    assert all(0 <= r["initial"] <= 1 for r in rows)
+
+
+def test_json_export_format(client: TestClient) -> None:
+    response = client.get(f"{API}/policy/export", params={"format": "json"})
+    document = response.json()
+    assert document["format"] == "inhand-policy" and document["version"] == 1
+    assert document["horizon"] == 5 and document["prior_strength"] == 30
+    assert len(document["grasps"]) == 33 and len(document["objects"]) == 9
+    assert all(t["p"] > 0 and t["from"] != t["to"] for t in document["transitions"])
+    row = document["policy"][0]
+    assert set(row) >= {"object", "state", "goal", "action", "q_initial", "count", "q_learned"}
+    assert all(r["state"] != r["goal"] for r in document["policy"])
+    assert "attachment" in response.headers["content-disposition"]
+
+
+def test_csv_export_has_the_policy_rows(client: TestClient) -> None:
+    text = client.get(f"{API}/policy/export", params={"format": "csv"}).text
+    rows = list(csv.reader(io.StringIO(text)))
+    assert rows[0] == ["object", "state", "goal", "action", "q_initial", "count", "q_learned"]
+    document = client.get(f"{API}/policy/export", params={"format": "json"}).json()
+    assert len(rows) - 1 == len(document["policy"])
+
+
+def test_npz_export_has_the_dense_arrays(client: TestClient) -> None:
+    client.post(f"{API}/demonstrations", json={"object": "ball", "sequence": [24, 14],
+                                                "subject": "S"})
+    blob = client.get(f"{API}/policy/export", params={"format": "npz"}).content
+    arrays = np.load(io.BytesIO(blob))
+    assert arrays["q_initial"].shape == (9, 33, 33, 33)
+    assert arrays["success"].shape == (9, 33, 33)
+    ball = list(arrays["object_ids"]).index("ball")
+    assert arrays["counts"][ball, 23, 13, 13] == 1
+    assert arrays["counts"].sum() == 1
+
+
+def test_export_rejects_unknown_format(client: TestClient) -> None:
+    response = client.get(f"{API}/policy/export", params={"format": "xml"})
+    assert response.status_code == 422 and response.json()["detail"][0]["loc"] == ["query",
+                                                                                   "format"]
+
+
+def test_settings_change_rebuilds_the_policy(client: TestClient) -> None:
+    assert client.get(f"{API}/settings").json() == {"horizon": 5, "p_easy": 0.8,
+                                                    "p_complex": 0.2, "p_impossible": 0.0,
+                                                    "prior_strength": 30.0}
+    client.post(f"{API}/demonstrations", json={"object": "ball", "sequence": [24, 14],
+                                                "subject": "S"})
+    response = client.put(f"{API}/settings", json={"prior_strength": 0})
+    assert response.status_code == 200 and response.json()["prior_strength"] == 0
+    document = client.get(f"{API}/policy/export").json()
+    row = next(r for r in document["policy"] if (r["object"], r["state"], r["goal"])
+               == ("ball", 24, 14) and r["action"] == 14)
+    assert row["q_learned"] == 1.0  # counts alone with h_i = 0
+    bad = client.put(f"{API}/settings", json={"p_easy": 1.5})
+    assert bad.status_code == 422 and bad.json()["detail"][0]["loc"] == ["body", "p_easy"]
+
+
+def test_prior_strength_override_for_one_parent_set(client: TestClient) -> None:
+    client.post(f"{API}/demonstrations", json={"object": "ball", "sequence": [24, 14],
+                                                "subject": "S"})
+    response = client.put(f"{API}/settings/prior-strength",
+                          json={"object": "ball", "state": 24, "goal": 14, "prior_strength": 0})
+    assert response.status_code == 204
+    rows = client.get(f"{API}/policy/export").json()["policy"]
+    ball = {(r["state"], r["goal"], r["action"]): r for r in rows if r["object"] == "ball"}
+    assert ball[(24, 14, 14)]["q_learned"] == 1.0
+    assert abs(ball[(24, 27, 14)]["q_learned"] - ball[(24, 27, 14)]["q_initial"]) < 1e-12
+
+
+def test_healthz(client: TestClient) -> None:
+    body = client.get(f"{API}/healthz").json()
+    assert body["status"] == "ok" and body["revision"] == 0
+
+
+def test_openapi_documents_every_route(client: TestClient) -> None:
+    paths = client.get("/openapi.json").json()["paths"]
+    for path in ["/api/v1/plan", "/api/v1/queries", "/api/v1/demonstrations",
+                 "/api/v1/policy/export", "/api/v1/entropy", "/api/v1/healthz"]:
+        assert path in paths
+    assert json.dumps(paths)  # serialisable
