@@ -14,6 +14,7 @@ import pytest
 from fastapi.testclient import TestClient
 
 from app.config import Settings
+from app.db.engine import get_engine
 from app.main import create_app
 from app.services.setup import prepare_database
 
@@ -24,7 +25,9 @@ POSTGRES_URL = os.environ.get("INHAND_TEST_DATABASE_URL")
 def sqlite_template(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A SQLite database migrated and seeded once; tests get copies."""
     path = tmp_path_factory.mktemp("template") / "lab.db"
-    prepare_database(f"sqlite:///{path}")
+    url = f"sqlite:///{path}"
+    prepare_database(url)
+    get_engine(url).dispose()  # the last connection to close checkpoints the WAL into the file
     return path
 
 

@@ -39,7 +39,7 @@ def seed(session: Session, data: SeedData) -> None:
                     for o in data.objects for g in sorted(o.infeasible_grasps))
     session.add_all(
         TransitionClassRow(from_grasp=a, to_grasp=b, transition_class=r.transition_class.value,
-                           movements=", ".join(m.value for m in r.movements), rule=r.rule)
+                           movements="+".join(m.value for m in r.movements), rule=r.rule)
         for (a, b), r in sorted(data.derived.items()))
     now = datetime.now(UTC)
     session.add_all(
