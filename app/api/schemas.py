@@ -54,6 +54,7 @@ class PlanPublic(BaseModel):
     object: str
     policy: str
     sequences: list[PlannedSequencePublic]
+    reason: str | None = Field(default=None, description="why there is no sequence, if none")
 
 
 class SamplesPublic(BaseModel):

@@ -71,7 +71,7 @@ def plan(
     typer.echo(f"{names[start]} ({start}) -> {names[goal]} ({goal}) with the {object}, "
                f"{result.policy} policy")
     if not result.sequences:
-        typer.echo("no feasible sequence within the horizon")
+        typer.echo(f"no feasible sequence: {result.reason}")
         raise typer.Exit(1)
     for rank, s in enumerate(result.sequences, 1):
         chain = " -> ".join(f"{g} {names[g]}" for g in s.grasps)

@@ -33,6 +33,8 @@ class Plan:
     object: str
     policy: str
     sequences: list[PlannedSequencePublic]
+    #: Why there is no sequence (None when there is one).
+    reason: str | None = None
 
 
 def check_policy(policy: str) -> PolicyName:
@@ -61,7 +63,20 @@ def plan(
         start=start, goal=goal, object=object_id, policy=name,
         sequences=[PlannedSequencePublic(catalog.grasp_ids(s.grasps), s.policy_probability,
                                          s.success_probability) for s in found],
+        reason=None if found else _why_unplannable(snapshot, m, start, goal),
     )
+
+
+def _why_unplannable(snapshot: LabSnapshot, object_index: int, start: int, goal: int) -> str:
+    """A sentence for an empty plan: a grasp ruled out for the object, or no chain within D."""
+    item = snapshot.catalog.objects[object_index]
+    names = {g.id: g.name for g in snapshot.catalog.grasps}
+    for role, grasp in (("start", start), ("goal", goal)):
+        if grasp in item.infeasible_grasps:
+            return (f"the {role} grasp {grasp} ({names[grasp]}) is impossible for the "
+                    f"{item.name.lower()} (seed_data/objects.toml)")
+    return (f"no chain of at most {snapshot.model.horizon} transitions with non-zero "
+            "probability links them under this policy")
 
 
 def sample(

@@ -20,7 +20,7 @@ from app.db.tables import (
 )
 from app.model.mdp import DEFAULT_HORIZON
 from app.model.policy import DEFAULT_PRIOR_STRENGTH
-from app.seed import SeedData, load_seed
+from app.seed import MOVEMENT_SEPARATOR, SeedData, load_seed
 from app.services.lab_state import ALL_OBJECTS
 
 #: The paper's class probabilities (III-A.1).
@@ -39,7 +39,7 @@ def seed(session: Session, data: SeedData) -> None:
                     for o in data.objects for g in sorted(o.infeasible_grasps))
     session.add_all(
         TransitionClassRow(from_grasp=a, to_grasp=b, transition_class=r.transition_class.value,
-                           movements="+".join(m.value for m in r.movements), rule=r.rule)
+                           movements=MOVEMENT_SEPARATOR.join(m.value for m in r.movements), rule=r.rule)
         for (a, b), r in sorted(data.derived.items()))
     now = datetime.now(UTC)
     session.add_all(
