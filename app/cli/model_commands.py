@@ -11,6 +11,8 @@ import typer
 
 from app.cli.common import DatabaseOption, JsonOption, open_lab, print_json, user_errors
 from app.services import export as export_service
+from app.plots import draw_transition_graph
+from app.services import graph as graph_service
 from app.services import planning, queries
 
 
@@ -128,3 +130,31 @@ def register(app: typer.Typer) -> None:
     app.command()(plan)
     app.command("queries")(query_list)
     app.command()(export)
+    app.command()(graph)
+
+
+def graph(
+    png: Annotated[Path | None, typer.Option("--png", help="Also draw the graph to this PNG.")] = (
+        None),
+    database_url: DatabaseOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Print the groups of the Grasp Transition Graph (paper Fig. 6) and optionally draw it."""
+    _, cache = open_lab(database_url)
+    snapshot = cache.current()
+    result = graph_service.transition_graph(snapshot)
+    names = {g.id: g.name for g in snapshot.catalog.grasps}
+    if png is not None:
+        draw_transition_graph(result.groups, result.edges, names, png)
+    if as_json:
+        print_json({"hubs": result.groups.hubs, "groups": result.groups.groups,
+                    "edges": len(result.edges)})
+        return
+    typer.echo(f"{len(result.edges)} edges between {len(names)} grasps")
+    typer.echo("hubs (group A, connected to every other group): "
+               + ", ".join(f"{g} {names[g]}" for g in result.groups.hubs))
+    for k, members in enumerate(result.groups.groups):
+        typer.echo(f"group {chr(ord('B') + k)} (connected to the hubs only): "
+                   + ", ".join(f"{g} {names[g]}" for g in members))
+    if png is not None:
+        typer.echo(f"drew {png}")

@@ -32,6 +32,7 @@ from app.services.catalog import Catalog, load_catalog
 
 #: Array code of each expert class; index into Hyperparameters.class_probabilities.
 CLASS_CODES = {TransitionClass.IMPOSSIBLE: 0, TransitionClass.COMPLEX: 1, TransitionClass.EASY: 2}
+CLASS_OF_CODE = {code: cls for cls, code in CLASS_CODES.items()}
 ALL_OBJECTS = "*"
 
 
@@ -58,6 +59,7 @@ class LabSnapshot:
     catalog: Catalog
     hyperparameters: Hyperparameters
     class_codes: np.ndarray  # (M, N, N) int8, effective expert class per object
+    general_class_codes: np.ndarray  # (N, N) int8, object independent (all-object overrides)
     overridden: np.ndarray  # (M, N, N) bool, whether an override decided the class
     model: LabModel
 
@@ -78,8 +80,9 @@ def bump_revision(session: Session) -> int:
     ).scalar_one())
 
 
-def _class_codes(session: Session, catalog: Catalog) -> tuple[np.ndarray, np.ndarray]:
-    """(M, N, N) class codes after overrides (per object beats all objects beats derived)."""
+def _class_codes(session: Session, catalog: Catalog) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(M, N, N) class codes after overrides (per object beats all objects beats derived), which
+    cells an override decided, and the (N, N) object-independent codes."""
     n_objects, n_grasps = len(catalog.objects), len(catalog.grasps)
     grasp_index = {g.id: i for i, g in enumerate(catalog.grasps)}
     object_index = {o.id: m for m, o in enumerate(catalog.objects)}
@@ -96,7 +99,9 @@ def _class_codes(session: Session, catalog: Catalog) -> tuple[np.ndarray, np.nda
         cell = (objects, grasp_index[row.from_grasp], grasp_index[row.to_grasp])
         codes[cell] = CLASS_CODES[TransitionClass(row.transition_class)]
         overridden[cell] = True
-    return codes, overridden
+        if row.scope == ALL_OBJECTS:
+            base[cell[1:]] = codes[(0, *cell[1:])]
+    return codes, overridden, base
 
 
 def _counts(session: Session, catalog: Catalog) -> np.ndarray:
@@ -130,7 +135,7 @@ def load_snapshot(session: Session) -> LabSnapshot:
     revision = int(session.scalar(select(HyperparametersRow.revision)) or 0)
     catalog = load_catalog(session)
     hyper = read_hyperparameters(session)
-    codes, overridden = _class_codes(session, catalog)
+    codes, overridden, general = _class_codes(session, catalog)
     feasible = np.array([[g.id not in o.infeasible_grasps for g in catalog.grasps]
                          for o in catalog.objects], dtype=bool)
     model = build_lab_model(
@@ -141,7 +146,8 @@ def load_snapshot(session: Session) -> LabSnapshot:
         counts=_counts(session, catalog),
     )
     return LabSnapshot(revision=revision, catalog=catalog, hyperparameters=hyper,
-                       class_codes=codes, overridden=overridden, model=model)
+                       class_codes=codes, general_class_codes=general, overridden=overridden,
+                       model=model)
 
 
 class LabCache:

@@ -12,10 +12,7 @@ from sqlalchemy.orm import Session
 from app.db.tables import TransitionOverrideRow
 from app.model.taxonomy import TransitionClass
 from app.services.errors import InvalidInput
-from app.services.lab_state import ALL_OBJECTS, CLASS_CODES, LabCache, LabSnapshot, bump_revision
-
-_CLASS_OF_CODE = {code: cls for cls, code in CLASS_CODES.items()}
-
+from app.services.lab_state import ALL_OBJECTS, CLASS_CODES, CLASS_OF_CODE, LabCache, LabSnapshot, bump_revision
 
 @dataclass(frozen=True, slots=True)
 class Transition:
@@ -40,7 +37,7 @@ def listing(snapshot: LabSnapshot, *, object_id: str | None = None) -> list[Tran
     return [
         Transition(object=catalog.objects[m].id, from_grasp=catalog.grasps[i].id,
                    to_grasp=catalog.grasps[j].id,
-                   transition_class=_CLASS_OF_CODE[int(snapshot.class_codes[m, i, j])].value,
+                   transition_class=CLASS_OF_CODE[int(snapshot.class_codes[m, i, j])].value,
                    p=float(success[m, i, j]), overridden=bool(snapshot.overridden[m, i, j]))
         for m in objects for i, j in pairs
     ]
