@@ -1,0 +1,366 @@
+"""Simulated demonstrators and the active-learning loop run against them (III-B, IV).
+
+Ground truth. The humans' shared habits are the initial policy q0 (eqs. 15-16) perturbed per
+parent set by Dirichlet noise on its support, q* ~ Dir(c q0); optionally a fraction of parent
+sets also puts some mass on a move the expert called impossible (p_ijm = 0) from which the goal
+stays reachable. Each subject varies around the shared habits, q_s ~ Dir(c_s q*).
+
+Answers. Asked a query (start, goal, object), a subject walks its own policy from start and the
+operator keeps the walk only if it reaches the goal within the horizon D (a demonstration must,
+`learning.observations`). A kept answer therefore moves first to j with probability
+q_s(j | i, f) R_{D-1}(j, f) / R_D(i, f), R_r the probability of reaching f within r moves
+(`answer_policy`); the learning target is the mean of these over subjects, since every
+subject is asked equally often.
+
+The loop. A strategy picks a batch of distinct queries of one object, subjects answer them in
+turn, eq. 17 absorbs every transition of every answer; after each checkpoint the learned policy
+is scored against the target: mean KL(target || learned) over parent sets, agreement of the
+best planned sequence over fixed (start, goal) queries, mean normalised entropy (eq. 19).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, fields
+
+import numpy as np
+from numpy.typing import NDArray
+
+from app.model.active import entropies
+from app.model.lab import LabModel, build_lab_model
+from app.model.learning import observations
+from app.model.planning import plan_table, sample_sequences
+from app.model.policy import ParentSetStatus, Policy, normalize_rows
+from app.model.strategies import Strategy, object_counts, query_gains
+
+#: Mixing weight of the base policy in a Dirichlet draw: gamma variates of tiny shape underflow
+#: to 0, which would cut moves (and so answers) the base allows.
+_SUPPORT_FLOOR = 1e-9
+
+#: A subject who reaches the goal less often than this per walk is treated as unable to answer.
+_MIN_ACCEPTANCE = 1e-6
+
+#: Walks drawn at once while waiting for one that reaches the goal.
+_MAX_WALKS = 100_000
+
+#: Where the learned q is 0 but the target's is not, KL is infinite; count it as this q instead
+#: (`missing_mass` reports how much target mass is concerned).
+KL_FLOOR = 1e-6
+
+
+class UnanswerableQuery(ValueError):
+    """The subject's policy (practically) never reaches the goal from the start within D."""
+
+
+@dataclass(frozen=True, slots=True)
+class PopulationSettings:
+    """How the simulated humans differ from the expert prior and from one another."""
+
+    concentration: float = 20.0
+    subject_concentration: float = 50.0
+    novel_fraction: float = 0.0
+    novel_mass: float = 0.2
+
+
+@dataclass(frozen=True, slots=True)
+class HumanPopulation:
+    """The shared habits q* and each subject's policy, all (M, N, N, N) like the prior."""
+
+    shared: Policy
+    subjects: tuple[Policy, ...]
+
+
+def perturb_policy(base: Policy, concentration: float, rng: np.random.Generator) -> Policy:
+    """Return a policy drawn per decided parent set from Dir(concentration * base.q), on the
+    support of base.q."""
+    if concentration <= 0:
+        raise ValueError("concentration must be > 0")
+    shape = np.where(base.q > 0, concentration * base.q, 1.0)
+    draws = np.where(base.q > 0, rng.gamma(shape), 0.0)
+    totals = draws.sum(axis=-1, keepdims=True)
+    noisy = np.divide(draws, totals, out=np.zeros_like(draws), where=totals > 0)
+    mixed = (1.0 - _SUPPORT_FLOOR) * noisy + _SUPPORT_FLOOR * base.q
+    return normalize_rows(mixed, base.status == ParentSetStatus.TERMINAL)
+
+
+def add_novel_transitions(
+    policy: Policy,
+    success: NDArray[np.floating],
+    fraction: float,
+    mass: float,
+    rng: np.random.Generator,
+) -> Policy:
+    """Return the policy where a `fraction` of decided parent sets (i, f, m) moves `mass` of its
+    probability to one move i -> j the expert called impossible (success[m, i, j] == 0) after
+    which the policy can go on (j == f or (j, f, m) decided)."""
+    if not 0.0 <= fraction <= 1.0 or not 0.0 <= mass < 1.0:
+        raise ValueError("novel fraction must lie in [0, 1] and novel mass in [0, 1)")
+    n_grasps = policy.q.shape[-1]
+    continues = policy.decided | np.eye(n_grasps, dtype=bool)  # (M, j, f)
+    # candidate[m, i, f, j]: expert-impossible move i -> j, j != i, and (j, f) can go on.
+    candidate = (success == 0)[:, :, None, :] & np.swapaxes(continues, 1, 2)[:, None, :, :]
+    candidate &= ~np.eye(n_grasps, dtype=bool)[None, :, None, :]
+    candidate &= policy.decided[..., None]
+    chosen = candidate.any(axis=-1) & (rng.random(policy.status.shape) < fraction)
+    keys = np.where(candidate, rng.random(candidate.shape), -1.0)
+    novel = np.zeros_like(policy.q)
+    np.put_along_axis(novel, keys.argmax(axis=-1)[..., None], 1.0, axis=-1)
+    q = np.where(chosen[..., None], (1.0 - mass) * policy.q + mass * novel, policy.q)
+    return Policy(q=q, status=policy.status.copy())
+
+
+def human_population(
+    prior: Policy,
+    success: NDArray[np.floating],
+    subjects: int,
+    rng: np.random.Generator,
+    settings: PopulationSettings = PopulationSettings(),
+) -> HumanPopulation:
+    """Given q0 and P (M, N, N), draw the shared habits and `subjects` individual policies."""
+    if subjects < 1:
+        raise ValueError("subjects must be >= 1")
+    shared = perturb_policy(prior, settings.concentration, rng)
+    if settings.novel_fraction > 0:
+        shared = add_novel_transitions(
+            shared, success, settings.novel_fraction, settings.novel_mass, rng
+        )
+    individual = tuple(
+        perturb_policy(shared, settings.subject_concentration, rng) for _ in range(subjects)
+    )
+    return HumanPopulation(shared=shared, subjects=individual)
+
+
+def reach_probability(q: NDArray[np.floating], moves: int) -> NDArray[np.float64]:
+    """Return R (..., N, N), axes [object,] state, goal: the probability that a walk of q
+    (..., N, N, N) from the state reaches the goal within `moves` moves (1 at the goal)."""
+    q = np.asarray(q, dtype=np.float64)
+    at_goal = np.broadcast_to(np.eye(q.shape[-1]), q.shape[:-1])
+    reach = at_goal.copy()
+    for _ in range(moves):
+        # q is 0 on terminal rows, so the goal stays at 1.
+        reach = at_goal + np.einsum("...ifj,...jf->...if", q, reach)
+    return reach
+
+
+def answer_policy(policy: Policy, horizon: int) -> Policy:
+    """Return the law of the first move of a recorded answer: q(j | i, f) R_{D-1}(j, f) / R_D(i, f),
+    the policy walked from i and kept only when it reaches f within D moves."""
+    onward = reach_probability(policy.q, horizon - 1)
+    weights = policy.q * np.swapaxes(onward, -1, -2)[..., None, :, :]
+    return normalize_rows(weights, policy.status == ParentSetStatus.TERMINAL)
+
+
+def demonstrate(
+    policy: Policy,
+    object_index: int,
+    start: int,
+    goal: int,
+    horizon: int,
+    rng: np.random.Generator,
+) -> tuple[int, ...]:
+    """Return a subject's recorded answer to (start, goal, object): a walk of its policy that
+    reaches the goal within the horizon (walks are drawn with `planning.sample_sequences` until
+    one does). Raises UnanswerableQuery when that practically never happens."""
+    weights = policy.q[object_index, :, goal, :]
+    reach = np.eye(weights.shape[0])[goal]
+    for _ in range(horizon):
+        reach = np.eye(weights.shape[0])[goal] + weights @ reach
+    acceptance = float(reach[start])
+    if start == goal or acceptance < _MIN_ACCEPTANCE:
+        raise UnanswerableQuery(
+            f"subject reaches goal {goal} from {start} within {horizon} moves with probability "
+            f"{acceptance:.3g}"
+        )
+    walks = min(_MAX_WALKS, max(8, math.ceil(4.0 / acceptance)))
+    while True:
+        sampled = sample_sequences(weights, start, goal, horizon, walks, rng)
+        kept = np.flatnonzero(sampled.reached_goal)
+        if kept.size:
+            row = sampled.grasps[kept[0]]
+            return tuple(int(g) for g in row[row >= 0])
+
+
+def object_model(model: LabModel, object_index: int) -> LabModel:
+    """Return the lab model restricted to one object (object axis of length 1), counts kept."""
+    rows = slice(object_index, object_index + 1)
+    return build_lab_model(
+        transition_p=model.success[rows],
+        feasible=np.ones((1, model.n_grasps), dtype=bool),
+        horizon=model.horizon,
+        prior_strength=model.prior_strength[rows],
+        counts=object_counts(model, object_index)[None],
+    )
+
+
+def best_chains(
+    policy: Policy, success: NDArray[np.floating], queries: Sequence[tuple[int, int]], horizon: int
+) -> list[tuple[int, ...] | None]:
+    """Return the best chain (`planning.plan_table`, as `LabModel.plan`) of a one-object policy
+    (N, N, N) for each (start, goal) query; None where there is none."""
+    n = policy.q.shape[-1]
+    weights = np.swapaxes(policy.q, 0, 1)  # (goal, state, action) slices
+    table = plan_table(weights, np.broadcast_to(success, (n, n, n)), np.arange(n), horizon)
+    chains = []
+    for start, goal in queries:
+        found = table.best(goal, start)
+        chains.append(None if found is None else found.grasps)
+    return chains
+
+
+def population_target(population: HumanPopulation, horizon: int) -> Policy:
+    """Return the mean over subjects of their answer policies: what pooled recordings estimate."""
+    answers = [answer_policy(subject, horizon) for subject in population.subjects]
+    decided = np.sum([a.decided for a in answers], axis=0)
+    total = np.sum([a.q for a in answers], axis=0)
+    weights = np.divide(total, decided[..., None], out=np.zeros_like(total),
+                        where=decided[..., None] > 0)
+    return normalize_rows(weights, answers[0].status == ParentSetStatus.TERMINAL)
+
+
+@dataclass(frozen=True, slots=True)
+class PolicyScore:
+    """How close a learned policy of one object is to the target (see module docstring)."""
+
+    kl: float
+    missing_mass: float
+    plan_agreement: float
+    normalized_entropy: float
+
+
+def kl_divergence(
+    target: NDArray[np.floating], learned: NDArray[np.floating]
+) -> NDArray[np.float64]:
+    """Return KL(target || learned) (...) over the last axis, learned floored at KL_FLOOR."""
+    positive = target > 0
+    ratio = np.divide(target, np.maximum(learned, KL_FLOOR), where=positive,
+                      out=np.ones_like(target, dtype=np.float64))
+    return np.sum(np.where(positive, target * np.log(ratio), 0.0), axis=-1)
+
+
+def score_policy(
+    learned: Policy,
+    target: Policy,
+    learned_plans: Sequence[tuple[int, ...] | None],
+    target_plans: Sequence[tuple[int, ...] | None],
+) -> PolicyScore:
+    """Score a one-object learned policy (N, N, N) against the target over the target's decided
+    parent sets, and its best chains against the target's for the same queries."""
+    decided = target.decided
+    kl = kl_divergence(target.q[decided], learned.q[decided])
+    missing = np.sum(np.where(learned.q[decided] > 0, 0.0, target.q[decided]), axis=-1)
+    matches = sum(a == b for a, b in zip(learned_plans, target_plans, strict=True))
+    entropy = entropies(learned.q).normalized[learned.decided]
+    return PolicyScore(
+        kl=float(kl.mean()) if kl.size else 0.0,
+        missing_mass=float(missing.mean()) if missing.size else 0.0,
+        plan_agreement=matches / len(target_plans) if target_plans else 1.0,
+        normalized_entropy=float(entropy.mean()) if entropy.size else 0.0,
+    )
+
+
+@dataclass(frozen=True, slots=True)
+class LearningCurves:
+    """Scores after each checkpoint, arrays (strategies, seeds, checkpoints); `demonstrations`
+    (checkpoints,) counts the recordings made before each checkpoint (0: the prior)."""
+
+    object_index: int
+    strategies: tuple[str, ...]
+    demonstrations: NDArray[np.int64]
+    kl: NDArray[np.float64]
+    missing_mass: NDArray[np.float64]
+    plan_agreement: NDArray[np.float64]
+    normalized_entropy: NDArray[np.float64]
+    best_gain: NDArray[np.float64]
+
+    def demonstrations_to_reach(self, kl: float) -> dict[str, float | None]:
+        """Per strategy, the recordings after which the seed-mean KL first drops to `kl`
+        (linear interpolation between checkpoints; None if it never does)."""
+        reached: dict[str, float | None] = {}
+        for name, curve in zip(self.strategies, self.kl.mean(axis=1), strict=True):
+            below = np.flatnonzero(curve <= kl)
+            if not below.size:
+                reached[name] = None
+            elif below[0] == 0:
+                reached[name] = 0.0
+            else:
+                i = below[0]
+                x0, x1 = self.demonstrations[i - 1], self.demonstrations[i]
+                y0, y1 = curve[i - 1], curve[i]
+                reached[name] = float(x0 + (y0 - kl) / (y0 - y1) * (x1 - x0))
+        return reached
+
+
+def run_learning_loop(
+    model: LabModel,
+    *,
+    object_index: int,
+    strategies: Sequence[Strategy],
+    budget: int,
+    subjects: int,
+    seeds: int,
+    rng: np.random.Generator,
+    population: PopulationSettings = PopulationSettings(),
+    checkpoint_every: int = 10,
+    plan_queries: int = 100,
+    progress: Callable[[int, int], None] | None = None,
+) -> LearningCurves:
+    """Run every strategy for `budget` recordings against `seeds` simulated populations of
+    `subjects` (the same populations and plan queries for every strategy) and return the curves.
+
+    Recordings go to subjects in turn; a checkpoint is scored every `checkpoint_every` recordings
+    and at the end. `progress(done, total)` is told the recordings made so far over all runs.
+    """
+    if budget < 1 or seeds < 1 or checkpoint_every < 1:
+        raise ValueError("budget, seeds and checkpoint_every must be >= 1")
+    base = object_model(model, object_index)
+    if not base.prior.decided.any():
+        raise ValueError("the object has no parent set to query")
+    checkpoints = np.unique(np.r_[np.arange(0, budget, checkpoint_every), budget])
+    shape = (len(strategies), seeds, len(checkpoints))
+    names = [field.name for field in fields(PolicyScore)]
+    scores = {name: np.zeros(shape) for name in names}
+    best_gain = np.zeros(shape)
+    total, done = len(strategies) * seeds * budget, 0
+    for seed, seed_rng in enumerate(rng.spawn(seeds)):
+        people = human_population(base.prior, base.success, subjects, seed_rng, population)
+        target = population_target(people, base.horizon)
+        target_rows = Policy(target.q[0], target.status[0])
+        pairs = np.argwhere(target_rows.decided)
+        pairs = pairs[seed_rng.permutation(len(pairs))[:plan_queries]]
+        queries = [(int(s), int(f)) for s, f in pairs]
+        target_plans = best_chains(target_rows, base.success[0], queries, base.horizon)
+        loop_seed = int(seed_rng.integers(2**63))
+        for s, chosen in enumerate(strategies):
+            loop_rng = np.random.default_rng(loop_seed)
+            learner, pending = base, []
+            for recorded in range(budget + 1):
+                if recorded in checkpoints:
+                    c = int(np.searchsorted(checkpoints, recorded))
+                    plans = [learner.plan("learned", 0, start, goal) for start, goal in queries]
+                    score = score_policy(learner.object_policy("learned", 0), target_rows,
+                                         [found[0].grasps if found else None for found in plans],
+                                         target_plans)
+                    for name in names:
+                        scores[name][s, seed, c] = getattr(score, name)
+                    best_gain[s, seed, c] = query_gains(learner, 0).max()
+                if recorded == budget:
+                    break
+                if not pending:
+                    # A batch is chosen at once, from the model as it stands (III-B.2).
+                    pending = chosen.select(learner, 0, loop_rng, min(chosen.batch,
+                                                                      budget - recorded))
+                start, goal = pending.pop(0)
+                subject = people.subjects[recorded % subjects]
+                answer = demonstrate(subject, 0, start, goal, base.horizon, loop_rng)
+                learner = learner.with_observations(0, observations(answer, base.horizon))
+                done += 1
+                if progress is not None:
+                    progress(done, total)
+    return LearningCurves(
+        object_index=object_index,
+        strategies=tuple(chosen.name for chosen in strategies),
+        demonstrations=checkpoints.astype(np.int64),
+        best_gain=best_gain,
+        **scores,
+    )
