@@ -1,36 +1,136 @@
 """The whole model of a lab at one moment: MDP, initial and learned policy (II, III).
 
 `build_lab_model` runs the full pipeline once (eqs. 4-17); `with_observations` applies new or
-retracted demonstrations by recomputing only the parent-set rows they touched (eq. 17 is local
-to a parent set), so a submission never rebuilds the policy.
+retracted demonstrations by recomputing only the (object, goal) slice they touched (eq. 17 is
+local to a parent set, and one demonstration has one object and one goal), so a submission never
+rebuilds the policy.
+
+Memory is O(M N^2), not O(M N^3): the prior is stored factorised, q0(j | i, f, m) =
+P[m, i, j] V_{D-1}[m, j, f] / sum_j' (...) (eqs. 13, 16), and computed for one (object, goal)
+slice or one object when asked; the learned policy differs from it only in the slices with
+counts (or with h_i = 0), which are stored; planning uses a PlanTable per policy, the prior's
+built for every slice at once. The dense (M, N, N, N) tensors `prior`, `learned` and `counts`
+are still there for whole-lab exports, built on first use and cached: at M = 1000 objects and
+N = 33 grasps each would be 287 MB.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from collections import defaultdict
+from collections.abc import Mapping, Sequence
 from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
+from app.model.active import RankedParentSets, rank_parent_sets
 from app.model.learning import Observation
-from app.model.mdp import action_values, success_tensor
-from app.model.policy import Policy, initial_policy, posterior_policy
+from app.model.mdp import action_values_from, reach_values, success_tensor
+from app.model.planning import PlannedSequence, PlanTable, best_sequences, plan_table
+from app.model.policy import ParentSetStatus, Policy, initial_policy, posterior_policy
 
 PolicyName = Literal["initial", "learned"]
 
+#: Elements of the (objects, N, N, N) blocks the dense and whole-lab passes work on (32 MB).
+_BLOCK_ELEMENTS = 1 << 22
 
-@dataclass(frozen=True, slots=True)
+SliceKey = tuple[int, int]
+
+
 class LabModel:
-    """P (M, N, N), the prior q0, the counts N and the learned posterior, all index-based."""
+    """P (M, N, N), the factorised prior, sparse counts and the learned slices, index-based.
+
+    Construct it with `build_lab_model`, or from dense tensors (success (M, N, N), prior and
+    learned Policies (M, N, N, N), counts (M, N, N, N), prior_strength (M, N, N)), e.g. to
+    restrict a model to some objects. Attributes (read-only by convention):
+    continuation : (M, N, N) V_{D-1}[m, j, f] (axes object, state, goal), or None when the
+        model was given a dense prior (its slices are then read from it).
+    prior_status : (M, N, N) int8 ParentSetStatus of q0 (axes object, state, goal).
+    prior_strength : (M, N, N) h_i per parent set.
+    prior_plans : the prior's PlanTable, slice m * N + f for object m and goal f.
+    observed : counts N[m, :, f, :] (N, N), axes state, action, of every (object, goal) slice
+        with any; learned_slices, learned_plans : the posterior and its PlanTable of every slice
+        that differs from the prior (counts, or some decided parent set with h_i = 0).
+    weak_prior : (M, N) bool, the slices with a decided parent set whose h_i is 0.
+    """
+
+    __slots__ = ("success", "horizon", "continuation", "prior_status", "prior_strength",
+                 "prior_plans", "observed", "learned_slices", "learned_plans", "weak_prior",
+                 "_prior_cache", "_cache")
 
     success: NDArray[np.float64]
     horizon: int
-    prior: Policy
-    counts: NDArray[np.int64]
+    continuation: NDArray[np.float64] | None
+    prior_status: NDArray[np.int8]
     prior_strength: NDArray[np.float64]
-    learned: Policy
+    prior_plans: PlanTable
+    observed: Mapping[SliceKey, NDArray[np.int64]]
+    learned_slices: Mapping[SliceKey, Policy]
+    learned_plans: Mapping[SliceKey, PlanTable]
+    weak_prior: NDArray[np.bool_]
+    _prior_cache: dict[str, Policy]
+    _cache: dict[str, object]
+
+    def __init__(
+        self,
+        *,
+        success: NDArray[np.float64],
+        horizon: int,
+        prior: Policy,
+        counts: NDArray[np.integer],
+        prior_strength: NDArray[np.floating],
+        learned: Policy,
+    ) -> None:
+        strength = np.asarray(prior_strength, dtype=np.float64)
+        observed = _observed_slices(counts)
+        weak_prior = _weak_prior(prior.status, strength)
+        learned_slices = {
+            (m, f): Policy(learned.q[m, :, f, :].copy(), learned.status[m, :, f].copy())
+            for m, f in _differing_slices(observed, weak_prior)
+        }
+        n = prior.q.shape[1]
+        goals = np.tile(np.arange(n), prior.q.shape[0])
+        self._assign(
+            success=success, horizon=horizon, continuation=None, prior_status=prior.status,
+            prior_strength=strength,
+            prior_plans=plan_table(_goal_slices(prior.q), np.repeat(success, n, axis=0), goals,
+                                   horizon),
+            observed=observed, learned_slices=learned_slices,
+            learned_plans={key: _slice_plans(success, key, part, horizon)
+                           for key, part in learned_slices.items()},
+            weak_prior=weak_prior, prior_cache={"prior": prior},
+        )
+        self._cache.update(learned=learned, counts=np.asarray(counts, dtype=np.int64))
+
+    def _assign(
+        self,
+        *,
+        success: NDArray[np.float64],
+        horizon: int,
+        continuation: NDArray[np.float64] | None,
+        prior_status: NDArray[np.int8],
+        prior_strength: NDArray[np.float64],
+        prior_plans: PlanTable,
+        observed: Mapping[SliceKey, NDArray[np.int64]],
+        learned_slices: Mapping[SliceKey, Policy],
+        learned_plans: Mapping[SliceKey, PlanTable],
+        weak_prior: NDArray[np.bool_],
+        prior_cache: dict[str, Policy],
+    ) -> None:
+        """Set every attribute (the one place that does)."""
+        self.success, self.horizon, self.continuation = success, horizon, continuation
+        self.prior_status, self.prior_strength, self.prior_plans = (
+            prior_status, prior_strength, prior_plans)
+        self.observed, self.learned_slices, self.learned_plans = (
+            observed, learned_slices, learned_plans)
+        self.weak_prior, self._prior_cache, self._cache = weak_prior, prior_cache, {}
+
+    @classmethod
+    def _from_parts(cls, **parts: object) -> LabModel:
+        """A model from its factorised attributes (see `_assign`), bypassing dense input."""
+        model = cls.__new__(cls)
+        model._assign(**parts)  # type: ignore[arg-type]
+        return model
 
     @property
     def n_objects(self) -> int:
@@ -40,37 +140,250 @@ class LabModel:
     def n_grasps(self) -> int:
         return int(self.success.shape[1])
 
+    @property
+    def prior(self) -> Policy:
+        """The dense initial policy q0 (M, N, N, N), built on first use (shared with every model
+        derived from this one by `with_observations`)."""
+        dense = self._prior_cache.get("prior")
+        if dense is None:
+            dense = self._dense_prior()
+            self._prior_cache["prior"] = dense
+        return dense
+
+    @property
+    def learned(self) -> Policy:
+        """The dense learned policy (M, N, N, N) (eq. 17), built on first use."""
+        dense = self._cache.get("learned")
+        if not isinstance(dense, Policy):
+            prior = self.prior
+            dense = Policy(prior.q.copy(), prior.status.copy())
+            for (m, f), part in self.learned_slices.items():
+                dense.q[m, :, f, :] = part.q
+                dense.status[m, :, f] = part.status
+            self._cache["learned"] = dense
+        return dense
+
+    @property
+    def counts(self) -> NDArray[np.int64]:
+        """The dense counts N (M, N, N, N), axes object, state, goal, action."""
+        dense = self._cache.get("counts")
+        if not isinstance(dense, np.ndarray):
+            n = self.n_grasps
+            dense = np.zeros((self.n_objects, n, n, n), dtype=np.int64)
+            for (m, f), part in self.observed.items():
+                dense[m, :, f, :] = part
+            self._cache["counts"] = dense
+        return dense
+
+    def observation_totals(self) -> NDArray[np.int64]:
+        """N_i (M, N, N): how many observations each parent set has, axes object, state, goal."""
+        totals = np.zeros(self.prior_status.shape, dtype=np.int64)
+        for (m, f), part in self.observed.items():
+            totals[m, :, f] = part.sum(axis=1)
+        return totals
+
     def policy(self, name: PolicyName) -> Policy:
-        """The initial (expert) or learned (posterior) policy."""
+        """The dense initial (expert) or learned (posterior) policy."""
         return self.prior if name == "initial" else self.learned
+
+    def policy_slice(self, name: PolicyName, object_index: int, goal: int) -> Policy:
+        """q(j | i, goal, object) as a Policy with q (N, N), axes state, action, and status (N,)."""
+        if name == "learned":
+            part = self.learned_slices.get((object_index, goal))
+            if part is not None:
+                return part
+        return self._prior_slice(object_index, goal)
+
+    def object_policy(self, name: PolicyName, object_index: int) -> Policy:
+        """One object's policy: q (N, N, N), axes state, goal, action, and status (N, N)."""
+        if self.continuation is None:
+            dense = self.prior
+            q, status = dense.q[object_index].copy(), dense.status[object_index].copy()
+        else:
+            block = slice(object_index, object_index + 1)
+            prior = initial_policy(action_values_from(self.success[block],
+                                                      self.continuation[block]))
+            q, status = prior.q[0], prior.status[0]
+        if name == "learned":
+            for f in range(self.n_grasps):
+                part = self.learned_slices.get((object_index, f))
+                if part is not None:
+                    q[:, f, :] = part.q
+                    status[:, f] = part.status
+        return Policy(q, status)
+
+    def plan(
+        self, name: PolicyName, object_index: int, start: int, goal: int, k: int = 1
+    ) -> list[PlannedSequence]:
+        """The k most probable chains start -> goal under the policy (`planning.best_sequences`):
+        the best one looked up in the PlanTable, the others found by its bounded search."""
+        table, index = self.prior_plans, object_index * self.n_grasps + goal
+        if name == "learned":
+            learned = self.learned_plans.get((object_index, goal))
+            if learned is not None:
+                table, index = learned, 0
+        if k == 1 and start != goal:
+            found = table.best(index, start)
+            return [] if found is None else [found]
+        weights = self.policy_slice(name, object_index, goal).q
+        return best_sequences(weights, self.success[object_index], start, goal, self.horizon, k,
+                              table=table, index=index)
+
+    def ranked_parent_sets(
+        self, name: PolicyName, object_index: int | None = None
+    ) -> RankedParentSets:
+        """`active.rank_parent_sets` of the policy, one object at a time (O(N^3) memory)."""
+        objects = range(self.n_objects) if object_index is None else [object_index]
+        parts = []
+        for m in objects:
+            policy = self.object_policy(name, m)
+            part = rank_parent_sets(Policy(policy.q[None], policy.status[None]))
+            parts.append((np.full(len(part), m), part))
+        merged = {
+            column: np.concatenate([getattr(part, column) for _, part in parts])
+            for column in ("state", "goal", "normalized_entropy", "entropy", "actions")
+        }
+        merged["object_index"] = np.concatenate([m for m, _ in parts])
+        order = np.lexsort((merged["goal"], merged["state"], merged["object_index"],
+                            -merged["entropy"], -merged["normalized_entropy"]))
+        return RankedParentSets(**{column: values[order] for column, values in merged.items()})
 
     def with_observations(
         self, object_index: int, observed: Sequence[Observation], delta: int = 1
     ) -> LabModel:
         """Return the model after adding (delta=+1) or removing (delta=-1) one demonstration's
-        observations; only the touched parent sets are recomputed (eq. 17)."""
+        observations; only the touched (object, goal) slices are recomputed (eq. 17)."""
         if not observed:
             return self
-        counts = self.counts.copy()
+        by_goal: defaultdict[int, list[Observation]] = defaultdict(list)
         for o in observed:
-            counts[object_index, o.state, o.goal, o.action] += delta
-        if np.any(counts[object_index] < 0):
-            raise ValueError("removing observations that were never added")
-        rows = (
-            np.full(len(observed), object_index),
-            np.array([o.state for o in observed]),
-            np.array([o.goal for o in observed]),
+            by_goal[o.goal].append(o)
+        counts = dict(self.observed)
+        n = self.n_grasps
+        for goal, group in by_goal.items():
+            key = (object_index, goal)
+            part = counts[key].copy() if key in counts else np.zeros((n, n), dtype=np.int64)
+            for o in group:
+                part[o.state, o.action] += delta
+            if np.any(part < 0):
+                raise ValueError("removing observations that were never added")
+            if part.any():
+                counts[key] = part
+            else:
+                counts.pop(key, None)
+        learned_slices = dict(self.learned_slices)
+        learned_plans = dict(self.learned_plans)
+        keys = [(object_index, goal) for goal in by_goal]
+        _update_learned(self, keys, counts, learned_slices, learned_plans)
+        return LabModel._from_parts(
+            success=self.success, horizon=self.horizon, continuation=self.continuation,
+            prior_status=self.prior_status, prior_strength=self.prior_strength,
+            prior_plans=self.prior_plans, observed=counts, learned_slices=learned_slices,
+            learned_plans=learned_plans, weak_prior=self.weak_prior,
+            prior_cache=self._prior_cache,
         )
-        part = posterior_policy(
-            Policy(self.prior.q[rows], self.prior.status[rows]),
-            counts[rows],
-            self.prior_strength[rows],
-        )
-        q = self.learned.q.copy()
-        status = self.learned.status.copy()
-        q[rows] = part.q
-        status[rows] = part.status
-        return replace(self, counts=counts, learned=Policy(q, status))
+
+    def _prior_slice(self, object_index: int, goal: int) -> Policy:
+        """q0 of one (object, goal) slice from P and V (eq. 16), or from the dense prior."""
+        status = self.prior_status[object_index, :, goal]
+        if self.continuation is None:
+            return Policy(self.prior.q[object_index, :, goal, :].copy(), status)
+        weights = self.success[object_index] * self.continuation[object_index, :, goal]
+        np.fill_diagonal(weights, 0.0)
+        decided = status == ParentSetStatus.DECIDED
+        weights /= np.where(decided, weights.sum(axis=1), 1.0)[:, None]
+        weights[~decided] = 0.0
+        return Policy(weights, status)
+
+    def _dense_prior(self) -> Policy:
+        """q0 for the whole lab, one block of objects at a time (peak: the result + a block)."""
+        assert self.continuation is not None  # else the dense prior was given and cached
+        n_objects, n = self.n_objects, self.n_grasps
+        q = np.empty((n_objects, n, n, n), dtype=np.float64)
+        status = np.empty((n_objects, n, n), dtype=np.int8)
+        for block in _object_blocks(n_objects, n):
+            part = initial_policy(action_values_from(self.success[block],
+                                                     self.continuation[block]))
+            q[block], status[block] = part.q, part.status
+        return Policy(q, status)
+
+
+def _object_blocks(n_objects: int, n_grasps: int) -> list[slice]:
+    """Slices of objects whose (objects, N, N, N) tensors fit in _BLOCK_ELEMENTS."""
+    size = max(1, _BLOCK_ELEMENTS // n_grasps**3)
+    return [slice(first, first + size) for first in range(0, n_objects, size)]
+
+
+def _goal_slices(q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(M, N, N, N) axes object, state, goal, action -> (M * N, N, N) slices m * N + f."""
+    n_objects, n = q.shape[:2]
+    return q.transpose(0, 2, 1, 3).reshape(n_objects * n, n, n)
+
+
+def _observed_slices(counts: NDArray[np.integer]) -> dict[SliceKey, NDArray[np.int64]]:
+    """The (object, goal) slices of dense counts (M, N, N, N) that have any observation."""
+    return {(int(m), int(f)): counts[m, :, f, :].astype(np.int64)
+            for m, f in zip(*np.nonzero(np.any(counts, axis=(1, 3))), strict=True)}
+
+
+def _weak_prior(status: NDArray[np.int8], strength: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """(M, N) slices with a decided parent set whose prior strength h_i is 0."""
+    return np.any((status == ParentSetStatus.DECIDED) & (strength == 0), axis=1)
+
+
+def _differing_slices(
+    observed: Mapping[SliceKey, NDArray[np.int64]], weak_prior: NDArray[np.bool_]
+) -> list[SliceKey]:
+    """The slices whose learned policy is not the prior: counts, or a zero h_i (eq. 17)."""
+    weak = {(int(m), int(f)) for m, f in zip(*np.nonzero(weak_prior), strict=True)}
+    return sorted(set(observed) | weak)
+
+
+def _slice_plans(
+    success: NDArray[np.float64], key: SliceKey, part: Policy, horizon: int
+) -> PlanTable:
+    """The PlanTable of one (object, goal) slice of a policy."""
+    m, f = key
+    return plan_table(part.q[None], success[m][None], np.array([f]), horizon)
+
+
+def _update_learned(
+    model: LabModel,
+    keys: Sequence[SliceKey],
+    counts: Mapping[SliceKey, NDArray[np.int64]],
+    learned_slices: dict[SliceKey, Policy],
+    learned_plans: dict[SliceKey, PlanTable],
+) -> None:
+    """Recompute the posterior (eq. 17) and the PlanTable of the given slices, in place."""
+    n = model.n_grasps
+    for key in keys:
+        m, f = key
+        if key not in counts and not model.weak_prior[m, f]:
+            learned_slices.pop(key, None)
+            learned_plans.pop(key, None)
+            continue
+        observed = counts.get(key, np.zeros((n, n), dtype=np.int64))
+        part = posterior_policy(model._prior_slice(m, f), observed, model.prior_strength[m, :, f])
+        learned_slices[key] = part
+        learned_plans[key] = _slice_plans(model.success, key, part, model.horizon)
+
+
+def _prior_plans(
+    success: NDArray[np.float64], continuation: NDArray[np.float64], horizon: int
+) -> tuple[PlanTable, NDArray[np.int8]]:
+    """The prior's PlanTable over every (object, goal) slice, index m * N + f, and q0's status,
+    one block of objects at a time (the dense q0 is never whole)."""
+    n_objects, n = success.shape[:2]
+    tables, statuses = [], []
+    for block in _object_blocks(n_objects, n):
+        prior = initial_policy(action_values_from(success[block], continuation[block]))
+        count = prior.q.shape[0]
+        tables.append(plan_table(_goal_slices(prior.q), np.repeat(success[block], n, axis=0),
+                                 np.tile(np.arange(n), count), horizon))
+        statuses.append(prior.status)
+    table = PlanTable(*(np.concatenate([getattr(t, name) for t in tables])
+                        for name in ("goal", "bounds", "chains", "moves", "probabilities")))
+    return table, np.concatenate(statuses)
 
 
 def build_lab_model(
@@ -81,20 +394,36 @@ def build_lab_model(
     prior_strength: float | NDArray[np.floating],
     counts: NDArray[np.integer] | None = None,
 ) -> LabModel:
-    """Given expert p (N, N) or (M, N, N), feasibility (M, N), D, h_i and counts, return the model."""
+    """Given expert p (N, N) or (M, N, N), feasibility (M, N), D, h_i and counts, return the
+    model."""
+    if horizon < 1:
+        raise ValueError("horizon must be >= 1")
     success = success_tensor(transition_p, feasible)
-    prior = initial_policy(action_values(success, horizon))
-    if counts is None:
-        counts = np.zeros(prior.q.shape, dtype=np.int64)
+    n_objects, n = success.shape[:2]
+    continuation = reach_values(success, horizon - 1)
+    prior_plans, prior_status = _prior_plans(success, continuation, horizon)
     strength = np.broadcast_to(
-        np.asarray(prior_strength, dtype=np.float64), prior.status.shape
+        np.asarray(prior_strength, dtype=np.float64), prior_status.shape
     ).copy()
-    learned = posterior_policy(prior, counts, strength)
-    return LabModel(
-        success=success,
-        horizon=horizon,
-        prior=prior,
-        counts=np.asarray(counts, dtype=np.int64),
-        prior_strength=strength,
-        learned=learned,
+    if np.any(strength < 0):
+        raise ValueError("prior strength must be >= 0")
+    observed: dict[SliceKey, NDArray[np.int64]] = {}
+    if counts is not None:
+        counts = np.asarray(counts)
+        if counts.shape != (n_objects, n, n, n):
+            raise ValueError(f"counts must have shape {(n_objects, n, n, n)}, got {counts.shape}")
+        if np.any(counts < 0):
+            raise ValueError("counts must be >= 0")
+        observed = _observed_slices(counts)
+    weak_prior = _weak_prior(prior_status, strength)
+    learned_slices: dict[SliceKey, Policy] = {}
+    learned_plans: dict[SliceKey, PlanTable] = {}
+    model = LabModel._from_parts(
+        success=success, horizon=horizon, continuation=continuation, prior_status=prior_status,
+        prior_strength=strength, prior_plans=prior_plans, observed=observed,
+        learned_slices=learned_slices, learned_plans=learned_plans, weak_prior=weak_prior,
+        prior_cache={},
     )
+    _update_learned(model, _differing_slices(observed, weak_prior), observed, learned_slices,
+                    learned_plans)
+    return model

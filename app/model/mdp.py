@@ -20,10 +20,6 @@ from numpy.typing import NDArray
 #: Horizon D of the paper (II-A): at most D transitions, i.e. at most D + 1 grasps.
 DEFAULT_HORIZON = 5
 
-#: Objects processed at once by the max-product step; bounds temporary memory to
-#: chunk * N^3 floats (9 * 33^3 * 8 B = 2.6 MB for the seed model).
-_OBJECT_CHUNK = 16
-
 
 def success_tensor(
     transition_p: NDArray[np.floating], feasible: NDArray[np.bool_]
@@ -63,11 +59,16 @@ def reach_values(success: NDArray[np.floating], steps: int) -> NDArray[np.float6
 
 
 def max_product(left: NDArray[np.floating], right: NDArray[np.floating]) -> NDArray[np.float64]:
-    """Return out[m, i, f] = max_j left[m, i, j] * right[m, j, f], chunked over objects."""
-    out = np.empty(left.shape[:2] + right.shape[2:], dtype=np.float64)
-    for start in range(0, left.shape[0], _OBJECT_CHUNK):
-        block = slice(start, start + _OBJECT_CHUNK)
-        np.max(left[block, :, :, None] * right[block, None, :, :], axis=2, out=out[block])
+    """Return out[m, i, f] = max_j left[m, i, j] * right[m, j, f] for non-negative arrays.
+
+    One (M, N, N) multiply-and-max per j: memory stays O(M N^2) and the arrays contiguous
+    (profiled 1.5x faster at M = 1000 and 5x at N = 100 than reducing an (M, N, N, N) product).
+    """
+    out = np.zeros(left.shape[:2] + right.shape[2:], dtype=np.float64)
+    term = np.empty_like(out)
+    for j in range(left.shape[2]):
+        np.multiply(left[:, :, j, None], right[:, None, j, :], out=term)
+        np.maximum(out, term, out=out)
     return out
 
 
@@ -81,9 +82,15 @@ def action_values(
     """
     if horizon < 1:
         raise ValueError("horizon must be >= 1")
+    return action_values_from(success, reach_values(success, horizon - 1))
+
+
+def action_values_from(
+    success: NDArray[np.floating], continuation: NDArray[np.floating]
+) -> NDArray[np.float64]:
+    """Given P and V_{D-1} (M, N, N) from `reach_values`, return Q as `action_values` does."""
     n_grasps = success.shape[1]
-    continuation = reach_values(success, horizon - 1)
-    moves = success.copy()
+    moves = np.array(success, dtype=np.float64)
     moves[:, np.arange(n_grasps), np.arange(n_grasps)] = 0.0
     # Q[m, i, f, j] = moves[m, i, j] * V[m, j, f]
     return moves[:, :, None, :] * np.swapaxes(continuation, 1, 2)[:, None, :, :]

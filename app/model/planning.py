@@ -2,19 +2,30 @@
 
 For one (goal, object) the policy is an N x N matrix W[i, j] = q(j | i, goal, object). A plan is a
 simple chain start = s_0 -> ... -> s_L = goal with L <= D transitions; its policy probability is
-the product of W along it, its success probability the product of P (eq. 13). The k best chains
-are found exactly by best-first search with an admissible bound: the best product reachable from
-a grasp within the remaining steps, itself a max-product dynamic programme. Replanning from an
+the product of W along it, its success probability the product of P (eq. 13).
+
+The best chain from every start comes out of one max-product dynamic programme with
+back-pointers, U_r(i) = max(U_{r-1}(i), max_j W[i, j] U_{r-1}(j)), run over whole stacks of
+(goal, object) slices at once (`plan_table`); with weights <= 1 its pointers, taken at the fewest
+moves that reach the optimum, always form a simple chain. The k best chains add an exact
+best-first search whose admissible bound is U itself. The paper notes (V) that planning is
+faster still when "the results are precomputed and stored": a `PlanTable` built with the policy
+answers the best chain by lookup and gives the search its bounds; replanning from an
 intermediate grasp is a plan from there.
 """
 
 from __future__ import annotations
 
 import heapq
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
+
+#: Elements of a (slices, N, N) block processed at once by `plan_table`: 8 MB of float64, small
+#: enough to stay in cache (profiled: 3x faster than whole stacks) and to bound temporaries.
+_BLOCK_ELEMENTS = 1 << 20
 
 
 @dataclass(frozen=True, slots=True)
@@ -26,19 +37,129 @@ class PlannedSequence:
     success_probability: float
 
 
-def _bounds(weights: NDArray[np.floating], goal: int, horizon: int) -> NDArray[np.float64]:
-    """Return U (D + 1, N): U[r, i] = best product of weights from i to goal within r moves,
-    over walks (an upper bound for simple chains). U[r, goal] = 1: the goal is terminal."""
-    n_grasps = weights.shape[0]
-    bounds = np.zeros((horizon + 1, n_grasps), dtype=np.float64)
-    bounds[:, goal] = 1.0
-    moves = np.array(weights, dtype=np.float64)
-    np.fill_diagonal(moves, 0.0)
+@dataclass(frozen=True, slots=True)
+class PlanTable:
+    """The planning programme of a stack of S (goal, weights) slices, D = horizon.
+
+    goal : (S,) int, the goal of each slice.
+    bounds : (S, D, N) float32, U_r(i) for r < D (best product of weights from i to the goal
+        within r moves), rounded up so that it stays an admissible bound.
+    chains : (S, N, D + 1) int8 (int16 above 127 grasps), the best chain from each start,
+        padded with -1 (fewest moves, then lowest grasps, among optimal chains).
+    moves : (S, N) int8, its number of transitions (0: the start is the goal, or no chain).
+    probabilities : (S, N, 2) float64, its policy and success probability (0 where none).
+    """
+
+    goal: NDArray[np.int64]
+    bounds: NDArray[np.float32]
+    chains: NDArray[np.integer]
+    moves: NDArray[np.int8]
+    probabilities: NDArray[np.float64]
+
+    @property
+    def horizon(self) -> int:
+        return int(self.bounds.shape[1])
+
+    def best(self, index: int, start: int) -> PlannedSequence | None:
+        """The best chain of slice `index` from `start` by lookup; None if there is none."""
+        policy, success = self.probabilities[index, start].tolist()
+        if policy <= 0.0:
+            return None
+        length = int(self.moves[index, start]) + 1
+        return PlannedSequence(tuple(self.chains[index, start, :length].tolist()), policy, success)
+
+
+def plan_table(
+    weights: NDArray[np.floating],
+    success: NDArray[np.floating],
+    goal: NDArray[np.integer],
+    horizon: int,
+) -> PlanTable:
+    """Given a stack of weights (S, N, N) W[s, i, j], success (S, N, N) (a broadcast view is
+    fine) and the goal (S,) of each slice, return its PlanTable (weights must be <= 1)."""
+    if horizon < 1:
+        raise ValueError("horizon must be >= 1")
+    n_slices, n_grasps, _ = weights.shape
+    goal = np.asarray(goal, dtype=np.int64)
+    index_type = np.int8 if n_grasps <= np.iinfo(np.int8).max else np.int16
+    table = PlanTable(
+        goal=goal,
+        bounds=np.empty((n_slices, horizon, n_grasps), dtype=np.float32),
+        chains=np.empty((n_slices, n_grasps, horizon + 1), dtype=index_type),
+        moves=np.empty((n_slices, n_grasps), dtype=np.int8),
+        probabilities=np.empty((n_slices, n_grasps, 2), dtype=np.float64),
+    )
+    chunk = max(1, _BLOCK_ELEMENTS // (n_grasps * n_grasps))
+    for first in range(0, n_slices, chunk):
+        block = slice(first, first + chunk)
+        _fill_plan_table(table, block, weights[block], success[block], goal[block], horizon)
+    return table
+
+
+def _fill_plan_table(
+    table: PlanTable,
+    block: slice,
+    weights: NDArray[np.floating],
+    success: NDArray[np.floating],
+    goal: NDArray[np.int64],
+    horizon: int,
+) -> None:
+    """Run the max-product programme with back-pointers on one chunk of slices."""
+    n_slices, n_grasps, _ = weights.shape
+    rows = np.arange(n_slices)
+    grasps = np.arange(n_grasps)
+    moves = np.asarray(weights, dtype=np.float64)
+    if moves[:, grasps, grasps].any():  # policies have none; only copy when a hold is weighted
+        moves = moves.copy()
+        moves[:, grasps, grasps] = 0.0
+    value = np.zeros((n_slices, n_grasps))
+    value[rows, goal] = 1.0
+    length = np.zeros((n_slices, n_grasps), dtype=np.int8)
+    pointer = np.zeros((horizon + 1, n_slices, n_grasps), dtype=np.int64)
+    candidates = np.empty_like(moves)
     for remaining in range(1, horizon + 1):
-        best = np.max(moves * bounds[remaining - 1][None, :], axis=1)
-        bounds[remaining] = np.maximum(best, bounds[remaining - 1])
-        bounds[remaining, goal] = 1.0
-    return bounds
+        table.bounds[block, remaining - 1] = _round_up(value)
+        if remaining == 1:  # U_0 is the goal's indicator: the only candidate is the goal
+            best_next = np.broadcast_to(goal[:, None], (n_slices, n_grasps))
+            best = moves[rows, :, goal]
+        else:
+            np.multiply(moves, value[:, None, :], out=candidates)
+            best_next = candidates.argmax(axis=2)
+            best = np.take_along_axis(candidates, best_next[..., None], axis=2)[..., 0]
+        # Strictly better only: a tie keeps the shorter chain, which keeps chains simple.
+        improved = best > value
+        improved[rows, goal] = False
+        pointer[remaining] = np.where(improved, best_next, pointer[remaining - 1])
+        length[improved] = remaining
+        value[improved] = best[improved]
+    # Follow the pointers from every start at once; each step uses the level it was set at.
+    chains = table.chains[block]
+    chains[...] = -1
+    current = np.broadcast_to(grasps, (n_slices, n_grasps)).copy()
+    chains[:, :, 0] = current
+    level = length.astype(np.int64)
+    policy = np.ones((n_slices, n_grasps))
+    chance = np.ones((n_slices, n_grasps))
+    slice_index = rows[:, None]
+    for step in range(1, horizon + 1):
+        active = level > 0
+        following = np.where(active, pointer[level, slice_index, current], current)
+        # Left to right, the order the search multiplies in, so both report the same floats.
+        policy = np.where(active, policy * moves[slice_index, current, following], policy)
+        chance = np.where(active, chance * success[slice_index, current, following], chance)
+        current = following
+        chains[:, :, step] = np.where(active, current, -1)
+        level -= active
+    reached = (length > 0) | (grasps[None, :] == goal[:, None])
+    table.moves[block] = length
+    table.probabilities[block, :, 0] = np.where(reached, policy, 0.0)
+    table.probabilities[block, :, 1] = np.where(reached, chance, 0.0)
+
+
+def _round_up(values: NDArray[np.float64]) -> NDArray[np.float32]:
+    """float32 values never below the float64 ones (an admissible bound stays admissible)."""
+    single = values.astype(np.float32)
+    return np.where(single < values, np.nextafter(single, np.float32(np.inf)), single)
 
 
 def best_sequences(
@@ -48,50 +169,74 @@ def best_sequences(
     goal: int,
     horizon: int,
     k: int = 1,
+    *,
+    table: PlanTable | None = None,
+    index: int = 0,
 ) -> list[PlannedSequence]:
     """Return up to k simple chains start -> goal of at most `horizon` moves with the highest
     product of `weights`, best first (ties: fewer grasps, then lexicographic); [] if none.
 
-    weights : (N, N) q(j | i, goal, object) for this goal and object.
+    weights : (N, N) q(j | i, goal, object) for this goal and object, entries <= 1.
     success : (N, N) P[object] for the success probability of each chain.
-    start == goal gives the one-grasp chain.
+    table : a PlanTable whose slice `index` was built from these weights and this goal (built
+        here when not given). start == goal gives the one-grasp chain.
     """
     if k < 1:
         raise ValueError("k must be >= 1")
     if start == goal:
         return [PlannedSequence((start,), 1.0, 1.0)]
-    moves = np.array(weights, dtype=np.float64)
-    np.fill_diagonal(moves, 0.0)
-    bounds = _bounds(moves, goal, horizon)
-    successors = [np.flatnonzero(row > 0) for row in moves]
-    # Heap entries: (-(probability so far * bound), length, chain, probability so far).
-    frontier: list[tuple[float, int, tuple[int, ...], float]] = []
-    if bounds[horizon, start] > 0:
-        frontier.append((-bounds[horizon, start], 1, (start,), 1.0))
+    if table is None:
+        table = plan_table(np.asarray(weights)[None], np.asarray(success)[None],
+                           np.array([goal]), horizon)
+        index = 0
+    best = table.best(index, start)
+    if best is None:
+        return []
+    if k == 1:
+        return [best]
+    return [best, *_search(weights, success, table.bounds[index], start, goal, k - 1,
+                           skip=best.grasps)]
+
+
+def _search(
+    weights: NDArray[np.floating],
+    success: NDArray[np.floating],
+    bounds: NDArray[np.float32],
+    start: int,
+    goal: int,
+    k: int,
+    skip: tuple[int, ...],
+) -> list[PlannedSequence]:
+    """Best-first search for the k best simple chains other than `skip`: entries are ordered by
+    (probability so far) * (bound on the rest), so chains leave the heap best first."""
+    horizon = bounds.shape[0]
+    bound_rows = bounds.tolist()
     found: list[PlannedSequence] = []
-    while frontier and len(found) < k:
-        _, _, chain, probability = heapq.heappop(frontier)
+    # Heap entries: (-(probability so far * bound), length, chain, probability so far).
+    frontier: list[tuple[float, int, tuple[int, ...], float]] = [(-1.0, 1, (start,), 1.0)]
+    pop, push = heapq.heappop, heapq.heappush
+    while frontier:
+        _, length, chain, probability = pop(frontier)
         here = chain[-1]
         if here == goal:
-            found.append(PlannedSequence(chain, probability, _chain_product(success, chain)))
+            if chain != skip:
+                steps = zip(chain[:-1], chain[1:], strict=True)
+                chance = math.prod(success[a, b] for a, b in steps)
+                found.append(PlannedSequence(chain, probability, float(chance)))
+                if len(found) == k:
+                    break
             continue
-        remaining = horizon - (len(chain) - 1) - 1
-        for nxt in successors[here]:
-            nxt = int(nxt)
+        remaining = horizon - length
+        if remaining < 0:
+            continue
+        row = weights[here]
+        reach = bound_rows[remaining]
+        for nxt in (row * bounds[remaining]).nonzero()[0].tolist():
             if nxt in chain:
                 continue
-            reach = bounds[remaining, nxt]
-            if reach <= 0:
-                continue
-            extended = probability * moves[here, nxt]
-            heapq.heappush(frontier, (-extended * reach, len(chain) + 1, chain + (nxt,), extended))
+            extended = probability * float(row[nxt])
+            push(frontier, (-extended * reach[nxt], length + 1, chain + (nxt,), extended))
     return found
-
-
-def _chain_product(matrix: NDArray[np.floating], chain: tuple[int, ...]) -> float:
-    """Return the product of matrix[a, b] over consecutive grasps of the chain."""
-    steps = np.asarray(chain)
-    return float(np.prod(matrix[steps[:-1], steps[1:]]))
 
 
 @dataclass(frozen=True, slots=True)

@@ -4,7 +4,8 @@ The initial policy is proportional to the optimal Q (eqs. 15-16, III-A.2); the l
 its Dirichlet posterior given observed human transitions (eq. 17, III-B.1).
 
 A policy is a (M, N, N, N) float array, axes object, state, goal, action, plus a (M, N, N)
-status array, axes object, state, goal (or any selection of those rows), saying what each parent set (S_t, T, O) is:
+status array, axes object, state, goal (or any selection of those rows), saying what each
+parent set (S_t, T, O) is:
 DECIDED (a distribution over moves j != i), TERMINAL (state == goal: hold) or UNREACHABLE
 (no move has any value: no distribution, never NaN). Rows that are not DECIDED are all zero.
 """
@@ -50,13 +51,19 @@ def _terminal_mask(shape: tuple[int, ...]) -> NDArray[np.bool_]:
     return np.broadcast_to(np.eye(n_grasps, dtype=bool), (n_objects, n_grasps, n_grasps))
 
 
-def normalize_rows(weights: NDArray[np.floating], terminal: NDArray[np.bool_]) -> Policy:
+def normalize_rows(
+    weights: NDArray[np.floating], terminal: NDArray[np.bool_], *, in_place: bool = False
+) -> Policy:
     """Given non-negative action weights (..., N) and which parent sets (...) are terminal,
-    return the policy normalising each non-terminal parent set over its actions (eq. 16)."""
+    return the policy normalising each non-terminal parent set over its actions (eq. 16).
+
+    in_place=True reuses `weights` (float64) for q: one tensor less at the peak.
+    """
     totals = weights.sum(axis=-1)
     decided = (totals > 0) & ~terminal
-    q = np.divide(weights, totals[..., None], out=np.zeros_like(weights, dtype=np.float64),
-                  where=decided[..., None])
+    q = weights if in_place else np.empty_like(weights, dtype=np.float64)
+    np.divide(weights, np.where(decided, totals, 1.0)[..., None], out=q)
+    q[~decided] = 0.0
     status = np.full(totals.shape, ParentSetStatus.UNREACHABLE, dtype=np.int8)
     status[decided] = ParentSetStatus.DECIDED
     status[terminal] = ParentSetStatus.TERMINAL
@@ -66,9 +73,7 @@ def normalize_rows(weights: NDArray[np.floating], terminal: NDArray[np.bool_]) -
 def initial_policy(action_value: NDArray[np.floating]) -> Policy:
     """Given Q (M, N, N, N) from `mdp.action_values`, return q0 = Q / sum_j Q (eqs. 15-16)."""
     weights = np.array(action_value, dtype=np.float64)
-    terminal = _terminal_mask(weights.shape)
-    weights[terminal] = 0.0
-    return normalize_rows(weights, terminal)
+    return normalize_rows(weights, _terminal_mask(weights.shape), in_place=True)
 
 
 def posterior_policy(
@@ -96,4 +101,6 @@ def posterior_policy(
         raise ValueError("counts must be >= 0")
     strength = np.where(prior.decided, strength, 0.0)
     terminal = prior.status == ParentSetStatus.TERMINAL
-    return normalize_rows(strength[..., None] * prior.q + observed, terminal)
+    weights = strength[..., None] * prior.q
+    weights += observed
+    return normalize_rows(weights, terminal, in_place=True)
