@@ -16,6 +16,9 @@ from numpy.typing import NDArray
 
 from app.model.policy import Policy
 
+#: Elements of q per block of the entropy computation (32 MB of float64).
+_BLOCK_ELEMENTS = 1 << 22
+
 
 @dataclass(frozen=True, slots=True)
 class Entropies:
@@ -42,10 +45,29 @@ class RankedParentSets:
 
 
 def entropies(q: NDArray[np.floating]) -> Entropies:
-    """Given q (M, N, N, N), return H (eq. 18), H' (eq. 19) and K for every parent set."""
+    """Given q (M, N, N, N), return H (eq. 18), H' (eq. 19) and K for every parent set.
+
+    Works one block of leading rows at a time, so temporaries stay small at M = 1000.
+    """
+    q = np.asarray(q)
+    if q.ndim < 2:
+        return _block_entropies(q)
+    parts = [_block_entropies(q[first:first + _block_rows(q)])
+             for first in range(0, q.shape[0], _block_rows(q))]
+    return Entropies(*(np.concatenate([getattr(p, name) for p in parts])
+                       for name in ("entropy", "normalized", "actions")))
+
+
+def _block_rows(q: NDArray[np.floating]) -> int:
+    """Leading rows of q per block of about _BLOCK_ELEMENTS elements."""
+    return max(1, _BLOCK_ELEMENTS * q.shape[0] // max(q.size, 1))
+
+
+def _block_entropies(q: NDArray[np.floating]) -> Entropies:
+    """H, H' and K of every parent set of one block."""
     positive = q > 0
-    terms = np.zeros_like(q, dtype=np.float64)
-    np.multiply(q, np.log(q, where=positive, out=np.zeros_like(terms)), out=terms, where=positive)
+    terms = np.log(q, where=positive, out=np.zeros(q.shape, dtype=np.float64))
+    terms *= q
     entropy = -terms.sum(axis=-1)
     actions = positive.sum(axis=-1)
     log_k = np.log(np.maximum(actions, 1)).astype(np.float64)
@@ -57,15 +79,16 @@ def entropies(q: NDArray[np.floating]) -> Entropies:
 def rank_parent_sets(policy: Policy, object_index: int | None = None) -> RankedParentSets:
     """Return the decided parent sets (optionally of one object) ordered by H' descending,
     ties broken by H descending, then object, state and goal ascending (deterministic)."""
-    values = entropies(policy.q)
-    mask = policy.decided.copy()
-    if object_index is not None:
-        keep = np.zeros(mask.shape[0], dtype=bool)
-        keep[object_index] = True
-        mask &= keep[:, None, None]
-    objects, states, goals = np.nonzero(mask)
+    if object_index is None:
+        values, decided, first = entropies(policy.q), policy.decided, 0
+    else:  # only that object's entropies are needed
+        block = slice(object_index, object_index + 1)
+        values, decided, first = entropies(policy.q[block]), policy.decided[block], object_index
+    objects, states, goals = np.nonzero(decided)
     normalized = values.normalized[objects, states, goals]
     entropy = values.entropy[objects, states, goals]
+    actions = values.actions[objects, states, goals]
+    objects = objects + first
     # lexsort: last key is primary.
     order = np.lexsort((goals, states, objects, -entropy, -normalized))
     return RankedParentSets(
@@ -74,5 +97,5 @@ def rank_parent_sets(policy: Policy, object_index: int | None = None) -> RankedP
         goal=goals[order],
         normalized_entropy=normalized[order],
         entropy=entropy[order],
-        actions=values.actions[objects, states, goals][order],
+        actions=actions[order],
     )
