@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from functools import lru_cache
 from pathlib import Path
+from typing import Literal
 
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
@@ -23,6 +24,16 @@ class Settings(BaseSettings):
     seed_dir: Path = PROJECT_ROOT / "seed_data"
     static_dir: Path = PROJECT_ROOT / "static"
     migrations_dir: Path = PROJECT_ROOT / "migrations"
+    #: Planning, queries, catalog and policy exports: open to anyone who can reach the service
+    #: ("open", the default on a lab network) or to token holders only ("token"). The
+    #: demonstration log names subjects and always needs a token; writes need a role.
+    read_access: Literal["open", "token"] = "open"
+    #: Origins allowed to call the API from other web pages; empty = CORS off.
+    cors_origins: list[str] = []
+    #: Largest request body accepted (bytes); larger ones get 413 before they are read.
+    max_body_bytes: int = 1_000_000
+    #: Default lease of a claimed query (seconds).
+    claim_seconds: int = 600
 
 
 @lru_cache

@@ -5,10 +5,23 @@ from __future__ import annotations
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
-from fastapi import FastAPI, Request
+from fastapi import Depends, FastAPI, Request
+from fastapi.middleware.cors import CORSMiddleware
 from fastapi.responses import JSONResponse
+from sqlalchemy.exc import DBAPIError, OperationalError
 
-from app.api.routes import catalog, demonstrations, health, planning, policy, queries
+from app.api.deps import require_reader
+from app.api.middleware import BodySizeLimit, SecurityHeaders
+from app.api.routes import (
+    catalog,
+    claims,
+    demonstrations,
+    health,
+    planning,
+    policy,
+    queries,
+    tokens,
+)
 from app.config import Settings, get_settings
 from app.services.errors import ServiceError
 from app.services.setup import prepare_database
@@ -23,6 +36,16 @@ def _service_error(_request: Request, error: Exception) -> JSONResponse:
         status_code=error.status_code,
         content={"detail": [{"loc": list(error.location), "msg": error.message,
                              "type": type(error).__name__}]},
+    )
+
+
+def _database_unavailable(_request: Request, error: Exception) -> JSONResponse:
+    """Locked, full or unreachable database: 503, nothing was committed, retrying is safe."""
+    reason = str(getattr(error, "orig", error)).splitlines()[0][:200]
+    return JSONResponse(
+        status_code=503, headers={"Retry-After": "1"},
+        content={"detail": [{"loc": [], "msg": f"database unavailable ({reason}); nothing was "
+                             "stored, retry shortly", "type": "Unavailable"}]},
     )
 
 
@@ -44,6 +67,17 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     app.state.settings = settings
     app.add_exception_handler(ServiceError, _service_error)
-    for module in (catalog, planning, queries, demonstrations, policy, health):
+    app.add_exception_handler(OperationalError, _database_unavailable)
+    app.add_exception_handler(DBAPIError, _database_unavailable)
+    readable = [Depends(require_reader)]
+    for module in (catalog, planning, queries, policy):
+        app.include_router(module.router, prefix=API_PREFIX, dependencies=readable)
+    for module in (demonstrations, claims, tokens, health):
         app.include_router(module.router, prefix=API_PREFIX)
+    app.add_middleware(SecurityHeaders)
+    app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes)
+    if settings.cors_origins:
+        app.add_middleware(CORSMiddleware, allow_origins=settings.cors_origins,
+                           allow_methods=["GET", "POST", "PUT", "DELETE"],
+                           allow_headers=["Authorization", "Content-Type", "Idempotency-Key"])
     return app

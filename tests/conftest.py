@@ -14,8 +14,9 @@ import pytest
 from fastapi.testclient import TestClient
 
 from app.config import Settings
-from app.db.engine import get_engine
+from app.db.engine import get_engine, session_scope
 from app.main import create_app
+from app.services.auth import create_token
 from app.services.setup import prepare_database
 
 POSTGRES_URL = os.environ.get("INHAND_TEST_DATABASE_URL")
@@ -49,8 +50,31 @@ def settings(database_url: str) -> Settings:
     return Settings(database_url=database_url, viewer_port=0)
 
 
+def make_token(database_url: str, role: str, name: str | None = None) -> str:
+    """A new API token of `role` in the lab at `database_url`."""
+    with session_scope(database_url, write=True) as session:
+        return create_token(session, name=name or f"test-{role}", role=role)[1]
+
+
 @pytest.fixture
-def client(settings: Settings) -> Iterator[TestClient]:
-    """An API client on a fresh lab (lifespan run, so the database is at head)."""
+def admin_token(database_url: str) -> str:
+    return make_token(database_url, "admin")
+
+
+@pytest.fixture
+def operator_token(database_url: str) -> str:
+    return make_token(database_url, "operator")
+
+
+@pytest.fixture
+def anonymous_client(settings: Settings) -> Iterator[TestClient]:
+    """An API client without a token (lifespan run, so the database is at head)."""
     with TestClient(create_app(settings)) as test_client:
         yield test_client
+
+
+@pytest.fixture
+def client(anonymous_client: TestClient, admin_token: str) -> TestClient:
+    """An API client acting with an admin token."""
+    anonymous_client.headers["Authorization"] = f"Bearer {admin_token}"
+    return anonymous_client

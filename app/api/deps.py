@@ -5,11 +5,12 @@ from __future__ import annotations
 from collections.abc import Iterator
 from typing import Annotated
 
-from fastapi import Depends, Request
+from fastapi import Depends, Header, Request
 from sqlalchemy.orm import Session
 
 from app.config import Settings
 from app.db.engine import session_scope
+from app.services.auth import Identity, authenticate, missing_token, require_role
 from app.services.lab_state import LabCache, LabSnapshot, lab_cache
 
 
@@ -52,3 +53,43 @@ def get_write_session(settings: SettingsDep) -> Iterator[Session]:
 
 ReadSessionDep = Annotated[Session, Depends(get_read_session)]
 WriteSessionDep = Annotated[Session, Depends(get_write_session, scope="function")]
+
+
+def get_identity_or_none(
+    settings: SettingsDep, authorization: Annotated[str | None, Header()] = None
+) -> Identity | None:
+    """The token's identity if the request carries one (401 if it is bad), else None."""
+    if authorization is None:
+        return None
+    with session_scope(settings.database_url, snapshot=True) as session:
+        return authenticate(session, authorization)
+
+
+def get_identity(identity: Annotated[Identity | None, Depends(get_identity_or_none)]) -> Identity:
+    """Any valid token (401 without one)."""
+    if identity is None:
+        missing_token()
+    return identity
+
+
+def require_reader(
+    settings: SettingsDep, identity: Annotated[Identity | None, Depends(get_identity_or_none)]
+) -> None:
+    """Reads are open unless the lab set read_access = token."""
+    if settings.read_access == "token" and identity is None:
+        missing_token()
+
+
+def require_operator(identity: Annotated[Identity, Depends(get_identity)]) -> Identity:
+    """A token that may record and retract demonstrations and claim queries."""
+    return require_role(identity, ("operator", "admin"))
+
+
+def require_admin(identity: Annotated[Identity, Depends(get_identity)]) -> Identity:
+    """A token that may change expert overrides, settings and tokens."""
+    return require_role(identity, ("admin",))
+
+
+TokenHolder = Annotated[Identity, Depends(get_identity)]
+Operator = Annotated[Identity, Depends(require_operator)]
+Admin = Annotated[Identity, Depends(require_admin)]

@@ -170,3 +170,33 @@ class Health(BaseModel):
     status: Literal["ok"]
     revision: int
     database: str
+
+
+class ClaimCreate(_Strict):
+    object: str | None = Field(default=None, max_length=64,
+                               description="only queries of this object; omitted: any object")
+    station: str = Field(default="", max_length=128, description="a name for the station")
+    lease_seconds: StrictInt | None = Field(default=None, ge=1, le=24 * 3600)
+
+
+class ClaimPublic(BaseModel):
+    query: QueryPublic
+    station: str
+    expires_at: datetime
+
+
+class TokenCreate(_Strict):
+    name: str = Field(min_length=1, max_length=128)
+    role: Literal["operator", "admin"]
+
+
+class TokenPublic(BaseModel):
+    id: int
+    name: str
+    role: str
+    created_at: datetime
+    revoked_at: datetime | None
+
+
+class TokenCreated(TokenPublic):
+    token: str = Field(description="shown once; only its hash is stored")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from app.cli import database, demos, model_commands, serve
+from app.cli import database, demos, model_commands, serve, tokens
 
 app = typer.Typer(
     help="Plan and learn in-hand manipulation as sequences of Feix grasp types.",
@@ -15,6 +15,7 @@ model_commands.register(app)
 serve.register(app)
 app.add_typer(database.app, name="db")
 app.add_typer(demos.app, name="demo")
+app.add_typer(tokens.app, name="token")
 
 
 def main() -> None:

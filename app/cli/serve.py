@@ -10,6 +10,8 @@ import uvicorn
 
 from app.cli.common import DatabaseOption, resolve_url
 from app.config import get_settings
+from app.db.engine import session_scope
+from app.services.auth import renew_local_admin
 from app.services.setup import prepare_database
 
 
@@ -25,12 +27,16 @@ def serve(
     """Migrate and seed the database, then serve the lab."""
     url = resolve_url(database_url)
     seeded = prepare_database(url, get_settings().seed_dir)
+    with session_scope(url, write=True) as session:
+        admin_token = renew_local_admin(session)
     os.environ["INHAND_DATABASE_URL"] = url
     os.environ["INHAND_VIEWER_PORT"] = str(viewer_port)
     get_settings.cache_clear()
     typer.echo(f"inhand: database {url}{' (seeded with the Feix taxonomy and nine objects)' if seeded else ''}")
-    typer.echo(f"inhand: open http://{host}:{port}/ to record demonstrations; "
-               f"REST API at http://{host}:{port}/api/v1, docs at http://{host}:{port}/docs")
+    typer.echo(f"inhand: open http://{host}:{port}/#token={admin_token}")
+    typer.echo("        to record demonstrations (that link carries this run's admin token; "
+               "make station tokens with `inhand token create --role operator --name station-1`)")
+    typer.echo(f"inhand: REST API at http://{host}:{port}/api/v1, docs at http://{host}:{port}/docs")
     uvicorn.run("app.main:create_app", factory=True, host=host, port=port, workers=workers,
                 log_level="info")
 

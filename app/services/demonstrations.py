@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+import json
+from dataclasses import asdict, dataclass
 from datetime import UTC, datetime
 
 from sqlalchemy import func, select
@@ -11,6 +12,8 @@ from sqlalchemy.orm import Session
 
 from app.db.tables import CountRow, DemonstrationRow
 from app.model.learning import DemonstrationError, Observation, novel_observations, observations
+from app.services import claims, idempotency
+from app.services.auth import Identity, log_write
 from app.services.errors import Conflict, InvalidInput, NotFound
 from app.services.lab_state import LabCache, LabSnapshot, bump_revision
 
@@ -98,9 +101,10 @@ def _add_counts(
 
 def record(
     *, session: Session, cache: LabCache, object_id: str, sequence: Sequence[int], subject: str,
-    notes: str = "", operator: str = "",
+    notes: str = "", operator: str = "", identity: Identity | None = None,
 ) -> Recorded:
-    """Store a demonstration and its counts; the cache learns of it when the session commits."""
+    """Store a demonstration and its counts, release the claim on its query and log the write;
+    the cache learns of it when the session commits."""
     snapshot = cache.current()
     subject = _clean_label(subject, "subject", True, MAX_SUBJECT_LENGTH)
     operator = _clean_label(operator, "operator", False, MAX_SUBJECT_LENGTH)
@@ -112,16 +116,20 @@ def record(
     grasp_ids = [updated[0].state] + [u.action for u in updated]
     row = DemonstrationRow(
         object_id=object_id, sequence=format_sequence(grasp_ids), start=grasp_ids[0],
-        goal=grasp_ids[-1], subject=subject, operator=operator, notes=notes,
-        created_at=datetime.now(UTC),
+        goal=grasp_ids[-1], subject=subject, operator=operator or (identity.name if identity else ""),
+        notes=notes, created_at=datetime.now(UTC), token_id=identity.token_id if identity else None,
     )
     session.add(row)
     _add_counts(session, object_id, updated, +1)
+    claims.release(session, object_id, grasp_ids[0], grasp_ids[-1])
+    log_write(session, identity, "demonstration.record", f"{object_id} {row.sequence}")
     cache.advance_after_commit(session, revision, object_index, observed, +1)
     return Recorded(demonstration=row, updated=updated, novel=novel)
 
 
-def retract(*, session: Session, cache: LabCache, demonstration_id: int) -> DemonstrationRow:
+def retract(
+    *, session: Session, cache: LabCache, demonstration_id: int, identity: Identity | None = None
+) -> DemonstrationRow:
     """Mark a demonstration retracted and subtract exactly the counts it added."""
     revision = bump_revision(session)
     row = session.get(DemonstrationRow, demonstration_id)
@@ -134,6 +142,7 @@ def retract(*, session: Session, cache: LabCache, demonstration_id: int) -> Demo
     object_index, observed = interpret(snapshot, row.object_id, parse_sequence(row.sequence))
     row.retracted_at = datetime.now(UTC)
     _add_counts(session, row.object_id, _updates(snapshot, observed), -1)
+    log_write(session, identity, "demonstration.retract", str(demonstration_id))
     cache.advance_after_commit(session, revision, object_index, observed, -1)
     return row
 
@@ -163,3 +172,33 @@ def list_page(
         query.order_by(DemonstrationRow.id.desc()).offset(offset).limit(limit)
     ).all()
     return list(rows), int(total)
+
+
+def answer(recorded: Recorded) -> dict[str, object]:
+    """The public answer to a recorded demonstration (what a 201 carries)."""
+    row = recorded.demonstration
+    return {"id": row.id, "start": row.start, "goal": row.goal,
+            "updated": [asdict(u) for u in recorded.updated],
+            "novel": [asdict(u) for u in recorded.novel]}
+
+
+def record_once(
+    *, session: Session, cache: LabCache, idempotency_key: str | None, object_id: str,
+    sequence: Sequence[int], subject: str, notes: str = "", operator: str = "",
+    identity: Identity | None = None,
+) -> tuple[dict[str, object], bool]:
+    """Record, or with an Idempotency-Key already answered, replay the first answer; returns
+    the answer and whether it is a replay."""
+    request = {"object": object_id, "sequence": list(sequence), "subject": subject,
+               "notes": notes, "operator": operator}
+    if idempotency_key is not None:
+        stored = idempotency.reserve(session, idempotency_key, idempotency.request_hash(request))
+        if stored is not None:
+            return json.loads(stored.response), True
+    recorded = record(session=session, cache=cache, object_id=object_id, sequence=sequence,
+                      subject=subject, notes=notes, operator=operator, identity=identity)
+    session.flush()
+    result = answer(recorded)
+    if idempotency_key is not None:
+        idempotency.store(session, idempotency_key, 201, result)
+    return result, False

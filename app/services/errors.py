@@ -30,3 +30,21 @@ class Conflict(ServiceError):
     """The request is valid but clashes with the stored state."""
 
     status_code = 409
+
+
+class Unauthorized(ServiceError):
+    """No token, or one that is unknown or revoked."""
+
+    status_code = 401
+
+
+class Forbidden(ServiceError):
+    """A valid token whose role may not do this."""
+
+    status_code = 403
+
+
+class Unavailable(ServiceError):
+    """The database cannot be reached or written right now; retrying later is safe."""
+
+    status_code = 503

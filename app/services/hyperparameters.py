@@ -5,6 +5,7 @@ from __future__ import annotations
 from sqlalchemy.orm import Session
 
 from app.db.tables import HyperparametersRow, PriorStrengthOverrideRow
+from app.services.auth import Identity, log_write
 from app.services.errors import InvalidInput
 from app.services.lab_state import Hyperparameters, LabCache, bump_revision, read_hyperparameters
 
@@ -14,7 +15,7 @@ MAX_HORIZON = 8
 def update(
     *, session: Session, horizon: int | None = None, p_easy: float | None = None,
     p_complex: float | None = None, p_impossible: float | None = None,
-    prior_strength: float | None = None,
+    prior_strength: float | None = None, identity: Identity | None = None,
 ) -> Hyperparameters:
     """Change any of the hyperparameters; the model is rebuilt on the next read."""
     bump_revision(session)
@@ -33,13 +34,14 @@ def update(
         if not 1 <= horizon <= MAX_HORIZON:
             raise InvalidInput(f"horizon must be between 1 and {MAX_HORIZON}", ("body", "horizon"))
         row.horizon = horizon
+    log_write(session, identity, "settings.update")
     session.flush()
     return read_hyperparameters(session)
 
 
 def set_prior_strength(
     *, session: Session, cache: LabCache, object_id: str, prior_strength: float,
-    state: int | None = None, goal: int | None = None,
+    state: int | None = None, goal: int | None = None, identity: Identity | None = None,
 ) -> None:
     """Override h_i for a whole object, or for one parent set (state and goal given)."""
     catalog = cache.current().catalog
@@ -59,3 +61,4 @@ def set_prior_strength(
                                              prior_strength=prior_strength))
     else:
         row.prior_strength = prior_strength
+    log_write(session, identity, "settings.prior_strength", f"{object_id} {key[1]} {key[2]}")

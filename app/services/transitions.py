@@ -11,6 +11,7 @@ from sqlalchemy.orm import Session
 
 from app.db.tables import TransitionOverrideRow
 from app.model.taxonomy import TransitionClass
+from app.services.auth import Identity, log_write
 from app.services.errors import InvalidInput
 from app.services.lab_state import ALL_OBJECTS, CLASS_CODES, CLASS_OF_CODE, LabCache, LabSnapshot, bump_revision
 
@@ -46,6 +47,7 @@ def listing(snapshot: LabSnapshot, *, object_id: str | None = None) -> list[Tran
 def set_override(
     *, session: Session, cache: LabCache, from_grasp: int, to_grasp: int,
     transition_class: str, object_id: str | None = None, reason: str = "",
+    identity: Identity | None = None,
 ) -> TransitionOverrideRow:
     """Set the expert class of one transition (for one object, or all); counts stay, the prior
     is rebuilt on the next read."""
@@ -76,6 +78,8 @@ def set_override(
     row.transition_class = cls.value
     row.reason = reason.strip()
     row.created_at = datetime.now(UTC)
+    log_write(session, identity, "transition.override",
+              f"{scope} {from_grasp}->{to_grasp} {cls.value}")
     session.flush()
     return row
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 
-from app.api.deps import CacheDep, SnapshotDep, WriteSessionDep
+from app.api.deps import Admin, CacheDep, SnapshotDep, WriteSessionDep
 from app.api.schemas import (
     GraspPublic,
     ObjectPublic,
@@ -44,10 +44,11 @@ def list_transitions(snapshot: SnapshotDep, object: str | None = None) -> list[T
             response_model_by_alias=True)
 def override_transition(
     from_grasp: int, to_grasp: int, body: TransitionOverrideCreate, session: WriteSessionDep,
-    cache: CacheDep,
+    cache: CacheDep, identity: Admin,
 ) -> TransitionOverridePublic:
     """Set an expert override of one transition's class; the prior is rebuilt, counts stay."""
     row = transitions.set_override(
         session=session, cache=cache, from_grasp=from_grasp, to_grasp=to_grasp,
-        transition_class=body.transition_class, object_id=body.object, reason=body.reason)
+        transition_class=body.transition_class, object_id=body.object, reason=body.reason,
+        identity=identity)
     return TransitionOverridePublic.model_validate(row, from_attributes=True)

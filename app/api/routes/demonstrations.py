@@ -4,15 +4,14 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Query
+from fastapi import APIRouter, Header, Query, Response
 
-from app.api.deps import CacheDep, ReadSessionDep, WriteSessionDep
+from app.api.deps import CacheDep, Operator, ReadSessionDep, TokenHolder, WriteSessionDep
 from app.api.schemas import (
     DemonstrationCreate,
     DemonstrationPage,
     DemonstrationPublic,
     DemonstrationRecorded,
-    ParentSetKey,
 )
 from app.db.tables import DemonstrationRow
 from app.services import demonstrations
@@ -29,23 +28,27 @@ def _public(row: DemonstrationRow) -> DemonstrationPublic:
 
 @router.post("", response_model=DemonstrationRecorded, status_code=201)
 def record(
-    body: DemonstrationCreate, session: WriteSessionDep, cache: CacheDep
+    body: DemonstrationCreate, session: WriteSessionDep, cache: CacheDep, identity: Operator,
+    response: Response,
+    idempotency_key: Annotated[str | None, Header(
+        description="Any unique string per submission: a retry with the same key returns the "
+                    "first answer and stores nothing twice")] = None,
 ) -> DemonstrationRecorded:
-    """Store an observed sequence; every transition updates its parent set's counts."""
-    recorded = demonstrations.record(
-        session=session, cache=cache, object_id=body.object, sequence=body.sequence,
-        subject=body.subject, notes=body.notes, operator=body.operator)
-    session.flush()
-    row = recorded.demonstration
-    return DemonstrationRecorded(
-        id=row.id, start=row.start, goal=row.goal,
-        updated=[ParentSetKey.model_validate(u, from_attributes=True) for u in recorded.updated],
-        novel=[ParentSetKey.model_validate(u, from_attributes=True) for u in recorded.novel])
+    """Store an observed sequence; every transition updates its parent set's counts. A 201
+    means the demonstration and its counts are committed."""
+    result, replayed = demonstrations.record_once(
+        session=session, cache=cache, idempotency_key=idempotency_key, object_id=body.object,
+        sequence=body.sequence, subject=body.subject, notes=body.notes, operator=body.operator,
+        identity=identity)
+    if replayed:
+        response.headers["Idempotent-Replay"] = "true"
+    return DemonstrationRecorded.model_validate(result)
 
 
 @router.get("", response_model=DemonstrationPage)
 def list_demonstrations(
     session: ReadSessionDep,
+    _reader: TokenHolder,
     object: Annotated[str | None, Query(max_length=64)] = None,
     subject: Annotated[str | None, Query(max_length=1000)] = None,
     include_retracted: bool = True,
@@ -61,15 +64,17 @@ def list_demonstrations(
 
 
 @router.get("/{demonstration_id}", response_model=DemonstrationPublic)
-def get_demonstration(demonstration_id: int, session: ReadSessionDep) -> DemonstrationPublic:
+def get_demonstration(
+    demonstration_id: int, session: ReadSessionDep, _reader: TokenHolder
+) -> DemonstrationPublic:
     """One demonstration."""
     return _public(demonstrations.get(session, demonstration_id))
 
 
 @router.delete("/{demonstration_id}", response_model=DemonstrationPublic)
 def retract(
-    demonstration_id: int, session: WriteSessionDep, cache: CacheDep
+    demonstration_id: int, session: WriteSessionDep, cache: CacheDep, identity: Operator
 ) -> DemonstrationPublic:
     """Retract: subtract exactly what it added; the record stays, marked retracted."""
     return _public(demonstrations.retract(session=session, cache=cache,
-                                          demonstration_id=demonstration_id))
+                                          demonstration_id=demonstration_id, identity=identity))

@@ -6,7 +6,7 @@ from typing import Literal
 
 from fastapi import APIRouter, Response
 
-from app.api.deps import CacheDep, SnapshotDep, WriteSessionDep
+from app.api.deps import Admin, CacheDep, SnapshotDep, WriteSessionDep
 from app.api.schemas import HyperparametersPublic, HyperparametersUpdate, PolicyParam, PriorStrengthCreate
 from app.services import export, hyperparameters
 
@@ -33,18 +33,21 @@ def read_settings(snapshot: SnapshotDep) -> HyperparametersPublic:
 
 
 @router.put("/settings", response_model=HyperparametersPublic)
-def update_settings(body: HyperparametersUpdate, session: WriteSessionDep) -> HyperparametersPublic:
+def update_settings(
+    body: HyperparametersUpdate, session: WriteSessionDep, identity: Admin
+) -> HyperparametersPublic:
     """Change prior strength, class probabilities or horizon; the policy is rebuilt."""
-    updated = hyperparameters.update(session=session, **body.model_dump(exclude_none=True))
+    updated = hyperparameters.update(session=session, identity=identity,
+                                     **body.model_dump(exclude_none=True))
     return HyperparametersPublic.model_validate(updated, from_attributes=True)
 
 
 @router.put("/settings/prior-strength", status_code=204)
 def set_prior_strength(
-    body: PriorStrengthCreate, session: WriteSessionDep, cache: CacheDep
+    body: PriorStrengthCreate, session: WriteSessionDep, cache: CacheDep, identity: Admin
 ) -> Response:
     """Override h_i for one object, or for one parent set (state and goal)."""
     hyperparameters.set_prior_strength(session=session, cache=cache, object_id=body.object,
                                        prior_strength=body.prior_strength, state=body.state,
-                                       goal=body.goal)
+                                       goal=body.goal, identity=identity)
     return Response(status_code=204)

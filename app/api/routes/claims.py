@@ -1,0 +1,32 @@
+"""Leasing queries to recording stations."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter, Response
+
+from app.api.deps import CacheDep, Operator, SettingsDep, WriteSessionDep
+from app.api.schemas import ClaimCreate, ClaimPublic
+from app.services import claims
+
+router = APIRouter(prefix="/queries", tags=["active learning"])
+
+
+@router.post("/claim", response_model=ClaimPublic, status_code=201)
+def claim_query(
+    body: ClaimCreate, session: WriteSessionDep, cache: CacheDep, identity: Operator,
+    settings: SettingsDep,
+) -> ClaimPublic:
+    """Lease the highest-ranked unclaimed query; released on submission or expiry."""
+    claimed = claims.claim(session=session, cache=cache, identity=identity,
+                           object_id=body.object, station=body.station or identity.name,
+                           lease_seconds=body.lease_seconds or settings.claim_seconds)
+    return ClaimPublic.model_validate(claimed, from_attributes=True)
+
+
+@router.delete("/claims/{object_id}/{start}/{goal}", status_code=204)
+def release_claim(
+    object_id: str, start: int, goal: int, session: WriteSessionDep, _operator: Operator
+) -> Response:
+    """Give a leased query back before its lease ends."""
+    claims.release_or_404(session, object_id, start, goal)
+    return Response(status_code=204)

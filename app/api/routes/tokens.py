@@ -1,0 +1,34 @@
+"""API tokens (admin only)."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter
+
+from app.api.deps import Admin, ReadSessionDep, WriteSessionDep
+from app.api.schemas import TokenCreate, TokenCreated, TokenPublic
+from app.services import auth
+
+router = APIRouter(prefix="/tokens", tags=["tokens"])
+
+
+@router.post("", response_model=TokenCreated, status_code=201)
+def create_token(body: TokenCreate, session: WriteSessionDep, identity: Admin) -> TokenCreated:
+    """Make a token; the answer is the only time the token itself is shown."""
+    row, token = auth.create_token(session, name=body.name, role=body.role)
+    auth.log_write(session, identity, "token.create", f"{row.id} {row.role} {row.name}")
+    return TokenCreated(**TokenPublic.model_validate(row, from_attributes=True).model_dump(),
+                        token=token)
+
+
+@router.get("", response_model=list[TokenPublic])
+def list_tokens(session: ReadSessionDep, _admin: Admin) -> list[TokenPublic]:
+    """Every token, newest first."""
+    return [TokenPublic.model_validate(r, from_attributes=True) for r in auth.list_tokens(session)]
+
+
+@router.delete("/{token_id}", response_model=TokenPublic)
+def revoke_token(token_id: int, session: WriteSessionDep, identity: Admin) -> TokenPublic:
+    """Revoke a token."""
+    row = auth.revoke_token(session, token_id)
+    auth.log_write(session, identity, "token.revoke", str(token_id))
+    return TokenPublic.model_validate(row, from_attributes=True)

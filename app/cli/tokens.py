@@ -1,0 +1,58 @@
+"""`inhand token`: API tokens for stations, robots and admins."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import typer
+
+from app.cli.common import DatabaseOption, JsonOption, open_lab, print_json, user_errors
+from app.db.engine import session_scope
+from app.services import auth
+
+app = typer.Typer(help="Create, list and revoke API tokens.", no_args_is_help=True)
+
+
+@app.command()
+def create(
+    role: Annotated[str, typer.Option("--role", help="operator or admin.")],
+    name: Annotated[str, typer.Option("--name", help="Who holds it, e.g. station-1.")],
+    database_url: DatabaseOption = None,
+) -> None:
+    """Make a token and print it once (only its hash is stored)."""
+    url, _ = open_lab(database_url)
+    with user_errors(), session_scope(url, write=True) as session:
+        row, token = auth.create_token(session, name=name, role=role)
+        auth.log_write(session, None, "token.create", f"{row.id} {row.role} {row.name} (cli)")
+    typer.echo(token)
+    typer.echo(f"token {row.id} ({role}, {name}): keep it now, it is not shown again", err=True)
+
+
+@app.command("list")
+def list_command(database_url: DatabaseOption = None, as_json: JsonOption = False) -> None:
+    """List tokens (never the tokens themselves)."""
+    url, _ = open_lab(database_url)
+    with session_scope(url, snapshot=True) as session:
+        rows = [{"id": r.id, "name": r.name, "role": r.role,
+                 "created_at": r.created_at.isoformat(),
+                 "revoked_at": r.revoked_at.isoformat() if r.revoked_at else None}
+                for r in auth.list_tokens(session)]
+    if as_json:
+        print_json(rows)
+        return
+    for r in rows:
+        state = f"revoked {r['revoked_at'][:19]}" if r["revoked_at"] else "active"
+        typer.echo(f"{r['id']:>4}  {r['role']:<8} {r['name']:<32} {state}")
+
+
+@app.command()
+def revoke(
+    token_id: Annotated[int, typer.Argument(help="Token id from `inhand token list`.")],
+    database_url: DatabaseOption = None,
+) -> None:
+    """Revoke a token: refused from the next request on."""
+    url, _ = open_lab(database_url)
+    with user_errors(), session_scope(url, write=True) as session:
+        auth.revoke_token(session, token_id)
+        auth.log_write(session, None, "token.revoke", f"{token_id} (cli)")
+    typer.echo(f"token {token_id} revoked")

@@ -1,0 +1,106 @@
+"""API tokens with roles, and the write log that says which token made each write."""
+
+from __future__ import annotations
+
+import hashlib
+import secrets
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from typing import NoReturn
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from app.db.tables import ApiTokenRow, WriteLogRow
+from app.services.errors import Forbidden, InvalidInput, NotFound, Unauthorized
+
+ROLES = ("operator", "admin")
+#: Name of the token `inhand serve` makes for the person at the machine (one live at a time).
+LOCAL_ADMIN_NAME = "local-admin (inhand serve)"
+TOKEN_PREFIX = "inh_"
+
+
+@dataclass(frozen=True, slots=True)
+class Identity:
+    """Who a request acts as."""
+
+    token_id: int
+    name: str
+    role: str
+
+
+def hash_token(token: str) -> str:
+    """The stored form of a token."""
+    return hashlib.sha256(token.encode()).hexdigest()
+
+
+def create_token(session: Session, *, name: str, role: str) -> tuple[ApiTokenRow, str]:
+    """Make a token; return its row and the token itself (shown once, never stored)."""
+    if role not in ROLES:
+        raise InvalidInput(f"unknown role {role!r}; allowed: {', '.join(ROLES)}", ("body", "role"))
+    name = name.strip()
+    if not name or len(name) > 128:
+        raise InvalidInput("name must be 1 to 128 characters", ("body", "name"))
+    token = TOKEN_PREFIX + secrets.token_urlsafe(32)
+    row = ApiTokenRow(name=name, role=role, token_hash=hash_token(token),
+                      created_at=datetime.now(UTC))
+    session.add(row)
+    session.flush()
+    return row, token
+
+
+def list_tokens(session: Session) -> list[ApiTokenRow]:
+    """Every token, newest first (hashes stay server-side)."""
+    return list(session.scalars(select(ApiTokenRow).order_by(ApiTokenRow.id.desc())))
+
+
+def revoke_token(session: Session, token_id: int) -> ApiTokenRow:
+    """Revoke a token; it is refused from the next request on."""
+    row = session.get(ApiTokenRow, token_id)
+    if row is None:
+        raise NotFound(f"no token {token_id}", ("path", "token_id"))
+    if row.revoked_at is None:
+        row.revoked_at = datetime.now(UTC)
+    return row
+
+
+def renew_local_admin(session: Session) -> str:
+    """Revoke the previous `inhand serve` admin token and make a new one."""
+    for row in session.scalars(select(ApiTokenRow).where(
+            ApiTokenRow.name == LOCAL_ADMIN_NAME, ApiTokenRow.revoked_at.is_(None))):
+        row.revoked_at = datetime.now(UTC)
+    return create_token(session, name=LOCAL_ADMIN_NAME, role="admin")[1]
+
+
+def missing_token() -> NoReturn:
+    """Refuse a request that needs a token and has none (401)."""
+    raise Unauthorized("an API token is required: send 'Authorization: Bearer <token>' "
+                       "(make one with `inhand token create`)", ("header", "authorization"))
+
+
+def authenticate(session: Session, authorization: str | None) -> Identity:
+    """The identity behind an `Authorization: Bearer <token>` header (401 if none)."""
+    if not authorization:
+        missing_token()
+    scheme, _, token = authorization.partition(" ")
+    if scheme.lower() != "bearer" or not token.strip():
+        raise Unauthorized("Authorization must be 'Bearer <token>'", ("header", "authorization"))
+    row = session.scalar(select(ApiTokenRow).where(ApiTokenRow.token_hash == hash_token(
+        token.strip())))
+    if row is None or row.revoked_at is not None:
+        raise Unauthorized("unknown or revoked token", ("header", "authorization"))
+    return Identity(token_id=row.id, name=row.name, role=row.role)
+
+
+def require_role(identity: Identity, allowed: tuple[str, ...]) -> Identity:
+    """The identity if its role is allowed, else 403."""
+    if identity.role not in allowed:
+        raise Forbidden(f"role {identity.role!r} may not do this; needs {' or '.join(allowed)}",
+                        ("header", "authorization"))
+    return identity
+
+
+def log_write(session: Session, identity: Identity | None, action: str, target: str = "") -> None:
+    """Record which token made a write, in the write's own transaction."""
+    session.add(WriteLogRow(at=datetime.now(UTC), token_id=identity.token_id if identity else None,
+                            action=action, target=target[:256]))

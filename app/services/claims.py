@@ -1,0 +1,69 @@
+"""Leases on queries so that several recording stations never record the same one at once."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from datetime import UTC, datetime, timedelta
+
+from sqlalchemy import delete, select
+from sqlalchemy.exc import IntegrityError
+from sqlalchemy.orm import Session
+
+from app.db.tables import QueryClaimRow
+from app.services.auth import Identity
+from app.services.errors import InvalidInput, NotFound
+from app.services.lab_state import LabCache
+from app.services.queries import MAX_LIMIT, Query, ranked
+
+MAX_LEASE_SECONDS = 24 * 3600
+
+
+@dataclass(frozen=True, slots=True)
+class Claim:
+    """A leased query and when the lease ends."""
+
+    query: Query
+    station: str
+    expires_at: datetime
+
+
+def claim(
+    *, session: Session, cache: LabCache, identity: Identity | None, object_id: str | None,
+    station: str, lease_seconds: int,
+) -> Claim:
+    """Lease the highest-ranked query nobody holds; expired leases no longer count."""
+    if not 1 <= lease_seconds <= MAX_LEASE_SECONDS:
+        raise InvalidInput(f"lease_seconds must be between 1 and {MAX_LEASE_SECONDS}",
+                           ("body", "lease_seconds"))
+    now = datetime.now(UTC)
+    session.execute(delete(QueryClaimRow).where(QueryClaimRow.expires_at <= now))
+    held = {(o, s, g) for o, s, g in session.execute(
+        select(QueryClaimRow.object_id, QueryClaimRow.state, QueryClaimRow.goal))}
+    expires = now + timedelta(seconds=lease_seconds)
+    for query in ranked(cache.current(), object_id=object_id, limit=MAX_LIMIT):
+        if (query.object, query.start, query.goal) in held:
+            continue
+        try:
+            with session.begin_nested():  # another station may take the same one right now
+                session.add(QueryClaimRow(
+                    object_id=query.object, state=query.start, goal=query.goal,
+                    token_id=identity.token_id if identity else None, station=station[:128],
+                    claimed_at=now, expires_at=expires))
+        except IntegrityError:
+            continue
+        return Claim(query=query, station=station, expires_at=expires)
+    raise NotFound("every query is claimed by another station right now", ("body", "object"))
+
+
+def release(session: Session, object_id: str, start: int, goal: int) -> bool:
+    """End the lease on a query (on submission, or by hand); whether there was one."""
+    result = session.execute(delete(QueryClaimRow).where(
+        QueryClaimRow.object_id == object_id, QueryClaimRow.state == start,
+        QueryClaimRow.goal == goal))
+    return bool(result.rowcount)
+
+
+def release_or_404(session: Session, object_id: str, start: int, goal: int) -> None:
+    """Release a lease that must exist."""
+    if not release(session, object_id, start, goal):
+        raise NotFound(f"no claim on {object_id} {start} -> {goal}", ("path", "goal"))

@@ -1,0 +1,48 @@
+"""Idempotency-Key: a retried POST returns the first answer and is stored once."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from datetime import UTC, datetime
+
+from sqlalchemy.exc import IntegrityError
+from sqlalchemy.orm import Session
+
+from app.db.tables import IdempotencyKeyRow
+from app.services.errors import Conflict, InvalidInput
+
+MAX_KEY_LENGTH = 128
+
+
+def request_hash(body: object) -> str:
+    """A stable digest of a request body, to detect a key reused for another request."""
+    return hashlib.sha256(json.dumps(body, sort_keys=True, default=str).encode()).hexdigest()
+
+
+def reserve(session: Session, key: str, digest: str) -> IdempotencyKeyRow | None:
+    """Return the stored answer for `key` if there is one; else reserve the key in this
+    transaction (a concurrent request with the same key waits for it, then replays)."""
+    if not key or len(key) > MAX_KEY_LENGTH or not key.isprintable():
+        raise InvalidInput(f"Idempotency-Key must be 1 to {MAX_KEY_LENGTH} printable characters",
+                           ("header", "idempotency-key"))
+    existing = session.get(IdempotencyKeyRow, key)
+    if existing is None:
+        try:
+            with session.begin_nested():
+                session.add(IdempotencyKeyRow(key=key, request_hash=digest, status_code=0,
+                                              response="", created_at=datetime.now(UTC)))
+            return None
+        except IntegrityError:
+            existing = session.get(IdempotencyKeyRow, key, populate_existing=True)
+    if existing is None or existing.request_hash != digest:
+        raise Conflict("this Idempotency-Key was already used for a different request",
+                       ("header", "idempotency-key"))
+    return existing
+
+
+def store(session: Session, key: str, status_code: int, response: object) -> None:
+    """Save the answer given under a reserved key."""
+    row = session.get_one(IdempotencyKeyRow, key)
+    row.status_code = status_code
+    row.response = json.dumps(response)
