@@ -1,0 +1,76 @@
+"""Fresh PostgreSQL lab databases for tests: one migrated, seeded template per test session,
+copied with CREATE DATABASE ... TEMPLATE for every test and dropped after it.
+
+The template and the copies carry a random suffix, so several test sessions (a developer's and
+CI's, say) can share one server without touching each other's databases.
+"""
+
+from __future__ import annotations
+
+import atexit
+import uuid
+from collections.abc import Iterator
+from functools import lru_cache
+
+from sqlalchemy import Engine, create_engine, make_url, text
+from sqlalchemy.pool import NullPool
+
+from app.db.engine import get_engine, normalize_url
+from app.services.setup import prepare_database
+
+#: Prefix of every database these helpers create (a leftover one is safe to drop by hand).
+DATABASE_PREFIX = "inhand_t_"
+
+
+def _admin_engine(url: str) -> Engine:
+    """An autocommit engine on the maintenance database of `url` (CREATE/DROP DATABASE cannot
+    run inside a transaction)."""
+    return create_engine(normalize_url(url), poolclass=NullPool, isolation_level="AUTOCOMMIT")
+
+
+def database_url(url: str, name: str) -> str:
+    """`url` pointing at the database `name` on the same server."""
+    return make_url(normalize_url(url)).set(database=name).render_as_string(hide_password=False)
+
+
+def create_database(url: str, name: str, template: str | None = None) -> str:
+    """Create database `name` (a copy of `template` if given) on the server of `url`; return
+    its URL."""
+    copy = f" TEMPLATE {template}" if template else ""
+    admin = _admin_engine(url)
+    with admin.connect() as connection:
+        connection.execute(text(f'CREATE DATABASE "{name}"{copy}'))
+    admin.dispose()
+    return database_url(url, name)
+
+
+def drop_database(url: str, name: str) -> None:
+    """Close this process's pooled connections to database `name`, then drop it, terminating
+    any connection left (a server subprocess, say)."""
+    get_engine(database_url(url, name)).dispose()
+    admin = _admin_engine(url)
+    with admin.connect() as connection:
+        connection.execute(text(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)'))
+    admin.dispose()
+
+
+@lru_cache(maxsize=4)
+def template_database(url: str) -> str:
+    """The name of this session's migrated and seeded template on the server of `url`, built on
+    first use and dropped when the process exits."""
+    name = f"{DATABASE_PREFIX}template_{uuid.uuid4().hex[:12]}"
+    template_url = create_database(url, name)
+    atexit.register(drop_database, url, name)
+    prepare_database(template_url)
+    get_engine(template_url).dispose()  # a template must have no connections when copied
+    return name
+
+
+def fresh_postgres_lab(url: str) -> Iterator[str]:
+    """Yield the URL of a new database at the seeded state; drop it afterwards."""
+    name = f"{DATABASE_PREFIX}{uuid.uuid4().hex}"
+    lab_url = create_database(url, name, template=template_database(url))
+    try:
+        yield lab_url
+    finally:
+        drop_database(url, name)
