@@ -1,16 +1,26 @@
-"""`inhand db`: migrations and integrity of the lab database."""
+"""`inhand db`: migrations, integrity, backup and moving a lab between databases."""
 
 from __future__ import annotations
 
+import os
+import sys
+from pathlib import Path
+from typing import Annotated
+
 import typer
 
-from app.cli.common import DatabaseOption, JsonOption, print_json, resolve_url
+from app.cli.common import DatabaseOption, JsonOption, print_json, resolve_url, user_errors
 from app.db.engine import session_scope
 from app.db.migrate import upgrade as migrate_upgrade
+from app.services import transfer
+from app.services.errors import Conflict, InvalidInput
 from app.services.integrity import count_differences
 from app.services.setup import prepare_database
 
-app = typer.Typer(help="Migrate and check the lab database.", no_args_is_help=True)
+app = typer.Typer(help="Migrate, check, back up, dump and load the lab database.",
+                  no_args_is_help=True)
+
+DumpFile = Annotated[Path, typer.Argument(help="JSON-lines file, or - for stdout/stdin.")]
 
 
 @app.command()
@@ -39,3 +49,51 @@ def check(database_url: DatabaseOption = None, as_json: JsonOption = False) -> N
         typer.echo("counts agree with the demonstration log")
     if differences:
         raise typer.Exit(1)
+
+
+@app.command()
+def backup(
+    file: Annotated[Path, typer.Argument(help="New file for the copy.")],
+    database_url: DatabaseOption = None,
+) -> None:
+    """Copy a live SQLite database to FILE: one consistent state, writers keep going."""
+    with user_errors():
+        result = transfer.backup_sqlite(resolve_url(database_url), file)
+    typer.echo(f"backed up {result.source} to {result.target} ({result.bytes} bytes)")
+
+
+def _summary(result: transfer.TransferResult) -> str:
+    return (f"{sum(result.rows.values())} rows of {len(result.rows)} tables "
+            f"(schema revision {result.alembic_revision})")
+
+
+@app.command()
+def dump(file: DumpFile, database_url: DatabaseOption = None) -> None:
+    """Write every table of the lab to FILE as JSON lines (loads into SQLite or PostgreSQL)."""
+    url = resolve_url(database_url)
+    if str(file) == "-":
+        transfer.dump(url, sys.stdout)
+        return
+    if file.exists():
+        with user_errors():
+            raise Conflict(f"{file} exists; choose a new file", ("file",))
+    partial = file.with_name(f".{file.name}.partial")
+    with partial.open("w", encoding="utf-8") as out:
+        result = transfer.dump(url, out)
+    os.replace(partial, file)  # a file under FILE's name is always complete
+    typer.echo(f"dumped {_summary(result)} to {file}")
+
+
+@app.command()
+def load(file: DumpFile, database_url: DatabaseOption = None) -> None:
+    """Fill an empty database from a dump (migrating it first); refuse one that holds rows."""
+    url = resolve_url(database_url)
+    with user_errors():
+        if str(file) == "-":
+            result = transfer.load(url, sys.stdin)
+        elif not file.is_file():
+            raise InvalidInput(f"no file {file}", ("file",))
+        else:
+            with file.open(encoding="utf-8") as lines:
+                result = transfer.load(url, lines)
+    typer.echo(f"loaded {_summary(result)} into {url}")
