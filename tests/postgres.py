@@ -8,6 +8,7 @@ CI's, say) can share one server without touching each other's databases.
 from __future__ import annotations
 
 import atexit
+import os
 import uuid
 from collections.abc import Iterator
 from functools import lru_cache
@@ -18,6 +19,8 @@ from sqlalchemy.pool import NullPool
 from app.db.engine import get_engine, normalize_url
 from app.services.setup import prepare_database
 
+#: The server the suite runs on, if any (tests/conftest.py reads the same variable).
+TEST_DATABASE_URL = os.environ.get("INHAND_TEST_DATABASE_URL")
 #: Prefix of every database these helpers create (a leftover one is safe to drop by hand).
 DATABASE_PREFIX = "inhand_t_"
 
@@ -72,5 +75,15 @@ def fresh_postgres_lab(url: str) -> Iterator[str]:
     lab_url = create_database(url, name, template=template_database(url))
     try:
         yield lab_url
+    finally:
+        drop_database(url, name)
+
+
+def empty_postgres_database(url: str) -> Iterator[str]:
+    """Yield the URL of a new database without tables; drop it afterwards."""
+    name = f"{DATABASE_PREFIX}{uuid.uuid4().hex}"
+    empty_url = create_database(url, name)
+    try:
+        yield empty_url
     finally:
         drop_database(url, name)
