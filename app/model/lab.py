@@ -31,8 +31,8 @@ from app.model.policy import ParentSetStatus, Policy, initial_policy, posterior_
 
 PolicyName = Literal["initial", "learned"]
 
-#: Elements of the (objects, N, N, N) blocks the dense and whole-lab passes work on (32 MB).
-_BLOCK_ELEMENTS = 1 << 22
+#: Elements of the (objects, N, N, N) blocks the dense and whole-lab passes work on (8 MB).
+_BLOCK_ELEMENTS = 1 << 20
 
 SliceKey = tuple[int, int]
 
@@ -217,7 +217,7 @@ class LabModel:
     ) -> list[PlannedSequence]:
         """The k most probable chains start -> goal under the policy (`planning.best_sequences`):
         the best one looked up in the PlanTable, the others found by its bounded search."""
-        table, index = self.prior_plans, object_index * self.n_grasps + goal
+        table, index = self.prior_plans, object_index * self.success.shape[1] + goal
         if name == "learned":
             learned = self.learned_plans.get((object_index, goal))
             if learned is not None:
@@ -289,10 +289,13 @@ class LabModel:
         if self.continuation is None:
             return Policy(self.prior.q[object_index, :, goal, :].copy(), status)
         weights = self.success[object_index] * self.continuation[object_index, :, goal]
-        np.fill_diagonal(weights, 0.0)
-        decided = status == ParentSetStatus.DECIDED
-        weights /= np.where(decided, weights.sum(axis=1), 1.0)[:, None]
-        weights[~decided] = 0.0
+        weights.flat[:: self.n_grasps + 1] = 0.0  # no holds
+        weights[goal] = 0.0  # the goal is terminal
+        # Rows without any weight stay zero: exactly the parent sets prior_status calls
+        # UNREACHABLE (plain array operations: this runs on every k-best query).
+        totals = weights.sum(axis=1)
+        totals[totals == 0.0] = 1.0
+        weights /= totals[:, None]
         return Policy(weights, status)
 
     def _dense_prior(self) -> Policy:
@@ -382,7 +385,7 @@ def _prior_plans(
                                  np.tile(np.arange(n), count), horizon))
         statuses.append(prior.status)
     table = PlanTable(*(np.concatenate([getattr(t, name) for t in tables])
-                        for name in ("goal", "bounds", "chains", "moves", "probabilities")))
+                        for name in ("goal", "bounds", "chains", "probabilities")))
     return table, np.concatenate(statuses)
 
 

@@ -46,27 +46,23 @@ class PlanTable:
         within r moves), rounded up so that it stays an admissible bound.
     chains : (S, N, D + 1) int8 (int16 above 127 grasps), the best chain from each start,
         padded with -1 (fewest moves, then lowest grasps, among optimal chains).
-    moves : (S, N) int8, its number of transitions (0: the start is the goal, or no chain).
     probabilities : (S, N, 2) float64, its policy and success probability (0 where none).
     """
 
     goal: NDArray[np.int64]
     bounds: NDArray[np.float32]
     chains: NDArray[np.integer]
-    moves: NDArray[np.int8]
     probabilities: NDArray[np.float64]
-
-    @property
-    def horizon(self) -> int:
-        return int(self.bounds.shape[1])
 
     def best(self, index: int, start: int) -> PlannedSequence | None:
         """The best chain of slice `index` from `start` by lookup; None if there is none."""
         policy, success = self.probabilities[index, start].tolist()
         if policy <= 0.0:
             return None
-        length = int(self.moves[index, start]) + 1
-        return PlannedSequence(tuple(self.chains[index, start, :length].tolist()), policy, success)
+        chain = self.chains[index, start].tolist()
+        if chain[-1] < 0:  # padded: the chain is shorter than the horizon
+            chain = chain[: chain.index(-1)]
+        return PlannedSequence(tuple(chain), policy, success)
 
 
 def plan_table(
@@ -86,7 +82,6 @@ def plan_table(
         goal=goal,
         bounds=np.empty((n_slices, horizon, n_grasps), dtype=np.float32),
         chains=np.empty((n_slices, n_grasps, horizon + 1), dtype=index_type),
-        moves=np.empty((n_slices, n_grasps), dtype=np.int8),
         probabilities=np.empty((n_slices, n_grasps, 2), dtype=np.float64),
     )
     chunk = max(1, _BLOCK_ELEMENTS // (n_grasps * n_grasps))
@@ -151,7 +146,6 @@ def _fill_plan_table(
         chains[:, :, step] = np.where(active, current, -1)
         level -= active
     reached = (length > 0) | (grasps[None, :] == goal[:, None])
-    table.moves[block] = length
     table.probabilities[block, :, 0] = np.where(reached, policy, 0.0)
     table.probabilities[block, :, 1] = np.where(reached, chance, 0.0)
 
@@ -189,6 +183,8 @@ def best_sequences(
         table = plan_table(np.asarray(weights)[None], np.asarray(success)[None],
                            np.array([goal]), horizon)
         index = 0
+    elif table.goal[index] != goal or table.bounds.shape[1] != horizon:
+        raise ValueError(f"plan table slice {index} is not for goal {goal} and horizon {horizon}")
     best = table.best(index, start)
     if best is None:
         return []
@@ -208,12 +204,19 @@ def _search(
     skip: tuple[int, ...],
 ) -> list[PlannedSequence]:
     """Best-first search for the k best simple chains other than `skip`: entries are ordered by
-    (probability so far) * (bound on the rest), so chains leave the heap best first."""
+    (probability so far) * (bound on the rest), so chains leave the heap best first.
+
+    Profiled: the cost is Python per heap entry and numpy calls on N-element rows. So the
+    successors of a (grasp, moves left) pair are listed once per query, and once k complete
+    chains are in the heap the k-th best is a floor below which no prefix is pushed.
+    """
     horizon = bounds.shape[0]
-    bound_rows = bounds.tolist()
     found: list[PlannedSequence] = []
     # Heap entries: (-(probability so far * bound), length, chain, probability so far).
     frontier: list[tuple[float, int, tuple[int, ...], float]] = [(-1.0, 1, (start,), 1.0)]
+    complete: list[float] = []  # min-heap of the k best complete chains pushed so far
+    floor = 0.0
+    listed: dict[tuple[int, int], list[tuple[int, float, float]]] = {}
     pop, push = heapq.heappop, heapq.heappush
     while frontier:
         _, length, chain, probability = pop(frontier)
@@ -229,13 +232,31 @@ def _search(
         remaining = horizon - length
         if remaining < 0:
             continue
-        row = weights[here]
-        reach = bound_rows[remaining]
-        for nxt in (row * bounds[remaining]).nonzero()[0].tolist():
-            if nxt in chain:
+        successors = listed.get((here, remaining))
+        if successors is None:
+            row = weights[here]
+            reach = row * bounds[remaining]
+            chosen = reach.nonzero()[0]
+            successors = list(zip(chosen.tolist(), row[chosen].tolist(), reach[chosen].tolist(),
+                                  strict=True))
+            listed[here, remaining] = successors
+        # The floor is exact and keys are within rounding of exact: keep near-ties.
+        least = floor * (1.0 - 1e-9)
+        for nxt, weight, reach_next in successors:
+            key = probability * reach_next
+            if key < least or nxt in chain:
                 continue
-            extended = probability * float(row[nxt])
-            push(frontier, (-extended * reach[nxt], length + 1, chain + (nxt,), extended))
+            extended = probability * weight
+            if nxt == goal:
+                key = extended
+                if chain + (goal,) != skip:
+                    push(complete, extended)
+                    if len(complete) > k:
+                        pop(complete)
+                    if len(complete) == k:
+                        floor = complete[0]
+                        least = floor * (1.0 - 1e-9)
+            push(frontier, (-key, length + 1, chain + (nxt,), extended))
     return found
 
 
