@@ -25,7 +25,7 @@ TEST_DATABASE_URL = os.environ.get("INHAND_TEST_DATABASE_URL")
 DATABASE_PREFIX = "inhand_t_"
 
 
-def _admin_engine(url: str) -> Engine:
+def admin_engine(url: str) -> Engine:
     """An autocommit engine on the maintenance database of `url` (CREATE/DROP DATABASE cannot
     run inside a transaction)."""
     return create_engine(normalize_url(url), poolclass=NullPool, isolation_level="AUTOCOMMIT")
@@ -40,7 +40,7 @@ def create_database(url: str, name: str, template: str | None = None) -> str:
     """Create database `name` (a copy of `template` if given) on the server of `url`; return
     its URL."""
     copy = f" TEMPLATE {template}" if template else ""
-    admin = _admin_engine(url)
+    admin = admin_engine(url)
     with admin.connect() as connection:
         connection.execute(text(f'CREATE DATABASE "{name}"{copy}'))
     admin.dispose()
@@ -51,7 +51,7 @@ def drop_database(url: str, name: str) -> None:
     """Close this process's pooled connections to database `name`, then drop it, terminating
     any connection left (a server subprocess, say)."""
     get_engine(database_url(url, name)).dispose()
-    admin = _admin_engine(url)
+    admin = admin_engine(url)
     with admin.connect() as connection:
         connection.execute(text(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)'))
     admin.dispose()
@@ -87,3 +87,16 @@ def empty_postgres_database(url: str) -> Iterator[str]:
         yield empty_url
     finally:
         drop_database(url, name)
+
+
+def terminate_connections(url: str) -> int:
+    """Terminate every server process connected to the database of `url` (as a restarted
+    PostgreSQL or a network cut would); return how many there were."""
+    name = make_url(normalize_url(url)).database
+    admin = admin_engine(url)
+    with admin.connect() as connection:
+        terminated = connection.scalar(text(
+            "SELECT count(pg_terminate_backend(pid)) FROM pg_stat_activity "
+            "WHERE datname = :name AND pid <> pg_backend_pid()"), {"name": name})
+    admin.dispose()
+    return int(terminated or 0)
