@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from sqlalchemy.orm import Session
 
 from app.db.tables import HyperparametersRow, PriorStrengthOverrideRow
@@ -10,6 +12,13 @@ from app.services.errors import InvalidInput
 from app.services.lab_state import Hyperparameters, LabCache, bump_revision, read_hyperparameters
 
 MAX_HORIZON = 8
+
+
+def _check_prior_strength(prior_strength: float) -> None:
+    """h_i is a finite pseudo-count >= 0 (NaN would pass a plain `< 0` test)."""
+    if not (math.isfinite(prior_strength) and prior_strength >= 0):
+        raise InvalidInput("prior_strength must be a finite number >= 0",
+                           ("body", "prior_strength"))
 
 
 def update(
@@ -27,8 +36,7 @@ def update(
                 raise InvalidInput(f"{name} must lie in [0, 1]", ("body", name))
             setattr(row, name, value)
     if prior_strength is not None:
-        if prior_strength < 0:
-            raise InvalidInput("prior_strength must be >= 0", ("body", "prior_strength"))
+        _check_prior_strength(prior_strength)
         row.prior_strength = prior_strength
     if horizon is not None:
         if not 1 <= horizon <= MAX_HORIZON:
@@ -51,8 +59,7 @@ def set_prior_strength(
     if state is not None:
         catalog.grasp_index(state, ("body", "state"))
         catalog.grasp_index(goal, ("body", "goal"))
-    if prior_strength < 0:
-        raise InvalidInput("prior_strength must be >= 0", ("body", "prior_strength"))
+    _check_prior_strength(prior_strength)
     bump_revision(session)
     key = (object_id, state or 0, goal or 0)
     row = session.get(PriorStrengthOverrideRow, key)
