@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from functools import lru_cache
@@ -57,6 +58,15 @@ def _session_factory(url: str) -> sessionmaker[Session]:
     return sessionmaker(bind=get_engine(url), expire_on_commit=False)
 
 
+@lru_cache(maxsize=8)
+def _writer_lock(url: str) -> threading.Lock:
+    """Orders this process's writers to one database: commits, and the cache updates that
+    follow them, then happen in revision order, and threads queue here rather than on the
+    database's own lock (where SQLite would give up after its busy timeout). A plain Lock:
+    FastAPI may finish a request's session in another thread than the one that opened it."""
+    return threading.Lock()
+
+
 @contextmanager
 def session_scope(url: str, *, snapshot: bool = False, write: bool = False) -> Iterator[Session]:
     """A session whose work commits once at the end, or rolls back on any error.
@@ -64,13 +74,26 @@ def session_scope(url: str, *, snapshot: bool = False, write: bool = False) -> I
     snapshot=True: all its reads see one committed state (SQLite transactions always do;
     PostgreSQL needs REPEATABLE READ, which writers avoid so that they queue on row locks
     instead of failing with serialisation errors).
-    write=True: on SQLite take the write lock at the start (BEGIN IMMEDIATE)."""
+    write=True: one writer of this process at a time; on SQLite take the database's write lock
+    at the start (BEGIN IMMEDIATE)."""
+    if write:
+        with _writer_lock(url), _session(url, {"sqlite_begin": "IMMEDIATE"}) as session:
+            yield session
+        return
+    options = {"isolation_level": "REPEATABLE READ"} if snapshot else {}
+    with _session(url, options) as session:
+        yield session
+
+
+@contextmanager
+def _session(url: str, options: dict[str, str]) -> Iterator[Session]:
+    """A session on `url` whose connection gets the dialect's share of `options`."""
     session = _session_factory(url)()
     dialect = session.get_bind().dialect.name
-    if snapshot and dialect == "postgresql":
-        session.connection(execution_options={"isolation_level": "REPEATABLE READ"})
-    elif write and dialect == "sqlite":
-        session.connection(execution_options={"sqlite_begin": "IMMEDIATE"})
+    wanted = {k: v for k, v in options.items()
+              if (k == "sqlite_begin") == (dialect == "sqlite")}
+    if wanted:
+        session.connection(execution_options=wanted)
     try:
         yield session
         session.commit()
