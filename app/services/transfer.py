@@ -21,7 +21,7 @@ from typing import IO, Any
 
 from alembic.migration import MigrationContext
 from alembic.script import ScriptDirectory
-from sqlalchemy import Connection, DateTime, Table, func, make_url, select, text
+from sqlalchemy import Column, Connection, DateTime, Table, func, make_url, select, text
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
@@ -97,12 +97,17 @@ def _revision(connection: Connection) -> str:
     return MigrationContext.configure(connection).get_current_revision() or ""
 
 
+def _is_datetime(column: Column[Any]) -> bool:
+    """Whether a column holds datetimes (a DateTime, or a type decorating one)."""
+    return isinstance(getattr(column.type, "impl", column.type), DateTime)
+
+
 def _encode(table: Table, row: dict[str, Any]) -> dict[str, Any]:
     """A row with its datetimes as ISO strings in UTC (SQLite hands them back naive)."""
     encoded = dict(row)
     for column in table.columns:
         value = encoded[column.name]
-        if isinstance(column.type, DateTime) and value is not None:
+        if _is_datetime(column) and value is not None:
             aware = value.astimezone(UTC) if value.tzinfo else value.replace(tzinfo=UTC)
             encoded[column.name] = aware.isoformat()
     return encoded
@@ -118,7 +123,7 @@ def _decode(table: Table, row: dict[str, Any], line: int) -> dict[str, Any]:
     decoded = dict(row)
     for column in table.columns:
         value = decoded[column.name]
-        if isinstance(column.type, DateTime) and value is not None:
+        if _is_datetime(column) and value is not None:
             decoded[column.name] = datetime.fromisoformat(value)
     return decoded
 
