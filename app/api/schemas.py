@@ -5,6 +5,7 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Annotated, Literal
 
+from fastapi import Path, Query
 from pydantic import BaseModel, ConfigDict, Field, StrictInt
 
 GraspId = Annotated[StrictInt, Field(description="Feix taxonomy grasp number (1-33)")]
@@ -200,3 +201,108 @@ class TokenPublic(BaseModel):
 
 class TokenCreated(TokenPublic):
     token: str = Field(description="shown once; only its hash is stored")
+
+
+class ViewerInfo(BaseModel):
+    enabled: bool
+    port: int | None = Field(description="port of viser's websocket on this host; None if off")
+    sessions: int
+
+
+class ViewerSessionCreated(BaseModel):
+    session: str
+    port: int
+
+
+class ViewCommandPublic(BaseModel):
+    kind: Literal["idle", "grasp", "sequence"]
+    grasps: list[int]
+    object: str | None
+    loop: bool
+
+
+class ViewStatusPublic(BaseModel):
+    session: str
+    clients: int = Field(description="browser views connected to this session")
+    command: ViewCommandPublic
+    playing: bool
+    paused: bool
+    frame: int
+    frames: int
+    grasp_position: float = Field(description="grasps passed since the first (1.5: half way "
+                                              "from the second to the third)")
+
+
+class ShowGrasp(_Strict):
+    grasp: GraspId
+    object: str | None = Field(default=None, max_length=64)
+
+
+class PlaySequence(_Strict):
+    grasps: list[GraspId] = Field(max_length=64, examples=[[22, 24, 29]])
+    object: str | None = Field(default=None, max_length=64)
+    loop: bool = False
+
+
+class StepCommand(_Strict):
+    direction: Literal[1, -1] = 1
+
+
+class HistogramPublic(BaseModel):
+    edges: list[float]
+    counts: list[int]
+
+
+class EntropyReportPublic(BaseModel):
+    object: str
+    parent_sets: int
+    changed: int
+    increased: int = Field(description="parent sets whose H' rose through learning")
+    initial: HistogramPublic
+    learned: HistogramPublic
+    difference: HistogramPublic = Field(
+        description="Delta = H'_initial - H'_learned over the changed parent sets")
+
+
+class PlanChangePublic(BaseModel):
+    start: int
+    goal: int
+    initial: PlannedSequencePublic | None
+    learned: PlannedSequencePublic | None
+
+
+class SubjectCountPublic(BaseModel):
+    subject: str
+    demonstrations: int
+    retracted: int
+
+
+class GraphNodePublic(BaseModel):
+    id: int
+    name: str
+    category: str
+    group: str
+    x: float
+    y: float
+
+
+class GraphEdgePublic(BaseModel):
+    first: int
+    second: int
+    forward: str
+    backward: str
+
+
+class TransitionGraphPublic(BaseModel):
+    object: str | None
+    hubs: list[int] = Field(description="groupA of the paper: grasps linked to every group")
+    groups: dict[str, list[int]] = Field(description="'A' (the hubs, if any), 'B', 'C', ...")
+    nodes: list[GraphNodePublic]
+    edges: list[GraphEdgePublic]
+
+
+#: Ids and offsets the databases can hold (64-bit signed); larger ones are a 422, not a 500.
+RecordId = Annotated[int, Path(ge=1, le=2**63 - 1)]
+GraspPath = Annotated[int, Path(ge=-(2**31), le=2**31 - 1, description="grasp number (1-33)")]
+ObjectPath = Annotated[str, Path(max_length=64)]
+Offset = Annotated[int, Query(ge=0, le=2**63 - 1)]

@@ -7,7 +7,6 @@ from datetime import datetime
 from sqlalchemy import (
     BigInteger,
     CheckConstraint,
-    DateTime,
     Float,
     ForeignKey,
     Integer,
@@ -17,6 +16,8 @@ from sqlalchemy import (
     UniqueConstraint,
 )
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
+
+from app.db.types import UtcDateTime
 
 NAMING_CONVENTION = {
     "ix": "ix_%(column_0_label)s",
@@ -69,7 +70,7 @@ class InfeasibleGraspRow(Base):
 
 
 class TransitionClassRow(Base):
-    """The expert class of a transition as derived by the rules (seed_data/transition_classes.csv)."""
+    """The expert class of a transition as the rules derive it (transition_classes.csv)."""
 
     __tablename__ = "transition_classes"
 
@@ -92,7 +93,7 @@ class TransitionOverrideRow(Base):
     to_grasp: Mapped[int] = mapped_column(ForeignKey("grasps.id"))
     transition_class: Mapped[str] = mapped_column(String(16))
     reason: Mapped[str] = mapped_column(Text, default="")
-    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
+    created_at: Mapped[datetime] = mapped_column(UtcDateTime())
 
 
 class HyperparametersRow(Base):
@@ -136,13 +137,13 @@ class DemonstrationRow(Base):
     subject: Mapped[str] = mapped_column(String(128), index=True)
     operator: Mapped[str] = mapped_column(String(128), default="")
     notes: Mapped[str] = mapped_column(Text, default="")
-    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), index=True)
-    retracted_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True), nullable=True)
+    created_at: Mapped[datetime] = mapped_column(UtcDateTime(), index=True)
+    retracted_at: Mapped[datetime | None] = mapped_column(UtcDateTime(), nullable=True)
     token_id: Mapped[int | None] = mapped_column(ForeignKey("api_tokens.id"), nullable=True)
 
 
 class CountRow(Base):
-    """N_ij(S_t, T, O): how often action `action` was observed in parent set (state, goal, object)."""
+    """N_ij(S_t, T, O): how often `action` was observed in parent set (state, goal, object)."""
 
     __tablename__ = "counts"
     __table_args__ = (CheckConstraint("count >= 0", name="non_negative"),)
@@ -163,8 +164,8 @@ class ApiTokenRow(Base):
     name: Mapped[str] = mapped_column(String(128))
     role: Mapped[str] = mapped_column(String(16))
     token_hash: Mapped[str] = mapped_column(String(64), unique=True)
-    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
-    revoked_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True), nullable=True)
+    created_at: Mapped[datetime] = mapped_column(UtcDateTime())
+    revoked_at: Mapped[datetime | None] = mapped_column(UtcDateTime(), nullable=True)
 
 
 class WriteLogRow(Base):
@@ -173,7 +174,7 @@ class WriteLogRow(Base):
     __tablename__ = "write_log"
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
-    at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
+    at: Mapped[datetime] = mapped_column(UtcDateTime())
     token_id: Mapped[int | None] = mapped_column(ForeignKey("api_tokens.id"), nullable=True)
     action: Mapped[str] = mapped_column(String(64))
     target: Mapped[str] = mapped_column(String(256), default="")
@@ -189,8 +190,8 @@ class QueryClaimRow(Base):
     goal: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=False)
     token_id: Mapped[int | None] = mapped_column(ForeignKey("api_tokens.id"), nullable=True)
     station: Mapped[str] = mapped_column(String(128), default="")
-    claimed_at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
-    expires_at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
+    claimed_at: Mapped[datetime] = mapped_column(UtcDateTime())
+    expires_at: Mapped[datetime] = mapped_column(UtcDateTime())
 
 
 class IdempotencyKeyRow(Base):
@@ -202,4 +203,4 @@ class IdempotencyKeyRow(Base):
     request_hash: Mapped[str] = mapped_column(String(64))
     status_code: Mapped[int] = mapped_column(Integer)
     response: Mapped[str] = mapped_column(Text)
-    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
+    created_at: Mapped[datetime] = mapped_column(UtcDateTime())

@@ -6,6 +6,7 @@ from fastapi import APIRouter
 
 from app.api.deps import Admin, CacheDep, SnapshotDep, WriteSessionDep
 from app.api.schemas import (
+    GraspPath,
     GraspPublic,
     ObjectPublic,
     TransitionOverrideCreate,
@@ -43,7 +44,7 @@ def list_transitions(snapshot: SnapshotDep, object: str | None = None) -> list[T
 @router.put("/transitions/{from_grasp}/{to_grasp}", response_model=TransitionOverridePublic,
             response_model_by_alias=True)
 def override_transition(
-    from_grasp: int, to_grasp: int, body: TransitionOverrideCreate, session: WriteSessionDep,
+    from_grasp: GraspPath, to_grasp: GraspPath, body: TransitionOverrideCreate, session: WriteSessionDep,
     cache: CacheDep, identity: Admin,
 ) -> TransitionOverridePublic:
     """Set an expert override of one transition's class; the prior is rebuilt, counts stay."""

@@ -5,7 +5,7 @@ from __future__ import annotations
 from fastapi import APIRouter, Response
 
 from app.api.deps import CacheDep, Operator, SettingsDep, WriteSessionDep
-from app.api.schemas import ClaimCreate, ClaimPublic
+from app.api.schemas import ClaimCreate, ClaimPublic, GraspPath, ObjectPath
 from app.services import claims
 
 router = APIRouter(prefix="/queries", tags=["active learning"])
@@ -25,7 +25,7 @@ def claim_query(
 
 @router.delete("/claims/{object_id}/{start}/{goal}", status_code=204)
 def release_claim(
-    object_id: str, start: int, goal: int, session: WriteSessionDep, _operator: Operator
+    object_id: ObjectPath, start: GraspPath, goal: GraspPath, session: WriteSessionDep, _operator: Operator
 ) -> Response:
     """Give a leased query back before its lease ends."""
     claims.release_or_404(session, object_id, start, goal)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from datetime import datetime
 from typing import Annotated
 
 from fastapi import APIRouter, Header, Query, Response
@@ -12,6 +13,8 @@ from app.api.schemas import (
     DemonstrationPage,
     DemonstrationPublic,
     DemonstrationRecorded,
+    Offset,
+    RecordId,
 )
 from app.db.tables import DemonstrationRow
 from app.services import demonstrations
@@ -52,20 +55,24 @@ def list_demonstrations(
     object: Annotated[str | None, Query(max_length=64)] = None,
     subject: Annotated[str | None, Query(max_length=1000)] = None,
     include_retracted: bool = True,
-    offset: Annotated[int, Query(ge=0)] = 0,
+    offset: Offset = 0,
     limit: Annotated[int, Query(ge=1, le=1000)] = 50,
+    created_from: Annotated[datetime | None, Query(
+        description="only those created at or after this time (ISO 8601; naive = UTC)")] = None,
+    created_before: Annotated[datetime | None, Query(
+        description="only those created before this time (ISO 8601; naive = UTC)")] = None,
 ) -> DemonstrationPage:
-    """Demonstrations, newest first, filtered by object and subject."""
+    """Demonstrations, newest first, filtered by object, subject and creation time."""
     rows, total = demonstrations.list_page(
         session, object_id=object, subject=subject, include_retracted=include_retracted,
-        offset=offset, limit=limit)
+        offset=offset, limit=limit, created_from=created_from, created_before=created_before)
     return DemonstrationPage(items=[_public(r) for r in rows], total=total, offset=offset,
                              limit=limit)
 
 
 @router.get("/{demonstration_id}", response_model=DemonstrationPublic)
 def get_demonstration(
-    demonstration_id: int, session: ReadSessionDep, _reader: TokenHolder
+    demonstration_id: RecordId, session: ReadSessionDep, _reader: TokenHolder
 ) -> DemonstrationPublic:
     """One demonstration."""
     return _public(demonstrations.get(session, demonstration_id))
@@ -73,7 +80,7 @@ def get_demonstration(
 
 @router.delete("/{demonstration_id}", response_model=DemonstrationPublic)
 def retract(
-    demonstration_id: int, session: WriteSessionDep, cache: CacheDep, identity: Operator
+    demonstration_id: RecordId, session: WriteSessionDep, cache: CacheDep, identity: Operator
 ) -> DemonstrationPublic:
     """Retract: subtract exactly what it added; the record stays, marked retracted."""
     return _public(demonstrations.retract(session=session, cache=cache,

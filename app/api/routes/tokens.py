@@ -5,7 +5,7 @@ from __future__ import annotations
 from fastapi import APIRouter
 
 from app.api.deps import Admin, ReadSessionDep, WriteSessionDep
-from app.api.schemas import TokenCreate, TokenCreated, TokenPublic
+from app.api.schemas import RecordId, TokenCreate, TokenCreated, TokenPublic
 from app.services import auth
 
 router = APIRouter(prefix="/tokens", tags=["tokens"])
@@ -27,7 +27,7 @@ def list_tokens(session: ReadSessionDep, _admin: Admin) -> list[TokenPublic]:
 
 
 @router.delete("/{token_id}", response_model=TokenPublic)
-def revoke_token(token_id: int, session: WriteSessionDep, identity: Admin) -> TokenPublic:
+def revoke_token(token_id: RecordId, session: WriteSessionDep, identity: Admin) -> TokenPublic:
     """Revoke a token."""
     row = auth.revoke_token(session, token_id)
     auth.log_write(session, identity, "token.revoke", str(token_id))
