@@ -3,7 +3,9 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: serve test test-fast lint bench browser clean
+POSTGRES_TEST_URL ?= postgresql+psycopg://postgres@127.0.0.1:5432/test
+
+.PHONY: serve test test-fast test-postgres lint bench browser clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -28,6 +30,9 @@ test: $(VENV)/.dev browser  ## set up and pass the whole test suite
 
 test-fast: $(VENV)/.dev  ## the suite without browser and slow tests
 	$(BIN)/pytest -m "not e2e and not slow"
+
+test-postgres: $(VENV)/.dev  ## the suite (without the browser) against PostgreSQL
+	INHAND_TEST_DATABASE_URL=$(POSTGRES_TEST_URL) $(BIN)/pytest -m "not e2e"
 
 lint: $(VENV)/.dev
 	$(BIN)/ruff check app tests bench
