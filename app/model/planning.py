@@ -183,7 +183,7 @@ def best_sequences(
         table = plan_table(np.asarray(weights)[None], np.asarray(success)[None],
                            np.array([goal]), horizon)
         index = 0
-    elif table.goal[index] != goal or table.bounds.shape[1] != horizon:
+    elif table.goal.item(index) != goal or table.bounds.shape[1] != horizon:
         raise ValueError(f"plan table slice {index} is not for goal {goal} and horizon {horizon}")
     best = table.best(index, start)
     if best is None:
