@@ -77,7 +77,7 @@ def plan_table(
         raise ValueError("horizon must be >= 1")
     n_slices, n_grasps, _ = weights.shape
     goal = np.asarray(goal, dtype=np.int64)
-    index_type = np.int8 if n_grasps <= np.iinfo(np.int8).max else np.int16
+    index_type = np.int8 if n_grasps <= 127 else np.int16
     table = PlanTable(
         goal=goal,
         bounds=np.empty((n_slices, horizon, n_grasps), dtype=np.float32),
@@ -99,7 +99,11 @@ def _fill_plan_table(
     goal: NDArray[np.int64],
     horizon: int,
 ) -> None:
-    """Run the max-product programme with back-pointers on one chunk of slices."""
+    """Run the max-product programme with back-pointers on one chunk of slices.
+
+    Plain whole-array operations only: the service plans from single slices, where numpy's
+    Python-level helpers (take_along_axis, broadcast_to) cost more than the arithmetic.
+    """
     n_slices, n_grasps, _ = weights.shape
     rows = np.arange(n_slices)
     grasps = np.arange(n_grasps)
@@ -109,28 +113,32 @@ def _fill_plan_table(
         moves[:, grasps, grasps] = 0.0
     value = np.zeros((n_slices, n_grasps))
     value[rows, goal] = 1.0
+    levels = np.empty((n_slices, horizon, n_grasps))
     length = np.zeros((n_slices, n_grasps), dtype=np.int8)
     pointer = np.zeros((horizon + 1, n_slices, n_grasps), dtype=np.int64)
     candidates = np.empty_like(moves)
+    flat = np.arange(n_slices * n_grasps)
     for remaining in range(1, horizon + 1):
-        table.bounds[block, remaining - 1] = _round_up(value)
+        levels[:, remaining - 1] = value
         if remaining == 1:  # U_0 is the goal's indicator: the only candidate is the goal
-            best_next = np.broadcast_to(goal[:, None], (n_slices, n_grasps))
+            best_next = goal[:, None]
             best = moves[rows, :, goal]
         else:
             np.multiply(moves, value[:, None, :], out=candidates)
             best_next = candidates.argmax(axis=2)
-            best = np.take_along_axis(candidates, best_next[..., None], axis=2)[..., 0]
+            best = candidates.reshape(-1, n_grasps)[flat, best_next.ravel()].reshape(
+                n_slices, n_grasps)
         # Strictly better only: a tie keeps the shorter chain, which keeps chains simple.
         improved = best > value
         improved[rows, goal] = False
         pointer[remaining] = np.where(improved, best_next, pointer[remaining - 1])
         length[improved] = remaining
         value[improved] = best[improved]
+    table.bounds[block] = _round_up(levels)
     # Follow the pointers from every start at once; each step uses the level it was set at.
     chains = table.chains[block]
     chains[...] = -1
-    current = np.broadcast_to(grasps, (n_slices, n_grasps)).copy()
+    current = np.tile(grasps, (n_slices, 1))
     chains[:, :, 0] = current
     level = length.astype(np.int64)
     policy = np.ones((n_slices, n_grasps))
@@ -138,6 +146,8 @@ def _fill_plan_table(
     slice_index = rows[:, None]
     for step in range(1, horizon + 1):
         active = level > 0
+        if not active.any():
+            break
         following = np.where(active, pointer[level, slice_index, current], current)
         # Left to right, the order the search multiplies in, so both report the same floats.
         policy = np.where(active, policy * moves[slice_index, current, following], policy)
