@@ -202,7 +202,7 @@ class LabModel:
         else:
             block = slice(object_index, object_index + 1)
             prior = initial_policy(action_values_from(self.success[block],
-                                                      self.continuation[block]))
+                                                      self.continuation[block]), overwrite=True)
             q, status = prior.q[0], prior.status[0]
         if name == "learned":
             for f in range(self.n_grasps):
@@ -306,7 +306,7 @@ class LabModel:
         status = np.empty((n_objects, n, n), dtype=np.int8)
         for block in _object_blocks(n_objects, n):
             part = initial_policy(action_values_from(self.success[block],
-                                                     self.continuation[block]))
+                                                     self.continuation[block]), overwrite=True)
             q[block], status[block] = part.q, part.status
         return Policy(q, status)
 
@@ -379,7 +379,8 @@ def _prior_plans(
     n_objects, n = success.shape[:2]
     tables, statuses = [], []
     for block in _object_blocks(n_objects, n):
-        prior = initial_policy(action_values_from(success[block], continuation[block]))
+        prior = initial_policy(action_values_from(success[block], continuation[block]),
+                               overwrite=True)
         count = prior.q.shape[0]
         tables.append(plan_table(_goal_slices(prior.q), np.repeat(success[block], n, axis=0),
                                  np.tile(np.arange(n), count), horizon))

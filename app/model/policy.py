@@ -70,9 +70,14 @@ def normalize_rows(
     return Policy(q=q, status=status)
 
 
-def initial_policy(action_value: NDArray[np.floating]) -> Policy:
-    """Given Q (M, N, N, N) from `mdp.action_values`, return q0 = Q / sum_j Q (eqs. 15-16)."""
-    weights = np.array(action_value, dtype=np.float64)
+def initial_policy(action_value: NDArray[np.floating], *, overwrite: bool = False) -> Policy:
+    """Given Q (M, N, N, N) from `mdp.action_values`, return q0 = Q / sum_j Q (eqs. 15-16).
+
+    overwrite=True turns a float64 Q the caller no longer needs into q0 in place: no copy
+    (profiled: the copy was the largest single cost of a whole-lab build).
+    """
+    weights = np.asarray(action_value, dtype=np.float64) if overwrite else np.array(
+        action_value, dtype=np.float64)
     return normalize_rows(weights, _terminal_mask(weights.shape), in_place=True)
 
 
