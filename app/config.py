@@ -8,6 +8,8 @@ from typing import Literal
 
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
+from app.model.stopping import DEFAULT_STOP_THRESHOLD
+
 #: The repository root: seed_data/, migrations/ and static/ live beside the app package.
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
 
@@ -34,6 +36,10 @@ class Settings(BaseSettings):
     max_body_bytes: int = 1_000_000
     #: Default lease of a claimed query (seconds).
     claim_seconds: int = 600
+    #: Expected gain (nats) of the best next recording below which GET /progress advises to
+    #: stop recording an object. Advice only (the model does not depend on it), so a setting
+    #: per process; a request may ask with its own ?threshold=.
+    stop_threshold: float = DEFAULT_STOP_THRESHOLD
 
 
 @lru_cache

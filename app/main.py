@@ -13,9 +13,11 @@ from sqlalchemy.exc import DBAPIError, OperationalError
 from app.api.deps import require_reader
 from app.api.middleware import BodySizeLimit, SecurityHeaders
 from app.api.routes import (
+    advice,
     catalog,
     claims,
     demonstrations,
+    executions,
     health,
     planning,
     policy,
@@ -70,9 +72,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.add_exception_handler(OperationalError, _database_unavailable)
     app.add_exception_handler(DBAPIError, _database_unavailable)
     readable = [Depends(require_reader)]
-    for module in (catalog, planning, queries, policy):
+    for module in (catalog, planning, queries, policy, advice):
         app.include_router(module.router, prefix=API_PREFIX, dependencies=readable)
-    for module in (demonstrations, claims, tokens, health):
+    for module in (demonstrations, claims, tokens, health, executions):
         app.include_router(module.router, prefix=API_PREFIX)
     app.add_middleware(SecurityHeaders)
     app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes)

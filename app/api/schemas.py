@@ -6,10 +6,10 @@ from datetime import datetime
 from typing import Annotated, Literal
 
 from fastapi import Path, Query
-from pydantic import BaseModel, ConfigDict, Field, StrictInt
+from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictInt
 
 GraspId = Annotated[StrictInt, Field(description="Feix taxonomy grasp number (1-33)")]
-PolicyParam = Literal["initial", "learned"]
+PolicyParam = Literal["initial", "learned", "robot"]
 
 
 class _Strict(BaseModel):
@@ -150,6 +150,8 @@ class HyperparametersPublic(BaseModel):
     p_complex: float
     p_impossible: float
     prior_strength: float
+    robot_prior_strength: float = Field(
+        description="imaginary trials behind the expert's guess of each p_ijm (Beta prior)")
 
 
 class HyperparametersUpdate(_Strict):
@@ -158,6 +160,7 @@ class HyperparametersUpdate(_Strict):
     p_complex: float | None = Field(default=None, ge=0, le=1)
     p_impossible: float | None = Field(default=None, ge=0, le=1)
     prior_strength: float | None = Field(default=None, ge=0, le=1e6)
+    robot_prior_strength: float | None = Field(default=None, ge=0, le=1e6)
 
 
 class PriorStrengthCreate(_Strict):
@@ -300,6 +303,88 @@ class TransitionGraphPublic(BaseModel):
     nodes: list[GraphNodePublic]
     edges: list[GraphEdgePublic]
 
+
+class ExecutionCreate(_Strict):
+    object: str = Field(max_length=64, examples=["ball"])
+    from_grasp: GraspId = Field(validation_alias="from", examples=[24])
+    to_grasp: GraspId = Field(validation_alias="to", examples=[14])
+    success: StrictBool
+    notes: str = Field(default="", max_length=10000)
+
+
+class ExecutionPublic(BaseModel):
+    id: int
+    object: str
+    from_grasp: int = Field(serialization_alias="from")
+    to_grasp: int = Field(serialization_alias="to")
+    success: bool
+    notes: str
+    created_at: datetime
+
+
+class ExecutionPage(BaseModel):
+    items: list[ExecutionPublic]
+    total: int
+    offset: int
+    limit: int
+
+
+class TransitionEstimatePublic(BaseModel):
+    object: str
+    from_grasp: int = Field(serialization_alias="from")
+    to_grasp: int = Field(serialization_alias="to")
+    successes: int
+    failures: int
+    p_expert: float = Field(description="the expert class's p (0 if ruled out for the object)")
+    alpha: float
+    beta: float
+    p: float = Field(description="posterior mean of p_ijm, Beta(alpha, beta)")
+    sd: float = Field(description="posterior standard deviation of p_ijm")
+
+
+class QueryKeyPublic(BaseModel):
+    start: int
+    goal: int
+
+
+class StoppingPublic(BaseModel):
+    best_query: QueryKeyPublic | None
+    best_gain: float = Field(description="expected KL reduction (nats) of the best next query")
+    batch: list[QueryKeyPublic]
+    batch_size: int
+    batch_gain: float = Field(description="expected gain (nats) of the next batch")
+    threshold: float
+    stop: bool = Field(description="best_gain < threshold, or nothing left to ask")
+
+
+class ParentSetAgreementPublic(BaseModel):
+    start: int
+    goal: int
+    subjects: int
+    observations: int
+    divergence: float = Field(description="weighted Jensen-Shannon divergence of the subjects' "
+                                          "posteriors (nats; 0 when they agree)")
+
+
+class AgreementSummaryPublic(BaseModel):
+    compared_parent_sets: int = Field(description="parent sets demonstrated by >= 2 subjects")
+    mean_divergence: float
+    max_divergence: float
+    most_disputed: ParentSetAgreementPublic | None
+
+
+class ObjectProgressPublic(BaseModel):
+    object: str
+    demonstrations: int = Field(description="standing (not retracted) demonstrations")
+    subjects: int
+    stopping: StoppingPublic
+    agreement: AgreementSummaryPublic
+
+
+class AgreementPublic(BaseModel):
+    object: str
+    subjects: int
+    parent_sets: list[ParentSetAgreementPublic]
 
 #: Ids and offsets the databases can hold (64-bit signed); larger ones are a 422, not a 500.
 RecordId = Annotated[int, Path(ge=1, le=2**63 - 1)]

@@ -1,4 +1,5 @@
-"""SQLAlchemy tables of a lab: taxonomy seed, hyperparameters, demonstrations and counts."""
+"""SQLAlchemy tables of a lab: taxonomy seed, hyperparameters, demonstrations and counts,
+the robot's executions."""
 
 from __future__ import annotations
 
@@ -6,6 +7,7 @@ from datetime import datetime
 
 from sqlalchemy import (
     BigInteger,
+    Boolean,
     CheckConstraint,
     Float,
     ForeignKey,
@@ -18,6 +20,7 @@ from sqlalchemy import (
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 
 from app.db.types import UtcDateTime
+from app.model.robot import DEFAULT_EXECUTION_PRIOR_STRENGTH
 
 NAMING_CONVENTION = {
     "ix": "ix_%(column_0_label)s",
@@ -108,6 +111,9 @@ class HyperparametersRow(Base):
     p_complex: Mapped[float] = mapped_column(Float)
     p_impossible: Mapped[float] = mapped_column(Float)
     prior_strength: Mapped[float] = mapped_column(Float)
+    #: Imaginary trials behind the expert's guess of each p_ijm (the Beta prior of paper V).
+    robot_prior_strength: Mapped[float] = mapped_column(
+        Float, default=DEFAULT_EXECUTION_PRIOR_STRENGTH)
     #: Bumped by every write that changes the model; caches compare it (one row, so writers
     #: serialise on it and counts can never be lost between concurrent submissions).
     revision: Mapped[int] = mapped_column(BigInteger, default=0)
@@ -153,6 +159,22 @@ class CountRow(Base):
     goal: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=False)
     action: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=False)
     count: Mapped[int] = mapped_column(Integer, default=0)
+
+
+class ExecutionRow(Base):
+    """One attempt of the robot at the transition from_grasp -> to_grasp with an object."""
+
+    __tablename__ = "executions"
+    __table_args__ = (CheckConstraint("from_grasp <> to_grasp", name="moves"),)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    object_id: Mapped[str] = mapped_column(ForeignKey("objects.id"), index=True)
+    from_grasp: Mapped[int] = mapped_column(ForeignKey("grasps.id"))
+    to_grasp: Mapped[int] = mapped_column(ForeignKey("grasps.id"))
+    success: Mapped[bool] = mapped_column(Boolean)
+    created_at: Mapped[datetime] = mapped_column(UtcDateTime())
+    token_id: Mapped[int | None] = mapped_column(ForeignKey("api_tokens.id"), nullable=True)
+    notes: Mapped[str] = mapped_column(Text, default="")
 
 
 class ApiTokenRow(Base):

@@ -8,7 +8,8 @@ probability, 0 for a grasp ruled out for the object, III-A.1) with `strength` im
     p_ijm ~ Beta(s P[m, i, j] + S_ijm, s (1 - P[m, i, j]) + F_ijm)
 
 S and F the observed successes and failures of i -> j on object m. Holds never fail (eq. 8).
-The robot policy is then eqs. 12-16 run on the posterior mean.
+The robot policy is then eqs. 12-16 run on the posterior mean; `robot_lab_model` wraps it in a
+LabModel (its initial policy), so planning, ranking and export treat it like the others.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from app.model.lab import LabModel, build_lab_model
 from app.model.mdp import action_values
 from app.model.policy import Policy, initial_policy
 
@@ -107,3 +109,23 @@ def success_posterior(
 def robot_policy(posterior: SuccessPosterior, horizon: int) -> Policy:
     """Return the policy generated from the learned p (eqs. 12-16 on the posterior mean)."""
     return initial_policy(action_values(posterior.mean, horizon))
+
+
+def robot_lab_model(
+    expert: LabModel,
+    successes: NDArray[np.integer],
+    failures: NDArray[np.integer],
+    strength: float = DEFAULT_EXECUTION_PRIOR_STRENGTH,
+) -> LabModel:
+    """Given the expert's model and the execution counts (M, N, N), return the model whose P is
+    the posterior mean of p_ijm: its initial policy is `robot_policy`, its plans use learned p.
+
+    Every grasp is feasible there: a grasp the expert ruled out has prior mean 0 already, and
+    only a success of the robot lifts it (as for a transition the expert called impossible)."""
+    posterior = success_posterior(expert.success, successes, failures, strength)
+    return build_lab_model(
+        transition_p=posterior.mean,
+        feasible=np.ones((expert.n_objects, expert.n_grasps), dtype=bool),
+        horizon=expert.horizon,
+        prior_strength=expert.prior_strength,
+    )

@@ -9,6 +9,7 @@ from dataclasses import asdict
 
 import numpy as np
 
+from app.model.lab import LabModel
 from app.services.errors import InvalidInput
 from app.services.lab_state import LabSnapshot
 from app.services.planning import check_policy
@@ -16,54 +17,77 @@ from app.services.planning import check_policy
 FORMATS = ("json", "csv", "npz")
 CSV_HEADER = ("object", "state", "goal", "action", "q_initial", "count", "q_learned")
 MEDIA_TYPES = {"json": "application/json", "csv": "text/csv", "npz": "application/octet-stream"}
+SELECTED_COLUMN = {"initial": "q_initial", "learned": "q_learned", "robot": "q_robot"}
 
 
-def _policy_rows(snapshot: LabSnapshot) -> list[tuple[str, int, int, int, float, int, float]]:
-    """Every non-terminal parent set and action with q_initial > 0 or an observed count."""
+def _policy_columns(snapshot: LabSnapshot, robot: LabModel | None = None) -> dict[str, list]:
+    """CSV_HEADER's columns (and q_robot with the robot's model) over every non-terminal parent
+    set and action with q_initial > 0, an observed count (or q_robot > 0)."""
     model = snapshot.model
     n_grasps = model.n_grasps
     keep = (model.prior.q > 0) | (model.counts > 0)
+    if robot is not None:
+        keep |= robot.prior.q > 0
     keep[:, np.arange(n_grasps), np.arange(n_grasps), :] = False
     m, i, f, j = np.nonzero(keep)
     grasp_ids = np.array([g.id for g in snapshot.catalog.grasps])
     object_ids = [o.id for o in snapshot.catalog.objects]
-    return list(zip(
-        [object_ids[x] for x in m], grasp_ids[i].tolist(), grasp_ids[f].tolist(),
-        grasp_ids[j].tolist(), model.prior.q[m, i, f, j].tolist(),
-        model.counts[m, i, f, j].tolist(), model.learned.q[m, i, f, j].tolist(),
-    ))
+    columns = {
+        "object": [object_ids[x] for x in m], "state": grasp_ids[i].tolist(),
+        "goal": grasp_ids[f].tolist(), "action": grasp_ids[j].tolist(),
+        "q_initial": model.prior.q[m, i, f, j].tolist(), "count": model.counts[m, i, f, j].tolist(),
+        "q_learned": model.learned.q[m, i, f, j].tolist(),
+    }
+    if robot is not None:
+        columns["q_robot"] = robot.prior.q[m, i, f, j].tolist()
+    return columns
 
 
-def _transition_rows(snapshot: LabSnapshot) -> list[dict[str, object]]:
-    success = snapshot.model.success.copy()
+def _transition_rows(
+    snapshot: LabSnapshot, robot: LabModel | None = None
+) -> list[dict[str, object]]:
+    """p of every possible transition; with the robot's model its learned p, beside the
+    expert's and the executions behind it."""
+    model = robot or snapshot.model
+    success = model.success.copy()
     n_grasps = success.shape[1]
     success[:, np.arange(n_grasps), np.arange(n_grasps)] = 0.0
     grasp_ids = [g.id for g in snapshot.catalog.grasps]
     object_ids = [o.id for o in snapshot.catalog.objects]
-    return [{"object": object_ids[m], "from": grasp_ids[i], "to": grasp_ids[j],
-             "p": float(success[m, i, j])} for m, i, j in zip(*np.nonzero(success > 0))]
+    rows: list[dict[str, object]] = []
+    for m, i, j in zip(*np.nonzero(success > 0)):
+        row: dict[str, object] = {"object": object_ids[m], "from": grasp_ids[i],
+                                  "to": grasp_ids[j], "p": float(success[m, i, j])}
+        if robot is not None:
+            row.update(p_expert=float(snapshot.model.success[m, i, j]),
+                       successes=int(snapshot.robot.successes[m, i, j]),
+                       failures=int(snapshot.robot.failures[m, i, j]))
+        rows.append(row)
+    return rows
 
 
 def export_json(snapshot: LabSnapshot, policy: str = "learned") -> bytes:
     """The `inhand-policy` JSON document, version 1; each policy row's `q` is the selected
-    policy's (`q_initial` or `q_learned`)."""
+    policy's (`q_initial`, `q_learned` or, for `robot`, `q_robot`, then also a column)."""
     name = check_policy(policy)
-    selected = "q_learned" if name == "learned" else "q_initial"
-    rows = [dict(zip(CSV_HEADER, row)) for row in _policy_rows(snapshot)]
+    robot = snapshot.robot_model() if name == "robot" else None
+    columns = _policy_columns(snapshot, robot)
+    rows = [dict(zip(columns, values)) for values in zip(*columns.values())]
     for row in rows:
-        row["q"] = row[selected]
+        row["q"] = row[SELECTED_COLUMN[name]]
     document = {
         "format": "inhand-policy",
         "version": 1,
         "horizon": snapshot.model.horizon,
         "prior_strength": snapshot.hyperparameters.prior_strength,
+        "robot_prior_strength": snapshot.hyperparameters.robot_prior_strength,
         "selected_policy": name,
         "revision": snapshot.revision,
         "grasps": [asdict(g) for g in snapshot.catalog.grasps],
         "objects": [{"id": o.id, "name": o.name, "shape": o.shape, "size": o.size,
                      "infeasible_grasps": sorted(o.infeasible_grasps)}
                     for o in snapshot.catalog.objects],
-        "transitions": _transition_rows(snapshot),
+        "transitions": _transition_rows(snapshot, robot),
         "policy": rows,
     }
     return json.dumps(document, separators=(",", ":")).encode()
@@ -74,7 +98,8 @@ def export_csv(snapshot: LabSnapshot) -> bytes:
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(CSV_HEADER)
-    writer.writerows(_policy_rows(snapshot))
+    columns = _policy_columns(snapshot)
+    writer.writerows(zip(*(columns[name] for name in CSV_HEADER)))
     return buffer.getvalue().encode()
 
 

@@ -1,4 +1,4 @@
-"""Changing the policy hyperparameters: class probabilities, prior strength, horizon."""
+"""Changing the policy hyperparameters: class probabilities, prior strengths, horizon."""
 
 from __future__ import annotations
 
@@ -14,17 +14,17 @@ from app.services.lab_state import Hyperparameters, LabCache, bump_revision, rea
 MAX_HORIZON = 8
 
 
-def _check_prior_strength(prior_strength: float) -> None:
-    """h_i is a finite pseudo-count >= 0 (NaN would pass a plain `< 0` test)."""
+def _check_prior_strength(prior_strength: float, name: str = "prior_strength") -> None:
+    """A prior strength is a finite pseudo-count >= 0 (NaN would pass a plain `< 0` test)."""
     if not (math.isfinite(prior_strength) and prior_strength >= 0):
-        raise InvalidInput("prior_strength must be a finite number >= 0",
-                           ("body", "prior_strength"))
+        raise InvalidInput(f"{name} must be a finite number >= 0", ("body", name))
 
 
 def update(
     *, session: Session, horizon: int | None = None, p_easy: float | None = None,
     p_complex: float | None = None, p_impossible: float | None = None,
-    prior_strength: float | None = None, identity: Identity | None = None,
+    prior_strength: float | None = None, robot_prior_strength: float | None = None,
+    identity: Identity | None = None,
 ) -> Hyperparameters:
     """Change any of the hyperparameters; the model is rebuilt on the next read."""
     bump_revision(session)
@@ -38,6 +38,9 @@ def update(
     if prior_strength is not None:
         _check_prior_strength(prior_strength)
         row.prior_strength = prior_strength
+    if robot_prior_strength is not None:
+        _check_prior_strength(robot_prior_strength, "robot_prior_strength")
+        row.robot_prior_strength = robot_prior_strength
     if horizon is not None:
         if not 1 <= horizon <= MAX_HORIZON:
             raise InvalidInput(f"horizon must be between 1 and {MAX_HORIZON}", ("body", "horizon"))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 from sqlalchemy import select
@@ -27,16 +28,25 @@ class CountDifference:
     recounted: int
 
 
-def recount(session: Session) -> Counter[CountKey]:
-    """N[object, state, goal, action] recounted from every non-retracted demonstration."""
-    counts: Counter[CountKey] = Counter()
-    rows = session.execute(select(DemonstrationRow.object_id, DemonstrationRow.sequence)
-                           .where(DemonstrationRow.retracted_at.is_(None)))
-    for object_id, sequence in rows:
+def standing_observations(
+    session: Session, object_id: str | None = None
+) -> Iterator[tuple[str, CountKey]]:
+    """(subject, (object, state, goal, action)) of every observation of every non-retracted
+    demonstration (of one object if given), in grasp ids."""
+    query = (select(DemonstrationRow.object_id, DemonstrationRow.subject,
+                    DemonstrationRow.sequence)
+             .where(DemonstrationRow.retracted_at.is_(None)))
+    if object_id is not None:
+        query = query.where(DemonstrationRow.object_id == object_id)
+    for demonstrated, subject, sequence in session.execute(query).all():
         grasps = collapse_holds(parse_sequence(sequence))
         for state, action in zip(grasps, grasps[1:]):
-            counts[(object_id, state, grasps[-1], action)] += 1
-    return counts
+            yield subject, (demonstrated, state, grasps[-1], action)
+
+
+def recount(session: Session) -> Counter[CountKey]:
+    """N[object, state, goal, action] recounted from every non-retracted demonstration."""
+    return Counter(key for _, key in standing_observations(session))
 
 
 def stored_counts(session: Session) -> Counter[CountKey]:

@@ -1,5 +1,6 @@
 """The lab's model as of the last committed write: loaded from the database, cached per
-process, and advanced in place of a rebuild when this process itself records a demonstration.
+process, and advanced in place of a rebuild when this process itself records a demonstration or
+a robot execution (the robot's model is then built again on first use, once per revision).
 
 Every write that changes the model bumps `hyperparameters.revision` in its own transaction.
 A request compares the stored revision with the cached one; a difference it did not make
@@ -10,16 +11,17 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 
 import numpy as np
-from sqlalchemy import select, update
+from sqlalchemy import func, select, update
 from sqlalchemy.orm import Session
 
 from app.db.engine import on_commit, session_scope
 from app.db.tables import (
     CountRow,
+    ExecutionRow,
     HyperparametersRow,
     PriorStrengthOverrideRow,
     TransitionClassRow,
@@ -27,6 +29,7 @@ from app.db.tables import (
 )
 from app.model.lab import LabModel, build_lab_model
 from app.model.learning import Observation
+from app.model.robot import Execution, robot_lab_model
 from app.model.taxonomy import TransitionClass
 from app.services.catalog import Catalog, load_catalog
 
@@ -38,17 +41,45 @@ ALL_OBJECTS = "*"
 
 @dataclass(frozen=True, slots=True)
 class Hyperparameters:
-    """Horizon D, the probability of each expert class and the default prior strength h_i."""
+    """Horizon D, the probability of each expert class, the default prior strength h_i and the
+    strength of the expert's guess of each p_ijm against the robot's executions."""
 
     horizon: int
     p_easy: float
     p_complex: float
     p_impossible: float
     prior_strength: float
+    robot_prior_strength: float
 
     def class_probabilities(self) -> np.ndarray:
         """(3,) probabilities in CLASS_CODES order."""
         return np.array([self.p_impossible, self.p_complex, self.p_easy])
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class RobotExperience:
+    """The robot's executions as successes and failures (M, N, N), axes object, from, to, and
+    the model they give (`robot.robot_lab_model`), built on first use."""
+
+    successes: np.ndarray
+    failures: np.ndarray
+    _built: list[LabModel] = field(default_factory=list, repr=False)
+    _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
+
+    def model(self, expert: LabModel, strength: float) -> LabModel:
+        """The robot's model from the expert's P (built once; demonstrations do not change it)."""
+        with self._lock:
+            if not self._built:
+                self._built.append(
+                    robot_lab_model(expert, self.successes, self.failures, strength))
+            return self._built[0]
+
+    def with_execution(self, execution: Execution) -> RobotExperience:
+        """The experience after one more execution (its model not yet built)."""
+        successes, failures = self.successes.copy(), self.failures.copy()
+        tally = successes if execution.success else failures
+        tally[execution.object_index, execution.start, execution.end] += 1
+        return RobotExperience(successes, failures)
 
 
 @dataclass(frozen=True, slots=True)
@@ -62,13 +93,19 @@ class LabSnapshot:
     general_class_codes: np.ndarray  # (N, N) int8, object independent (all-object overrides)
     overridden: np.ndarray  # (M, N, N) bool, whether an override decided the class
     model: LabModel
+    robot: RobotExperience
+
+    def robot_model(self) -> LabModel:
+        """The model of the robot policy (paper V): P learned from the robot's executions."""
+        return self.robot.model(self.model, self.hyperparameters.robot_prior_strength)
 
 
 def read_hyperparameters(session: Session) -> Hyperparameters:
     """The stored hyperparameters."""
     row = session.get_one(HyperparametersRow, 1)
     return Hyperparameters(horizon=row.horizon, p_easy=row.p_easy, p_complex=row.p_complex,
-                           p_impossible=row.p_impossible, prior_strength=row.prior_strength)
+                           p_impossible=row.p_impossible, prior_strength=row.prior_strength,
+                           robot_prior_strength=row.robot_prior_strength)
 
 
 def bump_revision(session: Session) -> int:
@@ -130,6 +167,21 @@ def _prior_strength(session: Session, catalog: Catalog, default: float) -> np.nd
     return strength
 
 
+def _robot_experience(session: Session, catalog: Catalog) -> RobotExperience:
+    n_objects, n_grasps = len(catalog.objects), len(catalog.grasps)
+    grasp_index = {g.id: i for i, g in enumerate(catalog.grasps)}
+    object_index = {o.id: m for m, o in enumerate(catalog.objects)}
+    successes = np.zeros((n_objects, n_grasps, n_grasps), dtype=np.int64)
+    failures = np.zeros_like(successes)
+    columns = (ExecutionRow.object_id, ExecutionRow.from_grasp, ExecutionRow.to_grasp,
+               ExecutionRow.success)
+    for object_id, start, end, success, count in session.execute(
+            select(*columns, func.count()).group_by(*columns)):
+        tally = successes if success else failures
+        tally[object_index[object_id], grasp_index[start], grasp_index[end]] += count
+    return RobotExperience(successes, failures)
+
+
 def load_snapshot(session: Session) -> LabSnapshot:
     """Read everything behind the model and build it (eqs. 4-17)."""
     revision = int(session.scalar(select(HyperparametersRow.revision)) or 0)
@@ -147,7 +199,7 @@ def load_snapshot(session: Session) -> LabSnapshot:
     )
     return LabSnapshot(revision=revision, catalog=catalog, hyperparameters=hyper,
                        class_codes=codes, general_class_codes=general, overridden=overridden,
-                       model=model)
+                       model=model, robot=_robot_experience(session, catalog))
 
 
 class LabCache:
@@ -185,6 +237,22 @@ class LabCache:
                     return
                 model = snapshot.model.with_observations(object_index, observed, delta)
                 self._snapshot = replace(snapshot, revision=revision, model=model)
+
+        on_commit(session, advance)
+
+    def advance_robot_after_commit(
+        self, session: Session, revision: int, execution: Execution
+    ) -> None:
+        """Once `session` commits revision `revision`, add its execution to the cache (only if
+        the cache is exactly one revision behind, as for demonstrations)."""
+
+        def advance() -> None:
+            with self._lock:
+                snapshot = self._snapshot
+                if snapshot is None or snapshot.revision != revision - 1:
+                    return
+                self._snapshot = replace(snapshot, revision=revision,
+                                         robot=snapshot.robot.with_execution(execution))
 
         on_commit(session, advance)
 

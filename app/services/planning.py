@@ -3,16 +3,20 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
-from app.model.lab import PolicyName
+from app.model.lab import LabModel, PolicyName
 from app.model.planning import best_sequences, sample_sequences
 from app.services.errors import InvalidInput
 from app.services.lab_state import LabSnapshot
 
 MAX_K = 50
 MAX_SAMPLES = 1000
+#: The expert's, the one learned from demonstrations, the one generated from the robot's p.
+POLICIES = ("initial", "learned", "robot")
+PolicyChoice = Literal["initial", "learned", "robot"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -37,11 +41,21 @@ class Plan:
     reason: str | None = None
 
 
-def check_policy(policy: str) -> PolicyName:
-    if policy not in ("initial", "learned"):
-        raise InvalidInput(f"unknown policy {policy!r}; allowed: initial, learned",
+def check_policy(policy: str) -> PolicyChoice:
+    """The policy name if it is one of POLICIES, else InvalidInput naming the query field."""
+    if policy not in POLICIES:
+        raise InvalidInput(f"unknown policy {policy!r}; allowed: {', '.join(POLICIES)}",
                            ("query", "policy"))
     return policy  # type: ignore[return-value]
+
+
+def policy_model(snapshot: LabSnapshot, policy: str) -> tuple[LabModel, PolicyName]:
+    """The model and which of its policies a policy name means: `robot` is the initial policy
+    of the robot's model (P learned from its executions, paper V)."""
+    name = check_policy(policy)
+    if name == "robot":
+        return snapshot.robot_model(), "initial"
+    return snapshot.model, name
 
 
 def plan(
@@ -50,14 +64,14 @@ def plan(
 ) -> Plan:
     """The k most probable sequences (exact, II-D) from start to goal within the horizon."""
     name = check_policy(policy)
+    model, which = policy_model(snapshot, name)
     if not 1 <= k <= MAX_K:
         raise InvalidInput(f"k must be between 1 and {MAX_K}", ("query", "k"))
     catalog = snapshot.catalog
     m = catalog.object_index(object_id, ("query", "object"))
     i = catalog.grasp_index(start, ("query", "start"))
     f = catalog.grasp_index(goal, ("query", "goal"))
-    model = snapshot.model
-    found = best_sequences(model.policy(name).q[m, :, f, :], model.success[m], i, f,
+    found = best_sequences(model.policy(which).q[m, :, f, :], model.success[m], i, f,
                            model.horizon, k)
     return Plan(
         start=start, goal=goal, object=object_id, policy=name,
@@ -84,14 +98,13 @@ def sample(
     policy: str = "learned",
 ) -> list[list[int]]:
     """n human-like sequences sampled from the stochastic policy (grasp ids), seeded."""
-    name = check_policy(policy)
+    model, which = policy_model(snapshot, policy)
     if not 1 <= n <= MAX_SAMPLES:
         raise InvalidInput(f"n must be between 1 and {MAX_SAMPLES}", ("query", "n"))
     catalog = snapshot.catalog
     m = catalog.object_index(object_id, ("query", "object"))
     i = catalog.grasp_index(start, ("query", "start"))
     f = catalog.grasp_index(goal, ("query", "goal"))
-    model = snapshot.model
-    sampled = sample_sequences(model.policy(name).q[m, :, f, :], i, f, model.horizon, n,
+    sampled = sample_sequences(model.policy(which).q[m, :, f, :], i, f, model.horizon, n,
                                np.random.default_rng(seed))
     return [catalog.grasp_ids(chain) for chain in sampled.chains()]

@@ -9,7 +9,7 @@ import numpy as np
 from app.model.active import entropies, rank_parent_sets
 from app.services.errors import InvalidInput
 from app.services.lab_state import LabSnapshot
-from app.services.planning import check_policy
+from app.services.planning import policy_model
 
 MAX_LIMIT = 10000
 
@@ -49,13 +49,13 @@ def ranked(
     snapshot: LabSnapshot, *, object_id: str | None = None, limit: int = 20,
     policy: str = "learned",
 ) -> list[Query]:
-    """The best `limit` queries, highest normalised entropy first."""
+    """The best `limit` queries, highest normalised entropy first (of the policy's q; the
+    demonstrations are the humans' whichever the policy)."""
     if not 1 <= limit <= MAX_LIMIT:
         raise InvalidInput(f"limit must be between 1 and {MAX_LIMIT}", ("query", "limit"))
-    model = snapshot.model
-    order = rank_parent_sets(model.policy(check_policy(policy)),
-                             _object_filter(snapshot, object_id))
-    observed = model.counts.sum(axis=-1)
+    model, which = policy_model(snapshot, policy)
+    order = rank_parent_sets(model.policy(which), _object_filter(snapshot, object_id))
+    observed = snapshot.model.counts.sum(axis=-1)
     grasps, objects = snapshot.catalog.grasps, snapshot.catalog.objects
     return [
         Query(

@@ -121,7 +121,8 @@ def test_export_rejects_unknown_format(client: TestClient) -> None:
 def test_settings_change_rebuilds_the_policy(client: TestClient) -> None:
     assert client.get(f"{API}/settings").json() == {"horizon": 5, "p_easy": 0.8,
                                                     "p_complex": 0.2, "p_impossible": 0.0,
-                                                    "prior_strength": 30.0}
+                                                    "prior_strength": 30.0,
+                                                    "robot_prior_strength": 10.0}
     client.post(f"{API}/demonstrations", json={"object": "ball", "sequence": [24, 14],
                                                 "subject": "S"})
     response = client.put(f"{API}/settings", json={"prior_strength": 0})

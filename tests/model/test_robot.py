@@ -15,6 +15,7 @@ from app.model.planning import best_sequences
 from app.model.robot import (
     Execution,
     execution_counts,
+    robot_lab_model,
     robot_policy,
     success_posterior,
 )
@@ -99,3 +100,24 @@ def test_robot_policy_rows_are_distributions(success) -> None:
     posterior = success_posterior(success, np.zeros_like(success), np.zeros_like(success))
     policy = robot_policy(posterior, 2)
     assert_allclose(policy.q.sum(axis=-1), policy.decided.astype(float))
+
+
+def test_robot_lab_model_plans_with_the_learned_p() -> None:
+    p = np.random.default_rng(3).choice([0.0, 0.2, 0.8], (5, 5))
+    feasible = np.ones((2, 5), dtype=bool)
+    feasible[1, 4] = False
+    expert = build_lab_model(transition_p=p, feasible=feasible, horizon=3, prior_strength=30.0)
+    none = np.zeros_like(expert.success, dtype=np.int64)
+    unchanged = robot_lab_model(expert, none, none)
+    assert_allclose(unchanged.success, expert.success)
+    assert_allclose(unchanged.prior.q, expert.prior.q)
+    successes, failures = execution_counts(
+        [Execution(1, 0, 4, True)] * 5 + [Execution(0, 0, 1, False)] * 20, 2, 5)
+    learned = robot_lab_model(expert, successes, failures, strength=10.0)
+    posterior = success_posterior(expert.success, successes, failures, 10.0)
+    assert_allclose(learned.success, posterior.mean)
+    assert learned.success[1, 0, 4] == pytest.approx(5 / 15)  # ruled out, yet it worked
+    policy = robot_policy(posterior, 3)
+    assert_allclose(learned.prior.q, policy.q)
+    assert_array_equal(learned.prior.status, policy.status)
+    assert_array_equal(learned.prior_strength, expert.prior_strength)

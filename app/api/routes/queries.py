@@ -29,9 +29,10 @@ def ranked_queries(
 @router.get("/queries/next", response_model=QueryPublic)
 def next_query(
     snapshot: SnapshotDep, object: Annotated[str | None, Query(max_length=64)] = None,
+    policy: PolicyParam = "learned",
 ) -> QueryPublic:
     """The single most useful demonstration to record next."""
-    found = queries.ranked(snapshot, object_id=object, limit=1)
+    found = queries.ranked(snapshot, object_id=object, limit=1, policy=policy)
     if not found:
         raise NotFound("no parent set has a distribution to learn", ("query", "object"))
     return QueryPublic.model_validate(found[0], from_attributes=True)
