@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import re
+from urllib.parse import parse_qsl
 
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
@@ -12,6 +14,9 @@ SECURITY_HEADERS = {
     b"x-frame-options": b"SAMEORIGIN",
     b"cross-origin-opener-policy": b"same-origin",
 }
+
+
+_CONTROL = re.compile(r"[\x00-\x1f\x7f]")
 
 
 class _TooLarge(Exception):
@@ -84,3 +89,27 @@ class SecurityHeaders:
             await send(message)
 
         await self.app(scope, receive, send_with_headers)
+
+
+class QueryTextGuard:
+    """Answer 422 to a query parameter holding control characters (a NUL byte cannot even be
+    stored in PostgreSQL text): no route has to remember to check."""
+
+    def __init__(self, app: ASGIApp) -> None:
+        self.app = app
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] == "http" and scope.get("query_string"):
+            text = scope["query_string"].decode("latin-1")
+            for name, value in parse_qsl(text, keep_blank_values=True, encoding="utf-8",
+                                         errors="replace"):
+                if _CONTROL.search(value) or _CONTROL.search(name):
+                    body = json.dumps({"detail": [{
+                        "loc": ["query", name], "type": "control_characters",
+                        "msg": "query parameters must not contain control characters"}]}).encode()
+                    await send({"type": "http.response.start", "status": 422,
+                                "headers": [(b"content-type", b"application/json"),
+                                            (b"content-length", str(len(body)).encode())]})
+                    await send({"type": "http.response.body", "body": body})
+                    return
+        await self.app(scope, receive, send)

@@ -3,25 +3,25 @@
 from __future__ import annotations
 
 import sys
-from enum import Enum
+from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from app.cli.common import DatabaseOption, JsonOption, open_lab, print_json, user_errors
-from app.services import export as export_service
 from app.plots import draw_transition_graph
+from app.services import export as export_service
 from app.services import graph as graph_service
 from app.services import planning, queries
 
 
-class PolicyChoice(str, Enum):
+class PolicyChoice(StrEnum):
     initial = "initial"
     learned = "learned"
 
 
-class ExportFormat(str, Enum):
+class ExportFormat(StrEnum):
     json = "json"
     csv = "csv"
     npz = "npz"
@@ -35,15 +35,29 @@ def taxonomy(database_url: DatabaseOption = None, as_json: JsonOption = False) -
     _, cache = open_lab(database_url)
     catalog = cache.current().catalog
     if as_json:
-        print_json({"grasps": list(catalog.grasps), "objects": [
-            {"id": o.id, "name": o.name, "shape": o.shape, "size": o.size,
-             "infeasible_grasps": sorted(o.infeasible_grasps), "rationale": o.rationale}
-            for o in catalog.objects]})
+        print_json(
+            {
+                "grasps": list(catalog.grasps),
+                "objects": [
+                    {
+                        "id": o.id,
+                        "name": o.name,
+                        "shape": o.shape,
+                        "size": o.size,
+                        "infeasible_grasps": sorted(o.infeasible_grasps),
+                        "rationale": o.rationale,
+                    }
+                    for o in catalog.objects
+                ],
+            }
+        )
         return
     typer.echo(f"{'#':>3}  {'grasp':<24} {'category':<13} {'opposition':<10} {'thumb':<9} VF2")
     for g in catalog.grasps:
-        typer.echo(f"{g.id:>3}  {g.name:<24} {g.category:<13} {g.opposition:<10} {g.thumb:<9} "
-                   f"{g.virtual_fingers}")
+        typer.echo(
+            f"{g.id:>3}  {g.name:<24} {g.category:<13} {g.opposition:<10} {g.thumb:<9} "
+            f"{g.virtual_fingers}"
+        )
     typer.echo("")
     typer.echo(f"{'object':<11} {'name':<12} {'shape':<8} {'size':<6} impossible grasps")
     for o in catalog.objects:
@@ -64,22 +78,27 @@ def plan(
     _, cache = open_lab(database_url)
     snapshot = cache.current()
     with user_errors():
-        result = planning.plan(snapshot, start=start, goal=goal, object_id=object, k=k,
-                               policy=policy.value)
+        result = planning.plan(
+            snapshot, start=start, goal=goal, object_id=object, k=k, policy=policy.value
+        )
     if as_json:
         print_json(result)
         return
     names = {g.id: g.name for g in snapshot.catalog.grasps}
-    typer.echo(f"{names[start]} ({start}) -> {names[goal]} ({goal}) with the {object}, "
-               f"{result.policy} policy")
+    typer.echo(
+        f"{names[start]} ({start}) -> {names[goal]} ({goal}) with the {object}, "
+        f"{result.policy} policy"
+    )
     if not result.sequences:
         typer.echo(f"no feasible sequence: {result.reason}")
         raise typer.Exit(1)
     for rank, s in enumerate(result.sequences, 1):
         chain = " -> ".join(f"{g} {names[g]}" for g in s.grasps)
         typer.echo(f"{rank}. {chain}")
-        typer.echo(f"   policy probability {s.policy_probability:.4f}, "
-                   f"success probability {s.success_probability:.4f}")
+        typer.echo(
+            f"   policy probability {s.policy_probability:.4f}, "
+            f"success probability {s.success_probability:.4f}"
+        )
 
 
 def query_list(
@@ -92,24 +111,29 @@ def query_list(
     """Print the parent sets to demonstrate next, by normalised entropy (eq. 19)."""
     _, cache = open_lab(database_url)
     with user_errors():
-        found = queries.ranked(cache.current(), object_id=object, limit=top,
-                               policy=policy.value)
+        found = queries.ranked(cache.current(), object_id=object, limit=top, policy=policy.value)
     if as_json:
         print_json(found)
         return
-    typer.echo(f"{'object':<11} {'start':>5} {'goal':>5} {'H_norm':>7} {'H':>7} "
-               f"{'actions':>7} {'demos':>5}")
+    typer.echo(
+        f"{'object':<11} {'start':>5} {'goal':>5} {'H_norm':>7} {'H':>7} "
+        f"{'actions':>7} {'demos':>5}"
+    )
     for q in found:
-        typer.echo(f"{q.object:<11} {q.start:>5} {q.goal:>5} {q.normalized_entropy:>7.4f} "
-                   f"{q.entropy:>7.4f} {q.actions:>7} {q.demonstrations:>5}")
+        typer.echo(
+            f"{q.object:<11} {q.start:>5} {q.goal:>5} {q.normalized_entropy:>7.4f} "
+            f"{q.entropy:>7.4f} {q.actions:>7} {q.demonstrations:>5}"
+        )
 
 
 def export(
     format: Annotated[ExportFormat, typer.Option("--format", help="File format.")] = (
-        ExportFormat.json),
+        ExportFormat.json
+    ),
     policy: PolicyOption = PolicyChoice.learned,
-    output: Annotated[Path | None, typer.Option("-o", "--output", help="File (default: "
-                                                 "stdout).")] = None,
+    output: Annotated[
+        Path | None, typer.Option("-o", "--output", help="File (default: stdout).")
+    ] = None,
     database_url: DatabaseOption = None,
 ) -> None:
     """Write the policy tables (JSON, CSV or NPZ; formats in the README)."""
@@ -135,7 +159,8 @@ def register(app: typer.Typer) -> None:
 
 def graph(
     png: Annotated[Path | None, typer.Option("--png", help="Also draw the graph to this PNG.")] = (
-        None),
+        None
+    ),
     database_url: DatabaseOption = None,
     as_json: JsonOption = False,
 ) -> None:
@@ -147,14 +172,19 @@ def graph(
     if png is not None:
         draw_transition_graph(result.groups, result.edges, names, png)
     if as_json:
-        print_json({"hubs": result.groups.hubs, "groups": result.groups.groups,
-                    "edges": len(result.edges)})
+        print_json(
+            {"hubs": result.groups.hubs, "groups": result.groups.groups, "edges": len(result.edges)}
+        )
         return
     typer.echo(f"{len(result.edges)} edges between {len(names)} grasps")
-    typer.echo("hubs (group A, connected to every other group): "
-               + ", ".join(f"{g} {names[g]}" for g in result.groups.hubs))
+    typer.echo(
+        "hubs (group A, connected to every other group): "
+        + ", ".join(f"{g} {names[g]}" for g in result.groups.hubs)
+    )
     for k, members in enumerate(result.groups.groups):
-        typer.echo(f"group {chr(ord('B') + k)} (connected to the hubs only): "
-                   + ", ".join(f"{g} {names[g]}" for g in members))
+        typer.echo(
+            f"group {chr(ord('B') + k)} (connected to the hubs only): "
+            + ", ".join(f"{g} {names[g]}" for g in members)
+        )
     if png is not None:
         typer.echo(f"drew {png}")

@@ -17,10 +17,12 @@ from app.services.setup import prepare_database
 
 def serve(
     host: Annotated[str, typer.Option(help="Address to bind (127.0.0.1: this machine only).")] = (
-        "127.0.0.1"),
+        "127.0.0.1"
+    ),
     port: Annotated[int, typer.Option(help="HTTP port of the API and pages.")] = 8000,
     viewer_port: Annotated[int, typer.Option(help="Port of the 3D viewer; 0 runs without it.")] = (
-        8080),
+        8080
+    ),
     workers: Annotated[int, typer.Option(help="Worker processes (use PostgreSQL for > 1).")] = 1,
     database_url: DatabaseOption = None,
 ) -> None:
@@ -31,14 +33,21 @@ def serve(
         admin_token = renew_local_admin(session)
     os.environ["INHAND_DATABASE_URL"] = url
     os.environ["INHAND_VIEWER_PORT"] = str(viewer_port)
+    os.environ["INHAND_HOST"] = host
     get_settings.cache_clear()
-    typer.echo(f"inhand: database {url}{' (seeded with the Feix taxonomy and nine objects)' if seeded else ''}")
+    note = " (seeded with the Feix taxonomy and nine objects)" if seeded else ""
+    typer.echo(f"inhand: database {url}{note}")
     typer.echo(f"inhand: open http://{host}:{port}/#token={admin_token}")
-    typer.echo("        to record demonstrations (that link carries this run's admin token; "
-               "make station tokens with `inhand token create --role operator --name station-1`)")
-    typer.echo(f"inhand: REST API at http://{host}:{port}/api/v1, docs at http://{host}:{port}/docs")
-    uvicorn.run("app.main:create_app", factory=True, host=host, port=port, workers=workers,
-                log_level="info")
+    typer.echo(
+        "        to record demonstrations (that link carries this run's admin token; "
+        "make station tokens with `inhand token create --role operator --name station-1`)"
+    )
+    typer.echo(
+        f"inhand: REST API at http://{host}:{port}/api/v1, docs at http://{host}:{port}/docs"
+    )
+    uvicorn.run(
+        "app.main:create_app", factory=True, host=host, port=port, workers=workers, log_level="info"
+    )
 
 
 def register(app: typer.Typer) -> None:

@@ -4,8 +4,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from app.model.graph import GraphEdge, GraspGroups, find_grasp_groups, graph_edges, transition_adjacency
+from app.model.graph import (
+    GraphEdge,
+    GraspGroups,
+    find_grasp_groups,
+    graph_edges,
+    transition_adjacency,
+)
 from app.services.lab_state import CLASS_OF_CODE, LabSnapshot
+
 
 @dataclass(frozen=True, slots=True)
 class TransitionGraph:
@@ -21,7 +28,12 @@ def transition_graph(snapshot: LabSnapshot) -> TransitionGraph:
     probabilities = snapshot.hyperparameters.class_probabilities()[codes]
     probabilities[range(len(codes)), range(len(codes))] = 0.0
     ids = [g.id for g in snapshot.catalog.grasps]
-    classes = {(ids[i], ids[j]): CLASS_OF_CODE[int(codes[i, j])]
-               for i in range(len(ids)) for j in range(len(ids)) if i != j}
-    return TransitionGraph(groups=find_grasp_groups(transition_adjacency(probabilities)),
-                           edges=graph_edges(classes))
+    classes = {
+        (ids[i], ids[j]): CLASS_OF_CODE[int(codes[i, j])]
+        for i in range(len(ids))
+        for j in range(len(ids))
+        if i != j
+    }
+    return TransitionGraph(
+        groups=find_grasp_groups(transition_adjacency(probabilities)), edges=graph_edges(classes)
+    )

@@ -29,29 +29,62 @@ DEFAULT_CLASS_PROBABILITIES = {"easy": 0.8, "complex": 0.2, "impossible": 0.0}
 
 def seed(session: Session, data: SeedData) -> None:
     """Write the reviewed seed facts and default hyperparameters into an empty database."""
-    session.add_all(GraspRow(id=g.id, name=g.name, category=g.category, opposition=g.opposition,
-                             thumb=g.thumb, virtual_fingers=g.virtual_fingers)
-                    for g in data.grasps)
-    session.add_all(ObjectRow(id=o.id, position=k, name=o.name, shape=o.shape, size=o.size,
-                              rationale=o.rationale) for k, o in enumerate(data.objects))
-    session.flush()
-    session.add_all(InfeasibleGraspRow(object_id=o.id, grasp_id=g)
-                    for o in data.objects for g in sorted(o.infeasible_grasps))
     session.add_all(
-        TransitionClassRow(from_grasp=a, to_grasp=b, transition_class=r.transition_class.value,
-                           movements=MOVEMENT_SEPARATOR.join(m.value for m in r.movements), rule=r.rule)
-        for (a, b), r in sorted(data.derived.items()))
+        GraspRow(
+            id=g.id,
+            name=g.name,
+            category=g.category,
+            opposition=g.opposition,
+            thumb=g.thumb,
+            virtual_fingers=g.virtual_fingers,
+        )
+        for g in data.grasps
+    )
+    session.add_all(
+        ObjectRow(
+            id=o.id, position=k, name=o.name, shape=o.shape, size=o.size, rationale=o.rationale
+        )
+        for k, o in enumerate(data.objects)
+    )
+    session.flush()
+    session.add_all(
+        InfeasibleGraspRow(object_id=o.id, grasp_id=g)
+        for o in data.objects
+        for g in sorted(o.infeasible_grasps)
+    )
+    session.add_all(
+        TransitionClassRow(
+            from_grasp=a,
+            to_grasp=b,
+            transition_class=r.transition_class.value,
+            movements=MOVEMENT_SEPARATOR.join(m.value for m in r.movements),
+            rule=r.rule,
+        )
+        for (a, b), r in sorted(data.derived.items())
+    )
     now = datetime.now(UTC)
     session.add_all(
-        TransitionOverrideRow(scope=ALL_OBJECTS, from_grasp=o.source, to_grasp=o.target,
-                              transition_class=o.transition_class.value, reason=o.reason,
-                              created_at=now)
-        for o in data.overrides)
-    session.add(HyperparametersRow(
-        id=1, horizon=DEFAULT_HORIZON, p_easy=DEFAULT_CLASS_PROBABILITIES["easy"],
-        p_complex=DEFAULT_CLASS_PROBABILITIES["complex"],
-        p_impossible=DEFAULT_CLASS_PROBABILITIES["impossible"],
-        prior_strength=DEFAULT_PRIOR_STRENGTH, revision=0))
+        TransitionOverrideRow(
+            scope=ALL_OBJECTS,
+            from_grasp=o.source,
+            to_grasp=o.target,
+            transition_class=o.transition_class.value,
+            reason=o.reason,
+            created_at=now,
+        )
+        for o in data.overrides
+    )
+    session.add(
+        HyperparametersRow(
+            id=1,
+            horizon=DEFAULT_HORIZON,
+            p_easy=DEFAULT_CLASS_PROBABILITIES["easy"],
+            p_complex=DEFAULT_CLASS_PROBABILITIES["complex"],
+            p_impossible=DEFAULT_CLASS_PROBABILITIES["impossible"],
+            prior_strength=DEFAULT_PRIOR_STRENGTH,
+            revision=0,
+        )
+    )
 
 
 def prepare_database(database_url: str, seed_dir: Path | None = None) -> bool:

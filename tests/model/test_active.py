@@ -12,7 +12,7 @@ from numpy.testing import assert_allclose, assert_array_equal
 
 from app.model.active import entropies, rank_parent_sets
 from app.model.mdp import action_values
-from app.model.policy import Policy, ParentSetStatus, initial_policy
+from app.model.policy import ParentSetStatus, Policy, initial_policy
 from tests.model.strategies import success_tensors
 
 
@@ -61,11 +61,13 @@ def test_eq18_eq19_vectorised_equals_parent_set_loop(success: np.ndarray) -> Non
 
 
 def test_ranking_orders_by_normalised_entropy_and_skips_undecided_sets() -> None:
-    policy = _policy({
-        (0, 3): [0, 0.9, 0.1, 0],
-        (1, 3): [0.5, 0, 0.5, 0],
-        (2, 3): [0, 0, 0, 1.0],
-    })
+    policy = _policy(
+        {
+            (0, 3): [0, 0.9, 0.1, 0],
+            (1, 3): [0.5, 0, 0.5, 0],
+            (2, 3): [0, 0, 0, 1.0],
+        }
+    )
     ranked = rank_parent_sets(policy)
     assert len(ranked) == 3
     assert_array_equal(ranked.state, [1, 0, 2])

@@ -13,9 +13,10 @@ from app.api.schemas import (
     TransitionOverridePublic,
     TransitionPublic,
 )
+from app.api.strict_json import StrictJsonRoute
 from app.services import transitions
 
-router = APIRouter(tags=["catalog"])
+router = APIRouter(tags=["catalog"], route_class=StrictJsonRoute)
 
 
 @router.get("/grasps", response_model=list[GraspPublic])
@@ -28,8 +29,14 @@ def list_grasps(snapshot: SnapshotDep) -> list[GraspPublic]:
 def list_objects(snapshot: SnapshotDep) -> list[ObjectPublic]:
     """The lab's objects and the grasps impossible for each."""
     return [
-        ObjectPublic(id=o.id, name=o.name, shape=o.shape, size=o.size, rationale=o.rationale,
-                     infeasible_grasps=sorted(o.infeasible_grasps))
+        ObjectPublic(
+            id=o.id,
+            name=o.name,
+            shape=o.shape,
+            size=o.size,
+            rationale=o.rationale,
+            infeasible_grasps=sorted(o.infeasible_grasps),
+        )
         for o in snapshot.catalog.objects
     ]
 
@@ -37,19 +44,34 @@ def list_objects(snapshot: SnapshotDep) -> list[ObjectPublic]:
 @router.get("/transitions", response_model=list[TransitionPublic], response_model_by_alias=True)
 def list_transitions(snapshot: SnapshotDep, object: str | None = None) -> list[TransitionPublic]:
     """Expert class, success probability p and override flag of every transition."""
-    return [TransitionPublic.model_validate(t, from_attributes=True)
-            for t in transitions.listing(snapshot, object_id=object)]
+    return [
+        TransitionPublic.model_validate(t, from_attributes=True)
+        for t in transitions.listing(snapshot, object_id=object)
+    ]
 
 
-@router.put("/transitions/{from_grasp}/{to_grasp}", response_model=TransitionOverridePublic,
-            response_model_by_alias=True)
+@router.put(
+    "/transitions/{from_grasp}/{to_grasp}",
+    response_model=TransitionOverridePublic,
+    response_model_by_alias=True,
+)
 def override_transition(
-    from_grasp: GraspPath, to_grasp: GraspPath, body: TransitionOverrideCreate, session: WriteSessionDep,
-    cache: CacheDep, identity: Admin,
+    from_grasp: GraspPath,
+    to_grasp: GraspPath,
+    body: TransitionOverrideCreate,
+    session: WriteSessionDep,
+    cache: CacheDep,
+    identity: Admin,
 ) -> TransitionOverridePublic:
     """Set an expert override of one transition's class; the prior is rebuilt, counts stay."""
     row = transitions.set_override(
-        session=session, cache=cache, from_grasp=from_grasp, to_grasp=to_grasp,
-        transition_class=body.transition_class, object_id=body.object, reason=body.reason,
-        identity=identity)
+        session=session,
+        cache=cache,
+        from_grasp=from_grasp,
+        to_grasp=to_grasp,
+        transition_class=body.transition_class,
+        object_id=body.object,
+        reason=body.reason,
+        identity=identity,
+    )
     return TransitionOverridePublic.model_validate(row, from_attributes=True)

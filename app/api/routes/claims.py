@@ -6,26 +6,39 @@ from fastapi import APIRouter, Response
 
 from app.api.deps import CacheDep, Operator, SettingsDep, WriteSessionDep
 from app.api.schemas import ClaimCreate, ClaimPublic, GraspPath, ObjectPath
+from app.api.strict_json import StrictJsonRoute
 from app.services import claims
 
-router = APIRouter(prefix="/queries", tags=["active learning"])
+router = APIRouter(prefix="/queries", tags=["active learning"], route_class=StrictJsonRoute)
 
 
 @router.post("/claim", response_model=ClaimPublic, status_code=201)
 def claim_query(
-    body: ClaimCreate, session: WriteSessionDep, cache: CacheDep, identity: Operator,
+    body: ClaimCreate,
+    session: WriteSessionDep,
+    cache: CacheDep,
+    identity: Operator,
     settings: SettingsDep,
 ) -> ClaimPublic:
     """Lease the highest-ranked unclaimed query; released on submission or expiry."""
-    claimed = claims.claim(session=session, cache=cache, identity=identity,
-                           object_id=body.object, station=body.station or identity.name,
-                           lease_seconds=body.lease_seconds or settings.claim_seconds)
+    claimed = claims.claim(
+        session=session,
+        cache=cache,
+        identity=identity,
+        object_id=body.object,
+        station=body.station or identity.name,
+        lease_seconds=body.lease_seconds or settings.claim_seconds,
+    )
     return ClaimPublic.model_validate(claimed, from_attributes=True)
 
 
 @router.delete("/claims/{object_id}/{start}/{goal}", status_code=204)
 def release_claim(
-    object_id: ObjectPath, start: GraspPath, goal: GraspPath, session: WriteSessionDep, _operator: Operator
+    object_id: ObjectPath,
+    start: GraspPath,
+    goal: GraspPath,
+    session: WriteSessionDep,
+    _operator: Operator,
 ) -> Response:
     """Give a leased query back before its lease ends."""
     claims.release_or_404(session, object_id, start, goal)

@@ -16,10 +16,11 @@ from app.api.schemas import (
     Offset,
     RecordId,
 )
+from app.api.strict_json import StrictJsonRoute
 from app.db.tables import DemonstrationRow
 from app.services import demonstrations
 
-router = APIRouter(prefix="/demonstrations", tags=["demonstrations"])
+router = APIRouter(prefix="/demonstrations", tags=["demonstrations"], route_class=StrictJsonRoute)
 
 
 def _public(row: DemonstrationRow) -> DemonstrationPublic:

@@ -7,23 +7,36 @@ from typing import Literal
 from fastapi import APIRouter, Response
 
 from app.api.deps import Admin, CacheDep, SnapshotDep, WriteSessionDep
-from app.api.schemas import HyperparametersPublic, HyperparametersUpdate, PolicyParam, PriorStrengthCreate
+from app.api.schemas import (
+    HyperparametersPublic,
+    HyperparametersUpdate,
+    PolicyParam,
+    PriorStrengthCreate,
+)
+from app.api.strict_json import StrictJsonRoute
 from app.services import export, hyperparameters
 
-router = APIRouter(tags=["policy"])
+router = APIRouter(tags=["policy"], route_class=StrictJsonRoute)
 
 
-@router.get("/policy/export", response_class=Response,
-            responses={200: {"content": {t: {} for t in export.MEDIA_TYPES.values()}}})
+@router.get(
+    "/policy/export",
+    response_class=Response,
+    responses={200: {"content": {t: {} for t in export.MEDIA_TYPES.values()}}},
+)
 def export_policy(
-    snapshot: SnapshotDep, format: Literal["json", "csv", "npz"] = "json",
+    snapshot: SnapshotDep,
+    format: Literal["json", "csv", "npz"] = "json",
     policy: PolicyParam = "learned",
 ) -> Response:
     """The policy tables as JSON, CSV or NPZ (same files as `inhand export`)."""
     body = export.export(snapshot, format, policy)
     filename = f"inhand-policy-{policy}-r{snapshot.revision}.{format}"
-    return Response(body, media_type=export.MEDIA_TYPES[format],
-                    headers={"Content-Disposition": f'attachment; filename="{filename}"'})
+    return Response(
+        body,
+        media_type=export.MEDIA_TYPES[format],
+        headers={"Content-Disposition": f'attachment; filename="{filename}"'},
+    )
 
 
 @router.get("/settings", response_model=HyperparametersPublic)
@@ -37,8 +50,9 @@ def update_settings(
     body: HyperparametersUpdate, session: WriteSessionDep, identity: Admin
 ) -> HyperparametersPublic:
     """Change prior strength, class probabilities or horizon; the policy is rebuilt."""
-    updated = hyperparameters.update(session=session, identity=identity,
-                                     **body.model_dump(exclude_none=True))
+    updated = hyperparameters.update(
+        session=session, identity=identity, **body.model_dump(exclude_none=True)
+    )
     return HyperparametersPublic.model_validate(updated, from_attributes=True)
 
 
@@ -47,7 +61,13 @@ def set_prior_strength(
     body: PriorStrengthCreate, session: WriteSessionDep, cache: CacheDep, identity: Admin
 ) -> Response:
     """Override h_i for one object, or for one parent set (state and goal)."""
-    hyperparameters.set_prior_strength(session=session, cache=cache, object_id=body.object,
-                                       prior_strength=body.prior_strength, state=body.state,
-                                       goal=body.goal, identity=identity)
+    hyperparameters.set_prior_strength(
+        session=session,
+        cache=cache,
+        object_id=body.object,
+        prior_strength=body.prior_strength,
+        state=body.state,
+        goal=body.goal,
+        identity=identity,
+    )
     return Response(status_code=204)

@@ -6,9 +6,10 @@ from fastapi import APIRouter
 
 from app.api.deps import Admin, ReadSessionDep, WriteSessionDep
 from app.api.schemas import RecordId, TokenCreate, TokenCreated, TokenPublic
+from app.api.strict_json import StrictJsonRoute
 from app.services import auth
 
-router = APIRouter(prefix="/tokens", tags=["tokens"])
+router = APIRouter(prefix="/tokens", tags=["tokens"], route_class=StrictJsonRoute)
 
 
 @router.post("", response_model=TokenCreated, status_code=201)
