@@ -26,6 +26,8 @@ class Settings(BaseSettings):
     seed_dir: Path = PROJECT_ROOT / "seed_data"
     static_dir: Path = PROJECT_ROOT / "static"
     migrations_dir: Path = PROJECT_ROOT / "migrations"
+    #: Rendered grasp thumbnails (rendered again whenever the hand model changes).
+    cache_dir: Path = Path.home() / ".cache" / "inhand"
     #: Planning, queries, catalog and policy exports: open to anyone who can reach the service
     #: ("open", the default on a lab network) or to token holders only ("token"). The
     #: demonstration log names subjects and always needs a token; writes need a role.

@@ -8,6 +8,7 @@ from contextlib import asynccontextmanager
 from fastapi import Depends, FastAPI, Request
 from fastapi.middleware.cors import CORSMiddleware
 from fastapi.responses import JSONResponse
+from fastapi.staticfiles import StaticFiles
 from sqlalchemy.exc import DBAPIError, OperationalError
 
 from app.api.deps import require_reader
@@ -16,17 +17,22 @@ from app.api.routes import (
     advice,
     catalog,
     claims,
+    demonstration_log,
     demonstrations,
     executions,
     health,
     planning,
     policy,
+    progress,
     queries,
     tokens,
+    viewer,
 )
 from app.config import Settings, get_settings
 from app.services.errors import ServiceError
 from app.services.setup import prepare_database
+from app.viewer.sessions import ViewerHub, viser_client_dir
+from app.viewer.thumbnail_cache import ThumbnailCache
 
 API_PREFIX = "/api/v1"
 
@@ -57,9 +63,16 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     settings = settings or get_settings()
 
     @asynccontextmanager
-    async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
+    async def lifespan(running: FastAPI) -> AsyncIterator[None]:
         prepare_database(settings.database_url, settings.seed_dir)
-        yield
+        if settings.viewer_port:
+            running.state.viewer = ViewerHub.start(host=settings.host, port=settings.viewer_port)
+        try:
+            yield
+        finally:
+            if running.state.viewer is not None:
+                running.state.viewer.stop()
+                running.state.viewer = None
 
     app = FastAPI(
         title="inhand",
@@ -68,14 +81,20 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         lifespan=lifespan,
     )
     app.state.settings = settings
+    app.state.viewer = None  # the ViewerHub while the app runs with a 3D viewer
+    app.state.thumbnails = ThumbnailCache(settings.cache_dir / "thumbnails")
     app.add_exception_handler(ServiceError, _service_error)
     app.add_exception_handler(OperationalError, _database_unavailable)
     app.add_exception_handler(DBAPIError, _database_unavailable)
     readable = [Depends(require_reader)]
-    for module in (catalog, planning, queries, policy, advice):
+    for module in (catalog, planning, queries, policy, advice, progress, viewer):
         app.include_router(module.router, prefix=API_PREFIX, dependencies=readable)
-    for module in (demonstrations, claims, tokens, health, executions):
+    # demonstration_log's /demonstrations/export.csv must come before /demonstrations/{id}.
+    for module in (demonstration_log, demonstrations, claims, tokens, health, executions):
         app.include_router(module.router, prefix=API_PREFIX)
+    app.mount("/viewer/client", StaticFiles(directory=viser_client_dir(), html=True),
+              name="viewer-client")
+    app.mount("/", StaticFiles(directory=settings.static_dir, html=True), name="pages")
     app.add_middleware(SecurityHeaders)
     app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes)
     if settings.cors_origins:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from app.cli import database, demos, model_commands, serve, simulate, tokens
+from app.cli import database, demos, figures, model_commands, serve, simulate, tokens
 
 app = typer.Typer(
     help="Plan and learn in-hand manipulation as sequences of Feix grasp types.",
@@ -13,6 +13,7 @@ app = typer.Typer(
 )
 model_commands.register(app)
 serve.register(app)
+figures.register(app)
 simulate.register(app)
 app.add_typer(database.app, name="db")
 app.add_typer(demos.app, name="demo")

@@ -155,16 +155,27 @@ def get(session: Session, demonstration_id: int) -> DemonstrationRow:
     return row
 
 
+def _utc(moment: datetime) -> datetime:
+    """An aware UTC datetime (naive ones are taken as UTC), as the log stores them."""
+    return moment.replace(tzinfo=UTC) if moment.tzinfo is None else moment.astimezone(UTC)
+
+
 def list_page(
     session: Session, *, object_id: str | None = None, subject: str | None = None,
     include_retracted: bool = True, offset: int = 0, limit: int = 50,
+    created_from: datetime | None = None, created_before: datetime | None = None,
 ) -> tuple[list[DemonstrationRow], int]:
-    """A page of demonstrations, newest first, and how many match in all."""
+    """A page of demonstrations, newest first, and how many match in all (created in
+    [created_from, created_before) when given)."""
     query = select(DemonstrationRow)
     if object_id is not None:
         query = query.where(DemonstrationRow.object_id == object_id)
     if subject is not None:
         query = query.where(DemonstrationRow.subject == subject)
+    if created_from is not None:
+        query = query.where(DemonstrationRow.created_at >= _utc(created_from))
+    if created_before is not None:
+        query = query.where(DemonstrationRow.created_at < _utc(created_before))
     if not include_retracted:
         query = query.where(DemonstrationRow.retracted_at.is_(None))
     total = session.scalar(select(func.count()).select_from(query.subquery())) or 0

@@ -49,6 +49,9 @@ class HandScene:
         self._frame_period = frame_period
         self._steps = steps_per_transition
         self._lock = threading.Lock()
+        # Commands (show, play, stop, ...) may come from several threads at once (HTTP
+        # requests, viser callbacks); one at a time, so that no playback thread is orphaned.
+        self._control = threading.RLock()
         self._root_frame = self._scene.add_frame(root, show_axes=False)
         # ViserUrdf mutates its URDF's configuration; placement gets its own copy for FK.
         self._display = load_hand(urdf_path, with_meshes=True)
@@ -60,6 +63,7 @@ class HandScene:
         self._frames: list[JointConfig] = []
         self._poses: list[Pose] = []
         self._index = 0
+        self._loop = False
         self._worker: threading.Thread | None = None
         self._stop = threading.Event()
         self._running = threading.Event()  # set while not paused
@@ -83,6 +87,11 @@ class HandScene:
     def frame_count(self) -> int:
         """Return the number of frames of the current sequence (0 if none)."""
         return len(self._frames)
+
+    @property
+    def steps_per_transition(self) -> int:
+        """Return the number of frames between two grasps of a sequence."""
+        return self._steps
 
     @property
     def configuration(self) -> JointConfig:
@@ -131,45 +140,46 @@ class HandScene:
 
     def show_grasp(self, grasp_id: int, object_id: str | None = None) -> None:
         """Given a grasp id and optionally an object id, stop playback and show that grasp."""
-        self.stop()
-        if object_id != self._object_id:
-            self.set_object(object_id)
-        pose = None
-        if object_id is not None:
-            pose = grasp_object_pose(self._kinematics, grasp_id, object_id)
-        self.show_joints(posture(grasp_id), pose)
+        with self._control:
+            self.stop()
+            if object_id != self._object_id:
+                self.set_object(object_id)
+            pose = None
+            if object_id is not None:
+                pose = grasp_object_pose(self._kinematics, grasp_id, object_id)
+            self.show_joints(posture(grasp_id), pose)
 
     def play(
         self, grasp_ids: Sequence[int], object_id: str | None = None, *, loop: bool = False
     ) -> None:
         """Given a grasp sequence, animate it from a worker thread (interpolating joints)."""
-        self.stop()
-        if object_id != self._object_id:
-            self.set_object(object_id)
-        frames = sequence_frames(grasp_ids, self._steps)
-        poses = (
-            []
-            if object_id is None
-            else sequence_object_poses(self._kinematics, grasp_ids, object_id, self._steps)
-        )
-        with self._lock:
-            self._frames, self._poses, self._index = frames, poses, 0
-        if not frames:
-            return
-        self._stop.clear()
-        self._running.set()
-        self._worker = threading.Thread(
-            target=self._run, args=(loop,), daemon=True, name="hand-scene-playback"
-        )
-        self._worker.start()
+        with self._control:
+            self.stop()
+            if object_id != self._object_id:
+                self.set_object(object_id)
+            frames = sequence_frames(grasp_ids, self._steps)
+            poses = (
+                []
+                if object_id is None
+                else sequence_object_poses(self._kinematics, grasp_ids, object_id, self._steps)
+            )
+            with self._lock:
+                self._frames, self._poses, self._index = frames, poses, 0
+            self._loop = loop
+            if frames:
+                self._start_worker()
 
     def pause(self) -> None:
         """Pause playback at the current frame."""
         self._running.clear()
 
     def resume(self) -> None:
-        """Resume a paused playback."""
-        self._running.set()
+        """Resume a paused playback (or one that ended early through stepping back)."""
+        with self._control:
+            ended = self._worker is None or not self._worker.is_alive()
+            if ended and self._index + 1 < len(self._frames):
+                self._start_worker()
+            self._running.set()
 
     def step(self) -> None:
         """Pause playback and show the next frame of the sequence (if any)."""
@@ -178,6 +188,22 @@ class HandScene:
             if self._index + 1 < len(self._frames):
                 self._index += 1
                 self._show_frame(self._index)
+
+    def step_grasp(self, direction: int = 1) -> None:
+        """Pause playback and show the next grasp of the sequence (the previous one if
+        direction < 0); between two grasps, the one ahead (or behind) the current frame."""
+        with self._control:
+            self.pause()
+            with self._lock:
+                if not self._frames:
+                    return
+                last = len(self._frames) - 1
+                if direction >= 0:
+                    target = min((self._index // self._steps + 1) * self._steps, last)
+                else:
+                    target = max((-(-self._index // self._steps) - 1) * self._steps, 0)
+                self._index = target
+                self._show_frame(target)
 
     def join(self, timeout: float | None = None) -> bool:
         """Wait up to timeout seconds for playback to end; return whether it has ended."""
@@ -188,21 +214,32 @@ class HandScene:
 
     def stop(self) -> None:
         """Stop playback and wait for the worker thread to end."""
-        self._stop.set()
-        self._running.set()  # wake a paused worker so it can see the stop
-        worker, self._worker = self._worker, None
-        if worker is not None and worker is not threading.current_thread():
-            worker.join()
-        self._running.clear()
+        with self._control:
+            self._stop.set()
+            self._running.set()  # wake a paused worker so it can see the stop
+            worker, self._worker = self._worker, None
+            if worker is not None and worker is not threading.current_thread():
+                worker.join()
+            self._running.clear()
 
     def close(self) -> None:
         """Stop playback and remove the hand and the object from the scene."""
-        self.stop()
-        with self._lock:
-            # Removing the root removes every node below it; ViserUrdf.remove() would warn
-            # about removing children twice.
-            self._object_nodes, self._object_id = [], None
-            self._root_frame.remove()
+        with self._control:
+            self.stop()
+            with self._lock:
+                # Removing the root removes every node below it; ViserUrdf.remove() would warn
+                # about removing children twice.
+                self._object_nodes, self._object_id = [], None
+                self._root_frame.remove()
+
+    def _start_worker(self) -> None:
+        """Start the playback thread from the current frame."""
+        self._stop.clear()
+        self._running.set()
+        self._worker = threading.Thread(
+            target=self._run, args=(self._loop,), daemon=True, name="hand-scene-playback"
+        )
+        self._worker.start()
 
     def _run(self, loop: bool) -> None:
         """Show frames until the end (or forever if looping), honouring pause and stop."""
@@ -213,6 +250,10 @@ class HandScene:
             if self._stop.wait(self._frame_period):
                 return
             with self._lock:
+                if self._stop.is_set():
+                    return
+                if not self._running.is_set():  # paused (or stepped) while waiting
+                    continue
                 if self._index + 1 < len(self._frames):
                     self._index += 1
                 elif loop:

@@ -69,3 +69,19 @@ def test_pause_step_resume(scene: HandScene) -> None:
     assert scene.playing
     scene.stop()
     assert scene.join(timeout=0) and not scene.playing
+
+
+def test_step_grasp_moves_between_the_grasps_of_the_sequence(scene: HandScene) -> None:
+    scene.play([22, 9, 29], "pen")
+    assert scene.join(timeout=10)
+    assert scene.steps_per_transition == 4 and scene.frame_index == 8
+    scene.step_grasp(-1)
+    assert scene.frame_index == 4
+    np.testing.assert_allclose(_cfg(scene), _expected(9, scene))
+    scene.step_grasp(-1)
+    scene.step_grasp(-1)  # stays on the first grasp
+    assert scene.frame_index == 0
+    scene.step_grasp()
+    assert scene.frame_index == 4
+    scene.resume()  # playback that ended is resumed from where stepping left it
+    assert scene.join(timeout=10) and scene.frame_index == 8

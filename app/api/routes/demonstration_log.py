@@ -1,0 +1,34 @@
+"""The demonstration log as a CSV download (mounted before /demonstrations/{id})."""
+
+from __future__ import annotations
+
+from datetime import UTC, datetime
+from typing import Annotated
+
+from fastapi import APIRouter, Query, Response
+
+from app.api.deps import ReadSessionDep, TokenHolder
+from app.services import demonstration_log
+
+router = APIRouter(prefix="/demonstrations", tags=["demonstrations"])
+
+
+@router.get("/export.csv", response_class=Response,
+            responses={200: {"content": {"text/csv": {}}}})
+def export_log(
+    session: ReadSessionDep,
+    _reader: TokenHolder,
+    object: Annotated[str | None, Query(max_length=64)] = None,
+    subject: Annotated[str | None, Query(max_length=1000)] = None,
+    include_retracted: bool = True,
+    created_from: datetime | None = None,
+    created_before: datetime | None = None,
+) -> Response:
+    """The demonstrations matching the filters as CSV, oldest first (readable by
+    `inhand demo import`)."""
+    body = demonstration_log.export_csv(
+        session, object_id=object, subject=subject, include_retracted=include_retracted,
+        created_from=created_from, created_before=created_before)
+    filename = f"inhand-demonstrations-{datetime.now(UTC):%Y%m%d-%H%M%S}.csv"
+    return Response(body, media_type="text/csv",
+                    headers={"Content-Disposition": f'attachment; filename="{filename}"'})

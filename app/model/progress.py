@@ -1,0 +1,118 @@
+"""How learning changed the policy: the entropy histograms of Fig. 8 and the changed plans of
+Fig. 9 (paper IV).
+
+Fig. 8 shows, for one object, the histogram of H' (eq. 19) over parent sets before and after
+learning, and of their difference Delta = H'_initial - H'_learned (negative where learning
+raised the entropy, as for the three sets whose single action was joined by another). Fig. 9
+shows a sequence whose generation changed through learning; `changed_best_plans` finds every
+(start, goal) whose most probable chain differs between the two policies.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from app.model.planning import PlannedSequence, best_sequences
+
+#: |Delta| at or below this counts as unchanged (float noise of eq. 17's update).
+UNCHANGED_TOLERANCE = 1e-9
+_NICE_STEPS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.25, 0.5, 1.0)
+
+
+@dataclass(frozen=True, slots=True)
+class EntropyHistograms:
+    """Counts of parent sets per bin of H' (edges (B + 1,) on [0, 1]) before and after
+    learning, and of Delta over the changed parent sets (symmetric difference_edges)."""
+
+    edges: NDArray[np.float64]
+    initial: NDArray[np.int64]
+    learned: NDArray[np.int64]
+    difference_edges: NDArray[np.float64]
+    difference: NDArray[np.int64]
+    parent_sets: int
+    changed: int
+    increased: int
+
+
+def _nice_limit(value: float) -> float:
+    """The smallest of 0.01, 0.02, 0.05, ..., 1 that is at least value (1 above)."""
+    return next((step for step in _NICE_STEPS if value <= step + 1e-12), 1.0)
+
+
+def entropy_histograms(
+    initial: NDArray[np.floating], learned: NDArray[np.floating], bins: int = 10
+) -> EntropyHistograms:
+    """Given H' (K,) of K parent sets under the initial and the learned policy, return the
+    histograms of Fig. 8 with `bins` bins each (Delta's range is the nearest nice bound of
+    max |Delta|, so small changes stay visible)."""
+    if bins < 1:
+        raise ValueError("bins must be >= 1")
+    initial = np.asarray(initial, dtype=np.float64)
+    learned = np.asarray(learned, dtype=np.float64)
+    if initial.shape != learned.shape or initial.ndim != 1:
+        raise ValueError(f"need two (K,) arrays, got {initial.shape} and {learned.shape}")
+    edges = np.linspace(0.0, 1.0, bins + 1)
+    delta = initial - learned
+    moved = delta[np.abs(delta) > UNCHANGED_TOLERANCE]
+    limit = _nice_limit(float(np.abs(moved).max())) if moved.size else 1.0
+    difference_edges = np.linspace(-limit, limit, bins + 1)
+    return EntropyHistograms(
+        edges=edges,
+        initial=np.histogram(initial, edges)[0],
+        learned=np.histogram(learned, edges)[0],
+        difference_edges=difference_edges,
+        difference=np.histogram(moved, difference_edges)[0],
+        parent_sets=int(initial.size),
+        changed=int(moved.size),
+        increased=int((moved < 0).sum()),
+    )
+
+
+@dataclass(frozen=True, slots=True)
+class ChangedPlan:
+    """A (start, goal) pair, in indices, whose best chain differs after learning."""
+
+    start: int
+    goal: int
+    initial: PlannedSequence | None
+    learned: PlannedSequence | None
+
+
+def changed_best_plans(
+    initial_q: NDArray[np.floating], learned_q: NDArray[np.floating],
+    success: NDArray[np.floating], horizon: int,
+) -> list[ChangedPlan]:
+    """Given one object's policies q (N, N, N) (axes state, goal, action) and P (N, N), return
+    the (start, goal) pairs whose most probable chain (II-D) changed, by goal then start.
+
+    Only goals whose policy slice changed can change a plan: eq. 17 leaves every parent set
+    without counts at its prior."""
+    n_grasps = initial_q.shape[0]
+    changed = []
+    for goal in range(n_grasps):
+        before, after = initial_q[:, goal, :], learned_q[:, goal, :]
+        if np.array_equal(before, after):
+            continue
+        for start in range(n_grasps):
+            if start == goal:
+                continue
+            old = best_sequences(before, success, start, goal, horizon, 1)
+            new = best_sequences(after, success, start, goal, horizon, 1)
+            old_best, new_best = (old[0] if old else None), (new[0] if new else None)
+            if (old_best and old_best.grasps) != (new_best and new_best.grasps):
+                changed.append(ChangedPlan(start, goal, old_best, new_best))
+    return changed
+
+
+def ranked_by_shift(plans: list[ChangedPlan]) -> list[ChangedPlan]:
+    """Given changed plans, return them with the largest change of best policy probability
+    first (a plan that appeared or vanished counts as the full probability)."""
+    def shift(plan: ChangedPlan) -> float:
+        before = plan.initial.policy_probability if plan.initial else 0.0
+        after = plan.learned.policy_probability if plan.learned else 0.0
+        return abs(math.log(after) - math.log(before)) if before and after else math.inf
+    return sorted(plans, key=lambda plan: (-shift(plan), plan.goal, plan.start))

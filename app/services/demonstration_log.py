@@ -1,0 +1,48 @@
+"""The demonstration log as CSV: every record matching the Data page's filters, oldest first.
+
+The columns include `object`, `sequence` (as 22-24-29) and `subject`, so the file can be read
+back by `inhand demo import`.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from datetime import datetime
+
+from sqlalchemy.orm import Session
+
+from app.services import demonstrations
+
+CSV_HEADER = ("id", "created_at", "object", "sequence", "start", "goal", "subject", "operator",
+              "notes", "retracted_at")
+_PAGE = 1000
+
+
+def export_csv(
+    session: Session, *, object_id: str | None = None, subject: str | None = None,
+    include_retracted: bool = True, created_from: datetime | None = None,
+    created_before: datetime | None = None,
+) -> bytes:
+    """Given the log's filters, return the matching demonstrations as CSV (UTF-8, header
+    CSV_HEADER, times in ISO 8601)."""
+    rows = []
+    offset = 0
+    while True:
+        page, total = demonstrations.list_page(
+            session, object_id=object_id, subject=subject, include_retracted=include_retracted,
+            offset=offset, limit=_PAGE, created_from=created_from,
+            created_before=created_before)
+        rows.extend(page)
+        offset += len(page)
+        if not page or offset >= total:
+            break
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(CSV_HEADER)
+    for row in reversed(rows):
+        writer.writerow((
+            row.id, row.created_at.isoformat(), row.object_id, row.sequence, row.start,
+            row.goal, row.subject, row.operator, row.notes,
+            row.retracted_at.isoformat() if row.retracted_at else ""))
+    return buffer.getvalue().encode()

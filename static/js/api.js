@@ -1,0 +1,156 @@
+// The one place the pages talk to the REST API: JSON in and out, errors as ApiError, and the
+// API token (Authorization: Bearer ...), asked for once and kept in sessionStorage.
+
+const API = "/api/v1";
+const TOKEN_KEY = "inhand.token";
+
+/** An error answer of the API: status and FastAPI's detail list [{loc, msg}]. */
+export class ApiError extends Error {
+  constructor(status, detail) {
+    const items = Array.isArray(detail) ? detail : [{ loc: [], msg: String(detail) }];
+    super(items.map((d) => d.msg).join("; ") || `HTTP ${status}`);
+    this.status = status;
+    this.items = items;
+  }
+
+  /** The message for each field named by the API (the last non-numeric part of loc). */
+  fieldMessages() {
+    const fields = new Map();
+    for (const item of this.items) {
+      const names = (item.loc || []).filter((p) => typeof p === "string");
+      const field = names.length > 1 ? names[names.length - 1] : "";
+      fields.set(field, [fields.get(field), item.msg].filter(Boolean).join("; "));
+    }
+    return fields;
+  }
+}
+
+export function storedToken() {
+  return sessionStorage.getItem(TOKEN_KEY);
+}
+
+export function storeToken(token) {
+  if (token) sessionStorage.setItem(TOKEN_KEY, token.trim());
+  else sessionStorage.removeItem(TOKEN_KEY);
+}
+
+/** `inhand serve` prints a link with #token=...: keep it for this tab, then hide it. */
+export function adoptTokenFromLink() {
+  const params = new URLSearchParams(location.hash.slice(1));
+  if (!params.has("token")) return;
+  storeToken(params.get("token"));
+  params.delete("token");
+  const rest = params.toString();
+  history.replaceState(null, "", location.pathname + location.search + (rest ? `#${rest}` : ""));
+}
+
+let asking = null; // one token dialog at a time, shared by concurrent requests
+
+/** Ask the operator for a token; resolves to it, or null if they cancel. */
+export function askForToken(reason) {
+  if (asking) return asking;
+  const dialog = document.createElement("dialog");
+  dialog.className = "token-dialog";
+  dialog.innerHTML = `
+    <form method="dialog">
+      <h2>API token</h2>
+      <p class="reason"></p>
+      <label for="token-input">Token for this station</label>
+      <input id="token-input" name="token" type="password" autocomplete="off" required>
+      <p class="hint">Printed by <code>inhand serve</code> or made with
+        <code>inhand token create --role operator --name station-1</code>.
+        It is kept in this tab only.</p>
+      <div class="actions">
+        <button value="cancel" formnovalidate>Cancel</button>
+        <button value="save" class="primary">Use token</button>
+      </div>
+    </form>`;
+  dialog.querySelector(".reason").textContent = reason;
+  document.body.append(dialog);
+  asking = new Promise((resolve) => {
+    dialog.addEventListener("close", () => {
+      const token = dialog.returnValue === "save" ? dialog.querySelector("input").value.trim() : "";
+      dialog.remove();
+      asking = null;
+      if (token) storeToken(token);
+      resolve(token || null);
+    });
+  });
+  dialog.showModal();
+  return asking;
+}
+
+function url(path, query) {
+  const target = new URL(API + path, location.origin);
+  for (const [key, value] of Object.entries(query || {})) {
+    if (value !== undefined && value !== null && value !== "") target.searchParams.set(key, value);
+  }
+  return target;
+}
+
+async function errorOf(response) {
+  let detail = `${response.status} ${response.statusText}`;
+  try {
+    const body = await response.json();
+    detail = body.detail ?? detail;
+  } catch {
+    // not JSON: keep the status line
+  }
+  return new ApiError(response.status, detail);
+}
+
+/** Send one request; on 401 ask for a token once and retry. Returns the Response. */
+async function send(method, path, { query, body, headers = {}, keepalive = false } = {}) {
+  for (let attempt = 0; ; attempt += 1) {
+    const sent = { ...headers };
+    const token = storedToken();
+    if (token) sent.Authorization = `Bearer ${token}`;
+    if (body !== undefined) sent["Content-Type"] = "application/json";
+    const response = await fetch(url(path, query), {
+      method, headers: sent, keepalive,
+      body: body === undefined ? undefined : JSON.stringify(body),
+    });
+    if (response.ok) return response;
+    const error = await errorOf(response);
+    if (response.status !== 401 || attempt > 0 || keepalive) throw error;
+    if (!(await askForToken(error.message))) throw error;
+  }
+}
+
+async function json(method, path, options) {
+  const response = await send(method, path, options);
+  return response.status === 204 ? null : response.json();
+}
+
+export const api = {
+  get: (path, query) => json("GET", path, { query }),
+  post: (path, body, options = {}) => json("POST", path, { ...options, body }),
+  put: (path, body) => json("PUT", path, { body }),
+  delete: (path, options = {}) => json("DELETE", path, options),
+
+  /** Download a file (exports need the token, so no plain link); onProgress(0..1 or null). */
+  async download(path, query, onProgress) {
+    const response = await send("GET", path, { query });
+    const total = Number(response.headers.get("Content-Length")) || 0;
+    const reader = response.body.getReader();
+    const chunks = [];
+    let received = 0;
+    for (;;) {
+      const { done, value } = await reader.read();
+      if (done) break;
+      chunks.push(value);
+      received += value.length;
+      onProgress?.(total ? received / total : null);
+    }
+    const disposition = response.headers.get("Content-Disposition") || "";
+    const name = /filename="([^"]+)"/.exec(disposition)?.[1] || path.split("/").pop();
+    const link = document.createElement("a");
+    link.href = URL.createObjectURL(new Blob(chunks, { type: response.headers.get("Content-Type") }));
+    link.download = name;
+    document.body.append(link);
+    link.click();
+    link.remove();
+    setTimeout(() => URL.revokeObjectURL(link.href), 10000);
+    return { name, bytes: received };
+  },
+};

@@ -1,0 +1,104 @@
+// Plan: the k best grasp sequences for a start, goal and object under the initial or the
+// learned policy, each playable on the hand.
+
+import { api } from "./api.js";
+import { graspOptions, loadCatalog, objectOptions } from "./catalog.js";
+import { clearErrors, el, format, graspLabel, initPage, showError } from "./ui.js";
+import { HandView, sequencePosition } from "./viewer.js";
+
+const form = document.querySelector("#plan-form");
+const plans = document.querySelector("#plans");
+let catalog;
+let hand;
+
+function sequenceCell(grasps) {
+  return el("span", { class: "seq" }, grasps.flatMap((id, index) => [
+    index ? el("span", { class: "to", "aria-hidden": "true" }, "→") : null,
+    el("span", { class: "step", title: catalog.grasp(id)?.name }, String(id)),
+  ]));
+}
+
+function chosen() {
+  return {
+    start: form.start.value, goal: form.goal.value, object: form.object.value,
+    policy: form.policy.value, k: form.k.value,
+  };
+}
+
+async function plan(event) {
+  event?.preventDefault();
+  clearErrors(form);
+  const query = chosen();
+  history.replaceState(null, "", `?${new URLSearchParams(query)}${location.hash}`);
+  try {
+    const answer = await api.get("/plan", query);
+    render(answer);
+  } catch (error) {
+    showError(form, error);
+  }
+}
+
+function render(answer) {
+  if (!answer.sequences.length) {
+    const object = catalog.object(answer.object);
+    const ruledOut = [answer.start, answer.goal].filter((id) => object.infeasible_grasps.includes(id));
+    plans.replaceChildren(el("p", {}, ruledOut.length
+      ? `Grasp ${ruledOut.join(" and ")} is not possible with the ${object.name.toLowerCase()}, `
+        + "so no sequence reaches the goal."
+      : `No sequence within the horizon reaches ${answer.goal} from ${answer.start} with the `
+        + `${object.name.toLowerCase()}.`));
+    return;
+  }
+  const rows = answer.sequences.map((sequence, index) => el("tr", {},
+    el("td", { class: "number" }, String(index + 1)),
+    el("td", {}, sequenceCell(sequence.grasps),
+      el("div", { class: "muted" }, sequence.grasps.map((id) => catalog.grasp(id).name).join(" → "))),
+    el("td", { class: "number" }, format.probability(sequence.policy_probability)),
+    el("td", { class: "number" }, format.probability(sequence.success_probability)),
+    el("td", {}, el("button", {
+      type: "button", dataset: { play: index },
+      "aria-label": `Play sequence ${index + 1} on the hand`,
+      onclick: () => hand.play(sequence.grasps, answer.object),
+    }, "Play"))));
+  plans.replaceChildren(
+    el("p", { class: "hint" }, `${answer.policy} policy, ${catalog.object(answer.object).name}, `
+      + `${graspLabel(catalog.grasp(answer.start))} → ${graspLabel(catalog.grasp(answer.goal))}`),
+    el("table", { id: "plan-table" },
+      el("thead", {}, el("tr", {}, el("th", { class: "number" }, "#"), el("th", {}, "Grasps"),
+        el("th", { class: "number", title: "product of the policy's q along the sequence" },
+          "Policy probability"),
+        el("th", { class: "number", title: "product of p along the sequence (eq. 13)" },
+          "Success probability"),
+        el("th", {}, el("span", { class: "visually-hidden" }, "Play")))),
+      el("tbody", {}, rows)));
+}
+
+async function main() {
+  initPage();
+  hand = new HandView(document.querySelector("#hand"), {
+    caption: (status) => {
+      const { kind, grasps } = status.command;
+      if (kind === "sequence") return `${grasps.join(" → ")}: ${sequencePosition(status)}.`;
+      if (kind === "grasp") return `Grasp ${graspLabel(catalog.grasp(grasps[0]))}.`;
+      return "";
+    },
+  });
+  catalog = await loadCatalog();
+  graspOptions(form.start, catalog.grasps);
+  graspOptions(form.goal, catalog.grasps);
+  objectOptions(form.object, catalog.objects);
+  const given = new URLSearchParams(location.search);
+  form.start.value = given.get("start") || "11";
+  form.goal.value = given.get("goal") || "26";
+  form.object.value = given.get("object") || "ball";
+  if (given.get("policy")) form.policy.value = given.get("policy");
+  if (given.get("k")) form.k.value = given.get("k");
+  form.addEventListener("submit", plan);
+  await hand.start();
+  hand.show(Number(form.start.value), form.object.value);
+  form.start.addEventListener("change", () => hand.show(Number(form.start.value), form.object.value));
+  form.goal.addEventListener("change", () => hand.show(Number(form.goal.value), form.object.value));
+  if (given.has("start")) plan();
+}
+
+main();

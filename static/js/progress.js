@@ -1,0 +1,115 @@
+// Progress: how learning moved the policy of one object. Fig. 8's histograms of H' before and
+// after learning and of their difference, demonstrations per subject, the sequences whose best
+// plan changed (Fig. 9), and the grasp transition graph with its groups (Fig. 6).
+
+import { api, ApiError } from "./api.js";
+import { loadCatalog, objectOptions } from "./catalog.js";
+import { barList, graphGroups, histogram, transitionGraph } from "./charts.js";
+import { clearErrors, el, format, initPage, showError } from "./ui.js";
+
+const form = document.querySelector("#progress-form");
+const graphObject = document.querySelector("#graph-object");
+let catalog;
+
+function seq(grasps) {
+  return el("span", { class: "seq" }, grasps.flatMap((id, index) => [
+    index ? el("span", { class: "to", "aria-hidden": "true" }, "→") : null,
+    el("span", { class: "step", title: catalog.grasp(id)?.name }, String(id))]));
+}
+
+async function entropy(object, bins) {
+  const report = await api.get("/progress/entropy", { object, bins });
+  const style = getComputedStyle(document.documentElement);
+  const colour = (name) => style.getPropertyValue(name).trim();
+  document.querySelector("#entropy-summary").textContent = `${report.parent_sets} parent sets `
+    + `(start, goal) of the ${catalog.object(object).name.toLowerCase()} have a choice to learn; `
+    + `${report.changed} changed through learning, ${report.increased} of them gained entropy `
+    + "(Δ < 0: learning showed a move the expert estimate ruled out).";
+  document.querySelector("#entropy-chart").replaceChildren(histogram({
+    edges: report.initial.edges, xLabel: "normalised entropy H′ (eq. 19)",
+    yLabel: "parent sets", title: "H′ before and after learning",
+    series: [
+      { label: "before learning", counts: report.initial.counts, colour: colour("--before") },
+      { label: "after learning", counts: report.learned.counts, colour: colour("--after") },
+    ],
+  }));
+  document.querySelector("#difference-chart").replaceChildren(report.changed
+    ? histogram({
+      edges: report.difference.edges, xLabel: "Δ = H′ before − H′ after",
+      yLabel: "parent sets", title: "Change of H′ through learning",
+      series: [{ label: "difference", counts: report.difference.counts, colour: colour("--delta") }],
+    })
+    : el("p", { class: "muted" }, "No parent set has changed yet: record demonstrations first."));
+}
+
+async function subjects(object) {
+  const box = document.querySelector("#subjects");
+  try {
+    const rows = await api.get("/progress/subjects", { object });
+    box.replaceChildren(rows.length
+      ? barList(rows.map((r) => ({ label: r.subject, value: r.demonstrations,
+        extra: r.retracted ? ` (+${r.retracted} retracted)` : "" })),
+      { title: "Demonstrations per subject", unit: "" })
+      : el("p", { class: "muted" }, "No demonstrations of this object yet."));
+  } catch (error) {
+    if (!(error instanceof ApiError) || error.status !== 401) throw error;
+    box.replaceChildren(el("p", { class: "muted" },
+      "The log names subjects: set an API token (top right) to see it."));
+  }
+}
+
+async function changed(object) {
+  const rows = await api.get("/progress/changed-plans", { object, limit: 30 });
+  const box = document.querySelector("#changed");
+  if (!rows.length) {
+    box.replaceChildren(el("p", { class: "muted" },
+      "Learning has not changed any best plan of this object yet."));
+    return;
+  }
+  const cell = (planned) => (planned
+    ? [seq(planned.grasps), el("div", { class: "muted" }, format.probability(planned.policy_probability))]
+    : el("span", { class: "muted" }, "none"));
+  box.replaceChildren(el("table", {},
+    el("thead", {}, el("tr", {}, el("th", {}, "Start → goal"), el("th", {}, "Before"),
+      el("th", {}, "After"), el("th", {}, el("span", { class: "visually-hidden" }, "Plan")))),
+    el("tbody", {}, rows.map((row) => el("tr", {},
+      el("td", {}, `${row.start} → ${row.goal}`), el("td", {}, cell(row.initial)),
+      el("td", {}, cell(row.learned)),
+      el("td", {}, el("a", { href: `/plan.html?${new URLSearchParams({ start: row.start,
+        goal: row.goal, object, policy: "learned", k: 3 })}` }, "Plan")))))));
+}
+
+async function graph(object) {
+  const answer = await api.get("/graph", graphObject.checked ? { object } : {});
+  const options = { grasp: (id) => catalog.grasp(id) };
+  document.querySelector("#graph").replaceChildren(transitionGraph(answer, options));
+  document.querySelector("#graph-groups").replaceChildren(graphGroups(answer, options));
+}
+
+async function refresh() {
+  clearErrors(form);
+  const object = form.object.value;
+  history.replaceState(null, "", `?object=${encodeURIComponent(object)}${location.hash}`);
+  try {
+    await Promise.all([entropy(object, form.bins.value), subjects(object), changed(object),
+      graph(object)]);
+    document.body.dataset.loaded = object;
+  } catch (error) {
+    showError(form, error);
+  }
+}
+
+async function main() {
+  initPage();
+  catalog = await loadCatalog();
+  objectOptions(form.object, catalog.objects);
+  form.object.value = new URLSearchParams(location.search).get("object") || "ball";
+  form.object.addEventListener("change", refresh);
+  form.bins.addEventListener("change", refresh);
+  form.addEventListener("submit", (event) => { event.preventDefault(); refresh(); });
+  graphObject.addEventListener("change", () => graph(form.object.value)
+    .catch((error) => showError(form, error)));
+  await refresh();
+}
+
+main();

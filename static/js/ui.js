@@ -1,0 +1,115 @@
+// Small helpers shared by the pages: building DOM, showing API errors next to their fields,
+// the header's token button, number formats.
+
+import { adoptTokenFromLink, ApiError, askForToken, storedToken, storeToken } from "./api.js";
+
+/** Create an element: el("button", {type: "button", class: "x", onclick}, "text", child). */
+export function el(tag, attributes = {}, ...children) {
+  const node = document.createElement(tag);
+  for (const [key, value] of Object.entries(attributes)) {
+    if (value === undefined || value === null || value === false) continue;
+    if (key.startsWith("on")) node.addEventListener(key.slice(2), value);
+    else if (key === "class") node.className = value;
+    else if (key === "dataset") Object.assign(node.dataset, value);
+    else node.setAttribute(key, value === true ? "" : value);
+  }
+  node.append(...children.flat().filter((c) => c !== null && c !== undefined && c !== false));
+  return node;
+}
+
+/** An SVG element with attributes. */
+export function svg(tag, attributes = {}, ...children) {
+  const node = document.createElementNS("http://www.w3.org/2000/svg", tag);
+  for (const [key, value] of Object.entries(attributes)) {
+    if (value !== undefined && value !== null) node.setAttribute(key, value);
+  }
+  node.append(...children.flat().filter(Boolean));
+  return node;
+}
+
+/** Remove earlier error messages in a form. */
+export function clearErrors(form) {
+  for (const message of form.querySelectorAll(".field-error, .form-error")) {
+    message.textContent = "";
+    message.hidden = true;
+  }
+  for (const field of form.querySelectorAll("[aria-invalid]")) field.removeAttribute("aria-invalid");
+}
+
+/** Show an error: each API field message beside [data-error-for=field], the rest at the form. */
+export function showError(form, error) {
+  clearErrors(form);
+  const messages = error instanceof ApiError ? error.fieldMessages() : new Map([["", error.message]]);
+  const general = [];
+  let focus = null;
+  for (const [field, message] of messages) {
+    const slot = field && form.querySelector(`[data-error-for="${CSS.escape(field)}"]`);
+    if (!slot) {
+      general.push(field ? `${field}: ${message}` : message);
+      continue;
+    }
+    slot.textContent = message;
+    slot.hidden = false;
+    const input = form.querySelector(`[name="${CSS.escape(field)}"]`);
+    if (input) {
+      input.setAttribute("aria-invalid", "true");
+      focus ??= input;
+    }
+  }
+  const box = form.querySelector(".form-error");
+  if (general.length && box) {
+    box.textContent = general.join(" ");
+    box.hidden = false;
+  }
+  (focus || (general.length ? box : null))?.focus?.();
+}
+
+/** Run an async action for a button: disabled while it runs, errors shown in the form. */
+export async function busy(button, action) {
+  button.disabled = true;
+  button.setAttribute("aria-busy", "true");
+  try {
+    return await action();
+  } finally {
+    button.disabled = false;
+    button.removeAttribute("aria-busy");
+  }
+}
+
+export const format = {
+  probability: (p) => (p >= 0.001 ? p.toFixed(3) : p.toExponential(1)),
+  entropy: (h) => h.toFixed(3),
+  time: (iso) => new Date(iso).toLocaleString(undefined, {
+    year: "numeric", month: "short", day: "numeric", hour: "2-digit", minute: "2-digit" }),
+  clock: (iso) => new Date(iso).toLocaleTimeString(undefined, { hour: "2-digit", minute: "2-digit" }),
+};
+
+/** Header: mark the current page, adopt a #token= link, let the operator set the token. */
+export function initPage() {
+  adoptTokenFromLink();
+  const current = location.pathname.replace(/\/$/, "/index.html");
+  for (const link of document.querySelectorAll("nav.site a")) {
+    if (new URL(link.href).pathname === current) link.setAttribute("aria-current", "page");
+  }
+  const button = document.querySelector("#token-button");
+  if (!button) return;
+  const label = () => {
+    button.textContent = storedToken() ? "Token ✓" : "Set token";
+    button.title = storedToken() ? "An API token is set for this tab; click to change it"
+      : "Recording and the demonstration log need an API token";
+  };
+  button.addEventListener("click", async () => {
+    const previous = storedToken();
+    storeToken(null);
+    if (!(await askForToken("Enter the token this station should use.")) && previous) {
+      storeToken(previous);
+    }
+    label();
+  });
+  label();
+}
+
+/** A grasp as "22 Tripod". */
+export function graspLabel(grasp) {
+  return `${grasp.id} ${grasp.name}`;
+}

@@ -1,0 +1,203 @@
+"""A real `inhand serve` (API, pages and the viser viewer) on free loopback ports with a
+temporary SQLite lab, and Debian's chromium driven by Playwright.
+
+Screenshots go to artifacts/e2e/ (git-ignored). Every page must load nothing from outside the
+machine: a request to any other host fails the test.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import httpx
+import numpy as np
+import pytest
+from PIL import Image
+from playwright.sync_api import Browser, Locator, Page, Playwright, sync_playwright
+
+from app.config import PROJECT_ROOT
+from tests.viewer.clients import free_port
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = [
+    "--headless", "--no-sandbox", "--disable-gpu", "--use-gl=angle", "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader", "--disable-background-networking",
+    "--disable-component-update", "--disable-sync", "--no-first-run",
+]
+ARTIFACTS = PROJECT_ROOT / "artifacts" / "e2e"
+LOOPBACK = re.compile(r"^(https?|wss?)://127\.0\.0\.1[:/]|^(data|blob|about):")
+
+
+@dataclass
+class Lab:
+    """The running server: its address, the admin token it printed, an API client."""
+
+    base_url: str
+    viewer_port: int
+    token: str
+    api: httpx.Client
+    log: Path
+
+    def page_url(self, path: str = "/") -> str:
+        """A page of the lab, carrying the token the way `inhand serve` prints it."""
+        return f"{self.base_url}{path}#token={self.token}"
+
+
+@pytest.fixture(scope="session")
+def lab(sqlite_template: Path, tmp_path_factory: pytest.TempPathFactory) -> Iterator[Lab]:
+    if not Path(CHROMIUM).exists():
+        pytest.fail(f"{CHROMIUM} is missing: `make browser` installs Debian's chromium")
+    home = tmp_path_factory.mktemp("e2e-lab")
+    database = home / "lab.db"
+    shutil.copyfile(sqlite_template, database)
+    port, viewer_port = free_port(), free_port()
+    log = home / "serve.log"
+    env = dict(os.environ, INHAND_CACHE_DIR=str(home / "cache"), PYTHONUNBUFFERED="1")
+    with log.open("wb") as out:
+        process = subprocess.Popen(
+            [sys.executable, "-c", "from app.cli import main; main()", "serve",
+             "--port", str(port), "--viewer-port", str(viewer_port),
+             "--database-url", f"sqlite:///{database}"],
+            env=env, stdout=out, stderr=subprocess.STDOUT, cwd=PROJECT_ROOT)
+    base_url = f"http://127.0.0.1:{port}"
+    try:
+        token = _wait_until_up(process, log, base_url)
+        with httpx.Client(base_url=f"{base_url}/api/v1", timeout=30,
+                          headers={"Authorization": f"Bearer {token}"}) as api:
+            yield Lab(base_url, viewer_port, token, api, log)
+    finally:
+        process.terminate()
+        try:
+            process.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+
+
+def _wait_until_up(process: subprocess.Popen[bytes], log: Path, base_url: str) -> str:
+    """The admin token from the printed link, once /healthz answers."""
+    deadline = time.monotonic() + 90
+    while time.monotonic() < deadline:
+        if process.poll() is not None:
+            raise RuntimeError(f"inhand serve exited:\n{log.read_text()}")
+        found = re.search(r"#token=(\S+)", log.read_text())
+        if found:
+            try:
+                if httpx.get(f"{base_url}/api/v1/healthz", timeout=2).status_code == 200:
+                    return found.group(1)
+            except httpx.HTTPError:
+                pass
+        time.sleep(0.2)
+    raise RuntimeError(f"inhand serve did not come up:\n{log.read_text()}")
+
+
+@pytest.fixture(scope="session")
+def playwright() -> Iterator[Playwright]:
+    with sync_playwright() as driver:
+        yield driver
+
+
+@pytest.fixture(scope="session")
+def browser(playwright: Playwright) -> Iterator[Browser]:
+    browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+    yield browser
+    browser.close()
+
+
+@dataclass
+class PageWatch:
+    """What a page did that it should not: requests off the machine, script errors."""
+
+    outside: list[str] = field(default_factory=list)
+    errors: list[str] = field(default_factory=list)
+
+
+def open_page(browser: Browser, watch: PageWatch, *, width: int = 1280,
+              height: int = 800) -> Page:
+    """A fresh tab (own sessionStorage) whose off-machine requests are refused and recorded."""
+    page = browser.new_page(viewport={"width": width, "height": height})
+
+    def guard(route, request) -> None:  # type: ignore[no-untyped-def]
+        if LOOPBACK.match(request.url):
+            route.continue_()
+        else:
+            watch.outside.append(request.url)
+            route.abort()
+
+    page.route("**/*", guard)
+    page.on("pageerror", lambda error: watch.errors.append(str(error)))
+    return page
+
+
+@pytest.fixture
+def watch() -> Iterator[PageWatch]:
+    watch = PageWatch()
+    yield watch
+    assert watch.outside == [], f"pages reached outside the machine: {watch.outside}"
+    assert watch.errors == [], f"script errors: {watch.errors}"
+
+
+@pytest.fixture
+def page(browser: Browser, watch: PageWatch) -> Iterator[Page]:
+    page = open_page(browser, watch)
+    yield page
+    page.close()
+
+
+def screenshot(target: Page | Locator, name: str) -> Path:
+    """Save a screenshot of the page (or an element) under artifacts/e2e/."""
+    ARTIFACTS.mkdir(parents=True, exist_ok=True)
+    path = ARTIFACTS / f"{name}.png"
+    target.screenshot(path=str(path))
+    return path
+
+
+def pixels(path: Path) -> np.ndarray:
+    """An image file as an (H, W, 3) float array."""
+    with Image.open(path) as image:
+        return np.asarray(image.convert("RGB"), dtype=float)
+
+
+def tab_to(page: Page, selector: str, limit: int = 120) -> None:
+    """Press Tab until the element matching `selector` has the focus (keyboard only)."""
+    for _ in range(limit):
+        if page.evaluate("(s) => document.activeElement?.matches(s) ?? false", selector):
+            return
+        page.keyboard.press("Tab")
+    raise AssertionError(f"Tab never reached {selector}")
+
+
+def view_session(page: Page, selector: str = "#hand") -> str:
+    """The viewer session of the page's 3D view, once its client has connected."""
+    view = page.locator(f"{selector}[data-connected='true']")
+    view.wait_for(timeout=60_000)
+    return str(view.get_attribute("data-session"))
+
+
+def rendered_view(page: Page, name: str, *, timeout: float = 45.0) -> np.ndarray:
+    """Screenshot the 3D view until the hand shows (WebGL in SwiftShader takes real time)."""
+    frame = page.frame_locator("#hand iframe")
+    close = frame.locator(".mantine-Notification-closeButton")
+    deadline = time.monotonic() + timeout
+    while True:
+        if close.count():
+            close.first.click()
+        image = pixels(screenshot(page.locator("#hand .viewer-frame"), name))
+        skin = skin_share(image)
+        if skin > 0.01 or time.monotonic() > deadline:
+            return image
+        time.sleep(1.0)
+
+
+def skin_share(image: np.ndarray) -> float:
+    """The share of pixels in the hand's skin tones (the URDF's skin material, shaded)."""
+    r, g, b = image[..., 0], image[..., 1], image[..., 2]
+    return float(((r > g + 15) & (g > b + 5) & (r > 120) & (r - b > 35)).mean())
