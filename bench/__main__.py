@@ -4,6 +4,7 @@ results.json, results.txt and results.png."""
 from __future__ import annotations
 
 import argparse
+import os
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -37,6 +38,10 @@ def main(argv: list[str] | None = None) -> int:
         SECTIONS[name](report, quick=args.quick)
     print()
     print(report.table())
+    load_now = ", ".join(f"{x:.1f}" for x in os.getloadavg())
+    load_then = ", ".join(f"{x:.1f}" for x in report.load_average_at_start)
+    print(f"{os.cpu_count()} cores; load average at start {load_then}, at end {load_now} "
+          "(other work on the machine skews every figure)")
     for path in report.write(args.out):
         print(f"wrote {path}")
     print(f"total {time.perf_counter() - began:.0f} s")

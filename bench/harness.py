@@ -56,6 +56,8 @@ class Report:
     figures: list[Figure] = field(default_factory=list)
     series: dict[str, Any] = field(default_factory=dict)
     skipped: dict[str, str] = field(default_factory=dict)
+    #: Other work on the machine skews every figure: the load when the run began.
+    load_average_at_start: tuple[float, float, float] = field(default_factory=os.getloadavg)
 
     def add(self, figure: Figure) -> None:
         """Record a figure and print it at once (a long run shows progress)."""
@@ -82,7 +84,7 @@ class Report:
             "version": 1,
             "quick": self.quick,
             "finished_at": datetime.now(UTC).isoformat(timespec="seconds"),
-            "machine": machine(),
+            "machine": machine() | {"load_average_at_start": self.load_average_at_start},
             "figures": [asdict(f) | {"met": f.met} for f in self.figures],
             "series": self.series,
             "skipped": self.skipped,

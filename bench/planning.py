@@ -52,7 +52,7 @@ def run(report: Report, *, quick: bool) -> None:
     lab = benchmark_lab()
     model = build(lab)
     queries = decided_queries(model, 300 if quick else 1000)
-    repeat = 3 if quick else 7
+    repeat = 5 if quick else 11
     q0 = model.prior.q
     graphs, graph_seconds = _timed(lambda: _graphs(model, q0, queries))
     success_plans, table_seconds = _timed(lambda: _success_table(model))
@@ -107,8 +107,7 @@ def run(report: Report, *, quick: bool) -> None:
          networkx_k, None, "ours computes the slice's programme per query"),
     ]
     for name, chosen, ours, theirs, target, note in rows:
-        ours_seconds = _per_query(ours, chosen, repeat)
-        theirs_seconds = _per_query(theirs, chosen, repeat)
+        ours_seconds, theirs_seconds = _paired(ours, theirs, chosen, repeat)
         report.add(Figure(SECTION, name, ours_seconds * 1e6, theirs_seconds * 1e6, "us/query",
                           speedup(theirs_seconds, ours_seconds), target, note))
 
@@ -159,8 +158,18 @@ def _sequence(path: Sequence[int], weights: NDArray[np.float64],
                            math.prod(success[a, b] for a, b in pairs))
 
 
-def _per_query(plan: Callable[[Query], object], queries: Sequence[Query], repeat: int) -> float:
-    return best_time(lambda: [plan(query) for query in queries], repeat=repeat) / len(queries)
+def _paired(
+    ours: Callable[[Query], object], theirs: Callable[[Query], object],
+    queries: Sequence[Query], repeat: int,
+) -> tuple[float, float]:
+    """Seconds per query of each side: rounds alternate between them, so that load from
+    elsewhere on the machine falls on both alike, and each keeps its best round."""
+    best = [float("inf"), float("inf")]
+    for _ in range(repeat):
+        for side, plan in enumerate((ours, theirs)):
+            seconds = best_time(lambda plan=plan: [plan(query) for query in queries], repeat=1)
+            best[side] = min(best[side], seconds / len(queries))
+    return best[0], best[1]
 
 
 def _compare_best(
