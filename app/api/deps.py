@@ -85,6 +85,11 @@ def require_operator(identity: Annotated[Identity, Depends(get_identity)]) -> Id
     return require_role(identity, ("operator", "admin"))
 
 
+def require_executor(identity: Annotated[Identity, Depends(get_identity)]) -> Identity:
+    """A token that may record the robot's executions (a robot's own, or an operator's)."""
+    return require_role(identity, ("robot", "operator", "admin"))
+
+
 def require_admin(identity: Annotated[Identity, Depends(get_identity)]) -> Identity:
     """A token that may change expert overrides, settings and tokens."""
     return require_role(identity, ("admin",))
@@ -92,4 +97,5 @@ def require_admin(identity: Annotated[Identity, Depends(get_identity)]) -> Ident
 
 TokenHolder = Annotated[Identity, Depends(get_identity)]
 Operator = Annotated[Identity, Depends(require_operator)]
+Executor = Annotated[Identity, Depends(require_executor)]
 Admin = Annotated[Identity, Depends(require_admin)]

@@ -191,7 +191,7 @@ class ClaimPublic(BaseModel):
 
 class TokenCreate(_Strict):
     name: str = Field(min_length=1, max_length=128)
-    role: Literal["operator", "admin"]
+    role: Literal["operator", "admin", "robot"]
 
 
 class TokenPublic(BaseModel):

@@ -19,6 +19,7 @@ from app.services import planning, queries
 class PolicyChoice(StrEnum):
     initial = "initial"
     learned = "learned"
+    robot = "robot"
 
 
 class ExportFormat(StrEnum):

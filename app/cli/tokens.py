@@ -15,7 +15,7 @@ app = typer.Typer(help="Create, list and revoke API tokens.", no_args_is_help=Tr
 
 @app.command()
 def create(
-    role: Annotated[str, typer.Option("--role", help="operator or admin.")],
+    role: Annotated[str, typer.Option("--role", help="operator, admin or robot.")],
     name: Annotated[str, typer.Option("--name", help="Who holds it, e.g. station-1.")],
     database_url: DatabaseOption = None,
 ) -> None:

@@ -111,6 +111,10 @@ def _agreement(
     """The subjects' agreement on every parent set of one object, and how many subjects."""
     model = snapshot.model
     counts = _subject_counts(session, snapshot, snapshot.catalog.objects[object_index].id)
+    if counts.shape[0] == 0:  # nobody demonstrated anything: nothing to compare
+        shape = model.prior_status.shape[1:]
+        none = np.zeros(shape, dtype=np.int64)
+        return SubjectAgreement(divergence=np.zeros(shape), subjects=none, observations=none), 0
     found = subject_agreement(model.object_policy("initial", object_index), counts,
                               model.prior_strength[object_index])
     return found, int(counts.shape[0])
@@ -176,16 +180,16 @@ def progress(
     catalog = snapshot.catalog
     objects = (range(len(catalog.objects)) if object_id is None
                else [catalog.object_index(object_id, ("query", "object"))])
-    standing = dict(session.execute(
+    standing = {item: int(count) for item, count in session.execute(
         select(DemonstrationRow.object_id, func.count())
         .where(DemonstrationRow.retracted_at.is_(None))
-        .group_by(DemonstrationRow.object_id)).tuples().all())
+        .group_by(DemonstrationRow.object_id))}
     answers = []
     for m in objects:
         found, subjects = _agreement(session, snapshot, m)
         item = catalog.objects[m].id
         answers.append(ObjectProgress(
-            object=item, demonstrations=int(standing.get(item, 0)), subjects=subjects,
+            object=item, demonstrations=standing.get(item, 0), subjects=subjects,
             stopping=_stopping(snapshot, m, batch, threshold),
             agreement=_summary(_compared(snapshot, found))))
     return answers

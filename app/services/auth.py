@@ -14,7 +14,9 @@ from sqlalchemy.orm import Session
 from app.db.tables import ApiTokenRow, WriteLogRow
 from app.services.errors import Forbidden, InvalidInput, NotFound, Unauthorized
 
-ROLES = ("operator", "admin")
+#: operator: record demonstrations and claim queries; admin: also overrides, settings and
+#: tokens; robot: only record the robot's executions (and read).
+ROLES = ("operator", "admin", "robot")
 #: Name of the token `inhand serve` makes for the person at the machine (one live at a time).
 LOCAL_ADMIN_NAME = "local-admin (inhand serve)"
 TOKEN_PREFIX = "inh_"

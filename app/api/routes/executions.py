@@ -6,7 +6,7 @@ from typing import Annotated
 
 from fastapi import APIRouter, Query
 
-from app.api.deps import CacheDep, Operator, ReadSessionDep, TokenHolder, WriteSessionDep
+from app.api.deps import CacheDep, Executor, ReadSessionDep, TokenHolder, WriteSessionDep
 from app.api.schemas import ExecutionCreate, ExecutionPage, ExecutionPublic, Offset
 from app.db.tables import ExecutionRow
 from app.services import robot
@@ -22,10 +22,10 @@ def _public(row: ExecutionRow) -> ExecutionPublic:
 
 @router.post("", response_model=ExecutionPublic, status_code=201)
 def record(
-    body: ExecutionCreate, session: WriteSessionDep, cache: CacheDep, identity: Operator
+    body: ExecutionCreate, session: WriteSessionDep, cache: CacheDep, identity: Executor
 ) -> ExecutionPublic:
-    """Store one attempt of the robot at from -> to with an object; `policy=robot` learns p
-    from it. A 201 means it is committed."""
+    """Store one attempt of the robot at from -> to with an object (robot, operator or admin
+    token); `policy=robot` learns p from it. A 201 means it is committed."""
     return _public(robot.record(session=session, cache=cache, object_id=body.object,
                                 start=body.from_grasp, end=body.to_grasp, success=body.success,
                                 notes=body.notes, identity=identity))

@@ -1,0 +1,156 @@
+"""`inhand robot add|list|estimates`, `inhand progress` and `inhand agreement`: the robot's
+executions, when to stop recording, and where subjects disagree."""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+from typing import Annotated
+
+import typer
+
+from app.cli.common import DatabaseOption, JsonOption, open_lab, print_json, user_errors
+from app.config import get_settings
+from app.db.engine import session_scope
+from app.model.strategies import PAPER_BATCH
+from app.services import advice, robot
+
+robot_app = typer.Typer(help="Record the robot's executions and see what they taught.",
+                        no_args_is_help=True)
+#: Named "from" and "to" in JSON, as in the API.
+_GRASP_FIELDS = ("object", "from_grasp", "to_grasp")
+ObjectOption = Annotated[str, typer.Option("--object", help="Object id, e.g. ball.")]
+
+
+@robot_app.command()
+def add(
+    object: ObjectOption,
+    start: Annotated[int, typer.Option("--from", help="Grasp the robot started in (1-33).")],
+    end: Annotated[int, typer.Option("--to", help="Grasp it tried to reach (1-33).")],
+    success: Annotated[bool, typer.Option("--success/--failure",
+                                          help="Whether the transition worked.")],
+    notes: Annotated[str, typer.Option("--notes")] = "",
+    database_url: DatabaseOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Record one execution of a transition by the robot."""
+    url, cache = open_lab(database_url)
+    with user_errors(), session_scope(url, write=True) as session:
+        row = robot.record(session=session, cache=cache, object_id=object, start=start,
+                           end=end, success=success, notes=notes)
+        result = {"id": row.id, "object": row.object_id, "from": row.from_grasp,
+                  "to": row.to_grasp, "success": row.success}
+    if as_json:
+        print_json(result)
+        return
+    outcome = "success" if success else "failure"
+    typer.echo(f"execution {result['id']}: {start} -> {end} on {object}, {outcome}")
+
+
+@robot_app.command("list")
+def list_command(
+    object: Annotated[str | None, typer.Option("--object")] = None,
+    limit: Annotated[int, typer.Option("--limit")] = 50,
+    database_url: DatabaseOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """List the robot's executions, newest first."""
+    url, _ = open_lab(database_url)
+    with session_scope(url, snapshot=True) as session:
+        rows, total = robot.list_page(session, object_id=object, limit=limit)
+        items = [{"id": r.id, "object": r.object_id, "from": r.from_grasp, "to": r.to_grasp,
+                  "success": r.success, "notes": r.notes, "created_at": r.created_at.isoformat()}
+                 for r in rows]
+    if as_json:
+        print_json({"items": items, "total": total})
+        return
+    typer.echo(f"{total} execution(s)")
+    for item in items:
+        outcome = "success" if item["success"] else "failure"
+        typer.echo(f"{item['id']:>6}  {item['object']:<11} {item['from']:>2} -> {item['to']:<2} "
+                   f"{outcome:<8} {item['created_at'][:19]}")
+
+
+@robot_app.command()
+def estimates(
+    object: Annotated[str | None, typer.Option("--object")] = None,
+    database_url: DatabaseOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Per transition the robot tried: the expert's p and the p learned from its executions."""
+    _, cache = open_lab(database_url)
+    with user_errors():
+        found = robot.estimates(cache.current(), object_id=object)
+    if as_json:
+        print_json([{"object": e.object, "from": e.from_grasp, "to": e.to_grasp,
+                     **{k: v for k, v in asdict(e).items() if k not in _GRASP_FIELDS}}
+                    for e in found])
+        return
+    typer.echo(f"{len(found)} transition(s) tried")
+    typer.echo(f"{'object':<11} {'from':>4} {'to':>3} {'ok':>5} {'failed':>6} {'expert':>7} "
+               f"{'learned p':>10}")
+    for e in found:
+        typer.echo(f"{e.object:<11} {e.from_grasp:>4} {e.to_grasp:>3} {e.successes:>5} "
+                   f"{e.failures:>6} {e.p_expert:>7.3f} {e.p:>6.3f} +- {e.sd:.3f}")
+
+
+def progress(
+    object: Annotated[str | None, typer.Option("--object", help="Only this object.")] = None,
+    batch: Annotated[int, typer.Option("--batch", help="Size of the next batch.")] = PAPER_BATCH,
+    threshold: Annotated[float | None, typer.Option(
+        "--threshold", help="Stop below this expected gain in nats (default: the "
+        "stop_threshold setting).", show_default=False)] = None,
+    database_url: DatabaseOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Per object: demonstrations so far, expected gain of the next query and batch, whether to
+    stop recording, and how much the subjects agree."""
+    url, cache = open_lab(database_url)
+    chosen = get_settings().stop_threshold if threshold is None else threshold
+    with user_errors(), session_scope(url, snapshot=True) as session:
+        found = advice.progress(session, cache.current(), object_id=object, batch=batch,
+                                threshold=chosen)
+    if as_json:
+        print_json(found)
+        return
+    for p in found:
+        s, a = p.stopping, p.agreement
+        verdict = "STOP recording" if s.stop else "keep recording"
+        typer.echo(f"{p.object}: {p.demonstrations} demonstration(s) by {p.subjects} "
+                   f"subject(s); {verdict}")
+        best = f"{s.best_query.start} -> {s.best_query.goal}" if s.best_query else "none"
+        typer.echo(f"  best next query {best}: expected gain {s.best_gain:.2e} nats "
+                   f"(threshold {s.threshold:.2e}); next {len(s.batch)}: {s.batch_gain:.2e}")
+        if a.most_disputed is not None:
+            d = a.most_disputed
+            typer.echo(f"  subjects compared on {a.compared_parent_sets} parent set(s), mean "
+                       f"JSD {a.mean_divergence:.3f}; most disputed {d.start} -> goal {d.goal} "
+                       f"({d.subjects} subjects, JSD {d.divergence:.3f})")
+
+
+def agreement(
+    object: ObjectOption,
+    limit: Annotated[int, typer.Option("--limit", help="Most disputed first.")] = 20,
+    database_url: DatabaseOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Per parent set demonstrated by two or more subjects: the Jensen-Shannon divergence of
+    their posteriors (0 = they agree)."""
+    url, cache = open_lab(database_url)
+    with user_errors(), session_scope(url, snapshot=True) as session:
+        report = advice.agreement(session, cache.current(), object_id=object, limit=limit)
+    if as_json:
+        print_json(report)
+        return
+    typer.echo(f"{report.object}: {report.subjects} subject(s), {len(report.parent_sets)} "
+               "parent set(s) demonstrated by two or more")
+    typer.echo(f"{'start':>5} {'goal':>4} {'subjects':>8} {'observed':>8} {'JSD (nats)':>10}")
+    for c in report.parent_sets:
+        typer.echo(f"{c.start:>5} {c.goal:>4} {c.subjects:>8} {c.observations:>8} "
+                   f"{c.divergence:>10.4f}")
+
+
+def register(app: typer.Typer) -> None:
+    """Add `robot`, `progress` and `agreement` to the command line."""
+    app.add_typer(robot_app, name="robot")
+    app.command()(progress)
+    app.command()(agreement)
