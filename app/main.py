@@ -6,13 +6,14 @@ from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
 from fastapi import Depends, FastAPI, Request
+from fastapi.exceptions import RequestValidationError
 from fastapi.middleware.cors import CORSMiddleware
 from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
 from sqlalchemy.exc import DBAPIError, OperationalError
 
 from app.api.deps import require_reader
-from app.api.middleware import BodySizeLimit, SecurityHeaders
+from app.api.middleware import BodySizeLimit, QueryTextGuard, SecurityHeaders
 from app.api.routes import (
     advice,
     catalog,
@@ -45,6 +46,15 @@ def _service_error(_request: Request, error: Exception) -> JSONResponse:
         content={"detail": [{"loc": list(error.location), "msg": error.message,
                              "type": type(error).__name__}]},
     )
+
+
+def _invalid_request(_request: Request, error: Exception) -> JSONResponse:
+    """FastAPI's 422 without echoing the input back (it may not even be encodable, e.g. a lone
+    surrogate, and it may be large): where the problem is and what is allowed."""
+    assert isinstance(error, RequestValidationError)
+    detail = [{"loc": list(e.get("loc", ())), "msg": str(e.get("msg", "")),
+               "type": str(e.get("type", ""))} for e in error.errors()]
+    return JSONResponse(status_code=422, content={"detail": detail})
 
 
 def _database_unavailable(_request: Request, error: Exception) -> JSONResponse:
@@ -84,10 +94,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.viewer = None  # the ViewerHub while the app runs with a 3D viewer
     app.state.thumbnails = ThumbnailCache(settings.cache_dir / "thumbnails")
     app.add_exception_handler(ServiceError, _service_error)
+    app.add_exception_handler(RequestValidationError, _invalid_request)
     app.add_exception_handler(OperationalError, _database_unavailable)
     app.add_exception_handler(DBAPIError, _database_unavailable)
     readable = [Depends(require_reader)]
-    for module in (catalog, planning, queries, policy, advice, progress, viewer):
+    for module in (catalog, planning, queries, policy, progress, viewer, advice):
         app.include_router(module.router, prefix=API_PREFIX, dependencies=readable)
     # demonstration_log's /demonstrations/export.csv must come before /demonstrations/{id}.
     for module in (demonstration_log, demonstrations, claims, tokens, health, executions):
@@ -97,6 +108,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.mount("/", StaticFiles(directory=settings.static_dir, html=True), name="pages")
     app.add_middleware(SecurityHeaders)
     app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes)
+    app.add_middleware(QueryTextGuard)
     if settings.cors_origins:
         app.add_middleware(CORSMiddleware, allow_origins=settings.cors_origins,
                            allow_methods=["GET", "POST", "PUT", "DELETE"],

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 import json
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from datetime import UTC, datetime
 
@@ -65,7 +65,9 @@ def _clean_label(value: str, field: str, required: bool, limit: int) -> str:
     return cleaned
 
 
-def interpret(snapshot: LabSnapshot, object_id: str, sequence: Sequence[int]) -> tuple[int, list[Observation]]:
+def interpret(
+    snapshot: LabSnapshot, object_id: str, sequence: Sequence[int]
+) -> tuple[int, list[Observation]]:
     """Validate a demonstration against the catalog and the horizon; return object index and
     observations (grasp indices)."""
     catalog = snapshot.catalog
@@ -92,16 +94,26 @@ def _add_counts(
         if row is None:
             if delta < 0:
                 raise Conflict("stored counts disagree with the log; run `inhand db check`")
-            session.add(CountRow(object_id=object_id, state=u.state, goal=u.goal,
-                                 action=u.action, count=delta))
+            session.add(
+                CountRow(
+                    object_id=object_id, state=u.state, goal=u.goal, action=u.action, count=delta
+                )
+            )
             session.flush()  # a chain can repeat an observation: the next get must find it
         else:
             row.count += delta
 
 
 def record(
-    *, session: Session, cache: LabCache, object_id: str, sequence: Sequence[int], subject: str,
-    notes: str = "", operator: str = "", identity: Identity | None = None,
+    *,
+    session: Session,
+    cache: LabCache,
+    object_id: str,
+    sequence: Sequence[int],
+    subject: str,
+    notes: str = "",
+    operator: str = "",
+    identity: Identity | None = None,
 ) -> Recorded:
     """Store a demonstration and its counts, release the claim on its query and log the write;
     the cache learns of it when the session commits."""
@@ -115,9 +127,15 @@ def record(
     revision = bump_revision(session)
     grasp_ids = [updated[0].state] + [u.action for u in updated]
     row = DemonstrationRow(
-        object_id=object_id, sequence=format_sequence(grasp_ids), start=grasp_ids[0],
-        goal=grasp_ids[-1], subject=subject, operator=operator or (identity.name if identity else ""),
-        notes=notes, created_at=datetime.now(UTC), token_id=identity.token_id if identity else None,
+        object_id=object_id,
+        sequence=format_sequence(grasp_ids),
+        start=grasp_ids[0],
+        goal=grasp_ids[-1],
+        subject=subject,
+        operator=operator or (identity.name if identity else ""),
+        notes=notes,
+        created_at=datetime.now(UTC),
+        token_id=identity.token_id if identity else None,
     )
     session.add(row)
     _add_counts(session, object_id, updated, +1)
@@ -136,8 +154,9 @@ def retract(
     if row is None:
         raise NotFound(f"no demonstration {demonstration_id}", ("path", "demonstration_id"))
     if row.retracted_at is not None:
-        raise Conflict(f"demonstration {demonstration_id} is already retracted",
-                       ("path", "demonstration_id"))
+        raise Conflict(
+            f"demonstration {demonstration_id} is already retracted", ("path", "demonstration_id")
+        )
     snapshot = cache.current()
     object_index, observed = interpret(snapshot, row.object_id, parse_sequence(row.sequence))
     row.retracted_at = datetime.now(UTC)
@@ -161,9 +180,15 @@ def _utc(moment: datetime) -> datetime:
 
 
 def list_page(
-    session: Session, *, object_id: str | None = None, subject: str | None = None,
-    include_retracted: bool = True, offset: int = 0, limit: int = 50,
-    created_from: datetime | None = None, created_before: datetime | None = None,
+    session: Session,
+    *,
+    object_id: str | None = None,
+    subject: str | None = None,
+    include_retracted: bool = True,
+    offset: int = 0,
+    limit: int = 50,
+    created_from: datetime | None = None,
+    created_before: datetime | None = None,
 ) -> tuple[list[DemonstrationRow], int]:
     """A page of demonstrations, newest first, and how many match in all (created in
     [created_from, created_before) when given)."""
@@ -188,26 +213,50 @@ def list_page(
 def answer(recorded: Recorded) -> dict[str, object]:
     """The public answer to a recorded demonstration (what a 201 carries)."""
     row = recorded.demonstration
-    return {"id": row.id, "start": row.start, "goal": row.goal,
-            "updated": [asdict(u) for u in recorded.updated],
-            "novel": [asdict(u) for u in recorded.novel]}
+    return {
+        "id": row.id,
+        "start": row.start,
+        "goal": row.goal,
+        "updated": [asdict(u) for u in recorded.updated],
+        "novel": [asdict(u) for u in recorded.novel],
+    }
 
 
 def record_once(
-    *, session: Session, cache: LabCache, idempotency_key: str | None, object_id: str,
-    sequence: Sequence[int], subject: str, notes: str = "", operator: str = "",
+    *,
+    session: Session,
+    cache: LabCache,
+    idempotency_key: str | None,
+    object_id: str,
+    sequence: Sequence[int],
+    subject: str,
+    notes: str = "",
+    operator: str = "",
     identity: Identity | None = None,
 ) -> tuple[dict[str, object], bool]:
     """Record, or with an Idempotency-Key already answered, replay the first answer; returns
     the answer and whether it is a replay."""
-    request = {"object": object_id, "sequence": list(sequence), "subject": subject,
-               "notes": notes, "operator": operator}
+    request = {
+        "object": object_id,
+        "sequence": list(sequence),
+        "subject": subject,
+        "notes": notes,
+        "operator": operator,
+    }
     if idempotency_key is not None:
         stored = idempotency.reserve(session, idempotency_key, idempotency.request_hash(request))
         if stored is not None:
             return json.loads(stored.response), True
-    recorded = record(session=session, cache=cache, object_id=object_id, sequence=sequence,
-                      subject=subject, notes=notes, operator=operator, identity=identity)
+    recorded = record(
+        session=session,
+        cache=cache,
+        object_id=object_id,
+        sequence=sequence,
+        subject=subject,
+        notes=notes,
+        operator=operator,
+        identity=identity,
+    )
     session.flush()
     result = answer(recorded)
     if idempotency_key is not None:

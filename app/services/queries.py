@@ -46,7 +46,10 @@ def _object_filter(snapshot: LabSnapshot, object_id: str | None) -> int | None:
 
 
 def ranked(
-    snapshot: LabSnapshot, *, object_id: str | None = None, limit: int = 20,
+    snapshot: LabSnapshot,
+    *,
+    object_id: str | None = None,
+    limit: int = 20,
     policy: str = "learned",
 ) -> list[Query]:
     """The best `limit` queries, highest normalised entropy first (of the policy's q; the
@@ -59,18 +62,28 @@ def ranked(
     grasps, objects = snapshot.catalog.grasps, snapshot.catalog.objects
     return [
         Query(
-            object=objects[m].id, start=grasps[i].id, goal=grasps[f].id,
-            normalized_entropy=float(h_norm), entropy=float(h), actions=int(k),
+            object=objects[m].id,
+            start=grasps[i].id,
+            goal=grasps[f].id,
+            normalized_entropy=float(h_norm),
+            entropy=float(h),
+            actions=int(k),
             demonstrations=int(observed[m, i, f]),
         )
         for m, i, f, h_norm, h, k in zip(
-            order.object_index[:limit], order.state[:limit], order.goal[:limit],
-            order.normalized_entropy[:limit], order.entropy[:limit], order.actions[:limit],
+            order.object_index[:limit],
+            order.state[:limit],
+            order.goal[:limit],
+            order.normalized_entropy[:limit],
+            order.entropy[:limit],
+            order.actions[:limit],
         )
     ]
 
 
-def entropy_changes(snapshot: LabSnapshot, *, object_id: str | None = None) -> list[ParentSetEntropy]:
+def entropy_changes(
+    snapshot: LabSnapshot, *, object_id: str | None = None
+) -> list[ParentSetEntropy]:
     """H' before and after learning for every parent set decided by either policy."""
     model = snapshot.model
     initial = entropies(model.prior.q).normalized
@@ -84,8 +97,13 @@ def entropy_changes(snapshot: LabSnapshot, *, object_id: str | None = None) -> l
     observed = model.counts.sum(axis=-1)
     grasps, objects = snapshot.catalog.grasps, snapshot.catalog.objects
     return [
-        ParentSetEntropy(object=objects[m].id, start=grasps[i].id, goal=grasps[f].id,
-                         initial=float(initial[m, i, f]), learned=float(learned[m, i, f]),
-                         demonstrations=int(observed[m, i, f]))
+        ParentSetEntropy(
+            object=objects[m].id,
+            start=grasps[i].id,
+            goal=grasps[f].id,
+            initial=float(initial[m, i, f]),
+            learned=float(learned[m, i, f]),
+            demonstrations=int(observed[m, i, f]),
+        )
         for m, i, f in zip(*np.nonzero(mask))
     ]
