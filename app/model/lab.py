@@ -175,13 +175,6 @@ class LabModel:
             self._cache["counts"] = dense
         return dense
 
-    def observation_totals(self) -> NDArray[np.int64]:
-        """N_i (M, N, N): how many observations each parent set has, axes object, state, goal."""
-        totals = np.zeros(self.prior_status.shape, dtype=np.int64)
-        for (m, f), part in self.observed.items():
-            totals[m, :, f] = part.sum(axis=1)
-        return totals
-
     def policy(self, name: PolicyName) -> Policy:
         """The dense initial (expert) or learned (posterior) policy."""
         return self.prior if name == "initial" else self.learned
