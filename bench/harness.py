@@ -162,16 +162,19 @@ def best_time(run: Callable[[], object], *, repeat: int, number: int = 1) -> flo
     return best
 
 
-def peak_memory(run: Callable[[], object]) -> tuple[int, object]:
-    """Peak bytes allocated while `run` runs (tracemalloc sees numpy's buffers), and its result."""
+def peak_memory(run: Callable[[], object]) -> tuple[int, float, object]:
+    """Peak bytes allocated while `run` runs (tracemalloc sees numpy's buffers), the seconds it
+    took (tracing costs little on a few large numpy buffers), and its result."""
     gc.collect()
     tracemalloc.start()
     try:
+        began = time.perf_counter()
         result = run()
+        seconds = time.perf_counter() - began
         _, peak = tracemalloc.get_traced_memory()
     finally:
         tracemalloc.stop()
-    return peak, result
+    return peak, seconds, result
 
 
 def megabytes(n_bytes: float) -> float:

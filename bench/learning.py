@@ -90,19 +90,20 @@ def run(report: Report, *, quick: bool) -> None:
     seconds = 2.0 if quick else 10.0
     bodies = demonstrations(400)
     with sqlite_database() as url:
-        _ingest(report, url, "SQLite", bodies, seconds)
+        _ingest(report, url, "SQLite", bodies, seconds, quick=quick)
     reason = postgres_available()
     if reason is None:
         with postgres_database() as url:
-            _ingest(report, url, "PostgreSQL", bodies, seconds)
+            _ingest(report, url, "PostgreSQL", bodies, seconds, quick=quick)
     else:
         report.skip("learning (PostgreSQL)", reason)
     _submit_to_plan(report, quick=quick)
 
 
 def _ingest(report: Report, url: str, database: str, bodies: Sequence[Demonstration],
-            seconds: float) -> None:
-    """Sustained demonstrations per second against one-row inserts, best of two rounds each."""
+            seconds: float, *, quick: bool) -> None:
+    """Sustained demonstrations per second against one-row inserts (full run: best of two
+    alternating rounds each)."""
     token = operator_token(url)
     headers = {"Authorization": f"Bearer {token}", "Content-Type": "application/json"}
     posts = [Request("POST", "/api/v1/demonstrations", d.body()) for d in bodies]
@@ -111,7 +112,7 @@ def _ingest(report: Report, url: str, database: str, bodies: Sequence[Demonstrat
     with running_server(url) as base_url:
         load(base_url, posts[:50] + rows[:50], headers=headers, seconds=1.0,
              connections=CONNECTIONS)
-        for _ in range(2):
+        for _ in range(1 if quick else 2):
             rounds["row"].append(load(base_url, rows, headers=headers, seconds=seconds,
                                       connections=CONNECTIONS))
             rounds["demonstrations"].append(load(base_url, posts, headers=headers,

@@ -196,15 +196,20 @@ def _scaling_point(lab: LabInput, cost: EnumerationCost, *, quick: bool) -> dict
     """One size: dense build (if it fits), lab model build, and the enumeration's estimate."""
     n, m = lab.n_grasps, lab.n_objects
     dense_q = m * n**3 * 8
-    repeat = 1 if dense_q > 1e8 or quick and dense_q > 2e7 else 3
+    # Large sizes run once, traced: the traced run's time stands (a second run would double
+    # the longest part of the benchmark for a figure tracemalloc barely moves).
+    repeat = 0 if dense_q > 1e8 or quick and dense_q > 2e7 else 3
     success = success_tensor(lab.transition_p, lab.feasible)
     dense_seconds = dense_peak = None
     if 2 * dense_q <= _DENSE_BUDGET:  # the value tensor and the policy
-        dense_peak, _ = peak_memory(lambda: vectorised_policy(success, lab.horizon))
-        dense_seconds = best_time(lambda: vectorised_policy(success, lab.horizon),
-                                  repeat=repeat)
-    lab_peak, model = peak_memory(lambda: build(lab))
-    lab_seconds = best_time(lambda: build(lab), repeat=repeat)
+        dense_peak, dense_seconds, _ = peak_memory(lambda: vectorised_policy(success,
+                                                                             lab.horizon))
+        if repeat:
+            dense_seconds = best_time(lambda: vectorised_policy(success, lab.horizon),
+                                      repeat=repeat)
+    lab_peak, lab_seconds, model = peak_memory(lambda: build(lab))
+    if repeat:
+        lab_seconds = best_time(lambda: build(lab), repeat=repeat)
     return {
         "n_grasps": n, "n_objects": m,
         "dense_q_mb": megabytes(dense_q),
@@ -215,4 +220,5 @@ def _scaling_point(lab: LabInput, cost: EnumerationCost, *, quick: bool) -> dict
         "lab_resident_mb": megabytes(resident_bytes(model)),
         "baseline_seconds": cost.per_chain * enumerated_chains(n, m, lab.horizon),
         "baseline_extrapolated": True,
+        "timed_while_tracing": repeat == 0,
     }
