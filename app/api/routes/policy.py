@@ -49,7 +49,8 @@ def read_settings(snapshot: SnapshotDep) -> HyperparametersPublic:
 def update_settings(
     body: HyperparametersUpdate, session: WriteSessionDep, identity: Admin
 ) -> HyperparametersPublic:
-    """Change prior strength, class probabilities or horizon; the policy is rebuilt."""
+    """Change the prior strengths (h_i, the robot's Beta prior), class probabilities or horizon;
+    the policy is rebuilt."""
     updated = hyperparameters.update(
         session=session, identity=identity, **body.model_dump(exclude_none=True)
     )
