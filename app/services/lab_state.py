@@ -18,7 +18,7 @@ import numpy as np
 from sqlalchemy import func, select, update
 from sqlalchemy.orm import Session
 
-from app.db.engine import on_commit, session_scope
+from app.db.engine import get_engine, on_commit, session_scope
 from app.db.tables import (
     CountRow,
     ExecutionRow,
@@ -202,6 +202,9 @@ def load_snapshot(session: Session) -> LabSnapshot:
                        model=model, robot=_robot_experience(session, catalog))
 
 
+_REVISION = select(HyperparametersRow.revision).where(HyperparametersRow.id == 1)
+
+
 class LabCache:
     """The newest snapshot this process knows, for one database."""
 
@@ -211,12 +214,14 @@ class LabCache:
         self._snapshot: LabSnapshot | None = None
 
     def current(self) -> LabSnapshot:
-        """The snapshot at the last committed revision (rebuilt if another writer moved it)."""
+        """The snapshot at the last committed revision (rebuilt if another writer moved it).
+        The check is one plain SELECT on a pooled connection: it runs on every request."""
+        with get_engine(self._database_url).connect() as connection:
+            revision = int(connection.execute(_REVISION).scalar() or 0)
+        with self._lock:
+            if self._snapshot is not None and self._snapshot.revision == revision:
+                return self._snapshot
         with session_scope(self._database_url, snapshot=True) as session:
-            revision = int(session.scalar(select(HyperparametersRow.revision)) or 0)
-            with self._lock:
-                if self._snapshot is not None and self._snapshot.revision == revision:
-                    return self._snapshot
             snapshot = load_snapshot(session)
         with self._lock:
             if self._snapshot is None or self._snapshot.revision <= snapshot.revision:

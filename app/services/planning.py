@@ -8,7 +8,7 @@ from typing import Literal
 import numpy as np
 
 from app.model.lab import LabModel, PolicyName
-from app.model.planning import best_sequences, sample_sequences
+from app.model.planning import sample_sequences
 from app.services.errors import InvalidInput
 from app.services.lab_state import LabSnapshot
 
@@ -71,8 +71,7 @@ def plan(
     m = catalog.object_index(object_id, ("query", "object"))
     i = catalog.grasp_index(start, ("query", "start"))
     f = catalog.grasp_index(goal, ("query", "goal"))
-    found = best_sequences(model.policy(which).q[m, :, f, :], model.success[m], i, f,
-                           model.horizon, k)
+    found = model.plan(which, m, i, f, k)
     return Plan(
         start=start, goal=goal, object=object_id, policy=name,
         sequences=[PlannedSequencePublic(catalog.grasp_ids(s.grasps), s.policy_probability,
@@ -105,6 +104,6 @@ def sample(
     m = catalog.object_index(object_id, ("query", "object"))
     i = catalog.grasp_index(start, ("query", "start"))
     f = catalog.grasp_index(goal, ("query", "goal"))
-    sampled = sample_sequences(model.policy(which).q[m, :, f, :], i, f, model.horizon, n,
+    sampled = sample_sequences(model.policy_slice(which, m, f).q, i, f, model.horizon, n,
                                np.random.default_rng(seed))
     return [catalog.grasp_ids(chain) for chain in sampled.chains()]
