@@ -54,7 +54,8 @@ def parse_sequence(text: str) -> list[int]:
         ) from None
 
 
-def _clean_label(value: str, field: str, required: bool, limit: int) -> str:
+def clean_label(value: str, field: str, required: bool, limit: int) -> str:
+    """A free-text field stripped, within `limit`, without control characters (422 naming it)."""
     cleaned = value.strip()
     if required and not cleaned:
         raise InvalidInput(f"{field} must not be empty", ("body", field))
@@ -118,9 +119,9 @@ def record(
     """Store a demonstration and its counts, release the claim on its query and log the write;
     the cache learns of it when the session commits."""
     snapshot = cache.current()
-    subject = _clean_label(subject, "subject", True, MAX_SUBJECT_LENGTH)
-    operator = _clean_label(operator, "operator", False, MAX_SUBJECT_LENGTH)
-    notes = _clean_label(notes, "notes", False, MAX_NOTES_LENGTH)
+    subject = clean_label(subject, "subject", True, MAX_SUBJECT_LENGTH)
+    operator = clean_label(operator, "operator", False, MAX_SUBJECT_LENGTH)
+    notes = clean_label(notes, "notes", False, MAX_NOTES_LENGTH)
     object_index, observed = interpret(snapshot, object_id, sequence)
     updated = _updates(snapshot, observed)
     novel = _updates(snapshot, novel_observations(snapshot.model.success, object_index, observed))

@@ -17,7 +17,7 @@ from sqlalchemy.orm import Session
 from app.db.tables import ExecutionRow
 from app.model.robot import Execution, success_posterior
 from app.services.auth import Identity, log_write
-from app.services.demonstrations import MAX_NOTES_LENGTH, _clean_label
+from app.services.demonstrations import MAX_NOTES_LENGTH, clean_label
 from app.services.errors import InvalidInput
 from app.services.lab_state import LabCache, LabSnapshot, bump_revision
 
@@ -58,7 +58,7 @@ def record(
     if start_index == end_index:
         raise InvalidInput("an execution moves between two different grasps (a hold never "
                            "fails, eq. 8)", ("body", "to"))
-    notes = _clean_label(notes, "notes", False, MAX_NOTES_LENGTH)  # the log's rules
+    notes = clean_label(notes, "notes", False, MAX_NOTES_LENGTH)  # the log's rules
     revision = bump_revision(session)
     row = ExecutionRow(object_id=object_id, from_grasp=start, to_grasp=end, success=success,
                        created_at=datetime.now(UTC), notes=notes,
