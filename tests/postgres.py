@@ -9,8 +9,10 @@ from __future__ import annotations
 
 import atexit
 import os
+import sys
 import uuid
 from collections.abc import Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
 from functools import lru_cache
 
 from sqlalchemy import Engine, create_engine, make_url, text
@@ -47,14 +49,35 @@ def create_database(url: str, name: str, template: str | None = None) -> str:
     return database_url(url, name)
 
 
-def drop_database(url: str, name: str) -> None:
-    """Close this process's pooled connections to database `name`, then drop it, terminating
-    any connection left (a server subprocess, say)."""
-    get_engine(database_url(url, name)).dispose()
+def _drop(url: str, name: str) -> None:
+    """DROP DATABASE `name`, terminating any connection left (a server subprocess, say)."""
     admin = admin_engine(url)
     with admin.connect() as connection:
         connection.execute(text(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)'))
     admin.dispose()
+
+
+def drop_database(url: str, name: str) -> None:
+    """Close this process's pooled connections to database `name`, then drop it."""
+    get_engine(database_url(url, name)).dispose()
+    _drop(url, name)
+
+
+#: Test databases are dropped here, beside the next tests: DROP DATABASE waits for a checkpoint,
+#: up to a second or two on a busy server. The interpreter finishes queued drops before exiting.
+_dropper = ThreadPoolExecutor(max_workers=1, thread_name_prefix="inhand-drop")
+
+
+def _report_failed_drop(future: Future[None]) -> None:
+    if future.exception() is not None:
+        print(f"tests/postgres.py: a test database was not dropped: {future.exception()}",
+              file=sys.stderr)
+
+
+def drop_database_soon(url: str, name: str) -> None:
+    """Close this process's connections to database `name` now and drop it in the background."""
+    get_engine(database_url(url, name)).dispose()
+    _dropper.submit(_drop, url, name).add_done_callback(_report_failed_drop)
 
 
 @lru_cache(maxsize=4)
@@ -76,7 +99,7 @@ def fresh_postgres_lab(url: str) -> Iterator[str]:
     try:
         yield lab_url
     finally:
-        drop_database(url, name)
+        drop_database_soon(url, name)
 
 
 def empty_postgres_database(url: str) -> Iterator[str]:
@@ -86,7 +109,7 @@ def empty_postgres_database(url: str) -> Iterator[str]:
     try:
         yield empty_url
     finally:
-        drop_database(url, name)
+        drop_database_soon(url, name)
 
 
 def terminate_connections(url: str) -> int:
