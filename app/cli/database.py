@@ -13,7 +13,7 @@ from app.cli.common import DatabaseOption, JsonOption, print_json, resolve_url, 
 from app.db.engine import session_scope
 from app.db.migrate import upgrade as migrate_upgrade
 from app.services import transfer
-from app.services.errors import Conflict, InvalidInput
+from app.services.errors import InvalidInput
 from app.services.integrity import count_differences
 from app.services.setup import prepare_database
 
@@ -71,15 +71,18 @@ def _summary(result: transfer.TransferResult) -> str:
 def dump(file: DumpFile, database_url: DatabaseOption = None) -> None:
     """Write every table of the lab to FILE as JSON lines (loads into SQLite or PostgreSQL)."""
     url = resolve_url(database_url)
-    if str(file) == "-":
-        transfer.dump(url, sys.stdout)
-        return
-    if file.exists():
-        with user_errors():
-            raise Conflict(f"{file} exists; choose a new file", ("file",))
-    partial = file.with_name(f".{file.name}.partial")
-    with partial.open("w", encoding="utf-8") as out:
-        result = transfer.dump(url, out)
+    with user_errors():
+        if str(file) == "-":
+            transfer.dump(url, sys.stdout)
+            return
+        transfer.check_new_file(file)
+        partial = file.with_name(f".{file.name}.partial")
+        try:
+            with partial.open("w", encoding="utf-8") as out:
+                result = transfer.dump(url, out)
+        except BaseException:
+            partial.unlink(missing_ok=True)
+            raise
     os.replace(partial, file)  # a file under FILE's name is always complete
     typer.echo(f"dumped {_summary(result)} to {file}")
 

@@ -67,14 +67,21 @@ def sqlite_path(database_url: str) -> Path:
     return Path(url.database)
 
 
+def check_new_file(target: Path) -> None:
+    """Refuse to overwrite a file, or to write into a directory that does not exist."""
+    if target.exists():
+        raise Conflict(f"{target} exists; choose a new file", ("file",))
+    if not target.parent.is_dir():
+        raise InvalidInput(f"no directory {target.parent}", ("file",))
+
+
 def backup_sqlite(database_url: str, target: Path) -> BackupResult:
     """Copy a live SQLite database to `target` with SQLite's online backup API: one consistent
     state, however many writers are at work; the copy is a single self-contained file."""
     source = sqlite_path(database_url)
     if not source.is_file():
         raise InvalidInput(f"no SQLite database at {source}", ("database_url",))
-    if target.exists():
-        raise Conflict(f"{target} exists; choose a new file", ("file",))
+    check_new_file(target)
     partial = target.with_name(f".{target.name}.partial")
     partial.unlink(missing_ok=True)
     reader = sqlite3.connect(source)
@@ -147,10 +154,21 @@ def dump_lines(session: Session) -> Iterator[str]:
     yield json.dumps({"end": True, "rows": rows})
 
 
+def _head(database_url: str) -> str:
+    """The newest Alembic revision this version of inhand knows."""
+    return ScriptDirectory.from_config(alembic_config(database_url)).get_current_head() or ""
+
+
 def dump(database_url: str, out: IO[str]) -> TransferResult:
-    """Write the lab at `database_url` to `out` as JSON lines; return what was written."""
+    """Write the lab at `database_url` to `out` as JSON lines; return what was written. The
+    database must be at this version's schema (its tables are the ones dumped)."""
     first = last = ""
     with session_scope(database_url, snapshot=True) as session:
+        revision, head = _revision(session.connection()), _head(database_url)
+        if revision != head:
+            raise InvalidInput(f"the database is at schema revision {revision or 'none'!r}, "
+                               f"this inhand's at {head!r}: run `inhand db upgrade` first",
+                               ("database_url",))
         for line in dump_lines(session):
             out.write(line + "\n")
             first, last = first or line, line
@@ -219,7 +237,7 @@ def load(database_url: str, lines: Iterable[str]) -> TransferResult:
     """Migrate the database at `database_url` to head and fill it from a dump, all in one
     transaction; refuse a database that holds any row. The model cache is dropped after."""
     upgrade(database_url)
-    head = ScriptDirectory.from_config(alembic_config(database_url)).get_current_head() or ""
+    head = _head(database_url)
     tables = {t.name: t for t in Base.metadata.sorted_tables}
     records = _parse(lines)
     with session_scope(database_url, write=True) as session:

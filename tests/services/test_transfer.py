@@ -14,6 +14,7 @@ from typer.testing import CliRunner
 
 from app.cli import app as cli
 from app.db.engine import get_engine, session_scope
+from app.db.migrate import upgrade
 from app.db.tables import Base, DemonstrationRow
 from app.services import demonstrations, hyperparameters, transitions
 from app.services.auth import create_token
@@ -234,3 +235,11 @@ def test_backups_taken_while_another_connection_writes_are_each_consistent(
     backup_sqlite(source, tmp_path / "final.db")
     assert _demonstrations_in(tmp_path / "final.db") == (6 + written, [])
     assert totals == sorted(totals) and all(6 <= t <= 6 + written for t in totals)
+
+
+def test_dump_refuses_a_database_behind_the_schema(tmp_path: Path) -> None:
+    url = f"sqlite:///{tmp_path / 'old.db'}"
+    upgrade(url, "d73346b6ad20")  # the first schema
+    result = runner.invoke(cli, ["db", "dump", str(tmp_path / "old.jsonl"), "--database-url", url])
+    assert result.exit_code == 2 and "inhand db upgrade" in result.output
+    assert list(tmp_path.glob("*.jsonl*")) == list(tmp_path.glob(".*.partial")) == []
