@@ -16,6 +16,7 @@ from concurrent.futures import Future, ThreadPoolExecutor
 from functools import lru_cache
 
 from sqlalchemy import Engine, create_engine, make_url, text
+from sqlalchemy.exc import OperationalError
 from sqlalchemy.pool import NullPool
 
 from app.db.engine import get_engine, normalize_url
@@ -85,7 +86,10 @@ def template_database(url: str) -> str:
     """The name of this session's migrated and seeded template on the server of `url`, built on
     first use and dropped when the process exits."""
     name = f"{DATABASE_PREFIX}template_{uuid.uuid4().hex[:12]}"
-    template_url = create_database(url, name)
+    try:
+        template_url = create_database(url, name)
+    except OperationalError as error:
+        raise RuntimeError(f"PostgreSQL for the tests is unreachable at {url}") from error
     atexit.register(drop_database, url, name)
     prepare_database(template_url)
     get_engine(template_url).dispose()  # a template must have no connections when copied
