@@ -58,6 +58,14 @@ def policy_model(snapshot: LabSnapshot, policy: str) -> tuple[LabModel, PolicyNa
     return snapshot.model, name
 
 
+def _indices(snapshot: LabSnapshot, object_id: str, start: int, goal: int) -> tuple[int, int, int]:
+    """Array indices of a query's object, start and goal (422 naming the bad one)."""
+    catalog = snapshot.catalog
+    return (catalog.object_index(object_id, ("query", "object")),
+            catalog.grasp_index(start, ("query", "start")),
+            catalog.grasp_index(goal, ("query", "goal")))
+
+
 def plan(
     snapshot: LabSnapshot, *, start: int, goal: int, object_id: str, k: int = 3,
     policy: str = "learned",
@@ -68,9 +76,7 @@ def plan(
     if not 1 <= k <= MAX_K:
         raise InvalidInput(f"k must be between 1 and {MAX_K}", ("query", "k"))
     catalog = snapshot.catalog
-    m = catalog.object_index(object_id, ("query", "object"))
-    i = catalog.grasp_index(start, ("query", "start"))
-    f = catalog.grasp_index(goal, ("query", "goal"))
+    m, i, f = _indices(snapshot, object_id, start, goal)
     found = model.plan(which, m, i, f, k)
     return Plan(
         start=start, goal=goal, object=object_id, policy=name,
@@ -101,9 +107,7 @@ def sample(
     if not 1 <= n <= MAX_SAMPLES:
         raise InvalidInput(f"n must be between 1 and {MAX_SAMPLES}", ("query", "n"))
     catalog = snapshot.catalog
-    m = catalog.object_index(object_id, ("query", "object"))
-    i = catalog.grasp_index(start, ("query", "start"))
-    f = catalog.grasp_index(goal, ("query", "goal"))
+    m, i, f = _indices(snapshot, object_id, start, goal)
     sampled = sample_sequences(model.policy_slice(which, m, f).q, i, f, model.horizon, n,
                                np.random.default_rng(seed))
     return [catalog.grasp_ids(chain) for chain in sampled.chains()]

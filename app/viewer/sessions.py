@@ -31,7 +31,7 @@ from app.viewer.scene import HandScene
 
 #: Camera of a new client: between the palmar and the thumb side, a little above (world z =
 #: forearm axis, palm facing -y).
-CAMERA_POSITION = (0.2, -0.25, 0.31)
+CAMERA_POSITION = (0.15, -0.2, 0.29)
 CAMERA_LOOK_AT = (0.0, -0.04, 0.225)
 #: Sessions without a client are forgotten after this long (seconds), and at most this many kept.
 SESSION_IDLE_TIMEOUT = 30 * 60.0

@@ -61,11 +61,12 @@ export function askForToken(reason) {
         <code>inhand token create --role operator --name station-1</code>.
         It is kept in this tab only.</p>
       <div class="actions">
-        <button value="cancel" formnovalidate>Cancel</button>
+        <button type="button" class="cancel">Cancel</button>
         <button value="save" class="primary">Use token</button>
       </div>
     </form>`;
   dialog.querySelector(".reason").textContent = reason;
+  dialog.querySelector(".cancel").addEventListener("click", () => dialog.close("cancel"));
   document.body.append(dialog);
   asking = new Promise((resolve) => {
     dialog.addEventListener("close", () => {

@@ -6,9 +6,10 @@ import { el, svg } from "./ui.js";
 const GROUP_COLOURS = { A: "#c8362d", B: "#3f6fd8", C: "#2e9d5b", D: "#8e5cc2", E: "#d28a1e",
   F: "#4aa3b5", "": "#9aa3ad" };
 
+/** Whole-number ticks from 0 to at least max (counts of parent sets). */
 function niceTicks(max, count = 5) {
   if (max <= 0) return [0, 1];
-  const raw = max / count;
+  const raw = Math.max(1, max / count);
   const magnitude = 10 ** Math.floor(Math.log10(raw));
   const step = [1, 2, 5, 10].map((m) => m * magnitude).find((s) => s >= raw);
   const ticks = [];
@@ -21,7 +22,7 @@ function niceTicks(max, count = 5) {
 export function histogram({ edges, series, xLabel, yLabel, title }) {
   const width = 560;
   const height = 260;
-  const margin = { left: 44, right: 10, top: 10, bottom: 44 };
+  const margin = { left: 44, right: 18, top: 10, bottom: 44 };
   const plotW = width - margin.left - margin.right;
   const plotH = height - margin.top - margin.bottom;
   const bins = edges.length - 1;

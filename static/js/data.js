@@ -131,6 +131,7 @@ async function main() {
   form.addEventListener("submit", (event) => {
     event.preventDefault();
     offset = 0;
+    message.textContent = "";
     load();
   });
   form.addEventListener("reset", () => setTimeout(() => { offset = 0; load(); }));

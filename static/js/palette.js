@@ -22,7 +22,8 @@ export class GraspPalette {
       const match = this.match();
       if (match) {
         this.onPick(match);
-        this.search.select();
+        this.search.value = ""; // ready for the next number
+        this.filter();
       }
     });
     this.buttons = new Map();
@@ -47,7 +48,9 @@ export class GraspPalette {
       el("div", { class: "palette-search" },
         el("label", { for: "grasp-search" }, "Find a grasp"), this.search,
         el("span", { id: "grasp-search-help", class: "hint" },
-          "Or click a grasp below: each one is added and shown on the hand. Ctrl+Enter records.")),
+          "Or click a grasp below: each one is added and shown on the hand. Ctrl+Enter records."),
+        el("p", { class: "palette-legend" }, el("span", { class: "swatch" }),
+          " not expected with this object (the expert ruled it out; still recorded, as novel)")),
       ...groups, this.empty);
   }
 

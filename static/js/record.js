@@ -103,10 +103,11 @@ function renderQuery() {
       el("dd", { id: "query-demonstrations" }, String(query.demonstrations)),
       el("dt", { title: "normalised entropy of the policy at this start and goal (eq. 19)" },
         "Entropy H′"),
-      el("dd", {}, el("meter", { min: 0, max: 1, value: entropy, "aria-label": "H′" }),
-        ` ${format.entropy(entropy)}, ${query.actions} moves`),
+      el("dd", { title: `over the ${query.actions} moves the policy allows here` },
+        el("meter", { min: 0, max: 1, value: entropy, "aria-label": "H′" }),
+        ` ${format.entropy(entropy)}`),
       el("dt", {}, "Queue"),
-      el("dd", {}, state.claimed ? `held here until ${format.clock(state.expires)}`
+      el("dd", {}, state.claimed ? `yours until ${format.clock(state.expires)}`
         : "not leased (needs an operator token)")),
     el("div", { class: "actions" },
       el("button", { type: "button", onclick: () => hand.show(query.start, query.object) },
@@ -114,8 +115,8 @@ function renderQuery() {
       el("button", { type: "button", onclick: () => hand.show(query.goal, query.object) },
         "Show goal"),
       el("button", { type: "button",
-        onclick: () => hand.play([query.start, query.goal, query.start], query.object, true) },
-      "Start ⇄ goal, repeated")));
+        onclick: () => hand.play([query.start, query.goal, query.start], query.object) },
+      "Start ⇄ goal")));
   queryBox.dataset.start = query.start;
   queryBox.dataset.goal = query.goal;
   queryBox.dataset.object = query.object;

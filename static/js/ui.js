@@ -81,7 +81,8 @@ export const format = {
   entropy: (h) => h.toFixed(3),
   time: (iso) => new Date(iso).toLocaleString(undefined, {
     year: "numeric", month: "short", day: "numeric", hour: "2-digit", minute: "2-digit" }),
-  clock: (iso) => new Date(iso).toLocaleTimeString(undefined, { hour: "2-digit", minute: "2-digit" }),
+  clock: (iso) => new Date(iso).toLocaleTimeString(undefined,
+    { hour: "2-digit", minute: "2-digit", hourCycle: "h23" }),
 };
 
 /** Header: mark the current page, adopt a #token= link, let the operator set the token. */

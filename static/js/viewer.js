@@ -23,8 +23,9 @@ export class HandView {
     this.toggle = el("button", { type: "button", onclick: () => this.playPause() }, "Pause");
     this.forward = el("button", { type: "button", title: "Next grasp", "aria-label": "Next grasp",
       onclick: () => this.step(1) }, "▶");
+    this.repeat = el("input", { type: "checkbox", onchange: () => this.replay() });
     this.controls = el("div", { class: "viewer-controls", role: "group", "aria-label": "Playback" },
-      this.back, this.toggle, this.forward);
+      this.back, this.toggle, this.forward, el("label", {}, this.repeat, "Repeat"));
     container.replaceChildren(this.frame, this.controls, this.label);
     this.render();
   }
@@ -75,18 +76,22 @@ export class HandView {
     return this.command("show", { grasp, object: object || null });
   }
 
-  /** Play a sequence grasp by grasp; loop to repeat it. */
+  /** Play a sequence grasp by grasp; loop (or the Repeat box) to repeat it. */
   play(grasps, object, loop = false) {
-    return this.command("play", { grasps, object: object || null, loop });
+    return this.command("play", { grasps, object: object || null, loop: loop || this.repeat.checked });
+  }
+
+  /** Play the current sequence again from its start (after Repeat changed). */
+  replay() {
+    const command = this.status?.command;
+    if (command?.kind === "sequence") this.play(command.grasps, command.object, this.repeat.checked);
   }
 
   playPause() {
     const status = this.status;
     if (!status || status.command.kind !== "sequence") return null;
     if (status.playing) return this.command("pause");
-    if (!status.paused && status.frame + 1 >= status.frames) {
-      return this.play(status.command.grasps, status.command.object, status.command.loop);
-    }
+    if (!status.paused && status.frame + 1 >= status.frames) return this.replay();
     return this.command("resume");
   }
 

@@ -201,3 +201,10 @@ def skin_share(image: np.ndarray) -> float:
     """The share of pixels in the hand's skin tones (the URDF's skin material, shaded)."""
     r, g, b = image[..., 0], image[..., 1], image[..., 2]
     return float(((r > g + 15) & (g > b + 5) & (r > 120) & (r - b > 35)).mean())
+
+
+def assert_no_sideways_scroll(page: Page) -> None:
+    """The page fits its viewport's width (no horizontal scroll bar)."""
+    overflow = page.evaluate(
+        "document.documentElement.scrollWidth - document.documentElement.clientWidth")
+    assert overflow <= 0, f"{page.url} scrolls sideways by {overflow}px"

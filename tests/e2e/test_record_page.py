@@ -6,7 +6,15 @@ from __future__ import annotations
 import pytest
 from playwright.sync_api import Page, expect
 
-from tests.e2e.conftest import Lab, rendered_view, screenshot, skin_share, tab_to, view_session
+from tests.e2e.conftest import (
+    Lab,
+    assert_no_sideways_scroll,
+    rendered_view,
+    screenshot,
+    skin_share,
+    tab_to,
+    view_session,
+)
 
 pytestmark = pytest.mark.e2e
 
@@ -19,7 +27,13 @@ def _count(lab: Lab, object_id: str, state: int, goal: int, action: int) -> int:
 
 def test_a_demonstration_recorded_with_the_keyboard_alone(page: Page, lab: Lab) -> None:
     page.goto(lab.page_url("/"))
-    query = page.locator("#query[data-start]")
+    page.locator("#query[data-start]").wait_for()
+    view_session(page)
+    rendered_view(page, "record-query-view", timeout=10)  # (closes SwiftShader's notice)
+    page.evaluate("document.activeElement?.blur()")  # from the top of the page, by Tab alone
+    tab_to(page, "#object-choice")
+    page.keyboard.type("Ball")  # type-ahead picks the option, the queue follows
+    query = page.locator("#query[data-object='ball']")
     query.wait_for()
     start, goal = int(query.get_attribute("data-start")), int(query.get_attribute("data-goal"))
     object_id = str(query.get_attribute("data-object"))
@@ -28,8 +42,6 @@ def test_a_demonstration_recorded_with_the_keyboard_alone(page: Page, lab: Lab) 
     plan = lab.api.get("/plan", params={"start": start, "goal": goal, "object": object_id,
                                         "k": 1}).json()["sequences"][0]["grasps"]
     counted = _count(lab, object_id, start, goal, plan[1])
-
-    page.locator("body").focus()
     tab_to(page, "#subject")
     page.keyboard.type("E2E-1")
     tab_to(page, "#grasp-search")
@@ -38,8 +50,9 @@ def test_a_demonstration_recorded_with_the_keyboard_alone(page: Page, lab: Lab) 
         page.keyboard.press("Enter")
     expect(page.locator("#sequence li")).to_have_count(len(plan))
     expect(page.locator("#sequence-note")).to_have_text("Ready to record.")
-    tab_to(page, "#submit")
-    page.keyboard.press("Enter")
+    rendered_view(page, "record-keyboard-view", timeout=15)  # the grasp typed last, on the hand
+    screenshot(page, "record-page")  # docs/record-page.png is a copy of this one
+    page.keyboard.press("Control+Enter")  # records from the search field
 
     result = page.locator("#result[data-id]")
     expect(result).to_contain_text("Recorded demonstration #")
@@ -93,5 +106,4 @@ def test_the_page_shows_the_hand_and_errors_beside_their_field(page: Page, lab: 
     page.click("#submit")
     expect(page.locator("[data-error-for='subject']")).to_contain_text("128")
     page.fill("#subject", "S-docs")
-    page.locator("#result").evaluate("node => node.replaceChildren()")
-    screenshot(page, "record-page")  # the README's picture is a copy of this one
+    assert_no_sideways_scroll(page)

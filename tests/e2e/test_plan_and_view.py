@@ -1,0 +1,130 @@
+"""The Plan page and the 3D view in a real browser: plan, play, pause and step a sequence; the
+canvas shows the hand; two pages with two objects keep separate views."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+from playwright.sync_api import Browser, Page, expect
+
+from tests.e2e.conftest import (
+    Lab,
+    PageWatch,
+    assert_no_sideways_scroll,
+    open_page,
+    rendered_view,
+    screenshot,
+    skin_share,
+    view_session,
+)
+
+pytestmark = pytest.mark.e2e
+
+
+def _status(lab: Lab, session: str) -> dict:
+    return lab.api.get(f"/viewer/sessions/{session}").json()
+
+
+def _wait(lab: Lab, session: str, condition, timeout: float = 30.0) -> dict:  # type: ignore[no-untyped-def]
+    deadline = time.monotonic() + timeout
+    while True:
+        status = _status(lab, session)
+        if condition(status):
+            return status
+        assert time.monotonic() < deadline, f"viewer never reached the state: {status}"
+        time.sleep(0.2)
+
+
+def _changed(a: np.ndarray, b: np.ndarray) -> float:
+    """The share of pixels that differ clearly between two screenshots."""
+    return float((np.abs(a - b).max(axis=2) > 40).mean())
+
+
+def test_plan_play_pause_and_step_a_sequence(page: Page, lab: Lab) -> None:
+    page.goto(lab.page_url("/plan.html?start=11&goal=26&object=ball&policy=learned&k=3"))
+    rows = page.locator("#plan-table tbody tr")
+    expect(rows).to_have_count(3)
+    api_plan = lab.api.get("/plan", params={"start": 11, "goal": 26, "object": "ball",
+                                            "k": 3}).json()["sequences"]
+    shown = [row.locator(".seq").inner_text().replace("\n", "").split("→")
+             for row in rows.all()]
+    assert [[int(g) for g in grasps] for grasps in shown] == [s["grasps"] for s in api_plan]
+    session = view_session(page)
+    longest = max(range(3), key=lambda k: len(api_plan[k]["grasps"]))
+    grasps = api_plan[longest]["grasps"]
+    page.locator(f"[data-play='{longest}']").click()
+    status = _wait(lab, session, lambda s: s["command"]["kind"] == "sequence")
+    assert status["command"]["grasps"] == grasps and status["command"]["object"] == "ball"
+    _wait(lab, session, lambda s: not s["playing"])  # played to the end
+    assert _status(lab, session)["grasp_position"] == len(grasps) - 1
+    toggle = page.locator(".viewer-controls button").nth(1)
+    expect(toggle).to_have_text("Play")
+    page.get_by_role("button", name="Previous grasp").click()
+    back = _wait(lab, session, lambda s: s["grasp_position"] == len(grasps) - 2)
+    assert back["paused"]
+    expect(page.locator(".viewer-caption")).to_contain_text(f"grasp {len(grasps) - 1} of")
+    toggle.click()
+    _wait(lab, session, lambda s: s["grasp_position"] == len(grasps) - 1 and not s["playing"])
+    # Repeat, pause while playing, then step forward grasp by grasp.
+    page.get_by_label("Repeat").check()
+    page.locator("[data-play='0']").click()
+    _wait(lab, session, lambda s: s["command"]["grasps"] == api_plan[0]["grasps"]
+          and s["command"]["loop"] and s["playing"])
+    expect(toggle).to_have_text("Pause")
+    toggle.click()
+    paused = _wait(lab, session, lambda s: s["paused"] and not s["playing"])
+    expect(toggle).to_have_text("Play")  # the page has the answer: its buttons are current
+    page.get_by_role("button", name="Next grasp").click()
+    stepped = _wait(lab, session, lambda s: s["grasp_position"] != paused["grasp_position"])
+    assert stepped["grasp_position"] == int(stepped["grasp_position"])
+    assert_no_sideways_scroll(page)
+    screenshot(page, "plan-page")
+
+
+def test_errors_of_the_plan_form_appear_next_to_the_field(page: Page, lab: Lab) -> None:
+    page.goto(lab.page_url("/plan.html"))
+    view_session(page)  # the embedded viewer's start-up shares the page's thread: let it finish
+    page.fill("#k", "99")
+    page.click("button[type='submit']")
+    error = page.locator("[data-error-for='k']")
+    expect(error).to_be_visible()
+    expect(error).to_contain_text("50")
+    expect(page.locator("#k")).to_have_attribute("aria-invalid", "true")
+
+
+def test_two_pages_with_two_objects_keep_separate_views(
+    browser: Browser, watch: PageWatch, lab: Lab
+) -> None:
+    pen, ball = open_page(browser, watch), open_page(browser, watch)
+    try:
+        pen.goto(lab.page_url("/plan.html?start=22&goal=29&object=pen&k=2"))
+        ball.goto(lab.page_url("/plan.html?start=11&goal=26&object=ball&k=2"))
+        pen_session, ball_session = view_session(pen), view_session(ball)
+        assert pen_session != ball_session
+        _wait(lab, pen_session, lambda s: s["command"]["object"] == "pen")
+        _wait(lab, ball_session, lambda s: s["command"]["object"] == "ball")
+        ball_before = rendered_view(ball, "two-pages-ball-before")
+        pen.locator("[data-play='0']").click()
+        _wait(lab, pen_session, lambda s: s["command"]["kind"] == "sequence")
+        pen_view = rendered_view(pen, "two-pages-pen")
+        time.sleep(1.5)  # were the views shared, the ball page would now move too
+        ball_after = rendered_view(ball, "two-pages-ball-after")
+        ball_status = _status(lab, ball_session)
+        assert ball_status["command"] == {"kind": "grasp", "grasps": [11], "object": "ball",
+                                          "loop": False}
+        assert ball_status["clients"] == 1 and _status(lab, pen_session)["clients"] == 1
+        assert _changed(ball_before, ball_after) < 0.002  # the ball's hand did not move
+        assert _changed(pen_view, ball_after) > 0.01  # and the two views differ
+    finally:
+        pen.close()
+        ball.close()
+
+
+def test_the_canvas_renders_the_hand(page: Page, lab: Lab) -> None:
+    page.goto(lab.page_url("/plan.html?start=13&goal=26&object=ball&k=1"))
+    view_session(page)
+    image = rendered_view(page, "plan-view")
+    assert image.std() > 12, "the 3D view is blank"
+    assert skin_share(image) > 0.01, "no hand in the 3D view"

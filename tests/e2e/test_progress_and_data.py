@@ -1,0 +1,128 @@
+"""The Progress and Data pages in a real browser: Fig. 8 histograms and the Fig. 6 graph drawn,
+the log filtered, a retraction confirmed with the keyboard, downloads, the token prompt."""
+
+from __future__ import annotations
+
+import csv
+import io
+
+import pytest
+from playwright.sync_api import Browser, Page, expect
+
+from tests.e2e.conftest import (
+    Lab,
+    PageWatch,
+    assert_no_sideways_scroll,
+    open_page,
+    screenshot,
+    tab_to,
+)
+
+pytestmark = pytest.mark.e2e
+
+
+def _record(lab: Lab, object_id: str, sequence: list[int], subject: str) -> int:
+    response = lab.api.post("/demonstrations", json={"object": object_id, "sequence": sequence,
+                                                     "subject": subject})
+    assert response.status_code == 201, response.text
+    return int(response.json()["id"])
+
+
+def test_progress_draws_the_histograms_and_the_graph(page: Page, lab: Lab) -> None:
+    for subject in ("P1", "P2", "P3"):
+        _record(lab, "bottle", [2, 3, 4], subject)
+    page.goto(lab.page_url("/progress.html?object=bottle"))
+    page.locator("body[data-loaded='bottle']").wait_for()
+    before = page.locator("#entropy-chart rect[data-series='before learning']")
+    after = page.locator("#entropy-chart rect[data-series='after learning']")
+    assert before.count() > 0 and after.count() > 0
+    assert page.locator("#difference-chart rect").count() > 0
+    report = lab.api.get("/progress/entropy", params={"object": "bottle", "bins": 20}).json()
+    drawn = sum(int(r.get_attribute("data-bin") is not None) for r in before.all())
+    assert drawn == sum(1 for c in report["initial"]["counts"] if c)
+    expect(page.locator("#subjects rect[data-subject='P1']")).to_have_count(1)
+    expect(page.locator("#graph .graph-node")).to_have_count(33)
+    hubs = page.locator("#graph .graph-node[data-group='A']")
+    assert hubs.count() == len(lab.api.get("/graph").json()["hubs"])
+    hubs.first.focus()  # keyboard: a focused node lights its edges
+    assert page.locator("#graph .graph-edge.lit").count() > 0
+    page.check("#graph-object")
+    expect(page.locator("#graph .graph-node[data-group='']")).not_to_have_count(0)
+    assert_no_sideways_scroll(page)
+    page.set_viewport_size({"width": 1280, "height": 2000})
+    screenshot(page, "progress-page")
+
+
+def test_data_filters_retract_and_download(page: Page, lab: Lab) -> None:
+    kept = _record(lab, "key", [16, 17], "D-1")
+    gone = _record(lab, "key", [16, 17], "D-2")
+    page.goto(lab.page_url("/data.html"))
+    page.locator("#log-table").wait_for()
+    page.fill("#subject", "D-2")
+    page.click("#filters button[type='submit']")
+    rows = page.locator("#log-table tbody tr")
+    expect(rows).to_have_count(1)
+    expect(rows.first).to_have_attribute("data-id", str(gone))
+    # Retract with the keyboard: the dialog opens on "Keep it"; Tab reaches "Retract".
+    page.locator(f"#log-table tr[data-id='{gone}'] button").focus()
+    page.keyboard.press("Enter")
+    expect(page.locator("#retract-dialog")).to_be_visible()
+    expect(page.locator("#retract-what")).to_contain_text(f"#{gone}")
+    page.keyboard.press("Tab")
+    page.keyboard.press("Enter")
+    expect(page.locator("#data-message")).to_contain_text(f"#{gone} retracted")
+    assert lab.api.get(f"/demonstrations/{gone}").json()["retracted_at"] is not None
+    assert lab.api.get(f"/demonstrations/{kept}").json()["retracted_at"] is None
+    expect(page.locator(f"#log-table tr[data-id='{gone}']")).to_have_class("retracted")
+    # Cancelling keeps the record.
+    page.fill("#subject", "D-1")
+    page.click("#filters button[type='submit']")
+    page.locator(f"#log-table tr[data-id='{kept}'] button").click()
+    page.keyboard.press("Escape")
+    assert lab.api.get(f"/demonstrations/{kept}").json()["retracted_at"] is None
+    with page.expect_download() as download:
+        page.click("#download-log")
+    rows_csv = list(csv.DictReader(io.StringIO(download.value.path().read_text())))
+    assert [int(r["id"]) for r in rows_csv] == [kept]
+    expect(page.locator("#download-status")).to_contain_text("Saved inhand-demonstrations-")
+    with page.expect_download() as download:
+        page.click("[data-export='npz']")
+    assert download.value.suggested_filename.endswith(".npz")
+    assert download.value.path().read_bytes()[:2] == b"PK"
+    assert_no_sideways_scroll(page)
+    screenshot(page, "data-page")
+
+
+def test_a_page_without_a_token_asks_for_one_once(
+    browser: Browser, watch: PageWatch, lab: Lab
+) -> None:
+    page = open_page(browser, watch)
+    try:
+        page.goto(f"{lab.base_url}/data.html")  # no #token= in the link
+        dialog = page.locator("dialog.token-dialog")
+        expect(dialog).to_be_visible()
+        expect(dialog).to_contain_text("token is required")
+        page.keyboard.type(lab.token)
+        page.keyboard.press("Enter")
+        page.locator("#log-table").wait_for()
+        assert page.evaluate("sessionStorage.getItem('inhand.token')") == lab.token
+        page.reload()
+        page.locator("#log-table").wait_for()
+        expect(page.locator("dialog.token-dialog")).to_have_count(0)
+    finally:
+        page.close()
+
+
+@pytest.mark.parametrize(("width", "height"), [(1366, 768), (1024, 768)])
+@pytest.mark.parametrize("path", ["/", "/data.html"])
+def test_laptop_screens_need_no_horizontal_scrolling(
+    browser: Browser, watch: PageWatch, lab: Lab, path: str, width: int, height: int
+) -> None:
+    page = open_page(browser, watch, width=width, height=height)
+    try:
+        page.goto(lab.page_url(path))
+        page.locator("#query[data-start], #log-table").first.wait_for()
+        assert_no_sideways_scroll(page)
+        tab_to(page, "nav.site a[href='/data.html']")  # the header works from the keyboard
+    finally:
+        page.close()
