@@ -1,6 +1,7 @@
 // Progress: how learning moved the policy of one object. Fig. 8's histograms of H' before and
 // after learning and of their difference, demonstrations per subject, the sequences whose best
-// plan changed (Fig. 9), and the grasp transition graph with its groups (Fig. 6).
+// plan changed (Fig. 9), when to stop recording, where subjects disagree, and the grasp
+// transition graph with its groups (Fig. 6).
 
 import { api, ApiError } from "./api.js";
 import { loadCatalog, objectOptions } from "./catalog.js";
@@ -79,6 +80,37 @@ async function changed(object) {
         goal: row.goal, object, policy: "learned", k: 3 })}` }, "Plan")))))));
 }
 
+async function advice(object) {
+  const [report] = await api.get("/progress", { object });
+  const stop = report.stopping;
+  document.querySelector("#advice").replaceChildren(
+    el("p", { class: stop.stop ? "ok" : "" }, stop.stop
+      ? `Stop: the best next query would gain ${stop.best_gain.toExponential(1)} nats, below the `
+        + `threshold ${stop.threshold.toExponential(1)}.`
+      : `Keep recording: the best next query (${stop.best_query.start} → ${stop.best_query.goal}) `
+        + `is expected to gain ${stop.best_gain.toExponential(2)} nats, the next batch of `
+        + `${stop.batch_size} ${stop.batch_gain.toExponential(2)} nats `
+        + `(stop below ${stop.threshold.toExponential(1)}).`),
+    el("p", { class: "muted" }, `${report.demonstrations} demonstrations by ${report.subjects} `
+      + "subject(s) so far."));
+}
+
+async function agreement(object) {
+  const answer = await api.get("/agreement", { object, limit: 10 });
+  const box = document.querySelector("#agreement");
+  if (!answer.parent_sets.length) {
+    box.replaceChildren(el("p", { class: "muted" },
+      "No parent set has been demonstrated by two subjects yet."));
+    return;
+  }
+  box.replaceChildren(el("table", {},
+    el("thead", {}, el("tr", {}, el("th", {}, "Start → goal"), el("th", {}, "Subjects"),
+      el("th", {}, "Jensen-Shannon divergence"))),
+    el("tbody", {}, answer.parent_sets.map((row) => el("tr", {},
+      el("td", {}, `${row.start} → ${row.goal}`), el("td", {}, String(row.subjects)),
+      el("td", {}, row.divergence.toFixed(4)))))));
+}
+
 async function graph(object) {
   const answer = await api.get("/graph", graphObject.checked ? { object } : {});
   const options = { grasp: (id) => catalog.grasp(id) };
@@ -92,7 +124,7 @@ async function refresh() {
   history.replaceState(null, "", `?object=${encodeURIComponent(object)}${location.hash}`);
   try {
     await Promise.all([entropy(object, form.bins.value), subjects(object), changed(object),
-      graph(object)]);
+      advice(object), agreement(object), graph(object)]);
     document.body.dataset.loaded = object;
   } catch (error) {
     showError(form, error);
