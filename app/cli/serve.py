@@ -27,6 +27,10 @@ def serve(
     database_url: DatabaseOption = None,
 ) -> None:
     """Migrate and seed the database, then serve the lab."""
+    if workers > 1 and viewer_port:
+        raise typer.BadParameter(
+            "the 3D viewer keeps each page's view in one process: use --workers 1, or "
+            "--viewer-port 0 for workers that serve the API only", param_hint="'--workers'")
     url = resolve_url(database_url)
     seeded = prepare_database(url, get_settings().seed_dir)
     with session_scope(url, write=True) as session:
