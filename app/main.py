@@ -10,7 +10,7 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.middleware.cors import CORSMiddleware
 from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
-from sqlalchemy.exc import DBAPIError, OperationalError
+from sqlalchemy.exc import InterfaceError, OperationalError
 
 from app.api.deps import require_reader
 from app.api.middleware import BodySizeLimit, QueryTextGuard, SecurityHeaders
@@ -96,7 +96,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.add_exception_handler(ServiceError, _service_error)
     app.add_exception_handler(RequestValidationError, _invalid_request)
     app.add_exception_handler(OperationalError, _database_unavailable)
-    app.add_exception_handler(DBAPIError, _database_unavailable)
+    app.add_exception_handler(InterfaceError, _database_unavailable)
     readable = [Depends(require_reader)]
     for module in (catalog, planning, queries, policy, progress, viewer, advice):
         app.include_router(module.router, prefix=API_PREFIX, dependencies=readable)

@@ -386,8 +386,9 @@ class AgreementPublic(BaseModel):
     subjects: int
     parent_sets: list[ParentSetAgreementPublic]
 
-#: Ids and offsets the databases can hold (64-bit signed); larger ones are a 422, not a 500.
-RecordId = Annotated[int, Path(ge=1, le=2**63 - 1)]
+#: Ids the id columns hold (32-bit signed `integer`, as in PostgreSQL) and offsets (64-bit);
+#: larger values are a 422 naming the parameter, not a database error.
+RecordId = Annotated[int, Path(ge=1, le=2**31 - 1)]
 GraspPath = Annotated[int, Path(ge=-(2**31), le=2**31 - 1, description="grasp number (1-33)")]
 ObjectPath = Annotated[str, Path(max_length=64)]
 Offset = Annotated[int, Query(ge=0, le=2**63 - 1)]

@@ -107,6 +107,7 @@ def test_locked_database_is_a_503_and_recovers(client, database_url, monkeypatch
     import app.db.engine as engine_module
 
     monkeypatch.setattr(engine_module, "SQLITE_BUSY_TIMEOUT_MS", 200)
+    engine_module.get_engine(database_url).dispose()  # reconnect with the short busy timeout
     engine_module.get_engine.cache_clear()
     engine_module._session_factory.cache_clear()
     path = database_url.removeprefix("sqlite:///")

@@ -10,7 +10,7 @@ import httpx
 import pytest
 from sqlalchemy import func, select
 
-from app.db.engine import get_engine, session_scope
+from app.db.engine import session_scope
 from app.db.tables import DemonstrationRow
 from app.services.integrity import count_differences
 from tests.conftest import make_token
@@ -82,7 +82,6 @@ def test_sigkill_mid_load_loses_nothing_acknowledged(database_url: str, kill_aft
     stop.set()
     for worker in workers:
         worker.join(timeout=60)
-    get_engine.cache_clear()  # forget connections opened before the crash
     with running_server(database_url) as restarted:
         assert httpx.get(f"{restarted.base_url}/api/v1/healthz").status_code == 200
     stored = _stored_ids(database_url)
