@@ -16,6 +16,8 @@ export class HandView {
     this.session = null;
     this.status = null;
     this.timer = null;
+    this.asked = 0; // requests sent, and the newest whose answer is shown: a late answer to an
+    this.shown = 0; // older request (a poll crossing a command) must not undo a newer one
     this.frame = el("div", { class: "viewer-frame" });
     this.label = el("p", { class: "viewer-caption", "aria-live": "polite" });
     this.back = el("button", { type: "button", title: "Previous grasp", "aria-label": "Previous grasp",
@@ -61,10 +63,9 @@ export class HandView {
   async watchConnection() {
     const session = this.session;
     for (let tries = 0; tries < 150 && session === this.session; tries += 1) {
-      const status = await this.call("GET", "");
+      const status = await this.ask("GET", "");
       if (status?.clients > 0) {
         this.container.dataset.connected = "true";
-        this.update(status);
         return;
       }
       await new Promise((resolve) => setTimeout(resolve, POLL_MS));
@@ -99,10 +100,19 @@ export class HandView {
     return this.command("step", { direction });
   }
 
-  async command(name, body) {
+  command(name, body) {
     if (!this.session) return null;
-    const status = await this.call("POST", `/${name}`, body ?? undefined);
-    if (status) this.update(status);
+    return this.ask("POST", `/${name}`, body ?? undefined);
+  }
+
+  /** Send a request on the session and show its answer unless a newer one is shown already. */
+  async ask(method, path, body) {
+    const ticket = ++this.asked;
+    const status = await this.call(method, path, body);
+    if (status && ticket > this.shown) {
+      this.shown = ticket;
+      this.update(status);
+    }
     return status;
   }
 
@@ -123,9 +133,7 @@ export class HandView {
     this.status = status;
     this.render();
     clearTimeout(this.timer);
-    if (status.playing) {
-      this.timer = setTimeout(async () => this.update(await this.call("GET", "")), POLL_MS);
-    }
+    if (status.playing) this.timer = setTimeout(() => this.ask("GET", ""), POLL_MS);
   }
 
   render() {

@@ -99,13 +99,15 @@ def _wait_until_up(process: subprocess.Popen[bytes], log: Path, base_url: str) -
     raise RuntimeError(f"inhand serve did not come up:\n{log.read_text()}")
 
 
-@pytest.fixture(scope="session")
+# Per module, not per session: a test module that starts its own sync_playwright() cannot run
+# while another one is open in the same thread.
+@pytest.fixture(scope="module")
 def playwright() -> Iterator[Playwright]:
     with sync_playwright() as driver:
         yield driver
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def browser(playwright: Playwright) -> Iterator[Browser]:
     browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
     yield browser
@@ -190,6 +192,7 @@ def rendered_view(page: Page, name: str, *, timeout: float = 45.0) -> np.ndarray
     while True:
         if close.count():
             close.first.click()
+            frame.locator(".mantine-Notification-root").first.wait_for(state="detached")
         image = pixels(screenshot(page.locator("#hand .viewer-frame"), name))
         skin = skin_share(image)
         if skin > 0.01 or time.monotonic() > deadline:

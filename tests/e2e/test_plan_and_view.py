@@ -52,20 +52,24 @@ def test_plan_play_pause_and_step_a_sequence(page: Page, lab: Lab) -> None:
              for row in rows.all()]
     assert [[int(g) for g in grasps] for grasps in shown] == [s["grasps"] for s in api_plan]
     session = view_session(page)
+    # The view's start-up (software WebGL here) runs on the page's thread: wait for its picture.
+    rendered_view(page, "plan-view-start", timeout=20)
     longest = max(range(3), key=lambda k: len(api_plan[k]["grasps"]))
     grasps = api_plan[longest]["grasps"]
     page.locator(f"[data-play='{longest}']").click()
-    status = _wait(lab, session, lambda s: s["command"]["kind"] == "sequence")
-    assert status["command"]["grasps"] == grasps and status["command"]["object"] == "ball"
-    _wait(lab, session, lambda s: not s["playing"])  # played to the end
-    assert _status(lab, session)["grasp_position"] == len(grasps) - 1
+    end = _wait(lab, session, lambda s: s["command"]["kind"] == "sequence" and s["frames"]
+                and s["frame"] == s["frames"] - 1 and not s["playing"])  # played to the end
+    assert end["command"]["grasps"] == grasps and end["command"]["object"] == "ball"
+    assert end["grasp_position"] == len(grasps) - 1
     toggle = page.locator(".viewer-controls button").nth(1)
     expect(toggle).to_have_text("Play")
-    page.get_by_role("button", name="Previous grasp").click()
+    with page.expect_response(lambda r: r.url.endswith("/step")):
+        page.get_by_role("button", name="Previous grasp").click()
     back = _wait(lab, session, lambda s: s["grasp_position"] == len(grasps) - 2)
     assert back["paused"]
     expect(page.locator(".viewer-caption")).to_contain_text(f"grasp {len(grasps) - 1} of")
-    toggle.click()
+    with page.expect_response(lambda r: r.url.endswith("/resume")):
+        toggle.click()
     _wait(lab, session, lambda s: s["grasp_position"] == len(grasps) - 1 and not s["playing"])
     # Repeat, pause while playing, then step forward grasp by grasp.
     page.get_by_label("Repeat").check()
@@ -76,7 +80,8 @@ def test_plan_play_pause_and_step_a_sequence(page: Page, lab: Lab) -> None:
     toggle.click()
     paused = _wait(lab, session, lambda s: s["paused"] and not s["playing"])
     expect(toggle).to_have_text("Play")  # the page has the answer: its buttons are current
-    page.get_by_role("button", name="Next grasp").click()
+    with page.expect_response(lambda r: r.url.endswith("/step")):
+        page.get_by_role("button", name="Next grasp").click()
     stepped = _wait(lab, session, lambda s: s["grasp_position"] != paused["grasp_position"])
     assert stepped["grasp_position"] == int(stepped["grasp_position"])
     assert_no_sideways_scroll(page)
@@ -86,6 +91,7 @@ def test_plan_play_pause_and_step_a_sequence(page: Page, lab: Lab) -> None:
 def test_errors_of_the_plan_form_appear_next_to_the_field(page: Page, lab: Lab) -> None:
     page.goto(lab.page_url("/plan.html"))
     view_session(page)  # the embedded viewer's start-up shares the page's thread: let it finish
+    rendered_view(page, "plan-errors-view", timeout=20)
     page.fill("#k", "99")
     page.click("button[type='submit']")
     error = page.locator("[data-error-for='k']")
