@@ -2,7 +2,7 @@
 temporary SQLite lab, and Debian's chromium driven by Playwright.
 
 Screenshots go to artifacts/e2e/ (git-ignored). Every page must load nothing from outside the
-machine: a request to any other host fails the test.
+machine: the browser resolves no host but 127.0.0.1, and a request to any other fails the test.
 """
 
 from __future__ import annotations
@@ -31,6 +31,7 @@ CHROMIUM_ARGS = [
     "--headless", "--no-sandbox", "--disable-gpu", "--use-gl=angle", "--use-angle=swiftshader",
     "--enable-unsafe-swiftshader", "--disable-background-networking",
     "--disable-component-update", "--disable-sync", "--no-first-run",
+    "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE 127.0.0.1",
 ]
 ARTIFACTS = PROJECT_ROOT / "artifacts" / "e2e"
 LOOPBACK = re.compile(r"^(https?|wss?)://127\.0\.0\.1[:/]|^(data|blob|about):")
@@ -126,15 +127,11 @@ def open_page(browser: Browser, watch: PageWatch, *, width: int = 1280,
               height: int = 800) -> Page:
     """A fresh tab (own sessionStorage) whose off-machine requests are refused and recorded."""
     page = browser.new_page(viewport={"width": width, "height": height})
-
-    def guard(route, request) -> None:  # type: ignore[no-untyped-def]
-        if LOOPBACK.match(request.url):
-            route.continue_()
-        else:
-            watch.outside.append(request.url)
-            route.abort()
-
-    page.route("**/*", guard)
+    # Recorded, not intercepted: a page.route handler runs only while the test thread is inside
+    # a Playwright call, so it would hold the page's requests while a test polls the API. The
+    # browser's resolver (CHROMIUM_ARGS) already fails every host but 127.0.0.1.
+    page.on("request", lambda request: None if LOOPBACK.match(request.url)
+            else watch.outside.append(request.url))
     page.on("pageerror", lambda error: watch.errors.append(str(error)))
     return page
 

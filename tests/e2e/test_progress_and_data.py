@@ -126,3 +126,18 @@ def test_laptop_screens_need_no_horizontal_scrolling(
         tab_to(page, "nav.site a[href='/data.html']")  # the header works from the keyboard
     finally:
         page.close()
+
+
+def test_the_browser_reaches_nothing_outside_the_machine(
+    browser: Browser, watch: PageWatch, lab: Lab
+) -> None:
+    page = open_page(browser, watch)
+    try:
+        page.goto(lab.page_url("/plan.html"))
+        answer = page.evaluate(
+            "fetch('http://example.com/').then(() => 'reached', () => 'refused')")
+        assert answer == "refused"
+        assert watch.outside == ["http://example.com/"]
+        watch.outside.clear()  # expected here; any other test fails on such a request
+    finally:
+        page.close()
