@@ -11,7 +11,8 @@ from sqlalchemy.orm import Session
 from app.config import Settings
 from app.db.engine import session_scope
 from app.services.auth import Identity, authenticate, missing_token, require_role
-from app.services.lab_state import LabCache, LabSnapshot, lab_cache
+from app.services.lab_cache import LabCache, lab_cache
+from app.services.lab_state import LabSnapshot
 
 
 def get_settings_dep(request: Request) -> Settings:

@@ -12,7 +12,7 @@ import typer
 
 from app.config import get_settings
 from app.services.errors import ServiceError
-from app.services.lab_state import LabCache, lab_cache
+from app.services.lab_cache import LabCache, lab_cache
 from app.services.setup import prepare_database
 
 DatabaseOption = Annotated[

@@ -10,11 +10,12 @@ from typing import Annotated
 import typer
 
 from app.cli.common import DatabaseOption, JsonOption, print_json, resolve_url, user_errors
+from app.db import transfer
 from app.db.engine import session_scope
 from app.db.migrate import upgrade as migrate_upgrade
-from app.services import transfer
 from app.services.errors import InvalidInput
 from app.services.integrity import count_differences
+from app.services.lab_cache import lab_cache
 from app.services.setup import prepare_database
 
 app = typer.Typer(help="Migrate, check, back up, dump and load the lab database.",
@@ -99,4 +100,5 @@ def load(file: DumpFile, database_url: DatabaseOption = None) -> None:
         else:
             with file.open(encoding="utf-8") as lines:
                 result = transfer.load(url, lines)
+    lab_cache(url).clear()  # the lab at this URL is another one now
     typer.echo(f"loaded {_summary(result)} into {url}")

@@ -105,10 +105,10 @@ def progress(
     """Per object: demonstrations so far, expected gain of the next query and batch, whether to
     stop recording, and how much the subjects agree."""
     url, cache = open_lab(database_url)
-    chosen = get_settings().stop_threshold if threshold is None else threshold
     with user_errors(), session_scope(url, snapshot=True) as session:
         found = advice.progress(session, cache.current(), object_id=object, batch=batch,
-                                threshold=chosen)
+                                threshold=threshold,
+                                default_threshold=get_settings().stop_threshold)
     if as_json:
         print_json(found)
         return

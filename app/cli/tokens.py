@@ -23,7 +23,6 @@ def create(
     url, _ = open_lab(database_url)
     with user_errors(), session_scope(url, write=True) as session:
         row, token = auth.create_token(session, name=name, role=role)
-        auth.log_write(session, None, "token.create", f"{row.id} {row.role} {row.name} (cli)")
     typer.echo(token)
     typer.echo(f"token {row.id} ({role}, {name}): keep it now, it is not shown again", err=True)
 
@@ -54,5 +53,4 @@ def revoke(
     url, _ = open_lab(database_url)
     with user_errors(), session_scope(url, write=True) as session:
         auth.revoke_token(session, token_id)
-        auth.log_write(session, None, "token.revoke", f"{token_id} (cli)")
     typer.echo(f"token {token_id} revoked")

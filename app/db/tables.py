@@ -84,8 +84,12 @@ class TransitionClassRow(Base):
     rule: Mapped[str] = mapped_column(Text, default="")
 
 
+#: The scope of a transition override that holds for every object.
+ALL_OBJECTS = "*"
+
+
 class TransitionOverrideRow(Base):
-    """An expert override of a transition class; scope is an object id or '*' for all objects."""
+    """An expert override of a transition class; scope is an object id or ALL_OBJECTS."""
 
     __tablename__ = "transition_overrides"
     __table_args__ = (UniqueConstraint("scope", "from_grasp", "to_grasp"),)

@@ -169,10 +169,12 @@ def progress(
     *,
     object_id: str | None = None,
     batch: int = PAPER_BATCH,
-    threshold: float = DEFAULT_STOP_THRESHOLD,
+    threshold: float | None = None,
+    default_threshold: float = DEFAULT_STOP_THRESHOLD,
 ) -> list[ObjectProgress]:
     """Per object (or the one given), in catalog order: demonstrations so far, stopping advice
-    and the subjects' agreement."""
+    below `threshold` (default: the lab's `default_threshold`) and the subjects' agreement."""
+    threshold = default_threshold if threshold is None else threshold
     if not 1 <= batch <= MAX_BATCH:
         raise InvalidInput(f"batch must be between 1 and {MAX_BATCH}", ("query", "batch"))
     if not (math.isfinite(threshold) and threshold >= 0):

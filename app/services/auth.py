@@ -36,8 +36,11 @@ def hash_token(token: str) -> str:
     return hashlib.sha256(token.encode()).hexdigest()
 
 
-def create_token(session: Session, *, name: str, role: str) -> tuple[ApiTokenRow, str]:
-    """Make a token; return its row and the token itself (shown once, never stored)."""
+def create_token(
+    session: Session, *, name: str, role: str, identity: Identity | None = None
+) -> tuple[ApiTokenRow, str]:
+    """Make a token and log the write (made by `identity`, None outside the API); return its
+    row and the token itself (shown once, never stored)."""
     if role not in ROLES:
         raise InvalidInput(f"unknown role {role!r}; allowed: {', '.join(ROLES)}", ("body", "role"))
     name = name.strip()
@@ -48,6 +51,7 @@ def create_token(session: Session, *, name: str, role: str) -> tuple[ApiTokenRow
                       created_at=datetime.now(UTC))
     session.add(row)
     session.flush()
+    log_write(session, identity, "token.create", f"{row.id} {row.role} {row.name}")
     return row, token
 
 
@@ -56,13 +60,16 @@ def list_tokens(session: Session) -> list[ApiTokenRow]:
     return list(session.scalars(select(ApiTokenRow).order_by(ApiTokenRow.id.desc())))
 
 
-def revoke_token(session: Session, token_id: int) -> ApiTokenRow:
-    """Revoke a token; it is refused from the next request on."""
+def revoke_token(
+    session: Session, token_id: int, identity: Identity | None = None
+) -> ApiTokenRow:
+    """Revoke a token and log the write; it is refused from the next request on."""
     row = session.get(ApiTokenRow, token_id)
     if row is None:
         raise NotFound(f"no token {token_id}", ("path", "token_id"))
     if row.revoked_at is None:
         row.revoked_at = datetime.now(UTC)
+    log_write(session, identity, "token.revoke", str(token_id))
     return row
 
 

@@ -12,7 +12,7 @@ from sqlalchemy.orm import Session
 from app.db.tables import QueryClaimRow
 from app.services.auth import Identity
 from app.services.errors import InvalidInput, NotFound
-from app.services.lab_state import LabCache
+from app.services.lab_cache import LabCache
 from app.services.queries import MAX_LIMIT, Query, ranked
 
 MAX_LEASE_SECONDS = 24 * 3600
@@ -29,9 +29,13 @@ class Claim:
 
 def claim(
     *, session: Session, cache: LabCache, identity: Identity | None, object_id: str | None,
-    station: str, lease_seconds: int,
+    station: str = "", lease_seconds: int | None = None, default_lease_seconds: int,
 ) -> Claim:
-    """Lease the highest-ranked query nobody holds; expired leases no longer count."""
+    """Lease the highest-ranked query nobody holds for `lease_seconds` (default: the lab's
+    `default_lease_seconds`); expired leases no longer count. The station is named after the
+    token unless given."""
+    station = station or (identity.name if identity else "")
+    lease_seconds = lease_seconds or default_lease_seconds
     if not 1 <= lease_seconds <= MAX_LEASE_SECONDS:
         raise InvalidInput(f"lease_seconds must be between 1 and {MAX_LEASE_SECONDS}",
                            ("body", "lease_seconds"))

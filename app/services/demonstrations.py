@@ -10,12 +10,14 @@ from datetime import UTC, datetime
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
+from app.db.repository import bump_revision
 from app.db.tables import CountRow, DemonstrationRow
 from app.model.learning import DemonstrationError, Observation, novel_observations, observations
 from app.services import claims, idempotency
 from app.services.auth import Identity, log_write
 from app.services.errors import Conflict, InvalidInput, NotFound
-from app.services.lab_state import LabCache, LabSnapshot, bump_revision
+from app.services.lab_cache import LabCache
+from app.services.lab_state import LabSnapshot
 
 MAX_SUBJECT_LENGTH = 128
 MAX_NOTES_LENGTH = 4000

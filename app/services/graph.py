@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from app.db.repository import CLASS_OF_CODE
 from app.model.graph import (
     GraphEdge,
     GraspGroups,
@@ -11,7 +12,7 @@ from app.model.graph import (
     graph_edges,
     transition_adjacency,
 )
-from app.services.lab_state import CLASS_OF_CODE, LabSnapshot
+from app.services.lab_state import LabSnapshot
 
 
 @dataclass(frozen=True, slots=True)

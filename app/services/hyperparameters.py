@@ -6,10 +6,11 @@ import math
 
 from sqlalchemy.orm import Session
 
+from app.db.repository import Hyperparameters, bump_revision, read_hyperparameters
 from app.db.tables import HyperparametersRow, PriorStrengthOverrideRow
 from app.services.auth import Identity, log_write
 from app.services.errors import InvalidInput
-from app.services.lab_state import Hyperparameters, LabCache, bump_revision, read_hyperparameters
+from app.services.lab_cache import LabCache
 
 MAX_HORIZON = 8
 

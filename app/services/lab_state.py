@@ -1,59 +1,27 @@
-"""The lab's model as of the last committed write: loaded from the database, cached per
-process, and advanced in place of a rebuild when this process itself records a demonstration or
-a robot execution (the robot's model is then built again on first use, once per revision).
-
-Every write that changes the model bumps `hyperparameters.revision` in its own transaction.
-A request compares the stored revision with the cached one; a difference it did not make
-itself (another worker, another host, an override) triggers a full rebuild.
+"""The lab's model at one revision: everything behind it read from the database and built
+(eqs. 4-17), with the robot's experience beside it. `lab_cache` keeps the newest per process.
 """
 
 from __future__ import annotations
 
 import threading
-from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
-from functools import lru_cache
+from dataclasses import dataclass, field
 
 import numpy as np
-from sqlalchemy import func, select, update
 from sqlalchemy.orm import Session
 
-from app.db.engine import get_engine, on_commit, session_scope
-from app.db.tables import (
-    CountRow,
-    ExecutionRow,
-    HyperparametersRow,
-    PriorStrengthOverrideRow,
-    TransitionClassRow,
-    TransitionOverrideRow,
+from app.db.repository import (
+    Hyperparameters,
+    read_class_codes,
+    read_counts,
+    read_execution_tallies,
+    read_hyperparameters,
+    read_prior_strength,
+    read_revision,
 )
 from app.model.lab import LabModel, build_lab_model
-from app.model.learning import Observation
 from app.model.robot import Execution, robot_lab_model
-from app.model.taxonomy import TransitionClass
 from app.services.catalog import Catalog, load_catalog
-
-#: Array code of each expert class; index into Hyperparameters.class_probabilities.
-CLASS_CODES = {TransitionClass.IMPOSSIBLE: 0, TransitionClass.COMPLEX: 1, TransitionClass.EASY: 2}
-CLASS_OF_CODE = {code: cls for cls, code in CLASS_CODES.items()}
-ALL_OBJECTS = "*"
-
-
-@dataclass(frozen=True, slots=True)
-class Hyperparameters:
-    """Horizon D, the probability of each expert class, the default prior strength h_i and the
-    strength of the expert's guess of each p_ijm against the robot's executions."""
-
-    horizon: int
-    p_easy: float
-    p_complex: float
-    p_impossible: float
-    prior_strength: float
-    robot_prior_strength: float
-
-    def class_probabilities(self) -> np.ndarray:
-        """(3,) probabilities in CLASS_CODES order."""
-        return np.array([self.p_impossible, self.p_complex, self.p_easy])
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -100,174 +68,22 @@ class LabSnapshot:
         return self.robot.model(self.model, self.hyperparameters.robot_prior_strength)
 
 
-def read_hyperparameters(session: Session) -> Hyperparameters:
-    """The stored hyperparameters."""
-    row = session.get_one(HyperparametersRow, 1)
-    return Hyperparameters(horizon=row.horizon, p_easy=row.p_easy, p_complex=row.p_complex,
-                           p_impossible=row.p_impossible, prior_strength=row.prior_strength,
-                           robot_prior_strength=row.robot_prior_strength)
-
-
-def bump_revision(session: Session) -> int:
-    """Start a model-changing write: take the writers' lock and return the new revision."""
-    return int(session.execute(
-        update(HyperparametersRow).where(HyperparametersRow.id == 1)
-        .values(revision=HyperparametersRow.revision + 1)
-        .returning(HyperparametersRow.revision)
-    ).scalar_one())
-
-
-def _class_codes(session: Session, catalog: Catalog) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(M, N, N) class codes after overrides (per object beats all objects beats derived), which
-    cells an override decided, and the (N, N) object-independent codes."""
-    n_objects, n_grasps = len(catalog.objects), len(catalog.grasps)
-    grasp_index = {g.id: i for i, g in enumerate(catalog.grasps)}
-    object_index = {o.id: m for m, o in enumerate(catalog.objects)}
-    base = np.zeros((n_grasps, n_grasps), dtype=np.int8)
-    for row in session.scalars(select(TransitionClassRow)):
-        base[grasp_index[row.from_grasp], grasp_index[row.to_grasp]] = CLASS_CODES[
-            TransitionClass(row.transition_class)]
-    codes = np.broadcast_to(base, (n_objects, n_grasps, n_grasps)).copy()
-    overridden = np.zeros(codes.shape, dtype=bool)
-    rows = sorted(session.scalars(select(TransitionOverrideRow)),
-                  key=lambda r: r.scope != ALL_OBJECTS)  # all-objects first, per object wins
-    for row in rows:
-        objects = slice(None) if row.scope == ALL_OBJECTS else object_index[row.scope]
-        cell = (objects, grasp_index[row.from_grasp], grasp_index[row.to_grasp])
-        codes[cell] = CLASS_CODES[TransitionClass(row.transition_class)]
-        overridden[cell] = True
-        if row.scope == ALL_OBJECTS:
-            base[cell[1:]] = codes[(0, *cell[1:])]
-    return codes, overridden, base
-
-
-def _counts(session: Session, catalog: Catalog) -> np.ndarray:
-    n_objects, n_grasps = len(catalog.objects), len(catalog.grasps)
-    grasp_index = {g.id: i for i, g in enumerate(catalog.grasps)}
-    object_index = {o.id: m for m, o in enumerate(catalog.objects)}
-    counts = np.zeros((n_objects, n_grasps, n_grasps, n_grasps), dtype=np.int64)
-    for row in session.scalars(select(CountRow).where(CountRow.count > 0)):
-        counts[object_index[row.object_id], grasp_index[row.state], grasp_index[row.goal],
-               grasp_index[row.action]] = row.count
-    return counts
-
-
-def _prior_strength(session: Session, catalog: Catalog, default: float) -> np.ndarray:
-    n_objects, n_grasps = len(catalog.objects), len(catalog.grasps)
-    grasp_index = {g.id: i for i, g in enumerate(catalog.grasps)}
-    object_index = {o.id: m for m, o in enumerate(catalog.objects)}
-    strength = np.full((n_objects, n_grasps, n_grasps), default, dtype=np.float64)
-    rows = sorted(session.scalars(select(PriorStrengthOverrideRow)), key=lambda r: r.state != 0)
-    for row in rows:  # whole-object overrides first, parent-set overrides win
-        m = object_index[row.object_id]
-        if row.state == 0:
-            strength[m] = row.prior_strength
-        else:
-            strength[m, grasp_index[row.state], grasp_index[row.goal]] = row.prior_strength
-    return strength
-
-
-def _robot_experience(session: Session, catalog: Catalog) -> RobotExperience:
-    n_objects, n_grasps = len(catalog.objects), len(catalog.grasps)
-    grasp_index = {g.id: i for i, g in enumerate(catalog.grasps)}
-    object_index = {o.id: m for m, o in enumerate(catalog.objects)}
-    successes = np.zeros((n_objects, n_grasps, n_grasps), dtype=np.int64)
-    failures = np.zeros_like(successes)
-    columns = (ExecutionRow.object_id, ExecutionRow.from_grasp, ExecutionRow.to_grasp,
-               ExecutionRow.success)
-    for object_id, start, end, success, count in session.execute(
-            select(*columns, func.count()).group_by(*columns)):
-        tally = successes if success else failures
-        tally[object_index[object_id], grasp_index[start], grasp_index[end]] += count
-    return RobotExperience(successes, failures)
-
-
 def load_snapshot(session: Session) -> LabSnapshot:
     """Read everything behind the model and build it (eqs. 4-17)."""
-    revision = int(session.scalar(select(HyperparametersRow.revision)) or 0)
+    revision = read_revision(session)
     catalog = load_catalog(session)
     hyper = read_hyperparameters(session)
-    codes, overridden, general = _class_codes(session, catalog)
+    codes, overridden, general = read_class_codes(session, catalog)
     feasible = np.array([[g.id not in o.infeasible_grasps for g in catalog.grasps]
                          for o in catalog.objects], dtype=bool)
     model = build_lab_model(
         transition_p=hyper.class_probabilities()[codes],
         feasible=feasible,
         horizon=hyper.horizon,
-        prior_strength=_prior_strength(session, catalog, hyper.prior_strength),
-        counts=_counts(session, catalog),
+        prior_strength=read_prior_strength(session, catalog, hyper.prior_strength),
+        counts=read_counts(session, catalog),
     )
+    robot = RobotExperience(*read_execution_tallies(session, catalog))
     return LabSnapshot(revision=revision, catalog=catalog, hyperparameters=hyper,
                        class_codes=codes, general_class_codes=general, overridden=overridden,
-                       model=model, robot=_robot_experience(session, catalog))
-
-
-_REVISION = select(HyperparametersRow.revision).where(HyperparametersRow.id == 1)
-
-
-class LabCache:
-    """The newest snapshot this process knows, for one database."""
-
-    def __init__(self, database_url: str) -> None:
-        self._database_url = database_url
-        self._lock = threading.Lock()
-        self._snapshot: LabSnapshot | None = None
-
-    def current(self) -> LabSnapshot:
-        """The snapshot at the last committed revision (rebuilt if another writer moved it).
-        The check is one plain SELECT on a pooled connection: it runs on every request."""
-        with get_engine(self._database_url).connect() as connection:
-            revision = int(connection.execute(_REVISION).scalar() or 0)
-        with self._lock:
-            if self._snapshot is not None and self._snapshot.revision == revision:
-                return self._snapshot
-        with session_scope(self._database_url, snapshot=True) as session:
-            snapshot = load_snapshot(session)
-        with self._lock:
-            if self._snapshot is None or self._snapshot.revision <= snapshot.revision:
-                self._snapshot = snapshot
-            return self._snapshot
-
-    def advance_after_commit(
-        self, session: Session, revision: int, object_index: int,
-        observed: Sequence[Observation], delta: int,
-    ) -> None:
-        """Once `session` commits revision `revision`, apply its observations to the cache,
-        but only if the cache is exactly one revision behind (else the next read rebuilds)."""
-
-        def advance() -> None:
-            with self._lock:
-                snapshot = self._snapshot
-                if snapshot is None or snapshot.revision != revision - 1:
-                    return
-                model = snapshot.model.with_observations(object_index, observed, delta)
-                self._snapshot = replace(snapshot, revision=revision, model=model)
-
-        on_commit(session, advance)
-
-    def advance_robot_after_commit(
-        self, session: Session, revision: int, execution: Execution
-    ) -> None:
-        """Once `session` commits revision `revision`, add its execution to the cache (only if
-        the cache is exactly one revision behind, as for demonstrations)."""
-
-        def advance() -> None:
-            with self._lock:
-                snapshot = self._snapshot
-                if snapshot is None or snapshot.revision != revision - 1:
-                    return
-                self._snapshot = replace(snapshot, revision=revision,
-                                         robot=snapshot.robot.with_execution(execution))
-
-        on_commit(session, advance)
-
-    def clear(self) -> None:
-        """Forget the snapshot (tests, or after restoring a database)."""
-        with self._lock:
-            self._snapshot = None
-
-
-@lru_cache(maxsize=8)
-def lab_cache(database_url: str) -> LabCache:
-    """The process's cache for a database URL."""
-    return LabCache(database_url)
+                       model=model, robot=robot)

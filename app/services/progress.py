@@ -9,6 +9,7 @@ import numpy as np
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
+from app.db.repository import CLASS_OF_CODE
 from app.db.tables import DemonstrationRow
 from app.model.active import entropies
 from app.model.graph import GraspGroups, find_grasp_groups, transition_adjacency
@@ -21,7 +22,7 @@ from app.model.progress import (
     ranked_by_shift,
 )
 from app.services.errors import InvalidInput
-from app.services.lab_state import CLASS_OF_CODE, LabSnapshot
+from app.services.lab_state import LabSnapshot
 from app.services.planning import PlannedSequencePublic
 
 MAX_BINS = 100
@@ -93,10 +94,11 @@ def entropy_report(snapshot: LabSnapshot, *, object_id: str, bins: int = 10) -> 
     if not 1 <= bins <= MAX_BINS:
         raise InvalidInput(f"bins must be between 1 and {MAX_BINS}", ("query", "bins"))
     m = snapshot.catalog.object_index(object_id, ("query", "object"))
-    model = snapshot.model
-    mask = (model.prior.decided | model.learned.decided)[m]
-    initial = entropies(model.prior.q[m][None]).normalized[0][mask]
-    learned = entropies(model.learned.q[m][None]).normalized[0][mask]
+    prior = snapshot.model.object_policy("initial", m)
+    posterior = snapshot.model.object_policy("learned", m)
+    mask = prior.decided | posterior.decided
+    initial = entropies(prior.q[None]).normalized[0][mask]
+    learned = entropies(posterior.q[None]).normalized[0][mask]
     return EntropyReport(object=object_id,
                          histograms=entropy_histograms(initial, learned, bins))
 
@@ -116,7 +118,8 @@ def plan_changes(snapshot: LabSnapshot, *, object_id: str, limit: int = 50) -> l
     m = snapshot.catalog.object_index(object_id, ("query", "object"))
     model = snapshot.model
     changed = ranked_by_shift(changed_best_plans(
-        model.prior.q[m], model.learned.q[m], model.success[m], model.horizon))
+        model.object_policy("initial", m).q, model.object_policy("learned", m).q,
+        model.success[m], model.horizon))
     grasps = snapshot.catalog.grasps
     return [PlanChange(start=grasps[c.start].id, goal=grasps[c.goal].id,
                        initial=_public(snapshot, c.initial), learned=_public(snapshot, c.learned))

@@ -6,8 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.model.active import entropies, rank_parent_sets
-from app.services.errors import InvalidInput
+from app.model.active import entropies
+from app.services.errors import InvalidInput, NotFound
 from app.services.lab_state import LabSnapshot
 from app.services.planning import policy_model
 
@@ -57,8 +57,7 @@ def ranked(
     if not 1 <= limit <= MAX_LIMIT:
         raise InvalidInput(f"limit must be between 1 and {MAX_LIMIT}", ("query", "limit"))
     model, which = policy_model(snapshot, policy)
-    order = rank_parent_sets(model.policy(which), _object_filter(snapshot, object_id))
-    observed = snapshot.model.counts.sum(axis=-1)
+    order = model.ranked_parent_sets(which, _object_filter(snapshot, object_id))
     grasps, objects = snapshot.catalog.grasps, snapshot.catalog.objects
     return [
         Query(
@@ -68,7 +67,7 @@ def ranked(
             normalized_entropy=float(h_norm),
             entropy=float(h),
             actions=int(k),
-            demonstrations=int(observed[m, i, f]),
+            demonstrations=_demonstrations(snapshot, m, i, f),
         )
         for m, i, f, h_norm, h, k in zip(
             order.object_index[:limit],
@@ -81,29 +80,38 @@ def ranked(
     ]
 
 
+def next_query(
+    snapshot: LabSnapshot, *, object_id: str | None = None, policy: str = "learned"
+) -> Query:
+    """The single best query; NotFound when no parent set has a distribution to learn."""
+    found = ranked(snapshot, object_id=object_id, limit=1, policy=policy)
+    if not found:
+        raise NotFound("no parent set has a distribution to learn", ("query", "object"))
+    return found[0]
+
+
 def entropy_changes(
     snapshot: LabSnapshot, *, object_id: str | None = None
 ) -> list[ParentSetEntropy]:
-    """H' before and after learning for every parent set decided by either policy."""
+    """H' before and after learning for every parent set decided by either policy, by object,
+    state and goal."""
     model = snapshot.model
-    initial = entropies(model.prior.q).normalized
-    learned = entropies(model.learned.q).normalized
-    mask = model.prior.decided | model.learned.decided
-    m_filter = _object_filter(snapshot, object_id)
-    if m_filter is not None:
-        keep = np.zeros(mask.shape[0], dtype=bool)
-        keep[m_filter] = True
-        mask &= keep[:, None, None]
-    observed = model.counts.sum(axis=-1)
+    only = _object_filter(snapshot, object_id)
     grasps, objects = snapshot.catalog.grasps, snapshot.catalog.objects
-    return [
-        ParentSetEntropy(
-            object=objects[m].id,
-            start=grasps[i].id,
-            goal=grasps[f].id,
-            initial=float(initial[m, i, f]),
-            learned=float(learned[m, i, f]),
-            demonstrations=int(observed[m, i, f]),
-        )
-        for m, i, f in zip(*np.nonzero(mask))
-    ]
+    changes = []
+    for m in range(model.n_objects) if only is None else [only]:
+        initial, learned = model.object_policy("initial", m), model.object_policy("learned", m)
+        before = entropies(initial.q[None]).normalized[0]
+        after = entropies(learned.q[None]).normalized[0]
+        changes.extend(
+            ParentSetEntropy(object=objects[m].id, start=grasps[i].id, goal=grasps[f].id,
+                             initial=float(before[i, f]), learned=float(after[i, f]),
+                             demonstrations=_demonstrations(snapshot, m, i, f))
+            for i, f in zip(*np.nonzero(initial.decided | learned.decided)))
+    return changes
+
+
+def _demonstrations(snapshot: LabSnapshot, object_index: int, state: int, goal: int) -> int:
+    """How often the humans were observed in a parent set (whichever the policy)."""
+    observed = snapshot.model.observed.get((object_index, goal))
+    return 0 if observed is None else int(observed[state].sum())

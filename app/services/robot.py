@@ -14,12 +14,14 @@ import numpy as np
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
+from app.db.repository import bump_revision
 from app.db.tables import ExecutionRow
 from app.model.robot import Execution, success_posterior
 from app.services.auth import Identity, log_write
 from app.services.demonstrations import MAX_NOTES_LENGTH, clean_label
 from app.services.errors import InvalidInput
-from app.services.lab_state import LabCache, LabSnapshot, bump_revision
+from app.services.lab_cache import LabCache
+from app.services.lab_state import LabSnapshot
 
 
 @dataclass(frozen=True, slots=True)

@@ -11,6 +11,7 @@ from sqlalchemy.orm import Session
 from app.db.engine import session_scope
 from app.db.migrate import upgrade
 from app.db.tables import (
+    ALL_OBJECTS,
     GraspRow,
     HyperparametersRow,
     InfeasibleGraspRow,
@@ -21,7 +22,6 @@ from app.db.tables import (
 from app.model.mdp import DEFAULT_HORIZON
 from app.model.policy import DEFAULT_PRIOR_STRENGTH
 from app.seed import MOVEMENT_SEPARATOR, SeedData, load_seed
-from app.services.lab_state import ALL_OBJECTS
 
 #: The paper's class probabilities (III-A.1).
 DEFAULT_CLASS_PROBABILITIES = {"easy": 0.8, "complex": 0.2, "impossible": 0.0}

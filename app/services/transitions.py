@@ -9,18 +9,13 @@ import numpy as np
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from app.db.tables import TransitionOverrideRow
+from app.db.repository import CLASS_CODES, CLASS_OF_CODE, bump_revision
+from app.db.tables import ALL_OBJECTS, TransitionOverrideRow
 from app.model.taxonomy import TransitionClass
 from app.services.auth import Identity, log_write
 from app.services.errors import InvalidInput
-from app.services.lab_state import (
-    ALL_OBJECTS,
-    CLASS_CODES,
-    CLASS_OF_CODE,
-    LabCache,
-    LabSnapshot,
-    bump_revision,
-)
+from app.services.lab_cache import LabCache
+from app.services.lab_state import LabSnapshot
 
 
 @dataclass(frozen=True, slots=True)

@@ -60,7 +60,7 @@ def test_operator_records_and_the_write_names_its_token(anonymous_client, operat
         assert row.token_id == token.id and row.operator == token.name
         log = session.scalars(select(WriteLogRow)).all()
         assert [(entry.action, entry.token_id) for entry in log] == [
-            ("demonstration.record", token.id)]
+            ("token.create", None), ("demonstration.record", token.id)]
 
 
 def test_revoked_token_is_refused(client, anonymous_client):

@@ -110,7 +110,7 @@ def test_unknown_objects_are_422(client: TestClient) -> None:
 def test_the_page_graph_has_the_groups_inhand_graph_draws(client: TestClient,
                                                           database_url: str) -> None:
     from app.services import graph as graph_service
-    from app.services.lab_state import lab_cache
+    from app.services.lab_cache import lab_cache
 
     groups = graph_service.transition_graph(lab_cache(database_url).current()).groups
     page = client.get(f"{API}/graph").json()

@@ -10,7 +10,7 @@ from sqlalchemy import select
 
 from app.db.engine import session_scope
 from app.db.tables import WriteLogRow
-from app.services.lab_state import LabCache, lab_cache
+from app.services.lab_cache import LabCache, lab_cache
 from tests.conftest import make_token
 
 API = "/api/v1"
@@ -156,7 +156,8 @@ def test_executions_are_listed_newest_first_and_logged(
     with session_scope(database_url) as session:
         log = session.scalars(select(WriteLogRow)).all()
         assert [(e.action, e.target) for e in log] == [
-            ("execution.record", "ball 24-14 success"), ("execution.record", "ball 9-14 failure")]
+            ("token.create", "1 robot arm-1"), ("execution.record", "ball 24-14 success"),
+            ("execution.record", "ball 9-14 failure")]
 
 
 def test_who_may_record_and_read_executions(

@@ -1,5 +1,5 @@
 """Two server processes on one database: what one accepts, the other serves on its next request
-(each compares the stored revision with its cached model's, lab_state.py)."""
+(each compares the stored revision with its cached model's, lab_cache.py)."""
 
 from __future__ import annotations
 

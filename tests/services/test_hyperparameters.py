@@ -7,9 +7,10 @@ import math
 import pytest
 
 from app.db.engine import session_scope
+from app.db.repository import read_hyperparameters
 from app.services import hyperparameters
 from app.services.errors import InvalidInput
-from app.services.lab_state import lab_cache, read_hyperparameters
+from app.services.lab_cache import lab_cache
 
 
 @pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf, -1.0])

@@ -14,7 +14,7 @@ from app.db.engine import session_scope
 from app.model.active import entropies
 from app.model.policy import posterior_policy
 from app.services import demonstrations, planning, queries
-from app.services.lab_state import lab_cache
+from app.services.lab_cache import lab_cache
 
 
 def test_replaying_the_ball_experiment_changes_entropy_as_eq17_says(database_url: str) -> None:

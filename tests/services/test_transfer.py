@@ -16,14 +16,14 @@ from app.cli import app as cli
 from app.db.engine import get_engine, session_scope
 from app.db.migrate import upgrade
 from app.db.tables import Base, DemonstrationRow
+from app.db.transfer import backup_sqlite, dump, load
 from app.services import demonstrations, hyperparameters, transitions
 from app.services.auth import create_token
 from app.services.errors import Conflict, InvalidInput
 from app.services.export import export_json
 from app.services.integrity import count_differences
-from app.services.lab_state import lab_cache
+from app.services.lab_cache import lab_cache
 from app.services.setup import prepare_database
-from app.services.transfer import backup_sqlite, dump, load
 from tests.postgres import TEST_DATABASE_URL, empty_postgres_database
 
 runner = CliRunner()

@@ -30,7 +30,7 @@ def progress(
     """Per object: demonstrations so far, the expected information gain of the best next query
     and of the next batch with a recommended stop, and a summary of the subjects' agreement."""
     found = advice.progress(session, snapshot, object_id=object, batch=batch,
-                            threshold=settings.stop_threshold if threshold is None else threshold)
+                            threshold=threshold, default_threshold=settings.stop_threshold)
     return [ObjectProgressPublic.model_validate(p, from_attributes=True) for p in found]
 
 

@@ -26,8 +26,9 @@ def claim_query(
         cache=cache,
         identity=identity,
         object_id=body.object,
-        station=body.station or identity.name,
-        lease_seconds=body.lease_seconds or settings.claim_seconds,
+        station=body.station,
+        lease_seconds=body.lease_seconds,
+        default_lease_seconds=settings.claim_seconds,
     )
     return ClaimPublic.model_validate(claimed, from_attributes=True)
 

@@ -9,7 +9,6 @@ from fastapi import APIRouter, Query
 from app.api.deps import SnapshotDep
 from app.api.schemas import ParentSetEntropyPublic, PolicyParam, QueryPublic
 from app.services import queries
-from app.services.errors import NotFound
 
 router = APIRouter(tags=["active learning"])
 
@@ -32,10 +31,8 @@ def next_query(
     policy: PolicyParam = "learned",
 ) -> QueryPublic:
     """The single most useful demonstration to record next."""
-    found = queries.ranked(snapshot, object_id=object, limit=1, policy=policy)
-    if not found:
-        raise NotFound("no parent set has a distribution to learn", ("query", "object"))
-    return QueryPublic.model_validate(found[0], from_attributes=True)
+    return QueryPublic.model_validate(
+        queries.next_query(snapshot, object_id=object, policy=policy), from_attributes=True)
 
 
 @router.get("/entropy", response_model=list[ParentSetEntropyPublic])

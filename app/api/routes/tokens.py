@@ -15,8 +15,7 @@ router = APIRouter(prefix="/tokens", tags=["tokens"], route_class=StrictJsonRout
 @router.post("", response_model=TokenCreated, status_code=201)
 def create_token(body: TokenCreate, session: WriteSessionDep, identity: Admin) -> TokenCreated:
     """Make a token; the answer is the only time the token itself is shown."""
-    row, token = auth.create_token(session, name=body.name, role=body.role)
-    auth.log_write(session, identity, "token.create", f"{row.id} {row.role} {row.name}")
+    row, token = auth.create_token(session, name=body.name, role=body.role, identity=identity)
     return TokenCreated(**TokenPublic.model_validate(row, from_attributes=True).model_dump(),
                         token=token)
 
@@ -30,6 +29,5 @@ def list_tokens(session: ReadSessionDep, _admin: Admin) -> list[TokenPublic]:
 @router.delete("/{token_id}", response_model=TokenPublic)
 def revoke_token(token_id: RecordId, session: WriteSessionDep, identity: Admin) -> TokenPublic:
     """Revoke a token."""
-    row = auth.revoke_token(session, token_id)
-    auth.log_write(session, identity, "token.revoke", str(token_id))
+    row = auth.revoke_token(session, token_id, identity)
     return TokenPublic.model_validate(row, from_attributes=True)

@@ -29,7 +29,6 @@ from app.db.engine import normalize_url, session_scope
 from app.db.migrate import alembic_config, upgrade
 from app.db.tables import Base
 from app.services.errors import Conflict, InvalidInput
-from app.services.lab_state import lab_cache
 
 DUMP_FORMAT = "inhand-dump"
 DUMP_VERSION = 1
@@ -235,7 +234,8 @@ def _insert(connection: Connection, table: Table | None, batch: list[dict[str, A
 
 def load(database_url: str, lines: Iterable[str]) -> TransferResult:
     """Migrate the database at `database_url` to head and fill it from a dump, all in one
-    transaction; refuse a database that holds any row. The model cache is dropped after."""
+    transaction; refuse a database that holds any row. A process that caches the lab's model
+    must drop it after (`LabCache.clear`)."""
     upgrade(database_url)
     head = _head(database_url)
     tables = {t.name: t for t in Base.metadata.sorted_tables}
@@ -279,5 +279,4 @@ def load(database_url: str, lines: Iterable[str]) -> TransferResult:
             raise InvalidInput(f"the end line counts {end.get('rows')} rows, the file holds "
                                f"{rows}", ("file",))
         _reset_sequences(connection)
-    lab_cache(database_url).clear()
     return TransferResult(alembic_revision=head, rows=rows)

@@ -1,0 +1,90 @@
+"""The lab's model as of the last committed write, cached per process and advanced in place of
+a rebuild when this process itself records a demonstration or a robot execution (the robot's
+model is then built again on first use, once per revision).
+
+Every write that changes the model bumps the stored revision in its own transaction
+(`db.repository.bump_revision`). A request compares the stored revision with the cached one; a
+difference it did not make itself (another worker, another host, an override) triggers a full
+rebuild.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable, Sequence
+from dataclasses import replace
+from functools import lru_cache
+
+from sqlalchemy.orm import Session
+
+from app.db.engine import get_engine, on_commit, session_scope
+from app.db.repository import read_revision
+from app.model.learning import Observation
+from app.model.robot import Execution
+from app.services.lab_state import LabSnapshot, load_snapshot
+
+
+class LabCache:
+    """The newest snapshot this process knows, for one database."""
+
+    def __init__(self, database_url: str) -> None:
+        self._database_url = database_url
+        self._lock = threading.Lock()
+        self._snapshot: LabSnapshot | None = None
+
+    def current(self) -> LabSnapshot:
+        """The snapshot at the last committed revision (rebuilt if another writer moved it).
+        The check is one plain SELECT on a pooled connection: it runs on every request."""
+        with get_engine(self._database_url).connect() as connection:
+            revision = read_revision(connection)
+        with self._lock:
+            if self._snapshot is not None and self._snapshot.revision == revision:
+                return self._snapshot
+        with session_scope(self._database_url, snapshot=True) as session:
+            snapshot = load_snapshot(session)
+        with self._lock:
+            if self._snapshot is None or self._snapshot.revision <= snapshot.revision:
+                self._snapshot = snapshot
+            return self._snapshot
+
+    def _advance_after_commit(
+        self, session: Session, revision: int, advance: Callable[[LabSnapshot], LabSnapshot]
+    ) -> None:
+        """Once `session` commits revision `revision`, replace the cached snapshot by
+        `advance(snapshot)`, but only if the cache is exactly one revision behind (else the
+        next read rebuilds)."""
+
+        def apply() -> None:
+            with self._lock:
+                snapshot = self._snapshot
+                if snapshot is None or snapshot.revision != revision - 1:
+                    return
+                self._snapshot = replace(advance(snapshot), revision=revision)
+
+        on_commit(session, apply)
+
+    def advance_after_commit(
+        self, session: Session, revision: int, object_index: int,
+        observed: Sequence[Observation], delta: int,
+    ) -> None:
+        """Once `session` commits revision `revision`, apply its observations to the cache."""
+        self._advance_after_commit(session, revision, lambda snapshot: replace(
+            snapshot, model=snapshot.model.with_observations(object_index, observed, delta)))
+
+    def advance_robot_after_commit(
+        self, session: Session, revision: int, execution: Execution
+    ) -> None:
+        """Once `session` commits revision `revision`, add its execution to the cache."""
+        self._advance_after_commit(session, revision, lambda snapshot: replace(
+            snapshot, robot=snapshot.robot.with_execution(execution)))
+
+    def clear(self) -> None:
+        """Forget the snapshot (tests, or after restoring a database)."""
+        with self._lock:
+            self._snapshot = None
+
+
+@lru_cache(maxsize=8)
+def lab_cache(database_url: str) -> LabCache:
+    """The process's cache for a database URL."""
+    return LabCache(database_url)
