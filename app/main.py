@@ -15,17 +15,18 @@ from sqlalchemy.exc import InterfaceError, OperationalError
 from app.api.deps import require_reader
 from app.api.middleware import BodySizeLimit, QueryTextGuard, SecurityHeaders
 from app.api.routes import (
-    advice,
+    agreement,
     catalog,
     claims,
     demonstration_log,
     demonstrations,
-    executions,
+    graph,
     health,
     planning,
     policy,
     progress,
     queries,
+    robot,
     tokens,
     viewer,
 )
@@ -98,10 +99,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.add_exception_handler(OperationalError, _database_unavailable)
     app.add_exception_handler(InterfaceError, _database_unavailable)
     readable = [Depends(require_reader)]
-    for module in (catalog, planning, queries, policy, progress, viewer, advice):
+    for module in (catalog, planning, queries, policy, progress, graph, agreement, viewer):
         app.include_router(module.router, prefix=API_PREFIX, dependencies=readable)
     # demonstration_log's /demonstrations/export.csv must come before /demonstrations/{id}.
-    for module in (demonstration_log, demonstrations, claims, tokens, health, executions):
+    # robot's /robot/estimates asks for a reader itself (its /executions need tokens).
+    for module in (demonstration_log, demonstrations, claims, tokens, health, robot):
         app.include_router(module.router, prefix=API_PREFIX)
     app.mount("/viewer/client", StaticFiles(directory=viser_client_dir(), html=True),
               name="viewer-client")

@@ -104,7 +104,7 @@ def _admin_engine():  # type: ignore[no-untyped-def]
 def operator_token(database_url: str) -> str:
     """A fresh operator token for the lab (POST /demonstrations needs one)."""
     with session_scope(database_url, write=True) as session:
-        _, token = create_token(session, name="bench", role="operator")
+        token = create_token(session, name="bench", role="operator").token
     return token
 
 

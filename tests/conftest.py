@@ -53,7 +53,7 @@ def settings(database_url: str) -> Settings:
 def make_token(database_url: str, role: str, name: str | None = None) -> str:
     """A new API token of `role` in the lab at `database_url`."""
     with session_scope(database_url, write=True) as session:
-        return create_token(session, name=name or f"test-{role}", role=role)[1]
+        return create_token(session, name=name or f"test-{role}", role=role).token
 
 
 @pytest.fixture

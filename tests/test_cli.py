@@ -8,12 +8,12 @@ import json
 from pathlib import Path
 
 import numpy as np
-from sqlalchemy import update
+from sqlalchemy import select, update
 from typer.testing import CliRunner
 
 from app.cli import app
 from app.db.engine import session_scope
-from app.db.tables import CountRow
+from app.db.tables import CountRow, WriteLogRow
 
 runner = CliRunner()
 
@@ -133,3 +133,39 @@ def test_graph_prints_the_groups_and_draws_a_png(database_url: str, tmp_path: Pa
     body = json.loads(result.output)
     assert body["hubs"] and len(body["groups"]) >= 3
     assert target.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_json_output_is_the_api_answer(database_url: str, client) -> None:
+    assert _run("demo", "add", "--object", "ball", "--sequence", "24,14,27", "--subject", "S1",
+                database_url=database_url).exit_code == 0
+    assert _run("robot", "add", "--object", "ball", "--from", "24", "--to", "14", "--success",
+                database_url=database_url).exit_code == 0
+    same = [
+        ("plan --start 22 --goal 29 --object pen --k 3", "plan?start=22&goal=29&object=pen&k=3"),
+        ("queries --object ball --top 5", "queries?object=ball&limit=5"),
+        ("graph", "graph"),
+        ("demo list --limit 50", "demonstrations?limit=50"),
+        ("robot list", "executions"),
+        ("robot estimates", "robot/estimates"),
+        ("progress --object ball", "progress?object=ball"),
+        ("agreement --object ball --limit 20", "agreement?object=ball&limit=20"),
+        ("token list", "tokens"),
+    ]
+    for command, path in same:
+        printed = _run(*command.split(), "--json", database_url=database_url)
+        assert printed.exit_code == 0, (command, printed.output)
+        assert json.loads(printed.output) == client.get(f"/api/v1/{path}").json(), command
+    taxonomy = json.loads(_run("taxonomy", "--json", database_url=database_url).output)
+    assert taxonomy == {"grasps": client.get("/api/v1/grasps").json(),
+                        "objects": client.get("/api/v1/objects").json()}
+
+
+def test_token_commands_are_in_the_write_log(database_url: str) -> None:
+    created = _run("token", "create", "--role", "operator", "--name", "station-1",
+                   database_url=database_url)
+    assert created.exit_code == 0 and created.output.startswith("inh_")
+    assert _run("token", "revoke", "1", database_url=database_url).exit_code == 0
+    with session_scope(database_url) as session:
+        log = [(e.action, e.target, e.token_id)
+               for e in session.scalars(select(WriteLogRow).order_by(WriteLogRow.id))]
+    assert log == [("token.create", "1 operator station-1", None), ("token.revoke", "1", None)]

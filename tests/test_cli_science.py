@@ -25,8 +25,10 @@ def test_robot_add_list_and_estimates(database_url: str) -> None:
     assert "execution 3: 24 -> 14 on ball, failure" in done.output
     added = _run("robot", "add", "--object", "pen", "--from", "7", "--to", "8", "--success",
                  "--json", database_url=database_url)
-    assert json.loads(added.output) == {"id": 4, "object": "pen", "from": 7, "to": 8,
-                                        "success": True}
+    execution = json.loads(added.output)  # the API's ExecutionPublic
+    assert execution.pop("created_at").endswith("Z")
+    assert execution == {"id": 4, "object": "pen", "from": 7, "to": 8, "success": True,
+                         "notes": ""}
     listed = _run("robot", "list", "--object", "ball", database_url=database_url)
     assert listed.exit_code == 0 and listed.output.startswith("3 execution(s)")
     assert json.loads(_run("robot", "list", "--json", database_url=database_url).output

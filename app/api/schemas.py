@@ -1,61 +1,22 @@
-"""Request and response bodies of the REST API (XCreate in, XPublic out)."""
+"""Request bodies of the REST API (XCreate in) and the path and query parameter types.
+
+What the API answers is defined once, beside the service that builds it (XPublic); the CLI's
+`--json` prints the same models."""
 
 from __future__ import annotations
 
-from datetime import datetime
 from typing import Annotated, Literal
 
 from fastapi import Path, Query
 from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictInt
 
+from app.services.auth import Role
+
 GraspId = Annotated[StrictInt, Field(description="Feix taxonomy grasp number (1-33)")]
-PolicyParam = Literal["initial", "learned", "robot"]
 
 
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid")
-
-
-class GraspPublic(BaseModel):
-    id: int
-    name: str
-    category: str
-    opposition: str
-    thumb: str
-    virtual_fingers: str
-
-
-class ObjectPublic(BaseModel):
-    id: str
-    name: str
-    shape: str
-    size: str
-    rationale: str
-    infeasible_grasps: list[int]
-
-
-class TransitionPublic(BaseModel):
-    object: str
-    from_grasp: int = Field(serialization_alias="from")
-    to_grasp: int = Field(serialization_alias="to")
-    transition_class: str = Field(serialization_alias="class")
-    p: float
-    overridden: bool
-
-
-class PlannedSequencePublic(BaseModel):
-    grasps: list[int]
-    policy_probability: float
-    success_probability: float
-
-
-class PlanPublic(BaseModel):
-    start: int
-    goal: int
-    object: str
-    policy: str
-    sequences: list[PlannedSequencePublic]
-    reason: str | None = Field(default=None, description="why there is no sequence, if none")
 
 
 class SamplesPublic(BaseModel):
@@ -67,25 +28,6 @@ class SamplesPublic(BaseModel):
     sequences: list[list[int]]
 
 
-class QueryPublic(BaseModel):
-    object: str
-    start: int
-    goal: int
-    normalized_entropy: float
-    entropy: float
-    actions: int
-    demonstrations: int
-
-
-class ParentSetEntropyPublic(BaseModel):
-    object: str
-    start: int
-    goal: int
-    initial: float
-    learned: float
-    demonstrations: int
-
-
 class DemonstrationCreate(_Strict):
     object: str = Field(max_length=64, examples=["ball"])
     sequence: list[GraspId] = Field(max_length=64, examples=[[22, 24, 29]])
@@ -94,64 +36,12 @@ class DemonstrationCreate(_Strict):
     operator: str = Field(default="", max_length=1000)
 
 
-class ParentSetKey(BaseModel):
-    state: int
-    goal: int
-    action: int
-
-
-class DemonstrationRecorded(BaseModel):
-    id: int
-    start: int
-    goal: int
-    updated: list[ParentSetKey]
-    novel: list[ParentSetKey]
-
-
-class DemonstrationPublic(BaseModel):
-    id: int
-    object: str
-    sequence: list[int]
-    start: int
-    goal: int
-    subject: str
-    operator: str
-    notes: str
-    created_at: datetime
-    retracted_at: datetime | None
-
-
-class DemonstrationPage(BaseModel):
-    items: list[DemonstrationPublic]
-    total: int
-    offset: int
-    limit: int
-
-
 class TransitionOverrideCreate(_Strict):
     transition_class: Literal["easy", "complex", "impossible"] = Field(
         validation_alias="class", serialization_alias="class")
     object: str | None = Field(default=None, max_length=64,
                                description="one object id, or omitted for every object")
     reason: str = Field(default="", max_length=4000)
-
-
-class TransitionOverridePublic(BaseModel):
-    scope: str
-    from_grasp: int = Field(serialization_alias="from")
-    to_grasp: int = Field(serialization_alias="to")
-    transition_class: str = Field(serialization_alias="class")
-    reason: str
-
-
-class HyperparametersPublic(BaseModel):
-    horizon: int
-    p_easy: float
-    p_complex: float
-    p_impossible: float
-    prior_strength: float
-    robot_prior_strength: float = Field(
-        description="imaginary trials behind the expert's guess of each p_ijm (Beta prior)")
 
 
 class HyperparametersUpdate(_Strict):
@@ -183,57 +73,9 @@ class ClaimCreate(_Strict):
     lease_seconds: StrictInt | None = Field(default=None, ge=1, le=24 * 3600)
 
 
-class ClaimPublic(BaseModel):
-    query: QueryPublic
-    station: str
-    expires_at: datetime
-
-
 class TokenCreate(_Strict):
     name: str = Field(min_length=1, max_length=128)
-    role: Literal["operator", "admin", "robot"]
-
-
-class TokenPublic(BaseModel):
-    id: int
-    name: str
-    role: str
-    created_at: datetime
-    revoked_at: datetime | None
-
-
-class TokenCreated(TokenPublic):
-    token: str = Field(description="shown once; only its hash is stored")
-
-
-class ViewerInfo(BaseModel):
-    enabled: bool
-    port: int | None = Field(description="port of viser's websocket on this host; None if off")
-    sessions: int
-
-
-class ViewerSessionCreated(BaseModel):
-    session: str
-    port: int
-
-
-class ViewCommandPublic(BaseModel):
-    kind: Literal["idle", "grasp", "sequence"]
-    grasps: list[int]
-    object: str | None
-    loop: bool
-
-
-class ViewStatusPublic(BaseModel):
-    session: str
-    clients: int = Field(description="browser views connected to this session")
-    command: ViewCommandPublic
-    playing: bool
-    paused: bool
-    frame: int
-    frames: int
-    grasp_position: float = Field(description="grasps passed since the first (1.5: half way "
-                                              "from the second to the third)")
+    role: Role
 
 
 class ShowGrasp(_Strict):
@@ -251,59 +93,6 @@ class StepCommand(_Strict):
     direction: Literal[1, -1] = 1
 
 
-class HistogramPublic(BaseModel):
-    edges: list[float]
-    counts: list[int]
-
-
-class EntropyReportPublic(BaseModel):
-    object: str
-    parent_sets: int
-    changed: int
-    increased: int = Field(description="parent sets whose H' rose through learning")
-    initial: HistogramPublic
-    learned: HistogramPublic
-    difference: HistogramPublic = Field(
-        description="Delta = H'_initial - H'_learned over the changed parent sets")
-
-
-class PlanChangePublic(BaseModel):
-    start: int
-    goal: int
-    initial: PlannedSequencePublic | None
-    learned: PlannedSequencePublic | None
-
-
-class SubjectCountPublic(BaseModel):
-    subject: str
-    demonstrations: int
-    retracted: int
-
-
-class GraphNodePublic(BaseModel):
-    id: int
-    name: str
-    category: str
-    group: str
-    x: float
-    y: float
-
-
-class GraphEdgePublic(BaseModel):
-    first: int
-    second: int
-    forward: str
-    backward: str
-
-
-class TransitionGraphPublic(BaseModel):
-    object: str | None
-    hubs: list[int] = Field(description="groupA of the paper: grasps linked to every group")
-    groups: dict[str, list[int]] = Field(description="'A' (the hubs, if any), 'B', 'C', ...")
-    nodes: list[GraphNodePublic]
-    edges: list[GraphEdgePublic]
-
-
 class ExecutionCreate(_Strict):
     object: str = Field(max_length=64, examples=["ball"])
     from_grasp: GraspId = Field(validation_alias="from", examples=[24])
@@ -311,80 +100,6 @@ class ExecutionCreate(_Strict):
     success: StrictBool
     notes: str = Field(default="", max_length=10000)
 
-
-class ExecutionPublic(BaseModel):
-    id: int
-    object: str
-    from_grasp: int = Field(serialization_alias="from")
-    to_grasp: int = Field(serialization_alias="to")
-    success: bool
-    notes: str
-    created_at: datetime
-
-
-class ExecutionPage(BaseModel):
-    items: list[ExecutionPublic]
-    total: int
-    offset: int
-    limit: int
-
-
-class TransitionEstimatePublic(BaseModel):
-    object: str
-    from_grasp: int = Field(serialization_alias="from")
-    to_grasp: int = Field(serialization_alias="to")
-    successes: int
-    failures: int
-    p_expert: float = Field(description="the expert class's p (0 if ruled out for the object)")
-    alpha: float
-    beta: float
-    p: float = Field(description="posterior mean of p_ijm, Beta(alpha, beta)")
-    sd: float = Field(description="posterior standard deviation of p_ijm")
-
-
-class QueryKeyPublic(BaseModel):
-    start: int
-    goal: int
-
-
-class StoppingPublic(BaseModel):
-    best_query: QueryKeyPublic | None
-    best_gain: float = Field(description="expected KL reduction (nats) of the best next query")
-    batch: list[QueryKeyPublic]
-    batch_size: int
-    batch_gain: float = Field(description="expected gain (nats) of the next batch")
-    threshold: float
-    stop: bool = Field(description="best_gain < threshold, or nothing left to ask")
-
-
-class ParentSetAgreementPublic(BaseModel):
-    start: int
-    goal: int
-    subjects: int
-    observations: int
-    divergence: float = Field(description="weighted Jensen-Shannon divergence of the subjects' "
-                                          "posteriors (nats; 0 when they agree)")
-
-
-class AgreementSummaryPublic(BaseModel):
-    compared_parent_sets: int = Field(description="parent sets demonstrated by >= 2 subjects")
-    mean_divergence: float
-    max_divergence: float
-    most_disputed: ParentSetAgreementPublic | None
-
-
-class ObjectProgressPublic(BaseModel):
-    object: str
-    demonstrations: int = Field(description="standing (not retracted) demonstrations")
-    subjects: int
-    stopping: StoppingPublic
-    agreement: AgreementSummaryPublic
-
-
-class AgreementPublic(BaseModel):
-    object: str
-    subjects: int
-    parent_sets: list[ParentSetAgreementPublic]
 
 #: Ids the id columns hold (32-bit signed `integer`, as in PostgreSQL) and offsets (64-bit);
 #: larger values are a 422 naming the parameter, not a database error.

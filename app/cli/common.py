@@ -5,10 +5,10 @@ from __future__ import annotations
 import json
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import asdict, is_dataclass
 from typing import Annotated, Any
 
 import typer
+from pydantic_core import to_jsonable_python
 
 from app.config import get_settings
 from app.services.errors import ServiceError
@@ -47,9 +47,6 @@ def user_errors() -> Iterator[None]:
 
 
 def print_json(value: Any) -> None:
-    """Print dataclasses, lists and dicts as JSON."""
-    def convert(item: Any) -> Any:
-        if is_dataclass(item) and not isinstance(item, type):
-            return asdict(item)
-        raise TypeError(f"cannot serialise {type(item).__name__}")
-    typer.echo(json.dumps(value, default=convert, indent=2))
+    """Print the services' public models (and lists, dicts, dataclasses of them) as JSON, with
+    the API's field names."""
+    typer.echo(json.dumps(to_jsonable_python(value, by_alias=True), indent=2))

@@ -36,15 +36,11 @@ def add(
             session=session, cache=cache, object_id=object,
             sequence=_parse_cli_sequence(sequence), subject=subject, notes=notes,
             operator="cli")
-        session.flush()
-        row = recorded.demonstration
-        result = {"id": row.id, "start": row.start, "goal": row.goal,
-                  "updated": recorded.updated, "novel": recorded.novel}
     if as_json:
-        print_json(result)
+        print_json(recorded)
         return
-    typer.echo(f"demonstration {row.id}: {row.sequence} on {object}, "
-               f"{len(recorded.updated)} parent set(s) updated")
+    typer.echo(f"demonstration {recorded.id}: {demonstrations.format_sequence(recorded.grasps)} "
+               f"on {object}, {len(recorded.updated)} parent set(s) updated")
     for u in recorded.novel:
         typer.echo(f"  novel: {u.state} -> {u.action} (goal {u.goal}) the expert called impossible")
 
@@ -60,20 +56,16 @@ def list_command(
     """List demonstrations, newest first."""
     url, _ = open_lab(database_url)
     with session_scope(url, snapshot=True) as session:
-        rows, total = demonstrations.list_page(session, object_id=object, subject=subject,
-                                               limit=limit)
-        items = [{"id": r.id, "object": r.object_id, "sequence": r.sequence,
-                  "subject": r.subject, "created_at": r.created_at.isoformat(),
-                  "retracted_at": r.retracted_at.isoformat() if r.retracted_at else None}
-                 for r in rows]
+        page = demonstrations.list_page(session, object_id=object, subject=subject, limit=limit)
     if as_json:
-        print_json({"items": items, "total": total})
+        print_json(page)
         return
-    typer.echo(f"{total} demonstration(s)")
-    for item in items:
-        mark = "  retracted" if item["retracted_at"] else ""
-        typer.echo(f"{item['id']:>6}  {item['object']:<11} {item['sequence']:<20} "
-                   f"{item['subject']:<12} {item['created_at'][:19]}{mark}")
+    typer.echo(f"{page.total} demonstration(s)")
+    for item in page.items:
+        mark = "  retracted" if item.retracted_at else ""
+        typer.echo(f"{item.id:>6}  {item.object:<11} "
+                   f"{demonstrations.format_sequence(item.sequence):<20} "
+                   f"{item.subject:<12} {item.created_at:%Y-%m-%dT%H:%M:%S}{mark}")
 
 
 @app.command()

@@ -12,7 +12,9 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from app.cli.common import DatabaseOption, open_lab, user_errors
-from app.services import progress
+from app.services import graph, progress
+from app.services.graph import TransitionGraphPublic
+from app.services.progress import EntropyReportPublic
 
 figure_app = typer.Typer(help="Save the Progress page's figures as PNG.", no_args_is_help=True)
 
@@ -27,47 +29,34 @@ def _save(figure: Figure, output: Path) -> None:
     output.parent.mkdir(parents=True, exist_ok=True)
     FigureCanvasAgg(figure)
     figure.savefig(output, dpi=150)
-    typer.echo(f"wrote {output}")
 
 
-@figure_app.command("entropy")
-def entropy_figure(
-    object_id: ObjectOption, output: OutputOption,
-    bins: Annotated[int, typer.Option(help="bins of each histogram")] = 20,
-    database_url: DatabaseOption = None,
-) -> None:
+def draw_entropy_report(report: EntropyReportPublic, output: Path) -> None:
     """Fig. 8: histograms of H' over parent sets before and after learning, and of Delta."""
-    _, cache = open_lab(database_url)
-    with user_errors():
-        report = progress.entropy_report(cache.current(), object_id=object_id, bins=bins)
-    h = report.histograms
+    edges = np.array(report.initial.edges)
     figure = Figure(figsize=(11, 4), layout="constrained")
     before_after, difference = figure.subplots(1, 2)
-    centres = (h.edges[:-1] + h.edges[1:]) / 2
-    width = np.diff(h.edges) * 0.42
-    before_after.bar(centres - width / 2, h.initial, width, color=BEFORE, label="before learning")
-    before_after.bar(centres + width / 2, h.learned, width, color=AFTER, label="after learning")
+    centres = (edges[:-1] + edges[1:]) / 2
+    width = np.diff(edges) * 0.42
+    before_after.bar(centres - width / 2, report.initial.counts, width, color=BEFORE,
+                     label="before learning")
+    before_after.bar(centres + width / 2, report.learned.counts, width, color=AFTER,
+                     label="after learning")
     before_after.set(xlabel="normalised entropy H' (eq. 19)", ylabel="parent sets", xlim=(0, 1),
-                     title=f"{object_id}: {h.parent_sets} parent sets")
+                     title=f"{report.object}: {report.parent_sets} parent sets")
     before_after.legend(loc="upper left")
-    difference.bar((h.difference_edges[:-1] + h.difference_edges[1:]) / 2, h.difference,
-                   np.diff(h.difference_edges) * 0.85, color=DELTA)
+    delta_edges = np.array(report.difference.edges)
+    difference.bar((delta_edges[:-1] + delta_edges[1:]) / 2, report.difference.counts,
+                   np.diff(delta_edges) * 0.85, color=DELTA)
     difference.set(xlabel="Delta = H' before - H' after", ylabel="parent sets",
-                   title=f"{h.changed} changed through learning, {h.increased} gained entropy")
+                   title=f"{report.changed} changed through learning, {report.increased} gained "
+                         "entropy")
     _save(figure, output)
 
 
-@figure_app.command("graph")
-def graph_figure(
-    output: OutputOption,
-    object_id: Annotated[str | None, typer.Option(
-        "--object", help="only what this object allows (omit: object independent, Fig. 6)")] = None,
-    database_url: DatabaseOption = None,
-) -> None:
-    """Fig. 6: the Grasp Transition Graph, its nodes coloured by group (A: the hubs)."""
-    _, cache = open_lab(database_url)
-    with user_errors():
-        graph = progress.transition_graph(cache.current(), object_id=object_id)
+def draw_transition_graph(graph: TransitionGraphPublic, output: Path) -> None:
+    """Fig. 6: the Grasp Transition Graph, its nodes coloured by group (A: the hubs), solid
+    edges where either direction is easy, dashed where both are complex."""
     figure = Figure(figsize=(8, 8), layout="constrained")
     axes = figure.add_subplot()
     where = {n.id: (n.x, 1 - n.y) for n in graph.nodes}
@@ -87,9 +76,38 @@ def graph_figure(
                      label=f"group {label}" + (" (hubs)" if label == "A" and graph.hubs else ""))
     axes.legend(loc="upper right", frameon=False)
     axes.set(xlim=(-0.02, 1.02), ylim=(-0.02, 1.02), aspect="equal",
-             title=f"Grasp transition graph{' for ' + object_id if object_id else ''}")
+             title=f"Grasp transition graph{' for ' + graph.object if graph.object else ''}")
     axes.set_axis_off()
     _save(figure, output)
+
+
+@figure_app.command("entropy")
+def entropy_figure(
+    object_id: ObjectOption, output: OutputOption,
+    bins: Annotated[int, typer.Option(help="bins of each histogram")] = 20,
+    database_url: DatabaseOption = None,
+) -> None:
+    """Fig. 8: histograms of H' over parent sets before and after learning, and of Delta."""
+    _, cache = open_lab(database_url)
+    with user_errors():
+        report = progress.entropy_report(cache.current(), object_id=object_id, bins=bins)
+    draw_entropy_report(report, output)
+    typer.echo(f"wrote {output}")
+
+
+@figure_app.command("graph")
+def graph_figure(
+    output: OutputOption,
+    object_id: Annotated[str | None, typer.Option(
+        "--object", help="only what this object allows (omit: object independent, Fig. 6)")] = None,
+    database_url: DatabaseOption = None,
+) -> None:
+    """Fig. 6: the Grasp Transition Graph, its nodes coloured by group (A: the hubs)."""
+    _, cache = open_lab(database_url)
+    with user_errors():
+        found = graph.transition_graph(cache.current(), object_id=object_id)
+    draw_transition_graph(found, output)
+    typer.echo(f"wrote {output}")
 
 
 def register(app: typer.Typer) -> None:

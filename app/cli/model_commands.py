@@ -3,30 +3,19 @@
 from __future__ import annotations
 
 import sys
-from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from app.cli.common import DatabaseOption, JsonOption, open_lab, print_json, user_errors
-from app.plots import draw_transition_graph
+from app.cli.figures import draw_transition_graph
 from app.services import export as export_service
 from app.services import graph as graph_service
 from app.services import planning, queries
-
-
-class PolicyChoice(StrEnum):
-    initial = "initial"
-    learned = "learned"
-    robot = "robot"
-
-
-class ExportFormat(StrEnum):
-    json = "json"
-    csv = "csv"
-    npz = "npz"
-
+from app.services.catalog import ObjectPublic
+from app.services.export import ExportFormat
+from app.services.planning import PolicyChoice
 
 PolicyOption = Annotated[PolicyChoice, typer.Option("--policy", help="Which policy to use.")]
 
@@ -35,23 +24,9 @@ def taxonomy(database_url: DatabaseOption = None, as_json: JsonOption = False) -
     """List the grasps and objects."""
     _, cache = open_lab(database_url)
     catalog = cache.current().catalog
+    objects = [ObjectPublic.from_object(o) for o in catalog.objects]
     if as_json:
-        print_json(
-            {
-                "grasps": list(catalog.grasps),
-                "objects": [
-                    {
-                        "id": o.id,
-                        "name": o.name,
-                        "shape": o.shape,
-                        "size": o.size,
-                        "infeasible_grasps": sorted(o.infeasible_grasps),
-                        "rationale": o.rationale,
-                    }
-                    for o in catalog.objects
-                ],
-            }
-        )
+        print_json({"grasps": catalog.grasps, "objects": objects})
         return
     typer.echo(f"{'#':>3}  {'grasp':<24} {'category':<13} {'opposition':<10} {'thumb':<9} VF2")
     for g in catalog.grasps:
@@ -61,8 +36,8 @@ def taxonomy(database_url: DatabaseOption = None, as_json: JsonOption = False) -
         )
     typer.echo("")
     typer.echo(f"{'object':<11} {'name':<12} {'shape':<8} {'size':<6} impossible grasps")
-    for o in catalog.objects:
-        impossible = ",".join(str(g) for g in sorted(o.infeasible_grasps)) or "-"
+    for o in objects:
+        impossible = ",".join(str(g) for g in o.infeasible_grasps) or "-"
         typer.echo(f"{o.id:<11} {o.name:<12} {o.shape:<8} {o.size:<6} {impossible}")
 
 
@@ -71,7 +46,7 @@ def plan(
     goal: Annotated[int, typer.Option(help="Goal grasp number (1-33).")],
     object: Annotated[str, typer.Option("--object", help="Object id, e.g. ball.")],
     k: Annotated[int, typer.Option("--k", help="How many sequences.")] = 3,
-    policy: PolicyOption = PolicyChoice.learned,
+    policy: PolicyOption = "learned",
     database_url: DatabaseOption = None,
     as_json: JsonOption = False,
 ) -> None:
@@ -79,9 +54,8 @@ def plan(
     _, cache = open_lab(database_url)
     snapshot = cache.current()
     with user_errors():
-        result = planning.plan(
-            snapshot, start=start, goal=goal, object_id=object, k=k, policy=policy.value
-        )
+        result = planning.plan(snapshot, start=start, goal=goal, object_id=object, k=k,
+                               policy=policy)
     if as_json:
         print_json(result)
         return
@@ -105,14 +79,14 @@ def plan(
 def query_list(
     object: Annotated[str | None, typer.Option("--object", help="Only this object.")] = None,
     top: Annotated[int, typer.Option("--top", help="How many.")] = 20,
-    policy: PolicyOption = PolicyChoice.learned,
+    policy: PolicyOption = "learned",
     database_url: DatabaseOption = None,
     as_json: JsonOption = False,
 ) -> None:
     """Print the parent sets to demonstrate next, by normalised entropy (eq. 19)."""
     _, cache = open_lab(database_url)
     with user_errors():
-        found = queries.ranked(cache.current(), object_id=object, limit=top, policy=policy.value)
+        found = queries.ranked(cache.current(), object_id=object, limit=top, policy=policy)
     if as_json:
         print_json(found)
         return
@@ -128,10 +102,8 @@ def query_list(
 
 
 def export(
-    format: Annotated[ExportFormat, typer.Option("--format", help="File format.")] = (
-        ExportFormat.json
-    ),
-    policy: PolicyOption = PolicyChoice.learned,
+    format: Annotated[ExportFormat, typer.Option("--format", help="File format.")] = "json",
+    policy: PolicyOption = "learned",
     output: Annotated[
         Path | None, typer.Option("-o", "--output", help="File (default: stdout).")
     ] = None,
@@ -140,7 +112,7 @@ def export(
     """Write the policy tables (JSON, CSV or NPZ; formats in the README)."""
     _, cache = open_lab(database_url)
     with user_errors():
-        body = export_service.export(cache.current(), format.value, policy.value)
+        body = export_service.export(cache.current(), format, policy)
     if output is None:
         sys.stdout.buffer.write(body)
         sys.stdout.flush()
@@ -169,23 +141,16 @@ def graph(
     _, cache = open_lab(database_url)
     snapshot = cache.current()
     result = graph_service.transition_graph(snapshot)
-    names = {g.id: g.name for g in snapshot.catalog.grasps}
     if png is not None:
-        draw_transition_graph(result.groups, result.edges, names, png)
+        draw_transition_graph(result, png)
     if as_json:
-        print_json(
-            {"hubs": result.groups.hubs, "groups": result.groups.groups, "edges": len(result.edges)}
-        )
+        print_json(result)
         return
-    typer.echo(f"{len(result.edges)} edges between {len(names)} grasps")
-    typer.echo(
-        "hubs (group A, connected to every other group): "
-        + ", ".join(f"{g} {names[g]}" for g in result.groups.hubs)
-    )
-    for k, members in enumerate(result.groups.groups):
-        typer.echo(
-            f"group {chr(ord('B') + k)} (connected to the hubs only): "
-            + ", ".join(f"{g} {names[g]}" for g in members)
-        )
+    names = {g.id: g.name for g in snapshot.catalog.grasps}
+    typer.echo(f"{len(result.edges)} edges between {len(result.nodes)} grasps")
+    for label, members in result.groups.items():
+        role = ("hubs, connected to every other group" if label == "A" and result.hubs
+                else "connected to the hubs only" if result.hubs else "a connected component")
+        typer.echo(f"group {label} ({role}): " + ", ".join(f"{g} {names[g]}" for g in members))
     if png is not None:
-        typer.echo(f"drew {png}")
+        typer.echo(f"wrote {png}")

@@ -3,7 +3,6 @@ executions, when to stop recording, and where subjects disagree."""
 
 from __future__ import annotations
 
-from dataclasses import asdict
 from typing import Annotated
 
 import typer
@@ -12,12 +11,12 @@ from app.cli.common import DatabaseOption, JsonOption, open_lab, print_json, use
 from app.config import get_settings
 from app.db.engine import session_scope
 from app.model.strategies import PAPER_BATCH
-from app.services import advice, robot
+from app.services import agreement as agreement_service
+from app.services import progress as progress_service
+from app.services import robot
 
 robot_app = typer.Typer(help="Record the robot's executions and see what they taught.",
                         no_args_is_help=True)
-#: Named "from" and "to" in JSON, as in the API.
-_GRASP_FIELDS = ("object", "from_grasp", "to_grasp")
 ObjectOption = Annotated[str, typer.Option("--object", help="Object id, e.g. ball.")]
 
 
@@ -35,15 +34,13 @@ def add(
     """Record one execution of a transition by the robot."""
     url, cache = open_lab(database_url)
     with user_errors(), session_scope(url, write=True) as session:
-        row = robot.record(session=session, cache=cache, object_id=object, start=start,
-                           end=end, success=success, notes=notes)
-        result = {"id": row.id, "object": row.object_id, "from": row.from_grasp,
-                  "to": row.to_grasp, "success": row.success}
+        execution = robot.record(session=session, cache=cache, object_id=object, start=start,
+                                 end=end, success=success, notes=notes)
     if as_json:
-        print_json(result)
+        print_json(execution)
         return
     outcome = "success" if success else "failure"
-    typer.echo(f"execution {result['id']}: {start} -> {end} on {object}, {outcome}")
+    typer.echo(f"execution {execution.id}: {start} -> {end} on {object}, {outcome}")
 
 
 @robot_app.command("list")
@@ -56,18 +53,15 @@ def list_command(
     """List the robot's executions, newest first."""
     url, _ = open_lab(database_url)
     with session_scope(url, snapshot=True) as session:
-        rows, total = robot.list_page(session, object_id=object, limit=limit)
-        items = [{"id": r.id, "object": r.object_id, "from": r.from_grasp, "to": r.to_grasp,
-                  "success": r.success, "notes": r.notes, "created_at": r.created_at.isoformat()}
-                 for r in rows]
+        page = robot.list_page(session, object_id=object, limit=limit)
     if as_json:
-        print_json({"items": items, "total": total})
+        print_json(page)
         return
-    typer.echo(f"{total} execution(s)")
-    for item in items:
-        outcome = "success" if item["success"] else "failure"
-        typer.echo(f"{item['id']:>6}  {item['object']:<11} {item['from']:>2} -> {item['to']:<2} "
-                   f"{outcome:<8} {item['created_at'][:19]}")
+    typer.echo(f"{page.total} execution(s)")
+    for item in page.items:
+        outcome = "success" if item.success else "failure"
+        typer.echo(f"{item.id:>6}  {item.object:<11} {item.from_grasp:>2} -> {item.to_grasp:<2} "
+                   f"{outcome:<8} {item.created_at:%Y-%m-%dT%H:%M:%S}")
 
 
 @robot_app.command()
@@ -81,9 +75,7 @@ def estimates(
     with user_errors():
         found = robot.estimates(cache.current(), object_id=object)
     if as_json:
-        print_json([{"object": e.object, "from": e.from_grasp, "to": e.to_grasp,
-                     **{k: v for k, v in asdict(e).items() if k not in _GRASP_FIELDS}}
-                    for e in found])
+        print_json(found)
         return
     typer.echo(f"{len(found)} transition(s) tried")
     typer.echo(f"{'object':<11} {'from':>4} {'to':>3} {'ok':>5} {'failed':>6} {'expert':>7} "
@@ -106,9 +98,9 @@ def progress(
     stop recording, and how much the subjects agree."""
     url, cache = open_lab(database_url)
     with user_errors(), session_scope(url, snapshot=True) as session:
-        found = advice.progress(session, cache.current(), object_id=object, batch=batch,
-                                threshold=threshold,
-                                default_threshold=get_settings().stop_threshold)
+        found = progress_service.progress(session, cache.current(), object_id=object,
+                                          batch=batch, threshold=threshold,
+                                          default_threshold=get_settings().stop_threshold)
     if as_json:
         print_json(found)
         return
@@ -137,7 +129,8 @@ def agreement(
     their posteriors (0 = they agree)."""
     url, cache = open_lab(database_url)
     with user_errors(), session_scope(url, snapshot=True) as session:
-        report = advice.agreement(session, cache.current(), object_id=object, limit=limit)
+        report = agreement_service.agreement(session, cache.current(), object_id=object,
+                                             limit=limit)
     if as_json:
         print_json(report)
         return

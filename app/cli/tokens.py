@@ -22,9 +22,10 @@ def create(
     """Make a token and print it once (only its hash is stored)."""
     url, _ = open_lab(database_url)
     with user_errors(), session_scope(url, write=True) as session:
-        row, token = auth.create_token(session, name=name, role=role)
-    typer.echo(token)
-    typer.echo(f"token {row.id} ({role}, {name}): keep it now, it is not shown again", err=True)
+        created = auth.create_token(session, name=name, role=role)
+    typer.echo(created.token)
+    typer.echo(f"token {created.id} ({created.role}, {created.name}): keep it now, it is not "
+               "shown again", err=True)
 
 
 @app.command("list")
@@ -32,16 +33,13 @@ def list_command(database_url: DatabaseOption = None, as_json: JsonOption = Fals
     """List tokens (never the tokens themselves)."""
     url, _ = open_lab(database_url)
     with session_scope(url, snapshot=True) as session:
-        rows = [{"id": r.id, "name": r.name, "role": r.role,
-                 "created_at": r.created_at.isoformat(),
-                 "revoked_at": r.revoked_at.isoformat() if r.revoked_at else None}
-                for r in auth.list_tokens(session)]
+        tokens = auth.list_tokens(session)
     if as_json:
-        print_json(rows)
+        print_json(tokens)
         return
-    for r in rows:
-        state = f"revoked {r['revoked_at'][:19]}" if r["revoked_at"] else "active"
-        typer.echo(f"{r['id']:>4}  {r['role']:<8} {r['name']:<32} {state}")
+    for t in tokens:
+        state = f"revoked {t.revoked_at:%Y-%m-%dT%H:%M:%S}" if t.revoked_at else "active"
+        typer.echo(f"{t.id:>4}  {t.role:<8} {t.name:<32} {state}")
 
 
 @app.command()

@@ -7,11 +7,11 @@ position (`services.catalog.Catalog`). Each reader makes one query.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
+from pydantic import BaseModel, ConfigDict, Field
 from sqlalchemy import Connection, func, select, update
 from sqlalchemy.orm import Session
 
@@ -41,17 +41,19 @@ class CatalogOrder(Protocol):
     def objects(self) -> Sequence[GraspObject]: ...
 
 
-@dataclass(frozen=True, slots=True)
-class Hyperparameters:
+class Hyperparameters(BaseModel):
     """Horizon D, the probability of each expert class, the default prior strength h_i and the
     strength of the expert's guess of each p_ijm against the robot's executions."""
+
+    model_config = ConfigDict(frozen=True)
 
     horizon: int
     p_easy: float
     p_complex: float
     p_impossible: float
     prior_strength: float
-    robot_prior_strength: float
+    robot_prior_strength: float = Field(
+        description="imaginary trials behind the expert's guess of each p_ijm (Beta prior)")
 
     def class_probabilities(self) -> NDArray[np.float64]:
         """(3,) probabilities in CLASS_CODES order."""

@@ -6,8 +6,9 @@ import hashlib
 import secrets
 from dataclasses import dataclass
 from datetime import UTC, datetime
-from typing import NoReturn
+from typing import Literal, NoReturn, get_args
 
+from pydantic import BaseModel, ConfigDict, Field
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
@@ -16,7 +17,8 @@ from app.services.errors import Forbidden, InvalidInput, NotFound, Unauthorized
 
 #: operator: record demonstrations and claim queries; admin: also overrides, settings and
 #: tokens; robot: only record the robot's executions (and read).
-ROLES = ("operator", "admin", "robot")
+Role = Literal["operator", "admin", "robot"]
+ROLES: tuple[Role, ...] = get_args(Role)
 #: Name of the token `inhand serve` makes for the person at the machine (one live at a time).
 LOCAL_ADMIN_NAME = "local-admin (inhand serve)"
 TOKEN_PREFIX = "inh_"
@@ -31,6 +33,24 @@ class Identity:
     role: str
 
 
+class TokenPublic(BaseModel):
+    """A token as listed: never the token itself, nor its hash."""
+
+    model_config = ConfigDict(from_attributes=True)
+
+    id: int
+    name: str
+    role: str
+    created_at: datetime
+    revoked_at: datetime | None
+
+
+class TokenCreated(TokenPublic):
+    """A token just made, with the token itself."""
+
+    token: str = Field(description="shown once; only its hash is stored")
+
+
 def hash_token(token: str) -> str:
     """The stored form of a token."""
     return hashlib.sha256(token.encode()).hexdigest()
@@ -38,9 +58,9 @@ def hash_token(token: str) -> str:
 
 def create_token(
     session: Session, *, name: str, role: str, identity: Identity | None = None
-) -> tuple[ApiTokenRow, str]:
-    """Make a token and log the write (made by `identity`, None outside the API); return its
-    row and the token itself (shown once, never stored)."""
+) -> TokenCreated:
+    """Make a token and log the write (made by `identity`, None outside the API); the answer
+    holds the token itself, shown this once and never stored."""
     if role not in ROLES:
         raise InvalidInput(f"unknown role {role!r}; allowed: {', '.join(ROLES)}", ("body", "role"))
     name = name.strip()
@@ -52,17 +72,18 @@ def create_token(
     session.add(row)
     session.flush()
     log_write(session, identity, "token.create", f"{row.id} {row.role} {row.name}")
-    return row, token
+    return TokenCreated(**TokenPublic.model_validate(row).model_dump(), token=token)
 
 
-def list_tokens(session: Session) -> list[ApiTokenRow]:
+def list_tokens(session: Session) -> list[TokenPublic]:
     """Every token, newest first (hashes stay server-side)."""
-    return list(session.scalars(select(ApiTokenRow).order_by(ApiTokenRow.id.desc())))
+    return [TokenPublic.model_validate(row)
+            for row in session.scalars(select(ApiTokenRow).order_by(ApiTokenRow.id.desc()))]
 
 
 def revoke_token(
     session: Session, token_id: int, identity: Identity | None = None
-) -> ApiTokenRow:
+) -> TokenPublic:
     """Revoke a token and log the write; it is refused from the next request on."""
     row = session.get(ApiTokenRow, token_id)
     if row is None:
@@ -70,7 +91,7 @@ def revoke_token(
     if row.revoked_at is None:
         row.revoked_at = datetime.now(UTC)
     log_write(session, identity, "token.revoke", str(token_id))
-    return row
+    return TokenPublic.model_validate(row)
 
 
 def renew_local_admin(session: Session) -> str:
@@ -78,7 +99,7 @@ def renew_local_admin(session: Session) -> str:
     for row in session.scalars(select(ApiTokenRow).where(
             ApiTokenRow.name == LOCAL_ADMIN_NAME, ApiTokenRow.revoked_at.is_(None))):
         row.revoked_at = datetime.now(UTC)
-    return create_token(session, name=LOCAL_ADMIN_NAME, role="admin")[1]
+    return create_token(session, name=LOCAL_ADMIN_NAME, role="admin").token
 
 
 def missing_token() -> NoReturn:
@@ -111,5 +132,6 @@ def require_role(identity: Identity, allowed: tuple[str, ...]) -> Identity:
 
 def log_write(session: Session, identity: Identity | None, action: str, target: str = "") -> None:
     """Record which token made a write, in the write's own transaction."""
-    session.add(WriteLogRow(at=datetime.now(UTC), token_id=identity.token_id if identity else None,
+    session.add(WriteLogRow(created_at=datetime.now(UTC),
+                            token_id=identity.token_id if identity else None,
                             action=action, target=target[:256]))

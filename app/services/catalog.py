@@ -4,12 +4,30 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from pydantic import BaseModel
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.db.tables import GraspRow, InfeasibleGraspRow, ObjectRow
 from app.model.taxonomy import Grasp, GraspObject
 from app.services.errors import InvalidInput
+
+
+class ObjectPublic(BaseModel):
+    """One of the lab's objects and the grasps impossible on it, in ascending order."""
+
+    id: str
+    name: str
+    shape: str
+    size: str
+    rationale: str
+    infeasible_grasps: list[int]
+
+    @classmethod
+    def from_object(cls, item: GraspObject) -> ObjectPublic:
+        """The public form of a catalog object."""
+        return cls(id=item.id, name=item.name, shape=item.shape, size=item.size,
+                   rationale=item.rationale, infeasible_grasps=sorted(item.infeasible_grasps))
 
 
 @dataclass(frozen=True, slots=True)
@@ -19,7 +37,7 @@ class Catalog:
     grasps: tuple[Grasp, ...]
     objects: tuple[GraspObject, ...]
 
-    def grasp_index(self, grasp_id: object, location: tuple[str | int, ...]) -> int:
+    def index_of_grasp(self, grasp_id: object, location: tuple[str | int, ...]) -> int:
         """The array index of a grasp id; InvalidInput naming `location` if there is none."""
         if isinstance(grasp_id, int) and not isinstance(grasp_id, bool):
             for index, grasp in enumerate(self.grasps):
@@ -31,7 +49,7 @@ class Catalog:
             location,
         )
 
-    def object_index(self, object_id: object, location: tuple[str | int, ...]) -> int:
+    def index_of_object(self, object_id: object, location: tuple[str | int, ...]) -> int:
         """The array index of an object id; InvalidInput naming `location` if there is none."""
         for index, item in enumerate(self.objects):
             if item.id == object_id:

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from datetime import UTC, datetime, timedelta
 
+from pydantic import BaseModel
 from sqlalchemy import delete, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
@@ -13,16 +13,15 @@ from app.db.tables import QueryClaimRow
 from app.services.auth import Identity
 from app.services.errors import InvalidInput, NotFound
 from app.services.lab_cache import LabCache
-from app.services.queries import MAX_LIMIT, Query, ranked
+from app.services.queries import MAX_LIMIT, QueryPublic, ranked
 
 MAX_LEASE_SECONDS = 24 * 3600
 
 
-@dataclass(frozen=True, slots=True)
-class Claim:
+class ClaimPublic(BaseModel):
     """A leased query and when the lease ends."""
 
-    query: Query
+    query: QueryPublic
     station: str
     expires_at: datetime
 
@@ -30,7 +29,7 @@ class Claim:
 def claim(
     *, session: Session, cache: LabCache, identity: Identity | None, object_id: str | None,
     station: str = "", lease_seconds: int | None = None, default_lease_seconds: int,
-) -> Claim:
+) -> ClaimPublic:
     """Lease the highest-ranked query nobody holds for `lease_seconds` (default: the lab's
     `default_lease_seconds`); expired leases no longer count. The station is named after the
     token unless given."""
@@ -55,19 +54,19 @@ def claim(
                     claimed_at=now, expires_at=expires))
         except IntegrityError:
             continue
-        return Claim(query=query, station=station, expires_at=expires)
+        return ClaimPublic(query=query, station=station, expires_at=expires)
     raise NotFound("every query is claimed by another station right now", ("body", "object"))
 
 
 def release(session: Session, object_id: str, start: int, goal: int) -> bool:
-    """End the lease on a query (on submission, or by hand); whether there was one."""
+    """End the lease on a query if there is one (a submission ends its own); whether there was."""
     result = session.execute(delete(QueryClaimRow).where(
         QueryClaimRow.object_id == object_id, QueryClaimRow.state == start,
         QueryClaimRow.goal == goal))
     return bool(result.rowcount)
 
 
-def release_or_404(session: Session, object_id: str, start: int, goal: int) -> None:
-    """Release a lease that must exist."""
+def give_back(session: Session, object_id: str, start: int, goal: int) -> None:
+    """End a lease before its time (a station changed its mind); NotFound if there is none."""
     if not release(session, object_id, start, goal):
         raise NotFound(f"no claim on {object_id} {start} -> {goal}", ("path", "goal"))

@@ -26,23 +26,21 @@ def export_csv(
 ) -> bytes:
     """Given the log's filters, return the matching demonstrations as CSV (UTF-8, header
     CSV_HEADER, times in ISO 8601)."""
-    rows = []
-    offset = 0
+    rows: list[demonstrations.DemonstrationPublic] = []
     while True:
-        page, total = demonstrations.list_page(
+        page = demonstrations.list_page(
             session, object_id=object_id, subject=subject, include_retracted=include_retracted,
-            offset=offset, limit=_PAGE, created_from=created_from,
+            offset=len(rows), limit=_PAGE, created_from=created_from,
             created_before=created_before)
-        rows.extend(page)
-        offset += len(page)
-        if not page or offset >= total:
+        rows.extend(page.items)
+        if not page.items or len(rows) >= page.total:
             break
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(CSV_HEADER)
     for row in reversed(rows):
         writer.writerow((
-            row.id, row.created_at.isoformat(), row.object_id, row.sequence, row.start,
-            row.goal, row.subject, row.operator, row.notes,
-            row.retracted_at.isoformat() if row.retracted_at else ""))
+            row.id, row.created_at.isoformat(), row.object,
+            demonstrations.format_sequence(row.sequence), row.start, row.goal, row.subject,
+            row.operator, row.notes, row.retracted_at.isoformat() if row.retracted_at else ""))
     return buffer.getvalue().encode()

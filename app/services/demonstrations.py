@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
 from datetime import UTC, datetime
 
+from pydantic import BaseModel
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
@@ -23,8 +22,7 @@ MAX_SUBJECT_LENGTH = 128
 MAX_NOTES_LENGTH = 4000
 
 
-@dataclass(frozen=True, slots=True)
-class ParentSetUpdate:
+class ParentSetUpdate(BaseModel):
     """A parent set a demonstration changed, in grasp ids: state, goal and the observed action."""
 
     state: int
@@ -32,13 +30,51 @@ class ParentSetUpdate:
     action: int
 
 
-@dataclass(frozen=True, slots=True)
-class Recorded:
-    """What a stored demonstration contributed."""
+class DemonstrationRecorded(BaseModel):
+    """What a stored demonstration contributed: the parent sets it updated, and those whose
+    observed action the expert called impossible (novel)."""
 
-    demonstration: DemonstrationRow
+    id: int
+    start: int
+    goal: int
     updated: list[ParentSetUpdate]
     novel: list[ParentSetUpdate]
+
+    @property
+    def grasps(self) -> list[int]:
+        """The stored sequence (holds collapsed)."""
+        return _visited(self.updated)
+
+
+class DemonstrationPublic(BaseModel):
+    """One demonstration of the log; a retracted one keeps its record, marked."""
+
+    id: int
+    object: str
+    sequence: list[int]
+    start: int
+    goal: int
+    subject: str
+    operator: str
+    notes: str
+    created_at: datetime
+    retracted_at: datetime | None
+
+    @classmethod
+    def from_row(cls, row: DemonstrationRow) -> DemonstrationPublic:
+        """The public form of a stored demonstration."""
+        return cls(id=row.id, object=row.object_id, sequence=parse_sequence(row.sequence),
+                   start=row.start, goal=row.goal, subject=row.subject, operator=row.operator,
+                   notes=row.notes, created_at=row.created_at, retracted_at=row.retracted_at)
+
+
+class DemonstrationPage(BaseModel):
+    """A page of the log, newest first, and how many demonstrations match in all."""
+
+    items: list[DemonstrationPublic]
+    total: int
+    offset: int
+    limit: int
 
 
 def format_sequence(grasp_ids: Sequence[int]) -> str:
@@ -68,14 +104,14 @@ def clean_label(value: str, field: str, required: bool, limit: int) -> str:
     return cleaned
 
 
-def interpret(
+def checked_observations(
     snapshot: LabSnapshot, object_id: str, sequence: Sequence[int]
 ) -> tuple[int, list[Observation]]:
     """Validate a demonstration against the catalog and the horizon; return object index and
     observations (grasp indices)."""
     catalog = snapshot.catalog
-    object_index = catalog.object_index(object_id, ("body", "object"))
-    indices = [catalog.grasp_index(g, ("body", "sequence", k)) for k, g in enumerate(sequence)]
+    object_index = catalog.index_of_object(object_id, ("body", "object"))
+    indices = [catalog.index_of_grasp(g, ("body", "sequence", k)) for k, g in enumerate(sequence)]
     try:
         observed = observations(indices, snapshot.hyperparameters.horizon)
     except DemonstrationError as error:
@@ -83,9 +119,16 @@ def interpret(
     return object_index, observed
 
 
+def _visited(updates: Sequence[ParentSetUpdate]) -> list[int]:
+    """The grasps a demonstration went through (holds collapsed): the first state, then each
+    observed action."""
+    return [updates[0].state, *(u.action for u in updates)]
+
+
 def _updates(snapshot: LabSnapshot, observed: Sequence[Observation]) -> list[ParentSetUpdate]:
     ids = snapshot.catalog.grasps
-    return [ParentSetUpdate(ids[o.state].id, ids[o.goal].id, ids[o.action].id) for o in observed]
+    return [ParentSetUpdate(state=ids[o.state].id, goal=ids[o.goal].id, action=ids[o.action].id)
+            for o in observed]
 
 
 def _add_counts(
@@ -117,18 +160,18 @@ def record(
     notes: str = "",
     operator: str = "",
     identity: Identity | None = None,
-) -> Recorded:
+) -> DemonstrationRecorded:
     """Store a demonstration and its counts, release the claim on its query and log the write;
     the cache learns of it when the session commits."""
     snapshot = cache.current()
     subject = clean_label(subject, "subject", True, MAX_SUBJECT_LENGTH)
     operator = clean_label(operator, "operator", False, MAX_SUBJECT_LENGTH)
     notes = clean_label(notes, "notes", False, MAX_NOTES_LENGTH)
-    object_index, observed = interpret(snapshot, object_id, sequence)
+    object_index, observed = checked_observations(snapshot, object_id, sequence)
     updated = _updates(snapshot, observed)
     novel = _updates(snapshot, novel_observations(snapshot.model.success, object_index, observed))
     revision = bump_revision(session)
-    grasp_ids = [updated[0].state] + [u.action for u in updated]
+    grasp_ids = _visited(updated)
     row = DemonstrationRow(
         object_id=object_id,
         sequence=format_sequence(grasp_ids),
@@ -145,12 +188,14 @@ def record(
     claims.release(session, object_id, grasp_ids[0], grasp_ids[-1])
     log_write(session, identity, "demonstration.record", f"{object_id} {row.sequence}")
     cache.advance_after_commit(session, revision, object_index, observed, +1)
-    return Recorded(demonstration=row, updated=updated, novel=novel)
+    session.flush()  # the row's id
+    return DemonstrationRecorded(id=row.id, start=row.start, goal=row.goal, updated=updated,
+                                 novel=novel)
 
 
 def retract(
     *, session: Session, cache: LabCache, demonstration_id: int, identity: Identity | None = None
-) -> DemonstrationRow:
+) -> DemonstrationPublic:
     """Mark a demonstration retracted and subtract exactly the counts it added."""
     revision = bump_revision(session)
     row = session.get(DemonstrationRow, demonstration_id)
@@ -161,20 +206,21 @@ def retract(
             f"demonstration {demonstration_id} is already retracted", ("path", "demonstration_id")
         )
     snapshot = cache.current()
-    object_index, observed = interpret(snapshot, row.object_id, parse_sequence(row.sequence))
+    object_index, observed = checked_observations(snapshot, row.object_id,
+                                                  parse_sequence(row.sequence))
     row.retracted_at = datetime.now(UTC)
     _add_counts(session, row.object_id, _updates(snapshot, observed), -1)
     log_write(session, identity, "demonstration.retract", str(demonstration_id))
     cache.advance_after_commit(session, revision, object_index, observed, -1)
-    return row
+    return DemonstrationPublic.from_row(row)
 
 
-def get(session: Session, demonstration_id: int) -> DemonstrationRow:
+def get(session: Session, demonstration_id: int) -> DemonstrationPublic:
     """One demonstration by id."""
     row = session.get(DemonstrationRow, demonstration_id)
     if row is None:
         raise NotFound(f"no demonstration {demonstration_id}", ("path", "demonstration_id"))
-    return row
+    return DemonstrationPublic.from_row(row)
 
 
 def _utc(moment: datetime) -> datetime:
@@ -192,7 +238,7 @@ def list_page(
     limit: int = 50,
     created_from: datetime | None = None,
     created_before: datetime | None = None,
-) -> tuple[list[DemonstrationRow], int]:
+) -> DemonstrationPage:
     """A page of demonstrations, newest first, and how many match in all (created in
     [created_from, created_before) when given)."""
     query = select(DemonstrationRow)
@@ -210,19 +256,8 @@ def list_page(
     rows = session.scalars(
         query.order_by(DemonstrationRow.id.desc()).offset(offset).limit(limit)
     ).all()
-    return list(rows), int(total)
-
-
-def answer(recorded: Recorded) -> dict[str, object]:
-    """The public answer to a recorded demonstration (what a 201 carries)."""
-    row = recorded.demonstration
-    return {
-        "id": row.id,
-        "start": row.start,
-        "goal": row.goal,
-        "updated": [asdict(u) for u in recorded.updated],
-        "novel": [asdict(u) for u in recorded.novel],
-    }
+    return DemonstrationPage(items=[DemonstrationPublic.from_row(r) for r in rows],
+                             total=int(total), offset=offset, limit=limit)
 
 
 def record_once(
@@ -236,7 +271,7 @@ def record_once(
     notes: str = "",
     operator: str = "",
     identity: Identity | None = None,
-) -> tuple[dict[str, object], bool]:
+) -> tuple[DemonstrationRecorded, bool]:
     """Record, or with an Idempotency-Key already answered, replay the first answer; returns
     the answer and whether it is a replay."""
     request = {
@@ -249,7 +284,7 @@ def record_once(
     if idempotency_key is not None:
         stored = idempotency.reserve(session, idempotency_key, idempotency.request_hash(request))
         if stored is not None:
-            return json.loads(stored.response), True
+            return DemonstrationRecorded.model_validate_json(stored.response), True
     recorded = record(
         session=session,
         cache=cache,
@@ -260,8 +295,6 @@ def record_once(
         operator=operator,
         identity=identity,
     )
-    session.flush()
-    result = answer(recorded)
     if idempotency_key is not None:
-        idempotency.store(session, idempotency_key, 201, result)
-    return result, False
+        idempotency.store(session, idempotency_key, 201, recorded.model_dump(mode="json"))
+    return recorded, False

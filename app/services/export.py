@@ -6,15 +6,18 @@ import csv
 import io
 import json
 from dataclasses import asdict
+from typing import Literal, get_args
 
 import numpy as np
 
 from app.model.lab import LabModel
+from app.services.catalog import ObjectPublic
 from app.services.errors import InvalidInput
 from app.services.lab_state import LabSnapshot
 from app.services.planning import check_policy
 
-FORMATS = ("json", "csv", "npz")
+ExportFormat = Literal["json", "csv", "npz"]
+FORMATS: tuple[ExportFormat, ...] = get_args(ExportFormat)
 CSV_HEADER = ("object", "state", "goal", "action", "q_initial", "count", "q_learned")
 MEDIA_TYPES = {"json": "application/json", "csv": "text/csv", "npz": "application/octet-stream"}
 SELECTED_COLUMN = {"initial": "q_initial", "learned": "q_learned", "robot": "q_robot"}
@@ -84,8 +87,7 @@ def export_json(snapshot: LabSnapshot, policy: str = "learned") -> bytes:
         "selected_policy": name,
         "revision": snapshot.revision,
         "grasps": [asdict(g) for g in snapshot.catalog.grasps],
-        "objects": [{"id": o.id, "name": o.name, "shape": o.shape, "size": o.size,
-                     "infeasible_grasps": sorted(o.infeasible_grasps)}
+        "objects": [ObjectPublic.from_object(o).model_dump(exclude={"rationale"})
                     for o in snapshot.catalog.objects],
         "transitions": _transition_rows(snapshot, robot),
         "policy": rows,

@@ -57,12 +57,12 @@ def set_prior_strength(
 ) -> None:
     """Override h_i for a whole object, or for one parent set (state and goal given)."""
     catalog = cache.current().catalog
-    catalog.object_index(object_id, ("body", "object"))
+    catalog.index_of_object(object_id, ("body", "object"))
     if (state is None) != (goal is None):
         raise InvalidInput("give both state and goal, or neither", ("body", "goal"))
     if state is not None:
-        catalog.grasp_index(state, ("body", "state"))
-        catalog.grasp_index(goal, ("body", "goal"))
+        catalog.index_of_grasp(state, ("body", "state"))
+        catalog.index_of_grasp(goal, ("body", "goal"))
     _check_prior_strength(prior_strength)
     bump_revision(session)
     key = (object_id, state or 0, goal or 0)

@@ -2,25 +2,25 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, get_args
 
 import numpy as np
+from pydantic import BaseModel, Field
 
 from app.model.lab import LabModel, PolicyName
-from app.model.planning import sample_sequences
+from app.model.planning import PlannedSequence, sample_sequences
+from app.services.catalog import Catalog
 from app.services.errors import InvalidInput
 from app.services.lab_state import LabSnapshot
 
 MAX_K = 50
 MAX_SAMPLES = 1000
 #: The expert's, the one learned from demonstrations, the one generated from the robot's p.
-POLICIES = ("initial", "learned", "robot")
 PolicyChoice = Literal["initial", "learned", "robot"]
+POLICIES: tuple[PolicyChoice, ...] = get_args(PolicyChoice)
 
 
-@dataclass(frozen=True, slots=True)
-class PlannedSequencePublic:
+class PlannedSequencePublic(BaseModel):
     """A sequence in grasp ids with its policy and success probabilities."""
 
     grasps: list[int]
@@ -28,8 +28,14 @@ class PlannedSequencePublic:
     success_probability: float
 
 
-@dataclass(frozen=True, slots=True)
-class Plan:
+def public_sequence(catalog: Catalog, planned: PlannedSequence) -> PlannedSequencePublic:
+    """A planned chain of grasp indices in grasp ids."""
+    return PlannedSequencePublic(grasps=catalog.grasp_ids(planned.grasps),
+                                 policy_probability=planned.policy_probability,
+                                 success_probability=planned.success_probability)
+
+
+class PlanPublic(BaseModel):
     """The answer to a planning query, best sequence first; empty when none is feasible."""
 
     start: int
@@ -37,8 +43,7 @@ class Plan:
     object: str
     policy: str
     sequences: list[PlannedSequencePublic]
-    #: Why there is no sequence (None when there is one).
-    reason: str | None = None
+    reason: str | None = Field(default=None, description="why there is no sequence, if none")
 
 
 def check_policy(policy: str) -> PolicyChoice:
@@ -61,15 +66,15 @@ def policy_model(snapshot: LabSnapshot, policy: str) -> tuple[LabModel, PolicyNa
 def _indices(snapshot: LabSnapshot, object_id: str, start: int, goal: int) -> tuple[int, int, int]:
     """Array indices of a query's object, start and goal (422 naming the bad one)."""
     catalog = snapshot.catalog
-    return (catalog.object_index(object_id, ("query", "object")),
-            catalog.grasp_index(start, ("query", "start")),
-            catalog.grasp_index(goal, ("query", "goal")))
+    return (catalog.index_of_object(object_id, ("query", "object")),
+            catalog.index_of_grasp(start, ("query", "start")),
+            catalog.index_of_grasp(goal, ("query", "goal")))
 
 
 def plan(
     snapshot: LabSnapshot, *, start: int, goal: int, object_id: str, k: int = 3,
     policy: str = "learned",
-) -> Plan:
+) -> PlanPublic:
     """The k most probable sequences (exact, II-D) from start to goal within the horizon."""
     name = check_policy(policy)
     model, which = policy_model(snapshot, name)
@@ -78,10 +83,9 @@ def plan(
     catalog = snapshot.catalog
     m, i, f = _indices(snapshot, object_id, start, goal)
     found = model.plan(which, m, i, f, k)
-    return Plan(
+    return PlanPublic(
         start=start, goal=goal, object=object_id, policy=name,
-        sequences=[PlannedSequencePublic(catalog.grasp_ids(s.grasps), s.policy_probability,
-                                         s.success_probability) for s in found],
+        sequences=[public_sequence(catalog, s) for s in found],
         reason=None if found else _why_unplannable(snapshot, m, start, goal),
     )
 

@@ -1,43 +1,86 @@
-"""How the lab's learning is going: Fig. 8 histograms, changed plans (Fig. 9), demonstrations
-per subject and the Grasp Transition Graph with its groups (Fig. 6), in ids for the API."""
+"""How the lab's learning is going, per object: recordings so far, when to stop (expected
+information gain still on offer, `app.model.stopping`), the Fig. 8 histograms, the plans
+learning changed (Fig. 9) and the demonstrations per subject, in ids for the API."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
 
-import numpy as np
+from pydantic import BaseModel, Field
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
-from app.db.repository import CLASS_OF_CODE
 from app.db.tables import DemonstrationRow
 from app.model.active import entropies
-from app.model.graph import GraspGroups, find_grasp_groups, transition_adjacency
-from app.model.graph_layout import group_layout
-from app.model.planning import PlannedSequence
-from app.model.progress import (
-    EntropyHistograms,
-    changed_best_plans,
-    entropy_histograms,
-    ranked_by_shift,
+from app.model.progress import changed_best_plans, entropy_histograms, ranked_by_shift
+from app.model.stopping import DEFAULT_STOP_THRESHOLD, stopping_advice
+from app.model.strategies import PAPER_BATCH
+from app.services.agreement import (
+    AgreementSummaryPublic,
+    agreement_summary,
+    compared_parent_sets,
+    object_agreement,
 )
 from app.services.errors import InvalidInput
 from app.services.lab_state import LabSnapshot
-from app.services.planning import PlannedSequencePublic
+from app.services.planning import PlannedSequencePublic, public_sequence
 
+MAX_BATCH = 1000
 MAX_BINS = 100
+MAX_PLAN_CHANGES = 10000
 
 
-@dataclass(frozen=True, slots=True)
-class EntropyReport:
+class QueryKeyPublic(BaseModel):
+    """A query (parent set) of an object, in grasp ids."""
+
+    start: int
+    goal: int
+
+
+class StoppingPublic(BaseModel):
+    """Expected information gain (nats) of the best next query and of the next batch, and
+    whether to stop."""
+
+    best_query: QueryKeyPublic | None
+    best_gain: float = Field(description="expected KL reduction (nats) of the best next query")
+    batch: list[QueryKeyPublic]
+    batch_size: int
+    batch_gain: float = Field(description="expected gain (nats) of the next batch")
+    threshold: float
+    stop: bool = Field(description="best_gain < threshold, or nothing left to ask")
+
+
+class ObjectProgressPublic(BaseModel):
+    """One object's recording so far, when to stop, and how much its subjects agree."""
+
+    object: str
+    demonstrations: int = Field(description="standing (not retracted) demonstrations")
+    subjects: int
+    stopping: StoppingPublic
+    agreement: AgreementSummaryPublic
+
+
+class HistogramPublic(BaseModel):
+    """Counts of parent sets per bin; edges has one more entry than counts."""
+
+    edges: list[float]
+    counts: list[int]
+
+
+class EntropyReportPublic(BaseModel):
     """Fig. 8 for one object: histograms of H' before/after learning and of their difference."""
 
     object: str
-    histograms: EntropyHistograms
+    parent_sets: int
+    changed: int
+    increased: int = Field(description="parent sets whose H' rose through learning")
+    initial: HistogramPublic
+    learned: HistogramPublic
+    difference: HistogramPublic = Field(
+        description="Delta = H'_initial - H'_learned over the changed parent sets")
 
 
-@dataclass(frozen=True, slots=True)
-class PlanChange:
+class PlanChangePublic(BaseModel):
     """A (start, goal) whose best sequence changed through learning (grasp ids)."""
 
     start: int
@@ -46,8 +89,7 @@ class PlanChange:
     learned: PlannedSequencePublic | None
 
 
-@dataclass(frozen=True, slots=True)
-class SubjectCount:
+class SubjectCountPublic(BaseModel):
     """How many standing (not retracted) and retracted demonstrations a subject gave."""
 
     subject: str
@@ -55,78 +97,93 @@ class SubjectCount:
     retracted: int
 
 
-@dataclass(frozen=True, slots=True)
-class GraphNode:
-    """A grasp in the drawing: its group ('A' for the hubs, then 'B', 'C', ...) and position."""
-
-    id: int
-    name: str
-    category: str
-    group: str
-    x: float
-    y: float
-
-
-@dataclass(frozen=True, slots=True)
-class GraphEdgePublic:
-    """A pair of grasps with a possible transition either way, and the class each way."""
-
-    first: int
-    second: int
-    forward: str
-    backward: str
+def _stopping(
+    snapshot: LabSnapshot, object_index: int, batch: int, threshold: float
+) -> StoppingPublic:
+    advice = stopping_advice(snapshot.model, object_index, batch=batch, threshold=threshold)
+    grasps = snapshot.catalog.grasps
+    queries = [QueryKeyPublic(start=grasps[i].id, goal=grasps[f].id) for i, f in advice.batch]
+    return StoppingPublic(best_query=queries[0] if queries else None, best_gain=advice.best_gain,
+                          batch=queries, batch_size=batch, batch_gain=advice.batch_gain,
+                          threshold=advice.threshold, stop=advice.stop)
 
 
-@dataclass(frozen=True, slots=True)
-class TransitionGraph:
-    """The Grasp Transition Graph of Fig. 6 (object independent) or of one object; the hubs
-    (groupA) are group 'A' when there are any, the other groups follow as 'B', 'C', ..."""
+def progress(
+    session: Session,
+    snapshot: LabSnapshot,
+    *,
+    object_id: str | None = None,
+    batch: int = PAPER_BATCH,
+    threshold: float | None = None,
+    default_threshold: float = DEFAULT_STOP_THRESHOLD,
+) -> list[ObjectProgressPublic]:
+    """Per object (or the one given), in catalog order: demonstrations so far, stopping advice
+    below `threshold` (default: the lab's `default_threshold`) and the subjects' agreement."""
+    threshold = default_threshold if threshold is None else threshold
+    if not 1 <= batch <= MAX_BATCH:
+        raise InvalidInput(f"batch must be between 1 and {MAX_BATCH}", ("query", "batch"))
+    if not (math.isfinite(threshold) and threshold >= 0):
+        raise InvalidInput("threshold must be a finite number >= 0", ("query", "threshold"))
+    catalog = snapshot.catalog
+    objects = (range(len(catalog.objects)) if object_id is None
+               else [catalog.index_of_object(object_id, ("query", "object"))])
+    standing = {item: int(count) for item, count in session.execute(
+        select(DemonstrationRow.object_id, func.count())
+        .where(DemonstrationRow.retracted_at.is_(None))
+        .group_by(DemonstrationRow.object_id))}
+    answers = []
+    for m in objects:
+        found, subjects = object_agreement(session, snapshot, m)
+        item = catalog.objects[m].id
+        answers.append(ObjectProgressPublic(
+            object=item, demonstrations=standing.get(item, 0), subjects=subjects,
+            stopping=_stopping(snapshot, m, batch, threshold),
+            agreement=agreement_summary(compared_parent_sets(snapshot, found))))
+    return answers
 
-    object: str | None
-    hubs: list[int]
-    groups: dict[str, list[int]]
-    nodes: list[GraphNode]
-    edges: list[GraphEdgePublic]
 
-
-def entropy_report(snapshot: LabSnapshot, *, object_id: str, bins: int = 10) -> EntropyReport:
+def entropy_report(
+    snapshot: LabSnapshot, *, object_id: str, bins: int = 10
+) -> EntropyReportPublic:
     """H' (eq. 19) of every parent set of the object decided by either policy, binned."""
     if not 1 <= bins <= MAX_BINS:
         raise InvalidInput(f"bins must be between 1 and {MAX_BINS}", ("query", "bins"))
-    m = snapshot.catalog.object_index(object_id, ("query", "object"))
+    m = snapshot.catalog.index_of_object(object_id, ("query", "object"))
     prior = snapshot.model.object_policy("initial", m)
     posterior = snapshot.model.object_policy("learned", m)
     mask = prior.decided | posterior.decided
-    initial = entropies(prior.q[None]).normalized[0][mask]
-    learned = entropies(posterior.q[None]).normalized[0][mask]
-    return EntropyReport(object=object_id,
-                         histograms=entropy_histograms(initial, learned, bins))
+    h = entropy_histograms(entropies(prior.q[None]).normalized[0][mask],
+                           entropies(posterior.q[None]).normalized[0][mask], bins)
+    return EntropyReportPublic(
+        object=object_id, parent_sets=h.parent_sets, changed=h.changed, increased=h.increased,
+        initial=HistogramPublic(edges=h.edges.tolist(), counts=h.initial.tolist()),
+        learned=HistogramPublic(edges=h.edges.tolist(), counts=h.learned.tolist()),
+        difference=HistogramPublic(edges=h.difference_edges.tolist(),
+                                   counts=h.difference.tolist()))
 
 
-def _public(snapshot: LabSnapshot, planned: PlannedSequence | None) -> PlannedSequencePublic | None:
-    if planned is None:
-        return None
-    return PlannedSequencePublic(snapshot.catalog.grasp_ids(planned.grasps),
-                                 planned.policy_probability, planned.success_probability)
-
-
-def plan_changes(snapshot: LabSnapshot, *, object_id: str, limit: int = 50) -> list[PlanChange]:
+def plan_changes(
+    snapshot: LabSnapshot, *, object_id: str, limit: int = 50
+) -> list[PlanChangePublic]:
     """The (start, goal) pairs whose best plan differs between the initial and the learned
     policy, largest change first."""
-    if not 1 <= limit <= 10000:
-        raise InvalidInput("limit must be between 1 and 10000", ("query", "limit"))
-    m = snapshot.catalog.object_index(object_id, ("query", "object"))
-    model = snapshot.model
+    if not 1 <= limit <= MAX_PLAN_CHANGES:
+        raise InvalidInput(f"limit must be between 1 and {MAX_PLAN_CHANGES}", ("query", "limit"))
+    m = snapshot.catalog.index_of_object(object_id, ("query", "object"))
+    model, catalog = snapshot.model, snapshot.catalog
     changed = ranked_by_shift(changed_best_plans(
         model.object_policy("initial", m).q, model.object_policy("learned", m).q,
         model.success[m], model.horizon))
-    grasps = snapshot.catalog.grasps
-    return [PlanChange(start=grasps[c.start].id, goal=grasps[c.goal].id,
-                       initial=_public(snapshot, c.initial), learned=_public(snapshot, c.learned))
-            for c in changed[:limit]]
+    return [PlanChangePublic(
+        start=catalog.grasps[c.start].id, goal=catalog.grasps[c.goal].id,
+        initial=None if c.initial is None else public_sequence(catalog, c.initial),
+        learned=None if c.learned is None else public_sequence(catalog, c.learned))
+        for c in changed[:limit]]
 
 
-def subject_counts(session: Session, *, object_id: str | None = None) -> list[SubjectCount]:
+def subject_counts(
+    session: Session, *, object_id: str | None = None
+) -> list[SubjectCountPublic]:
     """Demonstrations per subject (optionally for one object), most first."""
     retracted = DemonstrationRow.retracted_at.is_not(None)
     query = select(
@@ -136,50 +193,7 @@ def subject_counts(session: Session, *, object_id: str | None = None) -> list[Su
     ).group_by(DemonstrationRow.subject)
     if object_id is not None:
         query = query.where(DemonstrationRow.object_id == object_id)
-    rows = [SubjectCount(subject, int(standing), int(gone))
+    rows = [SubjectCountPublic(subject=subject, demonstrations=int(standing),
+                               retracted=int(gone))
             for subject, standing, gone in session.execute(query)]
     return sorted(rows, key=lambda r: (-r.demonstrations, -r.retracted, r.subject))
-
-
-def transition_graph(snapshot: LabSnapshot, *, object_id: str | None = None) -> TransitionGraph:
-    """The graph of possible transitions, its groups (Fig. 6) and a layout to draw it.
-
-    Without an object it is the object-independent graph of III-A.1, as `inhand graph` draws
-    it (app/services/graph.py): expert classes with the all-object overrides, at the current
-    class probabilities. With one, it is that object's graph: the grasps the object rules out
-    and their transitions removed (P of II-A, eqs. 10-11)."""
-    catalog = snapshot.catalog
-    if object_id is None:
-        codes = snapshot.general_class_codes
-        possible = snapshot.hyperparameters.class_probabilities()[codes] > 0
-    else:
-        m = catalog.object_index(object_id, ("query", "object"))
-        codes = snapshot.class_codes[m]
-        possible = snapshot.model.success[m] > 0
-    np.fill_diagonal(possible, False)
-    adjacency = transition_adjacency(possible.astype(np.float64))
-    # Grasps without any transition (ruled out for the object) are drawn apart, in no group;
-    # the finder runs on the others (its ids are 1-based positions among them).
-    kept = np.flatnonzero(adjacency.any(axis=1))
-    found = find_grasp_groups(adjacency[np.ix_(kept, kept)])
-    ids = [catalog.grasps[i].id for i in kept]
-    groups = GraspGroups(tuple(ids[k - 1] for k in found.hubs),
-                         tuple(tuple(ids[k - 1] for k in g) for g in found.groups))
-    labels = {"A": list(groups.hubs)} if groups.hubs else {}
-    for k, group in enumerate(groups.groups):
-        labels[chr(ord("B") + k) if groups.hubs else chr(ord("A") + k)] = list(group)
-    group_of = {grasp: label for label, members in labels.items() for grasp in members}
-    positions = group_layout(groups)
-    left_out = [g.id for g in catalog.grasps if g.id not in positions]
-    for k, grasp in enumerate(left_out):  # a row along the bottom
-        positions[grasp] = (0.04 + 0.92 * (k + 0.5) / len(left_out), 0.985)
-    nodes = [GraphNode(g.id, g.name, g.category, group_of.get(g.id, ""), *positions[g.id])
-             for g in catalog.grasps]
-    edges = [
-        GraphEdgePublic(catalog.grasps[i].id, catalog.grasps[j].id,
-                        CLASS_OF_CODE[int(codes[i, j])].value if possible[i, j] else "impossible",
-                        CLASS_OF_CODE[int(codes[j, i])].value if possible[j, i] else "impossible")
-        for i, j in np.argwhere(np.triu(adjacency)).tolist()
-    ]
-    return TransitionGraph(object=object_id, hubs=list(groups.hubs), groups=labels, nodes=nodes,
-                           edges=edges)

@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
+from pydantic import BaseModel
 
 from app.model.active import entropies
 from app.services.errors import InvalidInput, NotFound
@@ -14,8 +13,7 @@ from app.services.planning import policy_model
 MAX_LIMIT = 10000
 
 
-@dataclass(frozen=True, slots=True)
-class Query:
+class QueryPublic(BaseModel):
     """A parent set worth demonstrating: start (state), goal and object, in ids."""
 
     object: str
@@ -27,8 +25,7 @@ class Query:
     demonstrations: int
 
 
-@dataclass(frozen=True, slots=True)
-class ParentSetEntropy:
+class ParentSetEntropyPublic(BaseModel):
     """H' of one parent set under the initial and the learned policy (paper Fig. 8)."""
 
     object: str
@@ -42,7 +39,7 @@ class ParentSetEntropy:
 def _object_filter(snapshot: LabSnapshot, object_id: str | None) -> int | None:
     if object_id is None:
         return None
-    return snapshot.catalog.object_index(object_id, ("query", "object"))
+    return snapshot.catalog.index_of_object(object_id, ("query", "object"))
 
 
 def ranked(
@@ -51,7 +48,7 @@ def ranked(
     object_id: str | None = None,
     limit: int = 20,
     policy: str = "learned",
-) -> list[Query]:
+) -> list[QueryPublic]:
     """The best `limit` queries, highest normalised entropy first (of the policy's q; the
     demonstrations are the humans' whichever the policy)."""
     if not 1 <= limit <= MAX_LIMIT:
@@ -60,7 +57,7 @@ def ranked(
     order = model.ranked_parent_sets(which, _object_filter(snapshot, object_id))
     grasps, objects = snapshot.catalog.grasps, snapshot.catalog.objects
     return [
-        Query(
+        QueryPublic(
             object=objects[m].id,
             start=grasps[i].id,
             goal=grasps[f].id,
@@ -82,7 +79,7 @@ def ranked(
 
 def next_query(
     snapshot: LabSnapshot, *, object_id: str | None = None, policy: str = "learned"
-) -> Query:
+) -> QueryPublic:
     """The single best query; NotFound when no parent set has a distribution to learn."""
     found = ranked(snapshot, object_id=object_id, limit=1, policy=policy)
     if not found:
@@ -92,7 +89,7 @@ def next_query(
 
 def entropy_changes(
     snapshot: LabSnapshot, *, object_id: str | None = None
-) -> list[ParentSetEntropy]:
+) -> list[ParentSetEntropyPublic]:
     """H' before and after learning for every parent set decided by either policy, by object,
     state and goal."""
     model = snapshot.model
@@ -104,9 +101,10 @@ def entropy_changes(
         before = entropies(initial.q[None]).normalized[0]
         after = entropies(learned.q[None]).normalized[0]
         changes.extend(
-            ParentSetEntropy(object=objects[m].id, start=grasps[i].id, goal=grasps[f].id,
-                             initial=float(before[i, f]), learned=float(after[i, f]),
-                             demonstrations=_demonstrations(snapshot, m, i, f))
+            ParentSetEntropyPublic(
+                object=objects[m].id, start=grasps[i].id, goal=grasps[f].id,
+                initial=float(before[i, f]), learned=float(after[i, f]),
+                demonstrations=_demonstrations(snapshot, m, i, f))
             for i, f in zip(*np.nonzero(initial.decided | learned.decided)))
     return changes
 

@@ -7,10 +7,10 @@ and failures; the robot's model (Beta posterior per p_ijm with the expert class 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from datetime import UTC, datetime
 
 import numpy as np
+from pydantic import BaseModel, Field
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
@@ -24,21 +24,48 @@ from app.services.lab_cache import LabCache
 from app.services.lab_state import LabSnapshot
 
 
-@dataclass(frozen=True, slots=True)
-class TransitionEstimate:
+class ExecutionPublic(BaseModel):
+    """One attempt of the robot at the transition from -> to with an object."""
+
+    id: int
+    object: str
+    from_grasp: int = Field(serialization_alias="from")
+    to_grasp: int = Field(serialization_alias="to")
+    success: bool
+    notes: str
+    created_at: datetime
+
+    @classmethod
+    def from_row(cls, row: ExecutionRow) -> ExecutionPublic:
+        """The public form of a stored execution."""
+        return cls(id=row.id, object=row.object_id, from_grasp=row.from_grasp,
+                   to_grasp=row.to_grasp, success=row.success, notes=row.notes,
+                   created_at=row.created_at)
+
+
+class ExecutionPage(BaseModel):
+    """A page of executions, newest first, and how many match in all."""
+
+    items: list[ExecutionPublic]
+    total: int
+    offset: int
+    limit: int
+
+
+class TransitionEstimatePublic(BaseModel):
     """What the robot's executions say about one transition of an object (grasp ids): the
     expert's p, the Beta(alpha, beta) posterior, its mean p and standard deviation."""
 
     object: str
-    from_grasp: int
-    to_grasp: int
+    from_grasp: int = Field(serialization_alias="from")
+    to_grasp: int = Field(serialization_alias="to")
     successes: int
     failures: int
-    p_expert: float
+    p_expert: float = Field(description="the expert class's p (0 if ruled out for the object)")
     alpha: float
     beta: float
-    p: float
-    sd: float
+    p: float = Field(description="posterior mean of p_ijm, Beta(alpha, beta)")
+    sd: float = Field(description="posterior standard deviation of p_ijm")
 
 
 def record(
@@ -51,12 +78,12 @@ def record(
     success: bool,
     notes: str = "",
     identity: Identity | None = None,
-) -> ExecutionRow:
+) -> ExecutionPublic:
     """Store one execution and log the write; the cache learns of it when the session commits."""
     catalog = cache.current().catalog
-    object_index = catalog.object_index(object_id, ("body", "object"))
-    start_index = catalog.grasp_index(start, ("body", "from"))
-    end_index = catalog.grasp_index(end, ("body", "to"))
+    object_index = catalog.index_of_object(object_id, ("body", "object"))
+    start_index = catalog.index_of_grasp(start, ("body", "from"))
+    end_index = catalog.index_of_grasp(end, ("body", "to"))
     if start_index == end_index:
         raise InvalidInput("an execution moves between two different grasps (a hold never "
                            "fails, eq. 8)", ("body", "to"))
@@ -71,36 +98,39 @@ def record(
               f"{object_id} {start}-{end} {'success' if success else 'failure'}")
     cache.advance_robot_after_commit(
         session, revision, Execution(object_index, start_index, end_index, success))
-    return row
+    return ExecutionPublic.from_row(row)
 
 
 def list_page(
     session: Session, *, object_id: str | None = None, offset: int = 0, limit: int = 50
-) -> tuple[list[ExecutionRow], int]:
+) -> ExecutionPage:
     """A page of executions, newest first, and how many match in all."""
     query = select(ExecutionRow)
     if object_id is not None:
         query = query.where(ExecutionRow.object_id == object_id)
     total = session.scalar(select(func.count()).select_from(query.subquery())) or 0
     rows = session.scalars(query.order_by(ExecutionRow.id.desc()).offset(offset).limit(limit))
-    return list(rows), int(total)
+    return ExecutionPage(items=[ExecutionPublic.from_row(r) for r in rows], total=int(total),
+                         offset=offset, limit=limit)
 
 
-def estimates(snapshot: LabSnapshot, *, object_id: str | None = None) -> list[TransitionEstimate]:
+def estimates(
+    snapshot: LabSnapshot, *, object_id: str | None = None
+) -> list[TransitionEstimatePublic]:
     """The posterior of every transition the robot has tried (of one object if given), by
     object, from and to."""
     catalog, hyper = snapshot.catalog, snapshot.hyperparameters
     tried = snapshot.robot.successes + snapshot.robot.failures > 0
     if object_id is not None:
         keep = np.zeros(tried.shape[0], dtype=bool)
-        keep[catalog.object_index(object_id, ("query", "object"))] = True
+        keep[catalog.index_of_object(object_id, ("query", "object"))] = True
         tried &= keep[:, None, None]
     posterior = success_posterior(snapshot.model.success, snapshot.robot.successes,
                                   snapshot.robot.failures, hyper.robot_prior_strength)
     mean, sd = posterior.mean, np.sqrt(posterior.variance)
     grasps, objects = catalog.grasps, catalog.objects
     return [
-        TransitionEstimate(
+        TransitionEstimatePublic(
             object=objects[m].id, from_grasp=grasps[i].id, to_grasp=grasps[j].id,
             successes=int(snapshot.robot.successes[m, i, j]),
             failures=int(snapshot.robot.failures[m, i, j]),

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from datetime import UTC, datetime
 
-import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from app.db.repository import CLASS_CODES, CLASS_OF_CODE, bump_revision
+from app.db.repository import CLASS_OF_CODE, bump_revision
 from app.db.tables import ALL_OBJECTS, TransitionOverrideRow
 from app.model.taxonomy import TransitionClass
 from app.services.auth import Identity, log_write
@@ -18,31 +17,44 @@ from app.services.lab_cache import LabCache
 from app.services.lab_state import LabSnapshot
 
 
-@dataclass(frozen=True, slots=True)
-class Transition:
+class TransitionPublic(BaseModel):
     """One ordered pair of distinct grasps for one object: class, p and whether overridden."""
 
     object: str
-    from_grasp: int
-    to_grasp: int
-    transition_class: str
+    from_grasp: int = Field(serialization_alias="from")
+    to_grasp: int = Field(serialization_alias="to")
+    transition_class: str = Field(serialization_alias="class")
     p: float
     overridden: bool
 
 
-def listing(snapshot: LabSnapshot, *, object_id: str | None = None) -> list[Transition]:
+class TransitionOverridePublic(BaseModel):
+    """An expert override: its scope (an object id, or '*' for every object) and class."""
+
+    model_config = ConfigDict(from_attributes=True)
+
+    scope: str
+    from_grasp: int = Field(serialization_alias="from")
+    to_grasp: int = Field(serialization_alias="to")
+    transition_class: str = Field(serialization_alias="class")
+    reason: str
+
+
+def list_transitions(
+    snapshot: LabSnapshot, *, object_id: str | None = None
+) -> list[TransitionPublic]:
     """Every ordered pair of distinct grasps, per object (or for one object)."""
     catalog = snapshot.catalog
     objects = (
         range(len(catalog.objects))
         if object_id is None
-        else [catalog.object_index(object_id, ("query", "object"))]
+        else [catalog.index_of_object(object_id, ("query", "object"))]
     )
     n_grasps = len(catalog.grasps)
     pairs = [(i, j) for i in range(n_grasps) for j in range(n_grasps) if i != j]
     success = snapshot.model.success
     return [
-        Transition(
+        TransitionPublic(
             object=catalog.objects[m].id,
             from_grasp=catalog.grasps[i].id,
             to_grasp=catalog.grasps[j].id,
@@ -65,20 +77,20 @@ def set_override(
     object_id: str | None = None,
     reason: str = "",
     identity: Identity | None = None,
-) -> TransitionOverrideRow:
+) -> TransitionOverridePublic:
     """Set the expert class of one transition (for one object, or all); counts stay, the prior
     is rebuilt on the next read."""
     snapshot = cache.current()
     catalog = snapshot.catalog
-    catalog.grasp_index(from_grasp, ("path", "from_grasp"))
-    catalog.grasp_index(to_grasp, ("path", "to_grasp"))
+    catalog.index_of_grasp(from_grasp, ("path", "from_grasp"))
+    catalog.index_of_grasp(to_grasp, ("path", "to_grasp"))
     if from_grasp == to_grasp:
         raise InvalidInput(
             "from and to must differ: holding a grasp always succeeds (eq. 8)", ("path", "to_grasp")
         )
     scope = ALL_OBJECTS
     if object_id is not None:
-        catalog.object_index(object_id, ("body", "object"))
+        catalog.index_of_object(object_id, ("body", "object"))
         scope = object_id
     try:
         cls = TransitionClass(transition_class)
@@ -105,12 +117,4 @@ def set_override(
         session, identity, "transition.override", f"{scope} {from_grasp}->{to_grasp} {cls.value}"
     )
     session.flush()
-    return row
-
-
-def class_counts(snapshot: LabSnapshot) -> dict[str, int]:
-    """How many ordered pairs of distinct grasps fall in each class, object independent
-    (scope '*' overrides included, per-object ones not)."""
-    codes = snapshot.class_codes[0].copy()
-    np.fill_diagonal(codes, -1)
-    return {cls.value: int((codes == code).sum()) for cls, code in CLASS_CODES.items()}
+    return TransitionOverridePublic.model_validate(row)

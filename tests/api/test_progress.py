@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import numpy as np
 from fastapi.testclient import TestClient
 
-from app.model.graph import is_clique, transition_adjacency
+from app.model.graph import find_grasp_groups, is_clique, transition_adjacency
+from app.model.taxonomy import PAPER_CLASS_PROBABILITIES
+from app.seed import load_seed
 
 API = "/api/v1"
 
@@ -107,12 +110,12 @@ def test_unknown_objects_are_422(client: TestClient) -> None:
         assert response.json()["detail"][0]["loc"] == ["query", "object"]
 
 
-def test_the_page_graph_has_the_groups_inhand_graph_draws(client: TestClient,
-                                                          database_url: str) -> None:
-    from app.services import graph as graph_service
-    from app.services.lab_cache import lab_cache
-
-    groups = graph_service.transition_graph(lab_cache(database_url).current()).groups
+def test_the_page_graph_has_the_groups_of_the_expert_classes(client: TestClient) -> None:
+    seed = load_seed()
+    ids = [g.id for g in seed.grasps]
+    p = np.array([[PAPER_CLASS_PROBABILITIES[seed.classes[a, b]] if a != b else 0.0
+                   for b in ids] for a in ids])
+    groups = find_grasp_groups(transition_adjacency(p))
     page = client.get(f"{API}/graph").json()
     assert page["hubs"] == list(groups.hubs)
     assert [page["groups"][label] for label in "BCD"] == [list(g) for g in groups.groups]

@@ -41,10 +41,8 @@ def _record(url: str, sequence: list[int], obj: str = "ball", subject: str = "S1
             notes: str = "") -> int:
     cache = lab_cache(url)
     with session_scope(url, write=True) as session:
-        row = demonstrations.record(session=session, cache=cache, object_id=obj,
-                                    sequence=sequence, subject=subject, notes=notes).demonstration
-        session.flush()
-        return row.id
+        return demonstrations.record(session=session, cache=cache, object_id=obj,
+                                     sequence=sequence, subject=subject, notes=notes).id
 
 
 def _lab_with_history(path: Path) -> str:

@@ -5,56 +5,35 @@ from __future__ import annotations
 from fastapi import APIRouter
 
 from app.api.deps import Admin, CacheDep, SnapshotDep, WriteSessionDep
-from app.api.schemas import (
-    GraspPath,
-    GraspPublic,
-    ObjectPublic,
-    TransitionOverrideCreate,
-    TransitionOverridePublic,
-    TransitionPublic,
-)
+from app.api.schemas import GraspPath, TransitionOverrideCreate
 from app.api.strict_json import StrictJsonRoute
+from app.model.taxonomy import Grasp
 from app.services import transitions
+from app.services.catalog import ObjectPublic
+from app.services.transitions import TransitionOverridePublic, TransitionPublic
 
 router = APIRouter(tags=["catalog"], route_class=StrictJsonRoute)
 
 
-@router.get("/grasps", response_model=list[GraspPublic])
-def list_grasps(snapshot: SnapshotDep) -> list[GraspPublic]:
+@router.get("/grasps", response_model=list[Grasp])
+def list_grasps(snapshot: SnapshotDep) -> list[Grasp]:
     """The 33 grasp types of the Feix taxonomy."""
-    return [GraspPublic.model_validate(g, from_attributes=True) for g in snapshot.catalog.grasps]
+    return list(snapshot.catalog.grasps)
 
 
 @router.get("/objects", response_model=list[ObjectPublic])
 def list_objects(snapshot: SnapshotDep) -> list[ObjectPublic]:
     """The lab's objects and the grasps impossible for each."""
-    return [
-        ObjectPublic(
-            id=o.id,
-            name=o.name,
-            shape=o.shape,
-            size=o.size,
-            rationale=o.rationale,
-            infeasible_grasps=sorted(o.infeasible_grasps),
-        )
-        for o in snapshot.catalog.objects
-    ]
+    return [ObjectPublic.from_object(o) for o in snapshot.catalog.objects]
 
 
-@router.get("/transitions", response_model=list[TransitionPublic], response_model_by_alias=True)
+@router.get("/transitions", response_model=list[TransitionPublic])
 def list_transitions(snapshot: SnapshotDep, object: str | None = None) -> list[TransitionPublic]:
     """Expert class, success probability p and override flag of every transition."""
-    return [
-        TransitionPublic.model_validate(t, from_attributes=True)
-        for t in transitions.listing(snapshot, object_id=object)
-    ]
+    return transitions.list_transitions(snapshot, object_id=object)
 
 
-@router.put(
-    "/transitions/{from_grasp}/{to_grasp}",
-    response_model=TransitionOverridePublic,
-    response_model_by_alias=True,
-)
+@router.put("/transitions/{from_grasp}/{to_grasp}", response_model=TransitionOverridePublic)
 def override_transition(
     from_grasp: GraspPath,
     to_grasp: GraspPath,
@@ -64,7 +43,7 @@ def override_transition(
     identity: Admin,
 ) -> TransitionOverridePublic:
     """Set an expert override of one transition's class; the prior is rebuilt, counts stay."""
-    row = transitions.set_override(
+    return transitions.set_override(
         session=session,
         cache=cache,
         from_grasp=from_grasp,
@@ -74,4 +53,3 @@ def override_transition(
         reason=body.reason,
         identity=identity,
     )
-    return TransitionOverridePublic.model_validate(row, from_attributes=True)

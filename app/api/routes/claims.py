@@ -5,9 +5,10 @@ from __future__ import annotations
 from fastapi import APIRouter, Response
 
 from app.api.deps import CacheDep, Operator, SettingsDep, WriteSessionDep
-from app.api.schemas import ClaimCreate, ClaimPublic, GraspPath, ObjectPath
+from app.api.schemas import ClaimCreate, GraspPath, ObjectPath
 from app.api.strict_json import StrictJsonRoute
 from app.services import claims
+from app.services.claims import ClaimPublic
 
 router = APIRouter(prefix="/queries", tags=["active learning"], route_class=StrictJsonRoute)
 
@@ -21,7 +22,7 @@ def claim_query(
     settings: SettingsDep,
 ) -> ClaimPublic:
     """Lease the highest-ranked unclaimed query; released on submission or expiry."""
-    claimed = claims.claim(
+    return claims.claim(
         session=session,
         cache=cache,
         identity=identity,
@@ -30,7 +31,6 @@ def claim_query(
         lease_seconds=body.lease_seconds,
         default_lease_seconds=settings.claim_seconds,
     )
-    return ClaimPublic.model_validate(claimed, from_attributes=True)
 
 
 @router.delete("/claims/{object_id}/{start}/{goal}", status_code=204)
@@ -42,5 +42,5 @@ def release_claim(
     _operator: Operator,
 ) -> Response:
     """Give a leased query back before its lease ends."""
-    claims.release_or_404(session, object_id, start, goal)
+    claims.give_back(session, object_id, start, goal)
     return Response(status_code=204)

@@ -8,26 +8,16 @@ from typing import Annotated
 from fastapi import APIRouter, Header, Query, Response
 
 from app.api.deps import CacheDep, Operator, ReadSessionDep, TokenHolder, WriteSessionDep
-from app.api.schemas import (
-    DemonstrationCreate,
+from app.api.schemas import DemonstrationCreate, Offset, RecordId
+from app.api.strict_json import StrictJsonRoute
+from app.services import demonstrations
+from app.services.demonstrations import (
     DemonstrationPage,
     DemonstrationPublic,
     DemonstrationRecorded,
-    Offset,
-    RecordId,
 )
-from app.api.strict_json import StrictJsonRoute
-from app.db.tables import DemonstrationRow
-from app.services import demonstrations
 
 router = APIRouter(prefix="/demonstrations", tags=["demonstrations"], route_class=StrictJsonRoute)
-
-
-def _public(row: DemonstrationRow) -> DemonstrationPublic:
-    return DemonstrationPublic(
-        id=row.id, object=row.object_id, sequence=demonstrations.parse_sequence(row.sequence),
-        start=row.start, goal=row.goal, subject=row.subject, operator=row.operator,
-        notes=row.notes, created_at=row.created_at, retracted_at=row.retracted_at)
 
 
 @router.post("", response_model=DemonstrationRecorded, status_code=201)
@@ -40,13 +30,13 @@ def record(
 ) -> DemonstrationRecorded:
     """Store an observed sequence; every transition updates its parent set's counts. A 201
     means the demonstration and its counts are committed."""
-    result, replayed = demonstrations.record_once(
+    recorded, replayed = demonstrations.record_once(
         session=session, cache=cache, idempotency_key=idempotency_key, object_id=body.object,
         sequence=body.sequence, subject=body.subject, notes=body.notes, operator=body.operator,
         identity=identity)
     if replayed:
         response.headers["Idempotent-Replay"] = "true"
-    return DemonstrationRecorded.model_validate(result)
+    return recorded
 
 
 @router.get("", response_model=DemonstrationPage)
@@ -64,11 +54,9 @@ def list_demonstrations(
         description="only those created before this time (ISO 8601; naive = UTC)")] = None,
 ) -> DemonstrationPage:
     """Demonstrations, newest first, filtered by object, subject and creation time."""
-    rows, total = demonstrations.list_page(
+    return demonstrations.list_page(
         session, object_id=object, subject=subject, include_retracted=include_retracted,
         offset=offset, limit=limit, created_from=created_from, created_before=created_before)
-    return DemonstrationPage(items=[_public(r) for r in rows], total=total, offset=offset,
-                             limit=limit)
 
 
 @router.get("/{demonstration_id}", response_model=DemonstrationPublic)
@@ -76,13 +64,13 @@ def get_demonstration(
     demonstration_id: RecordId, session: ReadSessionDep, _reader: TokenHolder
 ) -> DemonstrationPublic:
     """One demonstration."""
-    return _public(demonstrations.get(session, demonstration_id))
+    return demonstrations.get(session, demonstration_id)
 
 
 @router.delete("/{demonstration_id}", response_model=DemonstrationPublic)
 def retract(
     demonstration_id: RecordId, session: WriteSessionDep, cache: CacheDep, identity: Operator
 ) -> DemonstrationPublic:
-    """Retract: subtract exactly what it added; the record stays, marked retracted."""
-    return _public(demonstrations.retract(session=session, cache=cache,
-                                          demonstration_id=demonstration_id, identity=identity))
+    """Retract: subtract exactly what it added; the record stays, marked."""
+    return demonstrations.retract(session=session, cache=cache,
+                                  demonstration_id=demonstration_id, identity=identity)

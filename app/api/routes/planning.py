@@ -7,8 +7,9 @@ from typing import Annotated
 from fastapi import APIRouter, Query
 
 from app.api.deps import SnapshotDep
-from app.api.schemas import PlanPublic, PolicyParam, SamplesPublic
+from app.api.schemas import SamplesPublic
 from app.services import planning
+from app.services.planning import PlanPublic, PolicyChoice
 
 router = APIRouter(tags=["planning"])
 
@@ -20,12 +21,10 @@ def plan(
     goal: Annotated[int, Query(description="goal grasp number")],
     object: Annotated[str, Query(description="object id", max_length=64)],
     k: Annotated[int, Query(ge=1, le=planning.MAX_K)] = 3,
-    policy: PolicyParam = "learned",
+    policy: PolicyChoice = "learned",
 ) -> PlanPublic:
     """The k most probable grasp sequences from start to goal (best first); [] if none."""
-    result = planning.plan(snapshot, start=start, goal=goal, object_id=object, k=k,
-                           policy=policy)
-    return PlanPublic.model_validate(result, from_attributes=True)
+    return planning.plan(snapshot, start=start, goal=goal, object_id=object, k=k, policy=policy)
 
 
 @router.get("/plan/samples", response_model=SamplesPublic)
@@ -36,7 +35,7 @@ def samples(
     object: Annotated[str, Query(max_length=64)],
     n: Annotated[int, Query(ge=1, le=planning.MAX_SAMPLES)] = 10,
     seed: Annotated[int, Query(ge=0, le=2**63 - 1)] = 0,
-    policy: PolicyParam = "learned",
+    policy: PolicyChoice = "learned",
 ) -> SamplesPublic:
     """n sequences sampled from the stochastic policy with a seed (human-like variety)."""
     sequences = planning.sample(snapshot, start=start, goal=goal, object_id=object, n=n,

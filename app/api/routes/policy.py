@@ -2,19 +2,15 @@
 
 from __future__ import annotations
 
-from typing import Literal
-
 from fastapi import APIRouter, Response
 
 from app.api.deps import Admin, CacheDep, SnapshotDep, WriteSessionDep
-from app.api.schemas import (
-    HyperparametersPublic,
-    HyperparametersUpdate,
-    PolicyParam,
-    PriorStrengthCreate,
-)
+from app.api.schemas import HyperparametersUpdate, PriorStrengthCreate
 from app.api.strict_json import StrictJsonRoute
+from app.db.repository import Hyperparameters
 from app.services import export, hyperparameters
+from app.services.export import ExportFormat
+from app.services.planning import PolicyChoice
 
 router = APIRouter(tags=["policy"], route_class=StrictJsonRoute)
 
@@ -26,8 +22,8 @@ router = APIRouter(tags=["policy"], route_class=StrictJsonRoute)
 )
 def export_policy(
     snapshot: SnapshotDep,
-    format: Literal["json", "csv", "npz"] = "json",
-    policy: PolicyParam = "learned",
+    format: ExportFormat = "json",
+    policy: PolicyChoice = "learned",
 ) -> Response:
     """The policy tables as JSON, CSV or NPZ (same files as `inhand export`)."""
     body = export.export(snapshot, format, policy)
@@ -39,22 +35,21 @@ def export_policy(
     )
 
 
-@router.get("/settings", response_model=HyperparametersPublic)
-def read_settings(snapshot: SnapshotDep) -> HyperparametersPublic:
+@router.get("/settings", response_model=Hyperparameters)
+def read_settings(snapshot: SnapshotDep) -> Hyperparameters:
     """Horizon, class probabilities and the default prior strength h_i."""
-    return HyperparametersPublic.model_validate(snapshot.hyperparameters, from_attributes=True)
+    return snapshot.hyperparameters
 
 
-@router.put("/settings", response_model=HyperparametersPublic)
+@router.put("/settings", response_model=Hyperparameters)
 def update_settings(
     body: HyperparametersUpdate, session: WriteSessionDep, identity: Admin
-) -> HyperparametersPublic:
+) -> Hyperparameters:
     """Change the prior strengths (h_i, the robot's Beta prior), class probabilities or horizon;
     the policy is rebuilt."""
-    updated = hyperparameters.update(
+    return hyperparameters.update(
         session=session, identity=identity, **body.model_dump(exclude_none=True)
     )
-    return HyperparametersPublic.model_validate(updated, from_attributes=True)
 
 
 @router.put("/settings/prior-strength", status_code=204)

@@ -7,8 +7,9 @@ from typing import Annotated
 from fastapi import APIRouter, Query
 
 from app.api.deps import SnapshotDep
-from app.api.schemas import ParentSetEntropyPublic, PolicyParam, QueryPublic
 from app.services import queries
+from app.services.planning import PolicyChoice
+from app.services.queries import ParentSetEntropyPublic, QueryPublic
 
 router = APIRouter(tags=["active learning"])
 
@@ -18,21 +19,19 @@ def ranked_queries(
     snapshot: SnapshotDep,
     object: Annotated[str | None, Query(max_length=64)] = None,
     limit: Annotated[int, Query(ge=1, le=queries.MAX_LIMIT)] = 20,
-    policy: PolicyParam = "learned",
+    policy: PolicyChoice = "learned",
 ) -> list[QueryPublic]:
     """Parent sets (start, goal, object) by normalised entropy, best query first (eq. 19)."""
-    return [QueryPublic.model_validate(q, from_attributes=True)
-            for q in queries.ranked(snapshot, object_id=object, limit=limit, policy=policy)]
+    return queries.ranked(snapshot, object_id=object, limit=limit, policy=policy)
 
 
 @router.get("/queries/next", response_model=QueryPublic)
 def next_query(
     snapshot: SnapshotDep, object: Annotated[str | None, Query(max_length=64)] = None,
-    policy: PolicyParam = "learned",
+    policy: PolicyChoice = "learned",
 ) -> QueryPublic:
     """The single most useful demonstration to record next."""
-    return QueryPublic.model_validate(
-        queries.next_query(snapshot, object_id=object, policy=policy), from_attributes=True)
+    return queries.next_query(snapshot, object_id=object, policy=policy)
 
 
 @router.get("/entropy", response_model=list[ParentSetEntropyPublic])
@@ -40,5 +39,4 @@ def entropy(
     snapshot: SnapshotDep, object: Annotated[str | None, Query(max_length=64)] = None,
 ) -> list[ParentSetEntropyPublic]:
     """H' per parent set under the initial and the learned policy (paper Fig. 8)."""
-    return [ParentSetEntropyPublic.model_validate(e, from_attributes=True)
-            for e in queries.entropy_changes(snapshot, object_id=object)]
+    return queries.entropy_changes(snapshot, object_id=object)

@@ -2,23 +2,16 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict
 from typing import Annotated
 
 from fastapi import APIRouter, Depends, Path, Query, Request
 from fastapi.responses import FileResponse
 
 from app.api.deps import SnapshotDep
-from app.api.schemas import (
-    PlaySequence,
-    ShowGrasp,
-    StepCommand,
-    ViewerInfo,
-    ViewerSessionCreated,
-    ViewStatusPublic,
-)
+from app.api.schemas import PlaySequence, ShowGrasp, StepCommand
 from app.services import viewer
-from app.viewer.sessions import ViewerHub, ViewStatus
+from app.services.viewer import ViewerInfo, ViewerSessionCreated, ViewStatusPublic
+from app.viewer.sessions import ViewerHub
 from app.viewer.thumbnail_cache import ThumbnailCache
 
 router = APIRouter(tags=["viewer"])
@@ -40,65 +33,55 @@ SessionId = Annotated[str, Path(pattern=r"^[A-Za-z0-9_-]{1,64}$",
                                 description="id from POST /viewer/sessions")]
 
 
-def _public(status: ViewStatus) -> ViewStatusPublic:
-    command = asdict(status.command)
-    command["object"] = command.pop("object_id")
-    return ViewStatusPublic.model_validate({**asdict(status), "command": command})
-
-
 @router.get("/viewer", response_model=ViewerInfo)
 def viewer_info(hub: HubDep) -> ViewerInfo:
     """Whether the 3D viewer runs, and the port of its websocket."""
-    if hub is None:
-        return ViewerInfo(enabled=False, port=None, sessions=0)
-    return ViewerInfo(enabled=True, port=hub.port, sessions=hub.session_count())
+    return viewer.info(hub)
 
 
 @router.post("/viewer/sessions", response_model=ViewerSessionCreated, status_code=201)
 def create_session(hub: HubDep) -> ViewerSessionCreated:
     """A new view of the hand; embed /viewer/client/?websocket=ws://HOST:PORT/?sid=SESSION."""
-    running = viewer.running(hub)
-    return ViewerSessionCreated(session=running.create_session(), port=running.port)
+    return viewer.create_session(hub)
 
 
 @router.get("/viewer/sessions/{session}", response_model=ViewStatusPublic)
 def session_status(session: SessionId, hub: HubDep) -> ViewStatusPublic:
     """What the session shows, how many views are connected, how far playback is."""
-    return _public(viewer.status(hub, session))
+    return viewer.status(hub, session)
 
 
 @router.post("/viewer/sessions/{session}/show", response_model=ViewStatusPublic)
 def show(session: SessionId, body: ShowGrasp, hub: HubDep,
          snapshot: SnapshotDep) -> ViewStatusPublic:
     """Show one grasp, with the object in the hand."""
-    return _public(viewer.show(snapshot, hub, session=session, grasp=body.grasp,
-                               object_id=body.object))
+    return viewer.show(snapshot, hub, session=session, grasp=body.grasp, object_id=body.object)
 
 
 @router.post("/viewer/sessions/{session}/play", response_model=ViewStatusPublic)
 def play(session: SessionId, body: PlaySequence, hub: HubDep,
          snapshot: SnapshotDep) -> ViewStatusPublic:
     """Play a grasp sequence by interpolating joint angles from grasp to grasp."""
-    return _public(viewer.play(snapshot, hub, session=session, grasps=body.grasps,
-                               object_id=body.object, loop=body.loop))
+    return viewer.play(snapshot, hub, session=session, grasps=body.grasps,
+                       object_id=body.object, loop=body.loop)
 
 
 @router.post("/viewer/sessions/{session}/pause", response_model=ViewStatusPublic)
 def pause(session: SessionId, hub: HubDep) -> ViewStatusPublic:
     """Pause playback."""
-    return _public(viewer.pause(hub, session))
+    return viewer.pause(hub, session)
 
 
 @router.post("/viewer/sessions/{session}/resume", response_model=ViewStatusPublic)
 def resume(session: SessionId, hub: HubDep) -> ViewStatusPublic:
     """Resume playback."""
-    return _public(viewer.resume(hub, session))
+    return viewer.resume(hub, session)
 
 
 @router.post("/viewer/sessions/{session}/step", response_model=ViewStatusPublic)
 def step(session: SessionId, body: StepCommand, hub: HubDep) -> ViewStatusPublic:
     """Pause and go to the next (1) or previous (-1) grasp of the sequence."""
-    return _public(viewer.step(hub, session, body.direction))
+    return viewer.step(hub, session, body.direction)
 
 
 @router.get("/grasps/{grasp_id}/thumbnail.png", response_class=FileResponse,

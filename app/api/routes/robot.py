@@ -1,0 +1,56 @@
+"""The robot's experience (paper V): record and list its attempts at transitions, and what
+they taught about each p_ijm."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, Depends, Query
+
+from app.api.deps import (
+    CacheDep,
+    Executor,
+    ReadSessionDep,
+    SnapshotDep,
+    TokenHolder,
+    WriteSessionDep,
+    require_reader,
+)
+from app.api.schemas import ExecutionCreate, Offset
+from app.services import robot
+from app.services.robot import ExecutionPage, ExecutionPublic, TransitionEstimatePublic
+
+router = APIRouter(tags=["robot"])
+
+
+@router.post("/executions", response_model=ExecutionPublic, status_code=201)
+def record(
+    body: ExecutionCreate, session: WriteSessionDep, cache: CacheDep, identity: Executor
+) -> ExecutionPublic:
+    """Store one attempt of the robot at from -> to with an object (robot, operator or admin
+    token); `policy=robot` learns p from it. A 201 means it is committed."""
+    return robot.record(session=session, cache=cache, object_id=body.object,
+                        start=body.from_grasp, end=body.to_grasp, success=body.success,
+                        notes=body.notes, identity=identity)
+
+
+@router.get("/executions", response_model=ExecutionPage)
+def list_executions(
+    session: ReadSessionDep,
+    _reader: TokenHolder,
+    object: Annotated[str | None, Query(max_length=64)] = None,
+    offset: Offset = 0,
+    limit: Annotated[int, Query(ge=1, le=1000)] = 50,
+) -> ExecutionPage:
+    """Executions, newest first, of one object if given."""
+    return robot.list_page(session, object_id=object, offset=offset, limit=limit)
+
+
+@router.get("/robot/estimates", response_model=list[TransitionEstimatePublic],
+            dependencies=[Depends(require_reader)])
+def robot_estimates(
+    snapshot: SnapshotDep, object: Annotated[str | None, Query(max_length=64)] = None,
+) -> list[TransitionEstimatePublic]:
+    """Per transition the robot has tried: successes, failures, the expert's p and the Beta
+    posterior of p_ijm that `policy=robot` plans with."""
+    return robot.estimates(snapshot, object_id=object)
