@@ -5,14 +5,12 @@ from __future__ import annotations
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
-from fastapi import Depends, FastAPI, Request
-from fastapi.exceptions import RequestValidationError
+from fastapi import Depends, FastAPI
 from fastapi.middleware.cors import CORSMiddleware
-from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
-from sqlalchemy.exc import InterfaceError, OperationalError
 
 from app.api.deps import require_reader
+from app.api.errors import add_error_handlers
 from app.api.middleware import BodySizeLimit, QueryTextGuard, SecurityHeaders
 from app.api.routes import (
     agreement,
@@ -31,41 +29,11 @@ from app.api.routes import (
     viewer,
 )
 from app.config import Settings, get_settings
-from app.services.errors import ServiceError
 from app.services.setup import prepare_database
 from app.viewer.sessions import ViewerHub, viser_client_dir
 from app.viewer.thumbnail_cache import ThumbnailCache
 
 API_PREFIX = "/api/v1"
-
-
-def _service_error(_request: Request, error: Exception) -> JSONResponse:
-    """A ServiceError in FastAPI's 422 shape: the field's location and what is allowed."""
-    assert isinstance(error, ServiceError)
-    return JSONResponse(
-        status_code=error.status_code,
-        content={"detail": [{"loc": list(error.location), "msg": error.message,
-                             "type": type(error).__name__}]},
-    )
-
-
-def _invalid_request(_request: Request, error: Exception) -> JSONResponse:
-    """FastAPI's 422 without echoing the input back (it may not even be encodable, e.g. a lone
-    surrogate, and it may be large): where the problem is and what is allowed."""
-    assert isinstance(error, RequestValidationError)
-    detail = [{"loc": list(e.get("loc", ())), "msg": str(e.get("msg", "")),
-               "type": str(e.get("type", ""))} for e in error.errors()]
-    return JSONResponse(status_code=422, content={"detail": detail})
-
-
-def _database_unavailable(_request: Request, error: Exception) -> JSONResponse:
-    """Locked, full or unreachable database: 503, nothing was committed, retrying is safe."""
-    reason = str(getattr(error, "orig", error)).splitlines()[0][:200]
-    return JSONResponse(
-        status_code=503, headers={"Retry-After": "1"},
-        content={"detail": [{"loc": [], "msg": f"database unavailable ({reason}); nothing was "
-                             "stored, retry shortly", "type": "Unavailable"}]},
-    )
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
@@ -94,10 +62,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.settings = settings
     app.state.viewer = None  # the ViewerHub while the app runs with a 3D viewer
     app.state.thumbnails = ThumbnailCache(settings.cache_dir / "thumbnails")
-    app.add_exception_handler(ServiceError, _service_error)
-    app.add_exception_handler(RequestValidationError, _invalid_request)
-    app.add_exception_handler(OperationalError, _database_unavailable)
-    app.add_exception_handler(InterfaceError, _database_unavailable)
+    add_error_handlers(app)
     readable = [Depends(require_reader)]
     for module in (catalog, planning, queries, policy, progress, graph, agreement, viewer):
         app.include_router(module.router, prefix=API_PREFIX, dependencies=readable)

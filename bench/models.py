@@ -41,24 +41,17 @@ class LabInput:
 
 
 def seed_lab() -> LabInput | None:
-    """The reviewed seed lab (33 Feix grasps, the paper's 9 objects), or None if app.seed or
-    its data are not there."""
+    """The reviewed seed lab (33 Feix grasps, the paper's 9 objects) as the lab builds it, or
+    None if app.seed or its data are not there."""
     try:
-        from app.model.taxonomy import (
-            PAPER_CLASS_PROBABILITIES,
-            class_probability_matrix,
-            feasibility_matrix,
-        )
-        from app.seed import load_seed
+        from app.services.model_inputs import seed_inputs
     except ImportError:
         return None
-    seed = load_seed()
-    n_grasps = len(seed.grasps)
-    return LabInput(
-        name=f"seed (N={n_grasps}, M={len(seed.objects)})",
-        transition_p=class_probability_matrix(seed.classes, PAPER_CLASS_PROBABILITIES, n_grasps),
-        feasible=feasibility_matrix(seed.objects, n_grasps),
-    )
+    inputs = seed_inputs()
+    n_objects, n_grasps = inputs.feasible.shape
+    return LabInput(name=f"seed (N={n_grasps}, M={n_objects})",
+                    transition_p=inputs.transition_p, feasible=inputs.feasible,
+                    horizon=inputs.horizon)
 
 
 def synthetic_lab(n_grasps: int, n_objects: int, seed: int = 0) -> LabInput:

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-import json
 import re
 from urllib.parse import parse_qsl
 
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
+
+from app.api.errors import send_error
 
 SECURITY_HEADERS = {
     b"x-content-type-options": b"nosniff",
@@ -62,12 +63,8 @@ class BodySizeLimit:
                 await self._refuse(send)
 
     async def _refuse(self, send: Send) -> None:
-        body = json.dumps({"detail": [{"loc": ["body"], "msg": f"request body larger than "
-                                       f"{self.max_bytes} bytes", "type": "TooLarge"}]}).encode()
-        await send({"type": "http.response.start", "status": 413,
-                    "headers": [(b"content-type", b"application/json"),
-                                (b"content-length", str(len(body)).encode())]})
-        await send({"type": "http.response.body", "body": body})
+        await send_error(send, 413, ["body"], f"request body larger than {self.max_bytes} bytes",
+                         "TooLarge")
 
 
 class SecurityHeaders:
@@ -104,12 +101,7 @@ class QueryTextGuard:
             for name, value in parse_qsl(text, keep_blank_values=True, encoding="utf-8",
                                          errors="replace"):
                 if _CONTROL.search(value) or _CONTROL.search(name):
-                    body = json.dumps({"detail": [{
-                        "loc": ["query", name], "type": "control_characters",
-                        "msg": "query parameters must not contain control characters"}]}).encode()
-                    await send({"type": "http.response.start", "status": 422,
-                                "headers": [(b"content-type", b"application/json"),
-                                            (b"content-length", str(len(body)).encode())]})
-                    await send({"type": "http.response.body", "body": body})
+                    await send_error(send, 422, ["query", name], "query parameters must not "
+                                     "contain control characters", "control_characters")
                     return
         await self.app(scope, receive, send)

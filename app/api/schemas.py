@@ -11,6 +11,14 @@ from fastapi import Path, Query
 from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictInt
 
 from app.services.auth import Role
+from app.services.claims import MAX_LEASE_SECONDS
+from app.services.limits import (
+    MAX_NAME_LENGTH,
+    MAX_OBJECT_ID_LENGTH,
+    MAX_PAGE_SIZE,
+    MAX_SEQUENCE_LENGTH,
+    MAX_TEXT_LENGTH,
+)
 
 GraspId = Annotated[StrictInt, Field(description="Feix taxonomy grasp number (1-33)")]
 
@@ -29,19 +37,19 @@ class SamplesPublic(BaseModel):
 
 
 class DemonstrationCreate(_Strict):
-    object: str = Field(max_length=64, examples=["ball"])
-    sequence: list[GraspId] = Field(max_length=64, examples=[[22, 24, 29]])
-    subject: str = Field(max_length=1000, examples=["S1"])
-    notes: str = Field(default="", max_length=10000)
-    operator: str = Field(default="", max_length=1000)
+    object: str = Field(max_length=MAX_OBJECT_ID_LENGTH, examples=["ball"])
+    sequence: list[GraspId] = Field(max_length=MAX_SEQUENCE_LENGTH, examples=[[22, 24, 29]])
+    subject: str = Field(max_length=MAX_NAME_LENGTH, examples=["S1"])
+    notes: str = Field(default="", max_length=MAX_TEXT_LENGTH)
+    operator: str = Field(default="", max_length=MAX_NAME_LENGTH)
 
 
 class TransitionOverrideCreate(_Strict):
     transition_class: Literal["easy", "complex", "impossible"] = Field(
         validation_alias="class", serialization_alias="class")
-    object: str | None = Field(default=None, max_length=64,
+    object: str | None = Field(default=None, max_length=MAX_OBJECT_ID_LENGTH,
                                description="one object id, or omitted for every object")
-    reason: str = Field(default="", max_length=4000)
+    reason: str = Field(default="", max_length=MAX_TEXT_LENGTH)
 
 
 class HyperparametersUpdate(_Strict):
@@ -54,7 +62,7 @@ class HyperparametersUpdate(_Strict):
 
 
 class PriorStrengthCreate(_Strict):
-    object: str = Field(max_length=64)
+    object: str = Field(max_length=MAX_OBJECT_ID_LENGTH)
     state: StrictInt | None = None
     goal: StrictInt | None = None
     prior_strength: float = Field(ge=0, le=1e6)
@@ -67,25 +75,26 @@ class Health(BaseModel):
 
 
 class ClaimCreate(_Strict):
-    object: str | None = Field(default=None, max_length=64,
+    object: str | None = Field(default=None, max_length=MAX_OBJECT_ID_LENGTH,
                                description="only queries of this object; omitted: any object")
-    station: str = Field(default="", max_length=128, description="a name for the station")
-    lease_seconds: StrictInt | None = Field(default=None, ge=1, le=24 * 3600)
+    station: str = Field(default="", max_length=MAX_NAME_LENGTH,
+                         description="a name for the station; default: the token's")
+    lease_seconds: StrictInt | None = Field(default=None, ge=1, le=MAX_LEASE_SECONDS)
 
 
 class TokenCreate(_Strict):
-    name: str = Field(min_length=1, max_length=128)
+    name: str = Field(min_length=1, max_length=MAX_NAME_LENGTH)
     role: Role
 
 
 class ShowGrasp(_Strict):
     grasp: GraspId
-    object: str | None = Field(default=None, max_length=64)
+    object: str | None = Field(default=None, max_length=MAX_OBJECT_ID_LENGTH)
 
 
 class PlaySequence(_Strict):
-    grasps: list[GraspId] = Field(max_length=64, examples=[[22, 24, 29]])
-    object: str | None = Field(default=None, max_length=64)
+    grasps: list[GraspId] = Field(max_length=MAX_SEQUENCE_LENGTH, examples=[[22, 24, 29]])
+    object: str | None = Field(default=None, max_length=MAX_OBJECT_ID_LENGTH)
     loop: bool = False
 
 
@@ -94,16 +103,21 @@ class StepCommand(_Strict):
 
 
 class ExecutionCreate(_Strict):
-    object: str = Field(max_length=64, examples=["ball"])
+    object: str = Field(max_length=MAX_OBJECT_ID_LENGTH, examples=["ball"])
     from_grasp: GraspId = Field(validation_alias="from", examples=[24])
     to_grasp: GraspId = Field(validation_alias="to", examples=[14])
     success: StrictBool
-    notes: str = Field(default="", max_length=10000)
+    notes: str = Field(default="", max_length=MAX_TEXT_LENGTH)
 
 
 #: Ids the id columns hold (32-bit signed `integer`, as in PostgreSQL) and offsets (64-bit);
 #: larger values are a 422 naming the parameter, not a database error.
 RecordId = Annotated[int, Path(ge=1, le=2**31 - 1)]
 GraspPath = Annotated[int, Path(ge=-(2**31), le=2**31 - 1, description="grasp number (1-33)")]
-ObjectPath = Annotated[str, Path(max_length=64)]
+ObjectPath = Annotated[str, Path(max_length=MAX_OBJECT_ID_LENGTH)]
+ObjectParam = Annotated[str, Query(max_length=MAX_OBJECT_ID_LENGTH, description="object id")]
+ObjectFilter = Annotated[str | None, Query(max_length=MAX_OBJECT_ID_LENGTH,
+                                           description="object id; omit for every object")]
+SubjectFilter = Annotated[str | None, Query(max_length=MAX_NAME_LENGTH)]
+PageSize = Annotated[int, Query(ge=1, le=MAX_PAGE_SIZE)]
 Offset = Annotated[int, Query(ge=0, le=2**63 - 1)]

@@ -12,6 +12,7 @@ from app.cli.common import DatabaseOption, JsonOption, open_lab, print_json, use
 from app.db.engine import session_scope
 from app.services import demonstrations
 from app.services.errors import InvalidInput
+from app.services.limits import MAX_NAME_LENGTH, MAX_TEXT_LENGTH
 
 app = typer.Typer(help="Record and manage demonstrations.", no_args_is_help=True)
 
@@ -24,8 +25,10 @@ def _parse_cli_sequence(text: str) -> list[int]:
 def add(
     object: Annotated[str, typer.Option("--object", help="Object id.")],
     sequence: Annotated[str, typer.Option("--sequence", help="Grasps, e.g. 22,24,29.")],
-    subject: Annotated[str, typer.Option("--subject", help="Subject id.")],
-    notes: Annotated[str, typer.Option("--notes")] = "",
+    subject: Annotated[str, typer.Option(
+        "--subject", help=f"Subject id (at most {MAX_NAME_LENGTH} characters).")],
+    notes: Annotated[str, typer.Option(
+        "--notes", help=f"Free text (at most {MAX_TEXT_LENGTH} characters).")] = "",
     database_url: DatabaseOption = None,
     as_json: JsonOption = False,
 ) -> None:

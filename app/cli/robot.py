@@ -14,6 +14,7 @@ from app.model.strategies import PAPER_BATCH
 from app.services import agreement as agreement_service
 from app.services import progress as progress_service
 from app.services import robot
+from app.services.limits import MAX_TEXT_LENGTH
 
 robot_app = typer.Typer(help="Record the robot's executions and see what they taught.",
                         no_args_is_help=True)
@@ -27,7 +28,8 @@ def add(
     end: Annotated[int, typer.Option("--to", help="Grasp it tried to reach (1-33).")],
     success: Annotated[bool, typer.Option("--success/--failure",
                                           help="Whether the transition worked.")],
-    notes: Annotated[str, typer.Option("--notes")] = "",
+    notes: Annotated[str, typer.Option(
+        "--notes", help=f"Free text (at most {MAX_TEXT_LENGTH} characters).")] = "",
     database_url: DatabaseOption = None,
     as_json: JsonOption = False,
 ) -> None:

@@ -13,18 +13,13 @@ from rich.progress import Progress
 
 from app.model.experiment import PAPER_POPULATION, PAPER_SUBJECTS, PaperBallResult
 from app.model.experiment import paper_ball_experiment as run_paper_ball
-from app.model.lab import LabModel, build_lab_model
-from app.model.mdp import DEFAULT_HORIZON
+from app.model.lab import LabModel
 from app.model.policy import DEFAULT_PRIOR_STRENGTH
 from app.model.simulation import LearningCurves, PopulationSettings, run_learning_loop
 from app.model.strategies import PAPER_BATCH, STRATEGY_NAMES, strategy
-from app.model.taxonomy import (
-    PAPER_CLASS_PROBABILITIES,
-    class_probability_matrix,
-    feasibility_matrix,
-    grasp_id,
-)
+from app.model.taxonomy import grasp_id
 from app.seed import SeedData, load_seed
+from app.services.model_inputs import seed_inputs
 
 #: Strategies compared when none is named.
 DEFAULT_STRATEGIES = ("entropy", "random", "expected-kl", "expected-kl-path", "batch-entropy")
@@ -43,14 +38,7 @@ def seed_model() -> tuple[SeedData, LabModel]:
     """The seed data and its model with the default hyperparameters (D = 5, easy 0.8 /
     complex 0.2 / impossible 0, h_i = 30)."""
     seed = load_seed()
-    n_grasps = len(seed.grasps)
-    model = build_lab_model(
-        transition_p=class_probability_matrix(seed.classes, PAPER_CLASS_PROBABILITIES, n_grasps),
-        feasible=feasibility_matrix(seed.objects, n_grasps),
-        horizon=DEFAULT_HORIZON,
-        prior_strength=DEFAULT_PRIOR_STRENGTH,
-    )
-    return seed, model
+    return seed, seed_inputs(seed).build()
 
 
 def _object_index(seed: SeedData, object_id: str) -> int:

@@ -24,7 +24,10 @@ from app.db.tables import (
     TransitionClassRow,
     TransitionOverrideRow,
 )
-from app.model.taxonomy import Grasp, GraspObject, TransitionClass
+from app.model.mdp import DEFAULT_HORIZON
+from app.model.policy import DEFAULT_PRIOR_STRENGTH
+from app.model.robot import DEFAULT_EXECUTION_PRIOR_STRENGTH
+from app.model.taxonomy import PAPER_CLASS_PROBABILITIES, Grasp, GraspObject, TransitionClass
 
 #: Array code of each expert class; index into Hyperparameters.class_probabilities.
 CLASS_CODES = {TransitionClass.IMPOSSIBLE: 0, TransitionClass.COMPLEX: 1, TransitionClass.EASY: 2}
@@ -54,6 +57,16 @@ class Hyperparameters(BaseModel):
     prior_strength: float
     robot_prior_strength: float = Field(
         description="imaginary trials behind the expert's guess of each p_ijm (Beta prior)")
+
+    @classmethod
+    def paper_defaults(cls) -> Hyperparameters:
+        """The paper's: D = 5 (II-A), easy 0.8 / complex 0.2 / impossible 0 (III-A.1),
+        h_i = 30 (IV), and the default strength of the robot's Beta prior (V)."""
+        p = PAPER_CLASS_PROBABILITIES
+        return cls(horizon=DEFAULT_HORIZON, p_easy=p[TransitionClass.EASY],
+                   p_complex=p[TransitionClass.COMPLEX], p_impossible=p[TransitionClass.IMPOSSIBLE],
+                   prior_strength=DEFAULT_PRIOR_STRENGTH,
+                   robot_prior_strength=DEFAULT_EXECUTION_PRIOR_STRENGTH)
 
     def class_probabilities(self) -> NDArray[np.float64]:
         """(3,) probabilities in CLASS_CODES order."""

@@ -14,6 +14,7 @@ from sqlalchemy.orm import Session
 
 from app.db.tables import ApiTokenRow, WriteLogRow
 from app.services.errors import Forbidden, InvalidInput, NotFound, Unauthorized
+from app.services.limits import MAX_NAME_LENGTH, clean_text
 
 #: operator: record demonstrations and claim queries; admin: also overrides, settings and
 #: tokens; robot: only record the robot's executions (and read).
@@ -63,9 +64,7 @@ def create_token(
     holds the token itself, shown this once and never stored."""
     if role not in ROLES:
         raise InvalidInput(f"unknown role {role!r}; allowed: {', '.join(ROLES)}", ("body", "role"))
-    name = name.strip()
-    if not name or len(name) > 128:
-        raise InvalidInput("name must be 1 to 128 characters", ("body", "name"))
+    name = clean_text(name, "name", limit=MAX_NAME_LENGTH, required=True)
     token = TOKEN_PREFIX + secrets.token_urlsafe(32)
     row = ApiTokenRow(name=name, role=role, token_hash=hash_token(token),
                       created_at=datetime.now(UTC))

@@ -13,6 +13,7 @@ from app.db.tables import QueryClaimRow
 from app.services.auth import Identity
 from app.services.errors import InvalidInput, NotFound
 from app.services.lab_cache import LabCache
+from app.services.limits import MAX_NAME_LENGTH, clean_text
 from app.services.queries import MAX_LIMIT, QueryPublic, ranked
 
 MAX_LEASE_SECONDS = 24 * 3600
@@ -33,7 +34,8 @@ def claim(
     """Lease the highest-ranked query nobody holds for `lease_seconds` (default: the lab's
     `default_lease_seconds`); expired leases no longer count. The station is named after the
     token unless given."""
-    station = station or (identity.name if identity else "")
+    station = clean_text(station or (identity.name if identity else ""), "station",
+                         limit=MAX_NAME_LENGTH)
     lease_seconds = lease_seconds or default_lease_seconds
     if not 1 <= lease_seconds <= MAX_LEASE_SECONDS:
         raise InvalidInput(f"lease_seconds must be between 1 and {MAX_LEASE_SECONDS}",
@@ -50,7 +52,7 @@ def claim(
             with session.begin_nested():  # another station may take the same one right now
                 session.add(QueryClaimRow(
                     object_id=query.object, state=query.start, goal=query.goal,
-                    token_id=identity.token_id if identity else None, station=station[:128],
+                    token_id=identity.token_id if identity else None, station=station,
                     claimed_at=now, expires_at=expires))
         except IntegrityError:
             continue

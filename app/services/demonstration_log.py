@@ -13,10 +13,11 @@ from datetime import datetime
 from sqlalchemy.orm import Session
 
 from app.services import demonstrations
+from app.services.limits import MAX_PAGE_SIZE
 
 CSV_HEADER = ("id", "created_at", "object", "sequence", "start", "goal", "subject", "operator",
               "notes", "retracted_at")
-_PAGE = 1000
+_PAGE = MAX_PAGE_SIZE
 
 
 def export_csv(

@@ -17,9 +17,7 @@ from app.services.auth import Identity, log_write
 from app.services.errors import Conflict, InvalidInput, NotFound
 from app.services.lab_cache import LabCache
 from app.services.lab_state import LabSnapshot
-
-MAX_SUBJECT_LENGTH = 128
-MAX_NOTES_LENGTH = 4000
+from app.services.limits import MAX_NAME_LENGTH, MAX_TEXT_LENGTH, clean_text
 
 
 class ParentSetUpdate(BaseModel):
@@ -92,18 +90,6 @@ def parse_sequence(text: str) -> list[int]:
         ) from None
 
 
-def clean_label(value: str, field: str, required: bool, limit: int) -> str:
-    """A free-text field stripped, within `limit`, without control characters (422 naming it)."""
-    cleaned = value.strip()
-    if required and not cleaned:
-        raise InvalidInput(f"{field} must not be empty", ("body", field))
-    if len(cleaned) > limit:
-        raise InvalidInput(f"{field} is longer than {limit} characters", ("body", field))
-    if any(ord(c) < 32 and c not in "\t\n" for c in cleaned):
-        raise InvalidInput(f"{field} must not contain control characters", ("body", field))
-    return cleaned
-
-
 def checked_observations(
     snapshot: LabSnapshot, object_id: str, sequence: Sequence[int]
 ) -> tuple[int, list[Observation]]:
@@ -164,9 +150,9 @@ def record(
     """Store a demonstration and its counts, release the claim on its query and log the write;
     the cache learns of it when the session commits."""
     snapshot = cache.current()
-    subject = clean_label(subject, "subject", True, MAX_SUBJECT_LENGTH)
-    operator = clean_label(operator, "operator", False, MAX_SUBJECT_LENGTH)
-    notes = clean_label(notes, "notes", False, MAX_NOTES_LENGTH)
+    subject = clean_text(subject, "subject", limit=MAX_NAME_LENGTH, required=True)
+    operator = clean_text(operator, "operator", limit=MAX_NAME_LENGTH)
+    notes = clean_text(notes, "notes", limit=MAX_TEXT_LENGTH)
     object_index, observed = checked_observations(snapshot, object_id, sequence)
     updated = _updates(snapshot, observed)
     novel = _updates(snapshot, novel_observations(snapshot.model.success, object_index, observed))

@@ -19,9 +19,10 @@ from app.db.repository import (
     read_prior_strength,
     read_revision,
 )
-from app.model.lab import LabModel, build_lab_model
+from app.model.lab import LabModel
 from app.model.robot import Execution, robot_lab_model
 from app.services.catalog import Catalog, load_catalog
+from app.services.model_inputs import model_inputs
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -74,15 +75,11 @@ def load_snapshot(session: Session) -> LabSnapshot:
     catalog = load_catalog(session)
     hyper = read_hyperparameters(session)
     codes, overridden, general = read_class_codes(session, catalog)
-    feasible = np.array([[g.id not in o.infeasible_grasps for g in catalog.grasps]
-                         for o in catalog.objects], dtype=bool)
-    model = build_lab_model(
-        transition_p=hyper.class_probabilities()[codes],
-        feasible=feasible,
-        horizon=hyper.horizon,
+    model = model_inputs(
+        grasps=catalog.grasps, objects=catalog.objects, class_codes=codes, hyperparameters=hyper,
         prior_strength=read_prior_strength(session, catalog, hyper.prior_strength),
         counts=read_counts(session, catalog),
-    )
+    ).build()
     robot = RobotExperience(*read_execution_tallies(session, catalog))
     return LabSnapshot(revision=revision, catalog=catalog, hyperparameters=hyper,
                        class_codes=codes, general_class_codes=general, overridden=overridden,

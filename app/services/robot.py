@@ -18,10 +18,10 @@ from app.db.repository import bump_revision
 from app.db.tables import ExecutionRow
 from app.model.robot import Execution, success_posterior
 from app.services.auth import Identity, log_write
-from app.services.demonstrations import MAX_NOTES_LENGTH, clean_label
 from app.services.errors import InvalidInput
 from app.services.lab_cache import LabCache
 from app.services.lab_state import LabSnapshot
+from app.services.limits import MAX_TEXT_LENGTH, clean_text
 
 
 class ExecutionPublic(BaseModel):
@@ -87,7 +87,7 @@ def record(
     if start_index == end_index:
         raise InvalidInput("an execution moves between two different grasps (a hold never "
                            "fails, eq. 8)", ("body", "to"))
-    notes = clean_label(notes, "notes", False, MAX_NOTES_LENGTH)  # the log's rules
+    notes = clean_text(notes, "notes", limit=MAX_TEXT_LENGTH)
     revision = bump_revision(session)
     row = ExecutionRow(object_id=object_id, from_grasp=start, to_grasp=end, success=success,
                        created_at=datetime.now(UTC), notes=notes,

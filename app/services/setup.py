@@ -10,6 +10,7 @@ from sqlalchemy.orm import Session
 
 from app.db.engine import session_scope
 from app.db.migrate import upgrade
+from app.db.repository import Hyperparameters
 from app.db.tables import (
     ALL_OBJECTS,
     GraspRow,
@@ -19,12 +20,7 @@ from app.db.tables import (
     TransitionClassRow,
     TransitionOverrideRow,
 )
-from app.model.mdp import DEFAULT_HORIZON
-from app.model.policy import DEFAULT_PRIOR_STRENGTH
 from app.seed import MOVEMENT_SEPARATOR, SeedData, load_seed
-
-#: The paper's class probabilities (III-A.1).
-DEFAULT_CLASS_PROBABILITIES = {"easy": 0.8, "complex": 0.2, "impossible": 0.0}
 
 
 def seed(session: Session, data: SeedData) -> None:
@@ -74,17 +70,8 @@ def seed(session: Session, data: SeedData) -> None:
         )
         for o in data.overrides
     )
-    session.add(
-        HyperparametersRow(
-            id=1,
-            horizon=DEFAULT_HORIZON,
-            p_easy=DEFAULT_CLASS_PROBABILITIES["easy"],
-            p_complex=DEFAULT_CLASS_PROBABILITIES["complex"],
-            p_impossible=DEFAULT_CLASS_PROBABILITIES["impossible"],
-            prior_strength=DEFAULT_PRIOR_STRENGTH,
-            revision=0,
-        )
-    )
+    session.add(HyperparametersRow(id=1, revision=0,
+                                   **Hyperparameters.paper_defaults().model_dump()))
 
 
 def prepare_database(database_url: str, seed_dir: Path | None = None) -> bool:

@@ -15,6 +15,7 @@ from app.services.auth import Identity, log_write
 from app.services.errors import InvalidInput
 from app.services.lab_cache import LabCache
 from app.services.lab_state import LabSnapshot
+from app.services.limits import MAX_TEXT_LENGTH, clean_text
 
 
 class TransitionPublic(BaseModel):
@@ -111,7 +112,7 @@ def set_override(
         row = TransitionOverrideRow(scope=scope, from_grasp=from_grasp, to_grasp=to_grasp)
         session.add(row)
     row.transition_class = cls.value
-    row.reason = reason.strip()
+    row.reason = clean_text(reason, "reason", limit=MAX_TEXT_LENGTH)
     row.created_at = datetime.now(UTC)
     log_write(
         session, identity, "transition.override", f"{scope} {from_grasp}->{to_grasp} {cls.value}"

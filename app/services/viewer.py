@@ -10,10 +10,9 @@ from pydantic import BaseModel, Field
 
 from app.services.errors import InvalidInput, NotFound, Unavailable
 from app.services.lab_state import LabSnapshot
+from app.services.limits import MAX_SEQUENCE_LENGTH
 from app.viewer.sessions import ViewerError, ViewerHub, ViewStatus
 from app.viewer.thumbnail_cache import ThumbnailCache
-
-MAX_SEQUENCE = 64
 
 
 class ViewerInfo(BaseModel):
@@ -117,8 +116,8 @@ def play(
     object_id: str | None, loop: bool = False,
 ) -> ViewStatusPublic:
     """Play a sequence on the session's hand, grasp by grasp (joint interpolation)."""
-    if not 1 <= len(grasps) <= MAX_SEQUENCE:
-        raise InvalidInput(f"grasps must hold 1 to {MAX_SEQUENCE} grasp numbers",
+    if not 1 <= len(grasps) <= MAX_SEQUENCE_LENGTH:
+        raise InvalidInput(f"grasps must hold 1 to {MAX_SEQUENCE_LENGTH} grasp numbers",
                            ("body", "grasps"))
     for k, grasp in enumerate(grasps):
         snapshot.catalog.index_of_grasp(grasp, ("body", "grasps", k))

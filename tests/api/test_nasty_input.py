@@ -4,12 +4,23 @@ hostile but valid text is stored verbatim and only ever returned inside JSON."""
 from __future__ import annotations
 
 import csv
+import importlib
 import io
 import json
+import pkgutil
 from typing import Any
 
 import pytest
+from fastapi.routing import APIRoute
 from fastapi.testclient import TestClient
+
+import app.api.routes
+from app.api.strict_json import StrictJsonRoute
+from app.db.engine import session_scope
+from app.services import demonstrations
+from app.services.errors import InvalidInput
+from app.services.lab_cache import lab_cache
+from app.services.limits import MAX_NAME_LENGTH, MAX_TEXT_LENGTH
 
 API = "/api/v1"
 DEMOS = f"{API}/demonstrations"
@@ -436,3 +447,39 @@ def test_a_transition_reason_with_markup_is_returned_verbatim(client: TestClient
     assert response.status_code == 200, response.text
     assert response.headers["content-type"] == "application/json"
     assert response.json()["reason"] == reason
+
+
+def test_every_route_with_a_json_body_refuses_repeated_keys(client: TestClient) -> None:
+    routers = [importlib.import_module(f"app.api.routes.{m.name}").router
+               for m in pkgutil.iter_modules(app.api.routes.__path__)]
+    with_body = [route for router in routers for route in router.routes
+                 if isinstance(route, APIRoute) and route.body_field is not None]
+    assert len(with_body) == 10
+    assert [route.path for route in with_body if not isinstance(route, StrictJsonRoute)] == []
+    repeated = b'{"object": "ball", "from": 24, "to": 14, "success": true, "success": false}'
+    response = client.post("/api/v1/executions", content=repeated, headers=JSON)
+    assert response.status_code == 422
+    assert response.json()["detail"][0]["loc"] == ["body", "success"]
+    assert client.get("/api/v1/executions").json()["total"] == 0
+    show = client.post("/api/v1/viewer/sessions/s/show", content=b'{"grasp": 1, "grasp": 2}',
+                       headers=JSON)
+    assert show.status_code == 422 and show.json()["detail"][0]["loc"] == ["body", "grasp"]
+
+
+@pytest.mark.parametrize(("field", "limit"), [("subject", MAX_NAME_LENGTH),
+                                              ("operator", MAX_NAME_LENGTH),
+                                              ("notes", MAX_TEXT_LENGTH)])
+def test_the_schema_and_the_service_share_one_limit(
+    client: TestClient, database_url: str, field: str, limit: int
+) -> None:
+    assert client.post(DEMOS, json=dict(VALID, **{field: "x" * limit})).status_code == 201
+    before = _lab(client)
+    _assert_refused(client.post(DEMOS, json=dict(VALID, **{field: "x" * (limit + 1)})),
+                    ("body", field))
+    assert _lab(client) == before
+    arguments = {"object_id": "ball", "sequence": [24, 14], "subject": "S1",
+                 field: "x" * (limit + 1)}
+    with pytest.raises(InvalidInput, match=f"longer than {limit}") as refused, \
+            session_scope(database_url, write=True) as session:  # what the CLI calls
+        demonstrations.record(session=session, cache=lab_cache(database_url), **arguments)
+    assert refused.value.location == ("body", field)

@@ -7,6 +7,7 @@ from typing import Annotated
 from fastapi import APIRouter, Query
 
 from app.api.deps import ReadSessionDep, SnapshotDep
+from app.api.schemas import ObjectParam
 from app.services import agreement
 from app.services.agreement import AgreementPublic
 
@@ -17,7 +18,7 @@ router = APIRouter(tags=["progress"])
 def subject_agreement(
     session: ReadSessionDep,
     snapshot: SnapshotDep,
-    object: Annotated[str, Query(max_length=64)],
+    object: ObjectParam,
     limit: Annotated[int, Query(ge=1, le=agreement.MAX_LIMIT)] = agreement.MAX_LIMIT,
 ) -> AgreementPublic:
     """Per parent set demonstrated by two or more subjects: the Jensen-Shannon divergence of

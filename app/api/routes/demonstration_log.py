@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 from datetime import UTC, datetime
-from typing import Annotated
 
-from fastapi import APIRouter, Query, Response
+from fastapi import APIRouter, Response
 
 from app.api.deps import ReadSessionDep, TokenHolder
+from app.api.schemas import ObjectFilter, SubjectFilter
 from app.services import demonstration_log
 
 router = APIRouter(prefix="/demonstrations", tags=["demonstrations"])
@@ -18,8 +18,8 @@ router = APIRouter(prefix="/demonstrations", tags=["demonstrations"])
 def export_log(
     session: ReadSessionDep,
     _reader: TokenHolder,
-    object: Annotated[str | None, Query(max_length=64)] = None,
-    subject: Annotated[str | None, Query(max_length=1000)] = None,
+    object: ObjectFilter = None,
+    subject: SubjectFilter = None,
     include_retracted: bool = True,
     created_from: datetime | None = None,
     created_before: datetime | None = None,

@@ -8,7 +8,14 @@ from typing import Annotated
 from fastapi import APIRouter, Header, Query, Response
 
 from app.api.deps import CacheDep, Operator, ReadSessionDep, TokenHolder, WriteSessionDep
-from app.api.schemas import DemonstrationCreate, Offset, RecordId
+from app.api.schemas import (
+    DemonstrationCreate,
+    ObjectFilter,
+    Offset,
+    PageSize,
+    RecordId,
+    SubjectFilter,
+)
 from app.api.strict_json import StrictJsonRoute
 from app.services import demonstrations
 from app.services.demonstrations import (
@@ -43,11 +50,11 @@ def record(
 def list_demonstrations(
     session: ReadSessionDep,
     _reader: TokenHolder,
-    object: Annotated[str | None, Query(max_length=64)] = None,
-    subject: Annotated[str | None, Query(max_length=1000)] = None,
+    object: ObjectFilter = None,
+    subject: SubjectFilter = None,
     include_retracted: bool = True,
     offset: Offset = 0,
-    limit: Annotated[int, Query(ge=1, le=1000)] = 50,
+    limit: PageSize = 50,
     created_from: Annotated[datetime | None, Query(
         description="only those created at or after this time (ISO 8601; naive = UTC)")] = None,
     created_before: Annotated[datetime | None, Query(

@@ -7,7 +7,7 @@ from typing import Annotated
 from fastapi import APIRouter, Query
 
 from app.api.deps import SnapshotDep
-from app.api.schemas import SamplesPublic
+from app.api.schemas import ObjectParam, SamplesPublic
 from app.services import planning
 from app.services.planning import PlanPublic, PolicyChoice
 
@@ -19,7 +19,7 @@ def plan(
     snapshot: SnapshotDep,
     start: Annotated[int, Query(description="start grasp number")],
     goal: Annotated[int, Query(description="goal grasp number")],
-    object: Annotated[str, Query(description="object id", max_length=64)],
+    object: ObjectParam,
     k: Annotated[int, Query(ge=1, le=planning.MAX_K)] = 3,
     policy: PolicyChoice = "learned",
 ) -> PlanPublic:
@@ -32,7 +32,7 @@ def samples(
     snapshot: SnapshotDep,
     start: int,
     goal: int,
-    object: Annotated[str, Query(max_length=64)],
+    object: ObjectParam,
     n: Annotated[int, Query(ge=1, le=planning.MAX_SAMPLES)] = 10,
     seed: Annotated[int, Query(ge=0, le=2**63 - 1)] = 0,
     policy: PolicyChoice = "learned",

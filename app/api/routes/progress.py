@@ -7,6 +7,7 @@ from typing import Annotated
 from fastapi import APIRouter, Query
 
 from app.api.deps import ReadSessionDep, SettingsDep, SnapshotDep, TokenHolder
+from app.api.schemas import ObjectFilter, ObjectParam
 from app.model.strategies import PAPER_BATCH
 from app.services import progress
 from app.services.progress import (
@@ -17,7 +18,6 @@ from app.services.progress import (
 )
 
 router = APIRouter(prefix="/progress", tags=["progress"])
-ObjectParam = Annotated[str, Query(max_length=64, description="object id")]
 
 
 @router.get("", response_model=list[ObjectProgressPublic])
@@ -25,8 +25,7 @@ def object_progress(
     session: ReadSessionDep,
     snapshot: SnapshotDep,
     settings: SettingsDep,
-    object: Annotated[str | None, Query(max_length=64, description="omit for every object")]
-    = None,
+    object: ObjectFilter = None,
     batch: Annotated[int, Query(ge=1, le=progress.MAX_BATCH)] = PAPER_BATCH,
     threshold: Annotated[float | None, Query(
         ge=0, allow_inf_nan=False,
@@ -62,7 +61,7 @@ def changed_plans(
 @router.get("/subjects", response_model=list[SubjectCountPublic])
 def subjects(
     session: ReadSessionDep, _reader: TokenHolder,
-    object: Annotated[str | None, Query(max_length=64)] = None,
+    object: ObjectFilter = None,
 ) -> list[SubjectCountPublic]:
     """Demonstrations per subject (standing and retracted), most first."""
     return progress.subject_counts(session, object_id=object)

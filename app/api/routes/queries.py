@@ -7,6 +7,7 @@ from typing import Annotated
 from fastapi import APIRouter, Query
 
 from app.api.deps import SnapshotDep
+from app.api.schemas import ObjectFilter
 from app.services import queries
 from app.services.planning import PolicyChoice
 from app.services.queries import ParentSetEntropyPublic, QueryPublic
@@ -17,7 +18,7 @@ router = APIRouter(tags=["active learning"])
 @router.get("/queries", response_model=list[QueryPublic])
 def ranked_queries(
     snapshot: SnapshotDep,
-    object: Annotated[str | None, Query(max_length=64)] = None,
+    object: ObjectFilter = None,
     limit: Annotated[int, Query(ge=1, le=queries.MAX_LIMIT)] = 20,
     policy: PolicyChoice = "learned",
 ) -> list[QueryPublic]:
@@ -27,7 +28,7 @@ def ranked_queries(
 
 @router.get("/queries/next", response_model=QueryPublic)
 def next_query(
-    snapshot: SnapshotDep, object: Annotated[str | None, Query(max_length=64)] = None,
+    snapshot: SnapshotDep, object: ObjectFilter = None,
     policy: PolicyChoice = "learned",
 ) -> QueryPublic:
     """The single most useful demonstration to record next."""
@@ -36,7 +37,7 @@ def next_query(
 
 @router.get("/entropy", response_model=list[ParentSetEntropyPublic])
 def entropy(
-    snapshot: SnapshotDep, object: Annotated[str | None, Query(max_length=64)] = None,
+    snapshot: SnapshotDep, object: ObjectFilter = None,
 ) -> list[ParentSetEntropyPublic]:
     """H' per parent set under the initial and the learned policy (paper Fig. 8)."""
     return queries.entropy_changes(snapshot, object_id=object)

@@ -3,9 +3,7 @@ they taught about each p_ijm."""
 
 from __future__ import annotations
 
-from typing import Annotated
-
-from fastapi import APIRouter, Depends, Query
+from fastapi import APIRouter, Depends
 
 from app.api.deps import (
     CacheDep,
@@ -16,11 +14,12 @@ from app.api.deps import (
     WriteSessionDep,
     require_reader,
 )
-from app.api.schemas import ExecutionCreate, Offset
+from app.api.schemas import ExecutionCreate, ObjectFilter, Offset, PageSize
+from app.api.strict_json import StrictJsonRoute
 from app.services import robot
 from app.services.robot import ExecutionPage, ExecutionPublic, TransitionEstimatePublic
 
-router = APIRouter(tags=["robot"])
+router = APIRouter(tags=["robot"], route_class=StrictJsonRoute)
 
 
 @router.post("/executions", response_model=ExecutionPublic, status_code=201)
@@ -38,9 +37,9 @@ def record(
 def list_executions(
     session: ReadSessionDep,
     _reader: TokenHolder,
-    object: Annotated[str | None, Query(max_length=64)] = None,
+    object: ObjectFilter = None,
     offset: Offset = 0,
-    limit: Annotated[int, Query(ge=1, le=1000)] = 50,
+    limit: PageSize = 50,
 ) -> ExecutionPage:
     """Executions, newest first, of one object if given."""
     return robot.list_page(session, object_id=object, offset=offset, limit=limit)
@@ -49,7 +48,7 @@ def list_executions(
 @router.get("/robot/estimates", response_model=list[TransitionEstimatePublic],
             dependencies=[Depends(require_reader)])
 def robot_estimates(
-    snapshot: SnapshotDep, object: Annotated[str | None, Query(max_length=64)] = None,
+    snapshot: SnapshotDep, object: ObjectFilter = None,
 ) -> list[TransitionEstimatePublic]:
     """Per transition the robot has tried: successes, failures, the expert's p and the Beta
     posterior of p_ijm that `policy=robot` plans with."""

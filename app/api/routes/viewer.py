@@ -9,12 +9,14 @@ from fastapi.responses import FileResponse
 
 from app.api.deps import SnapshotDep
 from app.api.schemas import PlaySequence, ShowGrasp, StepCommand
+from app.api.strict_json import StrictJsonRoute
 from app.services import viewer
+from app.services.limits import MAX_OBJECT_ID_LENGTH
 from app.services.viewer import ViewerInfo, ViewerSessionCreated, ViewStatusPublic
 from app.viewer.sessions import ViewerHub
 from app.viewer.thumbnail_cache import ThumbnailCache
 
-router = APIRouter(tags=["viewer"])
+router = APIRouter(tags=["viewer"], route_class=StrictJsonRoute)
 
 
 def get_hub(request: Request) -> ViewerHub | None:
@@ -88,7 +90,8 @@ def step(session: SessionId, body: StepCommand, hub: HubDep) -> ViewStatusPublic
             responses={200: {"content": {"image/png": {}}}})
 def grasp_thumbnail(
     grasp_id: int, snapshot: SnapshotDep, thumbnails: ThumbnailsDep,
-    object: Annotated[str | None, Query(max_length=64, description="object held")] = None,
+    object: Annotated[str | None, Query(max_length=MAX_OBJECT_ID_LENGTH,
+                                        description="object held")] = None,
 ) -> FileResponse:
     """A PNG of the grasp on the project's hand model (rendered once, then cached)."""
     path = viewer.thumbnail(snapshot, thumbnails, grasp=grasp_id, object_id=object)

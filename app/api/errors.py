@@ -1,0 +1,74 @@
+"""How errors become answers: every 4xx and 5xx body has FastAPI's 422 shape,
+{"detail": [{"loc": [...], "msg": "...", "type": "..."}]}, naming the field and what is
+allowed, built here and nowhere else."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable, Sequence
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+from sqlalchemy.exc import InterfaceError, OperationalError
+from starlette.types import Send
+
+from app.services.errors import ServiceError
+
+Location = Sequence[str | int]
+
+
+def error_body(details: Iterable[tuple[Location, str, str]]) -> dict[str, list[dict[str, object]]]:
+    """Given (location, message, type) of each problem, return the answer's body."""
+    return {"detail": [{"loc": list(location), "msg": message, "type": kind}
+                       for location, message, kind in details]}
+
+
+def error_response(
+    status_code: int, location: Location, message: str, kind: str,
+    headers: dict[str, str] | None = None,
+) -> JSONResponse:
+    """An answer naming one problem."""
+    return JSONResponse(status_code=status_code, headers=headers,
+                        content=error_body([(location, message, kind)]))
+
+
+async def send_error(send: Send, status_code: int, location: Location, message: str,
+                     kind: str) -> None:
+    """Send an answer naming one problem from ASGI middleware (before any route runs)."""
+    body = json.dumps(error_body([(location, message, kind)])).encode()
+    await send({"type": "http.response.start", "status": status_code,
+                "headers": [(b"content-type", b"application/json"),
+                            (b"content-length", str(len(body)).encode())]})
+    await send({"type": "http.response.body", "body": body})
+
+
+def _service_error(_request: Request, error: Exception) -> JSONResponse:
+    """A ServiceError: its status, the field's location and what is allowed."""
+    assert isinstance(error, ServiceError)
+    return error_response(error.status_code, error.location, error.message,
+                          type(error).__name__)
+
+
+def _invalid_request(_request: Request, error: Exception) -> JSONResponse:
+    """FastAPI's 422 without echoing the input back (it may not even be encodable, e.g. a lone
+    surrogate, and it may be large): where the problem is and what is allowed."""
+    assert isinstance(error, RequestValidationError)
+    return JSONResponse(status_code=422, content=error_body(
+        (e.get("loc", ()), str(e.get("msg", "")), str(e.get("type", "")))
+        for e in error.errors()))
+
+
+def _database_unavailable(_request: Request, error: Exception) -> JSONResponse:
+    """Locked, full or unreachable database: 503, nothing was committed, retrying is safe."""
+    reason = str(getattr(error, "orig", error)).splitlines()[0][:200]
+    return error_response(503, [], f"database unavailable ({reason}); nothing was stored, "
+                          "retry shortly", "Unavailable", headers={"Retry-After": "1"})
+
+
+def add_error_handlers(app: FastAPI) -> None:
+    """Answer service errors, invalid requests and an unavailable database in the one shape."""
+    app.add_exception_handler(ServiceError, _service_error)
+    app.add_exception_handler(RequestValidationError, _invalid_request)
+    app.add_exception_handler(OperationalError, _database_unavailable)
+    app.add_exception_handler(InterfaceError, _database_unavailable)

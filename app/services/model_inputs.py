@@ -1,0 +1,80 @@
+"""What a lab's model is built from (II-A, III-A): the expert's p per object from the class of
+each transition and the class probabilities, the grasps each object allows, D, h_i and the
+counts. One builder for the lab's database, the seed files (simulations) and the benchmarks.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from app.db.repository import CLASS_CODES, Hyperparameters
+from app.model.lab import LabModel, build_lab_model
+from app.model.taxonomy import Grasp, GraspObject, TransitionClass
+from app.seed import SeedData, load_seed
+
+
+@dataclass(frozen=True, slots=True)
+class ModelInputs:
+    """The arguments of `build_lab_model`: expert p (N, N) or (M, N, N), feasible (M, N), the
+    horizon D, h_i (a number or (M, N, N)) and the counts (M, N, N, N), if any."""
+
+    transition_p: NDArray[np.float64]
+    feasible: NDArray[np.bool_]
+    horizon: int
+    prior_strength: float | NDArray[np.float64]
+    counts: NDArray[np.int64] | None = None
+
+    def build(self) -> LabModel:
+        """The model (eqs. 4-17)."""
+        return build_lab_model(transition_p=self.transition_p, feasible=self.feasible,
+                               horizon=self.horizon, prior_strength=self.prior_strength,
+                               counts=self.counts)
+
+
+def model_inputs(
+    *,
+    grasps: Sequence[Grasp],
+    objects: Sequence[GraspObject],
+    class_codes: NDArray[np.integer],
+    hyperparameters: Hyperparameters,
+    prior_strength: NDArray[np.float64] | None = None,
+    counts: NDArray[np.int64] | None = None,
+) -> ModelInputs:
+    """Given the grasps and objects in array order, the CLASS_CODES (N, N) or (M, N, N) of
+    every transition and the hyperparameters, return the model's inputs; h_i is the default
+    prior strength unless given per parent set."""
+    feasible = np.array([[g.id not in o.infeasible_grasps for g in grasps] for o in objects],
+                        dtype=bool).reshape(len(objects), len(grasps))
+    return ModelInputs(
+        transition_p=hyperparameters.class_probabilities()[class_codes],
+        feasible=feasible,
+        horizon=hyperparameters.horizon,
+        prior_strength=(hyperparameters.prior_strength if prior_strength is None
+                        else prior_strength),
+        counts=counts,
+    )
+
+
+def class_codes(
+    classes: Mapping[tuple[int, int], TransitionClass], grasps: Sequence[Grasp]
+) -> NDArray[np.int8]:
+    """(N, N) CLASS_CODES of the class of every ordered pair of distinct grasp ids (the
+    diagonal, a hold, is coded impossible as in the database: eq. 8 makes it certain)."""
+    codes = np.zeros((len(grasps), len(grasps)), dtype=np.int8)
+    for i, source in enumerate(grasps):
+        for j, target in enumerate(grasps):
+            if i != j:
+                codes[i, j] = CLASS_CODES[classes[source.id, target.id]]
+    return codes
+
+
+def seed_inputs(seed: SeedData | None = None) -> ModelInputs:
+    """The seed lab (seed_data/) with the paper's hyperparameters and no counts."""
+    seed = seed or load_seed()
+    return model_inputs(grasps=seed.grasps, objects=seed.objects,
+                        class_codes=class_codes(seed.classes, seed.grasps),
+                        hyperparameters=Hyperparameters.paper_defaults())
