@@ -9,7 +9,7 @@ from typing import Annotated
 import typer
 
 from app.cli.common import DatabaseOption, JsonOption, open_lab, print_json, user_errors
-from app.cli.figures import draw_transition_graph
+from app.figures.progress import draw_transition_graph
 from app.services import export as export_service
 from app.services import graph as graph_service
 from app.services import planning, queries

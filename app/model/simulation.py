@@ -291,6 +291,63 @@ class LearningCurves:
         return reached
 
 
+@dataclass(frozen=True, slots=True)
+class _GroundTruth:
+    """One simulated population of one object: its subjects, the learning target (N, N, N) and
+    the (start, goal) queries whose best plans are scored, with the target's plans."""
+
+    subjects: tuple[Policy, ...]
+    target: Policy
+    queries: list[tuple[int, int]]
+    target_plans: list[tuple[int, ...] | None]
+
+
+def _ground_truth(
+    base: LabModel, subjects: int, rng: np.random.Generator, population: PopulationSettings,
+    plan_queries: int,
+) -> _GroundTruth:
+    """Draw a population for a one-object model and the plan queries it is scored on."""
+    people = human_population(base.prior, base.success, subjects, rng, population)
+    target = population_target(people, base.horizon)
+    rows = Policy(target.q[0], target.status[0])
+    pairs = np.argwhere(rows.decided)
+    pairs = pairs[rng.permutation(len(pairs))[:plan_queries]]
+    queries = [(int(s), int(f)) for s, f in pairs]
+    return _GroundTruth(people.subjects, rows, queries,
+                        best_chains(rows, base.success[0], queries, base.horizon))
+
+
+def _score(learner: LabModel, truth: _GroundTruth) -> tuple[PolicyScore, float]:
+    """The learner's score against the truth, and the expected gain of its best next query."""
+    plans = [learner.plan("learned", 0, start, goal) for start, goal in truth.queries]
+    score = score_policy(learner.object_policy("learned", 0), truth.target,
+                         [found[0].grasps if found else None for found in plans],
+                         truth.target_plans)
+    return score, float(query_gains(learner, 0).max())
+
+
+def _learning_run(
+    base: LabModel, chosen: Strategy, truth: _GroundTruth, budget: int,
+    checkpoints: NDArray[np.int64], rng: np.random.Generator, recorded: Callable[[], None],
+) -> list[tuple[PolicyScore, float]]:
+    """One strategy against one population: `budget` recordings, subjects in turn, each batch
+    chosen from the model as it stands (III-B.2); the score at every checkpoint. `recorded()`
+    hears of each recording."""
+    learner, pending, scores = base, [], []
+    for done in range(budget):
+        if done in checkpoints:
+            scores.append(_score(learner, truth))
+        if not pending:
+            pending = chosen.select(learner, 0, rng, min(chosen.batch, budget - done))
+        start, goal = pending.pop(0)
+        subject = truth.subjects[done % len(truth.subjects)]
+        answer = demonstrate(subject, 0, start, goal, base.horizon, rng)
+        learner = learner.with_observations(0, observations(answer, base.horizon))
+        recorded()
+    scores.append(_score(learner, truth))  # the budget is the last checkpoint
+    return scores
+
+
 def run_learning_loop(
     model: LabModel,
     *,
@@ -322,41 +379,23 @@ def run_learning_loop(
     scores = {name: np.zeros(shape) for name in names}
     best_gain = np.zeros(shape)
     total, done = len(strategies) * seeds * budget, 0
+
+    def recorded() -> None:
+        nonlocal done
+        done += 1
+        if progress is not None:
+            progress(done, total)
+
     for seed, seed_rng in enumerate(rng.spawn(seeds)):
-        people = human_population(base.prior, base.success, subjects, seed_rng, population)
-        target = population_target(people, base.horizon)
-        target_rows = Policy(target.q[0], target.status[0])
-        pairs = np.argwhere(target_rows.decided)
-        pairs = pairs[seed_rng.permutation(len(pairs))[:plan_queries]]
-        queries = [(int(s), int(f)) for s, f in pairs]
-        target_plans = best_chains(target_rows, base.success[0], queries, base.horizon)
+        truth = _ground_truth(base, subjects, seed_rng, population, plan_queries)
         loop_seed = int(seed_rng.integers(2**63))
         for s, chosen in enumerate(strategies):
-            loop_rng = np.random.default_rng(loop_seed)
-            learner, pending = base, []
-            for recorded in range(budget + 1):
-                if recorded in checkpoints:
-                    c = int(np.searchsorted(checkpoints, recorded))
-                    plans = [learner.plan("learned", 0, start, goal) for start, goal in queries]
-                    score = score_policy(learner.object_policy("learned", 0), target_rows,
-                                         [found[0].grasps if found else None for found in plans],
-                                         target_plans)
-                    for name in names:
-                        scores[name][s, seed, c] = getattr(score, name)
-                    best_gain[s, seed, c] = query_gains(learner, 0).max()
-                if recorded == budget:
-                    break
-                if not pending:
-                    # A batch is chosen at once, from the model as it stands (III-B.2).
-                    pending = chosen.select(learner, 0, loop_rng, min(chosen.batch,
-                                                                      budget - recorded))
-                start, goal = pending.pop(0)
-                subject = people.subjects[recorded % subjects]
-                answer = demonstrate(subject, 0, start, goal, base.horizon, loop_rng)
-                learner = learner.with_observations(0, observations(answer, base.horizon))
-                done += 1
-                if progress is not None:
-                    progress(done, total)
+            run = _learning_run(base, chosen, truth, budget, checkpoints,
+                                np.random.default_rng(loop_seed), recorded)
+            for c, (score, gain) in enumerate(run):
+                for name in names:
+                    scores[name][s, seed, c] = getattr(score, name)
+                best_gain[s, seed, c] = gain
     return LearningCurves(
         object_index=object_index,
         strategies=tuple(chosen.name for chosen in strategies),
