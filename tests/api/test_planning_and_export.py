@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 
 import numpy as np
 import pytest
@@ -73,10 +74,36 @@ def test_queries_are_ranked_by_normalised_entropy(client: TestClient) -> None:
     assert client.get(f"{API}/queries/next", params={"object": "ball"}).json() == ranked[0]
 
 
+def _normalized_entropy(q: list[float]) -> float:
+    """H' of eq. 19 written out: -sum q ln q / ln K over the K actions with q > 0."""
+    positive = [x for x in q if x > 0]
+    return -sum(x * math.log(x) for x in positive) / math.log(len(positive))
+
+
 def test_entropy_reports_both_policies(client: TestClient) -> None:
-    rows = client.get(f"{API}/entropy", params={"object": "ball"}).json()
-    assert rows and all(abs(r["initial"] - r["learned"]) < 1e-12 for r in rows)
-    assert all(0 <= r["initial"] <= 1 for r in rows)
+    fresh = client.get(f"{API}/entropy", params={"object": "ball"}).json()
+    assert fresh and all(r["initial"] == r["learned"] and r["demonstrations"] == 0
+                         for r in fresh)
+    for _ in range(3):
+        assert client.post(f"{API}/demonstrations", json={
+            "object": "ball", "sequence": [24, 14, 27], "subject": "S"}).status_code == 201
+    rows = {(r["start"], r["goal"]): r
+            for r in client.get(f"{API}/entropy", params={"object": "ball"}).json()}
+    policy = client.get(f"{API}/policy/export").json()["policy"]
+    demonstrated = {(24, 27): 14, (14, 27): 27}  # parent set: the action seen three times
+    for (state, goal), action in demonstrated.items():
+        cells = [r for r in policy if (r["object"], r["state"], r["goal"]) == ("ball", state, goal)]
+        q0 = {r["action"]: r["q_initial"] for r in cells}
+        assert {r["action"]: r["count"] for r in cells if r["count"]} == {action: 3}
+        learned = [(30 * q + 3 * (a == action)) / (30 + 3) for a, q in q0.items()]  # eq. 17
+        row = rows[(state, goal)]
+        assert row["demonstrations"] == 3
+        assert row["initial"] == pytest.approx(_normalized_entropy(list(q0.values())), abs=1e-12)
+        assert row["learned"] == pytest.approx(_normalized_entropy(learned), abs=1e-12)
+        assert row["learned"] != pytest.approx(row["initial"], abs=1e-6)
+    unchanged = [r for key, r in rows.items() if key not in demonstrated]
+    assert unchanged and all(r["learned"] == pytest.approx(r["initial"], abs=1e-12)
+                             and r["demonstrations"] == 0 for r in unchanged)
 
 
 def test_json_export_format(client: TestClient) -> None:

@@ -8,7 +8,10 @@ from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 from fastapi.testclient import TestClient
+from sqlalchemy import select
 
+from app.db.engine import session_scope
+from app.db.tables import QueryClaimRow
 from tests.conftest import POSTGRES_URL
 
 API = "/api/v1"
@@ -78,14 +81,25 @@ def test_concurrent_claims_never_share_a_query(client) -> None:
     assert len(set(keys)) == len(keys)
 
 
-def test_submission_releases_the_claim(client) -> None:
+def _claims(database_url: str) -> list[tuple[str, int, int]]:
+    with session_scope(database_url) as session:
+        return [(c.object_id, c.state, c.goal) for c in session.scalars(select(QueryClaimRow))]
+
+
+def test_submission_releases_the_claim(client, database_url) -> None:
     claimed = client.post(f"{API}/queries/claim", json={"object": "ball"}).json()["query"]
-    chain = client.get(f"{API}/plan", params={"start": claimed["start"], "goal": claimed["goal"],
+    start, goal = claimed["start"], claimed["goal"]
+    assert _claims(database_url) == [("ball", start, goal)]
+    chain = client.get(f"{API}/plan", params={"start": start, "goal": goal,
                                               "object": "ball"}).json()["sequences"][0]["grasps"]
-    client.post(f"{API}/demonstrations", json={"object": "ball", "sequence": chain,
-                                               "subject": "S"})
-    release = client.delete(f"{API}/queries/claims/ball/{claimed['start']}/{claimed['goal']}")
-    assert release.status_code == 404  # already released by the submission
+    recorded = client.post(f"{API}/demonstrations", json={"object": "ball", "sequence": chain,
+                                                          "subject": "S"})
+    assert recorded.status_code == 201
+    assert _claims(database_url) == []
+    release = client.delete(f"{API}/queries/claims/ball/{start}/{goal}")
+    assert release.status_code == 404  # the route answers, and says the claim is gone
+    assert release.json()["detail"] == [{"loc": ["path", "goal"], "type": "NotFound",
+                                         "msg": f"no claim on ball {start} -> {goal}"}]
 
 
 def test_expired_claims_are_handed_out_again(client) -> None:

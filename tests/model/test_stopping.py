@@ -8,7 +8,7 @@ from numpy.testing import assert_allclose
 
 from app.model.lab import build_lab_model
 from app.model.stopping import DEFAULT_STOP_THRESHOLD, stopping_advice
-from app.model.strategies import expected_kl_reduction, query_gains, top_queries
+from app.model.strategies import expected_kl_reduction
 
 
 def _model(counts=None, n_objects=2):
@@ -19,18 +19,37 @@ def _model(counts=None, n_objects=2):
                            counts=counts)
 
 
-def test_advice_reports_the_best_query_and_the_batch_sum() -> None:
-    model = _model()
+def _by_definition(alpha: np.ndarray) -> float:
+    """Tong & Koller's expected risk reduction as defined: the expected KL from the posterior
+    mean after one more observation k ~ m to the current mean m (no closed form)."""
+    m = alpha / alpha.sum()
+    total = 0.0
+    for k in range(len(alpha)):
+        after = (alpha + np.eye(len(alpha))[k]) / (alpha.sum() + 1)
+        total += m[k] * float(np.sum(after * np.log(after / m)))
+    return total
+
+
+def test_advice_on_a_hand_solved_model() -> None:
+    # Three grasps, D = 2, moves 0 -> 1, 1 -> 2 and 0 -> 2 (p = 0.8), nothing back. Only the
+    # parent set (0, goal 2) has a choice: q0 = (0, 0.8 * 0.8, 0.8) / 1.44 = (0, 4/9, 5/9)
+    # (eq. 16), so with h_i = 30 its Dirichlet is (40/3, 50/3); (0, goal 1) and (1, goal 2)
+    # have one move each and gain nothing, and a recording of (0, 2) passes through no other
+    # set that could gain. Object 1 allows grasp 0 only: nothing to ask.
+    p = np.array([[0, 0.8, 0.8], [0, 0, 0.8], [0, 0, 0]])
+    feasible = np.array([[True, True, True], [True, False, False]])
+    model = build_lab_model(transition_p=p, feasible=feasible, horizon=2, prior_strength=30.0)
+    gain = _by_definition(np.array([40 / 3, 50 / 3]))
     advice = stopping_advice(model, 0, batch=5)
-    gains = query_gains(model, 0)
-    scores = np.where(model.learned.decided[0], gains, -np.inf)
-    assert advice.best_query == top_queries(scores, 1)[0]
-    assert_allclose(advice.best_gain, gains[model.learned.decided[0]].max())
-    assert advice.batch == tuple(top_queries(scores, 5))
-    assert_allclose(advice.batch_gain, sum(gains[s, g] for s, g in advice.batch))
-    assert advice.batch_gain > advice.best_gain > DEFAULT_STOP_THRESHOLD
-    assert not advice.stop
-    assert stopping_advice(model, 0, threshold=advice.best_gain * 1.01).stop
+    assert advice.best_query == (0, 2)
+    assert_allclose(advice.best_gain, gain, rtol=1e-12)
+    assert advice.batch == ((0, 2), (0, 1), (1, 2))  # the zero gains by state, then goal
+    assert_allclose(advice.batch_gain, gain, rtol=1e-12)
+    assert not advice.stop and advice.threshold == DEFAULT_STOP_THRESHOLD
+    assert stopping_advice(model, 0, threshold=gain * 1.01).stop
+    assert not stopping_advice(model, 0, threshold=gain * 0.99).stop
+    nothing = stopping_advice(model, 1)
+    assert nothing.best_query is None and nothing.batch == () and nothing.stop
 
 
 def test_recording_enough_recommends_stopping() -> None:
