@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -102,7 +103,8 @@ def test_db_check_reports_tampered_counts(database_url: str) -> None:
         session.execute(update(CountRow).values(count=5))
     result = _run("db", "check", database_url=database_url)
     assert result.exit_code == 1
-    assert "stored 5, recount 1" in result.output
+    assert "1 count(s) differ" in result.output
+    assert re.search(r"^ball +24 +14 +14 +5 +1$", result.output, re.MULTILINE)  # stored, recount
 
 
 def test_demo_import_is_all_or_nothing_with_the_bad_line(database_url: str,

@@ -3,12 +3,17 @@
 from __future__ import annotations
 
 import json
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from typing import Annotated, Any
 
 import typer
-from pydantic_core import to_jsonable_python
+from pydantic import TypeAdapter
+from rich import box
+from rich.console import Console
+from rich.measure import Measurement
+from rich.progress import Progress
+from rich.table import Column, Table
 
 from app.config import get_settings
 from app.services.errors import ServiceError
@@ -46,7 +51,39 @@ def user_errors() -> Iterator[None]:
         raise typer.Exit(2) from None
 
 
+#: Serialises whatever it is given by its runtime type (models, dataclasses, datetimes).
+_ANY: TypeAdapter[Any] = TypeAdapter(Any)
+
+
 def print_json(value: Any) -> None:
     """Print the services' public models (and lists, dicts, dataclasses of them) as JSON, with
     the API's field names."""
-    typer.echo(json.dumps(to_jsonable_python(value, by_alias=True), indent=2))
+    typer.echo(json.dumps(_ANY.dump_python(value, mode="json", by_alias=True), indent=2))
+
+
+def progress_bar() -> Progress:
+    """A progress bar on stderr (stdout keeps only the command's answer), gone when done."""
+    return Progress(console=Console(stderr=True), transient=True)
+
+
+#: Wider than any table: the width at which a table's natural width is measured.
+_UNBOUNDED = 10_000
+
+
+def right(header: str) -> Column:
+    """A right-aligned column (numbers)."""
+    return Column(header, justify="right")
+
+
+def print_table(
+    columns: Sequence[str | Column], rows: Iterable[Sequence[object]], *, title: str | None = None
+) -> None:
+    """Print rows under their column headers, aligned, never wrapped (rich); columns given as
+    plain strings are left-aligned, `right(...)` ones right-aligned."""
+    table = Table(*columns, title=title, box=box.SIMPLE_HEAD, show_edge=False, pad_edge=False,
+                  title_justify="left", highlight=False)
+    for row in rows:
+        table.add_row(*(str(cell) for cell in row))
+    unbounded = Console(width=_UNBOUNDED)
+    natural = Measurement.get(unbounded, unbounded.options, table).maximum
+    Console(width=natural, highlight=False).print(table)

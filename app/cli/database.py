@@ -9,7 +9,15 @@ from typing import Annotated
 
 import typer
 
-from app.cli.common import DatabaseOption, JsonOption, print_json, resolve_url, user_errors
+from app.cli.common import (
+    DatabaseOption,
+    JsonOption,
+    print_json,
+    print_table,
+    resolve_url,
+    right,
+    user_errors,
+)
 from app.db import transfer
 from app.db.engine import session_scope
 from app.db.migrate import upgrade as migrate_upgrade
@@ -43,9 +51,10 @@ def check(database_url: DatabaseOption = None, as_json: JsonOption = False) -> N
         print_json({"ok": not differences, "differences": differences})
     elif differences:
         typer.echo(f"{len(differences)} count(s) differ from the recount of the log:")
-        for d in differences:
-            typer.echo(f"  {d.object} state {d.state} goal {d.goal} action {d.action}: "
-                       f"stored {d.stored}, recount {d.recounted}")
+        print_table(["object", right("state"), right("goal"), right("action"), right("stored"),
+                     right("recount")],
+                    ([d.object, d.state, d.goal, d.action, d.stored, d.recounted]
+                     for d in differences))
     else:
         typer.echo("counts agree with the demonstration log")
     if differences:

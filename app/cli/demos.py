@@ -8,7 +8,16 @@ from typing import Annotated
 
 import typer
 
-from app.cli.common import DatabaseOption, JsonOption, open_lab, print_json, user_errors
+from app.cli.common import (
+    DatabaseOption,
+    JsonOption,
+    open_lab,
+    print_json,
+    print_table,
+    progress_bar,
+    right,
+    user_errors,
+)
 from app.db.engine import session_scope
 from app.services import demonstrations
 from app.services.errors import InvalidInput
@@ -64,11 +73,10 @@ def list_command(
         print_json(page)
         return
     typer.echo(f"{page.total} demonstration(s)")
-    for item in page.items:
-        mark = "  retracted" if item.retracted_at else ""
-        typer.echo(f"{item.id:>6}  {item.object:<11} "
-                   f"{demonstrations.format_sequence(item.sequence):<20} "
-                   f"{item.subject:<12} {item.created_at:%Y-%m-%dT%H:%M:%S}{mark}")
+    print_table([right("id"), "object", "sequence", "subject", "created (UTC)", "retracted"],
+                ([item.id, item.object, demonstrations.format_sequence(item.sequence),
+                  item.subject, f"{item.created_at:%Y-%m-%d %H:%M:%S}",
+                  "retracted" if item.retracted_at else ""] for item in page.items))
 
 
 @app.command()
@@ -97,14 +105,14 @@ def import_command(
     if missing:
         typer.echo(f"error: {path}: missing column(s) {', '.join(sorted(missing))}", err=True)
         raise typer.Exit(2)
-    with user_errors(), session_scope(url, write=True) as session:
-        with typer.progressbar(list(enumerate(rows, start=2)), label="importing") as progress:
-            for line, row in progress:
-                try:
-                    demonstrations.record(
-                        session=session, cache=cache, object_id=row["object"].strip(),
-                        sequence=demonstrations.parse_sequence(row["sequence"]),
-                        subject=row["subject"], notes=row.get("notes") or "", operator="import")
-                except InvalidInput as error:
-                    raise InvalidInput(f"{path}:{line}: {error.message}", error.location) from None
+    with user_errors(), session_scope(url, write=True) as session, progress_bar() as progress:
+        for line, row in progress.track(list(enumerate(rows, start=2)),
+                                        description="importing"):
+            try:
+                demonstrations.record(
+                    session=session, cache=cache, object_id=row["object"].strip(),
+                    sequence=demonstrations.parse_sequence(row["sequence"]),
+                    subject=row["subject"], notes=row.get("notes") or "", operator="import")
+            except InvalidInput as error:
+                raise InvalidInput(f"{path}:{line}: {error.message}", error.location) from None
     typer.echo(f"imported {len(rows)} demonstration(s) from {path}")

@@ -8,7 +8,15 @@ from typing import Annotated
 
 import typer
 
-from app.cli.common import DatabaseOption, JsonOption, open_lab, print_json, user_errors
+from app.cli.common import (
+    DatabaseOption,
+    JsonOption,
+    open_lab,
+    print_json,
+    print_table,
+    right,
+    user_errors,
+)
 from app.figures.progress import draw_transition_graph
 from app.services import export as export_service
 from app.services import graph as graph_service
@@ -28,17 +36,13 @@ def taxonomy(database_url: DatabaseOption = None, as_json: JsonOption = False) -
     if as_json:
         print_json({"grasps": catalog.grasps, "objects": objects})
         return
-    typer.echo(f"{'#':>3}  {'grasp':<24} {'category':<13} {'opposition':<10} {'thumb':<9} VF2")
-    for g in catalog.grasps:
-        typer.echo(
-            f"{g.id:>3}  {g.name:<24} {g.category:<13} {g.opposition:<10} {g.thumb:<9} "
-            f"{g.virtual_fingers}"
-        )
+    print_table([right("#"), "grasp", "category", "opposition", "thumb", "VF2"],
+                ([g.id, g.name, g.category, g.opposition, g.thumb, g.virtual_fingers]
+                 for g in catalog.grasps))
     typer.echo("")
-    typer.echo(f"{'object':<11} {'name':<12} {'shape':<8} {'size':<6} impossible grasps")
-    for o in objects:
-        impossible = ",".join(str(g) for g in o.infeasible_grasps) or "-"
-        typer.echo(f"{o.id:<11} {o.name:<12} {o.shape:<8} {o.size:<6} {impossible}")
+    print_table(["object", "name", "shape", "size", "impossible grasps"],
+                ([o.id, o.name, o.shape, o.size,
+                  ",".join(str(g) for g in o.infeasible_grasps) or "-"] for o in objects))
 
 
 def plan(
@@ -90,15 +94,10 @@ def query_list(
     if as_json:
         print_json(found)
         return
-    typer.echo(
-        f"{'object':<11} {'start':>5} {'goal':>5} {'H_norm':>7} {'H':>7} "
-        f"{'actions':>7} {'demos':>5}"
-    )
-    for q in found:
-        typer.echo(
-            f"{q.object:<11} {q.start:>5} {q.goal:>5} {q.normalized_entropy:>7.4f} "
-            f"{q.entropy:>7.4f} {q.actions:>7} {q.demonstrations:>5}"
-        )
+    print_table(["object", right("start"), right("goal"), right("H_norm"), right("H"),
+                 right("actions"), right("demos")],
+                ([q.object, q.start, q.goal, f"{q.normalized_entropy:.4f}", f"{q.entropy:.4f}",
+                  q.actions, q.demonstrations] for q in found))
 
 
 def export(

@@ -7,7 +7,15 @@ from typing import Annotated
 
 import typer
 
-from app.cli.common import DatabaseOption, JsonOption, open_lab, print_json, user_errors
+from app.cli.common import (
+    DatabaseOption,
+    JsonOption,
+    open_lab,
+    print_json,
+    print_table,
+    right,
+    user_errors,
+)
 from app.config import get_settings
 from app.db.engine import session_scope
 from app.model.strategies import PAPER_BATCH
@@ -60,10 +68,9 @@ def list_command(
         print_json(page)
         return
     typer.echo(f"{page.total} execution(s)")
-    for item in page.items:
-        outcome = "success" if item.success else "failure"
-        typer.echo(f"{item.id:>6}  {item.object:<11} {item.from_grasp:>2} -> {item.to_grasp:<2} "
-                   f"{outcome:<8} {item.created_at:%Y-%m-%dT%H:%M:%S}")
+    print_table([right("id"), "object", right("from"), right("to"), "outcome", "created (UTC)"],
+                ([e.id, e.object, e.from_grasp, e.to_grasp, "success" if e.success else "failure",
+                  f"{e.created_at:%Y-%m-%d %H:%M:%S}"] for e in page.items))
 
 
 @robot_app.command()
@@ -80,11 +87,10 @@ def estimates(
         print_json(found)
         return
     typer.echo(f"{len(found)} transition(s) tried")
-    typer.echo(f"{'object':<11} {'from':>4} {'to':>3} {'ok':>5} {'failed':>6} {'expert':>7} "
-               f"{'learned p':>10}")
-    for e in found:
-        typer.echo(f"{e.object:<11} {e.from_grasp:>4} {e.to_grasp:>3} {e.successes:>5} "
-                   f"{e.failures:>6} {e.p_expert:>7.3f} {e.p:>6.3f} +- {e.sd:.3f}")
+    print_table(["object", right("from"), right("to"), right("ok"), right("failed"),
+                 right("expert p"), right("learned p")],
+                ([e.object, e.from_grasp, e.to_grasp, e.successes, e.failures,
+                  f"{e.p_expert:.3f}", f"{e.p:.3f} +- {e.sd:.3f}"] for e in found))
 
 
 def progress(
@@ -138,10 +144,10 @@ def agreement(
         return
     typer.echo(f"{report.object}: {report.subjects} subject(s), {len(report.parent_sets)} "
                "parent set(s) demonstrated by two or more")
-    typer.echo(f"{'start':>5} {'goal':>4} {'subjects':>8} {'observed':>8} {'JSD (nats)':>10}")
-    for c in report.parent_sets:
-        typer.echo(f"{c.start:>5} {c.goal:>4} {c.subjects:>8} {c.observations:>8} "
-                   f"{c.divergence:>10.4f}")
+    print_table([right("start"), right("goal"), right("subjects"), right("observed"),
+                 right("JSD (nats)")],
+                ([c.start, c.goal, c.subjects, c.observations, f"{c.divergence:.4f}"]
+                 for c in report.parent_sets))
 
 
 def register(app: typer.Typer) -> None:

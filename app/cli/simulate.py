@@ -8,9 +8,8 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import typer
-from rich.progress import Progress
 
-from app.cli.common import user_errors
+from app.cli.common import print_table, progress_bar, right, user_errors
 from app.figures.experiments import draw_entropy_changes, draw_learning_curves, draw_plan_changes
 from app.model.experiment import PAPER_SUBJECTS
 from app.model.simulation import PopulationSettings
@@ -59,7 +58,7 @@ def simulate(
     lab = SeedLab.load()
     with user_errors():
         experiments.check_simulation(lab, settings)
-    with Progress(transient=True) as progress:
+    with progress_bar() as progress:
         task = progress.add_task("recordings", total=len(settings.strategies) * seeds * budget)
         curves = experiments.simulate(
             lab, settings, progress=lambda done, _total: progress.update(task, completed=done))
@@ -79,17 +78,19 @@ def _print_summary(object_id: str, summary: dict[str, Any]) -> None:
     typer.echo(f"{object_id}: KL(target || prior) = {summary['initial_kl']:.4f}; "
                f"{summary['reference']} reaches {summary['reference_kl']:.4f} "
                f"after {summary['budget']} recordings")
-    typer.echo(f"{'strategy':<22} {'KL':>8} {'+-sd':>7} {'vs ref':>8} {'+-se':>7} "
-               f"{'plans':>6} {'H_norm':>7} {'to ref':>7} {'saved':>6}")
-    for name, row in summary["strategies"].items():
-        needed = row["recordings_to_reference_kl"]
-        saved = row["recordings_saved"]
-        typer.echo(
-            f"{name:<22} {row['kl']:>8.4f} {row['kl_std']:>7.4f} "
-            f"{row['kl_minus_reference']:>+8.4f} {row['kl_minus_reference_se']:>7.4f} "
-            f"{row['plan_agreement']:>6.3f} {row['normalized_entropy']:>7.4f} "
-            f"{'-' if needed is None else f'{needed:.0f}':>7} "
-            f"{'-' if saved is None else f'{saved:+.0f}':>6}")
+    print_table(["strategy", right("KL"), right("+-sd"), right("vs ref"), right("+-se"),
+                 right("plans"), right("H_norm"), right("to ref"), right("saved")],
+                ([name, f"{row['kl']:.4f}", f"{row['kl_std']:.4f}",
+                  f"{row['kl_minus_reference']:+.4f}", f"{row['kl_minus_reference_se']:.4f}",
+                  f"{row['plan_agreement']:.3f}", f"{row['normalized_entropy']:.4f}",
+                  _count(row["recordings_to_reference_kl"], "{:.0f}"),
+                  _count(row["recordings_saved"], "{:+.0f}")]
+                 for name, row in summary["strategies"].items()))
+
+
+def _count(value: float | None, style: str) -> str:
+    """A number of recordings, or '-' where the reference is never reached."""
+    return "-" if value is None else style.format(value)
 
 
 experiment_app = typer.Typer(help="Reproduce the paper's experiments.", no_args_is_help=True)

@@ -6,7 +6,15 @@ from typing import Annotated
 
 import typer
 
-from app.cli.common import DatabaseOption, JsonOption, open_lab, print_json, user_errors
+from app.cli.common import (
+    DatabaseOption,
+    JsonOption,
+    open_lab,
+    print_json,
+    print_table,
+    right,
+    user_errors,
+)
 from app.db.engine import session_scope
 from app.services import auth
 
@@ -37,9 +45,10 @@ def list_command(database_url: DatabaseOption = None, as_json: JsonOption = Fals
     if as_json:
         print_json(tokens)
         return
-    for t in tokens:
-        state = f"revoked {t.revoked_at:%Y-%m-%dT%H:%M:%S}" if t.revoked_at else "active"
-        typer.echo(f"{t.id:>4}  {t.role:<8} {t.name:<32} {state}")
+    print_table([right("id"), "role", "name", "created (UTC)", "state"],
+                ([t.id, t.role, t.name, f"{t.created_at:%Y-%m-%d %H:%M:%S}",
+                  f"revoked {t.revoked_at:%Y-%m-%d %H:%M:%S}" if t.revoked_at else "active"]
+                 for t in tokens))
 
 
 @app.command()
