@@ -1,22 +1,80 @@
-"""GET /progress/entropy, /progress/changed-plans, /progress/subjects and /graph."""
+"""GET /progress (recordings so far, when to stop, the subjects' agreement) and /progress/*:
+the Fig. 8 histograms, the plans learning changed (Fig. 9), demonstrations per subject."""
 
 from __future__ import annotations
 
-import numpy as np
+import pytest
 from fastapi.testclient import TestClient
 
-from app.model.graph import find_grasp_groups, is_clique, transition_adjacency
-from app.model.taxonomy import PAPER_CLASS_PROBABILITIES
-from app.seed import load_seed
+from app.config import Settings
+from app.main import create_app
+from app.model.stopping import DEFAULT_STOP_THRESHOLD
+from tests.api.lab import API, ball_progress, record
 
-API = "/api/v1"
+
+def test_a_fresh_lab_has_gains_on_offer_and_nothing_to_compare(
+    anonymous_client: TestClient,
+) -> None:
+    every = anonymous_client.get(f"{API}/progress").json()
+    objects = [o["id"] for o in anonymous_client.get(f"{API}/objects").json()]
+    assert [p["object"] for p in every] == objects
+    ball = ball_progress(anonymous_client)
+    assert (ball["demonstrations"], ball["subjects"]) == (0, 0)
+    stopping = ball["stopping"]
+    assert stopping["threshold"] == DEFAULT_STOP_THRESHOLD and stopping["stop"] is False
+    assert stopping["batch_size"] == 20 and len(stopping["batch"]) == 20
+    assert stopping["best_query"] == stopping["batch"][0]
+    assert len({(q["start"], q["goal"]) for q in stopping["batch"]}) == 20
+    assert stopping["batch_gain"] > stopping["best_gain"] > DEFAULT_STOP_THRESHOLD
+    assert ball["agreement"] == {"compared_parent_sets": 0, "mean_divergence": 0.0,
+                                 "max_divergence": 0.0, "most_disputed": None}
+    assert len(ball_progress(anonymous_client, batch=5)["stopping"]["batch"]) == 5
 
 
-def _record(client: TestClient, sequence: list[int], subject: str, obj: str = "ball") -> int:
-    response = client.post(f"{API}/demonstrations",
-                           json={"object": obj, "sequence": sequence, "subject": subject})
-    assert response.status_code == 201, response.text
-    return int(response.json()["id"])
+def test_the_stop_recommendation_flips_with_the_threshold(
+    client: TestClient, database_url: str
+) -> None:
+    best = ball_progress(client)["stopping"]["best_gain"]
+    assert ball_progress(client, threshold=best * 0.99)["stopping"]["stop"] is False
+    high = ball_progress(client, threshold=best * 1.01)["stopping"]
+    assert high["stop"] is True and high["threshold"] == best * 1.01
+    # The lab's own threshold (a setting), when a request does not ask for one.
+    lab = Settings(database_url=database_url, viewer_port=0, stop_threshold=1.0)
+    with TestClient(create_app(lab)) as strict:
+        assert ball_progress(strict)["stopping"] | {"threshold": 1.0, "stop": True} == \
+            ball_progress(strict)["stopping"]
+
+
+def test_a_strong_prior_leaves_nothing_to_learn(client: TestClient) -> None:
+    assert client.put(f"{API}/settings", json={"prior_strength": 1e5}).status_code == 200
+    stopping = ball_progress(client)["stopping"]
+    # (K - 1) / (2 (h_i + N_i)^2) nats per parent set: ~1e-10 at h_i = 1e5.
+    assert stopping["best_gain"] < DEFAULT_STOP_THRESHOLD and stopping["stop"] is True
+
+
+def test_recording_a_query_lowers_its_expected_gain(client: TestClient) -> None:
+    before = ball_progress(client)["stopping"]
+    query = before["best_query"]
+    plan = client.get(f"{API}/plan", params={"start": query["start"], "goal": query["goal"],
+                                             "object": "ball"}).json()
+    record(client, plan["sequences"][0]["grasps"], "S1", times=10)
+    after = ball_progress(client)["stopping"]
+    assert after["best_gain"] <= before["best_gain"]
+    assert after["batch_gain"] < before["batch_gain"]
+
+
+@pytest.mark.parametrize(("url", "params", "location"), [
+    ("/progress", {"object": "cat"}, ["query", "object"]),
+    ("/progress", {"threshold": -1}, ["query", "threshold"]),
+    ("/progress", {"threshold": "nan"}, ["query", "threshold"]),
+    ("/progress", {"batch": 0}, ["query", "batch"]),
+])
+def test_bad_requests_name_the_field(
+    anonymous_client: TestClient, url: str, params: dict, location: list
+) -> None:
+    response = anonymous_client.get(f"{API}{url}", params=params)
+    assert response.status_code == 422, response.text
+    assert response.json()["detail"][0]["loc"] == location
 
 
 def _top_plan(client: TestClient, start: int, goal: int) -> list[int]:
@@ -41,7 +99,7 @@ def test_learning_moves_the_histograms_and_a_best_plan(client: TestClient) -> No
     best, runner_up = _top_plan(client, start, goal)
     assert client.get(f"{API}/progress/changed-plans", params={"object": "ball"}).json() == []
     for subject in ("S1", "S2", "S3", "S4", "S5") * 4:
-        _record(client, runner_up, subject)
+        record(client, runner_up, subject)
     report = client.get(f"{API}/progress/entropy", params={"object": "ball"}).json()
     assert report["changed"] >= len(runner_up) - 1
     assert sum(report["difference"]["counts"]) == report["changed"]
@@ -52,9 +110,9 @@ def test_learning_moves_the_histograms_and_a_best_plan(client: TestClient) -> No
 
 
 def test_subject_counts_keep_retracted_apart(client: TestClient) -> None:
-    first = _record(client, [24, 14, 27], "S1")
-    _record(client, [24, 14, 27], "S1")
-    _record(client, [24, 14, 27], "S2", obj="pen")
+    (first,) = record(client, [24, 14, 27], "S1")
+    record(client, [24, 14, 27], "S1")
+    record(client, [24, 14, 27], "S2", object_id="pen")
     assert client.delete(f"{API}/demonstrations/{first}").status_code == 200
     counts = client.get(f"{API}/progress/subjects").json()
     assert counts == [{"subject": "S1", "demonstrations": 1, "retracted": 1},
@@ -67,55 +125,8 @@ def test_subject_counts_need_a_token(anonymous_client: TestClient) -> None:
     assert anonymous_client.get(f"{API}/progress/subjects").status_code == 401
 
 
-def test_the_graph_has_the_groups_of_fig6(client: TestClient) -> None:
-    graph = client.get(f"{API}/graph").json()
-    assert graph["object"] is None and len(graph["nodes"]) == 33
-    assert graph["hubs"] == graph["groups"]["A"]
-    groups = graph["groups"]
-    assert set(groups) == {"A", "B", "C", "D"}  # hubs and three groups, as in the paper
-    assert sorted(g for members in groups.values() for g in members) == list(range(1, 34))
-    adjacency = transition_adjacency(_matrix(graph))
-    hubs = set(groups["A"])
-    for label in "BCD":
-        members = set(groups[label])
-        for edge in graph["edges"]:
-            pair = {edge["first"], edge["second"]}
-            if pair & members:
-                assert pair <= members | hubs  # no edge between B, C, D except through A
-    assert is_clique(adjacency, groups["B"]) or is_clique(adjacency, groups["C"])
-    assert all(0 <= n["x"] <= 1 and 0 <= n["y"] <= 1 for n in graph["nodes"])
-    classes = {e["forward"] for e in graph["edges"]} | {e["backward"] for e in graph["edges"]}
-    assert classes <= {"easy", "complex", "impossible"}
-
-
-def _matrix(graph: dict) -> list[list[float]]:
-    matrix = [[0.0] * 33 for _ in range(33)]
-    for edge in graph["edges"]:
-        matrix[edge["first"] - 1][edge["second"] - 1] = 1.0
-    return matrix
-
-
-def test_an_object_graph_leaves_out_its_impossible_grasps(client: TestClient) -> None:
-    ball = next(o for o in client.get(f"{API}/objects").json() if o["id"] == "ball")
-    graph = client.get(f"{API}/graph", params={"object": "ball"}).json()
-    out = {n["id"] for n in graph["nodes"] if n["group"] == ""}
-    assert out == set(ball["infeasible_grasps"])
-    assert not any({e["first"], e["second"]} & out for e in graph["edges"])
-
-
 def test_unknown_objects_are_422(client: TestClient) -> None:
     for path in ("progress/entropy", "progress/changed-plans", "graph"):
         response = client.get(f"{API}/{path}", params={"object": "spoon"})
         assert response.status_code == 422
         assert response.json()["detail"][0]["loc"] == ["query", "object"]
-
-
-def test_the_page_graph_has_the_groups_of_the_expert_classes(client: TestClient) -> None:
-    seed = load_seed()
-    ids = [g.id for g in seed.grasps]
-    p = np.array([[PAPER_CLASS_PROBABILITIES[seed.classes[a, b]] if a != b else 0.0
-                   for b in ids] for a in ids])
-    groups = find_grasp_groups(transition_adjacency(p))
-    page = client.get(f"{API}/graph").json()
-    assert page["hubs"] == list(groups.hubs)
-    assert [page["groups"][label] for label in "BCD"] == [list(g) for g in groups.groups]

@@ -10,7 +10,6 @@ from pathlib import Path
 
 import pytest
 from sqlalchemy import func, select
-from typer.testing import CliRunner
 
 from app.cli import app as cli
 from app.db.engine import get_engine, session_scope
@@ -24,9 +23,8 @@ from app.services.export import export_json
 from app.services.integrity import count_differences
 from app.services.lab_cache import lab_cache
 from app.services.setup import prepare_database
+from tests.cli.runner import runner
 from tests.postgres import TEST_DATABASE_URL, empty_postgres_database
-
-runner = CliRunner()
 
 
 @pytest.fixture

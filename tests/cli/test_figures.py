@@ -6,11 +6,9 @@ from pathlib import Path
 
 import numpy as np
 from PIL import Image
-from typer.testing import CliRunner
 
 from app.cli import app
-
-runner = CliRunner()
+from tests.cli.runner import runner
 
 
 def _pixels(path: Path) -> np.ndarray:

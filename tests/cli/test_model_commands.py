@@ -1,0 +1,87 @@
+"""`inhand plan`, `queries`, `export`, `taxonomy` and `graph`."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+
+from tests.cli.runner import run
+
+
+def test_plan_json_matches_the_documented_shape(database_url: str) -> None:
+    result = run("plan", "--start", "22", "--goal", "29", "--object", "pen", "--k", "3",
+                 "--json", database_url=database_url)
+    assert result.exit_code == 0, result.output
+    body = json.loads(result.output)
+    assert (body["start"], body["goal"], body["object"], body["policy"]) == (22, 29, "pen",
+                                                                             "learned")
+    assert len(body["sequences"]) == 3
+    assert body["sequences"][0]["grasps"][0] == 22 and body["sequences"][0]["grasps"][-1] == 29
+    assert {"grasps", "policy_probability", "success_probability"} <= set(body["sequences"][0])
+
+
+def test_plan_human_readable_names_the_grasps(database_url: str) -> None:
+    result = run("plan", "--start", "22", "--goal", "29", "--object", "pen",
+                 database_url=database_url)
+    assert result.exit_code == 0
+    assert "Parallel Extension" in result.output and "Stick" in result.output
+
+
+def test_plan_without_a_sequence_says_why_and_exits_1(database_url: str) -> None:
+    result = run("plan", "--start", "22", "--goal", "29", "--object", "ball",
+                 database_url=database_url)
+    assert result.exit_code == 1
+    assert "impossible for the ball" in result.output
+
+
+def test_unknown_grasp_or_object_exits_nonzero_listing_what_is_allowed(database_url: str) -> None:
+    bad_grasp = run("plan", "--start", "40", "--goal", "29", "--object", "pen",
+                    database_url=database_url)
+    assert bad_grasp.exit_code == 2 and "1-33" in bad_grasp.output
+    bad_object = run("plan", "--start", "22", "--goal", "29", "--object", "spoon",
+                     database_url=database_url)
+    assert bad_object.exit_code == 2 and "mug_handle" in bad_object.output
+    queries = run("queries", "--object", "spoon", database_url=database_url)
+    assert queries.exit_code == 2
+
+
+def test_queries_json_is_ranked(database_url: str) -> None:
+    result = run("queries", "--object", "ball", "--top", "5", "--json",
+                 database_url=database_url)
+    rows = json.loads(result.output)
+    assert len(rows) == 5
+    assert {"object", "start", "goal", "normalized_entropy", "entropy", "actions"} <= set(rows[0])
+    values = [r["normalized_entropy"] for r in rows]
+    assert values == sorted(values, reverse=True)
+
+
+def test_export_formats(database_url: str, tmp_path: Path) -> None:
+    for fmt in ("json", "csv", "npz"):
+        target = tmp_path / f"policy.{fmt}"
+        result = run("export", "--format", fmt, "-o", str(target), database_url=database_url)
+        assert result.exit_code == 0, result.output
+    document = json.loads((tmp_path / "policy.json").read_text())
+    assert document["format"] == "inhand-policy"
+    rows = list(csv.reader(io.StringIO((tmp_path / "policy.csv").read_text())))
+    assert rows[0] == ["object", "state", "goal", "action", "q_initial", "count", "q_learned"]
+    assert len(rows) - 1 == len(document["policy"])
+    assert np.load(tmp_path / "policy.npz")["q_learned"].shape == (9, 33, 33, 33)
+
+
+def test_taxonomy_lists_grasps_and_objects(database_url: str) -> None:
+    result = run("taxonomy", "--json", database_url=database_url)
+    body = json.loads(result.output)
+    assert len(body["grasps"]) == 33 and len(body["objects"]) == 9
+
+
+def test_graph_prints_the_groups_and_draws_a_png(database_url: str, tmp_path: Path) -> None:
+    target = tmp_path / "graph.png"
+    result = run("graph", "--png", str(target), "--json", database_url=database_url)
+    assert result.exit_code == 0, result.output
+    body = json.loads(result.output)
+    assert body["hubs"] and len(body["groups"]) >= 3
+    assert target.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

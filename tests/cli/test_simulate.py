@@ -1,0 +1,68 @@
+"""`inhand simulate` and `inhand experiment paper-ball`."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from app.cli import app
+from tests.cli.runner import run, runner
+
+
+def test_simulate_a_small_run(tmp_path: Path) -> None:
+    curves, figure = tmp_path / "curves.json", tmp_path / "curves.png"
+    done = runner.invoke(app, ["simulate", "--budget", "5", "--seeds", "1", "--subjects", "2",
+                               "--json", str(curves), "--png", str(figure)])
+    assert done.exit_code == 0, done.output
+    assert "ball: KL(target || prior)" in done.output and "entropy" in done.output
+    document = json.loads(curves.read_text())
+    assert document["settings"] | {"budget": 5, "seeds": 1, "subjects": 2} == \
+        document["settings"]
+    assert figure.read_bytes().startswith(b"\x89PNG")
+
+
+def test_experiment_paper_ball(tmp_path: Path, database_url: str) -> None:
+    output = tmp_path / "paper"
+    done = runner.invoke(app, ["experiment", "paper-ball", "-o", str(output)])
+    assert done.exit_code == 0, done.output
+    assert "20 parent sets x 5 subjects = 100 recordings" in done.output
+    for figure in ("fig8_entropy.png", "fig9_plans.png"):
+        assert (output / figure).read_bytes().startswith(b"\x89PNG")
+    document = json.loads((output / "paper_ball.json").read_text())
+    # The 20 queried parent sets are the lab's 20 best queries under the initial policy.
+    top = json.loads(run("queries", "--object", "ball", "--top", "20", "--policy", "initial",
+                         "--json", database_url=database_url).output)
+    queried = [(q["start"], q["goal"]) for q in document["queried"]]
+    assert queried == [(q["start"], q["goal"]) for q in top]
+    # Five subjects record each of them once, from its start to its goal.
+    recordings = document["recordings"]
+    for subject in ("S1", "S2", "S3", "S4", "S5"):
+        mine = [r["sequence"] for r in recordings if r["subject"] == subject]
+        assert sorted((s[0], s[-1]) for s in mine) == sorted(queried)
+    # Every transition of every recording updates its parent set (state, the recording's goal).
+    sequences = [r["sequence"] for r in recordings]
+    walked = [(s[k], s[-1]) for s in sequences for k in range(len(s) - 1)]
+    sets = {(c["start"], c["goal"]): c for c in document["parent_sets"]}
+    assert {key for key, c in sets.items() if c["observations"]} == set(walked)
+    assert sum(c["observations"] for c in sets.values()) == len(walked)
+    modified = [c for c in sets.values() if c["observations"]]
+    for c in sets.values():
+        assert c["delta"] == pytest.approx(c["normalized_before"] - c["normalized_after"])
+        assert (c["reason"] is not None) == (c["observations"] > 0 and c["delta"] < 0)
+    summary = document["summary"]
+    assert summary["modified"] == len(modified) > 20  # later steps change sets too (Fig. 8)
+    assert summary["decreased"] == sum(c["delta"] > 0 for c in modified)
+    assert summary["increased"] == sum(c["delta"] < 0 for c in modified)
+    assert sum(summary["increased_by_reason"].values()) == summary["increased"]
+    # Each changed plan keeps its start and goal and names its grasps.
+    names = {g["id"]: g["name"] for g in json.loads(run(
+        "taxonomy", "--json", database_url=database_url).output)["grasps"]}
+    assert summary["plans_changed"] == len(document["plan_changes"]) > 0
+    for change in document["plan_changes"]:
+        before, after = change["before"], change["after"]
+        assert before["grasps"] != after["grasps"]
+        for plan in (before, after):
+            assert (plan["grasps"][0], plan["grasps"][-1]) == (change["start"], change["goal"])
+            assert plan["names"] == [names[g] for g in plan["grasps"]]
