@@ -18,6 +18,7 @@ from rich.table import Column, Table
 from app.config import get_settings
 from app.services.errors import ServiceError
 from app.services.lab_cache import LabCache, lab_cache
+from app.services.limits import MAX_TEXT_LENGTH
 from app.services.setup import prepare_database
 
 DatabaseOption = Annotated[
@@ -26,6 +27,10 @@ DatabaseOption = Annotated[
                  "sqlite:///inhand.db)", show_default=False),
 ]
 JsonOption = Annotated[bool, typer.Option("--json", help="Machine-readable JSON output.")]
+ObjectFilterOption = Annotated[str | None, typer.Option(
+    "--object", help="Only this object (default: every object).", show_default=False)]
+NotesOption = Annotated[str, typer.Option(
+    "--notes", help=f"Free text (at most {MAX_TEXT_LENGTH} characters).")]
 
 
 def resolve_url(database_url: str | None) -> str:

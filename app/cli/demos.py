@@ -11,6 +11,8 @@ import typer
 from app.cli.common import (
     DatabaseOption,
     JsonOption,
+    NotesOption,
+    ObjectFilterOption,
     open_lab,
     print_json,
     print_table,
@@ -21,7 +23,7 @@ from app.cli.common import (
 from app.db.engine import session_scope
 from app.services import demonstrations
 from app.services.errors import InvalidInput
-from app.services.limits import MAX_NAME_LENGTH, MAX_TEXT_LENGTH
+from app.services.limits import MAX_NAME_LENGTH
 
 app = typer.Typer(help="Record and manage demonstrations.", no_args_is_help=True)
 
@@ -36,8 +38,7 @@ def add(
     sequence: Annotated[str, typer.Option("--sequence", help="Grasps, e.g. 22,24,29.")],
     subject: Annotated[str, typer.Option(
         "--subject", help=f"Subject id (at most {MAX_NAME_LENGTH} characters).")],
-    notes: Annotated[str, typer.Option(
-        "--notes", help=f"Free text (at most {MAX_TEXT_LENGTH} characters).")] = "",
+    notes: NotesOption = "",
     database_url: DatabaseOption = None,
     as_json: JsonOption = False,
 ) -> None:
@@ -59,7 +60,7 @@ def add(
 
 @app.command("list")
 def list_command(
-    object: Annotated[str | None, typer.Option("--object")] = None,
+    object: ObjectFilterOption = None,
     subject: Annotated[str | None, typer.Option("--subject")] = None,
     limit: Annotated[int, typer.Option("--limit")] = 50,
     database_url: DatabaseOption = None,

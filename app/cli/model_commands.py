@@ -11,6 +11,7 @@ import typer
 from app.cli.common import (
     DatabaseOption,
     JsonOption,
+    ObjectFilterOption,
     open_lab,
     print_json,
     print_table,
@@ -81,7 +82,7 @@ def plan(
 
 
 def query_list(
-    object: Annotated[str | None, typer.Option("--object", help="Only this object.")] = None,
+    object: ObjectFilterOption = None,
     top: Annotated[int, typer.Option("--top", help="How many.")] = 20,
     policy: PolicyOption = "learned",
     database_url: DatabaseOption = None,

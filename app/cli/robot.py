@@ -10,6 +10,8 @@ import typer
 from app.cli.common import (
     DatabaseOption,
     JsonOption,
+    NotesOption,
+    ObjectFilterOption,
     open_lab,
     print_json,
     print_table,
@@ -22,7 +24,6 @@ from app.model.strategies import PAPER_BATCH
 from app.services import agreement as agreement_service
 from app.services import progress as progress_service
 from app.services import robot
-from app.services.limits import MAX_TEXT_LENGTH
 
 robot_app = typer.Typer(help="Record the robot's executions and see what they taught.",
                         no_args_is_help=True)
@@ -36,8 +37,7 @@ def add(
     end: Annotated[int, typer.Option("--to", help="Grasp it tried to reach (1-33).")],
     success: Annotated[bool, typer.Option("--success/--failure",
                                           help="Whether the transition worked.")],
-    notes: Annotated[str, typer.Option(
-        "--notes", help=f"Free text (at most {MAX_TEXT_LENGTH} characters).")] = "",
+    notes: NotesOption = "",
     database_url: DatabaseOption = None,
     as_json: JsonOption = False,
 ) -> None:
@@ -55,7 +55,7 @@ def add(
 
 @robot_app.command("list")
 def list_command(
-    object: Annotated[str | None, typer.Option("--object")] = None,
+    object: ObjectFilterOption = None,
     limit: Annotated[int, typer.Option("--limit")] = 50,
     database_url: DatabaseOption = None,
     as_json: JsonOption = False,
@@ -75,7 +75,7 @@ def list_command(
 
 @robot_app.command()
 def estimates(
-    object: Annotated[str | None, typer.Option("--object")] = None,
+    object: ObjectFilterOption = None,
     database_url: DatabaseOption = None,
     as_json: JsonOption = False,
 ) -> None:
@@ -94,7 +94,7 @@ def estimates(
 
 
 def progress(
-    object: Annotated[str | None, typer.Option("--object", help="Only this object.")] = None,
+    object: ObjectFilterOption = None,
     batch: Annotated[int, typer.Option("--batch", help="Size of the next batch.")] = PAPER_BATCH,
     threshold: Annotated[float | None, typer.Option(
         "--threshold", help="Stop below this expected gain in nats (default: the "
