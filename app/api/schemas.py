@@ -8,8 +8,14 @@ from typing import Annotated, Literal
 from fastapi import Path, Query
 from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictInt
 
+from app.model.planning import PlanOrder
+
 GraspId = Annotated[StrictInt, Field(description="Feix taxonomy grasp number (1-33)")]
 PolicyParam = Literal["initial", "learned", "robot"]
+OrderParam = Annotated[PlanOrder, Query(
+    description="policy (default): the policy's generation first (II-D), then the sequences "
+                "that stray least from its choices; success: by success probability (product "
+                "of p); likelihood: by policy probability (product of q)")]
 
 
 class _Strict(BaseModel):
@@ -45,8 +51,13 @@ class TransitionPublic(BaseModel):
 
 class PlannedSequencePublic(BaseModel):
     grasps: list[int]
-    policy_probability: float
-    success_probability: float
+    policy_probability: float = Field(
+        description="product of q along the sequence: how probable a human performs it")
+    success_probability: float = Field(
+        description="product of p along the sequence (eq. 13): the chance the hand succeeds")
+    choice_score: float = Field(
+        description="product over its steps of q(step) / max q at that step: 1 when every step "
+                    "is the policy's most probable action")
 
 
 class PlanPublic(BaseModel):
@@ -54,6 +65,10 @@ class PlanPublic(BaseModel):
     goal: int
     object: str
     policy: str
+    order: PlanOrder = Field(
+        description="policy: the policy's own generation first, then the sequences of highest "
+                    "choice score; success: by success probability; likelihood: by policy "
+                    "probability")
     sequences: list[PlannedSequencePublic]
     reason: str | None = Field(default=None, description="why there is no sequence, if none")
 
@@ -63,6 +78,8 @@ class SamplesPublic(BaseModel):
     goal: int
     object: str
     policy: str
+    order: PlanOrder | None = Field(
+        default=None, description="the order the samples are sorted by; null: as drawn")
     seed: int
     sequences: list[list[int]]
 

@@ -10,6 +10,7 @@ from typing import Annotated
 import typer
 
 from app.cli.common import DatabaseOption, JsonOption, open_lab, print_json, user_errors
+from app.model.planning import PlanOrder
 from app.plots import draw_transition_graph
 from app.services import export as export_service
 from app.services import graph as graph_service
@@ -29,6 +30,13 @@ class ExportFormat(StrEnum):
 
 
 PolicyOption = Annotated[PolicyChoice, typer.Option("--policy", help="Which policy to use.")]
+
+#: How each plan order's listing is introduced.
+ORDER_HEADINGS = {
+    "policy": "the policy's own sequence first, then those closest to its choices",
+    "success": "by success probability",
+    "likelihood": "by policy probability",
+}
 
 
 def taxonomy(database_url: DatabaseOption = None, as_json: JsonOption = False) -> None:
@@ -72,15 +80,20 @@ def plan(
     object: Annotated[str, typer.Option("--object", help="Object id, e.g. ball.")],
     k: Annotated[int, typer.Option("--k", help="How many sequences.")] = 3,
     policy: PolicyOption = PolicyChoice.learned,
+    order: Annotated[PlanOrder, typer.Option(
+        "--order", help="policy: the policy's generation first, then the sequences closest to "
+                        "its choices; success: by success probability; likelihood: by policy "
+                        "probability.")] = "policy",
     database_url: DatabaseOption = None,
     as_json: JsonOption = False,
 ) -> None:
-    """Print the k most probable grasp sequences from start to goal."""
+    """Print the first k grasp sequences from start to goal in an order."""
     _, cache = open_lab(database_url)
     snapshot = cache.current()
     with user_errors():
         result = planning.plan(
-            snapshot, start=start, goal=goal, object_id=object, k=k, policy=policy.value
+            snapshot, start=start, goal=goal, object_id=object, k=k, policy=policy.value,
+            order=order,
         )
     if as_json:
         print_json(result)
@@ -88,7 +101,7 @@ def plan(
     names = {g.id: g.name for g in snapshot.catalog.grasps}
     typer.echo(
         f"{names[start]} ({start}) -> {names[goal]} ({goal}) with the {object}, "
-        f"{result.policy} policy"
+        f"{result.policy} policy, {ORDER_HEADINGS[result.order]}"
     )
     if not result.sequences:
         typer.echo(f"no feasible sequence: {result.reason}")
@@ -97,8 +110,9 @@ def plan(
         chain = " -> ".join(f"{g} {names[g]}" for g in s.grasps)
         typer.echo(f"{rank}. {chain}")
         typer.echo(
-            f"   policy probability {s.policy_probability:.4f}, "
-            f"success probability {s.success_probability:.4f}"
+            f"   success probability {s.success_probability:.4f}, "
+            f"policy probability {s.policy_probability:.4f}, "
+            f"choice score {s.choice_score:.4f}"
         )
 
 

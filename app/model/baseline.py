@@ -67,3 +67,90 @@ def initial_policy(
             status[m, i, f] = ParentSetStatus.DECIDED
             q[m, i, f] = value[m, i, f] / total
     return q, status
+
+
+def generated_chain(
+    weights: NDArray[np.floating], success: NDArray[np.floating], start: int, goal: int,
+    horizon: int, tie: float = 1e-9,
+) -> tuple[int, ...] | None:
+    """The paper's generation (II-D) step by step: the most probable next grasp not yet in the
+    chain from which some chain of moves with W > 0 through new grasps reaches the goal in the
+    moves left; ties to the higher P of the move times the best success of such a rest, then to
+    the lower grasp. None when the goal is out of reach."""
+    n_grasps = weights.shape[0]
+    chain: tuple[int, ...] = (start,)
+    while chain[-1] != goal:
+        here, left = chain[-1], horizon - (len(chain) - 1)
+        options = []
+        for j in range(n_grasps):
+            if j in chain or weights[here, j] <= 0:
+                continue
+            if j == goal:
+                rests = [(goal,)]
+            else:
+                rests = [c for c in positive_chains(weights, j, goal, left - 1)
+                         if not set(c) & set(chain)]
+            if rests:
+                best_rest = max(chain_product(success, c) for c in rests)
+                options.append((j, float(weights[here, j]), float(success[here, j]) * best_rest))
+        if not options:
+            return None
+        top = max(q for _, q, _ in options)
+        tied = [o for o in options if o[1] >= top * (1 - tie)]
+        top_rest = max(r for _, _, r in tied)
+        chain += (min(j for j, _, r in tied if r >= top_rest * (1 - tie)),)
+    return chain
+
+
+def choice_score(weights: NDArray[np.floating], chain: tuple[int, ...]) -> float:
+    """Product over the chain's steps of W[a, b] / max over moves c != a of W[a, c]."""
+    score = 1.0
+    for a, b in zip(chain, chain[1:]):
+        score *= float(weights[a, b]) / max(float(weights[a, c]) for c in range(len(weights))
+                                            if c != a)
+    return score
+
+
+def positive_chains(
+    weights: NDArray[np.floating], start: int, goal: int, max_moves: int
+) -> list[tuple[int, ...]]:
+    """Every simple chain start -> ... -> goal of 1..max_moves moves with W > 0 at each step
+    (depth-first: the same set as filtering `chains`, affordable at N = 33)."""
+    found: list[tuple[int, ...]] = []
+    moves = [np.flatnonzero(row > 0).tolist() for row in np.asarray(weights)]
+
+    def extend(chain: tuple[int, ...]) -> None:
+        if len(chain) > max_moves:
+            return
+        for nxt in moves[chain[-1]]:
+            if nxt not in chain:
+                if nxt == goal:
+                    found.append((*chain, goal))
+                else:
+                    extend((*chain, nxt))
+
+    if start != goal:
+        extend((start,))
+    return found
+
+
+def ordered_chains(
+    weights: NDArray[np.floating], success: NDArray[np.floating], start: int, goal: int,
+    horizon: int, order: str,
+) -> list[tuple[int, ...]]:
+    """Every chain with W > 0 at each step in the order a plan lists them (ties: fewer grasps,
+    then lexicographic): "policy", the generated chain then by choice score; "success", by the
+    product of P (chains of success 0 left out); "likelihood", by the product of W."""
+    if start == goal:
+        return [(start,)]
+    found = positive_chains(weights, start, goal, horizon)
+    score = {"policy": lambda c: choice_score(weights, c),
+             "success": lambda c: chain_product(success, c),
+             "likelihood": lambda c: chain_product(weights, c)}[order]
+    scored = [(score(c), c) for c in found]
+    ranked = [c for value, c in sorted(scored, key=lambda e: (-e[0], len(e[1]), e[1]))
+              if value > 0]
+    if order != "policy":
+        return ranked
+    first = generated_chain(weights, success, start, goal, horizon)
+    return [] if first is None else [first, *(c for c in ranked if c != first)]

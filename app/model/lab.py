@@ -26,7 +26,13 @@ from numpy.typing import NDArray
 from app.model.active import RankedParentSets, rank_parent_sets
 from app.model.learning import Observation
 from app.model.mdp import action_values_from, reach_values, success_tensor
-from app.model.planning import PlannedSequence, PlanTable, best_sequences, plan_table
+from app.model.planning import (
+    PlannedSequence,
+    PlanOrder,
+    PlanTable,
+    best_sequences,
+    plan_table,
+)
 from app.model.policy import ParentSetStatus, Policy, initial_policy, posterior_policy
 
 PolicyName = Literal["initial", "learned"]
@@ -56,7 +62,7 @@ class LabModel:
 
     __slots__ = ("success", "horizon", "continuation", "prior_status", "prior_strength",
                  "prior_plans", "observed", "learned_slices", "learned_plans", "weak_prior",
-                 "_prior_cache", "_cache")
+                 "_prior_cache", "_prior_tables", "_learned_tables", "_cache")
 
     success: NDArray[np.float64]
     horizon: int
@@ -69,6 +75,8 @@ class LabModel:
     learned_plans: Mapping[SliceKey, PlanTable]
     weak_prior: NDArray[np.bool_]
     _prior_cache: dict[str, Policy]
+    _prior_tables: dict[tuple[str, int, int], PlanTable]
+    _learned_tables: dict[tuple[str, int, int], PlanTable]
     _cache: dict[str, object]
 
     def __init__(
@@ -94,11 +102,11 @@ class LabModel:
             success=success, horizon=horizon, continuation=None, prior_status=prior.status,
             prior_strength=strength,
             prior_plans=plan_table(_goal_slices(prior.q), np.repeat(success, n, axis=0), goals,
-                                   horizon),
+                                   horizon, "likelihood"),
             observed=observed, learned_slices=learned_slices,
             learned_plans={key: _slice_plans(success, key, part, horizon)
                            for key, part in learned_slices.items()},
-            weak_prior=weak_prior, prior_cache={"prior": prior},
+            weak_prior=weak_prior, prior_cache={"prior": prior}, prior_tables={},
         )
         self._cache.update(learned=learned, counts=np.asarray(counts, dtype=np.int64))
 
@@ -116,14 +124,17 @@ class LabModel:
         learned_plans: Mapping[SliceKey, PlanTable],
         weak_prior: NDArray[np.bool_],
         prior_cache: dict[str, Policy],
+        prior_tables: dict[tuple[str, int, int], PlanTable],
     ) -> None:
-        """Set every attribute (the one place that does)."""
+        """Set every attribute (the one place that does). prior_cache and prior_tables are
+        shared with the models derived from this one (the prior does not change)."""
         self.success, self.horizon, self.continuation = success, horizon, continuation
         self.prior_status, self.prior_strength, self.prior_plans = (
             prior_status, prior_strength, prior_plans)
         self.observed, self.learned_slices, self.learned_plans = (
             observed, learned_slices, learned_plans)
         self.weak_prior, self._prior_cache, self._cache = weak_prior, prior_cache, {}
+        self._prior_tables, self._learned_tables = prior_tables, {}
 
     @classmethod
     def _from_parts(cls, **parts: object) -> LabModel:
@@ -206,21 +217,40 @@ class LabModel:
         return Policy(q, status)
 
     def plan(
-        self, name: PolicyName, object_index: int, start: int, goal: int, k: int = 1
+        self, name: PolicyName, object_index: int, start: int, goal: int, k: int = 1,
+        order: PlanOrder = "policy",
     ) -> list[PlannedSequence]:
-        """The k most probable chains start -> goal under the policy (`planning.best_sequences`):
-        the best one looked up in the PlanTable, the others found by its bounded search."""
-        table, index = self.prior_plans, object_index * self.success.shape[1] + goal
-        if name == "learned":
-            learned = self.learned_plans.get((object_index, goal))
-            if learned is not None:
-                table, index = learned, 0
+        """The first k chains start -> goal under the policy in `order`
+        (`planning.best_sequences`): the first looked up in the PlanTable, the others found by
+        its bounded search."""
+        table, index = self.plan_table(name, order, object_index, goal)
         if k == 1 and start != goal:
             found = table.best(index, start)
             return [] if found is None else [found]
         weights = self.policy_slice(name, object_index, goal).q
         return best_sequences(weights, self.success[object_index], start, goal, self.horizon, k,
-                              table=table, index=index)
+                              order=order, table=table, index=index)
+
+    def plan_table(
+        self, name: PolicyName, order: PlanOrder, object_index: int, goal: int
+    ) -> tuple[PlanTable, int]:
+        """The PlanTable of one (object, goal) slice of a policy in an order, and the slice's
+        index in it. Likelihood tables are built with the model; the others on first use, and
+        kept (the prior's shared by every model derived from this one)."""
+        key = (object_index, goal)
+        learned = name == "learned" and key in self.learned_slices
+        if order == "likelihood":
+            if learned:
+                return self.learned_plans[key], 0
+            return self.prior_plans, object_index * self.n_grasps + goal
+        tables = self._learned_tables if learned else self._prior_tables
+        table = tables.get((order, *key))
+        if table is None:
+            weights = self.policy_slice(name, object_index, goal).q
+            table = plan_table(weights[None], self.success[object_index][None], np.array([goal]),
+                               self.horizon, order)
+            tables[order, object_index, goal] = table
+        return table, 0
 
     def ranked_parent_sets(
         self, name: PolicyName, object_index: int | None = None
@@ -273,7 +303,7 @@ class LabModel:
             prior_status=self.prior_status, prior_strength=self.prior_strength,
             prior_plans=self.prior_plans, observed=counts, learned_slices=learned_slices,
             learned_plans=learned_plans, weak_prior=self.weak_prior,
-            prior_cache=self._prior_cache,
+            prior_cache=self._prior_cache, prior_tables=self._prior_tables,
         )
 
     def _prior_slice(self, object_index: int, goal: int) -> Policy:
@@ -340,7 +370,7 @@ def _slice_plans(
 ) -> PlanTable:
     """The PlanTable of one (object, goal) slice of a policy."""
     m, f = key
-    return plan_table(part.q[None], success[m][None], np.array([f]), horizon)
+    return plan_table(part.q[None], success[m][None], np.array([f]), horizon, "likelihood")
 
 
 def _update_learned(
@@ -376,7 +406,7 @@ def _prior_plans(
                                overwrite=True)
         count = prior.q.shape[0]
         tables.append(plan_table(_goal_slices(prior.q), np.repeat(success[block], n, axis=0),
-                                 np.tile(np.arange(n), count), horizon))
+                                 np.tile(np.arange(n), count), horizon, "likelihood"))
         statuses.append(prior.status)
     table = PlanTable(*(np.concatenate([getattr(t, name) for t in tables])
                         for name in ("goal", "bounds", "chains", "probabilities")))
@@ -419,7 +449,7 @@ def build_lab_model(
         success=success, horizon=horizon, continuation=continuation, prior_status=prior_status,
         prior_strength=strength, prior_plans=prior_plans, observed=observed,
         learned_slices=learned_slices, learned_plans=learned_plans, weak_prior=weak_prior,
-        prior_cache={},
+        prior_cache={}, prior_tables={},
     )
     _update_learned(model, _differing_slices(observed, weak_prior), observed, learned_slices,
                     learned_plans)

@@ -1,24 +1,38 @@
 """Planning grasp sequences with a stochastic policy (paper II-D, IV).
 
 For one (goal, object) the policy is an N x N matrix W[i, j] = q(j | i, goal, object). A plan is a
-simple chain start = s_0 -> ... -> s_L = goal with L <= D transitions; its policy probability is
-the product of W along it, its success probability the product of P (eq. 13).
+simple chain start = s_0 -> ... -> s_L = goal with L <= D transitions. Every chain carries three
+numbers: its policy probability (the product of W along it: how likely a human performs it), its
+success probability (the product of P, eq. 13) and its choice score, the product over its steps
+of W[s_t, s_t+1] / max_j W[s_t, j] (1 when every step is the policy's most probable action).
 
-The best chain from every start comes out of one max-product dynamic programme with
-back-pointers, U_r(i) = max(U_{r-1}(i), max_j W[i, j] U_{r-1}(j)), run over whole stacks of
-(goal, object) slices at once (`plan_table`); with weights <= 1 its pointers, taken at the fewest
-moves that reach the optimum, always form a simple chain. The k best chains add an exact
-best-first search whose admissible bound is U itself. The paper notes (V) that planning is
-faster still when "the results are precomputed and stored": a `PlanTable` built with the policy
-answers the best chain by lookup and gives the search its bounds; replanning from an
-intermediate grasp is a plan from there.
+Plans come in one of three orders (`PlanOrder`):
+- "policy" (the paper's generation, II-D: "Using this policy, grasp sequences with highest
+  probability of reaching the goal state are generated"): the first chain follows the policy
+  from the start, taking at each step the most probable action among those that repeat no grasp
+  and can still reach the goal within the transitions left (`generated_chains`); ties go to the
+  action whose best completion has the higher success probability, then to the lower grasp. The
+  alternatives after it are the best chains by choice score: how far each strays from the
+  policy's choices.
+- "success": by the product of P (the robot's chance of success), among the chains the policy
+  can produce (W > 0 at every step).
+- "likelihood": by the product of W.
+
+The best chain of an order from every start comes out of one max-product dynamic programme with
+back-pointers, U_r(i) = max(U_{r-1}(i), max_j R[i, j] U_{r-1}(j)) on the order's ranking weights
+R <= 1 (W, P restricted to W > 0, or the choice ratios), run over whole stacks of (goal, object)
+slices at once (`plan_table`); with weights <= 1 its pointers, taken at the fewest moves that
+reach the optimum, always form a simple chain. The k best chains add an exact best-first search
+whose admissible bound is U itself. The paper notes (V) that planning is faster still when "the
+results are precomputed and stored": a `PlanTable` answers the first chain by lookup and gives
+the search its bounds; replanning from an intermediate grasp is a plan from there.
 """
 
 from __future__ import annotations
 
 import heapq
-import math
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -27,26 +41,37 @@ from numpy.typing import NDArray
 #: enough to stay in cache (profiled: 3x faster than whole stacks) and to bound temporaries.
 _BLOCK_ELEMENTS = 1 << 20
 
+#: Relative difference below which two probabilities count as tied (float noise of products
+#: taken in different orders); ties are then broken by the stated rules, never by noise.
+TIE_TOLERANCE = 1e-9
+
+PlanOrder = Literal["policy", "success", "likelihood"]
+#: The orders, the default (the paper's generation) first.
+PLAN_ORDERS: tuple[PlanOrder, ...] = ("policy", "success", "likelihood")
+
 
 @dataclass(frozen=True, slots=True)
 class PlannedSequence:
-    """A chain of grasp indices from start to goal and its two probabilities."""
+    """A chain of grasp indices from start to goal: its policy probability (product of q), its
+    success probability (product of p, eq. 13) and its choice score (product of q / max q)."""
 
     grasps: tuple[int, ...]
     policy_probability: float
     success_probability: float
+    choice_score: float
 
 
 @dataclass(frozen=True, slots=True)
 class PlanTable:
-    """The planning programme of a stack of S (goal, weights) slices, D = horizon.
+    """The planning programme of a stack of S (goal, policy) slices in one order, D = horizon.
 
     goal : (S,) int, the goal of each slice.
-    bounds : (S, D, N) float32, U_r(i) for r < D (best product of weights from i to the goal
-        within r moves), rounded up so that it stays an admissible bound.
-    chains : (S, N, D + 1) int8 (int16 above 127 grasps), the best chain from each start,
-        padded with -1 (fewest moves, then lowest grasps, among optimal chains).
-    probabilities : (S, N, 2) float64, its policy and success probability (0 where none).
+    bounds : (S, D, N) float32, U_r(i) for r < D (best product of the order's ranking weights
+        from i to the goal within r moves), rounded up so that it stays an admissible bound.
+    chains : (S, N, D + 1) int8 (int16 above 127 grasps), the first chain from each start,
+        padded with -1.
+    probabilities : (S, N, 3) float64, its policy probability, success probability and choice
+        score (all 0 where there is no chain).
     """
 
     goal: NDArray[np.int64]
@@ -55,14 +80,43 @@ class PlanTable:
     probabilities: NDArray[np.float64]
 
     def best(self, index: int, start: int) -> PlannedSequence | None:
-        """The best chain of slice `index` from `start` by lookup; None if there is none."""
-        policy, success = self.probabilities[index, start].tolist()
+        """The first chain of slice `index` from `start` by lookup; None if there is none."""
+        policy, success, choice = self.probabilities[index, start].tolist()
         if policy <= 0.0:
             return None
         chain = self.chains[index, start].tolist()
         if chain[-1] < 0:  # padded: the chain is shorter than the horizon
             chain = chain[: chain.index(-1)]
-        return PlannedSequence(tuple(chain), policy, success)
+        return PlannedSequence(tuple(chain), policy, success, choice)
+
+
+def without_holds(weights: NDArray[np.floating]) -> NDArray[np.float64]:
+    """A float64 copy of (..., N, N) weights with the diagonal (holds, eq. 8) set to 0."""
+    moves = np.array(weights, dtype=np.float64)
+    n = moves.shape[-1]
+    moves[..., np.arange(n), np.arange(n)] = 0.0
+    return moves
+
+
+def choice_ratios(weights: NDArray[np.floating]) -> NDArray[np.float64]:
+    """Given W (..., N, N), return W[i, j] / max_j W[i, j] (rows without a move stay 0): the
+    factor by which a step strays from the policy's most probable action."""
+    moves = without_holds(weights)
+    peak = moves.max(axis=-1, keepdims=True)
+    return np.divide(moves, peak, out=np.zeros_like(moves), where=peak > 0)
+
+
+def ranking_weights(
+    order: PlanOrder, weights: NDArray[np.floating], success: NDArray[np.floating]
+) -> NDArray[np.float64]:
+    """The weights (..., N, N), all <= 1 and 0 on holds, whose chain product an order ranks by."""
+    if order == "likelihood":
+        return without_holds(weights)
+    if order == "success":
+        return np.where(without_holds(weights) > 0, success, 0.0)
+    if order == "policy":
+        return choice_ratios(weights)
+    raise ValueError(f"unknown plan order {order!r}; allowed: {', '.join(PLAN_ORDERS)}")
 
 
 def plan_table(
@@ -70,9 +124,10 @@ def plan_table(
     success: NDArray[np.floating],
     goal: NDArray[np.integer],
     horizon: int,
+    order: PlanOrder = "policy",
 ) -> PlanTable:
-    """Given a stack of weights (S, N, N) W[s, i, j], success (S, N, N) (a broadcast view is
-    fine) and the goal (S,) of each slice, return its PlanTable (weights must be <= 1)."""
+    """Given a stack of policy slices W (S, N, N), success P (S, N, N) (a broadcast view is
+    fine) and the goal (S,) of each slice, return the PlanTable of `order` (W entries <= 1)."""
     if horizon < 1:
         raise ValueError("horizon must be >= 1")
     n_slices, n_grasps, _ = weights.shape
@@ -82,49 +137,54 @@ def plan_table(
         goal=goal,
         bounds=np.empty((n_slices, horizon, n_grasps), dtype=np.float32),
         chains=np.empty((n_slices, n_grasps, horizon + 1), dtype=index_type),
-        probabilities=np.empty((n_slices, n_grasps, 2), dtype=np.float64),
+        probabilities=np.empty((n_slices, n_grasps, 3), dtype=np.float64),
     )
-    chunk = max(1, _BLOCK_ELEMENTS // (n_grasps * n_grasps))
+    # The generation's rows are (slice, start) pairs with (N, N) temporaries each: N times more.
+    per_slice = n_grasps ** (3 if order == "policy" else 2)
+    chunk = max(1, _BLOCK_ELEMENTS // per_slice)
     for first in range(0, n_slices, chunk):
         block = slice(first, first + chunk)
-        _fill_plan_table(table, block, weights[block], success[block], goal[block], horizon)
+        moves = without_holds(weights[block])
+        pays = np.asarray(success[block], dtype=np.float64)
+        rank = ranking_weights(order, moves, pays)
+        levels, pointer, length = _programme(rank, goal[block], horizon)
+        table.bounds[block] = _round_up(levels)
+        if order == "policy":
+            chains = generated_chains(moves, pays, goal[block], horizon)
+        else:
+            chains = _follow(pointer, length)
+        table.chains[block] = chains
+        table.probabilities[block] = _chain_scores(chains, goal[block], moves, pays,
+                                                   choice_ratios(moves))
     return table
 
 
-def _fill_plan_table(
-    table: PlanTable,
-    block: slice,
-    weights: NDArray[np.floating],
-    success: NDArray[np.floating],
-    goal: NDArray[np.int64],
-    horizon: int,
-) -> None:
-    """Run the max-product programme with back-pointers on one chunk of slices.
+def _programme(
+    rank: NDArray[np.float64], goal: NDArray[np.int64], horizon: int
+) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
+    """Run the max-product programme with back-pointers on a stack of ranking weights (S, N, N)
+    (holds 0): U_r for r < D (S, D, N), the pointers (D + 1, S, N) and the moves of each best
+    chain (S, N).
 
     Plain whole-array operations only: the service plans from single slices, where numpy's
     Python-level helpers (take_along_axis, broadcast_to) cost more than the arithmetic.
     """
-    n_slices, n_grasps, _ = weights.shape
+    n_slices, n_grasps, _ = rank.shape
     rows = np.arange(n_slices)
-    grasps = np.arange(n_grasps)
-    moves = np.asarray(weights, dtype=np.float64)
-    if moves[:, grasps, grasps].any():  # policies have none; only copy when a hold is weighted
-        moves = moves.copy()
-        moves[:, grasps, grasps] = 0.0
     value = np.zeros((n_slices, n_grasps))
     value[rows, goal] = 1.0
     levels = np.empty((n_slices, horizon, n_grasps))
-    length = np.zeros((n_slices, n_grasps), dtype=np.int8)
+    length = np.zeros((n_slices, n_grasps), dtype=np.int64)
     pointer = np.zeros((horizon + 1, n_slices, n_grasps), dtype=np.int64)
-    candidates = np.empty_like(moves)
+    candidates = np.empty_like(rank)
     flat = np.arange(n_slices * n_grasps)
     for remaining in range(1, horizon + 1):
         levels[:, remaining - 1] = value
         if remaining == 1:  # U_0 is the goal's indicator: the only candidate is the goal
             best_next = goal[:, None]
-            best = moves[rows, :, goal]
+            best = rank[rows, :, goal]
         else:
-            np.multiply(moves, value[:, None, :], out=candidates)
+            np.multiply(rank, value[:, None, :], out=candidates)
             best_next = candidates.argmax(axis=2)
             best = candidates.reshape(-1, n_grasps)[flat, best_next.ravel()].reshape(
                 n_slices, n_grasps)
@@ -134,36 +194,158 @@ def _fill_plan_table(
         pointer[remaining] = np.where(improved, best_next, pointer[remaining - 1])
         length[improved] = remaining
         value[improved] = best[improved]
-    table.bounds[block] = _round_up(levels)
-    # Follow the pointers from every start at once; each step uses the level it was set at.
-    chains = table.chains[block]
-    chains[...] = -1
-    current = np.tile(grasps, (n_slices, 1))
+    return levels, pointer, length
+
+
+def _follow(pointer: NDArray[np.int64], length: NDArray[np.int64]) -> NDArray[np.int64]:
+    """The best chain (S, N, D + 1), padded with -1, from every start at once; each step uses
+    the pointer of the level it was set at."""
+    horizon = pointer.shape[0] - 1
+    n_slices, n_grasps = length.shape
+    chains = np.full((n_slices, n_grasps, horizon + 1), -1, dtype=np.int64)
+    current = np.tile(np.arange(n_grasps), (n_slices, 1))
     chains[:, :, 0] = current
-    level = length.astype(np.int64)
-    policy = np.ones((n_slices, n_grasps))
-    chance = np.ones((n_slices, n_grasps))
-    slice_index = rows[:, None]
+    level = length.copy()
+    slice_index = np.arange(n_slices)[:, None]
     for step in range(1, horizon + 1):
         active = level > 0
         if not active.any():
             break
-        following = np.where(active, pointer[level, slice_index, current], current)
-        # Left to right, the order the search multiplies in, so both report the same floats.
-        policy = np.where(active, policy * moves[slice_index, current, following], policy)
-        chance = np.where(active, chance * success[slice_index, current, following], chance)
-        current = following
+        current = np.where(active, pointer[level, slice_index, current], current)
         chains[:, :, step] = np.where(active, current, -1)
         level -= active
-    reached = (length > 0) | (grasps[None, :] == goal[:, None])
-    table.probabilities[block, :, 0] = np.where(reached, policy, 0.0)
-    table.probabilities[block, :, 1] = np.where(reached, chance, 0.0)
+    return chains
+
+
+def generated_chains(
+    weights: NDArray[np.floating],
+    success: NDArray[np.floating],
+    goal: NDArray[np.integer],
+    horizon: int,
+) -> NDArray[np.int64]:
+    """The paper's generation (II-D, eq. 16) from every start of a stack of slices at once.
+
+    weights : (S, N, N) W[s, i, j] = q(j | i, goal_s, object); success : (S, N, N) P.
+    From the start, each step takes the most probable action W[current, j] among the grasps j
+    that are not yet in the chain and from which the goal can still be reached within the
+    transitions left (by moves with W > 0 through grasps not in the chain); ties (within
+    TIE_TOLERANCE) go to the j with the higher P[current, j] times the best success product of
+    such a completion, then to the lower j. Returns (S, N, D + 1) chains padded with -1; a start
+    that cannot reach the goal within D keeps only itself.
+    """
+    moves = without_holds(weights)
+    n_slices, n_grasps, _ = moves.shape
+    goal = np.asarray(goal, dtype=np.int64)
+    slice_of = np.repeat(np.arange(n_slices), n_grasps)  # one row per (slice, start)
+    start = np.tile(np.arange(n_grasps), n_slices)
+    target = goal[slice_of]
+    edges = moves > 0
+    paying = np.where(edges, success, 0.0)
+    chains = np.full((len(start), horizon + 1), -1, dtype=np.int64)
+    chains[:, 0] = start
+    current = start.copy()
+    in_chain = np.zeros((len(start), n_grasps), dtype=bool)
+    in_chain[np.arange(len(start)), start] = True
+    active = start != target
+    for step in range(1, horizon + 1):
+        rows = np.flatnonzero(active)
+        if rows.size == 0:
+            break
+        free = ~in_chain[rows]
+        reach, rest = _completions(edges[slice_of[rows]], paying[slice_of[rows]],
+                                   target[rows], free, horizon - step)
+        here = (slice_of[rows], current[rows])
+        allowed = edges[here] & free & reach
+        chosen = _most_probable(allowed, moves[here], success[here] * rest)
+        moved = allowed.any(axis=1)
+        active[rows[~moved]] = False  # only at the first step: the goal is out of reach
+        rows, chosen = rows[moved], chosen[moved]
+        chains[rows, step] = chosen
+        in_chain[rows, chosen] = True
+        current[rows] = chosen
+        active[rows] = chosen != target[rows]
+    return chains.reshape(n_slices, n_grasps, horizon + 1)
+
+
+def _completions(
+    edges: NDArray[np.bool_],
+    paying: NDArray[np.float64],
+    target: NDArray[np.int64],
+    free: NDArray[np.bool_],
+    moves: int,
+) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
+    """Per row r (edges and paying (R, N, N), free (R, N)): which grasps reach target[r] within
+    `moves` moves along edges through free grasps only, and the best product of `paying` along
+    such a completion (a max-product programme; with entries <= 1 the best walk is simple)."""
+    n_rows, _ = free.shape
+    reach = np.zeros(free.shape, dtype=bool)
+    reach[np.arange(n_rows), target] = True
+    value = reach.astype(np.float64)
+    for _ in range(moves):
+        reach = reach | (free & (edges & reach[:, None, :]).any(axis=2))
+        value = np.maximum(value, np.where(free, (paying * value[:, None, :]).max(axis=2), 0.0))
+    return reach, value
+
+
+def _most_probable(
+    allowed: NDArray[np.bool_], probability: NDArray[np.float64], rest: NDArray[np.float64]
+) -> NDArray[np.int64]:
+    """Per row, the allowed column of highest probability; ties (TIE_TOLERANCE) to the higher
+    rest, then to the lower column."""
+    best = np.where(allowed, probability, -1.0).max(axis=1, keepdims=True)
+    tied = allowed & (probability >= best * (1.0 - TIE_TOLERANCE))
+    best_rest = np.where(tied, rest, -1.0).max(axis=1, keepdims=True)
+    return (tied & (rest >= best_rest * (1.0 - TIE_TOLERANCE))).argmax(axis=1)
+
+
+def _chain_scores(
+    chains: NDArray[np.integer],
+    goal: NDArray[np.int64],
+    moves: NDArray[np.float64],
+    success: NDArray[np.float64],
+    ratios: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """(S, N, 3) policy probability, success probability and choice score of chains
+    (S, N, D + 1) padded with -1; 0 for a chain that does not end at its slice's goal."""
+    n_slices, n_grasps, width = chains.shape
+    scores = np.ones((n_slices, n_grasps, 3))
+    slice_index = np.arange(n_slices)[:, None]
+    last = chains[:, :, 0]
+    for step in range(1, width):
+        here, there = chains[:, :, step - 1], chains[:, :, step]
+        moved = there >= 0
+        if not moved.any():
+            break
+        # Left to right, the order `score_chain` multiplies in, so both report the same floats.
+        for column, matrix in enumerate((moves, success, ratios)):
+            factor = matrix[slice_index, here, there]
+            scores[:, :, column] = np.where(moved, scores[:, :, column] * factor,
+                                            scores[:, :, column])
+        last = np.where(moved, there, last)
+    scores[last != goal[:, None]] = 0.0
+    return scores
 
 
 def _round_up(values: NDArray[np.float64]) -> NDArray[np.float32]:
     """float32 values never below the float64 ones (an admissible bound stays admissible)."""
     single = values.astype(np.float32)
     return np.where(single < values, np.nextafter(single, np.float32(np.inf)), single)
+
+
+def score_chain(
+    chain: tuple[int, ...],
+    weights: NDArray[np.floating],
+    success: NDArray[np.floating],
+    ratios: NDArray[np.floating],
+) -> PlannedSequence:
+    """The chain with its policy probability (W), success probability (P) and choice score
+    (`choice_ratios` of W), each the product along it, left to right."""
+    policy = chance = choice = 1.0
+    for a, b in zip(chain[:-1], chain[1:]):
+        policy *= float(weights[a, b])
+        chance *= float(success[a, b])
+        choice *= float(ratios[a, b])
+    return PlannedSequence(tuple(chain), policy, chance, choice)
 
 
 def best_sequences(
@@ -174,55 +356,59 @@ def best_sequences(
     horizon: int,
     k: int = 1,
     *,
+    order: PlanOrder = "policy",
     table: PlanTable | None = None,
     index: int = 0,
 ) -> list[PlannedSequence]:
-    """Return up to k simple chains start -> goal of at most `horizon` moves with the highest
-    product of `weights`, best first (ties: fewer grasps, then lexicographic); [] if none.
+    """Return up to k simple chains start -> goal of at most `horizon` moves in `order`, first
+    the table's chain, then the best others by the order's ranking weights (ties: fewer grasps,
+    then lexicographic); [] if none.
 
     weights : (N, N) q(j | i, goal, object) for this goal and object, entries <= 1.
     success : (N, N) P[object] for the success probability of each chain.
-    table : a PlanTable whose slice `index` was built from these weights and this goal (built
-        here when not given). start == goal gives the one-grasp chain.
+    table : a PlanTable of this order whose slice `index` was built from these weights and this
+        goal (built here when not given). start == goal gives the one-grasp chain.
     """
     if k < 1:
         raise ValueError("k must be >= 1")
     if start == goal:
-        return [PlannedSequence((start,), 1.0, 1.0)]
+        return [PlannedSequence((start,), 1.0, 1.0, 1.0)]
     if table is None:
         table = plan_table(np.asarray(weights)[None], np.asarray(success)[None],
-                           np.array([goal]), horizon)
+                           np.array([goal]), horizon, order)
         index = 0
     elif table.goal.item(index) != goal or table.bounds.shape[1] != horizon:
         raise ValueError(f"plan table slice {index} is not for goal {goal} and horizon {horizon}")
-    best = table.best(index, start)
-    if best is None:
+    first = table.best(index, start)
+    if first is None:
         return []
     if k == 1:
-        return [best]
-    return [best, *_search(weights, success, table.bounds[index], start, goal, k - 1,
-                           skip=best.grasps)]
+        return [first]
+    ratios = choice_ratios(weights)
+    rank = ratios if order == "policy" else ranking_weights(order, weights, success)
+    others = _search(rank, table.bounds[index], start, goal, k - 1, skip=first.grasps)
+    return [first, *(score_chain(chain, weights, success, ratios) for chain in others)]
 
 
 def _search(
     weights: NDArray[np.floating],
-    success: NDArray[np.floating],
     bounds: NDArray[np.float32],
     start: int,
     goal: int,
     k: int,
     skip: tuple[int, ...],
-) -> list[PlannedSequence]:
-    """Best-first search for the k best simple chains other than `skip`: entries are ordered by
-    (probability so far) * (bound on the rest), so chains leave the heap best first.
+) -> list[tuple[int, ...]]:
+    """Best-first search for the k simple chains other than `skip` of highest product of
+    `weights`: entries are ordered by (product so far) * (bound on the rest), so chains leave
+    the heap best first.
 
     Profiled: the cost is Python per heap entry and numpy calls on N-element rows. So the
     successors of a (grasp, moves left) pair are listed once per query, and once k complete
     chains are in the heap the k-th best is a floor below which no prefix is pushed.
     """
     horizon = bounds.shape[0]
-    found: list[PlannedSequence] = []
-    # Heap entries: (-(probability so far * bound), length, chain, probability so far).
+    found: list[tuple[int, ...]] = []
+    # Heap entries: (-(product so far * bound), length, chain, product so far).
     frontier: list[tuple[float, int, tuple[int, ...], float]] = [(-1.0, 1, (start,), 1.0)]
     complete: list[float] = []  # min-heap of the k best complete chains pushed so far
     floor = 0.0
@@ -233,9 +419,7 @@ def _search(
         here = chain[-1]
         if here == goal:
             if chain != skip:
-                steps = zip(chain[:-1], chain[1:], strict=True)
-                chance = math.prod(success[a, b] for a, b in steps)
-                found.append(PlannedSequence(chain, probability, float(chance)))
+                found.append(chain)
                 if len(found) == k:
                     break
             continue
@@ -315,3 +499,28 @@ def sample_sequences(
         grasps[active, step] = current[active]
         active &= current != goal
     return SampledSequences(grasps=grasps, reached_goal=current == goal)
+
+
+#: The PlannedSequence number each order ranks chains by.
+_ORDER_SCORE = {"policy": "choice_score", "success": "success_probability",
+                "likelihood": "policy_probability"}
+
+
+def ranked_samples(
+    sampled: SampledSequences,
+    weights: NDArray[np.floating],
+    success: NDArray[np.floating],
+    order: PlanOrder,
+) -> list[tuple[int, ...]]:
+    """The sampled chains sorted by an order's score, highest first, those that reached the
+    goal before the others; equal scores keep the order they were drawn in."""
+    ratios = choice_ratios(weights)
+    chains = sampled.chains()
+    score = _ORDER_SCORE[order]
+
+    def key(index: int) -> tuple[bool, float]:
+        if not sampled.reached_goal[index]:
+            return True, 0.0
+        return False, -getattr(score_chain(chains[index], weights, success, ratios), score)
+
+    return [chains[index] for index in sorted(range(len(chains)), key=key)]

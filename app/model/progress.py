@@ -5,7 +5,7 @@ Fig. 8 shows, for one object, the histogram of H' (eq. 19) over parent sets befo
 learning, and of their difference Delta = H'_initial - H'_learned (negative where learning
 raised the entropy, as for the three sets whose single action was joined by another). Fig. 9
 shows a sequence whose generation changed through learning; `changed_best_plans` finds every
-(start, goal) whose most probable chain differs between the two policies.
+(start, goal) whose generated sequence differs between the two policies.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from app.model.planning import PlannedSequence, best_sequences
+from app.model.planning import PlannedSequence, plan_table
 
 #: |Delta| at or below this counts as unchanged (float noise of eq. 17's update).
 UNCHANGED_TOLERANCE = 1e-9
@@ -74,7 +74,7 @@ def entropy_histograms(
 
 @dataclass(frozen=True, slots=True)
 class ChangedPlan:
-    """A (start, goal) pair, in indices, whose best chain differs after learning."""
+    """A (start, goal) pair, in indices, whose generated sequence differs after learning."""
 
     start: int
     goal: int
@@ -87,24 +87,29 @@ def changed_best_plans(
     success: NDArray[np.floating], horizon: int,
 ) -> list[ChangedPlan]:
     """Given one object's policies q (N, N, N) (axes state, goal, action) and P (N, N), return
-    the (start, goal) pairs whose most probable chain (II-D) changed, by goal then start.
+    the (start, goal) pairs whose generated sequence (II-D, `planning.generated_chains`)
+    changed, by goal then start.
 
     Only goals whose policy slice changed can change a plan: eq. 17 leaves every parent set
-    without counts at its prior."""
+    without counts at its prior. Ties between equally probable moves are broken by the same
+    rules in both policies, so float noise never shows as a change."""
     n_grasps = initial_q.shape[0]
+    goals = [f for f in range(n_grasps)
+             if not np.array_equal(initial_q[:, f, :], learned_q[:, f, :])]
+    if not goals:
+        return []
+    slices = np.array(goals)
+    pays = np.broadcast_to(success, (len(goals), n_grasps, n_grasps))
+    before = plan_table(np.swapaxes(initial_q, 0, 1)[slices], pays, slices, horizon)
+    after = plan_table(np.swapaxes(learned_q, 0, 1)[slices], pays, slices, horizon)
     changed = []
-    for goal in range(n_grasps):
-        before, after = initial_q[:, goal, :], learned_q[:, goal, :]
-        if np.array_equal(before, after):
-            continue
+    for index, goal in enumerate(goals):
         for start in range(n_grasps):
             if start == goal:
                 continue
-            old = best_sequences(before, success, start, goal, horizon, 1)
-            new = best_sequences(after, success, start, goal, horizon, 1)
-            old_best, new_best = (old[0] if old else None), (new[0] if new else None)
-            if (old_best and old_best.grasps) != (new_best and new_best.grasps):
-                changed.append(ChangedPlan(start, goal, old_best, new_best))
+            old, new = before.best(index, start), after.best(index, start)
+            if (old and old.grasps) != (new and new.grasps):
+                changed.append(ChangedPlan(start, goal, old, new))
     return changed
 
 

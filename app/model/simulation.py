@@ -196,8 +196,9 @@ def object_model(model: LabModel, object_index: int) -> LabModel:
 def best_chains(
     policy: Policy, success: NDArray[np.floating], queries: Sequence[tuple[int, int]], horizon: int
 ) -> list[tuple[int, ...] | None]:
-    """Return the best chain (`planning.plan_table`, as `LabModel.plan`) of a one-object policy
-    (N, N, N) for each (start, goal) query; None where there is none."""
+    """Return the generated chain (`planning.plan_table` in the policy order, as
+    `LabModel.plan`) of a one-object policy (N, N, N) for each (start, goal) query; None where
+    there is none."""
     n = policy.q.shape[-1]
     weights = np.swapaxes(policy.q, 0, 1)  # (goal, state, action) slices
     table = plan_table(weights, np.broadcast_to(success, (n, n, n)), np.arange(n), horizon)

@@ -8,7 +8,14 @@ from typing import Literal
 import numpy as np
 
 from app.model.lab import LabModel, PolicyName
-from app.model.planning import sample_sequences
+from app.model.planning import (
+    PLAN_ORDERS,
+    PlannedSequence,
+    PlanOrder,
+    ranked_samples,
+    sample_sequences,
+)
+from app.services.catalog import Catalog
 from app.services.errors import InvalidInput
 from app.services.lab_state import LabSnapshot
 
@@ -21,11 +28,12 @@ PolicyChoice = Literal["initial", "learned", "robot"]
 
 @dataclass(frozen=True, slots=True)
 class PlannedSequencePublic:
-    """A sequence in grasp ids with its policy and success probabilities."""
+    """A sequence in grasp ids with its policy and success probabilities and choice score."""
 
     grasps: list[int]
     policy_probability: float
     success_probability: float
+    choice_score: float
 
 
 @dataclass(frozen=True, slots=True)
@@ -36,6 +44,7 @@ class Plan:
     goal: int
     object: str
     policy: str
+    order: str
     sequences: list[PlannedSequencePublic]
     #: Why there is no sequence (None when there is one).
     reason: str | None = None
@@ -47,6 +56,20 @@ def check_policy(policy: str) -> PolicyChoice:
         raise InvalidInput(f"unknown policy {policy!r}; allowed: {', '.join(POLICIES)}",
                            ("query", "policy"))
     return policy  # type: ignore[return-value]
+
+
+def public_sequence(catalog: Catalog, planned: PlannedSequence) -> PlannedSequencePublic:
+    """A planned chain of indices as grasp ids with its three numbers."""
+    return PlannedSequencePublic(catalog.grasp_ids(planned.grasps), planned.policy_probability,
+                                 planned.success_probability, planned.choice_score)
+
+
+def check_order(order: str) -> PlanOrder:
+    """The plan order if it is one of PLAN_ORDERS, else InvalidInput naming the query field."""
+    if order not in PLAN_ORDERS:
+        raise InvalidInput(f"unknown order {order!r}; allowed: {', '.join(PLAN_ORDERS)}",
+                           ("query", "order"))
+    return order  # type: ignore[return-value]
 
 
 def policy_model(snapshot: LabSnapshot, policy: str) -> tuple[LabModel, PolicyName]:
@@ -68,20 +91,22 @@ def _indices(snapshot: LabSnapshot, object_id: str, start: int, goal: int) -> tu
 
 def plan(
     snapshot: LabSnapshot, *, start: int, goal: int, object_id: str, k: int = 3,
-    policy: str = "learned",
+    policy: str = "learned", order: str = "policy",
 ) -> Plan:
-    """The k most probable sequences (exact, II-D) from start to goal within the horizon."""
+    """The first k sequences from start to goal within the horizon in `order` (II-D): the
+    policy's own generation then the alternatives closest to its choices, or the k best by
+    success or by policy probability (exact)."""
     name = check_policy(policy)
+    chosen_order = check_order(order)
     model, which = policy_model(snapshot, name)
     if not 1 <= k <= MAX_K:
         raise InvalidInput(f"k must be between 1 and {MAX_K}", ("query", "k"))
     catalog = snapshot.catalog
     m, i, f = _indices(snapshot, object_id, start, goal)
-    found = model.plan(which, m, i, f, k)
+    found = model.plan(which, m, i, f, k, chosen_order)
     return Plan(
-        start=start, goal=goal, object=object_id, policy=name,
-        sequences=[PlannedSequencePublic(catalog.grasp_ids(s.grasps), s.policy_probability,
-                                         s.success_probability) for s in found],
+        start=start, goal=goal, object=object_id, policy=name, order=chosen_order,
+        sequences=[public_sequence(catalog, s) for s in found],
         reason=None if found else _why_unplannable(snapshot, m, start, goal),
     )
 
@@ -100,14 +125,20 @@ def _why_unplannable(snapshot: LabSnapshot, object_index: int, start: int, goal:
 
 def sample(
     snapshot: LabSnapshot, *, start: int, goal: int, object_id: str, n: int, seed: int,
-    policy: str = "learned",
+    policy: str = "learned", order: str | None = None,
 ) -> list[list[int]]:
-    """n human-like sequences sampled from the stochastic policy (grasp ids), seeded."""
+    """n human-like sequences sampled from the stochastic policy (grasp ids), seeded; in the
+    order drawn, or sorted by an order's score (those that reach the goal first; equal scores
+    keep the order drawn)."""
     model, which = policy_model(snapshot, policy)
+    chosen_order = None if order is None else check_order(order)
     if not 1 <= n <= MAX_SAMPLES:
         raise InvalidInput(f"n must be between 1 and {MAX_SAMPLES}", ("query", "n"))
     catalog = snapshot.catalog
     m, i, f = _indices(snapshot, object_id, start, goal)
-    sampled = sample_sequences(model.policy_slice(which, m, f).q, i, f, model.horizon, n,
-                               np.random.default_rng(seed))
-    return [catalog.grasp_ids(chain) for chain in sampled.chains()]
+    weights = model.policy_slice(which, m, f).q
+    sampled = sample_sequences(weights, i, f, model.horizon, n, np.random.default_rng(seed))
+    chains = sampled.chains()
+    if chosen_order is not None:
+        chains = ranked_samples(sampled, weights, model.success[m], chosen_order)
+    return [catalog.grasp_ids(chain) for chain in chains]

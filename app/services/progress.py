@@ -22,7 +22,7 @@ from app.model.progress import (
 )
 from app.services.errors import InvalidInput
 from app.services.lab_state import CLASS_OF_CODE, LabSnapshot
-from app.services.planning import PlannedSequencePublic
+from app.services.planning import PlannedSequencePublic, public_sequence
 
 MAX_BINS = 100
 
@@ -102,15 +102,12 @@ def entropy_report(snapshot: LabSnapshot, *, object_id: str, bins: int = 10) -> 
 
 
 def _public(snapshot: LabSnapshot, planned: PlannedSequence | None) -> PlannedSequencePublic | None:
-    if planned is None:
-        return None
-    return PlannedSequencePublic(snapshot.catalog.grasp_ids(planned.grasps),
-                                 planned.policy_probability, planned.success_probability)
+    return None if planned is None else public_sequence(snapshot.catalog, planned)
 
 
 def plan_changes(snapshot: LabSnapshot, *, object_id: str, limit: int = 50) -> list[PlanChange]:
-    """The (start, goal) pairs whose best plan differs between the initial and the learned
-    policy, largest change first."""
+    """The (start, goal) pairs whose generated plan differs between the initial and the
+    learned policy, largest change first."""
     if not 1 <= limit <= 10000:
         raise InvalidInput("limit must be between 1 and 10000", ("query", "limit"))
     m = snapshot.catalog.object_index(object_id, ("query", "object"))

@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 
 import numpy as np
 import pytest
@@ -13,22 +14,47 @@ from fastapi.testclient import TestClient
 API = "/api/v1"
 
 
-def test_plan_returns_best_first_with_both_probabilities(client: TestClient) -> None:
-    body = client.get(f"{API}/plan", params={"start": 24, "goal": 27, "object": "ball",
-                                             "k": 4}).json()
-    assert (body["start"], body["goal"], body["object"], body["policy"]) == (24, 27, "ball",
-                                                                             "learned")
-    probabilities = [s["policy_probability"] for s in body["sequences"]]
-    assert len(probabilities) == 4 and probabilities == sorted(probabilities, reverse=True)
-    for s in body["sequences"]:
+#: The number each plan order ranks by (after the policy order's generated first sequence).
+_RANKED_BY = {"policy": "choice_score", "success": "success_probability",
+              "likelihood": "policy_probability"}
+
+
+@pytest.mark.parametrize("order", [None, *_RANKED_BY])
+def test_plan_lists_sequences_in_the_order_it_names(client: TestClient, order) -> None:
+    params = {"start": 24, "goal": 27, "object": "ball", "k": 4}
+    if order:
+        params["order"] = order
+    body = client.get(f"{API}/plan", params=params).json()
+    assert (body["start"], body["goal"], body["object"], body["policy"], body["order"]) == (
+        24, 27, "ball", "learned", order or "policy")
+    sequences = body["sequences"]
+    ranked = sequences[1:] if body["order"] == "policy" else sequences
+    values = [s[_RANKED_BY[body["order"]]] for s in ranked]
+    assert len(sequences) == 4 and values == sorted(values, reverse=True)
+    assert len({tuple(s["grasps"]) for s in sequences}) == 4
+    for s in sequences:
         assert s["grasps"][0] == 24 and s["grasps"][-1] == 27 and len(s["grasps"]) <= 6
-        assert 0 < s["success_probability"] <= 1
+        assert 0 < s["success_probability"] <= 1 and 0 < s["choice_score"] <= 1
+
+
+def test_the_policy_order_starts_with_the_policys_own_choices(client: TestClient) -> None:
+    """Under the initial policy the generated sequence takes a most probable move at each step
+    (choice score 1) and is at least as sure to succeed as the likeliest sequence."""
+    params = {"start": 11, "goal": 24, "object": "ball", "policy": "initial"}
+    [generated] = client.get(f"{API}/plan", params={**params, "k": 1}).json()["sequences"]
+    [likeliest] = client.get(f"{API}/plan", params={**params, "k": 1, "order": "likelihood"}
+                             ).json()["sequences"]
+    [surest] = client.get(f"{API}/plan", params={**params, "k": 1, "order": "success"}
+                          ).json()["sequences"]
+    assert generated["choice_score"] == 1.0
+    assert generated["success_probability"] == pytest.approx(surest["success_probability"])
+    assert generated["success_probability"] >= likeliest["success_probability"]
 
 
 def test_plan_from_goal_is_the_one_grasp_sequence(client: TestClient) -> None:
     body = client.get(f"{API}/plan", params={"start": 24, "goal": 24, "object": "ball"}).json()
     assert body["sequences"] == [{"grasps": [24], "policy_probability": 1.0,
-                                  "success_probability": 1.0}]
+                                  "success_probability": 1.0, "choice_score": 1.0}]
 
 
 def test_plan_with_no_feasible_sequence_is_an_empty_list(client: TestClient) -> None:
@@ -46,6 +72,7 @@ def test_plan_with_no_feasible_sequence_is_an_empty_list(client: TestClient) -> 
         ({"start": 24, "goal": 27, "object": "spoon"}, "object"),
         ({"start": 24, "goal": 27, "object": "ball", "k": 0}, "k"),
         ({"start": 24, "goal": 27, "object": "ball", "policy": "best"}, "policy"),
+        ({"start": 24, "goal": 27, "object": "ball", "order": "shortest"}, "order"),
         ({"start": "x", "goal": 27, "object": "ball"}, "start"),
         ({"goal": 27, "object": "ball"}, "start"),
     ],
@@ -60,8 +87,23 @@ def test_samples_are_seeded_chains_from_start(client: TestClient) -> None:
     params = {"start": 24, "goal": 27, "object": "ball", "n": 50, "seed": 3}
     first = client.get(f"{API}/plan/samples", params=params).json()
     assert first == client.get(f"{API}/plan/samples", params=params).json()
-    assert len(first["sequences"]) == 50
+    assert len(first["sequences"]) == 50 and first["order"] is None
     assert all(s[0] == 24 and len(s) <= 6 for s in first["sequences"])
+
+
+def test_samples_sorted_by_an_order_are_the_same_draws(client: TestClient) -> None:
+    params = {"start": 24, "goal": 27, "object": "ball", "n": 50, "seed": 3}
+    drawn = client.get(f"{API}/plan/samples", params=params).json()["sequences"]
+    body = client.get(f"{API}/plan/samples", params={**params, "order": "success"}).json()
+    assert body["order"] == "success"
+    assert sorted(body["sequences"]) == sorted(drawn)
+    p = {(t["from"], t["to"]): t["p"]
+         for t in client.get(f"{API}/transitions", params={"object": "ball"}).json()}
+    reached = [math.prod(p[a, b] for a, b in zip(s, s[1:])) for s in body["sequences"]
+               if s[-1] == 27]
+    assert len(set(reached)) > 1 and reached == sorted(reached, reverse=True)
+    assert [s[-1] == 27 for s in body["sequences"]] == sorted(
+        (s[-1] == 27 for s in body["sequences"]), reverse=True)
 
 
 def test_queries_are_ranked_by_normalised_entropy(client: TestClient) -> None:

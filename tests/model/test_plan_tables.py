@@ -14,8 +14,9 @@ from app.model.active import rank_parent_sets
 from app.model.lab import LabModel, build_lab_model
 from app.model.learning import observations
 from app.model.mdp import action_values
-from app.model.planning import best_sequences, plan_table
+from app.model.planning import PLAN_ORDERS, best_sequences, plan_table
 from app.model.policy import initial_policy
+from tests.model.plans import assert_plans_match_enumeration
 
 _P = arrays(np.float64, (5, 5), elements=st.sampled_from([0.0, 0.2, 0.8, 1.0]))
 _FEASIBLE = arrays(np.bool_, (2, 5), elements=st.booleans() | st.just(True))
@@ -43,29 +44,18 @@ def _enumerated(weights, start, goal, horizon):
 
 
 @settings(max_examples=60, deadline=None)
-@given(_P, _FEASIBLE, _SEQUENCES, _STRENGTH, st.integers(1, 4))
-def test_plan_equals_enumeration_under_both_policies(p, feasible, demonstrations, strength,
-                                                     k) -> None:
+@given(_P, _FEASIBLE, _SEQUENCES, _STRENGTH, st.integers(1, 4), st.sampled_from(PLAN_ORDERS))
+def test_plan_equals_enumeration_under_both_policies(p, feasible, demonstrations, strength, k,
+                                                     order) -> None:
     model = _learned_model(p, feasible, demonstrations, strength)
     for name in ("initial", "learned"):
         dense = model.policy(name).q
         for m in range(2):
             for start in range(5):
                 for goal in range(5):
-                    planned = model.plan(name, m, start, goal, k)
-                    if start == goal:
-                        assert [s.grasps for s in planned] == [(start,)]
-                        continue
-                    expected = _enumerated(dense[m, :, goal, :], start, goal, 3)[:k]
-                    assert_allclose([s.policy_probability for s in planned],
-                                    [e[0] for e in expected], rtol=1e-9)
-                    for s in planned:
-                        assert len(set(s.grasps)) == len(s.grasps)
-                        assert_allclose(s.success_probability,
-                                        baseline.chain_product(model.success[m], s.grasps))
-                    if planned:  # the looked-up best is one of the best chains
-                        ties = [c for q, c in expected if np.isclose(q, expected[0][0])]
-                        assert planned[0].grasps in ties
+                    planned = model.plan(name, m, start, goal, k, order)
+                    assert_plans_match_enumeration(planned, dense[m, :, goal, :],
+                                                   model.success[m], start, goal, 3, k, order)
 
 
 @settings(max_examples=40, deadline=None)
@@ -122,7 +112,7 @@ def test_a_model_made_from_dense_tensors_plans_and_learns_like_the_built_one(
        st.integers(1, 4))
 def test_plan_table_best_chains_are_simple_and_optimal(weights, horizon) -> None:
     goals = np.array([0, 3, 5])
-    table = plan_table(weights, np.ones_like(weights), goals, horizon)
+    table = plan_table(weights, np.ones_like(weights), goals, horizon, "likelihood")
     for index, goal in enumerate(goals):
         for start in range(6):
             best = table.best(index, start)

@@ -6,16 +6,17 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 from numpy.testing import assert_allclose
 
-from app.model import baseline
 from app.model.mdp import action_values
-from app.model.planning import best_sequences, sample_sequences
+from app.model.planning import PLAN_ORDERS, best_sequences, sample_sequences
 from app.model.policy import initial_policy
+from tests.model.plans import assert_plans_match_enumeration
 from tests.model.strategies import success_tensors
 
-# A greedy planner takes the likelier first move 0 -> 2 (0.55), but from 2 the goal is hard to
-# reach: the best chain is 0 -> 1 -> 3 (0.45 * 1.0).
+# The policy's most probable first move is 0 -> 2 (0.55), but from 2 the goal is hard to reach:
+# the chain of highest policy probability is 0 -> 1 -> 3 (0.45 * 1.0).
 _TRAP = np.array([
     [0.0, 0.45, 0.55, 0.0],
     [0.0, 0.0, 0.0, 1.0],
@@ -24,19 +25,55 @@ _TRAP = np.array([
 ])
 
 
-def test_best_sequence_is_exact_not_greedy() -> None:
-    success = np.ones((4, 4))
-    best = best_sequences(_TRAP, success, start=0, goal=3, horizon=5, k=3)
-    assert best[0].grasps == (0, 1, 3)  # 0.45 beats the greedy 0 -> 2 -> ... (0.55 * 0.3)
-    assert_allclose(best[0].policy_probability, 0.45)
-    assert [s.grasps for s in best[1:]] == [(0, 2, 3), (0, 2, 1, 3)]
+def test_policy_order_generates_then_lists_what_strays_least() -> None:
+    """The paper's generation follows the policy's most probable moves (II-D, eq. 16)."""
+    planned = best_sequences(_TRAP, np.ones((4, 4)), start=0, goal=3, horizon=5, k=3)
+    assert [s.grasps for s in planned] == [(0, 2, 3), (0, 1, 3), (0, 2, 1, 3)]
+    assert_allclose([s.choice_score for s in planned], [1.0, 0.45 / 0.55, 0.1 / 0.3])
+    assert_allclose([s.policy_probability for s in planned], [0.165, 0.45, 0.055])
+
+
+def test_likelihood_order_is_exact_not_greedy() -> None:
+    best = best_sequences(_TRAP, np.ones((4, 4)), 0, 3, horizon=5, k=3, order="likelihood")
+    assert [s.grasps for s in best] == [(0, 1, 3), (0, 2, 3), (0, 2, 1, 3)]
     assert_allclose([s.policy_probability for s in best], [0.45, 0.165, 0.055])
 
 
-def test_success_probability_is_product_of_p_along_chain() -> None:
-    success = np.array([[1, 0.8, 0.2, 0], [0, 1, 0, 0.8], [0, 0.8, 1, 0.2], [0, 0, 0, 1.0]])
-    best = best_sequences(_TRAP, success, 0, 3, horizon=5, k=1)
-    assert_allclose(best[0].success_probability, 0.8 * 0.8)
+def test_success_order_ranks_by_the_product_of_p_over_chains_the_policy_makes() -> None:
+    success = np.array([[1, 0.8, 0.2, 0.9], [0, 1, 0, 0.8], [0, 0.8, 1, 0.2], [0, 0, 0, 1.0]])
+    planned = best_sequences(_TRAP, success, 0, 3, horizon=5, k=3, order="success")
+    # 0 -> 3 directly (0.9) is not a move of the policy (W = 0): it is never planned.
+    assert [s.grasps for s in planned] == [(0, 1, 3), (0, 2, 1, 3), (0, 2, 3)]
+    assert_allclose([s.success_probability for s in planned], [0.64, 0.128, 0.04])
+
+
+def test_generation_never_repeats_a_grasp_and_keeps_the_goal_in_reach() -> None:
+    # From 1 the likeliest move goes back to 0, and 2 cannot reach the goal in the 1 move left.
+    weights = np.array([
+        [0.0, 0.6, 0.0, 0.0, 0.4],
+        [0.7, 0.0, 0.2, 0.1, 0.0],
+        [0.0, 0.0, 0.0, 0.5, 0.5],
+        [0.0, 0.0, 0.0, 0.0, 1.0],
+        [0.0, 0.0, 0.0, 0.0, 0.0],
+    ])
+    [first] = best_sequences(weights, np.ones((5, 5)), 0, 3, horizon=2)
+    assert first.grasps == (0, 1, 3)
+    assert first.choice_score == pytest.approx(0.1 / 0.7)
+    [longer] = best_sequences(weights, np.ones((5, 5)), 0, 3, horizon=3)
+    assert longer.grasps == (0, 1, 2, 3)
+
+
+def test_generation_breaks_ties_by_success_of_the_rest_then_by_grasp() -> None:
+    weights = np.array([
+        [0.0, 0.5, 0.5, 0.0],
+        [0.0, 0.0, 0.0, 1.0],
+        [0.0, 0.0, 0.0, 1.0],
+        [0.0, 0.0, 0.0, 0.0],
+    ])
+    success = np.ones((4, 4))
+    assert best_sequences(weights, success, 0, 3, 3)[0].grasps == (0, 1, 3)  # lower grasp
+    success[1, 3] = 0.5
+    assert best_sequences(weights, success, 0, 3, 3)[0].grasps == (0, 2, 3)  # surer rest
 
 
 def test_horizon_limits_the_number_of_moves() -> None:
@@ -61,27 +98,19 @@ def test_k_must_be_positive() -> None:
 
 @settings(max_examples=80, deadline=None)
 @given(success_tensors(max_objects=1, max_grasps=6), st.integers(1, 4), st.integers(1, 6),
-       st.data())
-def test_k_best_equals_enumeration_of_all_chains(success, horizon, k, data) -> None:
+       st.sampled_from(PLAN_ORDERS), st.booleans(), st.data())
+def test_every_order_equals_enumeration_of_all_chains(success, horizon, k, order, random_weights,
+                                                      data) -> None:
     n = success.shape[1]
     start = data.draw(st.integers(0, n - 1))
     goal = data.draw(st.integers(0, n - 1).filter(lambda g: g != start))
-    weights = initial_policy(action_values(success, horizon)).q[0, :, goal, :]
-    planned = best_sequences(weights, success[0], start, goal, horizon, k)
-    everything = [(baseline.chain_product(weights, c), c)
-                  for c in baseline.chains(n, start, goal, horizon)]
-    everything = sorted(((p, len(c), c) for p, c in everything if p > 0),
-                        key=lambda e: (-e[0], e[1], e[2]))
-    expected = everything[:k]
-    assert_allclose([s.policy_probability for s in planned], [e[0] for e in expected])
-    for s in planned:
-        assert s.grasps[0] == start and s.grasps[-1] == goal
-        assert len(set(s.grasps)) == len(s.grasps) <= horizon + 1
-        assert_allclose(s.success_probability, baseline.chain_product(success[0], s.grasps))
-    # Where probabilities are distinct the chains themselves agree.
-    probabilities = [e[0] for e in everything]
-    if len(set(np.round(probabilities, 12))) == len(probabilities):
-        assert [s.grasps for s in planned] == [e[2] for e in expected]
+    if random_weights:  # any weights <= 1, ties included, not only a policy's
+        weights = data.draw(arrays(np.float64, (n, n), elements=st.sampled_from(
+            [0.0, 0.0, 0.25, 0.5, 1.0]) | st.floats(0.0, 1.0, width=32)))
+    else:
+        weights = initial_policy(action_values(success, horizon)).q[0, :, goal, :]
+    planned = best_sequences(weights, success[0], start, goal, horizon, k, order=order)
+    assert_plans_match_enumeration(planned, weights, success[0], start, goal, horizon, k, order)
 
 
 def test_sampling_is_seeded_and_follows_the_policy() -> None:

@@ -64,7 +64,7 @@ def test_only_pairs_whose_best_chain_moved_are_reported() -> None:
 
 def test_ranking_puts_the_largest_shift_first() -> None:
     def plan(p: float | None) -> PlannedSequence | None:
-        return None if p is None else PlannedSequence((0, 1), p, 0.8)
+        return None if p is None else PlannedSequence((0, 1), p, 0.8, 1.0)
     small = ChangedPlan(0, 1, plan(0.5), plan(0.6))
     large = ChangedPlan(2, 1, plan(0.1), plan(0.6))
     appeared = ChangedPlan(3, 1, plan(None), plan(0.2))

@@ -7,7 +7,8 @@ from typing import Annotated
 from fastapi import APIRouter, Query
 
 from app.api.deps import SnapshotDep
-from app.api.schemas import PlanPublic, PolicyParam, SamplesPublic
+from app.api.schemas import OrderParam, PlanPublic, PolicyParam, SamplesPublic
+from app.model.planning import PlanOrder
 from app.services import planning
 
 router = APIRouter(tags=["planning"])
@@ -21,10 +22,12 @@ def plan(
     object: Annotated[str, Query(description="object id", max_length=64)],
     k: Annotated[int, Query(ge=1, le=planning.MAX_K)] = 3,
     policy: PolicyParam = "learned",
+    order: OrderParam = "policy",
 ) -> PlanPublic:
-    """The k most probable grasp sequences from start to goal (best first); [] if none."""
+    """The first k grasp sequences from start to goal in `order`; [] if none (then `reason`
+    says why)."""
     result = planning.plan(snapshot, start=start, goal=goal, object_id=object, k=k,
-                           policy=policy)
+                           policy=policy, order=order)
     return PlanPublic.model_validate(result, from_attributes=True)
 
 
@@ -37,9 +40,12 @@ def samples(
     n: Annotated[int, Query(ge=1, le=planning.MAX_SAMPLES)] = 10,
     seed: Annotated[int, Query(ge=0, le=2**63 - 1)] = 0,
     policy: PolicyParam = "learned",
+    order: Annotated[PlanOrder | None, Query(
+        description="sort the samples by this order's score (those reaching the goal first); "
+                    "omitted: the order drawn")] = None,
 ) -> SamplesPublic:
     """n sequences sampled from the stochastic policy with a seed (human-like variety)."""
     sequences = planning.sample(snapshot, start=start, goal=goal, object_id=object, n=n,
-                                seed=seed, policy=policy)
-    return SamplesPublic(start=start, goal=goal, object=object, policy=policy, seed=seed,
-                         sequences=sequences)
+                                seed=seed, policy=policy, order=order)
+    return SamplesPublic(start=start, goal=goal, object=object, policy=policy, order=order,
+                         seed=seed, sequences=sequences)
