@@ -21,7 +21,7 @@ function sequenceCell(grasps) {
 function chosen() {
   return {
     start: form.start.value, goal: form.goal.value, object: form.object.value,
-    policy: form.policy.value, k: form.k.value,
+    policy: form.policy.value, order: form.order.value, k: form.k.value,
   };
 }
 
@@ -38,6 +38,17 @@ async function plan(event) {
   }
 }
 
+// Why the first sequence of each order is first, in the operator's words.
+const ORDER_REASONS = {
+  policy: "First: the sequence the policy itself generates (II-D): at each step its most probable "
+    + "next grasp that repeats none and can still reach the goal in time. Then the sequences that "
+    + "stray least from its choices (choice score: the product of q(step) / max q at each step).",
+  success: "By probability of success: the product of p along the sequence (eq. 13), among the "
+    + "moves the policy makes.",
+  likelihood: "By policy probability: the product of q along the sequence, how probable it is "
+    + "that a human performs it.",
+};
+
 function render(answer) {
   if (!answer.sequences.length) {
     const object = catalog.object(answer.object);
@@ -53,8 +64,9 @@ function render(answer) {
     el("td", { class: "number" }, String(index + 1)),
     el("td", {}, sequenceCell(sequence.grasps),
       el("div", { class: "muted" }, sequence.grasps.map((id) => catalog.grasp(id).name).join(" → "))),
-    el("td", { class: "number" }, format.probability(sequence.policy_probability)),
     el("td", { class: "number" }, format.probability(sequence.success_probability)),
+    el("td", { class: "number" }, format.probability(sequence.policy_probability)),
+    el("td", { class: "number" }, format.probability(sequence.choice_score)),
     el("td", {}, el("button", {
       type: "button", dataset: { play: index },
       "aria-label": `Play sequence ${index + 1} on the hand`,
@@ -63,12 +75,16 @@ function render(answer) {
   plans.replaceChildren(
     el("p", { class: "hint" }, `${answer.policy} policy, ${catalog.object(answer.object).name}, `
       + `${graspLabel(catalog.grasp(answer.start))} → ${graspLabel(catalog.grasp(answer.goal))}`),
+    el("p", { id: "order-reason" }, ORDER_REASONS[answer.order]),
     el("table", { id: "plan-table" },
       el("thead", {}, el("tr", {}, el("th", { class: "number" }, "#"), el("th", {}, "Grasps"),
-        el("th", { class: "number", title: "product of the policy's q along the sequence" },
-          "Policy probability"),
         el("th", { class: "number", title: "product of p along the sequence (eq. 13)" },
           "Success probability"),
+        el("th", { class: "number", title: "product of the policy's q along the sequence" },
+          "Policy probability"),
+        el("th", { class: "number",
+          title: "product over the steps of q(step) / max q: 1 when every step is the policy's first choice" },
+          "Choice score"),
         el("th", {}, el("span", { class: "visually-hidden" }, "Play")))),
       el("tbody", {}, rows)));
 }
@@ -92,6 +108,7 @@ async function main() {
   form.goal.value = given.get("goal") || "26";
   form.object.value = given.get("object") || "ball";
   if (given.get("policy")) form.policy.value = given.get("policy");
+  if (given.get("order")) form.order.value = given.get("order");
   if (given.get("k")) form.k.value = given.get("k");
   form.addEventListener("submit", plan);
   await hand.start();

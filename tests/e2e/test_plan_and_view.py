@@ -134,3 +134,27 @@ def test_the_canvas_renders_the_hand(page: Page, lab: Lab) -> None:
     image = rendered_view(page, "plan-view")
     assert image.std() > 12, "the 3D view is blank"
     assert skin_share(image) > 0.01, "no hand in the 3D view"
+
+
+def _shown_sequences(page: Page) -> list[list[int]]:
+    rows = page.locator("#plan-table tbody tr")
+    return [[int(g) for g in row.locator(".seq").inner_text().replace("\n", "").split("→")]
+            for row in rows.all()]
+
+
+def test_plan_page_names_its_order_and_switches_between_orders(page: Page, lab: Lab) -> None:
+    query = {"start": 24, "goal": 20, "object": "pen", "k": 3}
+    page.goto(lab.page_url("/plan.html?start=24&goal=20&object=pen&k=3"))
+    expect(page.locator("#plan-table tbody tr")).to_have_count(3)
+    expect(page.locator("#order-reason")).to_contain_text("the policy itself generates")
+    generated = lab.api.get("/plan", params=query).json()["sequences"]
+    assert _shown_sequences(page) == [s["grasps"] for s in generated]
+    page.get_by_label("most probable for a human").check()
+    page.get_by_role("button", name="Plan", exact=True).click()
+    expect(page.locator("#order-reason")).to_contain_text("By policy probability")
+    likeliest = lab.api.get("/plan", params={**query, "order": "likelihood"}).json()["sequences"]
+    assert _shown_sequences(page) == [s["grasps"] for s in likeliest]
+    assert "order=likelihood" in page.url
+    screenshot(page, "plan-orders")
+    # The review's example: the likeliest pen sequence 24 -> 20 is the direct, unsure move.
+    assert generated[0]["success_probability"] > likeliest[0]["success_probability"]
