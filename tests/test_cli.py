@@ -27,11 +27,38 @@ def test_plan_json_matches_the_documented_shape(database_url: str) -> None:
                   "--json", database_url=database_url)
     assert result.exit_code == 0, result.output
     body = json.loads(result.output)
-    assert (body["start"], body["goal"], body["object"], body["policy"]) == (22, 29, "pen",
-                                                                             "learned")
+    assert (body["start"], body["goal"], body["object"], body["policy"], body["order"]) == (
+        22, 29, "pen", "learned", "policy")
     assert len(body["sequences"]) == 3
     assert body["sequences"][0]["grasps"][0] == 22 and body["sequences"][0]["grasps"][-1] == 29
-    assert {"grasps", "policy_probability", "success_probability"} <= set(body["sequences"][0])
+    assert set(body["sequences"][0]) == {"grasps", "policy_probability", "success_probability",
+                                         "choice_score"}
+
+
+def test_plan_order_option_gives_the_apis_answer(database_url: str, client) -> None:
+    query = {"start": 24, "goal": 20, "object": "pen", "k": 3}
+    for order in ("policy", "success", "likelihood"):
+        result = _run("plan", "--start", "24", "--goal", "20", "--object", "pen", "--order",
+                      order, "--json", database_url=database_url)
+        assert result.exit_code == 0, result.output
+        assert json.loads(result.output) == client.get(
+            "/api/v1/plan", params={**query, "order": order}).json()
+    refused = _run("plan", "--start", "24", "--goal", "20", "--object", "pen", "--order", "short",
+                   database_url=database_url)
+    assert refused.exit_code == 2 and "policy" in refused.output
+
+
+def test_experiment_plan_orders_counts_the_surest_first_sequences(database_url: str) -> None:
+    result = _run("experiment", "plan-orders", "--json", database_url=database_url)
+    assert result.exit_code == 0, result.output
+    orders = {c["order"]: c for c in json.loads(result.output)}
+    assert set(orders) == {"policy", "success", "likelihood"}
+    assert orders["success"]["surest"] == 1.0 and orders["policy"]["same_as_policy"] == 1.0
+    assert orders["policy"]["triples"] == orders["likelihood"]["triples"] > 1000
+    # The review's finding: the likeliest chain is often not the surest; the generation is.
+    assert orders["likelihood"]["surest"] < orders["policy"]["surest"]
+    text = _run("experiment", "plan-orders", database_url=database_url).output
+    assert "likelihood" in text and "with a plan" in text
 
 
 def test_plan_human_readable_names_the_grasps(database_url: str) -> None:

@@ -1,5 +1,6 @@
-"""`inhand simulate` and `inhand experiment paper-ball`: the active-learning loop measured
-against simulated subjects, and the paper's ball experiment (IV), on the seed model."""
+"""`inhand simulate`, `inhand experiment paper-ball` and `inhand experiment plan-orders`: the
+active-learning loop measured against simulated subjects, the paper's ball experiment (IV), on
+the seed model, and how the plan orders compare on a lab."""
 
 from __future__ import annotations
 
@@ -11,10 +12,13 @@ import numpy as np
 import typer
 from rich.progress import Progress
 
+from app.cli.common import DatabaseOption, JsonOption, open_lab, print_json, user_errors
+from app.cli.model_commands import PolicyChoice, PolicyOption
 from app.model.experiment import PAPER_POPULATION, PAPER_SUBJECTS, PaperBallResult
 from app.model.experiment import paper_ball_experiment as run_paper_ball
 from app.model.lab import LabModel, build_lab_model
 from app.model.mdp import DEFAULT_HORIZON
+from app.model.plan_orders import compare_plan_orders
 from app.model.policy import DEFAULT_PRIOR_STRENGTH
 from app.model.simulation import LearningCurves, PopulationSettings, run_learning_loop
 from app.model.strategies import PAPER_BATCH, STRATEGY_NAMES, strategy
@@ -25,6 +29,7 @@ from app.model.taxonomy import (
     grasp_id,
 )
 from app.seed import SeedData, load_seed
+from app.services.planning import policy_model
 
 #: Strategies compared when none is named.
 DEFAULT_STRATEGIES = ("entropy", "random", "expected-kl", "expected-kl-path", "batch-entropy")
@@ -246,6 +251,30 @@ def paper_ball(
         typer.echo(f"  {_chain(change.before.grasps)}  ->  {_chain(change.after.grasps)}")
     typer.echo(f"wrote {output / 'paper_ball.json'}, {output / 'fig8_entropy.png'}, "
                f"{output / 'fig9_plans.png'}")
+
+
+@experiment_app.command("plan-orders")
+def plan_orders(
+    policy: PolicyOption = PolicyChoice.initial,
+    database_url: DatabaseOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """How often each plan order's first sequence is the surest one (II-D), over every (object,
+    start, goal) with a plan in the lab."""
+    _, cache = open_lab(database_url)
+    with user_errors():
+        model, which = policy_model(cache.current(), policy.value)
+    comparisons = compare_plan_orders(model, which)
+    if as_json:
+        print_json(comparisons)
+        return
+    typer.echo(f"{comparisons[0].triples} (object, start, goal) with a plan, {policy.value} "
+               "policy; first sequence vs the surest within the horizon:")
+    typer.echo(f"{'order':<11} {'surest':>7} {'median':>7} {'worst':>7} {'moves':>6} "
+               f"{'= policy':>8}")
+    for c in comparisons:
+        typer.echo(f"{c.order:<11} {c.surest:>7.1%} {c.median_ratio:>7.3f} {c.worst_ratio:>7.3f} "
+                   f"{c.mean_transitions:>6.2f} {c.same_as_policy:>8.1%}")
 
 
 def _chain(grasps: tuple[int, ...]) -> str:

@@ -1,0 +1,46 @@
+"""The comparison of plan orders against the enumeration of every chain."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+from numpy.testing import assert_allclose
+
+from app.model import baseline
+from app.model.lab import build_lab_model
+from app.model.plan_orders import compare_plan_orders
+from app.model.planning import PLAN_ORDERS
+
+_P = arrays(np.float64, (5, 5), elements=st.sampled_from([0.0, 0.2, 0.8, 1.0]))
+_FEASIBLE = arrays(np.bool_, (2, 5), elements=st.booleans() | st.just(True))
+
+
+@settings(max_examples=40, deadline=None)
+@given(_P, _FEASIBLE)
+def test_comparison_equals_the_enumerated_first_chains(p, feasible) -> None:
+    model = build_lab_model(transition_p=p, feasible=feasible, horizon=3, prior_strength=30.0)
+    q = model.prior.q
+    first = {order: [] for order in PLAN_ORDERS}
+    surest = []
+    for m, start, goal in np.argwhere(model.prior.decided):
+        success = model.success[m]
+        for order in PLAN_ORDERS:
+            chain = baseline.ordered_chains(q[m, :, goal, :], success, start, goal, 3, order)[0]
+            first[order].append(chain)
+        surest.append(baseline.chain_product(success, first["success"][-1]))
+    comparisons = {c.order: c for c in compare_plan_orders(model, "initial")}
+    for order in PLAN_ORDERS:
+        c = comparisons[order]
+        assert c.triples == len(surest)
+        if not surest:
+            continue
+        m_s_g = np.argwhere(model.prior.decided)
+        ratios = [baseline.chain_product(model.success[m], chain) / best
+                  for (m, _, _), chain, best in zip(m_s_g, first[order], surest)]
+        assert_allclose(c.median_ratio, np.median(ratios))
+        assert_allclose(c.worst_ratio, min(ratios))
+        assert c.surest == np.mean(np.isclose(ratios, 1.0, rtol=1e-9))
+        assert_allclose(c.mean_transitions, np.mean([len(chain) - 1 for chain in first[order]]))
+    assert comparisons["success"].surest == 1.0 and comparisons["policy"].same_as_policy == 1.0
