@@ -2,7 +2,9 @@
 
 The usual alternative is a shortest path on -log weights: networkx's Dijkstra for the best
 sequence, `shortest_simple_paths` (Yen) for the k best. Both sides answer the same question with
-the same output, a chain with its policy and success probabilities, from structures built in
+the same output, a chain with its policy and success probabilities, ranked by likelihood (the
+product of the weights: `order="likelihood"`; the default order is the policy's own generation,
+which a shortest path does not compute), from structures built in
 advance (ours: the lab model with its plan tables; networkx: one graph per (object, goal) for
 -log q, one per object for -log p; their build times are reported beside).
 
@@ -25,7 +27,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from app.model.lab import LabModel
-from app.model.planning import PlannedSequence, PlanTable, best_sequences, plan_table
+from app.model.planning import (
+    PlannedSequence,
+    PlanTable,
+    best_sequences,
+    choice_ratios,
+    plan_table,
+    score_chain,
+)
 from app.model.policy import ParentSetStatus
 from bench.harness import Figure, Report, best_time, speedup
 from bench.models import benchmark_lab
@@ -62,17 +71,19 @@ def run(report: Report, *, quick: bool) -> None:
     horizon = model.horizon
 
     def ours_q(k: int) -> Callable[[Query], list[PlannedSequence]]:
-        return lambda query: model.plan("initial", query[0], query[1], query[2], k)
+        return lambda query: model.plan("initial", query[0], query[1], query[2], k,
+                                        "likelihood")
 
     def ours_p(query: Query) -> list[PlannedSequence]:
         m, start, goal = query
         return best_sequences(model.success[m], model.success[m], start, goal, horizon,
-                              table=success_plans, index=m * model.n_grasps + goal)
+                              order="likelihood", table=success_plans,
+                              index=m * model.n_grasps + goal)
 
     def cold_q(k: int) -> Callable[[Query], list[PlannedSequence]]:
         return lambda query: best_sequences(q0[query[0], :, query[2], :],
                                             model.success[query[0]], query[1], query[2],
-                                            horizon, k)
+                                            horizon, k, order="likelihood")
 
     def networkx_q(query: Query) -> list[PlannedSequence]:
         m, start, goal = query
@@ -147,15 +158,14 @@ def _success_table(model: LabModel) -> PlanTable:
     """Our plan table for p: every (object, goal) slice of P (the planner on success alone)."""
     n = model.n_grasps
     slices = np.repeat(model.success, n, axis=0)
-    return plan_table(slices, slices, np.tile(np.arange(n), model.n_objects), model.horizon)
+    return plan_table(slices, slices, np.tile(np.arange(n), model.n_objects), model.horizon,
+                      "likelihood")
 
 
 def _sequence(path: Sequence[int], weights: NDArray[np.float64],
               success: NDArray[np.float64]) -> PlannedSequence:
-    """A networkx path with the same two probabilities our planner reports."""
-    pairs = list(zip(path[:-1], path[1:], strict=True))
-    return PlannedSequence(tuple(int(g) for g in path), math.prod(weights[a, b] for a, b in pairs),
-                           math.prod(success[a, b] for a, b in pairs))
+    """A networkx path with the same numbers our planner reports."""
+    return score_chain(tuple(int(g) for g in path), weights, success, choice_ratios(weights))
 
 
 def _paired(
