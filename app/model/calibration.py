@@ -1,0 +1,43 @@
+"""A subject's own postures, from a calibration stream in which the subject holds given grasps
+in a given order, and the templates recognition uses for that subject.
+
+A glove sits differently on every hand, so a subject's held postures differ from the stored
+ones by a roughly constant offset per joint plus the subject's own way of forming each grasp.
+A measured grasp is its own template; a grasp not measured gets the stored posture moved by the
+subject's mean offset (over the grasps measured on that joint), so that one calibration of a
+few grasps already corrects the glove's fit for all of them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from app.model.recognition import Candidates, held_pieces, piece_sums, rest_mask
+from app.model.segmentation import SegmentationSettings
+
+
+def calibration_holds(
+    times: NDArray[np.float64], angles: NDArray[np.float64], candidates: Candidates,
+    rest_label: int | None, settings: SegmentationSettings,
+) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+    """Given a calibration stream (F,) s, (F, J) rad and the default candidates, return its
+    holds other than open-hand rests as [start, stop) frames (H, 2) and their mean postures
+    (H, J), in time order and not pooled (two grasps held in a row may look alike)."""
+    pieces, classifier = held_pieces(times, angles, candidates, settings)
+    sums = piece_sums(angles, pieces)
+    frames = pieces[:, 1] - pieces[:, 0]
+    held = ~rest_mask(classifier.labels(sums, frames), rest_label)
+    return pieces[held], sums[held] / frames[held, None]
+
+
+def subject_templates(
+    stored: NDArray[np.float64], measured: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Given the stored postures (G, J) and the subject's measured ones (G, J; NaN where not
+    measured), return the subject's templates (G, J): measured where measured, elsewhere stored
+    plus the joint's mean offset (measured - stored) over the grasps measured on it (0 if none)."""
+    difference = measured - stored
+    counts = np.sum(~np.isnan(difference), axis=0)
+    offset = np.where(counts > 0, np.nansum(difference, axis=0) / np.maximum(counts, 1), 0.0)
+    return np.where(np.isnan(measured), stored + offset, measured)
