@@ -36,6 +36,12 @@ class Settings(BaseSettings):
     cors_origins: list[str] = []
     #: Largest request body accepted (bytes); larger ones get 413 before they are read.
     max_body_bytes: int = 1_000_000
+    #: The same for data-glove streams (recognitions, calibrations): 8 MB is about 2 minutes
+    #: of a 22-channel glove at 120 Hz written at full float precision.
+    max_stream_bytes: int = 8_000_000
+    #: The lab's glove mapping (TOML, see app/services/glove_mapping.py); None: streams name
+    #: the hand model's joints, in radians.
+    glove_mapping: Path | None = None
     #: Default lease of a claimed query (seconds).
     claim_seconds: int = 600
     #: Expected gain (nats) of the best next recording below which GET /progress advises to

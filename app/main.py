@@ -21,6 +21,7 @@ from app.api.routes import (
     demonstration_log,
     demonstrations,
     executions,
+    glove,
     health,
     planning,
     policy,
@@ -31,6 +32,7 @@ from app.api.routes import (
 )
 from app.config import Settings, get_settings
 from app.services.errors import ServiceError
+from app.services.glove_mapping import load_mapping
 from app.services.setup import prepare_database
 from app.viewer.sessions import ViewerHub, viser_client_dir
 from app.viewer.thumbnail_cache import ThumbnailCache
@@ -93,6 +95,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.settings = settings
     app.state.viewer = None  # the ViewerHub while the app runs with a 3D viewer
     app.state.thumbnails = ThumbnailCache(settings.cache_dir / "thumbnails")
+    app.state.glove_mapping = load_mapping(settings.glove_mapping)
     app.add_exception_handler(ServiceError, _service_error)
     app.add_exception_handler(RequestValidationError, _invalid_request)
     app.add_exception_handler(OperationalError, _database_unavailable)
@@ -101,13 +104,15 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     for module in (catalog, planning, queries, policy, progress, viewer, advice):
         app.include_router(module.router, prefix=API_PREFIX, dependencies=readable)
     # demonstration_log's /demonstrations/export.csv must come before /demonstrations/{id}.
-    for module in (demonstration_log, demonstrations, claims, tokens, health, executions):
+    for module in (demonstration_log, demonstrations, claims, tokens, health, executions, glove):
         app.include_router(module.router, prefix=API_PREFIX)
     app.mount("/viewer/client", StaticFiles(directory=viser_client_dir(), html=True),
               name="viewer-client")
     app.mount("/", StaticFiles(directory=settings.static_dir, html=True), name="pages")
     app.add_middleware(SecurityHeaders)
-    app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes)
+    app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes,
+                       larger={f"{API_PREFIX}{path}": settings.max_stream_bytes
+                               for path in glove.STREAM_PATHS})
     app.add_middleware(QueryTextGuard)
     if settings.cors_origins:
         app.add_middleware(CORSMiddleware, allow_origins=settings.cors_origins,

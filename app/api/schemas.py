@@ -92,6 +92,8 @@ class DemonstrationCreate(_Strict):
     subject: str = Field(max_length=1000, examples=["S1"])
     notes: str = Field(default="", max_length=10000)
     operator: str = Field(default="", max_length=1000)
+    stream_id: str | None = Field(default=None, max_length=128, description=(
+        "the data-glove stream the sequence was recognised from (POST /recognitions)"))
 
 
 class ParentSetKey(BaseModel):
@@ -119,6 +121,7 @@ class DemonstrationPublic(BaseModel):
     notes: str
     created_at: datetime
     retracted_at: datetime | None
+    stream_id: str | None = None
 
 
 class DemonstrationPage(BaseModel):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from app.cli import database, demos, figures, model_commands, robot, serve, simulate, tokens
+from app.cli import database, demos, figures, glove, model_commands, robot, serve, simulate, tokens
 
 app = typer.Typer(
     help="Plan and learn in-hand manipulation as sequences of Feix grasp types.",
@@ -16,6 +16,7 @@ serve.register(app)
 simulate.register(app)
 figures.register(app)
 robot.register(app)
+glove.register(app)
 app.add_typer(database.app, name="db")
 app.add_typer(demos.app, name="demo")
 app.add_typer(tokens.app, name="token")

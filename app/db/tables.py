@@ -146,6 +146,8 @@ class DemonstrationRow(Base):
     created_at: Mapped[datetime] = mapped_column(UtcDateTime(), index=True)
     retracted_at: Mapped[datetime | None] = mapped_column(UtcDateTime(), nullable=True)
     token_id: Mapped[int | None] = mapped_column(ForeignKey("api_tokens.id"), nullable=True)
+    #: The data-glove stream the sequence was recognised from (POST /recognitions), if any.
+    stream_id: Mapped[str | None] = mapped_column(String(128), nullable=True)
 
 
 class CountRow(Base):
@@ -226,3 +228,18 @@ class IdempotencyKeyRow(Base):
     status_code: Mapped[int] = mapped_column(Integer)
     response: Mapped[str] = mapped_column(Text)
     created_at: Mapped[datetime] = mapped_column(UtcDateTime())
+
+
+class SubjectPostureRow(Base):
+    """A grasp as one subject held it in their glove calibration: mean joint angles (rad)."""
+
+    __tablename__ = "subject_postures"
+
+    subject: Mapped[str] = mapped_column(String(128), primary_key=True)
+    grasp_id: Mapped[int] = mapped_column(ForeignKey("grasps.id"), primary_key=True)
+    #: JSON object {model joint name: angle in radians} over the joints the glove gave.
+    angles: Mapped[str] = mapped_column(Text)
+    frames: Mapped[int] = mapped_column(Integer)
+    stream_id: Mapped[str] = mapped_column(String(128))
+    calibrated_at: Mapped[datetime] = mapped_column(UtcDateTime())
+    token_id: Mapped[int | None] = mapped_column(ForeignKey("api_tokens.id"), nullable=True)

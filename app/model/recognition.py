@@ -100,9 +100,9 @@ class Hold:
 
 
 @dataclass(frozen=True, slots=True)
-class Recognition:
+class StreamHolds:
     """A stream's holds in time order (open-hand rests left out, repeats pooled), its rests
-    (likewise) and the per-joint noise (J,) estimated from it."""
+    and the per-joint noise (J,) estimated from it."""
 
     holds: tuple[Hold, ...]
     rests: tuple[Hold, ...]
@@ -118,6 +118,13 @@ def _sums(cumulative: NDArray[np.float64], pieces: NDArray[np.int64]) -> NDArray
 def piece_sums(angles: NDArray[np.float64], pieces: NDArray[np.int64]) -> NDArray[np.float64]:
     """Angle sums (P, J) over frames [start, stop) of each piece (P, 2) of a stream (F, J)."""
     return _sums(cumulative_sums(angles), pieces)
+
+
+def _differ(classifier: HoldClassifier, cumulative: NDArray[np.float64],
+            parts: NDArray[np.int64]) -> bool:
+    """Whether neighbouring pieces (P, 2) classify differently."""
+    labels = classifier.labels(_sums(cumulative, parts), parts[:, 1] - parts[:, 0])
+    return bool(np.any(labels[1:] != labels[:-1]))
 
 
 def _split_stretch(
@@ -136,8 +143,7 @@ def _split_stretch(
         if z > threshold:
             cuts = np.unique([a, a + i, a + j, b])
             parts = np.stack([cuts[:-1], cuts[1:]], axis=1)
-            labels = classifier.labels(_sums(cumulative, parts), parts[:, 1] - parts[:, 0])
-            if np.any(labels[1:] != labels[:-1]):
+            if _differ(classifier, cumulative, parts):
                 pending += [(int(x), int(y)) for x, y in parts]
                 continue
         pieces.append((a, b))
@@ -146,31 +152,39 @@ def _split_stretch(
 
 def held_pieces(
     times: NDArray[np.float64], angles: NDArray[np.float64], candidates: Candidates,
-    settings: SegmentationSettings,
+    settings: SegmentationSettings, *, split: bool = True,
 ) -> tuple[NDArray[np.int64], HoldClassifier]:
     """Given a stream (F,) s, (F, J) rad and candidates on the same joints, return its holds
     as [start, stop) pieces (P, 2) in time order, not yet pooled, and the classifier with the
-    stream's noise."""
+    stream's noise. Without `split`, every still stretch is one piece (the candidates do not
+    judge where a stretch changes grasp)."""
     classifier = HoldClassifier(candidates, noise_scale(angles, settings.noise_floor))
     cumulative = cumulative_sums(angles)
     window = motion_window(times, classifier.noise, settings)
     z = motion_statistic(times, angles, classifier.noise, window)
     moving = z > change_threshold(angles.shape[1], settings.motion_sigmas)
-    pieces = [piece for start, stop in still_stretches(times, moving, settings.margin * window,
-                                                       settings.min_hold_s)
+    stretches = still_stretches(times, moving, settings.margin * window, settings.min_hold_s)
+    if not split:
+        return stretches, classifier
+    pieces = [piece for start, stop in stretches
               for piece in _split_stretch(times, angles, cumulative, int(start), int(stop),
                                           classifier, settings)]
     return np.array(pieces, dtype=np.int64).reshape(-1, 2), classifier
 
 
+def _run_ids(labels: NDArray[np.int64]) -> NDArray[np.int64]:
+    """(P,) the number of the run of equal labels each piece belongs to."""
+    return np.cumsum(np.concatenate([[0], labels[1:] != labels[:-1]])).astype(np.int64)
+
+
 def _pool(
     pieces: NDArray[np.int64], labels: NDArray[np.int64], sums: NDArray[np.float64],
-    classifier: HoldClassifier,
+    runs: NDArray[np.int64], classifier: HoldClassifier,
 ) -> tuple[Hold, ...]:
-    """Holds of consecutive pieces with one label pooled: their frames averaged together."""
+    """Holds of the pieces, those of one run pooled: their frames averaged together."""
     if len(pieces) == 0:
         return ()
-    first = np.flatnonzero(np.concatenate([[True], labels[1:] != labels[:-1]]))
+    first = np.flatnonzero(np.concatenate([[True], runs[1:] != runs[:-1]]))
     last = np.concatenate([first[1:], [len(pieces)]]) - 1
     pooled_sums = np.add.reduceat(sums, first, axis=0)
     frames = np.add.reduceat(pieces[:, 1] - pieces[:, 0], first)
@@ -189,14 +203,17 @@ def rest_mask(labels: NDArray[np.int64], rest_label: int | None) -> NDArray[np.b
 def recognise(
     times: NDArray[np.float64], angles: NDArray[np.float64], candidates: Candidates,
     rest_label: int | None, settings: SegmentationSettings,
-) -> Recognition:
+) -> StreamHolds:
     """Given a stream (F,) s, (F, J) rad, candidates on the same joints and the candidate that
     is the open hand (None if none is), return its holds and rests."""
     pieces, classifier = held_pieces(times, angles, candidates, settings)
     sums = piece_sums(angles, pieces)
     labels = classifier.labels(sums, pieces[:, 1] - pieces[:, 0])
     rest = rest_mask(labels, rest_label)
-    return Recognition(
-        holds=_pool(pieces[~rest], labels[~rest], sums[~rest], classifier),
-        rests=_pool(pieces[rest], labels[rest], sums[rest], classifier),
+    held = ~rest
+    return StreamHolds(
+        # A grasp held again after a rest is pooled (the sequence collapses repeats); a rest
+        # is pooled only with the rests right beside it.
+        holds=_pool(pieces[held], labels[held], sums[held], _run_ids(labels[held]), classifier),
+        rests=_pool(pieces[rest], labels[rest], sums[rest], _run_ids(labels)[rest], classifier),
         noise=classifier.noise)

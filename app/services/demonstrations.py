@@ -114,6 +114,7 @@ def record(
     subject: str,
     notes: str = "",
     operator: str = "",
+    stream_id: str | None = None,
     identity: Identity | None = None,
 ) -> Recorded:
     """Store a demonstration and its counts, release the claim on its query and log the write;
@@ -122,6 +123,8 @@ def record(
     subject = clean_label(subject, "subject", True, MAX_SUBJECT_LENGTH)
     operator = clean_label(operator, "operator", False, MAX_SUBJECT_LENGTH)
     notes = clean_label(notes, "notes", False, MAX_NOTES_LENGTH)
+    if stream_id is not None:
+        stream_id = clean_label(stream_id, "stream_id", True, MAX_SUBJECT_LENGTH)
     object_index, observed = interpret(snapshot, object_id, sequence)
     updated = _updates(snapshot, observed)
     novel = _updates(snapshot, novel_observations(snapshot.model.success, object_index, observed))
@@ -137,6 +140,7 @@ def record(
         notes=notes,
         created_at=datetime.now(UTC),
         token_id=identity.token_id if identity else None,
+        stream_id=stream_id,
     )
     session.add(row)
     _add_counts(session, object_id, updated, +1)
@@ -233,6 +237,7 @@ def record_once(
     subject: str,
     notes: str = "",
     operator: str = "",
+    stream_id: str | None = None,
     identity: Identity | None = None,
 ) -> tuple[dict[str, object], bool]:
     """Record, or with an Idempotency-Key already answered, replay the first answer; returns
@@ -244,6 +249,8 @@ def record_once(
         "notes": notes,
         "operator": operator,
     }
+    if stream_id is not None:  # only when given, so that earlier keys keep their hashes
+        request["stream_id"] = stream_id
     if idempotency_key is not None:
         stored = idempotency.reserve(session, idempotency_key, idempotency.request_hash(request))
         if stored is not None:
@@ -256,6 +263,7 @@ def record_once(
         subject=subject,
         notes=notes,
         operator=operator,
+        stream_id=stream_id,
         identity=identity,
     )
     session.flush()

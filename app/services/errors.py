@@ -48,3 +48,15 @@ class Unavailable(ServiceError):
     """The database cannot be reached or written right now; retrying later is safe."""
 
     status_code = 503
+
+
+class TooLarge(ServiceError):
+    """More than the service takes in one request (e.g. frames of a glove stream)."""
+
+    status_code = 413
+
+
+class UnsupportedMediaType(ServiceError):
+    """A body in a format the operation does not read."""
+
+    status_code = 415

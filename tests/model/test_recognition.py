@@ -123,7 +123,9 @@ def test_a_clean_stream_gives_its_grasps_in_their_dwells_and_rests_apart() -> No
     stream = _stream([OPEN, 0, 2, 1, OPEN], rate_hz=60.0)
     found = recognise(stream.times, stream.angles, _candidates(SEPARATE), OPEN, SETTINGS)
     assert [h.label for h in found.holds] == [0, 2, 1]
-    assert [r.label for r in found.rests] == [OPEN]  # both rests, pooled
+    assert [r.label for r in found.rests] == [OPEN, OPEN]
+    assert found.rests[0].stop <= found.holds[0].start
+    assert found.holds[-1].stop <= found.rests[1].start
     for k, hold in enumerate(found.holds, start=1):
         # Within the movements around its dwell (a movement's slow end may count as held)...
         assert stream.dwells[k - 1, 1] < stream.times[hold.start]

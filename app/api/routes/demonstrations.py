@@ -27,7 +27,8 @@ def _public(row: DemonstrationRow) -> DemonstrationPublic:
     return DemonstrationPublic(
         id=row.id, object=row.object_id, sequence=demonstrations.parse_sequence(row.sequence),
         start=row.start, goal=row.goal, subject=row.subject, operator=row.operator,
-        notes=row.notes, created_at=row.created_at, retracted_at=row.retracted_at)
+        notes=row.notes, created_at=row.created_at, retracted_at=row.retracted_at,
+        stream_id=row.stream_id)
 
 
 @router.post("", response_model=DemonstrationRecorded, status_code=201)
@@ -43,7 +44,7 @@ def record(
     result, replayed = demonstrations.record_once(
         session=session, cache=cache, idempotency_key=idempotency_key, object_id=body.object,
         sequence=body.sequence, subject=body.subject, notes=body.notes, operator=body.operator,
-        identity=identity)
+        stream_id=body.stream_id, identity=identity)
     if replayed:
         response.headers["Idempotent-Replay"] = "true"
     return DemonstrationRecorded.model_validate(result)

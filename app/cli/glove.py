@@ -1,0 +1,123 @@
+"""`inhand recognise` and `inhand calibrate`: a data-glove recording (CSV `t,<channel>,...`)
+read by the same services as POST /api/v1/recognitions and /subjects/{id}/calibration."""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from app.cli.common import DatabaseOption, JsonOption, open_lab, print_json, user_errors
+from app.config import get_settings
+from app.db.engine import session_scope
+from app.services import glove_streams, recognition
+from app.services.errors import InvalidInput
+from app.services.glove_mapping import GloveMapping, MappingError, load_mapping
+
+StreamFile = Annotated[Path, typer.Argument(help="CSV: a header t,<channel>,... then one line "
+                                            "per frame (t in seconds).", show_default=False)]
+MappingOption = Annotated[Path | None, typer.Option(
+    "--mapping", help="Glove mapping TOML (default: INHAND_GLOVE_MAPPING; without one the "
+    "channels are the model's joints, in radians).", show_default=False)]
+
+
+def _inputs(path: Path, mapping_path: Path | None) -> tuple[glove_streams.RawStream,
+                                                             GloveMapping]:
+    """The recording and the mapping; InvalidInput naming the file if either cannot be read."""
+    try:
+        mapping = load_mapping(mapping_path or get_settings().glove_mapping)
+    except MappingError as error:
+        raise InvalidInput(str(error), ("mapping",)) from None
+    try:
+        body = path.read_bytes()
+    except OSError as error:
+        raise InvalidInput(f"cannot read {path}: {error.strerror or error}", ("file",)) from None
+    return glove_streams.parse_csv(body), mapping
+
+
+def _format(result: recognition.Recognition, names: dict[int, str]) -> list[str]:
+    """The human-readable report of a recognition."""
+    templates = ("the subject's calibrated postures" if result.templates == "subject"
+                 else "the stored postures")
+    lines = [f"{result.frames} frames over {result.duration_s:.2f} s, noise about "
+             f"{result.noise_deg:.1f} deg per joint; templates: {templates}"
+             + (f"; object {result.object}" if result.object else "")]
+    if not result.sequence:
+        lines.append(f"no sequence: {result.reason}")
+    else:
+        lines.append("sequence: " + " -> ".join(str(g) for g in result.sequence))
+    for k, s in enumerate(result.segments, start=1):
+        others = ", ".join(f"{a.grasp} ({a.score:.2f})" for a in s.alternatives[:3])
+        mark = "  ruled out for the object" if s.ruled_out else ""
+        lines.append(f"{k:>3}. {s.grasp:>2} {names[s.grasp]:<24} {s.start_s:7.2f}-{s.end_s:.2f} s"
+                     f"  confidence {s.confidence:.2f}  or {others}{mark}")
+    if result.rests:
+        lines.append("open hand: " + ", ".join(f"{r.start_s:.2f}-{r.end_s:.2f} s"
+                                               for r in result.rests))
+    used = result.joints
+    lines.append(f"joints: {len(used.used)} used; missing: {', '.join(used.missing) or '-'}; "
+                 f"not used: {', '.join(used.ignored) or '-'}")
+    lines.append(f"stream id: {result.stream_id}")
+    return lines
+
+
+def recognise(
+    file: StreamFile,
+    object: Annotated[str | None, typer.Option("--object", help="Object id, e.g. ball.")] = None,
+    subject: Annotated[str | None, typer.Option(
+        "--subject", help="Use this subject's calibrated postures, if any.")] = None,
+    mapping: MappingOption = None,
+    database_url: DatabaseOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Propose the grasp sequence of a glove recording (stores nothing)."""
+    url, cache = open_lab(database_url)
+    with user_errors(), session_scope(url, snapshot=True) as session:
+        raw, glove_mapping = _inputs(file, mapping)
+        snapshot = cache.current()
+        result = recognition.recognise_stream(session=session, snapshot=snapshot, raw=raw,
+                                              mapping=glove_mapping, object_id=object,
+                                              subject=subject, where="query")
+    if as_json:
+        print_json(result)
+        return
+    names = {g.id: g.name for g in snapshot.catalog.grasps}
+    for line in _format(result, names):
+        typer.echo(line)
+
+
+def calibrate(
+    file: StreamFile,
+    subject: Annotated[str, typer.Option("--subject", help="Subject id.")],
+    grasps: Annotated[str, typer.Option(
+        "--grasps", help="The grasps held, in the order held, e.g. 24,14,27.")],
+    mapping: MappingOption = None,
+    database_url: DatabaseOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Store a subject's own postures from a recording of them holding the named grasps."""
+    url, _ = open_lab(database_url)
+    with user_errors(), session_scope(url, write=True) as session:
+        try:
+            held = [int(part) for part in grasps.split(",") if part.strip()]
+        except ValueError:
+            raise InvalidInput(f"{grasps!r} is not grasp numbers joined by ',' (e.g. 24,14,27)",
+                               ("grasps",)) from None
+        raw, glove_mapping = _inputs(file, mapping)
+        result = recognition.calibrate(session=session, raw=raw, mapping=glove_mapping,
+                                       subject=subject, grasps=held, where="query")
+    if as_json:
+        print_json({**asdict(result), "calibrated_at": result.calibrated_at.isoformat()})
+        return
+    typer.echo(f"subject {result.subject}: {len(result.postures)} grasp(s) calibrated")
+    for posture in result.postures:
+        typer.echo(f"  {posture.grasp:>2}  {posture.start_s:7.2f}-{posture.end_s:.2f} s, "
+                   f"{posture.frames} frames")
+
+
+def register(app: typer.Typer) -> None:
+    """Add the glove commands to the CLI."""
+    app.command()(recognise)
+    app.command()(calibrate)
