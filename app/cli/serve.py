@@ -12,6 +12,7 @@ from app.cli.common import DatabaseOption, resolve_url
 from app.config import get_settings
 from app.db.engine import session_scope
 from app.services.auth import renew_local_admin
+from app.services.glove_mapping import MappingError, load_mapping
 from app.services.setup import prepare_database
 
 
@@ -31,6 +32,10 @@ def serve(
         raise typer.BadParameter(
             "the 3D viewer keeps each page's view in one process: use --workers 1, or "
             "--viewer-port 0 for workers that serve the API only", param_hint="'--workers'")
+    try:  # a broken glove mapping stops the start, not each request
+        load_mapping(get_settings().glove_mapping)
+    except MappingError as error:
+        raise typer.BadParameter(str(error), param_hint="INHAND_GLOVE_MAPPING") from None
     url = resolve_url(database_url)
     seeded = prepare_database(url, get_settings().seed_dir)
     with session_scope(url, write=True) as session:

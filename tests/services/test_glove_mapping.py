@@ -52,3 +52,10 @@ def test_a_mistake_in_the_file_is_named(text: str, says: str) -> None:
 def test_a_missing_file_is_named(tmp_path: Path) -> None:
     with pytest.raises(MappingError, match="glove mapping .*nowhere.toml"):
         load_mapping(tmp_path / "nowhere.toml")
+
+
+def test_the_example_in_docs_maps_a_22_sensor_glove() -> None:
+    example = Path(__file__).resolve().parents[2] / "docs" / "glove-mapping.example.toml"
+    mapping = load_mapping(example)
+    assert len(mapping.channels) == 22 and mapping.units == "degrees"
+    assert {c.joint for c in mapping.channels.values()} >= {"THJ5", "FFJ3", "LFJ5", "WRJ1"}
