@@ -9,7 +9,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from bench import http, learning, planning, policy_build
+from bench import glove, http, learning, planning, policy_build
 from bench.harness import Report
 
 #: Sections in run order: name -> runner(report, quick=...).
@@ -18,6 +18,7 @@ SECTIONS: dict[str, Callable[..., None]] = {
     "planning": planning.run,
     "http": http.run,
     "learning": learning.run,
+    "glove": glove.run,
 }
 DEFAULT_OUT = Path(__file__).resolve().parent / "results"
 

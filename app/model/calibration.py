@@ -23,10 +23,11 @@ def calibration_holds(
 ) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
     """Given a calibration stream (F,) s, (F, J) rad and the default candidates, return its
     holds other than open-hand rests as [start, stop) frames (H, 2) and their mean postures
-    (H, J), in time order. Holds are told apart by movement alone: the candidates are what
-    the calibration corrects, so they do not judge where one grasp ends (two of this
-    subject's grasps may look alike to them)."""
-    pieces, classifier = held_pieces(times, angles, candidates, settings, split=False)
+    (H, J), in time order. The candidates only tell a grasp from the open hand: they are
+    what the calibration corrects, so they do not judge where one grasp ends and the next
+    begins (two of this subject's grasps may look alike to them)."""
+    groups = rest_mask(np.arange(len(candidates.templates)), rest_label).astype(np.int64)
+    pieces, classifier = held_pieces(times, angles, candidates, settings, groups=groups)
     sums = piece_sums(angles, pieces)
     frames = pieces[:, 1] - pieces[:, 0]
     held = ~rest_mask(classifier.labels(sums, frames), rest_label)

@@ -120,20 +120,21 @@ def piece_sums(angles: NDArray[np.float64], pieces: NDArray[np.int64]) -> NDArra
     return _sums(cumulative_sums(angles), pieces)
 
 
-def _differ(classifier: HoldClassifier, cumulative: NDArray[np.float64],
+def _differ(classifier: HoldClassifier, groups: NDArray[np.int64], cumulative: NDArray[np.float64],
             parts: NDArray[np.int64]) -> bool:
-    """Whether neighbouring pieces (P, 2) classify differently."""
-    labels = classifier.labels(_sums(cumulative, parts), parts[:, 1] - parts[:, 0])
+    """Whether neighbouring pieces (P, 2) classify into different groups of candidates."""
+    labels = groups[classifier.labels(_sums(cumulative, parts), parts[:, 1] - parts[:, 0])]
     return bool(np.any(labels[1:] != labels[:-1]))
 
 
 def _split_stretch(
     times: NDArray[np.float64], angles: NDArray[np.float64], cumulative: NDArray[np.float64],
-    start: int, stop: int, classifier: HoldClassifier, settings: SegmentationSettings,
+    start: int, stop: int, classifier: HoldClassifier, groups: NDArray[np.int64],
+    settings: SegmentationSettings,
 ) -> list[tuple[int, int]]:
     """Cut frames [start, stop) around their most different piece, recursively, while that
-    difference is significant and the pieces it leaves classify differently; return the
-    pieces in order."""
+    difference is significant and the pieces it leaves classify into different groups; return
+    the pieces in order."""
     threshold = change_threshold(angles.shape[1], settings.split_sigmas)
     pending, pieces = [(start, stop)], []
     while pending:
@@ -143,7 +144,7 @@ def _split_stretch(
         if z > threshold:
             cuts = np.unique([a, a + i, a + j, b])
             parts = np.stack([cuts[:-1], cuts[1:]], axis=1)
-            if _differ(classifier, cumulative, parts):
+            if _differ(classifier, groups, cumulative, parts):
                 pending += [(int(x), int(y)) for x, y in parts]
                 continue
         pieces.append((a, b))
@@ -152,23 +153,23 @@ def _split_stretch(
 
 def held_pieces(
     times: NDArray[np.float64], angles: NDArray[np.float64], candidates: Candidates,
-    settings: SegmentationSettings, *, split: bool = True,
+    settings: SegmentationSettings, *, groups: NDArray[np.int64] | None = None,
 ) -> tuple[NDArray[np.int64], HoldClassifier]:
     """Given a stream (F,) s, (F, J) rad and candidates on the same joints, return its holds
     as [start, stop) pieces (P, 2) in time order, not yet pooled, and the classifier with the
-    stream's noise. Without `split`, every still stretch is one piece (the candidates do not
-    judge where a stretch changes grasp)."""
+    stream's noise. A still stretch is cut where it changes significantly into a candidate of
+    another group (`groups` (G,): by default each candidate is its own)."""
     classifier = HoldClassifier(candidates, noise_scale(angles, settings.noise_floor))
+    if groups is None:
+        groups = np.arange(len(candidates.templates))
     cumulative = cumulative_sums(angles)
     window = motion_window(times, classifier.noise, settings)
     z = motion_statistic(times, angles, classifier.noise, window)
     moving = z > change_threshold(angles.shape[1], settings.motion_sigmas)
-    stretches = still_stretches(times, moving, settings.margin * window, settings.min_hold_s)
-    if not split:
-        return stretches, classifier
-    pieces = [piece for start, stop in stretches
+    pieces = [piece for start, stop in still_stretches(times, moving, settings.margin * window,
+                                                       settings.min_hold_s)
               for piece in _split_stretch(times, angles, cumulative, int(start), int(stop),
-                                          classifier, settings)]
+                                          classifier, groups, settings)]
     return np.array(pieces, dtype=np.int64).reshape(-1, 2), classifier
 
 

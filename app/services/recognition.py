@@ -182,6 +182,20 @@ def stored_templates(joints: Sequence[str]) -> NDArray[np.float64]:
     return np.array([[p.joints[j] for j in joints] for p in rows])
 
 
+def candidates(
+    joints: Sequence[str], ruled_out: frozenset[int] = frozenset(),
+    measured: NDArray[np.float64] | None = None,
+) -> Candidates:
+    """The 33 grasps and the open hand on `joints`: the stored postures, or the subject's
+    templates from their measured angles (34, J), with the object's ruled-out grasps."""
+    stored = stored_templates(joints)
+    mask = np.array([g in ruled_out for g in GRASP_IDS] + [False])
+    if measured is None:
+        return Candidates(templates=stored, log_prior=log_prior(mask), spread=POSTURE_SPREAD)
+    return Candidates(templates=subject_templates(stored, measured), log_prior=log_prior(mask),
+                      spread=CALIBRATED_SPREAD)
+
+
 def _recognised(stream: JointStream) -> tuple[list[str], NDArray[np.float64]]:
     """The finger and thumb joints of a stream and their angles (F, J); 422 if it has none."""
     used = [j for j in stream.joints if j in RECOGNISED_JOINTS]
@@ -240,13 +254,9 @@ def recognise_stream(
         subject = clean_label(subject, "subject", True, MAX_SUBJECT_LENGTH)
     stream = to_joints(raw, mapping)
     used, angles = _recognised(stream)
-    stored = stored_templates(used)
     measured = _subject_measured(session, subject, used) if subject is not None else None
-    templates = stored if measured is None else subject_templates(stored, measured)
-    mask = np.array([g in ruled_out for g in GRASP_IDS] + [False])
-    candidates = Candidates(templates=templates, log_prior=log_prior(mask),
-                            spread=POSTURE_SPREAD if measured is None else CALIBRATED_SPREAD)
-    found = recognise(stream.times, angles, candidates, OPEN_HAND, SEGMENTATION)
+    found = recognise(stream.times, angles, candidates(used, ruled_out, measured), OPEN_HAND,
+                      SEGMENTATION)
     segments = [_segment(h, stream.times, ruled_out) for h in found.holds]
     rests = [Rest(float(stream.times[r.start]), float(stream.times[r.stop - 1]))
              for r in found.rests]
@@ -289,9 +299,8 @@ def calibrate(
     _check_grasps(grasps, where)
     stream = to_joints(raw, mapping)
     used, angles = _recognised(stream)
-    candidates = Candidates(templates=stored_templates(used),
-                            log_prior=np.zeros(OPEN_HAND + 1), spread=POSTURE_SPREAD)
-    pieces, means = calibration_holds(stream.times, angles, candidates, OPEN_HAND, SEGMENTATION)
+    pieces, means = calibration_holds(stream.times, angles, candidates(used), OPEN_HAND,
+                                      SEGMENTATION)
     if len(pieces) != len(grasps):
         spans = ", ".join(f"{stream.times[a]:.2f}-{stream.times[b - 1]:.2f} s" for a, b in pieces)
         raise InvalidInput(

@@ -54,3 +54,17 @@ def test_calibration_holds_come_in_order_without_the_rests_between_them() -> Non
     assert len(pieces) == 3
     assert_allclose(means, templates[:3] + offset, atol=math.radians(1.0))
     assert np.all(np.diff(pieces[:, 0]) > 0)
+
+
+def test_calibration_cuts_holds_at_the_open_hand_not_between_look_alike_grasps() -> None:
+    # 0 and 1 differ by 0.05 rad on one joint, moved between slowly: only the open hand cuts.
+    templates = np.array([[0.0, 0.0, 0.0], [0.05, 0.0, 0.0], [0.6, 0.6, 0.6]])
+    spec = StreamSpec(rate_hz=100.0, dwell_s=(1.0, 1.0), transition_s=(1.0, 1.0),
+                      noise=math.radians(1.0))
+    candidates = Candidates(templates, np.zeros(3), math.radians(1.0))
+    for held, expected in (([2, 0, 1, 2], 1), ([2, 0, 2, 1, 2], 2)):
+        stream = synthetic_stream(templates, np.array(held), np.zeros(3), spec,
+                                  np.random.default_rng(1))
+        pieces, _ = calibration_holds(stream.times, stream.angles, candidates, 2,
+                                      SegmentationSettings())
+        assert len(pieces) == expected
