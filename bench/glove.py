@@ -55,6 +55,8 @@ NOISE_DEG = 3.0
 CONFUSION_OFFSET_DEG = 8.0
 DROP_RATE = 0.05
 RATES_HZ = (30.0, 120.0)
+#: Streams each simulated subject records with one glove fit (and one calibration).
+STREAMS_PER_SUBJECT = 5
 #: Exact match must stay at or above this for 3-grasp sequences (issue 16).
 TARGET = 0.95
 
@@ -136,11 +138,12 @@ def accuracy(noise_deg: float, offset_deg: float, streams: int, seed: int,
     templates = stored_templates(RECOGNISED_JOINTS)
     rng = np.random.default_rng(seed)
     correct_segments = exact = failed = 0
-    for _ in range(streams):
-        offset = rng.normal(0.0, math.radians(offset_deg), len(RECOGNISED_JOINTS))
-        spec = _spec(noise_deg, rng)
-        measured = _calibrated(templates, offset, spec, rng) if calibrate else None
-        failed += calibrate and measured is None
+    for k in range(streams):
+        if k % STREAMS_PER_SUBJECT == 0:  # a new subject: glove, rate and calibration
+            offset = rng.normal(0.0, math.radians(offset_deg), len(RECOGNISED_JOINTS))
+            spec = _spec(noise_deg, rng)
+            measured = _calibrated(templates, offset, spec, rng) if calibrate else None
+            failed += calibrate and measured is None
         held = _three_grasps(rng)
         stream = synthetic_stream(templates, np.array([OPEN_HAND, *held, OPEN_HAND]), offset,
                                   spec, rng)
@@ -257,8 +260,8 @@ def _table(levels: list[Level], swept: str) -> list[str]:
         cells = [f"{value:g}"]
         for templates in ("postures", "subject"):
             lv = by[value, templates]
-            failed = f", {lv.calibrations_failed} calibrations failed" if (
-                lv.calibrations_failed) else ""
+            failed = (f", {lv.calibrations_failed} of {lv.streams // STREAMS_PER_SUBJECT} "
+                      "calibrations failed") if lv.calibrations_failed else ""
             cells += [f"{lv.segment_accuracy:.3f}",
                       f"{lv.exact_match:.3f} ({lv.exact_low:.2f}-{lv.exact_high:.2f}){failed}"]
         lines.append("| " + " | ".join(cells) + " |")
@@ -276,7 +279,9 @@ def markdown(found: Findings) -> str:
              *_table(found.noise_levels, "noise_deg"), "",
              f"Against the subject offset, noise {NOISE_DEG:g} deg:", "",
              *_table(found.offset_levels, "offset_deg"), "",
-             f"{streams} streams per cell, {DROP_RATE:.0%} of frames dropped, "
+             f"{streams} streams per cell ({STREAMS_PER_SUBJECT} per simulated subject, whose "
+             "glove offset, frame rate and calibration they share), "
+             f"{DROP_RATE:.0%} of frames dropped, "
              f"{RATES_HZ[0]:g}-{RATES_HZ[1]:g} Hz."]
     counts = found.confusion
     held = int(counts.sum())
@@ -314,7 +319,7 @@ class Findings:
 def measure(quick: bool) -> Findings:
     """Every figure of the section."""
     noises = (0.0, 5.0, 10.0, 15.0, 20.0) if quick else (
-        0.0, 2.0, 4.0, 6.0, 8.0, 10.0, 12.0, 14.0, 16.0, 18.0, 20.0, 25.0)
+        0.0, 2.0, 4.0, 6.0, 8.0, 10.0, 12.0, 15.0, 20.0, 25.0)
     offsets = (0.0, 5.0, 10.0) if quick else (0.0, 2.0, 4.0, 6.0, 8.0, 10.0, 12.0)
     streams = 60 if quick else 300
     noise_levels = [accuracy(noise, OFFSET_DEG, streams, seed=int(noise * 10) + 1, calibrate=c)
