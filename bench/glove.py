@@ -53,6 +53,8 @@ OFFSET_DEG = 3.0
 NOISE_DEG = 3.0
 #: The offset of the confusion matrix: large enough for look-alike postures to be confused.
 CONFUSION_OFFSET_DEG = 8.0
+#: Postures whose nearest other one is this close (RMS over the joints, degrees) look alike.
+LOOK_ALIKE_DEG = 6.0
 DROP_RATE = 0.05
 RATES_HZ = (30.0, 120.0)
 #: Streams each simulated subject records with one glove fit (and one calibration).
@@ -297,6 +299,13 @@ def markdown(found: Findings) -> str:
         lines.append(f"| {a} {pair['names'][0]} / {b} {pair['names'][1]} | {pair['confused']} "
                      f"| {pair['rate']:.3f} | {pair['rms_deg']:.1f} | "
                      f"{', '.join(pair['differ_in'])} |")
+    errors = 1 - np.diag(counts[:, :OPEN_HAND]) / np.maximum(counts.sum(axis=1), 1)
+    near = found.nearest_rms_deg <= LOOK_ALIKE_DEG
+    lines += ["", f"The {near.sum()} grasps whose nearest other posture lies within "
+              f"{LOOK_ALIKE_DEG:g} deg RMS are recognised wrongly {errors[near].mean():.1%} of "
+              f"the time, the other {(~near).sum()} {errors[~near].mean():.1%} (correlation of "
+              "error and nearest-posture distance "
+              f"{np.corrcoef(found.nearest_rms_deg, errors)[0, 1]:+.2f})."]
     model, whole, frames = found.speed
     lines += ["", f"Speed, one core, {frames} frames at 120 Hz: recognition {model:,.0f} frames/s"
               f", CSV to proposal {whole:,.0f} frames/s ({whole / 120:,.0f} x real time)."]
