@@ -10,9 +10,9 @@ with w_g = 1, or RULED_OUT_WEIGHT for a grasp the object rules out. The paper's 
 is binary (III-A.1); here it weighs the evidence instead of vetoing it, because a grasp the
 expert thought impossible is exactly what a demonstration can teach.
 
-Holds come from app.model.segmentation: each still stretch is split at its best change point
-while that change is significant and its two sides classify differently; consecutive holds of
-one grasp are pooled, as a demonstration collapses repeats.
+Holds come from app.model.segmentation: each still stretch is cut around its most different
+piece while that difference is significant and the pieces classify differently; consecutive
+holds of one grasp are pooled, as a demonstration collapses repeats.
 """
 
 from __future__ import annotations

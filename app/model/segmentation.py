@@ -10,8 +10,9 @@ sigma_j^2 / n, and two windows of n_a and n_b frames of one unchanged posture gi
 
 so z > J + k sqrt(2J) (k standard deviations of that chi^2) says the posture changed. The same
 statistic serves twice: frame by frame, between the windows just before and just after a frame
-(the hand moves there), and at the best split of a still stretch (a slow change between two
-look-alike postures that no window saw). Times are seconds, angles radians, arrays vectorised.
+(the hand moves there), and between the most different piece of a still stretch and the rest of
+it (a slow change between two look-alike postures that no window saw; circular binary
+segmentation). Times are seconds, angles radians, arrays vectorised.
 """
 
 from __future__ import annotations
