@@ -100,16 +100,18 @@ async function errorOf(response) {
   return new ApiError(response.status, detail);
 }
 
-/** Send one request; on 401 ask for a token once and retry. Returns the Response. */
-async function send(method, path, { query, body, headers = {}, keepalive = false } = {}) {
+/** Send one request (a JSON `body`, or a `raw` {body, type} such as a file); on 401 ask for
+ * a token once and retry. Returns the Response. */
+async function send(method, path, { query, body, raw, headers = {}, keepalive = false } = {}) {
   for (let attempt = 0; ; attempt += 1) {
     const sent = { ...headers };
     const token = storedToken();
     if (token) sent.Authorization = `Bearer ${token}`;
     if (body !== undefined) sent["Content-Type"] = "application/json";
+    if (raw) sent["Content-Type"] = raw.type;
     const response = await fetch(url(path, query), {
       method, headers: sent, keepalive,
-      body: body === undefined ? undefined : JSON.stringify(body),
+      body: raw ? raw.body : body === undefined ? undefined : JSON.stringify(body),
     });
     if (response.ok) return response;
     const error = await errorOf(response);
@@ -128,6 +130,8 @@ export const api = {
   post: (path, body, options = {}) => json("POST", path, { ...options, body }),
   put: (path, body) => json("PUT", path, { body }),
   delete: (path, options = {}) => json("DELETE", path, options),
+  /** POST a file (or any Blob) as it is, with its media type; JSON answer. */
+  upload: (path, file, type, query) => json("POST", path, { query, raw: { body: file, type } }),
 
   /** Download a file (exports need the token, so no plain link); onProgress(0..1 or null). */
   async download(path, query, onProgress) {

@@ -4,6 +4,7 @@
 
 import { api, ApiError, storedToken } from "./api.js";
 import { loadCatalog, objectOptions, thumbnailUrl } from "./catalog.js";
+import { GloveProposal } from "./glove.js";
 import { GraspPalette } from "./palette.js";
 import { busy, clearErrors, el, format, graspLabel, initPage, showError } from "./ui.js";
 import { HandView, sequencePosition } from "./viewer.js";
@@ -26,6 +27,7 @@ const state = {
 };
 
 let hand;
+let glove; // the proposal from a glove recording, if one was loaded
 
 function objectName(id) {
   return state.catalog.object(id)?.name ?? id;
@@ -62,6 +64,7 @@ async function nextQuery({ skip = false } = {}) {
   Object.assign(state, { query, claimed, expires });
   state.sequence = query ? [query.start] : [];
   state.idempotencyKey = null;
+  glove.forget();
   renderQuery();
   renderSequence();
   // Start, goal and back once: the hand ends where the subject begins.
@@ -129,10 +132,12 @@ function renderSequence() {
     const marks = [];
     if (index === 0 && query && id === query.start) marks.push("start");
     if (index === sequence.length - 1 && query && id === query.goal && index > 0) marks.push("goal");
-    return el("li", { class: `chip ${marks.join(" ")}`, dataset: { grasp: id } },
+    const chip = el("li", { class: `chip ${marks.join(" ")}`, dataset: { grasp: id } },
       el("img", { src: thumbnailUrl(id), alt: "", width: 32, height: 32 }),
       el("span", {}, graspLabel(grasp)),
       marks.length ? el("span", { class: "mark" }, marks.join(", ")) : null);
+    glove.decorate(chip, index, id);
+    return chip;
   }));
   if (!sequence.length) sequenceList.append(el("li", { class: "empty" }, "No grasp yet."));
   sequenceNote.textContent = sequenceAdvice();
@@ -166,6 +171,7 @@ function addGrasp(grasp) {
 
 function undo() {
   state.sequence.pop();
+  glove.truncate(state.sequence.length);
   state.idempotencyKey = null;
   renderSequence();
   const last = state.sequence[state.sequence.length - 1];
@@ -186,7 +192,7 @@ async function record(event) {
   }
   state.idempotencyKey ??= crypto.getRandomValues(new Uint32Array(4)).join("-");
   const sent = { object: currentObject(), sequence: [...state.sequence], subject,
-    notes: form.notes.value };
+    notes: form.notes.value, stream_id: glove.streamId ?? undefined };
   await busy(submit, async () => {
     try {
       const recorded = await api.post("/demonstrations", sent,
@@ -228,6 +234,23 @@ async function main() {
     },
   });
   state.catalog = await loadCatalog();
+  glove = new GloveProposal(document.querySelector("#glove-file"),
+    document.querySelector("#glove-status"), {
+      catalog: state.catalog,
+      context: () => ({ object: currentObject(), subject: form.subject.value.trim() }),
+      onPropose: (sequence) => {
+        state.sequence = [...sequence];
+        state.idempotencyKey = null;
+        renderSequence();
+        hand.play(sequence, currentObject());
+      },
+      onSwap: (index, grasp) => {
+        state.sequence[index] = grasp;
+        state.idempotencyKey = null;
+        renderSequence();
+        hand.show(grasp, currentObject());
+      },
+    });
   objectOptions(objectChoice, state.catalog.objects, { value: "", label: "Any (the queue chooses)" });
   const palette = new GraspPalette(document.querySelector("#palette"), state.catalog.grasps,
     { onPick: addGrasp });
@@ -243,6 +266,7 @@ async function main() {
   document.querySelector("#clear").addEventListener("click", () => {
     state.sequence = [];
     state.idempotencyKey = null;
+    glove.forget();
     renderSequence();
   });
   document.querySelector("#play-sequence").addEventListener("click", () =>
