@@ -44,11 +44,7 @@ def seed_lab() -> LabInput | None:
     """The reviewed seed lab (33 Feix grasps, the paper's 9 objects), or None if app.seed or
     its data are not there."""
     try:
-        from app.model.taxonomy import (
-            PAPER_CLASS_PROBABILITIES,
-            class_probability_matrix,
-            feasibility_matrix,
-        )
+        from app.model.taxonomy import PAPER_CLASS_PROBABILITIES, feasibility_matrix
         from app.seed import load_seed
     except ImportError:
         return None
@@ -56,7 +52,7 @@ def seed_lab() -> LabInput | None:
     n_grasps = len(seed.grasps)
     return LabInput(
         name=f"seed (N={n_grasps}, M={len(seed.objects)})",
-        transition_p=class_probability_matrix(seed.classes, PAPER_CLASS_PROBABILITIES, n_grasps),
+        transition_p=seed.object_classes.probabilities(PAPER_CLASS_PROBABILITIES),
         feasible=feasibility_matrix(seed.objects, n_grasps),
     )
 

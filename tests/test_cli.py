@@ -14,6 +14,8 @@ from typer.testing import CliRunner
 from app.cli import app
 from app.db.engine import session_scope
 from app.db.tables import CountRow
+from app.services import graph as graph_service
+from app.services.lab_state import lab_cache
 
 runner = CliRunner()
 
@@ -131,5 +133,7 @@ def test_graph_prints_the_groups_and_draws_a_png(database_url: str, tmp_path: Pa
     result = _run("graph", "--png", str(target), "--json", database_url=database_url)
     assert result.exit_code == 0, result.output
     body = json.loads(result.output)
-    assert body["hubs"] and len(body["groups"]) >= 3
+    found = graph_service.transition_graph(lab_cache(database_url).current())
+    assert body == {"hubs": list(found.groups.hubs),
+                    "groups": [list(g) for g in found.groups.groups], "edges": len(found.edges)}
     assert target.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

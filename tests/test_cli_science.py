@@ -19,10 +19,10 @@ def _run(*args: str, database_url: str):
 
 def test_robot_add_list_and_estimates(database_url: str) -> None:
     for outcome in ("--success", "--failure", "--failure"):
-        done = _run("robot", "add", "--object", "ball", "--from", "24", "--to", "14", outcome,
+        done = _run("robot", "add", "--object", "ball", "--from", "13", "--to", "14", outcome,
                     database_url=database_url)
         assert done.exit_code == 0, done.output
-    assert "execution 3: 24 -> 14 on ball, failure" in done.output
+    assert "execution 3: 13 -> 14 on ball, failure" in done.output
     added = _run("robot", "add", "--object", "pen", "--from", "7", "--to", "8", "--success",
                  "--json", database_url=database_url)
     assert json.loads(added.output) == {"id": 4, "object": "pen", "from": 7, "to": 8,
@@ -35,9 +35,9 @@ def test_robot_add_list_and_estimates(database_url: str) -> None:
     assert "1 transition(s) tried" in table.output and "0.800" in table.output
     (estimate,) = json.loads(_run("robot", "estimates", "--object", "ball", "--json",
                                   database_url=database_url).output)
-    assert estimate["from"] == 24 and (estimate["successes"], estimate["failures"]) == (1, 2)
+    assert estimate["from"] == 13 and (estimate["successes"], estimate["failures"]) == (1, 2)
     assert estimate["p"] == (10 * 0.8 + 1) / 13
-    plan = _run("plan", "--start", "24", "--goal", "14", "--object", "ball", "--policy", "robot",
+    plan = _run("plan", "--start", "13", "--goal", "14", "--object", "ball", "--policy", "robot",
                 "--json", database_url=database_url)
     assert json.loads(plan.output)["sequences"][0]["success_probability"] == estimate["p"]
 

@@ -23,6 +23,14 @@ class GraspPublic(BaseModel):
     opposition: str
     thumb: str
     virtual_fingers: str
+    object_shape: str
+    aperture: str
+    palm_contact: bool
+
+
+class ObjectPartPublic(BaseModel):
+    name: str
+    grasps: list[int] = Field(description="the grasps that hold this part")
 
 
 class ObjectPublic(BaseModel):
@@ -32,6 +40,8 @@ class ObjectPublic(BaseModel):
     size: str
     rationale: str
     infeasible_grasps: list[int]
+    parts: list[ObjectPartPublic] = Field(
+        description="a transition between grasps that hold no part in common is impossible")
 
 
 class TransitionPublic(BaseModel):
@@ -41,6 +51,8 @@ class TransitionPublic(BaseModel):
     transition_class: str = Field(serialization_alias="class")
     p: float
     overridden: bool
+    rule: str = Field(description="the rule or override that decided the class "
+                                  "(app/model/taxonomy.py)")
 
 
 class PlannedSequencePublic(BaseModel):

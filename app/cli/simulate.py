@@ -20,7 +20,6 @@ from app.model.simulation import LearningCurves, PopulationSettings, run_learnin
 from app.model.strategies import PAPER_BATCH, STRATEGY_NAMES, strategy
 from app.model.taxonomy import (
     PAPER_CLASS_PROBABILITIES,
-    class_probability_matrix,
     feasibility_matrix,
     grasp_id,
 )
@@ -45,7 +44,7 @@ def seed_model() -> tuple[SeedData, LabModel]:
     seed = load_seed()
     n_grasps = len(seed.grasps)
     model = build_lab_model(
-        transition_p=class_probability_matrix(seed.classes, PAPER_CLASS_PROBABILITIES, n_grasps),
+        transition_p=seed.object_classes.probabilities(PAPER_CLASS_PROBABILITIES),
         feasible=feasibility_matrix(seed.objects, n_grasps),
         horizon=DEFAULT_HORIZON,
         prior_strength=DEFAULT_PRIOR_STRENGTH,

@@ -48,6 +48,9 @@ class GraspRow(Base):
     opposition: Mapped[str] = mapped_column(String(16))
     thumb: Mapped[str] = mapped_column(String(16))
     virtual_fingers: Mapped[str] = mapped_column(String(32))
+    object_shape: Mapped[str] = mapped_column(String(16))
+    aperture: Mapped[str] = mapped_column(String(16))
+    palm_contact: Mapped[bool] = mapped_column(Boolean)
 
 
 class ObjectRow(Base):
@@ -72,8 +75,20 @@ class InfeasibleGraspRow(Base):
     grasp_id: Mapped[int] = mapped_column(ForeignKey("grasps.id"), primary_key=True)
 
 
+class ObjectPartRow(Base):
+    """A grasp that holds a part of an object (seed_data/objects.toml); a transition between
+    grasps that hold no part in common is impossible for the object."""
+
+    __tablename__ = "object_parts"
+
+    object_id: Mapped[str] = mapped_column(ForeignKey("objects.id"), primary_key=True)
+    part: Mapped[str] = mapped_column(String(32), primary_key=True)
+    grasp_id: Mapped[int] = mapped_column(ForeignKey("grasps.id"), primary_key=True)
+
+
 class TransitionClassRow(Base):
-    """The expert class of a transition as the rules derive it (transition_classes.csv)."""
+    """The class of a direct transition as the rules derive it, and the listed grasps between
+    the two (transition_classes.csv)."""
 
     __tablename__ = "transition_classes"
 
@@ -82,6 +97,8 @@ class TransitionClassRow(Base):
     transition_class: Mapped[str] = mapped_column(String(16))
     movements: Mapped[str] = mapped_column(Text, default="")
     rule: Mapped[str] = mapped_column(Text, default="")
+    #: Grasp ids separated by spaces (app.seed.GRASP_SEPARATOR).
+    intermediates: Mapped[str] = mapped_column(Text, default="")
 
 
 class TransitionOverrideRow(Base):

@@ -1,15 +1,21 @@
 """The Feix grasp taxonomy, the paper's objects and the expert transition classes (II, III-A.1).
 
 The canonical grasps g_1..g_N (eq. 1, N = 33) are the Feix taxonomy; the objects o_1..o_M
-(eq. 3) are prototypes whose only influence is binary: a grasp is possible on them or not
-(III-A.1, second step). An expert sorts every transition g_i -> g_j into three classes
-(III-A.1): impossible (p_ij = 0), easy (one in-hand movement, p_ij = 0.8) or complex (two
-movements or more, or an unstable moment, p_ij = 0.2). Here the expert's judgement is written
-as explicit rules on the grasps' attributes, so that a reviewer can check each of them:
+(eq. 3) are prototypes whose influence is binary: a grasp is possible on them or not (III-A.1,
+second step). An expert sorts every transition g_i -> g_j into three classes (III-A.1):
+impossible (p_ij = 0: "any tentative of transition uses an intermediate grasp (as defined in
+the grasps list), or the object and hand contact is stopped"), easy (a single action,
+p_ij = 0.8) or complex (two actions or more, or an unstable moment, p_ij = 0.2). Here that
+judgement is written as explicit rules on the grasps' attributes, so that a reviewer can check
+each of them:
 
 1. `movements_between` lists the in-hand movements of Elliott and Connolly (the paper's [15])
    plus finger gaiting that a transition takes, one per attribute that changes.
-2. `RULES` turns those movements into a class; the first rule that decides wins.
+2. `intermediate_grasps` finds the listed grasps that lie between two grasps in every
+   attribute (`lies_between`): the hand passes through them.
+3. `RULES` turns those facts into the object-independent class; the first rule that decides
+   wins. `object_classes` then applies, per object, the expert's overrides and the object rules
+   (`OBJECT_RULES`: a grasp impossible on the object, or two grasps holding different parts).
 
 Grasp ids are 1-based as in the taxonomy; arrays use index = id - 1 (`grasp_index`).
 """
@@ -19,15 +25,21 @@ from __future__ import annotations
 import enum
 import re
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from types import MappingProxyType
 
 import numpy as np
 from numpy.typing import NDArray
 
+#: Feix's types, ordered: intermediate grasps share power and precision elements equally.
 CATEGORIES = ("power", "intermediate", "precision")
+#: Feix's opposition types, ordered: between palm and side the object passes the finger pads.
 OPPOSITIONS = ("palm", "pad", "side")
 THUMB_POSITIONS = ("abducted", "adducted")
+#: The object shape a grasp is made for (Cutkosky's object-geometry branches, grasps.csv).
+GRASP_SHAPES = ("cylinder", "disk", "sphere", "flat", "loop")
+#: The hand's opening a grasp is made for, ordered (grasps.csv states the widths).
+APERTURES = ("tiny", "small", "medium", "large")
 #: Object shapes and sizes of the paper's reference [13] (II).
 SHAPES = ("flat", "rounded")
 SIZES = ("small", "long", "large")
@@ -35,6 +47,7 @@ SIZES = ("small", "long", "large")
 #: VF2 digits, optionally followed by the VF3 digits in parentheses (double: sometimes used).
 _VIRTUAL_FINGERS = re.compile(r"^([1-5])(?:-([1-5]))?(?: \(\(?[1-5](?:-[1-5])?\)?\))?$")
 _INDEX = 2
+_FINGERS = (2, 3, 4, 5)
 
 
 def grasp_index(grasp_id: int) -> int:
@@ -73,7 +86,8 @@ def _check_choice(field: str, value: str, allowed: tuple[str, ...]) -> None:
 
 @dataclass(frozen=True)
 class Grasp:
-    """A canonical grasp g_i of the Feix taxonomy (eq. 1)."""
+    """A canonical grasp g_i of the Feix taxonomy (eq. 1) with the object shape and hand
+    opening it is made for and whether the palm touches the object (grasps.csv)."""
 
     id: int
     name: str
@@ -81,6 +95,9 @@ class Grasp:
     opposition: str
     thumb: str
     virtual_fingers: str
+    object_shape: str
+    aperture: str
+    palm_contact: bool
 
     def __post_init__(self) -> None:
         """Reject attribute values outside the taxonomy's vocabulary."""
@@ -89,7 +106,11 @@ class Grasp:
         _check_choice("category", self.category, CATEGORIES)
         _check_choice("opposition", self.opposition, OPPOSITIONS)
         _check_choice("thumb", self.thumb, THUMB_POSITIONS)
+        _check_choice("object_shape", self.object_shape, GRASP_SHAPES)
+        _check_choice("aperture", self.aperture, APERTURES)
         vf2_digits(self.virtual_fingers)
+        if self.palm_contact and self.opposition != "palm":
+            raise ValueError(f"palm_contact needs palm opposition, not {self.opposition}")
 
     @property
     def fingers(self) -> frozenset[int]:
@@ -105,8 +126,17 @@ class Grasp:
 
 
 @dataclass(frozen=True)
+class ObjectPart:
+    """A part of an object (a bottle's neck, a mug's rim) and the grasp ids that hold it."""
+
+    name: str
+    grasps: frozenset[int]
+
+
+@dataclass(frozen=True)
 class GraspObject:
-    """A prototype object o_m (eq. 3) with the grasps impossible on it (III-A.1)."""
+    """A prototype object o_m (eq. 3) with the grasps impossible on it (III-A.1) and its
+    parts; an object without parts is held as one piece."""
 
     id: str
     name: str
@@ -114,11 +144,18 @@ class GraspObject:
     size: str
     infeasible_grasps: frozenset[int]
     rationale: str
+    parts: tuple[ObjectPart, ...] = ()
 
     def __post_init__(self) -> None:
-        """Reject shapes and sizes outside the classes of [13]."""
+        """Reject shapes and sizes outside the classes of [13], and parts held by a grasp
+        impossible on the object."""
         _check_choice("shape", self.shape, SHAPES)
         _check_choice("size", self.size, SIZES)
+        for part in self.parts:
+            clash = part.grasps & self.infeasible_grasps
+            if clash:
+                raise ValueError(f"part {part.name!r} is held by grasps {sorted(clash)}, "
+                                 f"which are impossible on {self.id!r}")
 
 
 class TransitionClass(enum.Enum):
@@ -135,6 +172,13 @@ PAPER_CLASS_PROBABILITIES: Mapping[TransitionClass, float] = MappingProxyType({
     TransitionClass.COMPLEX: 0.2,
     TransitionClass.IMPOSSIBLE: 0.0,
 })
+
+#: Array code of each class in (M, N, N) class tables.
+CLASS_CODES: Mapping[TransitionClass, int] = MappingProxyType({
+    TransitionClass.IMPOSSIBLE: 0, TransitionClass.COMPLEX: 1, TransitionClass.EASY: 2,
+})
+CLASS_OF_CODE: Mapping[int, TransitionClass] = MappingProxyType(
+    {code: cls for cls, code in CLASS_CODES.items()})
 
 
 class Movement(enum.Enum):
@@ -172,20 +216,20 @@ def movements_between(source: Grasp, target: Grasp) -> tuple[Movement, ...]:
     """Given two distinct grasps, return the in-hand movements from source to target (III-A.1).
 
     One movement per attribute that changes, in this order:
-    - opposition palm <-> pad: palmar slide (the object slides between palm and finger pads);
-      pad <-> side: radial roll (rolled between thumb and the radial side of the index);
-      palm <-> side: both, the object passing through the pads on the way;
+    - the palm starts or stops touching the object: palmar slide (it slides between the palm
+      and the fingers; the Fixed Hook's object hangs on the fingers, so none for it);
+    - side opposition on one side only: radial roll (rolled between the thumb and the radial
+      side of the index);
     - thumb abducted <-> adducted: finger gaiting of the thumb;
     - fingers placed on the object: finger gaiting; fingers lifted off it: finger gaiting;
-    - into or out of a power pad grasp: squeeze (the flexed fingers press or relax);
+    - precision pad <-> power pad: squeeze (the flexed fingers press or relax);
     - nothing of the above: one adjustment (squeeze in the palm, pinch at the pads,
       interdigital step along the fingers' sides), as between Large and Small Diameter.
     """
     movements: list[Movement] = []
-    oppositions = {source.opposition, target.opposition}
-    if "palm" in oppositions and len(oppositions) == 2:
+    if source.palm_contact != target.palm_contact:
         movements.append(Movement.PALMAR_SLIDE)
-    if "side" in oppositions and len(oppositions) == 2:
+    if (source.opposition == "side") != (target.opposition == "side"):
         movements.append(Movement.RADIAL_ROLL)
     if source.thumb != target.thumb:
         movements.append(Movement.FINGER_GAITING)
@@ -193,20 +237,83 @@ def movements_between(source: Grasp, target: Grasp) -> tuple[Movement, ...]:
         movements.append(Movement.FINGER_GAITING)
     if source.fingers - target.fingers:
         movements.append(Movement.FINGER_GAITING)
-    if source.is_power_pad != target.is_power_pad:
+    if source.opposition == target.opposition == "pad" and (
+            source.is_power_pad != target.is_power_pad):
         movements.append(Movement.SQUEEZE)
     if not movements:
         movements.append(_ADJUSTMENT[target.opposition])
     return tuple(movements)
 
 
+def _ordered(values: Sequence[str], scale: tuple[str, ...]) -> NDArray[np.bool_]:
+    """between[i, j, k]: value k lies in the closed interval of values i and j on `scale`."""
+    rank = np.array([scale.index(v) for v in values])
+    low = np.minimum(rank[:, None], rank[None, :])
+    high = np.maximum(rank[:, None], rank[None, :])
+    return (low[:, :, None] <= rank[None, None, :]) & (rank[None, None, :] <= high[:, :, None])
+
+
+def _either_end(values: Sequence[object]) -> NDArray[np.bool_]:
+    """between[i, j, k]: value k equals value i or value j."""
+    same = np.array([[a == b for b in values] for a in values])
+    return same[:, None, :] | same[None, :, :]
+
+
+def _attributes(grasp: Grasp) -> tuple[object, ...]:
+    """Everything `lies_between` compares."""
+    return (grasp.category, grasp.opposition, grasp.aperture, grasp.thumb, grasp.object_shape,
+            grasp.palm_contact, grasp.fingers)
+
+
+def lies_between(grasps: Sequence[Grasp]) -> NDArray[np.bool_]:
+    """Given the grasps, return between (N, N, N): between[i, j, k] is True when grasp k lies
+    between grasps i and j in every attribute, so that the hand passes through k on its way
+    from i to j (the paper's "intermediate grasp (as defined in the grasps list)", III-A.1):
+    - category (power < intermediate < precision), opposition (palm < pad < side: the object
+      travels from the palm over the finger pads to the fingers' side) and aperture (tiny <
+      small < medium < large: the hand opens and closes continuously): k's value lies in the
+      closed interval of i's and j's;
+    - thumb, object shape and palm contact: k's value is i's or j's;
+    - the fingers holding the object: k holds with i's fingers or with j's. Fingers are placed
+      or lifted together, in one finger gaiting (`movements_between`), so a grasp with a third
+      set of fingers is not on the way;
+    - and k differs from both i and j in some attribute (a grasp with an end's attributes is
+      that end's hand configuration, not a step between).
+    Indices follow `grasps`.
+    """
+    between = (
+        _ordered([g.category for g in grasps], CATEGORIES)
+        & _ordered([g.opposition for g in grasps], OPPOSITIONS)
+        & _ordered([g.aperture for g in grasps], APERTURES)
+        & _either_end([g.thumb for g in grasps])
+        & _either_end([g.object_shape for g in grasps])
+        & _either_end([g.palm_contact for g in grasps])
+        & _either_end([g.fingers for g in grasps])
+    )
+    same = np.array([[_attributes(a) == _attributes(b) for b in grasps] for a in grasps])
+    return between & ~same[:, None, :] & ~same[None, :, :]
+
+
+def intermediate_grasps(grasps: Sequence[Grasp]) -> dict[tuple[int, int], tuple[int, ...]]:
+    """Given the grasps, return for every ordered pair of distinct grasp ids the ids of the
+    listed grasps that lie between them (`lies_between`), sorted."""
+    between = lies_between(grasps)
+    ids = [g.id for g in grasps]
+    return {
+        (ids[i], ids[j]): tuple(ids[k] for k in np.flatnonzero(between[i, j]))
+        for i in range(len(ids)) for j in range(len(ids)) if i != j
+    }
+
+
 @dataclass(frozen=True)
 class TransitionRule:
-    """The class of one transition g_i -> g_j, the movements it takes and the deciding rule."""
+    """The class of one transition g_i -> g_j, the movements it takes, the listed grasps
+    between them and the deciding rule."""
 
     transition_class: TransitionClass
     movements: tuple[Movement, ...]
     rule: str
+    intermediates: tuple[int, ...] = ()
 
 
 Rule = Callable[[Grasp, Grasp, tuple[Movement, ...]], TransitionClass | None]
@@ -222,45 +329,26 @@ def contact_break(
     return TransitionClass.IMPOSSIBLE
 
 
-def opposition_jump(
-    source: Grasp, target: Grasp, movements: tuple[Movement, ...]
-) -> TransitionClass | None:
-    """Impossible: between palm and side opposition the object must be held at the finger pads,
-    where the slide ends and the roll starts; that is a pad grasp of the list (III-A.1)."""
-    if {source.opposition, target.opposition} != {"palm", "side"}:
-        return None
-    return TransitionClass.IMPOSSIBLE
-
-
-def power_pad_regrasp(
-    source: Grasp, target: Grasp, movements: tuple[Movement, ...]
-) -> TransitionClass | None:
-    """Impossible: in a power pad grasp the flexed fingers press the object, which can then
-    neither slide nor roll; changing opposition first relaxes it (squeeze) into the precision
-    pad grasp with the same fingers, an intermediate grasp of the list (III-A.1)."""
-    if source.opposition == target.opposition or not (source.is_power_pad or target.is_power_pad):
-        return None
-    return TransitionClass.IMPOSSIBLE
-
-
-def too_many_movements(
-    source: Grasp, target: Grasp, movements: tuple[Movement, ...]
-) -> TransitionClass | None:
-    """Impossible: three movements or more are not done at once; the hand rests in a grasp of
-    the list after some of them, so the transition uses an intermediate grasp (III-A.1)."""
-    if len(movements) < 3:
-        return None
-    return TransitionClass.IMPOSSIBLE
-
-
 def unstable_thumb(
     source: Grasp, target: Grasp, movements: tuple[Movement, ...]
 ) -> TransitionClass | None:
     """Complex: the thumb changes posture while it opposes the fingers (no palm in either
     grasp), so for a moment the object rests on the fingers' surface alone, unstable (III-A.1)."""
-    if source.thumb == target.thumb or "palm" in (source.opposition, target.opposition):
+    if source.thumb == target.thumb or source.palm_contact or target.palm_contact:
         return None
     return TransitionClass.COMPLEX
+
+
+def palm_to_finger_translation(
+    source: Grasp, target: Grasp, movements: tuple[Movement, ...]
+) -> TransitionClass | None:
+    """Complex: the object leaves the palm for the finger pads. This is Exner's palm-to-finger
+    translation, harder than its reverse (children master it a year later): the fingers push
+    the object out of the palm's hold, and for a moment it lies on the fingers' surface without
+    opposition, unstable (III-A.1). Finger-to-palm translation is not complex on that account."""
+    if source.palm_contact and target.opposition == "pad":
+        return TransitionClass.COMPLEX
+    return None
 
 
 def single_movement(
@@ -273,24 +361,24 @@ def single_movement(
 def several_movements(
     source: Grasp, target: Grasp, movements: tuple[Movement, ...]
 ) -> TransitionClass | None:
-    """Complex: the direct transition combines two movements, done together (III-A.1)."""
+    """Complex: the direct transition combines two movements or more, done together
+    (III-A.1)."""
     return TransitionClass.COMPLEX
 
 
 #: The rules in the order they are tried; the first that returns a class decides.
 RULES: tuple[Rule, ...] = (
     contact_break,
-    opposition_jump,
-    power_pad_regrasp,
-    too_many_movements,
     unstable_thumb,
+    palm_to_finger_translation,
     single_movement,
     several_movements,
 )
 
 
 def classify_transition(source: Grasp, target: Grasp) -> TransitionRule:
-    """Given two distinct grasps, return the class of source -> target by `RULES` (III-A.1)."""
+    """Given two distinct grasps, return the class of the direct transition source -> target
+    by `RULES` (III-A.1)."""
     if source.id == target.id:
         raise ValueError(f"grasp {source.id} -> itself is a hold (eq. 8), not a transition")
     movements = movements_between(source, target)
@@ -302,10 +390,12 @@ def classify_transition(source: Grasp, target: Grasp) -> TransitionRule:
 
 
 def derive_transition_classes(grasps: Sequence[Grasp]) -> dict[tuple[int, int], TransitionRule]:
-    """Given the grasps, return the rule-derived class of every ordered pair (i, j), i != j, of
-    grasp ids (III-A.1)."""
+    """Given the grasps, return for every ordered pair (i, j), i != j, of grasp ids the class
+    of the direct transition by `RULES` and the listed grasps between them (III-A.1)."""
+    between = intermediate_grasps(grasps)
     return {
-        (source.id, target.id): classify_transition(source, target)
+        (source.id, target.id): replace(classify_transition(source, target),
+                                        intermediates=between[source.id, target.id])
         for source in grasps
         for target in grasps
         if source.id != target.id
@@ -319,19 +409,27 @@ def class_probability_matrix(
 ) -> NDArray[np.float64]:
     """Given the class of every ordered pair of grasp ids, return p (N, N), p[i, j] the success
     probability of g_{i+1} -> g_{j+1} given by its class, diagonal 0 (III-A.1, eq. 10)."""
-    for transition_class in TransitionClass:
-        value = probabilities[transition_class]
-        if not 0.0 <= value <= 1.0:
-            raise ValueError(f"probability of {transition_class.value} is {value}, not in [0, 1]")
-    p = np.zeros((n_grasps, n_grasps))
+    values = _probability_of_code(probabilities)
+    codes = np.zeros((n_grasps, n_grasps), dtype=np.int8)
     for source in range(1, n_grasps + 1):
         for target in range(1, n_grasps + 1):
             if source == target:
                 continue
             if (source, target) not in classes:
                 raise ValueError(f"transition {source} -> {target} has no class")
-            p[grasp_index(source), grasp_index(target)] = probabilities[classes[source, target]]
+            codes[grasp_index(source), grasp_index(target)] = CLASS_CODES[classes[source, target]]
+    p = values[codes]
+    np.fill_diagonal(p, 0.0)
     return p
+
+
+def _probability_of_code(probabilities: Mapping[TransitionClass, float]) -> NDArray[np.float64]:
+    """The probability of each class code (CLASS_CODES), checked to lie in [0, 1]."""
+    for transition_class in TransitionClass:
+        value = probabilities[transition_class]
+        if not 0.0 <= value <= 1.0:
+            raise ValueError(f"probability of {transition_class.value} is {value}, not in [0, 1]")
+    return np.array([probabilities[CLASS_OF_CODE[code]] for code in range(len(CLASS_CODES))])
 
 
 def feasibility_matrix(objects: Sequence[GraspObject], n_grasps: int) -> NDArray[np.bool_]:
@@ -346,3 +444,141 @@ def feasibility_matrix(objects: Sequence[GraspObject], n_grasps: int) -> NDArray
                 )
             feasible[m, grasp_index(infeasible)] = False
     return feasible
+
+
+def part_holds(objects: Sequence[GraspObject], grasp_ids: Sequence[int]) -> NDArray[np.bool_]:
+    """Given the objects and the grasp ids in array order, return holds (M, N, P):
+    holds[m, i, p] is True when grasp grasp_ids[i] holds part p of object m (P the most parts
+    of any object). An object without parts is one piece held by every grasp possible on it."""
+    n_parts = max((len(o.parts) for o in objects), default=0)
+    holds = np.zeros((len(objects), len(grasp_ids), max(n_parts, 1)), dtype=bool)
+    for m, grasp_object in enumerate(objects):
+        if not grasp_object.parts:
+            holds[m, :, 0] = [g not in grasp_object.infeasible_grasps for g in grasp_ids]
+        for p, part in enumerate(grasp_object.parts):
+            holds[m, :, p] = [g in part.grasps for g in grasp_ids]
+    return holds
+
+
+#: Where a cell's class comes from besides the rules of `RULES`, highest precedence first. The
+#: object's override beats the object rules it can correct; `infeasible_grasp` beats everything,
+#: since no class makes possible a grasp the object rules out (III-A.1, second step).
+INFEASIBLE_GRASP = "infeasible_grasp"
+OBJECT_OVERRIDE = "object_override"
+NO_SHARED_PART = "no_shared_part"
+OVERRIDE = "override"
+INTERMEDIATE_GRASP = "intermediate_grasp"
+#: The object rules, by name.
+OBJECT_RULES = (INFEASIBLE_GRASP, NO_SHARED_PART, INTERMEDIATE_GRASP)
+
+
+@dataclass(frozen=True)
+class ObjectClasses:
+    """The class of every transition for every object (M, N, N), axes object, from, to, as
+    CLASS_CODES, and the rule that decided each cell (an index into `rule_names`: a rule of
+    `RULES`, an override, or an object rule); the diagonal is meaningless. `general` (N, N) is
+    the object-independent table: an object held as one piece by every grasp (III-A.1)."""
+
+    codes: NDArray[np.int8]
+    rule: NDArray[np.int16]
+    rule_names: tuple[str, ...]
+    general: NDArray[np.int8]
+
+    @property
+    def overridden(self) -> NDArray[np.bool_]:
+        """(M, N, N) bool: the cells an override (all objects or this object) decided."""
+        return np.isin(self.rule, [self.rule_names.index(OVERRIDE),
+                                   self.rule_names.index(OBJECT_OVERRIDE)])
+
+    def probabilities(self, values: Mapping[TransitionClass, float]) -> NDArray[np.float64]:
+        """p (M, N, N) of every cell from the class probabilities, diagonal 0 (eq. 10)."""
+        p = _probability_of_code(values)[self.codes]
+        p[:, np.arange(p.shape[1]), np.arange(p.shape[1])] = 0.0
+        return p
+
+
+def object_classes(
+    *,
+    grasp_ids: Sequence[int],
+    derived: Mapping[tuple[int, int], TransitionRule],
+    objects: Sequence[GraspObject],
+    overrides: Mapping[tuple[int, int], TransitionClass],
+    object_overrides: Mapping[tuple[str, int, int], TransitionClass],
+) -> ObjectClasses:
+    """Given the grasp ids in array order, the direct classes of `derive_transition_classes`
+    (with their intermediate grasps), the objects, the all-object overrides by (from, to) and
+    the per-object ones by (object id, from, to), return every object's classes (III-A.1).
+
+    Object rules:
+    - `intermediate_grasp`: impossible when a grasp lying between the two (`lies_between`)
+      holds a part of the object that both hold: the hand passes through it, so the direct
+      transition "uses an intermediate grasp" (III-A.1). A grasp the object cannot take, or
+      that holds another part, is no step the hand passes through with this object;
+    - `no_shared_part`: impossible when no part of the object is held by both grasps: the hand
+      must let go of one part to take another, contact is stopped (III-A.1);
+    - `infeasible_grasp`: impossible when either grasp is impossible on the object.
+    Precedence, highest first: infeasible_grasp, the object's override, no_shared_part, the
+    all-object override, intermediate_grasp, the direct class.
+    """
+    n_grasps, n_objects = len(grasp_ids), len(objects)
+    index = {g: i for i, g in enumerate(grasp_ids)}
+    rule_names = tuple(sorted({rule.rule for rule in derived.values()}))
+    names = (*rule_names, INTERMEDIATE_GRASP, OVERRIDE, NO_SHARED_PART, OBJECT_OVERRIDE,
+             INFEASIBLE_GRASP)
+    code = {name: np.int16(k) for k, name in enumerate(names)}
+    direct = np.zeros((n_grasps, n_grasps), dtype=np.int8)
+    direct_rule = np.zeros((n_grasps, n_grasps), dtype=np.int16)
+    between = np.zeros((n_grasps, n_grasps, n_grasps), dtype=bool)
+    for (source, target), rule in derived.items():
+        cell = index[source], index[target]
+        direct[cell] = CLASS_CODES[rule.transition_class]
+        direct_rule[cell] = code[rule.rule]
+        between[(*cell, [index[k] for k in rule.intermediates])] = True
+    general_override = np.full((n_grasps, n_grasps), -1, dtype=np.int8)
+    for (source, target), cls in overrides.items():
+        general_override[index[source], index[target]] = CLASS_CODES[cls]
+    object_override = np.full((n_objects, n_grasps, n_grasps), -1, dtype=np.int8)
+    position = {o.id: m for m, o in enumerate(objects)}
+    for (object_id, source, target), cls in object_overrides.items():
+        object_override[position[object_id], index[source], index[target]] = CLASS_CODES[cls]
+    feasible = np.array([[g not in o.infeasible_grasps for g in grasp_ids] for o in objects],
+                        dtype=bool).reshape(n_objects, n_grasps)
+    holds = part_holds(objects, grasp_ids)
+    impossible = np.int8(CLASS_CODES[TransitionClass.IMPOSSIBLE])
+    every_grasp = np.ones((1, n_grasps, 1), dtype=bool)
+    general = _decide(direct, direct_rule, [
+        (_passes_through(between, every_grasp)[0], impossible, code[INTERMEDIATE_GRASP]),
+        (general_override >= 0, general_override, code[OVERRIDE]),
+    ])[0]
+    shape = (n_objects, n_grasps, n_grasps)
+    codes, rules = _decide(np.broadcast_to(direct, shape), np.broadcast_to(direct_rule, shape), [
+        (_passes_through(between, holds), impossible, code[INTERMEDIATE_GRASP]),
+        (np.broadcast_to(general_override >= 0, shape), np.broadcast_to(general_override, shape),
+         code[OVERRIDE]),
+        (~np.einsum("mip,mjp->mij", holds, holds), impossible, code[NO_SHARED_PART]),
+        (object_override >= 0, object_override, code[OBJECT_OVERRIDE]),
+        (~(feasible[:, :, None] & feasible[:, None, :]), impossible, code[INFEASIBLE_GRASP]),
+    ])
+    return ObjectClasses(codes=codes, rule=rules, rule_names=names, general=general)
+
+
+def _passes_through(between: NDArray[np.bool_], holds: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """(M, N, N): some grasp k between i and j holds a part of object m that i and j hold."""
+    passes = np.zeros((holds.shape[0], *between.shape[:2]), dtype=bool)
+    for p in range(holds.shape[2]):
+        part = holds[:, :, p]  # (M, N)
+        on_part = np.einsum("ijk,mk->mij", between, part) > 0
+        passes |= on_part & part[:, :, None] & part[:, None, :]
+    return passes
+
+
+def _decide(
+    codes: NDArray[np.int8], rules: NDArray[np.int16],
+    layers: Sequence[tuple[NDArray[np.bool_], NDArray[np.int8] | np.int8, np.int16]],
+) -> tuple[NDArray[np.int8], NDArray[np.int16]]:
+    """Apply (where, class code, rule) layers in rising precedence: each decides its cells."""
+    codes, rules = codes.copy(), rules.copy()
+    for where, cls, rule in layers:
+        codes = np.where(where, cls, codes).astype(np.int8)
+        rules[where] = rule
+    return codes, rules

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from app.db.tables import GraspRow, InfeasibleGraspRow, ObjectRow
-from app.model.taxonomy import Grasp, GraspObject
+from app.db.tables import GraspRow, InfeasibleGraspRow, ObjectPartRow, ObjectRow
+from app.model.taxonomy import Grasp, GraspObject, ObjectPart
 from app.services.errors import InvalidInput
 
 
@@ -45,18 +45,24 @@ class Catalog:
 
 
 def load_catalog(session: Session) -> Catalog:
-    """Read the grasps, objects and their infeasible grasps."""
+    """Read the grasps, objects, their infeasible grasps and their parts."""
     grasps = tuple(
         Grasp(id=r.id, name=r.name, category=r.category, opposition=r.opposition, thumb=r.thumb,
-              virtual_fingers=r.virtual_fingers)
+              virtual_fingers=r.virtual_fingers, object_shape=r.object_shape,
+              aperture=r.aperture, palm_contact=r.palm_contact)
         for r in session.scalars(select(GraspRow).order_by(GraspRow.id))
     )
     infeasible: dict[str, set[int]] = {}
     for row in session.scalars(select(InfeasibleGraspRow)):
         infeasible.setdefault(row.object_id, set()).add(row.grasp_id)
+    parts: dict[str, dict[str, set[int]]] = {}
+    for part in session.scalars(select(ObjectPartRow)):
+        parts.setdefault(part.object_id, {}).setdefault(part.part, set()).add(part.grasp_id)
     objects = tuple(
         GraspObject(id=r.id, name=r.name, shape=r.shape, size=r.size,
-                    infeasible_grasps=frozenset(infeasible.get(r.id, ())), rationale=r.rationale)
+                    infeasible_grasps=frozenset(infeasible.get(r.id, ())), rationale=r.rationale,
+                    parts=tuple(ObjectPart(name, frozenset(held))
+                                for name, held in sorted(parts.get(r.id, {}).items())))
         for r in session.scalars(select(ObjectRow).order_by(ObjectRow.position))
     )
     return Catalog(grasps=grasps, objects=objects)

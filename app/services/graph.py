@@ -11,7 +11,8 @@ from app.model.graph import (
     graph_edges,
     transition_adjacency,
 )
-from app.services.lab_state import CLASS_OF_CODE, LabSnapshot
+from app.model.taxonomy import CLASS_OF_CODE
+from app.services.lab_state import LabSnapshot
 
 
 @dataclass(frozen=True, slots=True)

@@ -30,12 +30,16 @@ from app.db.tables import (
 from app.model.lab import LabModel, build_lab_model
 from app.model.learning import Observation
 from app.model.robot import Execution, robot_lab_model
-from app.model.taxonomy import TransitionClass
+from app.model.taxonomy import (
+    Movement,
+    ObjectClasses,
+    TransitionClass,
+    TransitionRule,
+    object_classes,
+)
+from app.seed import MOVEMENT_SEPARATOR
 from app.services.catalog import Catalog, load_catalog
 
-#: Array code of each expert class; index into Hyperparameters.class_probabilities.
-CLASS_CODES = {TransitionClass.IMPOSSIBLE: 0, TransitionClass.COMPLEX: 1, TransitionClass.EASY: 2}
-CLASS_OF_CODE = {code: cls for cls, code in CLASS_CODES.items()}
 ALL_OBJECTS = "*"
 
 
@@ -52,7 +56,7 @@ class Hyperparameters:
     robot_prior_strength: float
 
     def class_probabilities(self) -> np.ndarray:
-        """(3,) probabilities in CLASS_CODES order."""
+        """(3,) probabilities in taxonomy.CLASS_CODES order."""
         return np.array([self.p_impossible, self.p_complex, self.p_easy])
 
 
@@ -89,11 +93,24 @@ class LabSnapshot:
     revision: int
     catalog: Catalog
     hyperparameters: Hyperparameters
-    class_codes: np.ndarray  # (M, N, N) int8, effective expert class per object
-    general_class_codes: np.ndarray  # (N, N) int8, object independent (all-object overrides)
-    overridden: np.ndarray  # (M, N, N) bool, whether an override decided the class
+    classes: ObjectClasses  # every object's expert classes and the rule deciding each
     model: LabModel
     robot: RobotExperience
+
+    @property
+    def class_codes(self) -> np.ndarray:
+        """(M, N, N) int8, the effective expert class per object (CLASS_CODES)."""
+        return self.classes.codes
+
+    @property
+    def general_class_codes(self) -> np.ndarray:
+        """(N, N) int8, object independent (derived, all-object overrides)."""
+        return self.classes.general
+
+    @property
+    def overridden(self) -> np.ndarray:
+        """(M, N, N) bool, whether an override decided the class."""
+        return self.classes.overridden
 
     def robot_model(self) -> LabModel:
         """The model of the robot policy (paper V): P learned from the robot's executions."""
@@ -117,28 +134,23 @@ def bump_revision(session: Session) -> int:
     ).scalar_one())
 
 
-def _class_codes(session: Session, catalog: Catalog) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(M, N, N) class codes after overrides (per object beats all objects beats derived), which
-    cells an override decided, and the (N, N) object-independent codes."""
-    n_objects, n_grasps = len(catalog.objects), len(catalog.grasps)
-    grasp_index = {g.id: i for i, g in enumerate(catalog.grasps)}
-    object_index = {o.id: m for m, o in enumerate(catalog.objects)}
-    base = np.zeros((n_grasps, n_grasps), dtype=np.int8)
-    for row in session.scalars(select(TransitionClassRow)):
-        base[grasp_index[row.from_grasp], grasp_index[row.to_grasp]] = CLASS_CODES[
-            TransitionClass(row.transition_class)]
-    codes = np.broadcast_to(base, (n_objects, n_grasps, n_grasps)).copy()
-    overridden = np.zeros(codes.shape, dtype=bool)
-    rows = sorted(session.scalars(select(TransitionOverrideRow)),
-                  key=lambda r: r.scope != ALL_OBJECTS)  # all-objects first, per object wins
-    for row in rows:
-        objects = slice(None) if row.scope == ALL_OBJECTS else object_index[row.scope]
-        cell = (objects, grasp_index[row.from_grasp], grasp_index[row.to_grasp])
-        codes[cell] = CLASS_CODES[TransitionClass(row.transition_class)]
-        overridden[cell] = True
-        if row.scope == ALL_OBJECTS:
-            base[cell[1:]] = codes[(0, *cell[1:])]
-    return codes, overridden, base
+def _classes(session: Session, catalog: Catalog) -> ObjectClasses:
+    """Every object's classes from the derived rows and the overrides (taxonomy.object_classes:
+    per object beats the object rules beats all objects beats derived)."""
+    derived = {
+        (row.from_grasp, row.to_grasp): TransitionRule(
+            TransitionClass(row.transition_class),
+            tuple(Movement(m) for m in row.movements.split(MOVEMENT_SEPARATOR) if m), row.rule,
+            tuple(int(g) for g in row.intermediates.split())) for row in session.scalars(
+                select(TransitionClassRow))}
+    overrides = list(session.scalars(select(TransitionOverrideRow)))
+    return object_classes(
+        grasp_ids=[g.id for g in catalog.grasps], derived=derived, objects=catalog.objects,
+        overrides={(r.from_grasp, r.to_grasp): TransitionClass(r.transition_class)
+                   for r in overrides if r.scope == ALL_OBJECTS},
+        object_overrides={(r.scope, r.from_grasp, r.to_grasp): TransitionClass(r.transition_class)
+                          for r in overrides if r.scope != ALL_OBJECTS},
+    )
 
 
 def _counts(session: Session, catalog: Catalog) -> np.ndarray:
@@ -187,18 +199,18 @@ def load_snapshot(session: Session) -> LabSnapshot:
     revision = int(session.scalar(select(HyperparametersRow.revision)) or 0)
     catalog = load_catalog(session)
     hyper = read_hyperparameters(session)
-    codes, overridden, general = _class_codes(session, catalog)
+    classes = _classes(session, catalog)
     feasible = np.array([[g.id not in o.infeasible_grasps for g in catalog.grasps]
                          for o in catalog.objects], dtype=bool)
     model = build_lab_model(
-        transition_p=hyper.class_probabilities()[codes],
+        transition_p=hyper.class_probabilities()[classes.codes],
         feasible=feasible,
         horizon=hyper.horizon,
         prior_strength=_prior_strength(session, catalog, hyper.prior_strength),
         counts=_counts(session, catalog),
     )
     return LabSnapshot(revision=revision, catalog=catalog, hyperparameters=hyper,
-                       class_codes=codes, general_class_codes=general, overridden=overridden,
+                       classes=classes,
                        model=model, robot=_robot_experience(session, catalog))
 
 

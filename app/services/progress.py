@@ -20,8 +20,9 @@ from app.model.progress import (
     entropy_histograms,
     ranked_by_shift,
 )
+from app.model.taxonomy import CLASS_OF_CODE
 from app.services.errors import InvalidInput
-from app.services.lab_state import CLASS_OF_CODE, LabSnapshot
+from app.services.lab_state import LabSnapshot
 from app.services.planning import PlannedSequencePublic
 
 MAX_BINS = 100

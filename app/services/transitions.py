@@ -5,27 +5,20 @@ from __future__ import annotations
 from dataclasses import dataclass
 from datetime import UTC, datetime
 
-import numpy as np
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.db.tables import TransitionOverrideRow
-from app.model.taxonomy import TransitionClass
+from app.model.taxonomy import CLASS_OF_CODE, TransitionClass
 from app.services.auth import Identity, log_write
 from app.services.errors import InvalidInput
-from app.services.lab_state import (
-    ALL_OBJECTS,
-    CLASS_CODES,
-    CLASS_OF_CODE,
-    LabCache,
-    LabSnapshot,
-    bump_revision,
-)
+from app.services.lab_state import ALL_OBJECTS, LabCache, LabSnapshot, bump_revision
 
 
 @dataclass(frozen=True, slots=True)
 class Transition:
-    """One ordered pair of distinct grasps for one object: class, p and whether overridden."""
+    """One ordered pair of distinct grasps for one object: class, p, whether overridden and
+    the rule that decided the class (taxonomy.object_classes)."""
 
     object: str
     from_grasp: int
@@ -33,6 +26,7 @@ class Transition:
     transition_class: str
     p: float
     overridden: bool
+    rule: str
 
 
 def listing(snapshot: LabSnapshot, *, object_id: str | None = None) -> list[Transition]:
@@ -54,6 +48,7 @@ def listing(snapshot: LabSnapshot, *, object_id: str | None = None) -> list[Tran
             transition_class=CLASS_OF_CODE[int(snapshot.class_codes[m, i, j])].value,
             p=float(success[m, i, j]),
             overridden=bool(snapshot.overridden[m, i, j]),
+            rule=snapshot.classes.rule_names[snapshot.classes.rule[m, i, j]],
         )
         for m in objects
         for i, j in pairs
@@ -111,11 +106,3 @@ def set_override(
     )
     session.flush()
     return row
-
-
-def class_counts(snapshot: LabSnapshot) -> dict[str, int]:
-    """How many ordered pairs of distinct grasps fall in each class, object independent
-    (scope '*' overrides included, per-object ones not)."""
-    codes = snapshot.class_codes[0].copy()
-    np.fill_diagonal(codes, -1)
-    return {cls.value: int((codes == code).sum()) for cls, code in CLASS_CODES.items()}

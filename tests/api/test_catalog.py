@@ -24,9 +24,34 @@ def test_transitions_of_one_object_have_class_p_and_override_flag(client: TestCl
     probabilities = {"easy": 0.8, "complex": 0.2, "impossible": 0.0}
     ball = {o["id"]: o for o in client.get("/api/v1/objects").json()}["ball"]
     for row in rows:
-        assert set(row) == {"object", "from", "to", "class", "p", "overridden"}
+        assert set(row) == {"object", "from", "to", "class", "p", "overridden", "rule"}
         blocked = row["from"] in ball["infeasible_grasps"] or row["to"] in ball["infeasible_grasps"]
-        assert row["p"] == (0.0 if blocked else probabilities[row["class"]])
+        assert row["p"] == probabilities[row["class"]]
+        assert (row["rule"] == "infeasible_grasp") == blocked
+    rules = {(r["from"], r["to"]): r["rule"] for r in rows}
+    assert rules[13, 14] == "single_movement" and rules[24, 14] == "intermediate_grasp"
+    assert rules[11, 13] == "palm_to_finger_translation"
+
+
+def test_objects_list_their_parts_and_the_grasps_that_hold_them(client: TestClient) -> None:
+    objects = {o["id"]: o for o in client.get("/api/v1/objects").json()}
+    bottle = {p["name"]: p["grasps"] for p in objects["bottle"]["parts"]}
+    assert bottle == {"body": [1, 3, 4], "cap": [9, 10, 12, 14, 24, 26, 27, 33],
+                      "neck": [2, 6, 7, 8, 14, 27, 31]}
+    for o in objects.values():
+        held = {g for p in o["parts"] for g in p["grasps"]}
+        assert sorted(set(range(1, 34)) - held) == o["infeasible_grasps"]
+    rows = client.get("/api/v1/transitions", params={"object": "bottle"}).json()
+    cell = next(r for r in rows if (r["from"], r["to"]) == (1, 12))
+    assert (cell["class"], cell["p"], cell["rule"]) == ("impossible", 0.0, "no_shared_part")
+
+
+def test_grasps_carry_the_attributes_the_rules_use(client: TestClient) -> None:
+    grasps = client.get("/api/v1/grasps").json()
+    hook = grasps[14]
+    assert (hook["name"], hook["opposition"], hook["palm_contact"]) == ("Fixed Hook", "palm", False)
+    assert {(g["object_shape"], g["aperture"]) for g in grasps[:3]} == {
+        ("cylinder", "large"), ("cylinder", "small"), ("cylinder", "medium")}
 
 
 def test_unknown_object_is_a_422_naming_the_field(client: TestClient) -> None:
@@ -38,19 +63,19 @@ def test_unknown_object_is_a_422_naming_the_field(client: TestClient) -> None:
 
 
 def test_override_changes_p_and_rebuilds_the_prior(client: TestClient) -> None:
-    before = client.get("/api/v1/plan", params={"start": 24, "goal": 14, "object": "ball"}).json()
-    response = client.put("/api/v1/transitions/24/14",
+    before = client.get("/api/v1/plan", params={"start": 13, "goal": 14, "object": "ball"}).json()
+    response = client.put("/api/v1/transitions/13/14",
                           json={"class": "impossible", "object": "ball", "reason": "test"})
     assert response.status_code == 200, response.text
     assert response.json()["class"] == "impossible"
     rows = client.get("/api/v1/transitions", params={"object": "ball"}).json()
-    cell = next(r for r in rows if r["from"] == 24 and r["to"] == 14)
-    assert cell["p"] == 0.0 and cell["overridden"] is True
+    cell = next(r for r in rows if r["from"] == 13 and r["to"] == 14)
+    assert cell["p"] == 0.0 and cell["overridden"] is True and cell["rule"] == "object_override"
     other = client.get("/api/v1/transitions", params={"object": "pen"}).json()
-    assert next(r for r in other if r["from"] == 24 and r["to"] == 14)["overridden"] is False
-    after = client.get("/api/v1/plan", params={"start": 24, "goal": 14, "object": "ball"}).json()
-    assert before["sequences"][0]["grasps"] == [24, 14]
-    assert after["sequences"][0]["grasps"] != [24, 14]
+    assert next(r for r in other if r["from"] == 13 and r["to"] == 14)["overridden"] is False
+    after = client.get("/api/v1/plan", params={"start": 13, "goal": 14, "object": "ball"}).json()
+    assert before["sequences"][0]["grasps"] == [13, 14]
+    assert after["sequences"][0]["grasps"] != [13, 14]
 
 
 def test_override_rejects_bad_class_and_same_grasp(client: TestClient) -> None:

@@ -136,15 +136,15 @@ def test_settings_change_rebuilds_the_policy(client: TestClient) -> None:
 
 
 def test_prior_strength_override_for_one_parent_set(client: TestClient) -> None:
-    client.post(f"{API}/demonstrations", json={"object": "ball", "sequence": [24, 14],
+    client.post(f"{API}/demonstrations", json={"object": "ball", "sequence": [24, 33],
                                                 "subject": "S"})
     response = client.put(f"{API}/settings/prior-strength",
-                          json={"object": "ball", "state": 24, "goal": 14, "prior_strength": 0})
+                          json={"object": "ball", "state": 24, "goal": 33, "prior_strength": 0})
     assert response.status_code == 204
     rows = client.get(f"{API}/policy/export").json()["policy"]
     ball = {(r["state"], r["goal"], r["action"]): r for r in rows if r["object"] == "ball"}
-    assert ball[(24, 14, 14)]["q_learned"] == 1.0
-    assert abs(ball[(24, 27, 14)]["q_learned"] - ball[(24, 27, 14)]["q_initial"]) < 1e-12
+    assert ball[(24, 33, 33)]["q_learned"] == 1.0
+    assert abs(ball[(24, 14, 33)]["q_learned"] - ball[(24, 14, 33)]["q_initial"]) < 1e-12
 
 
 def test_healthz(client: TestClient) -> None:

@@ -15,9 +15,10 @@ from tests.conftest import make_token
 
 API = "/api/v1"
 #: What this robot really achieves on the ball, against the expert's 0.8 (easy) and 0 (grasp 4
-#: is ruled out for the ball): tip pinch to tripod never works, a detour through 9 does.
-TRUE_P = {(24, 14): 0.0, (24, 9): 0.9, (9, 14): 0.95, (24, 4): 0.7}
-EXPERT_P = {(24, 14): 0.8, (24, 9): 0.8, (9, 14): 0.8, (24, 4): 0.0}
+#: is ruled out for the ball): precision sphere to tripod never works, a detour through the
+#: quadpod (27) does.
+TRUE_P = {(13, 14): 0.0, (13, 27): 0.9, (27, 14): 0.95, (13, 4): 0.7}
+EXPERT_P = {(13, 14): 0.8, (13, 27): 0.8, (27, 14): 0.8, (13, 4): 0.0}
 
 
 def _execute(client: TestClient, start: int, end: int, success: bool, obj: str = "ball"):
@@ -39,7 +40,7 @@ def _robot_transitions(client: TestClient) -> dict[tuple[int, int], dict]:
     return {(t["from"], t["to"]): t for t in document["transitions"] if t["object"] == "ball"}
 
 
-def _best(client: TestClient, policy: str, start: int = 24, goal: int = 14) -> dict:
+def _best(client: TestClient, policy: str, start: int = 13, goal: int = 14) -> dict:
     plan = client.get(f"{API}/plan", params={"start": start, "goal": goal, "object": "ball",
                                              "policy": policy}).json()
     assert plan["policy"] == policy
@@ -50,9 +51,9 @@ def test_learned_p_converges_to_the_robots_rates_and_the_robot_plans_around(
     client: TestClient,
 ) -> None:
     before = _robot_transitions(client)
-    assert before[(24, 14)]["p"] == before[(24, 14)]["p_expert"] == 0.8
-    assert (24, 4) not in before  # ruled out by the expert, so not a transition yet
-    assert _best(client, "robot")["grasps"] == _best(client, "learned")["grasps"] == [24, 14]
+    assert before[(13, 14)]["p"] == before[(13, 14)]["p_expert"] == 0.8
+    assert (13, 4) not in before  # ruled out by the expert, so not a transition yet
+    assert _best(client, "robot")["grasps"] == _best(client, "learned")["grasps"] == [13, 14]
     rng = np.random.default_rng(7)
     errors, done = [], 0
     for total in (5, 40, 200):  # attempts per transition so far
@@ -63,7 +64,7 @@ def test_learned_p_converges_to_the_robots_rates_and_the_robot_plans_around(
     # Beta(10 p_expert + S, 10 (1 - p_expert) + F): the prior's pull falls like 10 / (10 + n)
     # (measured: 0.567, 0.180, 0.038).
     assert errors[0] > errors[1] > errors[2]
-    assert errors[2] < 0.06, errors  # 24 -> 14: the prior's 8 / 210 = 0.038 is left
+    assert errors[2] < 0.06, errors  # 13 -> 14: the prior's 8 / 210 = 0.038 is left
     for key, row in learned.items():
         if key in TRUE_P:
             assert row["successes"] + row["failures"] == 200
@@ -73,26 +74,26 @@ def test_learned_p_converges_to_the_robots_rates_and_the_robot_plans_around(
             assert row["successes"] == row["failures"] == 0 and row["p"] == row["p_expert"]
     # The expert's plan is unchanged; the robot's goes around the move it fails at (the most
     # probable chain under q, II-D: the direct move had the largest q before).
-    assert _best(client, "learned")["grasps"] == [24, 14]
+    assert _best(client, "learned")["grasps"] == [13, 14]
     robot_best = _best(client, "robot")
-    assert robot_best["grasps"] == [24, 9, 14]
+    assert robot_best["grasps"] == [13, 27, 14]
     assert robot_best["success_probability"] == pytest.approx(
-        learned[(24, 9)]["p"] * learned[(9, 14)]["p"])
+        learned[(13, 27)]["p"] * learned[(27, 14)]["p"])
     assert robot_best["success_probability"] == pytest.approx(0.9 * 0.95, abs=0.05)
     # ... and where the robot found a way the expert ruled out, it can plan through it.
-    assert learned[(24, 4)]["p"] == pytest.approx(0.7, abs=0.06)
-    assert _best(client, "robot", 24, 4)["grasps"] == [24, 4]
-    expert = client.get(f"{API}/plan", params={"start": 24, "goal": 4, "object": "ball"}).json()
+    assert learned[(13, 4)]["p"] == pytest.approx(0.7, abs=0.06)
+    assert _best(client, "robot", 13, 4)["grasps"] == [13, 4]
+    expert = client.get(f"{API}/plan", params={"start": 13, "goal": 4, "object": "ball"}).json()
     assert expert["sequences"] == [] and "impossible for the ball" in expert["reason"]
 
 
 def test_robot_export_rows_queries_and_samples(client: TestClient) -> None:
     for _ in range(30):
-        assert _execute(client, 24, 14, False).status_code == 201
+        assert _execute(client, 13, 14, False).status_code == 201
     document = client.get(f"{API}/policy/export", params={"policy": "robot"}).json()
     assert document["robot_prior_strength"] == 10.0
     rows = [r for r in document["policy"] if (r["object"], r["state"], r["goal"])
-            == ("ball", 24, 14)]
+            == ("ball", 13, 14)]
     assert all(r["q"] == r["q_robot"] for r in rows)
     direct = next(r for r in rows if r["action"] == 14)
     assert direct["q_robot"] < direct["q_initial"]  # the robot's direct move is worth less
@@ -104,13 +105,13 @@ def test_robot_export_rows_queries_and_samples(client: TestClient) -> None:
                                                    "limit": 5000}).json()
     entropy = {p: {(q["start"], q["goal"]): q["normalized_entropy"] for q in found}
                for p, found in (("robot", ranked), ("initial", initial))}
-    assert entropy["robot"][(24, 14)] != entropy["initial"][(24, 14)]
+    assert entropy["robot"][(13, 14)] != entropy["initial"][(13, 14)]
     top = client.get(f"{API}/queries/next", params={"object": "ball", "policy": "robot"})
     assert top.status_code == 200 and top.json() == ranked[0]
-    samples = client.get(f"{API}/plan/samples", params={"start": 24, "goal": 14,
+    samples = client.get(f"{API}/plan/samples", params={"start": 13, "goal": 14,
                                                         "object": "ball", "policy": "robot"})
     assert samples.status_code == 200 and samples.json()["policy"] == "robot"
-    assert all(s[0] == 24 for s in samples.json()["sequences"])
+    assert all(s[0] == 13 for s in samples.json()["sequences"])
     bad = client.get(f"{API}/plan", params={"start": 24, "goal": 14, "object": "ball",
                                             "policy": "robots"})
     assert bad.status_code == 422 and bad.json()["detail"][0]["loc"] == ["query", "policy"]
@@ -118,10 +119,10 @@ def test_robot_export_rows_queries_and_samples(client: TestClient) -> None:
 
 def test_estimates_and_the_prior_strength_setting(client: TestClient) -> None:
     for success in (True, False, False, False):
-        _execute(client, 24, 14, success)
+        _execute(client, 13, 14, success)
     _execute(client, 7, 8, True, obj="pen")
     estimate = client.get(f"{API}/robot/estimates", params={"object": "ball"}).json()
-    assert estimate == [{"object": "ball", "from": 24, "to": 14, "successes": 1, "failures": 3,
+    assert estimate == [{"object": "ball", "from": 13, "to": 14, "successes": 1, "failures": 3,
                          "p_expert": 0.8, "alpha": 9.0, "beta": pytest.approx(5.0),
                          "p": pytest.approx(9 / 14), "sd": pytest.approx(
                              np.sqrt(9 / 14 * 5 / 14 / 15))}]
@@ -129,7 +130,7 @@ def test_estimates_and_the_prior_strength_setting(client: TestClient) -> None:
     # With no imaginary trials the robot's p is its own success rate.
     response = client.put(f"{API}/settings", json={"robot_prior_strength": 0})
     assert response.status_code == 200 and response.json()["robot_prior_strength"] == 0
-    assert _robot_transitions(client)[(24, 14)]["p"] == 0.25
+    assert _robot_transitions(client)[(13, 14)]["p"] == 0.25
     bad = client.put(f"{API}/settings", json={"robot_prior_strength": -1})
     assert bad.status_code == 422 and bad.json()["detail"][0]["loc"] == [
         "body", "robot_prior_strength"]

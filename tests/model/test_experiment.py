@@ -14,7 +14,6 @@ from app.model.planning import best_sequences
 from app.model.simulation import PopulationSettings
 from app.model.taxonomy import (
     PAPER_CLASS_PROBABILITIES,
-    class_probability_matrix,
     feasibility_matrix,
 )
 from app.seed import load_seed
@@ -116,7 +115,7 @@ def test_paper_ball_on_the_seed_data() -> None:
     seed = load_seed()
     n_grasps = len(seed.grasps)
     model = build_lab_model(
-        transition_p=class_probability_matrix(seed.classes, PAPER_CLASS_PROBABILITIES, n_grasps),
+        transition_p=seed.object_classes.probabilities(PAPER_CLASS_PROBABILITIES),
         feasible=feasibility_matrix(seed.objects, n_grasps), horizon=5, prior_strength=30.0)
     ball = [o.id for o in seed.objects].index("ball")
     result = paper_ball_experiment(model, ball, np.random.default_rng(0),

@@ -16,6 +16,7 @@ from app.cli import app as cli
 from app.db.engine import get_engine, session_scope
 from app.db.migrate import upgrade
 from app.db.tables import Base, DemonstrationRow
+from app.seed import load_seed
 from app.services import demonstrations, hyperparameters, transitions
 from app.services.auth import create_token
 from app.services.errors import Conflict, InvalidInput
@@ -125,6 +126,8 @@ def test_dump_lists_every_table_in_foreign_key_order(tmp_path: Path) -> None:
     assert header["tables"] == [t.name for t in Base.metadata.sorted_tables]
     assert end == {"end": True, "rows": result.rows}
     assert result.rows["demonstrations"] == 6 and result.rows["api_tokens"] == 1
+    assert result.rows["object_parts"] == sum(
+        len(part.grasps) for o in load_seed().objects for part in o.parts)
     seen = [json.loads(line)["table"] for line in lines[1:-1]]
     assert seen == sorted(seen, key=header["tables"].index)
 

@@ -8,6 +8,7 @@ from app.api.deps import Admin, CacheDep, SnapshotDep, WriteSessionDep
 from app.api.schemas import (
     GraspPath,
     GraspPublic,
+    ObjectPartPublic,
     ObjectPublic,
     TransitionOverrideCreate,
     TransitionOverridePublic,
@@ -27,7 +28,7 @@ def list_grasps(snapshot: SnapshotDep) -> list[GraspPublic]:
 
 @router.get("/objects", response_model=list[ObjectPublic])
 def list_objects(snapshot: SnapshotDep) -> list[ObjectPublic]:
-    """The lab's objects and the grasps impossible for each."""
+    """The lab's objects, the grasps impossible for each and the grasps holding each part."""
     return [
         ObjectPublic(
             id=o.id,
@@ -36,6 +37,7 @@ def list_objects(snapshot: SnapshotDep) -> list[ObjectPublic]:
             size=o.size,
             rationale=o.rationale,
             infeasible_grasps=sorted(o.infeasible_grasps),
+            parts=[ObjectPartPublic(name=p.name, grasps=sorted(p.grasps)) for p in o.parts],
         )
         for o in snapshot.catalog.objects
     ]
@@ -43,7 +45,8 @@ def list_objects(snapshot: SnapshotDep) -> list[ObjectPublic]:
 
 @router.get("/transitions", response_model=list[TransitionPublic], response_model_by_alias=True)
 def list_transitions(snapshot: SnapshotDep, object: str | None = None) -> list[TransitionPublic]:
-    """Expert class, success probability p and override flag of every transition."""
+    """Expert class, success probability p, override flag and deciding rule of every
+    transition."""
     return [
         TransitionPublic.model_validate(t, from_attributes=True)
         for t in transitions.listing(snapshot, object_id=object)
