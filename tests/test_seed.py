@@ -10,7 +10,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from typer.testing import CliRunner
 
+from app.cli import app as cli
 from app.model.graph import GraspGroups, find_grasp_groups, transition_adjacency
 from app.model.taxonomy import (
     CLASS_OF_CODE,
@@ -262,6 +264,18 @@ def test_derive_rewrites_the_table(seed_copy: Path, capsys: pytest.CaptureFixtur
     table.unlink()
     assert derive(seed_copy) == table
     assert table.read_text() == (SEED_DIR / CLASSES_FILE).read_text()
+
+
+def test_inhand_seed_derive_is_the_same_command(seed_copy: Path) -> None:
+    table = seed_copy / CLASSES_FILE
+    table.write_text("stale\n")
+    result = CliRunner().invoke(cli, ["seed", "derive", "--dir", str(seed_copy)])
+    assert result.exit_code == 0, result.output
+    assert table.read_text() == (SEED_DIR / CLASSES_FILE).read_text()
+    assert f"wrote {table}" in result.output
+    (seed_copy / GRASPS_FILE).write_text("id,name\n")
+    broken = CliRunner().invoke(cli, ["seed", "derive", "--dir", str(seed_copy)])
+    assert broken.exit_code == 2 and f"{GRASPS_FILE}:1: header" in broken.output
 
 
 def _replace(path: Path, old: str, new: str) -> None:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from app.cli import database, demos, figures, model_commands, robot, serve, simulate, tokens
+from app.cli import database, demos, figures, model_commands, robot, seed, serve, simulate, tokens
 
 app = typer.Typer(
     help="Plan and learn in-hand manipulation as sequences of Feix grasp types.",
@@ -19,6 +19,7 @@ robot.register(app)
 app.add_typer(database.app, name="db")
 app.add_typer(demos.app, name="demo")
 app.add_typer(tokens.app, name="token")
+app.add_typer(seed.app, name="seed")
 
 
 def main() -> None:

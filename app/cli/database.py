@@ -10,9 +10,11 @@ from typing import Annotated
 import typer
 
 from app.cli.common import DatabaseOption, JsonOption, print_json, resolve_url, user_errors
+from app.config import get_settings
 from app.db.engine import session_scope
 from app.db.migrate import upgrade as migrate_upgrade
-from app.services import transfer
+from app.seed import load_seed
+from app.services import setup, transfer
 from app.services.errors import InvalidInput
 from app.services.integrity import count_differences
 from app.services.setup import prepare_database
@@ -100,3 +102,23 @@ def load(file: DumpFile, database_url: DatabaseOption = None) -> None:
             with file.open(encoding="utf-8") as lines:
                 result = transfer.load(url, lines)
     typer.echo(f"loaded {_summary(result)} into {url}")
+
+
+@app.command()
+def reseed(database_url: DatabaseOption = None, as_json: JsonOption = False) -> None:
+    """Adopt the shipped seed facts (grasps, objects and their parts, infeasible grasps, derived
+    classes, the seed's overrides) in one transaction; demonstrations, counts, executions,
+    settings, tokens and every override an admin set stay. Workers rebuild their models."""
+    url = resolve_url(database_url)
+    seed_dir = get_settings().seed_dir
+    prepare_database(url, seed_dir)
+    with user_errors(), session_scope(url, write=True) as session:
+        result = setup.reseed(session, load_seed(seed_dir))
+    if as_json:
+        print_json(result)
+    elif not result.changed:
+        typer.echo(f"{url}: the lab already has the facts of {seed_dir}")
+    else:
+        typer.echo(f"{url}: replaced {', '.join(result.changed)} from {seed_dir} (revision "
+                   f"{result.revision}); kept {result.kept_overrides} all-object override(s) "
+                   "an admin set, and every demonstration, count and setting")

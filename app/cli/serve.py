@@ -11,8 +11,9 @@ import uvicorn
 from app.cli.common import DatabaseOption, resolve_url
 from app.config import get_settings
 from app.db.engine import session_scope
+from app.seed import SeedDataError
 from app.services.auth import renew_local_admin
-from app.services.setup import prepare_database
+from app.services.setup import differences_from_shipped, prepare_database
 
 
 def serve(
@@ -41,6 +42,9 @@ def serve(
     get_settings.cache_clear()
     note = " (seeded with the Feix taxonomy and nine objects)" if seeded else ""
     typer.echo(f"inhand: database {url}{note}")
+    notice = "" if seeded else _seed_notice(url)
+    if notice:
+        typer.echo(notice)
     typer.echo(f"inhand: open http://{host}:{port}/#token={admin_token}")
     typer.echo(
         "        to record demonstrations (that link carries this run's admin token; "
@@ -52,6 +56,20 @@ def serve(
     uvicorn.run(
         "app.main:create_app", factory=True, host=host, port=port, workers=workers, log_level="info"
     )
+
+
+def _seed_notice(url: str) -> str:
+    """One line saying whether the lab's seed facts are the shipped ones ('' if they are)."""
+    seed_dir = get_settings().seed_dir
+    try:
+        differing = differences_from_shipped(url, seed_dir)
+    except SeedDataError as error:
+        return f"inhand: cannot compare the lab with {seed_dir}: {error}"
+    if not differing:
+        return ""
+    return (f"inhand: this lab's {', '.join(differing)} differ from {seed_dir}; "
+            "`inhand db reseed` adopts the shipped facts (demonstrations, counts and your "
+            "overrides stay)")
 
 
 def register(app: typer.Typer) -> None:

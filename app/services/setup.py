@@ -1,12 +1,15 @@
-"""Bringing a database to a usable state: migrations to head, then the seed data once."""
+"""Bringing a database to a usable state: migrations to head, then the seed data once; and
+adopting a newer seed's facts in a lab that was seeded with older ones (`reseed`)."""
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from sqlalchemy import select
+from sqlalchemy import delete, select
 from sqlalchemy.orm import Session
 
 from app.db.engine import session_scope
@@ -20,14 +23,23 @@ from app.db.tables import (
     ObjectRow,
     TransitionClassRow,
     TransitionOverrideRow,
+    WriteLogRow,
 )
 from app.model.mdp import DEFAULT_HORIZON
 from app.model.policy import DEFAULT_PRIOR_STRENGTH
 from app.seed import GRASP_SEPARATOR, MOVEMENT_SEPARATOR, SeedData, load_seed
-from app.services.lab_state import ALL_OBJECTS
+from app.services.auth import log_write
+from app.services.errors import Conflict
+from app.services.lab_state import ALL_OBJECTS, bump_revision
 
 #: The paper's class probabilities (III-A.1).
 DEFAULT_CLASS_PROBABILITIES = {"easy": 0.8, "complex": 0.2, "impossible": 0.0}
+#: The tables that hold the seed's facts, replaced whole by `reseed` (grasps and objects are
+#: updated in place: demonstrations, counts and executions refer to them).
+FACT_TABLES: tuple[type[Base], ...] = (GraspRow, ObjectRow, InfeasibleGraspRow, ObjectPartRow,
+                                       TransitionClassRow)
+#: The write-log action of an override set through the API or CLI (services/transitions.py).
+OVERRIDE_ACTION = "transition.override"
 
 
 def fact_rows(data: SeedData) -> dict[type[Base], list[dict[str, Any]]]:
@@ -92,3 +104,111 @@ def prepare_database(database_url: str, seed_dir: Path | None = None) -> bool:
             return False
         seed(session, load_seed(seed_dir) if seed_dir else load_seed())
         return True
+
+
+def differences_from_shipped(database_url: str, seed_dir: Path | None = None) -> list[str]:
+    """The fact tables of the lab at database_url that differ from the seed in seed_dir
+    (default: the shipped seed_data/), as `fact_differences` names them."""
+    data = load_seed(seed_dir) if seed_dir else load_seed()
+    with session_scope(database_url, snapshot=True) as session:
+        return fact_differences(session, data)
+
+
+def _row_set(rows: Iterable[Mapping[str, Any]]) -> set[tuple[tuple[str, Any], ...]]:
+    """Rows as a set of (column, value) tuples, to compare tables whatever their order."""
+    return {tuple(sorted(row.items())) for row in rows}
+
+
+def _stored_rows(session: Session, table: type[Base]) -> set[tuple[tuple[str, Any], ...]]:
+    """Every row of a fact table, as `_row_set` gives it."""
+    return _row_set(session.execute(select(*table.__table__.columns)).mappings())
+
+
+def _lab_overrides(session: Session) -> set[tuple[int, int]]:
+    """The (from, to) of every all-object override an admin set (it has a write-log entry);
+    the other all-object overrides came with the seed."""
+    targets = session.scalars(select(WriteLogRow.target).where(
+        WriteLogRow.action == OVERRIDE_ACTION, WriteLogRow.target.startswith(f"{ALL_OBJECTS} ")))
+    pairs = set()
+    for target in targets:
+        source, _, rest = target.removeprefix(f"{ALL_OBJECTS} ").partition("->")
+        pairs.add((int(source), int(rest.split()[0])))
+    return pairs
+
+
+def _seeded_overrides(session: Session) -> list[TransitionOverrideRow]:
+    """The stored all-object overrides that came with a seed, not from an admin."""
+    lab = _lab_overrides(session)
+    return [row for row in session.scalars(select(TransitionOverrideRow).where(
+        TransitionOverrideRow.scope == ALL_OBJECTS)) if (row.from_grasp, row.to_grasp) not in lab]
+
+
+def _override_facts(rows: list[TransitionOverrideRow] | list[Any]) -> set[tuple[Any, ...]]:
+    return {(r.from_grasp, r.to_grasp, r.transition_class, r.reason) for r in rows}
+
+
+def fact_differences(session: Session, data: SeedData) -> list[str]:
+    """The fact tables (and `transition_overrides` for the seed's own overrides) whose stored
+    rows differ from the seed facts in `data`; [] when the lab has the shipped facts."""
+    shipped = fact_rows(data)
+    differing = [table.__tablename__ for table in FACT_TABLES
+                 if _stored_rows(session, table) != _row_set(shipped[table])]
+    if _override_facts(_seeded_overrides(session)) != _override_facts(
+            _seed_overrides(data, datetime.now(UTC))):
+        differing.append(TransitionOverrideRow.__tablename__)
+    return differing
+
+
+@dataclass(frozen=True, slots=True)
+class ReseedResult:
+    """What `reseed` replaced: the tables that differed, the rows written per fact table, the
+    admins' overrides kept, and the lab's new revision."""
+
+    changed: list[str]
+    rows: dict[str, int]
+    kept_overrides: int
+    revision: int
+
+
+def reseed(session: Session, data: SeedData) -> ReseedResult:
+    """Replace the lab's seed facts (grasps, objects, infeasible grasps, parts, derived classes
+    and the seed's own all-object overrides) by those in `data`, in the session's transaction.
+    Demonstrations, counts, executions, settings, tokens, claims and every override an admin
+    set stay; the revision is bumped so that every worker rebuilds its model."""
+    changed = fact_differences(session, data)
+    if not changed:
+        revision = int(session.scalar(select(HyperparametersRow.revision)) or 0)
+        return ReseedResult(changed=[], rows={}, kept_overrides=0, revision=revision)
+    missing = [str(g) for g in sorted(set(session.scalars(select(GraspRow.id)))
+                                      - {g.id for g in data.grasps})]
+    missing += sorted(set(session.scalars(select(ObjectRow.id))) - {o.id for o in data.objects})
+    if missing:
+        raise Conflict(f"the lab has grasps or objects the seed lacks ({', '.join(missing)}): "
+                       "their records would lose their meaning, so nothing was changed",
+                       ("seed_dir",))
+    revision = bump_revision(session)
+    rows = fact_rows(data)
+    for table in (InfeasibleGraspRow, ObjectPartRow, TransitionClassRow):
+        session.execute(delete(table))
+    session.flush()
+    for row in session.scalars(select(ObjectRow)):
+        row.position = -1 - row.position  # free the positions (unique) for the new order
+    session.flush()
+    for table in (GraspRow, ObjectRow):
+        for values in rows[table]:
+            session.merge(table(**values))
+        session.flush()
+    for table in (InfeasibleGraspRow, ObjectPartRow, TransitionClassRow):
+        session.add_all(table(**values) for values in rows[table])
+    for row in _seeded_overrides(session):
+        session.delete(row)
+    session.flush()
+    kept = {(r.from_grasp, r.to_grasp) for r in session.scalars(
+        select(TransitionOverrideRow).where(TransitionOverrideRow.scope == ALL_OBJECTS))}
+    session.add_all(row for row in _seed_overrides(data, datetime.now(UTC))
+                    if (row.from_grasp, row.to_grasp) not in kept)
+    log_write(session, None, "db.reseed", ", ".join(changed))
+    session.flush()
+    return ReseedResult(changed=changed,
+                        rows={table.__tablename__: len(rows[table]) for table in FACT_TABLES},
+                        kept_overrides=len(kept), revision=revision)
