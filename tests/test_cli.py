@@ -137,3 +137,5 @@ def test_graph_prints_the_groups_and_draws_a_png(database_url: str, tmp_path: Pa
     assert body == {"hubs": list(found.groups.hubs),
                     "groups": [list(g) for g in found.groups.groups], "edges": len(found.edges)}
     assert target.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    text = _run("graph", database_url=database_url).output
+    assert "no hubs" in text and "group A: 1 Large Diameter" in text  # seed_data/README.md

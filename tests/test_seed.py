@@ -20,7 +20,6 @@ from app.model.taxonomy import (
     NO_SHARED_PART,
     PAPER_CLASS_PROBABILITIES,
     TransitionClass,
-    class_probability_matrix,
     feasibility_matrix,
     lies_between,
 )
@@ -244,8 +243,10 @@ def test_every_ball_grasp_has_a_choice_of_next_grasps(seed: SeedData) -> None:
 
 
 def test_the_object_independent_graph_is_connected(seed: SeedData) -> None:
-    p = class_probability_matrix(seed.classes, PAPER_CLASS_PROBABILITIES, N_GRASPS)
-    adjacency = transition_adjacency(p)
+    possible = np.zeros((N_GRASPS, N_GRASPS))
+    for (i, j), cls in seed.classes.items():
+        possible[i - 1, j - 1] = cls is not IMPOSSIBLE
+    adjacency = transition_adjacency(possible)
     reach = np.eye(N_GRASPS, dtype=bool)
     for _ in range(N_GRASPS):
         reach = reach | (reach.astype(int) @ adjacency.astype(int) > 0)

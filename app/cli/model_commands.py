@@ -178,14 +178,16 @@ def graph(
         )
         return
     typer.echo(f"{len(result.edges)} edges between {len(names)} grasps")
-    typer.echo(
-        "hubs (group A, connected to every other group): "
-        + ", ".join(f"{g} {names[g]}" for g in result.groups.hubs)
-    )
+    hubs = result.groups.hubs
+    if hubs:
+        typer.echo("hubs (group A, connected to every other group): "
+                   + ", ".join(f"{g} {names[g]}" for g in hubs))
+    else:
+        typer.echo("no hubs: no grasps join otherwise separate groups (the groups are the "
+                   "graph's connected parts)")
+    first, joined = ("B", " (connected to the hubs only)") if hubs else ("A", "")
     for k, members in enumerate(result.groups.groups):
-        typer.echo(
-            f"group {chr(ord('B') + k)} (connected to the hubs only): "
-            + ", ".join(f"{g} {names[g]}" for g in members)
-        )
+        typer.echo(f"group {chr(ord(first) + k)}{joined}: "
+                   + ", ".join(f"{g} {names[g]}" for g in members))
     if png is not None:
         typer.echo(f"drew {png}")

@@ -11,11 +11,13 @@ each of them:
 
 1. `movements_between` lists the in-hand movements of Elliott and Connolly (the paper's [15])
    plus finger gaiting that a transition takes, one per attribute that changes.
-2. `intermediate_grasps` finds the listed grasps that lie between two grasps in every
-   attribute (`lies_between`): the hand passes through them.
-3. `RULES` turns those facts into the object-independent class; the first rule that decides
-   wins. `object_classes` then applies, per object, the expert's overrides and the object rules
-   (`OBJECT_RULES`: a grasp impossible on the object, or two grasps holding different parts).
+2. `RULES` turns them into the class of the direct transition; the first rule that decides
+   wins (`derive_transition_classes`).
+3. `lies_between` finds the listed grasps between two grasps in every attribute: the hand
+   passes through them, so the direct transition "uses an intermediate grasp".
+4. `object_classes` gives every object its classes: the expert's overrides and the object
+   rules (a grasp impossible on the object, two grasps holding no part in common, an
+   intermediate grasp on a part both hold) over the direct classes.
 
 Grasp ids are 1-based as in the taxonomy; arrays use index = id - 1 (`grasp_index`).
 """
@@ -402,27 +404,6 @@ def derive_transition_classes(grasps: Sequence[Grasp]) -> dict[tuple[int, int], 
     }
 
 
-def class_probability_matrix(
-    classes: Mapping[tuple[int, int], TransitionClass],
-    probabilities: Mapping[TransitionClass, float],
-    n_grasps: int,
-) -> NDArray[np.float64]:
-    """Given the class of every ordered pair of grasp ids, return p (N, N), p[i, j] the success
-    probability of g_{i+1} -> g_{j+1} given by its class, diagonal 0 (III-A.1, eq. 10)."""
-    values = _probability_of_code(probabilities)
-    codes = np.zeros((n_grasps, n_grasps), dtype=np.int8)
-    for source in range(1, n_grasps + 1):
-        for target in range(1, n_grasps + 1):
-            if source == target:
-                continue
-            if (source, target) not in classes:
-                raise ValueError(f"transition {source} -> {target} has no class")
-            codes[grasp_index(source), grasp_index(target)] = CLASS_CODES[classes[source, target]]
-    p = values[codes]
-    np.fill_diagonal(p, 0.0)
-    return p
-
-
 def _probability_of_code(probabilities: Mapping[TransitionClass, float]) -> NDArray[np.float64]:
     """The probability of each class code (CLASS_CODES), checked to lie in [0, 1]."""
     for transition_class in TransitionClass:
@@ -468,8 +449,6 @@ OBJECT_OVERRIDE = "object_override"
 NO_SHARED_PART = "no_shared_part"
 OVERRIDE = "override"
 INTERMEDIATE_GRASP = "intermediate_grasp"
-#: The object rules, by name.
-OBJECT_RULES = (INFEASIBLE_GRASP, NO_SHARED_PART, INTERMEDIATE_GRASP)
 
 
 @dataclass(frozen=True)

@@ -32,7 +32,6 @@ from app.model.taxonomy import (
     ObjectPart,
     TransitionClass,
     TransitionRule,
-    class_probability_matrix,
     classify_transition,
     contact_break,
     derive_transition_classes,
@@ -291,19 +290,18 @@ def test_derive_gives_every_ordered_pair_its_direct_class_and_intermediates() ->
                for pair, rule in derived.items())
 
 
-def test_class_probability_matrix_uses_the_class_of_each_pair() -> None:
-    classes = {(1, 2): EASY, (2, 1): COMPLEX, (1, 3): IMPOSSIBLE, (3, 1): EASY,
-               (2, 3): COMPLEX, (3, 2): IMPOSSIBLE}
-    p = class_probability_matrix(classes, PAPER_CLASS_PROBABILITIES, 3)
-    assert_allclose(p, [[0.0, 0.8, 0.0], [0.2, 0.0, 0.2], [0.8, 0.0, 0.0]])
-
-
-def test_class_probability_matrix_rejects_missing_pairs_and_bad_probabilities() -> None:
-    with pytest.raises(ValueError, match="2 -> 1"):
-        class_probability_matrix({(1, 2): EASY}, PAPER_CLASS_PROBABILITIES, 2)
+def test_probabilities_follow_the_class_of_each_cell() -> None:
+    tables = object_classes(grasp_ids=[1, 2, 3, 4],
+                            derived=derive_transition_classes([BODY, NECK, CAP, BETWEEN]),
+                            objects=[BOTTLE], overrides={}, object_overrides={})
+    p = tables.probabilities(PAPER_CLASS_PROBABILITIES)
+    expected = np.vectorize(lambda code: PAPER_CLASS_PROBABILITIES[CLASS_OF_CODE[code]])(
+        tables.codes)
+    np.fill_diagonal(expected[0], 0.0)
+    assert_allclose(p, expected)
+    assert p[0, 3, 2] == 0.8 and p[0, 0, 2] == 0.0  # 4 -> 3 easy, 1 -> 3 no shared part
     with pytest.raises(ValueError, match="easy"):
-        class_probability_matrix({(1, 2): EASY, (2, 1): EASY},
-                                 {EASY: 1.5, COMPLEX: 0.2, IMPOSSIBLE: 0.0}, 2)
+        tables.probabilities({EASY: 1.5, COMPLEX: 0.2, IMPOSSIBLE: 0.0})
 
 
 def test_feasibility_matrix_marks_the_impossible_grasps() -> None:
