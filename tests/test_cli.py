@@ -126,6 +126,11 @@ def test_taxonomy_lists_grasps_and_objects(database_url: str) -> None:
     result = _run("taxonomy", "--json", database_url=database_url)
     body = json.loads(result.output)
     assert len(body["grasps"]) == 33 and len(body["objects"]) == 9
+    assert body["grasps"][14]["palm_contact"] is False  # the Fixed Hook
+    bottle = next(o for o in body["objects"] if o["id"] == "bottle")
+    assert [p["name"] for p in bottle["parts"]] == ["body", "cap", "neck"]
+    text = _run("taxonomy", database_url=database_url).output
+    assert "part cap: 9,10,12,14,24,26,27,33" in text
 
 
 def test_graph_prints_the_groups_and_draws_a_png(database_url: str, tmp_path: Path) -> None:

@@ -46,6 +46,7 @@ def taxonomy(database_url: DatabaseOption = None, as_json: JsonOption = False) -
                         "shape": o.shape,
                         "size": o.size,
                         "infeasible_grasps": sorted(o.infeasible_grasps),
+                        "parts": [{"name": p.name, "grasps": sorted(p.grasps)} for p in o.parts],
                         "rationale": o.rationale,
                     }
                     for o in catalog.objects
@@ -53,17 +54,23 @@ def taxonomy(database_url: DatabaseOption = None, as_json: JsonOption = False) -
             }
         )
         return
-    typer.echo(f"{'#':>3}  {'grasp':<24} {'category':<13} {'opposition':<10} {'thumb':<9} VF2")
+    typer.echo(f"{'#':>3}  {'grasp':<24} {'category':<13} {'opposition':<10} {'thumb':<9} "
+               f"{'VF2':<10} {'shape':<9} {'aperture':<8} palm")
     for g in catalog.grasps:
         typer.echo(
             f"{g.id:>3}  {g.name:<24} {g.category:<13} {g.opposition:<10} {g.thumb:<9} "
-            f"{g.virtual_fingers}"
+            f"{g.virtual_fingers:<10} {g.object_shape:<9} {g.aperture:<8} "
+            f"{'yes' if g.palm_contact else 'no'}"
         )
     typer.echo("")
     typer.echo(f"{'object':<11} {'name':<12} {'shape':<8} {'size':<6} impossible grasps")
     for o in catalog.objects:
         impossible = ",".join(str(g) for g in sorted(o.infeasible_grasps)) or "-"
         typer.echo(f"{o.id:<11} {o.name:<12} {o.shape:<8} {o.size:<6} {impossible}")
+        if len(o.parts) > 1:  # one part: every possible grasp holds it
+            for part in o.parts:
+                typer.echo(f"{'':<11} part {part.name}: "
+                           + ",".join(str(g) for g in sorted(part.grasps)))
 
 
 def plan(
