@@ -42,9 +42,9 @@ def test_progress_draws_the_histograms_and_the_graph(page: Page, lab: Lab) -> No
     assert drawn == sum(1 for c in report["initial"]["counts"] if c)
     expect(page.locator("#subjects rect[data-subject='P1']")).to_have_count(1)
     expect(page.locator("#graph .graph-node")).to_have_count(33)
-    hubs = page.locator("#graph .graph-node[data-group='A']")
-    assert hubs.count() == len(lab.api.get("/graph").json()["hubs"])
-    hubs.first.focus()  # keyboard: a focused node lights its edges
+    group_a = page.locator("#graph .graph-node[data-group='A']")  # the hubs, if there are any
+    assert group_a.count() == len(lab.api.get("/graph").json()["groups"]["A"])
+    group_a.first.focus()  # keyboard: a focused node lights its edges
     assert page.locator("#graph .graph-edge.lit").count() > 0
     page.check("#graph-object")
     expect(page.locator("#graph .graph-node[data-group='']")).not_to_have_count(0)
