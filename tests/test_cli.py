@@ -14,6 +14,8 @@ from typer.testing import CliRunner
 from app.cli import app
 from app.db.engine import session_scope
 from app.db.tables import CountRow
+from app.services import graph as graph_service
+from app.services.lab_state import lab_cache
 
 runner = CliRunner()
 
@@ -151,6 +153,11 @@ def test_taxonomy_lists_grasps_and_objects(database_url: str) -> None:
     result = _run("taxonomy", "--json", database_url=database_url)
     body = json.loads(result.output)
     assert len(body["grasps"]) == 33 and len(body["objects"]) == 9
+    assert body["grasps"][14]["palm_contact"] is False  # the Fixed Hook
+    bottle = next(o for o in body["objects"] if o["id"] == "bottle")
+    assert [p["name"] for p in bottle["parts"]] == ["body", "cap", "neck"]
+    text = _run("taxonomy", database_url=database_url).output
+    assert "part cap: 9,10,12,14,24,26,27,33" in text
 
 
 def test_graph_prints_the_groups_and_draws_a_png(database_url: str, tmp_path: Path) -> None:
@@ -158,5 +165,9 @@ def test_graph_prints_the_groups_and_draws_a_png(database_url: str, tmp_path: Pa
     result = _run("graph", "--png", str(target), "--json", database_url=database_url)
     assert result.exit_code == 0, result.output
     body = json.loads(result.output)
-    assert body["hubs"] and len(body["groups"]) >= 3
+    found = graph_service.transition_graph(lab_cache(database_url).current())
+    assert body == {"hubs": list(found.groups.hubs),
+                    "groups": [list(g) for g in found.groups.groups], "edges": len(found.edges)}
     assert target.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    text = _run("graph", database_url=database_url).output
+    assert "no hubs" in text and "group A: 1 Large Diameter" in text  # seed_data/README.md
