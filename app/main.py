@@ -18,6 +18,7 @@ from app.api.routes import (
     claims,
     demonstration_log,
     demonstrations,
+    glove,
     graph,
     health,
     planning,
@@ -29,6 +30,7 @@ from app.api.routes import (
     viewer,
 )
 from app.config import Settings, get_settings
+from app.services.glove_mapping import load_mapping
 from app.services.setup import prepare_database
 from app.viewer.sessions import ViewerHub, viser_client_dir
 from app.viewer.thumbnail_cache import ThumbnailCache
@@ -62,19 +64,22 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.settings = settings
     app.state.viewer = None  # the ViewerHub while the app runs with a 3D viewer
     app.state.thumbnails = ThumbnailCache(settings.cache_dir / "thumbnails")
+    app.state.glove_mapping = load_mapping(settings.glove_mapping)
     add_error_handlers(app)
     readable = [Depends(require_reader)]
     for module in (catalog, planning, queries, policy, progress, graph, agreement, viewer):
         app.include_router(module.router, prefix=API_PREFIX, dependencies=readable)
     # demonstration_log's /demonstrations/export.csv must come before /demonstrations/{id}.
     # robot's /robot/estimates asks for a reader itself (its /executions need tokens).
-    for module in (demonstration_log, demonstrations, claims, tokens, health, robot):
+    for module in (demonstration_log, demonstrations, claims, tokens, health, robot, glove):
         app.include_router(module.router, prefix=API_PREFIX)
     app.mount("/viewer/client", StaticFiles(directory=viser_client_dir(), html=True),
               name="viewer-client")
     app.mount("/", StaticFiles(directory=settings.static_dir, html=True), name="pages")
     app.add_middleware(SecurityHeaders)
-    app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes)
+    app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes,
+                       larger={f"{API_PREFIX}{path}": settings.max_stream_bytes
+                               for path in glove.STREAM_PATHS})
     app.add_middleware(QueryTextGuard)
     if settings.cors_origins:
         app.add_middleware(CORSMiddleware, allow_origins=settings.cors_origins,

@@ -10,6 +10,7 @@ from typing import Annotated, Literal
 from fastapi import Path, Query
 from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictInt
 
+from app.model.planning import PlanOrder
 from app.services.auth import Role
 from app.services.claims import MAX_LEASE_SECONDS
 from app.services.limits import (
@@ -19,8 +20,10 @@ from app.services.limits import (
     MAX_SEQUENCE_LENGTH,
     MAX_TEXT_LENGTH,
 )
+from app.services.planning import ORDER_HELP
 
 GraspId = Annotated[StrictInt, Field(description="Feix taxonomy grasp number (1-33)")]
+OrderParam = Annotated[PlanOrder, Query(description=ORDER_HELP)]
 
 
 class _Strict(BaseModel):
@@ -32,6 +35,8 @@ class SamplesPublic(BaseModel):
     goal: int
     object: str
     policy: str
+    order: PlanOrder | None = Field(
+        default=None, description="the order the samples are sorted by; null: as drawn")
     seed: int
     sequences: list[list[int]]
 
@@ -42,6 +47,8 @@ class DemonstrationCreate(_Strict):
     subject: str = Field(max_length=MAX_NAME_LENGTH, examples=["S1"])
     notes: str = Field(default="", max_length=MAX_TEXT_LENGTH)
     operator: str = Field(default="", max_length=MAX_NAME_LENGTH)
+    stream_id: str | None = Field(default=None, max_length=MAX_NAME_LENGTH, description=(
+        "the data-glove stream the sequence was recognised from (POST /recognitions)"))
 
 
 class TransitionOverrideCreate(_Strict):

@@ -19,14 +19,23 @@ from app.cli.common import (
     user_errors,
 )
 from app.figures.progress import draw_transition_graph
+from app.model.planning import PlanOrder
 from app.services import export as export_service
 from app.services import graph as graph_service
 from app.services import planning, queries
 from app.services.catalog import ObjectPublic
 from app.services.export import ExportFormat
-from app.services.planning import PolicyChoice
+from app.services.planning import ORDER_HELP, PolicyChoice
 
 PolicyOption = Annotated[PolicyChoice, typer.Option("--policy", help="Which policy to use.")]
+OrderOption = Annotated[PlanOrder, typer.Option("--order", help=f"{ORDER_HELP}.")]
+
+#: How each plan order's listing is introduced.
+ORDER_HEADINGS: dict[PlanOrder, str] = {
+    "policy": "the policy's own sequence first, then those closest to its choices",
+    "success": "by success probability",
+    "likelihood": "by policy probability",
+}
 
 
 def taxonomy(database_url: DatabaseOption = None, as_json: JsonOption = False) -> None:
@@ -37,13 +46,25 @@ def taxonomy(database_url: DatabaseOption = None, as_json: JsonOption = False) -
     if as_json:
         print_json({"grasps": catalog.grasps, "objects": objects})
         return
-    print_table([right("#"), "grasp", "category", "opposition", "thumb", "VF2"],
-                ([g.id, g.name, g.category, g.opposition, g.thumb, g.virtual_fingers]
+    print_table([right("#"), "grasp", "category", "opposition", "thumb", "VF2", "shape",
+                 "aperture", "palm"],
+                ([g.id, g.name, g.category, g.opposition, g.thumb, g.virtual_fingers,
+                  g.object_shape, g.aperture, "yes" if g.palm_contact else "no"]
                  for g in catalog.grasps))
     typer.echo("")
     print_table(["object", "name", "shape", "size", "impossible grasps"],
-                ([o.id, o.name, o.shape, o.size,
-                  ",".join(str(g) for g in o.infeasible_grasps) or "-"] for o in objects))
+                ([o.id, o.name, o.shape, o.size, _grasp_list(o.infeasible_grasps)]
+                 for o in objects))
+    typer.echo("")
+    # One part: every possible grasp holds it, nothing to show.
+    print_table(["object", "part", "grasps holding it"],
+                ([o.id, part.name, _grasp_list(part.grasps)]
+                 for o in objects if len(o.parts) > 1 for part in o.parts))
+
+
+def _grasp_list(grasps: list[int]) -> str:
+    """Grasp ids joined by commas, '-' for none."""
+    return ",".join(str(g) for g in grasps) or "-"
 
 
 def plan(
@@ -52,22 +73,23 @@ def plan(
     object: Annotated[str, typer.Option("--object", help="Object id, e.g. ball.")],
     k: Annotated[int, typer.Option("--k", help="How many sequences.")] = 3,
     policy: PolicyOption = "learned",
+    order: OrderOption = "policy",
     database_url: DatabaseOption = None,
     as_json: JsonOption = False,
 ) -> None:
-    """Print the k most probable grasp sequences from start to goal."""
+    """Print the first k grasp sequences from start to goal in an order."""
     _, cache = open_lab(database_url)
     snapshot = cache.current()
     with user_errors():
         result = planning.plan(snapshot, start=start, goal=goal, object_id=object, k=k,
-                               policy=policy)
+                               policy=policy, order=order)
     if as_json:
         print_json(result)
         return
     names = {g.id: g.name for g in snapshot.catalog.grasps}
     typer.echo(
         f"{names[start]} ({start}) -> {names[goal]} ({goal}) with the {object}, "
-        f"{result.policy} policy"
+        f"{result.policy} policy, {ORDER_HEADINGS[result.order]}"
     )
     if not result.sequences:
         typer.echo(f"no feasible sequence: {result.reason}")
@@ -76,8 +98,9 @@ def plan(
         chain = " -> ".join(f"{g} {names[g]}" for g in s.grasps)
         typer.echo(f"{rank}. {chain}")
         typer.echo(
-            f"   policy probability {s.policy_probability:.4f}, "
-            f"success probability {s.success_probability:.4f}"
+            f"   success probability {s.success_probability:.4f}, "
+            f"policy probability {s.policy_probability:.4f}, "
+            f"choice score {s.choice_score:.4f}"
         )
 
 
@@ -148,9 +171,12 @@ def graph(
         return
     names = {g.id: g.name for g in snapshot.catalog.grasps}
     typer.echo(f"{len(result.edges)} edges between {len(result.nodes)} grasps")
+    if not result.hubs:
+        typer.echo("no hubs: no grasps join otherwise separate groups (the groups are the "
+                   "graph's connected parts)")
     for label, members in result.groups.items():
-        role = ("hubs, connected to every other group" if label == "A" and result.hubs
-                else "connected to the hubs only" if result.hubs else "a connected component")
-        typer.echo(f"group {label} ({role}): " + ", ".join(f"{g} {names[g]}" for g in members))
+        role = ("" if not result.hubs else " (hubs, connected to every other group)"
+                if label == "A" else " (connected to the hubs only)")
+        typer.echo(f"group {label}{role}: " + ", ".join(f"{g} {names[g]}" for g in members))
     if png is not None:
         typer.echo(f"wrote {png}")

@@ -11,8 +11,10 @@ import uvicorn
 from app.cli.common import DatabaseOption, resolve_url
 from app.config import get_settings
 from app.db.engine import session_scope
+from app.seed import SeedDataError
 from app.services.auth import renew_local_admin
-from app.services.setup import prepare_database
+from app.services.glove_mapping import MappingError, load_mapping
+from app.services.setup import differences_from_shipped, prepare_database
 
 
 def serve(
@@ -31,6 +33,10 @@ def serve(
         raise typer.BadParameter(
             "the 3D viewer keeps each page's view in one process: use --workers 1, or "
             "--viewer-port 0 for workers that serve the API only", param_hint="'--workers'")
+    try:  # a broken glove mapping stops the start, not each request
+        load_mapping(get_settings().glove_mapping)
+    except MappingError as error:
+        raise typer.BadParameter(str(error), param_hint="INHAND_GLOVE_MAPPING") from None
     url = resolve_url(database_url)
     seeded = prepare_database(url, get_settings().seed_dir)
     with session_scope(url, write=True) as session:
@@ -41,6 +47,9 @@ def serve(
     get_settings.cache_clear()
     note = " (seeded with the Feix taxonomy and nine objects)" if seeded else ""
     typer.echo(f"inhand: database {url}{note}")
+    notice = "" if seeded else _seed_notice(url)
+    if notice:
+        typer.echo(notice)
     typer.echo(f"inhand: open http://{host}:{port}/#token={admin_token}")
     typer.echo(
         "        to record demonstrations (that link carries this run's admin token; "
@@ -52,6 +61,20 @@ def serve(
     uvicorn.run(
         "app.main:create_app", factory=True, host=host, port=port, workers=workers, log_level="info"
     )
+
+
+def _seed_notice(url: str) -> str:
+    """One line saying whether the lab's seed facts are the shipped ones ('' if they are)."""
+    seed_dir = get_settings().seed_dir
+    try:
+        differing = differences_from_shipped(url, seed_dir)
+    except SeedDataError as error:
+        return f"inhand: cannot compare the lab with {seed_dir}: {error}"
+    if not differing:
+        return ""
+    return (f"inhand: this lab's {', '.join(differing)} differ from {seed_dir}; "
+            "`inhand db reseed` adopts the shipped facts (demonstrations, counts and your "
+            "overrides stay)")
 
 
 def register(app: typer.Typer) -> None:

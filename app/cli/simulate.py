@@ -1,5 +1,6 @@
-"""`inhand simulate` and `inhand experiment paper-ball`: the active-learning loop measured
-against simulated subjects, and the paper's ball experiment (IV), on the seed model."""
+"""`inhand simulate`, `inhand experiment paper-ball` and `inhand experiment plan-orders`: the
+active-learning loop measured against simulated subjects and the paper's ball experiment (IV),
+on the seed model, and how the plan orders compare on a lab (II-D)."""
 
 from __future__ import annotations
 
@@ -9,12 +10,22 @@ from typing import Annotated, Any
 
 import typer
 
-from app.cli.common import print_table, progress_bar, right, user_errors
+from app.cli.common import (
+    DatabaseOption,
+    JsonOption,
+    open_lab,
+    print_json,
+    print_table,
+    progress_bar,
+    right,
+    user_errors,
+)
+from app.cli.model_commands import PolicyOption
 from app.figures.experiments import draw_entropy_changes, draw_learning_curves, draw_plan_changes
 from app.model.experiment import PAPER_SUBJECTS
 from app.model.simulation import PopulationSettings
 from app.model.strategies import PAPER_BATCH, STRATEGY_NAMES
-from app.services import experiments
+from app.services import experiments, planning
 from app.services.experiments import DEFAULT_STRATEGIES, SeedLab, SimulationSettings
 
 _DEFAULT_POPULATION = PopulationSettings()
@@ -127,11 +138,33 @@ def paper_ball(
                f"{output / 'fig9_plans.png'}")
 
 
+@experiment_app.command("plan-orders")
+def plan_orders(
+    policy: PolicyOption = "initial",
+    database_url: DatabaseOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """How often each plan order's first sequence is the surest one (II-D), over every (object,
+    start, goal) with a plan in the lab."""
+    _, cache = open_lab(database_url)
+    with user_errors():
+        comparisons = planning.compare_orders(cache.current(), policy=policy)
+    if as_json:
+        print_json(comparisons)
+        return
+    typer.echo(f"{comparisons[0].triples} (object, start, goal) with a plan, {policy} "
+               "policy; first sequence vs the surest within the horizon:")
+    print_table(["order", right("surest"), right("median"), right("worst"), right("moves"),
+                 right("= policy")],
+                ([c.order, f"{c.surest:.1%}", f"{c.median_ratio:.3f}", f"{c.worst_ratio:.3f}",
+                  f"{c.mean_transitions:.2f}", f"{c.same_as_policy:.1%}"] for c in comparisons))
+
+
 def _chain(grasps: list[int]) -> str:
     return "-".join(str(grasp) for grasp in grasps)
 
 
 def register(app: typer.Typer) -> None:
-    """Add `simulate` and `experiment paper-ball` to the `inhand` command line."""
+    """Add `simulate` and `experiment paper-ball|plan-orders` to the `inhand` command line."""
     app.command("simulate")(simulate)
     app.add_typer(experiment_app, name="experiment")

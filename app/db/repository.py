@@ -27,11 +27,17 @@ from app.db.tables import (
 from app.model.mdp import DEFAULT_HORIZON
 from app.model.policy import DEFAULT_PRIOR_STRENGTH
 from app.model.robot import DEFAULT_EXECUTION_PRIOR_STRENGTH
-from app.model.taxonomy import PAPER_CLASS_PROBABILITIES, Grasp, GraspObject, TransitionClass
-
-#: Array code of each expert class; index into Hyperparameters.class_probabilities.
-CLASS_CODES = {TransitionClass.IMPOSSIBLE: 0, TransitionClass.COMPLEX: 1, TransitionClass.EASY: 2}
-CLASS_OF_CODE = {code: cls for cls, code in CLASS_CODES.items()}
+from app.model.taxonomy import (
+    PAPER_CLASS_PROBABILITIES,
+    Grasp,
+    GraspObject,
+    Movement,
+    ObjectClasses,
+    TransitionClass,
+    TransitionRule,
+    object_classes,
+)
+from app.seed import GRASP_SEPARATOR, MOVEMENT_SEPARATOR
 
 
 class CatalogOrder(Protocol):
@@ -69,7 +75,7 @@ class Hyperparameters(BaseModel):
                    robot_prior_strength=DEFAULT_EXECUTION_PRIOR_STRENGTH)
 
     def class_probabilities(self) -> NDArray[np.float64]:
-        """(3,) probabilities in CLASS_CODES order."""
+        """(3,) probabilities in taxonomy.CLASS_CODES order."""
         return np.array([self.p_impossible, self.p_complex, self.p_easy])
 
 
@@ -104,30 +110,24 @@ def _positions(catalog: CatalogOrder) -> tuple[dict[str, int], dict[int, int]]:
             {g.id: i for i, g in enumerate(catalog.grasps)})
 
 
-def read_class_codes(
-    session: Session, catalog: CatalogOrder
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(M, N, N) class codes after overrides (per object beats all objects beats derived), which
-    cells an override decided, and the (N, N) object-independent codes."""
-    n_objects, n_grasps = len(catalog.objects), len(catalog.grasps)
-    grasp_index = {g.id: i for i, g in enumerate(catalog.grasps)}
-    object_index = {o.id: m for m, o in enumerate(catalog.objects)}
-    base = np.zeros((n_grasps, n_grasps), dtype=np.int8)
-    for row in session.scalars(select(TransitionClassRow)):
-        base[grasp_index[row.from_grasp], grasp_index[row.to_grasp]] = CLASS_CODES[
-            TransitionClass(row.transition_class)]
-    codes = np.broadcast_to(base, (n_objects, n_grasps, n_grasps)).copy()
-    overridden = np.zeros(codes.shape, dtype=bool)
-    rows = sorted(session.scalars(select(TransitionOverrideRow)),
-                  key=lambda r: r.scope != ALL_OBJECTS)  # all-objects first, per object wins
-    for row in rows:
-        objects = slice(None) if row.scope == ALL_OBJECTS else object_index[row.scope]
-        cell = (objects, grasp_index[row.from_grasp], grasp_index[row.to_grasp])
-        codes[cell] = CLASS_CODES[TransitionClass(row.transition_class)]
-        overridden[cell] = True
-        if row.scope == ALL_OBJECTS:
-            base[cell[1:]] = codes[(0, *cell[1:])]
-    return codes, overridden, base
+def read_object_classes(session: Session, catalog: CatalogOrder) -> ObjectClasses:
+    """Every object's classes from the derived rows and the overrides, decided by
+    taxonomy.object_classes (per object beats the object rules beats all objects beats
+    derived)."""
+    derived = {
+        (row.from_grasp, row.to_grasp): TransitionRule(
+            TransitionClass(row.transition_class),
+            tuple(Movement(m) for m in row.movements.split(MOVEMENT_SEPARATOR) if m), row.rule,
+            tuple(int(g) for g in row.intermediates.split(GRASP_SEPARATOR) if g))
+        for row in session.scalars(select(TransitionClassRow))}
+    overrides = list(session.scalars(select(TransitionOverrideRow)))
+    return object_classes(
+        grasp_ids=[g.id for g in catalog.grasps], derived=derived, objects=catalog.objects,
+        overrides={(r.from_grasp, r.to_grasp): TransitionClass(r.transition_class)
+                   for r in overrides if r.scope == ALL_OBJECTS},
+        object_overrides={(r.scope, r.from_grasp, r.to_grasp): TransitionClass(r.transition_class)
+                          for r in overrides if r.scope != ALL_OBJECTS},
+    )
 
 
 def read_counts(session: Session, catalog: CatalogOrder) -> NDArray[np.int64]:

@@ -4,17 +4,25 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from pydantic import BaseModel
+from pydantic import BaseModel, Field
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from app.db.tables import GraspRow, InfeasibleGraspRow, ObjectRow
-from app.model.taxonomy import Grasp, GraspObject
+from app.db.tables import GraspRow, InfeasibleGraspRow, ObjectPartRow, ObjectRow
+from app.model.taxonomy import Grasp, GraspObject, ObjectPart
 from app.services.errors import InvalidInput
 
 
+class ObjectPartPublic(BaseModel):
+    """A part of an object and the grasps that hold it, in ascending order."""
+
+    name: str
+    grasps: list[int] = Field(description="the grasps that hold this part")
+
+
 class ObjectPublic(BaseModel):
-    """One of the lab's objects and the grasps impossible on it, in ascending order."""
+    """One of the lab's objects, the grasps impossible on it and its parts (grasps in
+    ascending order)."""
 
     id: str
     name: str
@@ -22,12 +30,16 @@ class ObjectPublic(BaseModel):
     size: str
     rationale: str
     infeasible_grasps: list[int]
+    parts: list[ObjectPartPublic] = Field(
+        description="a transition between grasps that hold no part in common is impossible")
 
     @classmethod
     def from_object(cls, item: GraspObject) -> ObjectPublic:
         """The public form of a catalog object."""
         return cls(id=item.id, name=item.name, shape=item.shape, size=item.size,
-                   rationale=item.rationale, infeasible_grasps=sorted(item.infeasible_grasps))
+                   rationale=item.rationale, infeasible_grasps=sorted(item.infeasible_grasps),
+                   parts=[ObjectPartPublic(name=p.name, grasps=sorted(p.grasps))
+                          for p in item.parts])
 
 
 @dataclass(frozen=True, slots=True)
@@ -63,18 +75,24 @@ class Catalog:
 
 
 def load_catalog(session: Session) -> Catalog:
-    """Read the grasps, objects and their infeasible grasps."""
+    """Read the grasps, objects, their infeasible grasps and their parts."""
     grasps = tuple(
         Grasp(id=r.id, name=r.name, category=r.category, opposition=r.opposition, thumb=r.thumb,
-              virtual_fingers=r.virtual_fingers)
+              virtual_fingers=r.virtual_fingers, object_shape=r.object_shape,
+              aperture=r.aperture, palm_contact=r.palm_contact)
         for r in session.scalars(select(GraspRow).order_by(GraspRow.id))
     )
     infeasible: dict[str, set[int]] = {}
     for row in session.scalars(select(InfeasibleGraspRow)):
         infeasible.setdefault(row.object_id, set()).add(row.grasp_id)
+    parts: dict[str, dict[str, set[int]]] = {}
+    for part in session.scalars(select(ObjectPartRow)):
+        parts.setdefault(part.object_id, {}).setdefault(part.part, set()).add(part.grasp_id)
     objects = tuple(
         GraspObject(id=r.id, name=r.name, shape=r.shape, size=r.size,
-                    infeasible_grasps=frozenset(infeasible.get(r.id, ())), rationale=r.rationale)
+                    infeasible_grasps=frozenset(infeasible.get(r.id, ())), rationale=r.rationale,
+                    parts=tuple(ObjectPart(name, frozenset(held))
+                                for name, held in sorted(parts.get(r.id, {}).items())))
         for r in session.scalars(select(ObjectRow).order_by(ObjectRow.position))
     )
     return Catalog(grasps=grasps, objects=objects)

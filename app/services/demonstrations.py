@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from datetime import UTC, datetime
 
-from pydantic import BaseModel
+from pydantic import BaseModel, Field
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
@@ -57,13 +57,16 @@ class DemonstrationPublic(BaseModel):
     notes: str
     created_at: datetime
     retracted_at: datetime | None
+    stream_id: str | None = Field(default=None, description=(
+        "the data-glove stream the sequence was recognised from, if it was"))
 
     @classmethod
     def from_row(cls, row: DemonstrationRow) -> DemonstrationPublic:
         """The public form of a stored demonstration."""
         return cls(id=row.id, object=row.object_id, sequence=parse_sequence(row.sequence),
                    start=row.start, goal=row.goal, subject=row.subject, operator=row.operator,
-                   notes=row.notes, created_at=row.created_at, retracted_at=row.retracted_at)
+                   notes=row.notes, created_at=row.created_at, retracted_at=row.retracted_at,
+                   stream_id=row.stream_id)
 
 
 class DemonstrationPage(BaseModel):
@@ -145,6 +148,7 @@ def record(
     subject: str,
     notes: str = "",
     operator: str = "",
+    stream_id: str | None = None,
     identity: Identity | None = None,
 ) -> DemonstrationRecorded:
     """Store a demonstration and its counts, release the claim on its query and log the write;
@@ -153,6 +157,8 @@ def record(
     subject = clean_text(subject, "subject", limit=MAX_NAME_LENGTH, required=True)
     operator = clean_text(operator, "operator", limit=MAX_NAME_LENGTH)
     notes = clean_text(notes, "notes", limit=MAX_TEXT_LENGTH)
+    if stream_id is not None:
+        stream_id = clean_text(stream_id, "stream_id", limit=MAX_NAME_LENGTH, required=True)
     object_index, observed = checked_observations(snapshot, object_id, sequence)
     updated = _updates(snapshot, observed)
     novel = _updates(snapshot, novel_observations(snapshot.model.success, object_index, observed))
@@ -168,6 +174,7 @@ def record(
         notes=notes,
         created_at=datetime.now(UTC),
         token_id=identity.token_id if identity else None,
+        stream_id=stream_id,
     )
     session.add(row)
     _add_counts(session, object_id, updated, +1)
@@ -256,6 +263,7 @@ def record_once(
     subject: str,
     notes: str = "",
     operator: str = "",
+    stream_id: str | None = None,
     identity: Identity | None = None,
 ) -> tuple[DemonstrationRecorded, bool]:
     """Record, or with an Idempotency-Key already answered, replay the first answer; returns
@@ -267,6 +275,8 @@ def record_once(
         "notes": notes,
         "operator": operator,
     }
+    if stream_id is not None:  # only when given, so that earlier keys keep their hashes
+        request["stream_id"] = stream_id
     if idempotency_key is not None:
         stored = idempotency.reserve(session, idempotency_key, idempotency.request_hash(request))
         if stored is not None:
@@ -279,6 +289,7 @@ def record_once(
         subject=subject,
         notes=notes,
         operator=operator,
+        stream_id=stream_id,
         identity=identity,
     )
     if idempotency_key is not None:

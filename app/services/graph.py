@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 from pydantic import BaseModel, Field
 
-from app.db.repository import CLASS_OF_CODE
 from app.model.graph import GraspGroups, find_grasp_groups, transition_adjacency
 from app.model.graph_layout import group_layout
+from app.model.taxonomy import CLASS_OF_CODE
 from app.services.catalog import Catalog
 from app.services.lab_state import LabSnapshot
 

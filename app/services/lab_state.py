@@ -12,15 +12,16 @@ from sqlalchemy.orm import Session
 
 from app.db.repository import (
     Hyperparameters,
-    read_class_codes,
     read_counts,
     read_execution_tallies,
     read_hyperparameters,
+    read_object_classes,
     read_prior_strength,
     read_revision,
 )
 from app.model.lab import LabModel
 from app.model.robot import Execution, robot_lab_model
+from app.model.taxonomy import ObjectClasses
 from app.services.catalog import Catalog, load_catalog
 from app.services.model_inputs import model_inputs
 
@@ -58,11 +59,24 @@ class LabSnapshot:
     revision: int
     catalog: Catalog
     hyperparameters: Hyperparameters
-    class_codes: np.ndarray  # (M, N, N) int8, effective expert class per object
-    general_class_codes: np.ndarray  # (N, N) int8, object independent (all-object overrides)
-    overridden: np.ndarray  # (M, N, N) bool, whether an override decided the class
+    classes: ObjectClasses  # every object's expert classes and the rule deciding each
     model: LabModel
     robot: RobotExperience
+
+    @property
+    def class_codes(self) -> np.ndarray:
+        """(M, N, N) int8, the effective expert class per object (taxonomy.CLASS_CODES)."""
+        return self.classes.codes
+
+    @property
+    def general_class_codes(self) -> np.ndarray:
+        """(N, N) int8, object independent (derived, all-object overrides)."""
+        return self.classes.general
+
+    @property
+    def overridden(self) -> np.ndarray:
+        """(M, N, N) bool, whether an override decided the class."""
+        return self.classes.overridden
 
     def robot_model(self) -> LabModel:
         """The model of the robot policy (paper V): P learned from the robot's executions."""
@@ -74,13 +88,13 @@ def load_snapshot(session: Session) -> LabSnapshot:
     revision = read_revision(session)
     catalog = load_catalog(session)
     hyper = read_hyperparameters(session)
-    codes, overridden, general = read_class_codes(session, catalog)
+    classes = read_object_classes(session, catalog)
     model = model_inputs(
-        grasps=catalog.grasps, objects=catalog.objects, class_codes=codes, hyperparameters=hyper,
+        grasps=catalog.grasps, objects=catalog.objects, class_codes=classes.codes,
+        hyperparameters=hyper,
         prior_strength=read_prior_strength(session, catalog, hyper.prior_strength),
         counts=read_counts(session, catalog),
     ).build()
     robot = RobotExperience(*read_execution_tallies(session, catalog))
     return LabSnapshot(revision=revision, catalog=catalog, hyperparameters=hyper,
-                       class_codes=codes, general_class_codes=general, overridden=overridden,
-                       model=model, robot=robot)
+                       classes=classes, model=model, robot=robot)

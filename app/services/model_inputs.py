@@ -5,15 +5,15 @@ counts. One builder for the lab's database, the seed files (simulations) and the
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from app.db.repository import CLASS_CODES, Hyperparameters
+from app.db.repository import Hyperparameters
 from app.model.lab import LabModel, build_lab_model
-from app.model.taxonomy import Grasp, GraspObject, TransitionClass
+from app.model.taxonomy import Grasp, GraspObject
 from app.seed import SeedData, load_seed
 
 
@@ -44,9 +44,9 @@ def model_inputs(
     prior_strength: NDArray[np.float64] | None = None,
     counts: NDArray[np.int64] | None = None,
 ) -> ModelInputs:
-    """Given the grasps and objects in array order, the CLASS_CODES (N, N) or (M, N, N) of
-    every transition and the hyperparameters, return the model's inputs; h_i is the default
-    prior strength unless given per parent set."""
+    """Given the grasps and objects in array order, the taxonomy.CLASS_CODES (N, N) or
+    (M, N, N) of every transition (`taxonomy.ObjectClasses.codes`) and the hyperparameters,
+    return the model's inputs; h_i is the default prior strength unless given per parent set."""
     feasible = np.array([[g.id not in o.infeasible_grasps for g in grasps] for o in objects],
                         dtype=bool).reshape(len(objects), len(grasps))
     return ModelInputs(
@@ -59,22 +59,9 @@ def model_inputs(
     )
 
 
-def class_codes(
-    classes: Mapping[tuple[int, int], TransitionClass], grasps: Sequence[Grasp]
-) -> NDArray[np.int8]:
-    """(N, N) CLASS_CODES of the class of every ordered pair of distinct grasp ids (the
-    diagonal, a hold, is coded impossible as in the database: eq. 8 makes it certain)."""
-    codes = np.zeros((len(grasps), len(grasps)), dtype=np.int8)
-    for i, source in enumerate(grasps):
-        for j, target in enumerate(grasps):
-            if i != j:
-                codes[i, j] = CLASS_CODES[classes[source.id, target.id]]
-    return codes
-
-
 def seed_inputs(seed: SeedData | None = None) -> ModelInputs:
     """The seed lab (seed_data/) with the paper's hyperparameters and no counts."""
     seed = seed or load_seed()
     return model_inputs(grasps=seed.grasps, objects=seed.objects,
-                        class_codes=class_codes(seed.classes, seed.grasps),
+                        class_codes=seed.object_classes.codes,
                         hyperparameters=Hyperparameters.paper_defaults())

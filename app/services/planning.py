@@ -1,4 +1,5 @@
-"""Planning queries: the k best grasp sequences for (start, goal, object) under a policy."""
+"""Planning queries: the first k grasp sequences for (start, goal, object) under a policy, in
+one of the plan orders."""
 
 from __future__ import annotations
 
@@ -8,7 +9,14 @@ import numpy as np
 from pydantic import BaseModel, Field
 
 from app.model.lab import LabModel, PolicyName
-from app.model.planning import PlannedSequence, sample_sequences
+from app.model.plan_orders import OrderComparison, compare_plan_orders
+from app.model.planning import (
+    PLAN_ORDERS,
+    PlannedSequence,
+    PlanOrder,
+    ranked_samples,
+    sample_sequences,
+)
 from app.services.catalog import Catalog
 from app.services.errors import InvalidInput
 from app.services.lab_state import LabSnapshot
@@ -18,30 +26,44 @@ MAX_SAMPLES = 1000
 #: The expert's, the one learned from demonstrations, the one generated from the robot's p.
 PolicyChoice = Literal["initial", "learned", "robot"]
 POLICIES: tuple[PolicyChoice, ...] = get_args(PolicyChoice)
+#: What each plan order puts first (II-D), for the API's and the CLI's help.
+ORDER_HELP = ("policy (default): the policy's generation first (II-D), then the sequences that "
+              "stray least from its choices; success: by success probability (product of p); "
+              "likelihood: by policy probability (product of q)")
 
 
 class PlannedSequencePublic(BaseModel):
-    """A sequence in grasp ids with its policy and success probabilities."""
+    """A sequence in grasp ids with its policy and success probabilities and choice score."""
 
     grasps: list[int]
-    policy_probability: float
-    success_probability: float
+    policy_probability: float = Field(
+        description="product of q along the sequence: how probable a human performs it")
+    success_probability: float = Field(
+        description="product of p along the sequence (eq. 13): the chance the hand succeeds")
+    choice_score: float = Field(
+        description="product over its steps of q(step) / max q at that step: 1 when every step "
+                    "is the policy's most probable action")
 
 
 def public_sequence(catalog: Catalog, planned: PlannedSequence) -> PlannedSequencePublic:
-    """A planned chain of grasp indices in grasp ids."""
+    """A planned chain of grasp indices as grasp ids with its three numbers."""
     return PlannedSequencePublic(grasps=catalog.grasp_ids(planned.grasps),
                                  policy_probability=planned.policy_probability,
-                                 success_probability=planned.success_probability)
+                                 success_probability=planned.success_probability,
+                                 choice_score=planned.choice_score)
 
 
 class PlanPublic(BaseModel):
-    """The answer to a planning query, best sequence first; empty when none is feasible."""
+    """The answer to a planning query, first sequence first; empty when none is feasible."""
 
     start: int
     goal: int
     object: str
     policy: str
+    order: PlanOrder = Field(
+        description="policy: the policy's own generation first, then the sequences of highest "
+                    "choice score; success: by success probability; likelihood: by policy "
+                    "probability")
     sequences: list[PlannedSequencePublic]
     reason: str | None = Field(default=None, description="why there is no sequence, if none")
 
@@ -52,6 +74,14 @@ def check_policy(policy: str) -> PolicyChoice:
         raise InvalidInput(f"unknown policy {policy!r}; allowed: {', '.join(POLICIES)}",
                            ("query", "policy"))
     return policy  # type: ignore[return-value]
+
+
+def check_order(order: str) -> PlanOrder:
+    """The plan order if it is one of PLAN_ORDERS, else InvalidInput naming the query field."""
+    if order not in PLAN_ORDERS:
+        raise InvalidInput(f"unknown order {order!r}; allowed: {', '.join(PLAN_ORDERS)}",
+                           ("query", "order"))
+    return order  # type: ignore[return-value]
 
 
 def policy_model(snapshot: LabSnapshot, policy: str) -> tuple[LabModel, PolicyName]:
@@ -73,18 +103,21 @@ def _indices(snapshot: LabSnapshot, object_id: str, start: int, goal: int) -> tu
 
 def plan(
     snapshot: LabSnapshot, *, start: int, goal: int, object_id: str, k: int = 3,
-    policy: str = "learned",
+    policy: str = "learned", order: str = "policy",
 ) -> PlanPublic:
-    """The k most probable sequences (exact, II-D) from start to goal within the horizon."""
+    """The first k sequences from start to goal within the horizon in `order` (II-D): the
+    policy's own generation then the alternatives closest to its choices, or the k best by
+    success or by policy probability (exact)."""
     name = check_policy(policy)
+    chosen_order = check_order(order)
     model, which = policy_model(snapshot, name)
     if not 1 <= k <= MAX_K:
         raise InvalidInput(f"k must be between 1 and {MAX_K}", ("query", "k"))
     catalog = snapshot.catalog
     m, i, f = _indices(snapshot, object_id, start, goal)
-    found = model.plan(which, m, i, f, k)
+    found = model.plan(which, m, i, f, k, chosen_order)
     return PlanPublic(
-        start=start, goal=goal, object=object_id, policy=name,
+        start=start, goal=goal, object=object_id, policy=name, order=chosen_order,
         sequences=[public_sequence(catalog, s) for s in found],
         reason=None if found else _why_unplannable(snapshot, m, start, goal),
     )
@@ -104,14 +137,27 @@ def _why_unplannable(snapshot: LabSnapshot, object_index: int, start: int, goal:
 
 def sample(
     snapshot: LabSnapshot, *, start: int, goal: int, object_id: str, n: int, seed: int,
-    policy: str = "learned",
+    policy: str = "learned", order: str | None = None,
 ) -> list[list[int]]:
-    """n human-like sequences sampled from the stochastic policy (grasp ids), seeded."""
+    """n human-like sequences sampled from the stochastic policy (grasp ids), seeded; in the
+    order drawn, or sorted by an order's score (those that reach the goal first; equal scores
+    keep the order drawn)."""
     model, which = policy_model(snapshot, policy)
+    chosen_order = None if order is None else check_order(order)
     if not 1 <= n <= MAX_SAMPLES:
         raise InvalidInput(f"n must be between 1 and {MAX_SAMPLES}", ("query", "n"))
     catalog = snapshot.catalog
     m, i, f = _indices(snapshot, object_id, start, goal)
-    sampled = sample_sequences(model.policy_slice(which, m, f).q, i, f, model.horizon, n,
-                               np.random.default_rng(seed))
-    return [catalog.grasp_ids(chain) for chain in sampled.chains()]
+    weights = model.policy_slice(which, m, f).q
+    sampled = sample_sequences(weights, i, f, model.horizon, n, np.random.default_rng(seed))
+    chains = sampled.chains()
+    if chosen_order is not None:
+        chains = ranked_samples(sampled, weights, model.success[m], chosen_order)
+    return [catalog.grasp_ids(chain) for chain in chains]
+
+
+def compare_orders(snapshot: LabSnapshot, *, policy: str = "initial") -> list[OrderComparison]:
+    """How often each order's first sequence is the surest within D, over every (object,
+    start, goal) of the lab with a plan under the policy (II-D)."""
+    model, which = policy_model(snapshot, policy)
+    return compare_plan_orders(model, which)

@@ -8,9 +8,9 @@ from pydantic import BaseModel, ConfigDict, Field
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from app.db.repository import CLASS_OF_CODE, bump_revision
+from app.db.repository import bump_revision
 from app.db.tables import ALL_OBJECTS, TransitionOverrideRow
-from app.model.taxonomy import TransitionClass
+from app.model.taxonomy import CLASS_OF_CODE, TransitionClass
 from app.services.auth import Identity, log_write
 from app.services.errors import InvalidInput
 from app.services.lab_cache import LabCache
@@ -19,7 +19,8 @@ from app.services.limits import MAX_TEXT_LENGTH, clean_text
 
 
 class TransitionPublic(BaseModel):
-    """One ordered pair of distinct grasps for one object: class, p and whether overridden."""
+    """One ordered pair of distinct grasps for one object: class, p, whether overridden and
+    the rule that decided the class (taxonomy.object_classes)."""
 
     object: str
     from_grasp: int = Field(serialization_alias="from")
@@ -27,6 +28,8 @@ class TransitionPublic(BaseModel):
     transition_class: str = Field(serialization_alias="class")
     p: float
     overridden: bool
+    rule: str = Field(description="the rule or override that decided the class "
+                                  "(app/model/taxonomy.py)")
 
 
 class TransitionOverridePublic(BaseModel):
@@ -62,6 +65,7 @@ def list_transitions(
             transition_class=CLASS_OF_CODE[int(snapshot.class_codes[m, i, j])].value,
             p=float(success[m, i, j]),
             overridden=bool(snapshot.overridden[m, i, j]),
+            rule=snapshot.classes.rule_names[snapshot.classes.rule[m, i, j]],
         )
         for m in objects
         for i, j in pairs

@@ -1,7 +1,7 @@
 """write_log.at becomes created_at, like every other datetime column
 
 Revision ID: 51ae8f83a80f
-Revises: 36d13b9daea4
+Revises: f0bef337f207
 Create Date: 2026-12-16 09:00:00.000000
 """
 
@@ -10,7 +10,7 @@ from __future__ import annotations
 from alembic import op
 
 revision = '51ae8f83a80f'
-down_revision = '36d13b9daea4'
+down_revision = 'f0bef337f207'
 branch_labels = None
 depends_on = None
 

@@ -5,10 +5,14 @@ from __future__ import annotations
 import csv
 import io
 import json
+import re
 from pathlib import Path
 
 import numpy as np
+from fastapi.testclient import TestClient
 
+from app.services import graph as graph_service
+from app.services.lab_cache import lab_cache
 from tests.cli.runner import run
 
 
@@ -17,11 +21,25 @@ def test_plan_json_matches_the_documented_shape(database_url: str) -> None:
                  "--json", database_url=database_url)
     assert result.exit_code == 0, result.output
     body = json.loads(result.output)
-    assert (body["start"], body["goal"], body["object"], body["policy"]) == (22, 29, "pen",
-                                                                             "learned")
+    assert (body["start"], body["goal"], body["object"], body["policy"], body["order"]) == (
+        22, 29, "pen", "learned", "policy")
     assert len(body["sequences"]) == 3
     assert body["sequences"][0]["grasps"][0] == 22 and body["sequences"][0]["grasps"][-1] == 29
-    assert {"grasps", "policy_probability", "success_probability"} <= set(body["sequences"][0])
+    assert set(body["sequences"][0]) == {"grasps", "policy_probability", "success_probability",
+                                         "choice_score"}
+
+
+def test_plan_order_option_gives_the_apis_answer(database_url: str, client: TestClient) -> None:
+    query = {"start": 24, "goal": 20, "object": "pen", "k": 3}
+    for order in ("policy", "success", "likelihood"):
+        result = run("plan", "--start", "24", "--goal", "20", "--object", "pen", "--order",
+                     order, "--json", database_url=database_url)
+        assert result.exit_code == 0, result.output
+        assert json.loads(result.output) == client.get(
+            "/api/v1/plan", params={**query, "order": order}).json()
+    refused = run("plan", "--start", "24", "--goal", "20", "--object", "pen", "--order", "short",
+                  database_url=database_url)
+    assert refused.exit_code == 2 and "policy" in refused.output
 
 
 def test_plan_human_readable_names_the_grasps(database_url: str) -> None:
@@ -76,12 +94,19 @@ def test_taxonomy_lists_grasps_and_objects(database_url: str) -> None:
     result = run("taxonomy", "--json", database_url=database_url)
     body = json.loads(result.output)
     assert len(body["grasps"]) == 33 and len(body["objects"]) == 9
+    assert body["grasps"][14]["palm_contact"] is False  # the Fixed Hook
+    bottle = next(o for o in body["objects"] if o["id"] == "bottle")
+    assert [p["name"] for p in bottle["parts"]] == ["body", "cap", "neck"]
+    text = run("taxonomy", database_url=database_url).output
+    assert re.search(r"^bottle +cap +9,10,12,14,24,26,27,33 *$", text, re.MULTILINE)
 
 
 def test_graph_prints_the_groups_and_draws_a_png(database_url: str, tmp_path: Path) -> None:
     target = tmp_path / "graph.png"
     result = run("graph", "--png", str(target), "--json", database_url=database_url)
     assert result.exit_code == 0, result.output
-    body = json.loads(result.output)
-    assert body["hubs"] and len(body["groups"]) >= 3
+    found = graph_service.transition_graph(lab_cache(database_url).current())
+    assert json.loads(result.output) == found.model_dump(mode="json", by_alias=True)
     assert target.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    text = run("graph", database_url=database_url).output
+    assert "no hubs" in text and "group A: 1 Large Diameter" in text  # seed_data/README.md

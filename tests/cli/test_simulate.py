@@ -1,4 +1,4 @@
-"""`inhand simulate` and `inhand experiment paper-ball`."""
+"""`inhand simulate`, `inhand experiment paper-ball` and `inhand experiment plan-orders`."""
 
 from __future__ import annotations
 
@@ -66,3 +66,16 @@ def test_experiment_paper_ball(tmp_path: Path, database_url: str) -> None:
         for plan in (before, after):
             assert (plan["grasps"][0], plan["grasps"][-1]) == (change["start"], change["goal"])
             assert plan["names"] == [names[g] for g in plan["grasps"]]
+
+
+def test_experiment_plan_orders_counts_the_surest_first_sequences(database_url: str) -> None:
+    result = run("experiment", "plan-orders", "--json", database_url=database_url)
+    assert result.exit_code == 0, result.output
+    orders = {c["order"]: c for c in json.loads(result.output)}
+    assert set(orders) == {"policy", "success", "likelihood"}
+    assert orders["success"]["surest"] == 1.0 and orders["policy"]["same_as_policy"] == 1.0
+    assert orders["policy"]["triples"] == orders["likelihood"]["triples"] > 1000
+    # The review's finding: the likeliest chain is often not the surest; the generation is.
+    assert orders["likelihood"]["surest"] < orders["policy"]["surest"]
+    text = run("experiment", "plan-orders", database_url=database_url).output
+    assert "likelihood" in text and "with a plan" in text

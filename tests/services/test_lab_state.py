@@ -6,9 +6,8 @@ import numpy as np
 import pytest
 
 from app.db.engine import session_scope
-from app.db.repository import CLASS_CODES
 from app.model.robot import Execution
-from app.model.taxonomy import TransitionClass
+from app.model.taxonomy import CLASS_CODES, TransitionClass
 from app.services import demonstrations, hyperparameters, robot, transitions
 from app.services.lab_cache import lab_cache
 from app.services.lab_state import load_snapshot
@@ -40,7 +39,13 @@ def test_the_snapshot_holds_every_stored_input(database_url: str) -> None:
     assert snapshot.class_codes[ball, g24, g14] == CLASS_CODES[TransitionClass.IMPOSSIBLE]
     assert model.success[ball, g24, g14] == 0.0
     complex_cells = model.success[snapshot.class_codes == CLASS_CODES[TransitionClass.COMPLEX]]
-    assert set(np.unique(complex_cells)) == {0.0, 0.3}  # 0 where the object rules a grasp out
+    assert set(np.unique(complex_cells)) == {0.3}
+    # A grasp the object rules out makes its transitions impossible (taxonomy.object_classes).
+    g11 = catalog.index_of_grasp(11, ())
+    assert 11 in catalog.objects[pen].infeasible_grasps
+    assert snapshot.class_codes[pen, g11, g24] == CLASS_CODES[TransitionClass.IMPOSSIBLE]
+    assert snapshot.classes.rule_names[snapshot.classes.rule[pen, g11, g24]] == \
+        "infeasible_grasp"
     assert (model.prior_strength[pen] == 5.0).all() and (model.prior_strength[ball] == 30.0).all()
     assert model.observed[(ball, g27)][g24, g13] == model.observed[(ball, g27)][g13, g27] == 1
     assert sum(int(part.sum()) for part in model.observed.values()) == 2

@@ -15,12 +15,13 @@ from app.services.lab_state import LabSnapshot
 
 @pytest.fixture
 def snapshot(database_url: str) -> LabSnapshot:
-    """The seed lab after the ball was shown a detour ten times."""
+    """The seed lab after the ball was shown a detour ten times (13 -> 27 -> 14, where the
+    policy goes 13 -> 14 directly)."""
     cache = lab_cache(database_url)
     for _ in range(10):
         with session_scope(database_url, write=True) as session:
             demonstrations.record(session=session, cache=cache, object_id="ball",
-                                  sequence=[24, 13, 27], subject="S1")
+                                  sequence=[13, 27, 14], subject="S1")
     return cache.current()
 
 
@@ -53,5 +54,5 @@ def test_plan_changes_equal_the_dense_ones(snapshot: LabSnapshot) -> None:
         assert change.learned.grasps == ids(dense.learned.grasps)
         assert change.learned.policy_probability == pytest.approx(
             dense.learned.policy_probability)
-    assert any(c.learned.grasps == [24, 13, 27] for c in found)  # the detour now wins
+    assert any(c.learned.grasps == [13, 27, 14] for c in found)  # the detour now wins
     assert all(c.initial != c.learned for c in found)

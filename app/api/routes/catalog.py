@@ -23,13 +23,14 @@ def list_grasps(snapshot: SnapshotDep) -> list[Grasp]:
 
 @router.get("/objects", response_model=list[ObjectPublic])
 def list_objects(snapshot: SnapshotDep) -> list[ObjectPublic]:
-    """The lab's objects and the grasps impossible for each."""
+    """The lab's objects, the grasps impossible for each and the grasps holding each part."""
     return [ObjectPublic.from_object(o) for o in snapshot.catalog.objects]
 
 
 @router.get("/transitions", response_model=list[TransitionPublic])
 def list_transitions(snapshot: SnapshotDep, object: str | None = None) -> list[TransitionPublic]:
-    """Expert class, success probability p and override flag of every transition."""
+    """Expert class, success probability p, override flag and deciding rule of every
+    transition."""
     return transitions.list_transitions(snapshot, object_id=object)
 
 

@@ -40,7 +40,7 @@ def record(
     recorded, replayed = demonstrations.record_once(
         session=session, cache=cache, idempotency_key=idempotency_key, object_id=body.object,
         sequence=body.sequence, subject=body.subject, notes=body.notes, operator=body.operator,
-        identity=identity)
+        stream_id=body.stream_id, identity=identity)
     if replayed:
         response.headers["Idempotent-Replay"] = "true"
     return recorded

@@ -1,4 +1,5 @@
-"""Planning for robots: the k best grasp sequences, and samples of human-like ones."""
+"""Planning for robots: the first k grasp sequences in a plan order, and samples of
+human-like ones."""
 
 from __future__ import annotations
 
@@ -7,7 +8,8 @@ from typing import Annotated
 from fastapi import APIRouter, Query
 
 from app.api.deps import SnapshotDep
-from app.api.schemas import ObjectParam, SamplesPublic
+from app.api.schemas import ObjectParam, OrderParam, SamplesPublic
+from app.model.planning import PlanOrder
 from app.services import planning
 from app.services.planning import PlanPublic, PolicyChoice
 
@@ -22,9 +24,12 @@ def plan(
     object: ObjectParam,
     k: Annotated[int, Query(ge=1, le=planning.MAX_K)] = 3,
     policy: PolicyChoice = "learned",
+    order: OrderParam = "policy",
 ) -> PlanPublic:
-    """The k most probable grasp sequences from start to goal (best first); [] if none."""
-    return planning.plan(snapshot, start=start, goal=goal, object_id=object, k=k, policy=policy)
+    """The first k grasp sequences from start to goal in `order`; [] if none (then `reason`
+    says why)."""
+    return planning.plan(snapshot, start=start, goal=goal, object_id=object, k=k,
+                         policy=policy, order=order)
 
 
 @router.get("/plan/samples", response_model=SamplesPublic)
@@ -36,9 +41,12 @@ def samples(
     n: Annotated[int, Query(ge=1, le=planning.MAX_SAMPLES)] = 10,
     seed: Annotated[int, Query(ge=0, le=2**63 - 1)] = 0,
     policy: PolicyChoice = "learned",
+    order: Annotated[PlanOrder | None, Query(
+        description="sort the samples by this order's score (those reaching the goal first); "
+                    "omitted: the order drawn")] = None,
 ) -> SamplesPublic:
     """n sequences sampled from the stochastic policy with a seed (human-like variety)."""
     sequences = planning.sample(snapshot, start=start, goal=goal, object_id=object, n=n,
-                                seed=seed, policy=policy)
-    return SamplesPublic(start=start, goal=goal, object=object, policy=policy, seed=seed,
-                         sequences=sequences)
+                                seed=seed, policy=policy, order=order)
+    return SamplesPublic(start=start, goal=goal, object=object, policy=policy, order=order,
+                         seed=seed, sequences=sequences)
