@@ -13,6 +13,7 @@ from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictInt
 from app.model.planning import PlanOrder
 from app.services.auth import Role
 from app.services.claims import MAX_LEASE_SECONDS
+from app.services.glove_streams import MAX_CHANNELS, MAX_FRAMES
 from app.services.limits import (
     MAX_NAME_LENGTH,
     MAX_OBJECT_ID_LENGTH,
@@ -117,6 +118,32 @@ class ExecutionCreate(_Strict):
     notes: str = Field(default="", max_length=MAX_TEXT_LENGTH)
 
 
+class GloveFrame(_Strict):
+    t: float = Field(description="seconds, strictly increasing")
+    q: list[float] = Field(max_length=MAX_CHANNELS, description="one value per name in joints")
+
+
+class GloveStreamCreate(_Strict):
+    """A data-glove stream as JSON (the same as CSV: app/services/glove_streams.py)."""
+
+    joints: list[Annotated[str, Field(max_length=MAX_NAME_LENGTH)]] = Field(
+        max_length=MAX_CHANNELS, examples=[["FFJ3", "FFJ2", "THJ5"]],
+        description="model joints (GET /hand) or channels of the lab's glove mapping")
+    frames: list[GloveFrame] = Field(description=f"at most {MAX_FRAMES}")
+
+
+class RecognitionCreate(GloveStreamCreate):
+    object: str | None = Field(default=None, max_length=MAX_OBJECT_ID_LENGTH, examples=["ball"],
+                               description="weighs down the grasps the object rules out")
+    subject: str | None = Field(default=None, max_length=MAX_NAME_LENGTH, examples=["S1"],
+                                description="use the subject's calibrated postures, if any")
+
+
+class CalibrationCreate(GloveStreamCreate):
+    grasps: list[GraspId] = Field(max_length=33, examples=[[24, 14, 27]],
+                                  description="the grasps held, in the order held, each once")
+
+
 #: Ids the id columns hold (32-bit signed `integer`, as in PostgreSQL) and offsets (64-bit);
 #: larger values are a 422 naming the parameter, not a database error.
 RecordId = Annotated[int, Path(ge=1, le=2**31 - 1)]
@@ -126,5 +153,6 @@ ObjectParam = Annotated[str, Query(max_length=MAX_OBJECT_ID_LENGTH, description=
 ObjectFilter = Annotated[str | None, Query(max_length=MAX_OBJECT_ID_LENGTH,
                                            description="object id; omit for every object")]
 SubjectFilter = Annotated[str | None, Query(max_length=MAX_NAME_LENGTH)]
+SubjectPath = Annotated[str, Path(max_length=MAX_NAME_LENGTH, description="subject id")]
 PageSize = Annotated[int, Query(ge=1, le=MAX_PAGE_SIZE)]
 Offset = Annotated[int, Query(ge=0, le=2**63 - 1)]

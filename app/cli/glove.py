@@ -3,18 +3,26 @@ read by the same services as POST /api/v1/recognitions and /subjects/{id}/calibr
 
 from __future__ import annotations
 
-from dataclasses import asdict
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from app.cli.common import DatabaseOption, JsonOption, open_lab, print_json, user_errors
+from app.cli.common import (
+    DatabaseOption,
+    JsonOption,
+    open_lab,
+    print_json,
+    print_table,
+    right,
+    user_errors,
+)
 from app.config import get_settings
 from app.db.engine import session_scope
 from app.services import glove_streams, recognition
 from app.services.errors import InvalidInput
 from app.services.glove_mapping import GloveMapping, MappingError, load_mapping
+from app.services.recognition import RecognitionPublic
 
 StreamFile = Annotated[Path, typer.Argument(help="CSV: a header t,<channel>,... then one line "
                                             "per frame (t in seconds).", show_default=False)]
@@ -37,30 +45,32 @@ def _inputs(path: Path, mapping_path: Path | None) -> tuple[glove_streams.RawStr
     return glove_streams.parse_csv(body), mapping
 
 
-def _format(result: recognition.Recognition, names: dict[int, str]) -> list[str]:
-    """The human-readable report of a recognition."""
+def _print_recognition(result: RecognitionPublic, names: dict[int, str]) -> None:
+    """The human-readable report of a recognition: what it rests on, the proposed sequence and
+    a table of its segments with their alternatives."""
     templates = ("the subject's calibrated postures" if result.templates == "subject"
                  else "the stored postures")
-    lines = [f"{result.frames} frames over {result.duration_s:.2f} s, noise about "
-             f"{result.noise_deg:.1f} deg per joint; templates: {templates}"
-             + (f"; object {result.object}" if result.object else "")]
+    typer.echo(f"{result.frames} frames over {result.duration_s:.2f} s, noise about "
+               f"{result.noise_deg:.1f} deg per joint; templates: {templates}"
+               + (f"; object {result.object}" if result.object else ""))
     if not result.sequence:
-        lines.append(f"no sequence: {result.reason}")
+        typer.echo(f"no sequence: {result.reason}")
     else:
-        lines.append("sequence: " + " -> ".join(str(g) for g in result.sequence))
-    for k, s in enumerate(result.segments, start=1):
-        others = ", ".join(f"{a.grasp} ({a.score:.2f})" for a in s.alternatives[:3])
-        mark = "  ruled out for the object" if s.ruled_out else ""
-        lines.append(f"{k:>3}. {s.grasp:>2} {names[s.grasp]:<24} {s.start_s:7.2f}-{s.end_s:.2f} s"
-                     f"  confidence {s.confidence:.2f}  or {others}{mark}")
+        typer.echo("sequence: " + " -> ".join(str(g) for g in result.sequence))
+        print_table([right("#"), right("grasp"), "name", right("from s"), right("to s"),
+                     right("confidence"), "or", "note"],
+                    ([k, s.grasp, names[s.grasp], f"{s.start_s:.2f}", f"{s.end_s:.2f}",
+                      f"{s.confidence:.2f}",
+                      ", ".join(f"{a.grasp} ({a.score:.2f})" for a in s.alternatives[:3]),
+                      "ruled out for the object" if s.ruled_out else ""]
+                     for k, s in enumerate(result.segments, start=1)))
     if result.rests:
-        lines.append("open hand: " + ", ".join(f"{r.start_s:.2f}-{r.end_s:.2f} s"
-                                               for r in result.rests))
+        typer.echo("open hand: " + ", ".join(f"{r.start_s:.2f}-{r.end_s:.2f} s"
+                                             for r in result.rests))
     used = result.joints
-    lines.append(f"joints: {len(used.used)} used; missing: {', '.join(used.missing) or '-'}; "
-                 f"not used: {', '.join(used.ignored) or '-'}")
-    lines.append(f"stream id: {result.stream_id}")
-    return lines
+    typer.echo(f"joints: {len(used.used)} used; missing: {', '.join(used.missing) or '-'}; "
+               f"not used: {', '.join(used.ignored) or '-'}")
+    typer.echo(f"stream id: {result.stream_id}")
 
 
 def recognise(
@@ -83,9 +93,7 @@ def recognise(
     if as_json:
         print_json(result)
         return
-    names = {g.id: g.name for g in snapshot.catalog.grasps}
-    for line in _format(result, names):
-        typer.echo(line)
+    _print_recognition(result, {g.id: g.name for g in snapshot.catalog.grasps})
 
 
 def calibrate(
@@ -100,21 +108,17 @@ def calibrate(
     """Store a subject's own postures from a recording of them holding the named grasps."""
     url, _ = open_lab(database_url)
     with user_errors(), session_scope(url, write=True) as session:
-        try:
-            held = [int(part) for part in grasps.split(",") if part.strip()]
-        except ValueError:
-            raise InvalidInput(f"{grasps!r} is not grasp numbers joined by ',' (e.g. 24,14,27)",
-                               ("grasps",)) from None
+        held = recognition.parse_grasps(grasps, ("grasps",))
         raw, glove_mapping = _inputs(file, mapping)
         result = recognition.calibrate(session=session, raw=raw, mapping=glove_mapping,
                                        subject=subject, grasps=held, where="query")
     if as_json:
-        print_json({**asdict(result), "calibrated_at": result.calibrated_at.isoformat()})
+        print_json(result)
         return
     typer.echo(f"subject {result.subject}: {len(result.postures)} grasp(s) calibrated")
-    for posture in result.postures:
-        typer.echo(f"  {posture.grasp:>2}  {posture.start_s:7.2f}-{posture.end_s:.2f} s, "
-                   f"{posture.frames} frames")
+    print_table([right("grasp"), right("from s"), right("to s"), right("frames")],
+                ([p.grasp, f"{p.start_s:.2f}", f"{p.end_s:.2f}", p.frames]
+                 for p in result.postures))
 
 
 def register(app: typer.Typer) -> None:

@@ -7,11 +7,11 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
-from dataclasses import dataclass
 from datetime import UTC, datetime
 
 import numpy as np
 from numpy.typing import NDArray
+from pydantic import BaseModel
 from sqlalchemy import delete, select
 from sqlalchemy.orm import Session
 
@@ -44,17 +44,15 @@ ALTERNATIVES = 4
 SEGMENTATION = SegmentationSettings()
 
 
-@dataclass(frozen=True, slots=True)
-class GraspPosture:
-    """A grasp's stored posture: angles (rad) in the order of Hand.joints."""
+class GraspPosturePublic(BaseModel):
+    """A grasp's stored posture: angles (rad) in the order of HandPublic.joints."""
 
     grasp: int
     name: str
     q: list[float]
 
 
-@dataclass(frozen=True, slots=True)
-class GloveChannel:
+class GloveChannelPublic(BaseModel):
     """A channel of the lab's glove mapping and the model joint it gives."""
 
     channel: str
@@ -63,8 +61,7 @@ class GloveChannel:
     offset: float
 
 
-@dataclass(frozen=True, slots=True)
-class Hand:
+class HandPublic(BaseModel):
     """The vocabulary a glove stream is given in: the model's joints, their units, the joints
     recognition uses, each grasp's posture, and the lab's glove mapping."""
 
@@ -72,23 +69,21 @@ class Hand:
     units: str
     recognised_joints: list[str]
     open: list[float]
-    postures: list[GraspPosture]
+    postures: list[GraspPosturePublic]
     mapping: str
     mapping_units: str
-    channels: list[GloveChannel]
+    channels: list[GloveChannelPublic]
     ignored_channels: list[str]
 
 
-@dataclass(frozen=True, slots=True)
-class Alternative:
+class AlternativePublic(BaseModel):
     """Another grasp a segment may be, with its posterior probability."""
 
     grasp: int
     score: float
 
 
-@dataclass(frozen=True, slots=True)
-class RecognisedSegment:
+class RecognisedSegmentPublic(BaseModel):
     """A held grasp: when (s, stream clock), which grasp, its posterior probability
     (confidence), the next most probable grasps, frames averaged, and whether the object
     rules the grasp out (kept: the evidence outweighed the prior)."""
@@ -97,21 +92,19 @@ class RecognisedSegment:
     end_s: float
     grasp: int
     confidence: float
-    alternatives: list[Alternative]
+    alternatives: list[AlternativePublic]
     frames: int
     ruled_out: bool
 
 
-@dataclass(frozen=True, slots=True)
-class Rest:
+class RestPublic(BaseModel):
     """A stretch of the stream (s) in which the hand rested open."""
 
     start_s: float
     end_s: float
 
 
-@dataclass(frozen=True, slots=True)
-class JointUse:
+class JointUsePublic(BaseModel):
     """The model joints recognition used, those it lacked, and channels it did not use."""
 
     used: list[str]
@@ -119,8 +112,7 @@ class JointUse:
     ignored: list[str]
 
 
-@dataclass(frozen=True, slots=True)
-class Recognition:
+class RecognitionPublic(BaseModel):
     """The proposed sequence (repeats collapsed), one segment per grasp of it, the open-hand
     rests, and what the proposal rests on."""
 
@@ -129,17 +121,16 @@ class Recognition:
     subject: str | None
     templates: str
     sequence: list[int]
-    segments: list[RecognisedSegment]
-    rests: list[Rest]
-    joints: JointUse
+    segments: list[RecognisedSegmentPublic]
+    rests: list[RestPublic]
+    joints: JointUsePublic
     frames: int
     duration_s: float
     noise_deg: float
     reason: str | None
 
 
-@dataclass(frozen=True, slots=True)
-class CalibratedPosture:
+class CalibratedPosturePublic(BaseModel):
     """A grasp as the subject held it: angles (rad) by model joint, and the hold it came from
     (None for a stored calibration, which keeps only the frames averaged)."""
 
@@ -150,27 +141,27 @@ class CalibratedPosture:
     end_s: float | None = None
 
 
-@dataclass(frozen=True, slots=True)
-class SubjectCalibration:
+class SubjectCalibrationPublic(BaseModel):
     """A subject's glove calibration."""
 
     subject: str
     stream_id: str
     calibrated_at: datetime
-    postures: list[CalibratedPosture]
+    postures: list[CalibratedPosturePublic]
 
 
-def hand(mapping: GloveMapping) -> Hand:
+def hand(mapping: GloveMapping) -> HandPublic:
     """The hand model's joints and every grasp's stored posture, and the lab's mapping."""
     postures = default_postures()
-    return Hand(
+    return HandPublic(
         joints=list(JOINT_NAMES), units="radians", recognised_joints=list(RECOGNISED_JOINTS),
         open=[postures.open.joints[j] for j in JOINT_NAMES],
-        postures=[GraspPosture(grasp=g, name=postures.grasps[g].name,
-                               q=[postures.grasps[g].joints[j] for j in JOINT_NAMES])
+        postures=[GraspPosturePublic(grasp=g, name=postures.grasps[g].name,
+                                     q=[postures.grasps[g].joints[j] for j in JOINT_NAMES])
                   for g in GRASP_IDS],
         mapping=mapping.source, mapping_units=mapping.units,
-        channels=[GloveChannel(channel=name, joint=c.joint, scale=c.scale, offset=c.offset)
+        channels=[GloveChannelPublic(channel=name, joint=c.joint, scale=c.scale,
+                                     offset=c.offset)
                   for name, c in mapping.channels.items()],
         ignored_channels=sorted(mapping.ignored))
 
@@ -228,14 +219,14 @@ def _grasp(label: int) -> int:
 
 def _segment(
     hold: Hold, times: NDArray[np.float64], ruled_out: frozenset[int]
-) -> RecognisedSegment:
+) -> RecognisedSegmentPublic:
     """A hold in grasp ids and seconds, with its best alternatives among the grasps."""
     grasp_posterior = hold.posterior[:OPEN_HAND]
     ranked = [int(k) for k in np.argsort(-grasp_posterior, kind="stable") if k != hold.label]
-    return RecognisedSegment(
+    return RecognisedSegmentPublic(
         start_s=float(times[hold.start]), end_s=float(times[hold.stop - 1]),
         grasp=_grasp(hold.label), confidence=float(hold.posterior[hold.label]),
-        alternatives=[Alternative(grasp=_grasp(k), score=float(grasp_posterior[k]))
+        alternatives=[AlternativePublic(grasp=_grasp(k), score=float(grasp_posterior[k]))
                       for k in ranked[:ALTERNATIVES]],
         frames=hold.frames, ruled_out=_grasp(hold.label) in ruled_out)
 
@@ -243,7 +234,7 @@ def _segment(
 def recognise_stream(
     *, session: Session, snapshot: LabSnapshot, raw: RawStream, mapping: GloveMapping,
     object_id: str | None, subject: str | None, where: str = "body",
-) -> Recognition:
+) -> RecognitionPublic:
     """Propose the grasp sequence of a stream; object and subject are optional (their errors
     are located in `where`: "body" or "query")."""
     ruled_out: frozenset[int] = frozenset()
@@ -258,21 +249,32 @@ def recognise_stream(
     found = recognise(stream.times, angles, candidates(used, ruled_out, measured), OPEN_HAND,
                       SEGMENTATION)
     segments = [_segment(h, stream.times, ruled_out) for h in found.holds]
-    rests = [Rest(float(stream.times[r.start]), float(stream.times[r.stop - 1]))
+    rests = [RestPublic(start_s=float(stream.times[r.start]),
+                        end_s=float(stream.times[r.stop - 1]))
              for r in found.rests]
     reason = None
     if not segments:
         reason = ("the hand only rested open" if rests else
                   f"no hold: the hand never stayed still for {SEGMENTATION.min_hold_s:g} s")
-    return Recognition(
+    return RecognitionPublic(
         stream_id=stream.stream_id, object=object_id, subject=subject,
         templates="postures" if measured is None else "subject",
         sequence=[s.grasp for s in segments], segments=segments, rests=rests,
-        joints=JointUse(used=used, missing=[j for j in RECOGNISED_JOINTS if j not in used],
-                        ignored=[*stream.ignored,
-                                 *(j for j in stream.joints if j in POSITIONING_JOINTS)]),
+        joints=JointUsePublic(
+            used=used, missing=[j for j in RECOGNISED_JOINTS if j not in used],
+            ignored=[*stream.ignored, *(j for j in stream.joints if j in POSITIONING_JOINTS)]),
         frames=len(stream.times), duration_s=float(stream.times[-1] - stream.times[0]),
         noise_deg=float(np.degrees(np.median(found.noise))), reason=reason)
+
+
+def parse_grasps(text: str, location: tuple[str, ...]) -> list[int]:
+    """Grasp ids of a list such as '24,14,27' (a query or a CLI option; InvalidInput naming
+    `location`)."""
+    try:
+        return [int(part) for part in text.split(",") if part.strip()]
+    except ValueError:
+        raise InvalidInput(f"grasps {text!r} is not grasp numbers joined by ',' (e.g. 24,14,27)",
+                           location) from None
 
 
 def _check_grasps(grasps: Sequence[int], where: str) -> None:
@@ -292,7 +294,7 @@ def _check_grasps(grasps: Sequence[int], where: str) -> None:
 def calibrate(
     *, session: Session, raw: RawStream, mapping: GloveMapping, subject: str,
     grasps: Sequence[int], identity: Identity | None = None, where: str = "body",
-) -> SubjectCalibration:
+) -> SubjectCalibrationPublic:
     """Store the subject's postures from a stream in which they held `grasps` in that order
     (open-hand rests between them allowed), replacing any earlier calibration."""
     subject = clean_text(subject, "subject", limit=MAX_NAME_LENGTH, required=True)
@@ -316,30 +318,30 @@ def calibrate(
             subject=subject, grasp_id=grasp, angles=json.dumps(angles_by_joint),
             frames=int(stop - start), stream_id=stream.stream_id, calibrated_at=now,
             token_id=identity.token_id if identity else None))
-        postures.append(CalibratedPosture(
+        postures.append(CalibratedPosturePublic(
             grasp=grasp, angles=angles_by_joint, frames=int(stop - start),
             start_s=float(stream.times[start]), end_s=float(stream.times[stop - 1])))
     log_write(session, identity, "calibration.record", f"{subject} {len(grasps)} grasps")
-    return SubjectCalibration(subject=subject, stream_id=stream.stream_id, calibrated_at=now,
-                       postures=postures)
+    return SubjectCalibrationPublic(subject=subject, stream_id=stream.stream_id,
+                                    calibrated_at=now, postures=postures)
 
 
-def calibration(session: Session, subject: str) -> SubjectCalibration:
+def calibration(session: Session, subject: str) -> SubjectCalibrationPublic:
     """The subject's stored calibration (404 without one)."""
     rows = list(session.scalars(select(SubjectPostureRow)
                                 .where(SubjectPostureRow.subject == subject)
                                 .order_by(SubjectPostureRow.grasp_id)))
     if not rows:
         raise NotFound(f"no glove calibration for subject {subject!r}", ("path", "subject"))
-    return SubjectCalibration(
+    return SubjectCalibrationPublic(
         subject=subject, stream_id=rows[0].stream_id, calibrated_at=rows[0].calibrated_at,
-        postures=[CalibratedPosture(grasp=r.grasp_id, angles=json.loads(r.angles),
-                                    frames=r.frames) for r in rows])
+        postures=[CalibratedPosturePublic(grasp=r.grasp_id, angles=json.loads(r.angles),
+                                          frames=r.frames) for r in rows])
 
 
 def forget_calibration(
     *, session: Session, subject: str, identity: Identity | None = None
-) -> SubjectCalibration:
+) -> SubjectCalibrationPublic:
     """Delete the subject's calibration and return what it was (404 without one)."""
     removed = calibration(session, subject)
     session.execute(delete(SubjectPostureRow).where(SubjectPostureRow.subject == subject))

@@ -4,11 +4,11 @@ sequence from a stream, and per-subject calibration."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Annotated, TypeVar
+from typing import Annotated, Any, TypeVar
 
-from fastapi import APIRouter, Depends, Path, Query, Request
+from fastapi import APIRouter, Depends, Query, Request
 from fastapi.exceptions import RequestValidationError
-from pydantic import ValidationError
+from pydantic import BaseModel, ValidationError
 
 from app.api.deps import (
     Operator,
@@ -18,23 +18,24 @@ from app.api.deps import (
     WriteSessionDep,
     require_reader,
 )
-from app.api.glove_schemas import (
+from app.api.schemas import (
     CalibrationCreate,
     GloveStreamCreate,
     RecognitionCreate,
-    stream_request_body,
+    SubjectPath,
 )
 from app.api.strict_json import StrictJsonRoute
 from app.services import glove_streams, recognition
 from app.services.errors import InvalidInput, UnsupportedMediaType
 from app.services.glove_mapping import GloveMapping
 from app.services.glove_streams import RawStream
+from app.services.limits import MAX_NAME_LENGTH, MAX_OBJECT_ID_LENGTH
+from app.services.recognition import HandPublic, RecognitionPublic, SubjectCalibrationPublic
 
 router = APIRouter(tags=["glove"], route_class=StrictJsonRoute)
 CSV_TYPES = ("text/csv", "application/csv")
 #: Paths whose bodies are streams, with the larger body limit (settings.max_stream_bytes).
 STREAM_PATHS = ("/recognitions", "/subjects/")
-SubjectPath = Annotated[str, Path(max_length=128, description="subject id")]
 
 
 @dataclass(frozen=True, slots=True)
@@ -63,6 +64,32 @@ MappingDep = Annotated[GloveMapping, Depends(get_mapping)]
 Body = TypeVar("Body", bound=GloveStreamCreate)
 
 
+def _inline(schema: dict[str, Any], definitions: dict[str, Any]) -> Any:
+    """The schema with every local $ref replaced by its definition (the models nest, never
+    recursively)."""
+    if isinstance(schema, dict):
+        if "$ref" in schema:
+            return _inline(definitions[schema["$ref"].rsplit("/", 1)[-1]], definitions)
+        return {key: _inline(value, definitions) for key, value in schema.items()}
+    if isinstance(schema, list):
+        return [_inline(item, definitions) for item in schema]
+    return schema
+
+
+def stream_request_body(model: type[BaseModel], csv_query: str) -> dict[str, Any]:
+    """OpenAPI of an operation that reads a stream as JSON (`model`) or as CSV, whose other
+    fields then come from the query (`csv_query` says which): the routes read the body
+    themselves, so FastAPI cannot describe it."""
+    schema = model.model_json_schema()
+    definitions = schema.pop("$defs", {})
+    return {"requestBody": {"required": True, "content": {
+        "application/json": {"schema": _inline(schema, definitions)},
+        "text/csv": {"schema": {"type": "string", "description":
+                                f"header t,<channel>,... then one line per frame; {csv_query}"},
+                     "example": "t,FFJ3,FFJ2\n0.000,0.61,0.70\n0.008,0.61,0.71\n"},
+    }}}
+
+
 def _parse(upload: Upload, model: type[Body]) -> tuple[RawStream, Body | None]:
     """The stream of a CSV or JSON body, and the JSON body's other fields."""
     if upload.media_type in CSV_TYPES:
@@ -87,22 +114,24 @@ def _one_of(body_value: str | None, query_value: str | None, name: str) -> tuple
     return (body_value, "body") if body_value is not None else (query_value, "query")
 
 
-@router.get("/hand", response_model=recognition.Hand, dependencies=[Depends(require_reader)])
-def hand(mapping: MappingDep) -> recognition.Hand:
+@router.get("/hand", response_model=HandPublic, dependencies=[Depends(require_reader)])
+def hand(mapping: MappingDep) -> HandPublic:
     """The hand model's joints (radians, in this order) and each grasp's posture: the
     vocabulary a glove stream is given in, and the lab's glove mapping into it."""
     return recognition.hand(mapping)
 
 
-@router.post("/recognitions", response_model=recognition.Recognition,
+@router.post("/recognitions", response_model=RecognitionPublic,
              dependencies=[Depends(require_reader)],
              openapi_extra=stream_request_body(RecognitionCreate,
                                                "object and subject in the query"))
 def recognise(
     upload: UploadDep, session: ReadSessionDep, snapshot: SnapshotDep, mapping: MappingDep,
-    object: Annotated[str | None, Query(max_length=64, description="object id")] = None,
-    subject: Annotated[str | None, Query(max_length=1000, description="subject id")] = None,
-) -> recognition.Recognition:
+    object: Annotated[str | None, Query(max_length=MAX_OBJECT_ID_LENGTH,
+                                        description="object id")] = None,
+    subject: Annotated[str | None, Query(max_length=MAX_NAME_LENGTH,
+                                         description="subject id")] = None,
+) -> RecognitionPublic:
     """Propose the grasp sequence of a glove stream: its holds, each classified with
     confidence and alternatives, repeats collapsed. Stores nothing."""
     raw, fields = _parse(upload, RecognitionCreate)
@@ -113,16 +142,7 @@ def recognise(
                                         subject=subject_id, where=where)
 
 
-def _query_grasps(text: str | None) -> list[int]:
-    """Grasp ids of a query `grasps=24,14,27`."""
-    try:
-        return [int(part) for part in (text or "").split(",") if part.strip()]
-    except ValueError:
-        raise InvalidInput(f"grasps {text!r} is not grasp numbers joined by ',' (e.g. 24,14,27)",
-                           ("query", "grasps")) from None
-
-
-@router.post("/subjects/{subject}/calibration", response_model=recognition.SubjectCalibration,
+@router.post("/subjects/{subject}/calibration", response_model=SubjectCalibrationPublic,
              status_code=201,
              openapi_extra=stream_request_body(CalibrationCreate, "grasps=24,14,27 in the query"))
 def calibrate(
@@ -130,27 +150,28 @@ def calibrate(
     identity: Operator,
     grasps: Annotated[str | None, Query(max_length=400, description="CSV only: the grasps "
                                         "held, in order, e.g. 24,14,27")] = None,
-) -> recognition.SubjectCalibration:
+) -> SubjectCalibrationPublic:
     """Store the subject's own postures from a stream in which they held the named grasps in
     order (open-hand rests between them allowed), replacing any earlier calibration."""
     raw, fields = _parse(upload, CalibrationCreate)
     if fields is not None and grasps is not None:
         raise InvalidInput("grasps is given in both the body and the query; give it once",
                            ("query", "grasps"))
-    held, where = (fields.grasps, "body") if fields else (_query_grasps(grasps), "query")
+    held, where = ((fields.grasps, "body") if fields else
+                   (recognition.parse_grasps(grasps or "", ("query", "grasps")), "query"))
     return recognition.calibrate(session=session, raw=raw, mapping=mapping, subject=subject,
                                  grasps=held, identity=identity, where=where)
 
 
-@router.get("/subjects/{subject}/calibration", response_model=recognition.SubjectCalibration)
+@router.get("/subjects/{subject}/calibration", response_model=SubjectCalibrationPublic)
 def get_calibration(subject: SubjectPath, session: ReadSessionDep,
-                    _reader: TokenHolder) -> recognition.SubjectCalibration:
+                    _reader: TokenHolder) -> SubjectCalibrationPublic:
     """The subject's stored glove calibration."""
     return recognition.calibration(session, subject)
 
 
-@router.delete("/subjects/{subject}/calibration", response_model=recognition.SubjectCalibration)
+@router.delete("/subjects/{subject}/calibration", response_model=SubjectCalibrationPublic)
 def forget_calibration(subject: SubjectPath, session: WriteSessionDep,
-                       identity: Operator) -> recognition.SubjectCalibration:
+                       identity: Operator) -> SubjectCalibrationPublic:
     """Delete the subject's calibration (recognition falls back to the stored postures)."""
     return recognition.forget_calibration(session=session, subject=subject, identity=identity)
