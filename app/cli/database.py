@@ -1,4 +1,5 @@
-"""`inhand db`: migrations, integrity, backup and moving a lab between databases."""
+"""`inhand db`: migrations, integrity, backup, moving a lab between databases and adopting
+newer seed facts."""
 
 from __future__ import annotations
 

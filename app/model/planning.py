@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import heapq
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, get_args
 
 import numpy as np
 from numpy.typing import NDArray
@@ -47,7 +47,7 @@ TIE_TOLERANCE = 1e-9
 
 PlanOrder = Literal["policy", "success", "likelihood"]
 #: The orders, the default (the paper's generation) first.
-PLAN_ORDERS: tuple[PlanOrder, ...] = ("policy", "success", "likelihood")
+PLAN_ORDERS: tuple[PlanOrder, ...] = get_args(PlanOrder)
 
 
 @dataclass(frozen=True, slots=True)

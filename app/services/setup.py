@@ -30,13 +30,12 @@ from app.db.tables import (
 from app.seed import GRASP_SEPARATOR, MOVEMENT_SEPARATOR, SeedData, load_seed
 from app.services.auth import log_write
 from app.services.errors import Conflict
+from app.services.transitions import OVERRIDE_ACTION
 
 #: The tables that hold the seed's facts, replaced whole by `reseed` (grasps and objects are
 #: updated in place: demonstrations, counts and executions refer to them).
 FACT_TABLES: tuple[type[Base], ...] = (GraspRow, ObjectRow, InfeasibleGraspRow, ObjectPartRow,
                                        TransitionClassRow)
-#: The write-log action of an override set through the API or CLI (services/transitions.py).
-OVERRIDE_ACTION = "transition.override"
 
 
 def fact_rows(data: SeedData) -> dict[type[Base], list[dict[str, Any]]]:

@@ -17,6 +17,10 @@ from app.services.lab_cache import LabCache
 from app.services.lab_state import LabSnapshot
 from app.services.limits import MAX_TEXT_LENGTH, clean_text
 
+#: The write-log action of an override (services/setup.py tells an admin's overrides from the
+#: seed's by it).
+OVERRIDE_ACTION = "transition.override"
+
 
 class TransitionPublic(BaseModel):
     """One ordered pair of distinct grasps for one object: class, p, whether overridden and
@@ -118,8 +122,6 @@ def set_override(
     row.transition_class = cls.value
     row.reason = clean_text(reason, "reason", limit=MAX_TEXT_LENGTH)
     row.created_at = datetime.now(UTC)
-    log_write(
-        session, identity, "transition.override", f"{scope} {from_grasp}->{to_grasp} {cls.value}"
-    )
+    log_write(session, identity, OVERRIDE_ACTION, f"{scope} {from_grasp}->{to_grasp} {cls.value}")
     session.flush()
     return TransitionOverridePublic.model_validate(row)

@@ -1,5 +1,6 @@
-"""`inhand db reseed`: a lab seeded with older facts adopts the shipped ones and keeps its
-records; `inhand serve` says when the two differ."""
+"""services/setup.py's reseed (`inhand db reseed`): a lab seeded with older facts adopts the
+shipped ones and keeps its records; `inhand serve` says when the two differ. The CLI's test is
+here beside the older lab it needs."""
 
 from __future__ import annotations
 
@@ -8,9 +9,7 @@ from pathlib import Path
 
 import pytest
 from sqlalchemy import func, select
-from typer.testing import CliRunner
 
-from app.cli import app as cli
 from app.cli.serve import _seed_notice
 from app.db.engine import session_scope
 from app.db.tables import (
@@ -28,8 +27,7 @@ from app.services.auth import create_token
 from app.services.errors import Conflict
 from app.services.lab_cache import lab_cache
 from app.services.setup import fact_differences, prepare_database, reseed
-
-runner = CliRunner()
+from tests.cli.runner import run
 
 
 def _older_seed(tmp_path: Path) -> Path:
@@ -146,9 +144,9 @@ def test_reseed_refuses_a_lab_with_an_object_the_seed_lacks(old_lab: str) -> Non
 def test_the_cli_reseeds_and_serve_names_what_differs(old_lab: str) -> None:
     notice = _seed_notice(old_lab)
     assert "grasps, infeasible_grasps, object_parts" in notice and "inhand db reseed" in notice
-    result = runner.invoke(cli, ["db", "reseed", "--database-url", old_lab])
+    result = run("db", "reseed", database_url=old_lab)
     assert result.exit_code == 0, result.output
     assert "replaced grasps, infeasible_grasps" in result.output
     assert _seed_notice(old_lab) == ""
-    again = runner.invoke(cli, ["db", "reseed", "--database-url", old_lab])
+    again = run("db", "reseed", database_url=old_lab)
     assert "already has the facts" in again.output
