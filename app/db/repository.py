@@ -36,6 +36,7 @@ from app.model.taxonomy import (
     TransitionClass,
     TransitionRule,
     object_classes,
+    probability_of_code,
 )
 from app.seed import GRASP_SEPARATOR, MOVEMENT_SEPARATOR
 
@@ -75,8 +76,10 @@ class Hyperparameters(BaseModel):
                    robot_prior_strength=DEFAULT_EXECUTION_PRIOR_STRENGTH)
 
     def class_probabilities(self) -> NDArray[np.float64]:
-        """(3,) probabilities in taxonomy.CLASS_CODES order."""
-        return np.array([self.p_impossible, self.p_complex, self.p_easy])
+        """(3,) the probability of each class code (index: taxonomy.CLASS_CODES)."""
+        return probability_of_code({TransitionClass.EASY: self.p_easy,
+                                    TransitionClass.COMPLEX: self.p_complex,
+                                    TransitionClass.IMPOSSIBLE: self.p_impossible})
 
 
 _REVISION = select(HyperparametersRow.revision).where(HyperparametersRow.id == 1)

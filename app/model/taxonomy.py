@@ -404,8 +404,9 @@ def derive_transition_classes(grasps: Sequence[Grasp]) -> dict[tuple[int, int], 
     }
 
 
-def _probability_of_code(probabilities: Mapping[TransitionClass, float]) -> NDArray[np.float64]:
-    """The probability of each class code (CLASS_CODES), checked to lie in [0, 1]."""
+def probability_of_code(probabilities: Mapping[TransitionClass, float]) -> NDArray[np.float64]:
+    """(3,) the probability of each class code (index: CLASS_CODES), checked to lie in
+    [0, 1]."""
     for transition_class in TransitionClass:
         value = probabilities[transition_class]
         if not 0.0 <= value <= 1.0:
@@ -471,7 +472,7 @@ class ObjectClasses:
 
     def probabilities(self, values: Mapping[TransitionClass, float]) -> NDArray[np.float64]:
         """p (M, N, N) of every cell from the class probabilities, diagonal 0 (eq. 10)."""
-        p = _probability_of_code(values)[self.codes]
+        p = probability_of_code(values)[self.codes]
         p[:, np.arange(p.shape[1]), np.arange(p.shape[1])] = 0.0
         return p
 
