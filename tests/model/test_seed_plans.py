@@ -25,7 +25,7 @@ def _some_triples(model, count: int, rng: np.random.Generator) -> list[tuple[int
 @pytest.mark.slow
 @pytest.mark.parametrize("order", PLAN_ORDERS)
 def test_seed_plans_equal_enumeration(seed_lab, order) -> None:
-    seed, model = seed_lab
+    seed, model = seed_lab.seed, seed_lab.model
     ids = [o.id for o in seed.objects]
     review = [(ids.index("pen"), 23, 19), (ids.index("ball"), 10, 23)]  # 24 -> 20, 11 -> 24
     for m, start, goal in review + _some_triples(model, 5, np.random.default_rng(8)):
