@@ -22,7 +22,7 @@ _PAGE = 1000
 def export_csv(
     session: Session, *, object_id: str | None = None, subject: str | None = None,
     include_retracted: bool = True, created_from: datetime | None = None,
-    created_before: datetime | None = None,
+    created_before: datetime | None = None, subject_prefix: str | None = None,
 ) -> bytes:
     """Given the log's filters, return the matching demonstrations as CSV (UTF-8, header
     CSV_HEADER, times in ISO 8601)."""
@@ -32,7 +32,7 @@ def export_csv(
         page, total = demonstrations.list_page(
             session, object_id=object_id, subject=subject, include_retracted=include_retracted,
             offset=offset, limit=_PAGE, created_from=created_from,
-            created_before=created_before)
+            created_before=created_before, subject_prefix=subject_prefix)
         rows.extend(page)
         offset += len(page)
         if not page or offset >= total:

@@ -190,14 +190,18 @@ def list_page(
     limit: int = 50,
     created_from: datetime | None = None,
     created_before: datetime | None = None,
+    subject_prefix: str | None = None,
 ) -> tuple[list[DemonstrationRow], int]:
     """A page of demonstrations, newest first, and how many match in all (created in
-    [created_from, created_before) when given)."""
+    [created_from, created_before) when given; `subject_prefix` matches the start of the
+    subject in any case, as an operator types it)."""
     query = select(DemonstrationRow)
     if object_id is not None:
         query = query.where(DemonstrationRow.object_id == object_id)
     if subject is not None:
         query = query.where(DemonstrationRow.subject == subject)
+    if subject_prefix:
+        query = query.where(DemonstrationRow.subject.istartswith(subject_prefix, autoescape=True))
     if created_from is not None:
         query = query.where(DemonstrationRow.created_at >= _utc(created_from))
     if created_before is not None:

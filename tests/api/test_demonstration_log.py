@@ -69,3 +69,23 @@ def test_bad_dates_name_the_field(client: TestClient) -> None:
     response = client.get(f"{API}/demonstrations/export.csv", params={"created_from": "soon"})
     assert response.status_code == 422
     assert response.json()["detail"][0]["loc"] == ["query", "created_from"]
+
+
+def test_subject_prefix_matches_the_start_in_any_case(client: TestClient) -> None:
+    for subject in ("Alice-1", "alice-2", "ALICE_3", "Bob", "xalice", "100%_A", "100x_A"):
+        _record(client, subject)
+
+    def listed(prefix: str) -> set[str]:
+        page = client.get(f"{API}/demonstrations", params={"subject_prefix": prefix}).json()
+        return {item["subject"] for item in page["items"]}
+
+    assert listed("alice") == {"Alice-1", "alice-2", "ALICE_3"}
+    assert listed("ALICE-") == {"Alice-1", "alice-2"}
+    # % and _ are text, not wildcards.
+    assert listed("100%") == {"100%_A"} and listed("100%_") == {"100%_A"}
+    assert listed("alice_") == {"ALICE_3"}
+    assert listed("zed") == set()
+    assert {r["subject"] for r in _rows(client, subject_prefix="b")} == {"Bob"}
+    # The exact filter stays exact.
+    exact = client.get(f"{API}/demonstrations", params={"subject": "alice-2"}).json()
+    assert [item["subject"] for item in exact["items"]] == ["alice-2"]

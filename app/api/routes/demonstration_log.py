@@ -20,6 +20,8 @@ def export_log(
     _reader: TokenHolder,
     object: Annotated[str | None, Query(max_length=64)] = None,
     subject: Annotated[str | None, Query(max_length=1000)] = None,
+    subject_prefix: Annotated[str | None, Query(
+        max_length=1000, description="only subjects starting with this text, in any case")] = None,
     include_retracted: bool = True,
     created_from: datetime | None = None,
     created_before: datetime | None = None,
@@ -28,7 +30,7 @@ def export_log(
     `inhand demo import`)."""
     body = demonstration_log.export_csv(
         session, object_id=object, subject=subject, include_retracted=include_retracted,
-        created_from=created_from, created_before=created_before)
+        created_from=created_from, created_before=created_before, subject_prefix=subject_prefix)
     filename = f"inhand-demonstrations-{datetime.now(UTC):%Y%m%d-%H%M%S}.csv"
     return Response(body, media_type="text/csv",
                     headers={"Content-Disposition": f'attachment; filename="{filename}"'})

@@ -55,6 +55,8 @@ def list_demonstrations(
     _reader: TokenHolder,
     object: Annotated[str | None, Query(max_length=64)] = None,
     subject: Annotated[str | None, Query(max_length=1000)] = None,
+    subject_prefix: Annotated[str | None, Query(
+        max_length=1000, description="only subjects starting with this text, in any case")] = None,
     include_retracted: bool = True,
     offset: Offset = 0,
     limit: Annotated[int, Query(ge=1, le=1000)] = 50,
@@ -63,10 +65,12 @@ def list_demonstrations(
     created_before: Annotated[datetime | None, Query(
         description="only those created before this time (ISO 8601; naive = UTC)")] = None,
 ) -> DemonstrationPage:
-    """Demonstrations, newest first, filtered by object, subject and creation time."""
+    """Demonstrations, newest first, filtered by object, subject (exact, or its start in any
+    case) and creation time."""
     rows, total = demonstrations.list_page(
         session, object_id=object, subject=subject, include_retracted=include_retracted,
-        offset=offset, limit=limit, created_from=created_from, created_before=created_before)
+        offset=offset, limit=limit, created_from=created_from, created_before=created_before,
+        subject_prefix=subject_prefix)
     return DemonstrationPage(items=[_public(r) for r in rows], total=total, offset=offset,
                              limit=limit)
 
