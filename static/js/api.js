@@ -1,8 +1,14 @@
 // The one place the pages talk to the REST API: JSON in and out, errors as ApiError, and the
-// API token (Authorization: Bearer ...), asked for once and kept in sessionStorage.
+// API token (Authorization: Bearer ...), kept in sessionStorage. A token is asked for only by
+// requests that need one (they pass `askReason`); a token the server refuses is forgotten, and
+// reads that do not need it are sent again without it.
 
 const API = "/api/v1";
 const TOKEN_KEY = "inhand.token";
+/** Fired on window whenever the tab's token is set, changed or forgotten. */
+export const TOKEN_EVENT = "inhand:token";
+const REJECTED = "The token this tab had was not accepted: it is unknown or has been revoked.";
+let rejected = false; // the last token was refused by the server (and forgotten)
 
 /** An error answer of the API: status and FastAPI's detail list [{loc, msg}]. */
 export class ApiError extends Error {
@@ -29,9 +35,17 @@ export function storedToken() {
   return sessionStorage.getItem(TOKEN_KEY);
 }
 
-export function storeToken(token) {
+/** Keep (or with null forget) this tab's token; `refused`: the server did not accept it. */
+export function storeToken(token, { refused = false } = {}) {
   if (token) sessionStorage.setItem(TOKEN_KEY, token.trim());
   else sessionStorage.removeItem(TOKEN_KEY);
+  rejected = refused;
+  dispatchEvent(new Event(TOKEN_EVENT));
+}
+
+/** Whether the server refused the last token of this tab (so it was forgotten). */
+export function tokenRejected() {
+  return rejected;
 }
 
 /** `inhand serve` prints a link with #token=...: keep it for this tab, then hide it. */
@@ -46,7 +60,7 @@ export function adoptTokenFromLink() {
 
 let asking = null; // one token dialog at a time, shared by concurrent requests
 
-/** Ask the operator for a token; resolves to it, or null if they cancel. */
+/** Ask the operator for a token (why: `reason`); resolves to it, or null if they cancel. */
 export function askForToken(reason) {
   if (asking) return asking;
   const dialog = document.createElement("dialog");
@@ -57,15 +71,15 @@ export function askForToken(reason) {
       <p class="reason"></p>
       <label for="token-input">Token for this station</label>
       <input id="token-input" name="token" type="password" autocomplete="off" required>
-      <p class="hint">Printed by <code>inhand serve</code> or made with
-        <code>inhand token create --role operator --name station-1</code>.
-        It is kept in this tab only.</p>
+      <p class="hint">The lab's admin gives each station its token (made with
+        <code>inhand token create --role operator</code>; the link <code>inhand serve</code>
+        prints carries one). It is kept in this tab only.</p>
       <div class="actions">
         <button type="button" class="cancel">Cancel</button>
         <button value="save" class="primary">Use token</button>
       </div>
     </form>`;
-  dialog.querySelector(".reason").textContent = reason;
+  dialog.querySelector(".reason").textContent = rejected ? `${REJECTED} ${reason}` : reason;
   dialog.querySelector(".cancel").addEventListener("click", () => dialog.close("cancel"));
   document.body.append(dialog);
   asking = new Promise((resolve) => {
@@ -89,7 +103,8 @@ function url(path, query) {
   return target;
 }
 
-async function errorOf(response) {
+/** The answer's error; a refused or missing token is said in an operator's words. */
+async function errorOf(response, sentToken) {
   let detail = `${response.status} ${response.statusText}`;
   try {
     const body = await response.json();
@@ -97,11 +112,24 @@ async function errorOf(response) {
   } catch {
     // not JSON: keep the status line
   }
-  return new ApiError(response.status, detail);
+  const error = new ApiError(response.status, detail);
+  if (response.status === 401) {
+    return new ApiError(401, sentToken ? REJECTED
+      : "This needs an API token: press “Set token” at the top right.");
+  }
+  if (response.status === 403) {
+    return new ApiError(403, `The token of this tab may not do this (${error.message}).`);
+  }
+  return error;
 }
 
-/** Send one request; on 401 ask for a token once and retry. Returns the Response. */
-async function send(method, path, { query, body, headers = {}, keepalive = false } = {}) {
+/**
+ * Send one request and return the Response. A refused token is forgotten; then a request
+ * with `askReason` asks the operator for a token (once) and is sent again with it, any other
+ * is sent again without a token (reads are open unless the lab says otherwise).
+ */
+async function send(method, path, { query, body, headers = {}, keepalive = false,
+  askReason = null } = {}) {
   for (let attempt = 0; ; attempt += 1) {
     const sent = { ...headers };
     const token = storedToken();
@@ -112,9 +140,11 @@ async function send(method, path, { query, body, headers = {}, keepalive = false
       body: body === undefined ? undefined : JSON.stringify(body),
     });
     if (response.ok) return response;
-    const error = await errorOf(response);
-    if (response.status !== 401 || attempt > 0 || keepalive) throw error;
-    if (!(await askForToken(error.message))) throw error;
+    const error = await errorOf(response, Boolean(token));
+    if (response.status !== 401) throw error;
+    if (token) storeToken(null, { refused: true });
+    if (attempt > 0 || keepalive) throw error;
+    if (askReason ? !(await askForToken(askReason)) : !token) throw error;
   }
 }
 
@@ -124,14 +154,14 @@ async function json(method, path, options) {
 }
 
 export const api = {
-  get: (path, query) => json("GET", path, { query }),
+  get: (path, query, options = {}) => json("GET", path, { ...options, query }),
   post: (path, body, options = {}) => json("POST", path, { ...options, body }),
   put: (path, body) => json("PUT", path, { body }),
   delete: (path, options = {}) => json("DELETE", path, options),
 
   /** Download a file (exports need the token, so no plain link); onProgress(0..1 or null). */
-  async download(path, query, onProgress) {
-    const response = await send("GET", path, { query });
+  async download(path, query, onProgress, options = {}) {
+    const response = await send("GET", path, { ...options, query });
     const total = Number(response.headers.get("Content-Length")) || 0;
     const reader = response.body.getReader();
     const chunks = [];

@@ -1,9 +1,13 @@
-// Data: the demonstration log with filters (object, subject, dates), retraction with a
-// confirmation, and downloads of the policy tables and of the log.
+// Data: the demonstration log with filters (object, subject by its start in any case, dates),
+// retraction with a confirmation, and downloads of the policy tables and of the log.
 
-import { api } from "./api.js";
+import { api, ApiError } from "./api.js";
 import { loadCatalog, objectOptions } from "./catalog.js";
-import { busy, clearErrors, el, format, initPage, showError } from "./ui.js";
+import {
+  busy, clearErrors, clearFieldError, el, format, initPage, sequenceSteps, showError,
+} from "./ui.js";
+
+const LOG_REASON = "The demonstration log names the subjects: it needs an API token of the lab.";
 
 const PAGE = 50;
 const form = document.querySelector("#filters");
@@ -23,27 +27,44 @@ function localMidnight(value, days = 0) {
 function filters() {
   return {
     object: form.object.value || undefined,
-    subject: form.subject.value.trim() || undefined,
+    subject_prefix: form.subject_prefix.value.trim() || undefined,
     created_from: localMidnight(form.created_from.value),
     created_before: localMidnight(form.created_before.value, 1),
     include_retracted: form.include_retracted.checked,
   };
 }
 
+/** A To date before the From date matches nothing: say so beside To (null when fine). */
+function datesProblem() {
+  const from = form.created_from.value;
+  const to = form.created_before.value;
+  if (!from || !to || from <= to) return null;
+  return new ApiError(422, [{ loc: ["query", "created_before"],
+    msg: `To (${to}) is before From (${from}): choose a To date on or after From.` }]);
+}
+
+/** Check the dates as they change; true when they are usable. */
+function checkDates() {
+  const problem = datesProblem();
+  if (problem) showError(form, problem);
+  else clearFieldError(form, "created_before");
+  return !problem;
+}
+
 async function load() {
   clearErrors(form);
+  if (!checkDates()) {
+    document.querySelector("#count").textContent = "";
+    log.replaceChildren(el("p", { class: "muted" }, "Nothing shown: fix the dates."));
+    return;
+  }
   try {
-    const page = await api.get("/demonstrations", { ...filters(), offset, limit: PAGE });
+    const page = await api.get("/demonstrations", { ...filters(), offset, limit: PAGE },
+      { askReason: LOG_REASON });
     render(page);
   } catch (error) {
     showError(form, error);
   }
-}
-
-function sequence(ids) {
-  return el("span", { class: "seq" }, ids.flatMap((id, index) => [
-    index ? el("span", { class: "to", "aria-hidden": "true" }, "→") : null,
-    el("span", { class: "step", title: catalog.grasp(id)?.name }, String(id))]));
 }
 
 function render(page) {
@@ -69,7 +90,7 @@ function row(item) {
     el("td", { class: "number" }, String(item.id)),
     el("td", {}, format.time(item.created_at)),
     el("td", {}, catalog.object(item.object)?.name ?? item.object),
-    el("td", {}, sequence(item.sequence)),
+    el("td", {}, sequenceSteps(item.sequence, catalog.grasp)),
     el("td", {}, item.subject),
     el("td", {}, item.operator),
     el("td", {}, item.notes),
@@ -91,7 +112,7 @@ function confirmRetract(item, button) {
       return;
     }
     try {
-      await api.delete(`/demonstrations/${item.id}`);
+      await api.delete(`/demonstrations/${item.id}`, { askReason: LOG_REASON });
       message.textContent = `Demonstration #${item.id} retracted; its counts were subtracted.`;
       await load();
       log.querySelector(`tr[data-id="${item.id}"] td`)?.setAttribute("tabindex", "-1");
@@ -103,7 +124,7 @@ function confirmRetract(item, button) {
   dialog.showModal();
 }
 
-async function download(button, path, query) {
+async function download(button, path, query, options) {
   const bar = document.querySelector("#download-progress");
   const status = document.querySelector("#download-status span");
   await busy(button, async () => {
@@ -114,7 +135,7 @@ async function download(button, path, query) {
       const { name, bytes } = await api.download(path, query, (fraction) => {
         if (fraction === null) bar.removeAttribute("value");
         else bar.value = fraction;
-      });
+      }, options);
       status.textContent = `Saved ${name} (${(bytes / 1024).toFixed(1)} KiB).`;
     } catch (error) {
       status.textContent = `Download failed: ${error.message}`;
@@ -148,8 +169,14 @@ async function main() {
       { format: button.dataset.export, policy: document.querySelector("#export-policy").value }));
   }
   const logButton = document.querySelector("#download-log");
-  logButton.addEventListener("click", () => download(logButton, "/demonstrations/export.csv",
-    filters()));
+  logButton.addEventListener("click", () => {
+    if (checkDates()) {
+      download(logButton, "/demonstrations/export.csv", filters(), { askReason: LOG_REASON });
+    }
+  });
+  for (const input of [form.created_from, form.created_before]) {
+    input.addEventListener("change", checkDates);
+  }
   await load();
 }
 

@@ -3,20 +3,15 @@
 
 import { api } from "./api.js";
 import { graspOptions, loadCatalog, objectOptions } from "./catalog.js";
-import { clearErrors, el, format, graspLabel, initPage, showError } from "./ui.js";
+import {
+  clearErrors, el, format, graspLabel, initPage, sequenceSteps, showError,
+} from "./ui.js";
 import { HandView, sequencePosition } from "./viewer.js";
 
 const form = document.querySelector("#plan-form");
 const plans = document.querySelector("#plans");
 let catalog;
 let hand;
-
-function sequenceCell(grasps) {
-  return el("span", { class: "seq" }, grasps.flatMap((id, index) => [
-    index ? el("span", { class: "to", "aria-hidden": "true" }, "→") : null,
-    el("span", { class: "step", title: catalog.grasp(id)?.name }, String(id)),
-  ]));
-}
 
 function chosen() {
   return {
@@ -33,6 +28,7 @@ async function plan(event) {
   try {
     const answer = await api.get("/plan", query);
     render(answer);
+    hand.show(answer.start, answer.object); // the scene follows the plan shown
   } catch (error) {
     showError(form, error);
   }
@@ -62,7 +58,7 @@ function render(answer) {
   }
   const rows = answer.sequences.map((sequence, index) => el("tr", {},
     el("td", { class: "number" }, String(index + 1)),
-    el("td", {}, sequenceCell(sequence.grasps),
+    el("td", {}, sequenceSteps(sequence.grasps, catalog.grasp),
       el("div", { class: "muted" }, sequence.grasps.map((id) => catalog.grasp(id).name).join(" → "))),
     el("td", { class: "number" }, format.probability(sequence.success_probability)),
     el("td", { class: "number" }, format.probability(sequence.policy_probability)),
@@ -113,7 +109,10 @@ async function main() {
   form.addEventListener("submit", plan);
   await hand.start();
   hand.show(Number(form.start.value), form.object.value);
-  form.start.addEventListener("change", () => hand.show(Number(form.start.value), form.object.value));
+  // The scene follows the form: the start (or the goal just chosen) with the chosen object.
+  for (const field of [form.start, form.object]) {
+    field.addEventListener("change", () => hand.show(Number(form.start.value), form.object.value));
+  }
   form.goal.addEventListener("change", () => hand.show(Number(form.goal.value), form.object.value));
   if (given.has("start")) plan();
 }

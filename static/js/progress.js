@@ -6,17 +6,11 @@
 import { api, ApiError } from "./api.js";
 import { loadCatalog, objectOptions } from "./catalog.js";
 import { barList, graphGroups, histogram, transitionGraph } from "./charts.js";
-import { clearErrors, el, format, initPage, showError } from "./ui.js";
+import { clearErrors, el, format, initPage, sequenceSteps, showError } from "./ui.js";
 
 const form = document.querySelector("#progress-form");
 const graphObject = document.querySelector("#graph-object");
 let catalog;
-
-function seq(grasps) {
-  return el("span", { class: "seq" }, grasps.flatMap((id, index) => [
-    index ? el("span", { class: "to", "aria-hidden": "true" }, "→") : null,
-    el("span", { class: "step", title: catalog.grasp(id)?.name }, String(id))]));
-}
 
 async function entropy(object, bins) {
   const report = await api.get("/progress/entropy", { object, bins });
@@ -68,7 +62,8 @@ async function changed(object) {
     return;
   }
   const cell = (planned) => (planned
-    ? [seq(planned.grasps), el("div", { class: "muted" }, format.probability(planned.policy_probability))]
+    ? [sequenceSteps(planned.grasps, catalog.grasp),
+      el("div", { class: "muted" }, format.probability(planned.policy_probability))]
     : el("span", { class: "muted" }, "none"));
   box.replaceChildren(el("table", {},
     el("thead", {}, el("tr", {}, el("th", {}, "Start → goal"), el("th", {}, "Before"),

@@ -1,7 +1,8 @@
 // Small helpers shared by the pages: building DOM, showing API errors next to their fields,
 // the header's token button, number formats.
 
-import { adoptTokenFromLink, ApiError, askForToken, storedToken, storeToken } from "./api.js";
+import { adoptTokenFromLink, ApiError, askForToken, storedToken, TOKEN_EVENT, tokenRejected }
+  from "./api.js";
 
 /** Create an element: el("button", {type: "button", class: "x", onclick}, "text", child). */
 export function el(tag, attributes = {}, ...children) {
@@ -34,6 +35,15 @@ export function clearErrors(form) {
     message.hidden = true;
   }
   for (const field of form.querySelectorAll("[aria-invalid]")) field.removeAttribute("aria-invalid");
+}
+
+/** Remove the error shown for one field (once the operator changes it, it is stale). */
+export function clearFieldError(form, field) {
+  for (const message of form.querySelectorAll(`[data-error-for="${CSS.escape(field)}"]`)) {
+    message.textContent = "";
+    message.hidden = true;
+  }
+  form.querySelector(`[name="${CSS.escape(field)}"]`)?.removeAttribute("aria-invalid");
 }
 
 /** Show an error: each API field message beside [data-error-for=field], the rest at the form. */
@@ -85,6 +95,11 @@ export const format = {
     { hour: "2-digit", minute: "2-digit", hourCycle: "h23" }),
 };
 
+/** Ask for this tab's token (the header's button, or a page's own "Set token"). */
+export function chooseToken() {
+  return askForToken("Enter the token this station should use.");
+}
+
 /** Header: mark the current page, adopt a #token= link, let the operator set the token. */
 export function initPage() {
   adoptTokenFromLink();
@@ -97,20 +112,24 @@ export function initPage() {
   const label = () => {
     button.textContent = storedToken() ? "Token ✓" : "Set token";
     button.title = storedToken() ? "An API token is set for this tab; click to change it"
-      : "Recording and the demonstration log need an API token";
+      : tokenRejected() ? "The token of this tab was not accepted; click to enter another"
+        : "Recording and the demonstration log need an API token";
   };
-  button.addEventListener("click", async () => {
-    const previous = storedToken();
-    storeToken(null);
-    if (!(await askForToken("Enter the token this station should use.")) && previous) {
-      storeToken(previous);
-    }
-    label();
-  });
+  button.addEventListener("click", chooseToken);
+  addEventListener(TOKEN_EVENT, label);
   label();
 }
 
 /** A grasp as "22 Tripod". */
 export function graspLabel(grasp) {
   return `${grasp.id} ${grasp.name}`;
+}
+
+/** A grasp sequence as its numbers "24 → 8 → 20"; hovering a number names its grasp, and
+ * hovering the sequence names them all. `grasp(id)` gives a grasp of the catalog. */
+export function sequenceSteps(ids, grasp) {
+  const labels = ids.map((id) => (grasp(id) ? graspLabel(grasp(id)) : String(id)));
+  return el("span", { class: "seq", title: labels.join(" → ") }, ids.flatMap((id, index) => [
+    index ? el("span", { class: "to", "aria-hidden": "true" }, "→") : null,
+    el("abbr", { class: "step", title: labels[index] }, String(id))]));
 }

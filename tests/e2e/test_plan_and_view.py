@@ -158,3 +158,24 @@ def test_plan_page_names_its_order_and_switches_between_orders(page: Page, lab: 
     screenshot(page, "plan-orders")
     # The review's example: the likeliest pen sequence 24 -> 20 is the direct, unsure move.
     assert generated[0]["success_probability"] > likeliest[0]["success_probability"]
+
+
+def test_the_scene_follows_the_object_and_the_plan(page: Page, lab: Lab) -> None:
+    page.goto(lab.page_url("/plan.html?start=22&goal=29&object=pen&k=2"))
+    expect(page.locator("#plan-table tbody tr")).to_have_count(2)
+    session = view_session(page)
+    _wait(lab, session, lambda s: s["command"]["object"] == "pen")
+    # Another object: the hand holds it at once, before any Play.
+    page.select_option("#object", "ball")
+    _wait(lab, session, lambda s: s["command"] == {
+        "kind": "grasp", "grasps": [22], "object": "ball", "loop": False})
+    # After a row was played, pressing Plan shows the planned start with its object again.
+    page.select_option("#start", "11")
+    page.select_option("#goal", "26")
+    page.get_by_role("button", name="Plan", exact=True).click()
+    expect(page.locator("#plan-table tbody tr").first).to_contain_text("11")
+    page.locator("[data-play='0']").click()
+    _wait(lab, session, lambda s: s["command"]["kind"] == "sequence")
+    page.get_by_role("button", name="Plan", exact=True).click()
+    _wait(lab, session, lambda s: s["command"] == {
+        "kind": "grasp", "grasps": [11], "object": "ball", "loop": False})

@@ -7,7 +7,7 @@ import csv
 import io
 
 import pytest
-from playwright.sync_api import Browser, Page, expect
+from playwright.sync_api import Browser, Locator, Page, expect
 
 from tests.e2e.conftest import (
     Lab,
@@ -101,7 +101,7 @@ def test_a_page_without_a_token_asks_for_one_once(
         page.goto(f"{lab.base_url}/data.html")  # no #token= in the link
         dialog = page.locator("dialog.token-dialog")
         expect(dialog).to_be_visible()
-        expect(dialog).to_contain_text("token is required")
+        expect(dialog).to_contain_text("needs an API token")
         page.keyboard.type(lab.token)
         page.keyboard.press("Enter")
         page.locator("#log-table").wait_for()
@@ -141,3 +141,64 @@ def test_the_browser_reaches_nothing_outside_the_machine(
         watch.outside.clear()  # expected here; any other test fails on such a request
     finally:
         page.close()
+
+
+# Eight demonstrations of the ladle as an operator following the queue recorded them (issue 14):
+# under the plan comparison before the tie tolerance, Fig. 9 listed float ties such as
+# 16 -> 7: 16, 9, 7 (0.08465608465608464) vs 16, 24, 7 (...65) on parent sets none of them touched.
+LADLE_WALK = [[25, 20], [25, 29, 9], [25, 32, 24], [25, 16, 33], [25, 14, 31], [16, 9, 8],
+              [16, 20, 14], [29, 25, 8]]
+
+
+def _steps(cell: Locator) -> list[int]:
+    seq = cell.locator(".seq")
+    return [int(g) for g in seq.inner_text().replace("\n", "").split("→")] if seq.count() else []
+
+
+def test_changed_plans_are_only_those_learning_touched(page: Page, lab: Lab) -> None:
+    for index, sequence in enumerate(LADLE_WALK):
+        _record(lab, "ladle", sequence, f"walk-{index % 3}")
+    rows = lab.api.get("/policy/export", params={"format": "json"}).json()["policy"]
+    demonstrated = {(r["state"], r["goal"]) for r in rows
+                    if r["object"] == "ladle" and r["count"] > 0}
+    page.goto(lab.page_url("/progress.html?object=ladle"))
+    page.locator("body[data-loaded='ladle']").wait_for()
+    changed = page.locator("#changed tbody tr")
+    assert changed.count() > 0
+    for row in changed.all():
+        start, goal = (int(g) for g in row.locator("td").nth(0).inner_text().split("→"))
+        before, after = _steps(row.locator("td").nth(1)), _steps(row.locator("td").nth(2))
+        assert all((plan[0], plan[-1]) == (start, goal) for plan in (before, after) if plan)
+        # A generated plan changes only where it passes a parent set (grasp, goal) with counts.
+        assert any((grasp, goal) in demonstrated for plan in (before, after)
+                   for grasp in plan[:-1]), f"{start} -> {goal}: {before} vs {after}"
+
+
+def test_data_filters_by_subject_prefix_and_checks_the_dates(page: Page, lab: Lab) -> None:
+    for subject in ("Prefix-A1", "prefix-a2", "PREFIX-B", "other-prefix-a"):
+        _record(lab, "mug_body", [3, 1], subject)
+    page.goto(lab.page_url("/data.html"))
+    page.locator("#log-table").wait_for()
+    page.fill("#subject", "prefix-A")
+    page.click("#filters button[type='submit']")
+    subjects = page.locator("#log-table tbody tr td:nth-child(5)")
+    expect(subjects).to_have_count(2)
+    assert sorted(subjects.all_inner_texts()) == ["Prefix-A1", "prefix-a2"]
+    # Hovering a sequence names its grasps.
+    names = {g["id"]: g["name"] for g in lab.api.get("/grasps").json()}
+    first = page.locator("#log-table tbody tr").first.locator(".seq")
+    assert first.get_attribute("title") == f"3 {names[3]} → 1 {names[1]}"
+    assert first.locator(".step").first.get_attribute("title") == f"3 {names[3]}"
+    # From after To says so beside To, and shows nothing until fixed.
+    page.fill("#from", "2030-01-02")
+    page.fill("#to", "2030-01-01")
+    error = page.locator("[data-error-for='created_before']")
+    expect(error).to_be_visible()
+    expect(error).to_contain_text("before From")
+    expect(page.locator("#to")).to_have_attribute("aria-invalid", "true")
+    page.click("#filters button[type='submit']")
+    expect(page.locator("#log")).to_contain_text("fix the dates")
+    page.fill("#to", "2030-01-03")
+    expect(error).to_be_hidden()
+    page.click("#filters button[type='submit']")
+    expect(page.locator("#log")).to_contain_text("No demonstration matches")
