@@ -74,6 +74,7 @@ function render(page) {
     ? `${page.offset + 1}–${last} of ${page.total}` : "";
   document.querySelector("#previous").disabled = page.offset === 0;
   document.querySelector("#next").disabled = last >= page.total;
+  document.querySelector(".pager").hidden = !page.total;
   if (!page.items.length) {
     log.replaceChildren(el("p", { class: "muted" }, "No demonstration matches these filters."));
     return;

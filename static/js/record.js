@@ -1,12 +1,19 @@
 // Record: the queue says what to demonstrate next (highest normalised entropy, leased to this
-// station), the hand shows its start and goal, the operator clicks the grasps the subject
+// station), the hand shows its start and goal, the operator picks the grasps the subject
 // goes through and submits; the next query follows.
 
-import { api, ApiError, storedToken } from "./api.js";
+import { api, ApiError, askForToken, storedToken, TOKEN_EVENT } from "./api.js";
 import { loadCatalog, objectOptions, thumbnailUrl } from "./catalog.js";
+import { bindShortcuts } from "./keys.js";
 import { GraspPalette } from "./palette.js";
-import { busy, clearErrors, el, format, graspLabel, initPage, showError } from "./ui.js";
+import { sequenceProblem } from "./sequence-rules.js";
+import {
+  busy, chooseToken, clearErrors, clearFieldError, el, format, graspLabel, initPage, showError,
+} from "./ui.js";
 import { HandView, sequencePosition } from "./viewer.js";
+
+const RECORD_REASON = "This station needs an operator token to record demonstrations and to "
+  + "hold its queries.";
 
 const form = document.querySelector("#record-form");
 const objectChoice = document.querySelector("#object-choice");
@@ -18,14 +25,17 @@ const submit = document.querySelector("#submit");
 
 const state = {
   catalog: null,
+  horizon: null, // D: a demonstration has at most D + 1 grasps
   query: null, // {object, start, goal, normalized_entropy, demonstrations, ...}
   claimed: false, // whether this station holds a lease on the query
   expires: null,
+  leaseProblem: null, // why the query is not leased, in the operator's words
   sequence: [],
   idempotencyKey: null, // one per submission, kept for its retries
 };
 
 let hand;
+let palette;
 
 function objectName(id) {
   return state.catalog.object(id)?.name ?? id;
@@ -35,22 +45,25 @@ function currentObject() {
   return state.query?.object ?? (objectChoice.value || null);
 }
 
-/** Ask the queue for the next query: a lease when the token allows it, else the ranking. */
-async function nextQuery({ skip = false } = {}) {
+/** Ask the queue for the next query: a lease when the token allows it, else the ranking.
+ * `replay: false` keeps the hand where it is (the same query, leased now). */
+async function nextQuery({ skip = false, replay = true } = {}) {
   const previous = state.claimed ? state.query : null;
   const object = objectChoice.value || null;
   let query = null;
   let claimed = false;
   let expires = null;
+  let leaseProblem = "this station has no token yet";
   clearErrors(form);
   if (storedToken()) {
     try {
-      const claim = await api.post("/queries/claim", { object });
+      const claim = await api.post("/queries/claim", { object }, { askReason: RECORD_REASON });
       ({ query } = claim);
       claimed = true;
       expires = claim.expires_at;
     } catch (error) {
       if (!(error instanceof ApiError) || ![401, 403].includes(error.status)) throw error;
+      leaseProblem = error.message;
     }
   }
   if (!query) {
@@ -59,13 +72,14 @@ async function nextQuery({ skip = false } = {}) {
     query = ranked[index % Math.max(ranked.length, 1)] ?? null;
   }
   if (previous && !same(previous, query)) await release(previous);
-  Object.assign(state, { query, claimed, expires });
+  const moved = !same(state.query, query);
+  Object.assign(state, { query, claimed, expires, leaseProblem: claimed ? null : leaseProblem });
   state.sequence = query ? [query.start] : [];
   state.idempotencyKey = null;
   renderQuery();
   renderSequence();
   // Start, goal and back once: the hand ends where the subject begins.
-  if (query) hand.play([query.start, query.goal, query.start], query.object);
+  if (query && (replay || moved)) hand.play([query.start, query.goal, query.start], query.object);
 }
 
 function same(a, b) {
@@ -77,26 +91,34 @@ function release(query, keepalive = false) {
     .catch(() => null); // expired already: nothing to give back
 }
 
-function graspFigure(id, role, object) {
+/** Fill a query grasp's button: thumbnail (holding the object), name, category. */
+function showFigure(button, id, object) {
   const grasp = state.catalog.grasp(id);
-  return el("figure", { class: `grasp-figure ${role}` },
-    el("img", { src: thumbnailUrl(id, object), alt: "", width: 120, height: 120 }),
-    el("figcaption", {}, el("span", { class: "role" }, role), el("strong", {}, graspLabel(grasp)),
-      el("span", { class: "muted" }, `${grasp.category} · ${grasp.opposition}`)));
+  button.querySelector("img").src = thumbnailUrl(id, object);
+  button.querySelector("strong").textContent = graspLabel(grasp);
+  button.querySelector(".muted").textContent = `${grasp.category} · ${grasp.opposition}`;
+}
+
+function leaseText() {
+  if (state.claimed) return `yours until ${format.clock(state.expires)}`;
+  return [`not leased: ${state.leaseProblem}`, storedToken() ? null : el("button", {
+    type: "button", class: "link-button", onclick: chooseToken }, "Set token")];
 }
 
 function renderQuery() {
   const query = state.query;
+  // The palette marks the grasps ruled out for the object of this query (it may have moved).
+  palette.markInfeasible(state.catalog.object(currentObject())?.infeasible_grasps ?? []);
+  document.querySelector("#query-grasps").hidden = !query;
   if (!query) {
     queryBox.replaceChildren(el("p", {}, "Nothing to record: every parent set is decided."));
+    delete queryBox.dataset.start;
     return;
   }
+  showFigure(document.querySelector("#show-start"), query.start, query.object);
+  showFigure(document.querySelector("#show-goal"), query.goal, query.object);
   const entropy = query.normalized_entropy;
   queryBox.replaceChildren(
-    el("div", { class: "query-grasps" },
-      graspFigure(query.start, "start", query.object),
-      el("span", { class: "arrow", "aria-hidden": "true" }, "→"),
-      graspFigure(query.goal, "goal", query.object)),
     el("dl", { class: "query-facts" },
       el("dt", {}, "Object"), el("dd", { id: "query-object" }, objectName(query.object)),
       el("dt", {}, "Demonstrations"),
@@ -107,16 +129,7 @@ function renderQuery() {
         el("meter", { min: 0, max: 1, value: entropy, "aria-label": "H′" }),
         ` ${format.entropy(entropy)}`),
       el("dt", {}, "Queue"),
-      el("dd", {}, state.claimed ? `yours until ${format.clock(state.expires)}`
-        : "not leased (needs an operator token)")),
-    el("div", { class: "actions" },
-      el("button", { type: "button", onclick: () => hand.show(query.start, query.object) },
-        "Show start"),
-      el("button", { type: "button", onclick: () => hand.show(query.goal, query.object) },
-        "Show goal"),
-      el("button", { type: "button",
-        onclick: () => hand.play([query.start, query.goal, query.start], query.object) },
-      "Start ⇄ goal")));
+      el("dd", { id: "query-lease", dataset: { leased: String(state.claimed) } }, leaseText())));
   queryBox.dataset.start = query.start;
   queryBox.dataset.goal = query.goal;
   queryBox.dataset.object = query.object;
@@ -135,11 +148,19 @@ function renderSequence() {
       marks.length ? el("span", { class: "mark" }, marks.join(", ")) : null);
   }));
   if (!sequence.length) sequenceList.append(el("li", { class: "empty" }, "No grasp yet."));
-  sequenceNote.textContent = sequenceAdvice();
+  // An error the server gave for an earlier sequence no longer applies.
+  clearFieldError(form, "sequence");
+  form.querySelector(".form-error").hidden = true;
+  const problem = sequenceProblem(sequence, state.horizon);
+  sequenceNote.textContent = problem ?? sequenceAdvice();
+  sequenceNote.classList.toggle("problem", Boolean(problem));
+  sequenceNote.dataset.ready = String(!problem && sequenceNote.textContent === READY);
   document.querySelector("#undo").disabled = !sequence.length;
   document.querySelector("#clear").disabled = !sequence.length;
   document.querySelector("#play-sequence").disabled = sequence.length < 2;
 }
+
+const READY = "Ready to record.";
 
 function sequenceAdvice() {
   const { sequence, query } = state;
@@ -152,22 +173,25 @@ function sequenceAdvice() {
   }
   if (sequence.length === 1) return `Add the grasps the subject goes through, up to the goal ${query.goal}.`;
   if (last !== query.goal) return `The last grasp is taken as the goal; the query's goal is ${query.goal}.`;
-  return "Ready to record.";
+  return READY;
+}
+
+function sequenceChanged() {
+  state.idempotencyKey = null;
+  renderSequence();
 }
 
 function addGrasp(grasp) {
   if (state.sequence[state.sequence.length - 1] !== grasp.id) {
     state.sequence.push(grasp.id); // a repeat is a hold: it collapses
-    state.idempotencyKey = null;
   }
-  renderSequence();
+  sequenceChanged();
   hand.show(grasp.id, currentObject());
 }
 
 function undo() {
   state.sequence.pop();
-  state.idempotencyKey = null;
-  renderSequence();
+  sequenceChanged();
   const last = state.sequence[state.sequence.length - 1];
   if (last) hand.show(last, currentObject());
 }
@@ -176,12 +200,24 @@ function describe(keys) {
   return keys.map((k) => `${k.state} → ${k.action} (goal ${k.goal})`).join(", ");
 }
 
+/** What keeps the form from being recorded, as API-style field errors (none: []). */
+function formProblems(subject) {
+  const problems = [];
+  if (!subject) problems.push({ loc: ["body", "subject"], msg: "enter the subject's id" });
+  const sequence = state.sequence.length < 2
+    ? "add the grasps the subject went through: a demonstration has at least 2 different grasps"
+    : sequenceProblem(state.sequence, state.horizon);
+  if (sequence) problems.push({ loc: ["body", "sequence"], msg: sequence });
+  return problems;
+}
+
 async function record(event) {
   event.preventDefault();
   clearErrors(form);
   const subject = form.subject.value.trim();
-  if (!subject) {
-    showError(form, new ApiError(422, [{ loc: ["body", "subject"], msg: "enter the subject's id" }]));
+  const problems = formProblems(subject);
+  if (problems.length) {
+    showError(form, new ApiError(422, problems));
     return;
   }
   state.idempotencyKey ??= crypto.getRandomValues(new Uint32Array(4)).join("-");
@@ -189,13 +225,13 @@ async function record(event) {
     notes: form.notes.value };
   await busy(submit, async () => {
     try {
-      const recorded = await api.post("/demonstrations", sent,
-        { headers: { "Idempotency-Key": state.idempotencyKey } });
+      const recorded = await api.post("/demonstrations", sent, {
+        headers: { "Idempotency-Key": state.idempotencyKey }, askReason: RECORD_REASON });
       state.claimed = false; // the lease ends with the submission
       showResult(recorded, sent);
       form.notes.value = "";
-      await nextQuery();
-      document.querySelector("#grasp-search").focus();
+      await advance();
+      palette.search.focus();
     } catch (error) {
       showError(form, error);
     }
@@ -216,6 +252,50 @@ function showResult(recorded, sent) {
   result.dataset.id = recorded.id;
 }
 
+function bindControls() {
+  objectChoice.addEventListener("change", () => advance());
+  document.querySelector("#skip-query").addEventListener("click", (event) =>
+    busy(event.currentTarget, () => advance({ skip: true })));
+  const query = () => state.query;
+  document.querySelector("#show-start").addEventListener("click", () =>
+    hand.show(query().start, query().object));
+  document.querySelector("#show-goal").addEventListener("click", () =>
+    hand.show(query().goal, query().object));
+  document.querySelector("#show-both").addEventListener("click", () =>
+    hand.play([query().start, query().goal, query().start], query().object));
+  document.querySelector("#undo").addEventListener("click", undo);
+  document.querySelector("#clear").addEventListener("click", () => {
+    state.sequence = [];
+    sequenceChanged();
+  });
+  document.querySelector("#play-sequence").addEventListener("click", () =>
+    hand.play(state.sequence, currentObject()));
+  form.addEventListener("submit", record);
+  // Enter in a text field would submit the form (with an unfinished sequence): it moves on to
+  // the grasps instead; Record or Ctrl+Enter records.
+  for (const field of [form.subject, form.notes]) {
+    field.addEventListener("keydown", (event) => {
+      if (event.key !== "Enter" || event.ctrlKey || event.metaKey) return;
+      event.preventDefault();
+      palette.search.focus();
+    });
+  }
+  form.addEventListener("input", (event) => {
+    if (event.target.name) clearFieldError(form, event.target.name);
+  });
+  bindShortcuts(form, { allowWhileTyping: (field) => field === palette.search && !field.value });
+}
+
+let pending = Promise.resolve();
+
+/** Change the query (object chosen, skip, a new token), one change after another; `when`
+ * is checked when the change's turn comes. */
+function advance(options = {}, when = () => true) {
+  pending = pending.then(() => (when() ? nextQuery(options) : null))
+    .catch((error) => showError(form, error));
+  return pending;
+}
+
 async function main() {
   initPage();
   hand = new HandView(document.querySelector("#hand"), {
@@ -227,33 +307,23 @@ async function main() {
       return "";
     },
   });
-  state.catalog = await loadCatalog();
-  objectOptions(objectChoice, state.catalog.objects, { value: "", label: "Any (the queue chooses)" });
-  const palette = new GraspPalette(document.querySelector("#palette"), state.catalog.grasps,
+  const [catalog, settings] = await Promise.all([loadCatalog(), api.get("/settings")]);
+  // Recording needs a token: ask at once, once (a refused one was forgotten by these reads).
+  if (!storedToken()) askForToken(RECORD_REASON);
+  state.catalog = catalog;
+  state.horizon = settings.horizon;
+  objectOptions(objectChoice, catalog.objects, { value: "", label: "Any (the queue picks)" });
+  palette = new GraspPalette(document.querySelector("#palette"), catalog.grasps,
     { onPick: addGrasp });
-  const markObject = () => palette.markInfeasible(
-    state.catalog.object(currentObject())?.infeasible_grasps ?? []);
   await hand.start();
-  const advance = (options) => nextQuery(options).then(markObject)
-    .catch((error) => showError(form, error));
-  objectChoice.addEventListener("change", () => advance());
-  document.querySelector("#skip-query").addEventListener("click", (event) =>
-    busy(event.currentTarget, () => advance({ skip: true })));
-  document.querySelector("#undo").addEventListener("click", undo);
-  document.querySelector("#clear").addEventListener("click", () => {
-    state.sequence = [];
-    state.idempotencyKey = null;
-    renderSequence();
-  });
-  document.querySelector("#play-sequence").addEventListener("click", () =>
-    hand.play(state.sequence, currentObject()));
-  form.addEventListener("submit", record);
-  document.querySelector("#grasp-search").addEventListener("keydown", (event) => {
-    if (event.key === "Enter" && (event.ctrlKey || event.metaKey)) form.requestSubmit(submit);
-  });
+  bindControls();
   addEventListener("pagehide", () => {
     if (state.claimed && state.query) release(state.query, true);
   });
+  // Lease as soon as there is a token, unless the operator is already entering a sequence
+  // (the next query is leased at its submission).
+  addEventListener(TOKEN_EVENT, () => advance({ replay: false },
+    () => storedToken() && !state.claimed && state.sequence.length <= 1));
   await advance();
 }
 

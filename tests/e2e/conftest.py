@@ -208,3 +208,30 @@ def assert_no_sideways_scroll(page: Page) -> None:
     overflow = page.evaluate(
         "document.documentElement.scrollWidth - document.documentElement.clientWidth")
     assert overflow <= 0, f"{page.url} scrolls sideways by {overflow}px"
+
+
+def add_grasps(page: Page, grasps: list[int]) -> None:
+    """Add grasps to the observed sequence by typing their numbers in the palette search."""
+    for grasp in grasps:
+        page.fill("#grasp-search", str(grasp))
+        page.press("#grasp-search", "Enter")
+
+
+def shown_query(page: Page) -> tuple[str, int, int]:
+    """The Record page's query once shown: object, start and goal."""
+    query = page.locator("#query[data-start]")
+    query.wait_for()
+    return (str(query.get_attribute("data-object")), int(query.get_attribute("data-start")),
+            int(query.get_attribute("data-goal")))
+
+
+def marked_grasps(page: Page) -> set[int]:
+    """The grasps the Record page's palette marks as ruled out."""
+    return {int(str(b.get_attribute("data-grasp")))
+            for b in page.locator("#palette .grasp.infeasible").all()}
+
+
+def ruled_out(lab: Lab, object_id: str) -> set[int]:
+    """The grasps the lab rules out for an object."""
+    objects = lab.api.get("/objects").json()
+    return set(next(o["infeasible_grasps"] for o in objects if o["id"] == object_id))

@@ -113,16 +113,26 @@ def test_a_page_without_a_token_asks_for_one_once(
         page.close()
 
 
-@pytest.mark.parametrize(("width", "height"), [(1366, 768), (1024, 768)])
-@pytest.mark.parametrize("path", ["/", "/data.html"])
+LAPTOP_PAGES = {  # path: what shows once the page has loaded
+    "/": "#query[data-start]",
+    "/plan.html?start=11&goal=26&object=ball&k=3": "#plan-table",
+    "/progress.html?object=ball": "body[data-loaded='ball']",
+    "/data.html": "#log > *",
+}
+
+
+@pytest.mark.parametrize(("width", "height"), [(1366, 768), (1024, 700)])
+@pytest.mark.parametrize("path", list(LAPTOP_PAGES))
 def test_laptop_screens_need_no_horizontal_scrolling(
     browser: Browser, watch: PageWatch, lab: Lab, path: str, width: int, height: int
 ) -> None:
     page = open_page(browser, watch, width=width, height=height)
     try:
         page.goto(lab.page_url(path))
-        page.locator("#query[data-start], #log-table").first.wait_for()
+        page.locator(LAPTOP_PAGES[path]).wait_for(timeout=30_000)
         assert_no_sideways_scroll(page)
+        name = path.split("?")[0].strip("/").removesuffix(".html") or "record"
+        screenshot(page, f"laptop-{name}-{width}x{height}")
         tab_to(page, "nav.site a[href='/data.html']")  # the header works from the keyboard
     finally:
         page.close()
