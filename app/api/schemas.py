@@ -29,6 +29,14 @@ class GraspPublic(BaseModel):
     opposition: str
     thumb: str
     virtual_fingers: str
+    object_shape: str
+    aperture: str
+    palm_contact: bool
+
+
+class ObjectPartPublic(BaseModel):
+    name: str
+    grasps: list[int] = Field(description="the grasps that hold this part")
 
 
 class ObjectPublic(BaseModel):
@@ -38,6 +46,8 @@ class ObjectPublic(BaseModel):
     size: str
     rationale: str
     infeasible_grasps: list[int]
+    parts: list[ObjectPartPublic] = Field(
+        description="a transition between grasps that hold no part in common is impossible")
 
 
 class TransitionPublic(BaseModel):
@@ -47,6 +57,8 @@ class TransitionPublic(BaseModel):
     transition_class: str = Field(serialization_alias="class")
     p: float
     overridden: bool
+    rule: str = Field(description="the rule or override that decided the class "
+                                  "(app/model/taxonomy.py)")
 
 
 class PlannedSequencePublic(BaseModel):
@@ -109,6 +121,8 @@ class DemonstrationCreate(_Strict):
     subject: str = Field(max_length=1000, examples=["S1"])
     notes: str = Field(default="", max_length=10000)
     operator: str = Field(default="", max_length=1000)
+    stream_id: str | None = Field(default=None, max_length=128, description=(
+        "the data-glove stream the sequence was recognised from (POST /recognitions)"))
 
 
 class ParentSetKey(BaseModel):
@@ -136,6 +150,7 @@ class DemonstrationPublic(BaseModel):
     notes: str
     created_at: datetime
     retracted_at: datetime | None
+    stream_id: str | None = None
 
 
 class DemonstrationPage(BaseModel):

@@ -48,6 +48,9 @@ class GraspRow(Base):
     opposition: Mapped[str] = mapped_column(String(16))
     thumb: Mapped[str] = mapped_column(String(16))
     virtual_fingers: Mapped[str] = mapped_column(String(32))
+    object_shape: Mapped[str] = mapped_column(String(16))
+    aperture: Mapped[str] = mapped_column(String(16))
+    palm_contact: Mapped[bool] = mapped_column(Boolean)
 
 
 class ObjectRow(Base):
@@ -72,8 +75,20 @@ class InfeasibleGraspRow(Base):
     grasp_id: Mapped[int] = mapped_column(ForeignKey("grasps.id"), primary_key=True)
 
 
+class ObjectPartRow(Base):
+    """A grasp that holds a part of an object (seed_data/objects.toml); a transition between
+    grasps that hold no part in common is impossible for the object."""
+
+    __tablename__ = "object_parts"
+
+    object_id: Mapped[str] = mapped_column(ForeignKey("objects.id"), primary_key=True)
+    part: Mapped[str] = mapped_column(String(32), primary_key=True)
+    grasp_id: Mapped[int] = mapped_column(ForeignKey("grasps.id"), primary_key=True)
+
+
 class TransitionClassRow(Base):
-    """The expert class of a transition as the rules derive it (transition_classes.csv)."""
+    """The class of a direct transition as the rules derive it, and the listed grasps between
+    the two (transition_classes.csv)."""
 
     __tablename__ = "transition_classes"
 
@@ -82,6 +97,8 @@ class TransitionClassRow(Base):
     transition_class: Mapped[str] = mapped_column(String(16))
     movements: Mapped[str] = mapped_column(Text, default="")
     rule: Mapped[str] = mapped_column(Text, default="")
+    #: Grasp ids separated by spaces (app.seed.GRASP_SEPARATOR).
+    intermediates: Mapped[str] = mapped_column(Text, default="")
 
 
 class TransitionOverrideRow(Base):
@@ -146,6 +163,8 @@ class DemonstrationRow(Base):
     created_at: Mapped[datetime] = mapped_column(UtcDateTime(), index=True)
     retracted_at: Mapped[datetime | None] = mapped_column(UtcDateTime(), nullable=True)
     token_id: Mapped[int | None] = mapped_column(ForeignKey("api_tokens.id"), nullable=True)
+    #: The data-glove stream the sequence was recognised from (POST /recognitions), if any.
+    stream_id: Mapped[str | None] = mapped_column(String(128), nullable=True)
 
 
 class CountRow(Base):
@@ -226,3 +245,18 @@ class IdempotencyKeyRow(Base):
     status_code: Mapped[int] = mapped_column(Integer)
     response: Mapped[str] = mapped_column(Text)
     created_at: Mapped[datetime] = mapped_column(UtcDateTime())
+
+
+class SubjectPostureRow(Base):
+    """A grasp as one subject held it in their glove calibration: mean joint angles (rad)."""
+
+    __tablename__ = "subject_postures"
+
+    subject: Mapped[str] = mapped_column(String(128), primary_key=True)
+    grasp_id: Mapped[int] = mapped_column(ForeignKey("grasps.id"), primary_key=True)
+    #: JSON object {model joint name: angle in radians} over the joints the glove gave.
+    angles: Mapped[str] = mapped_column(Text)
+    frames: Mapped[int] = mapped_column(Integer)
+    stream_id: Mapped[str] = mapped_column(String(128))
+    calibrated_at: Mapped[datetime] = mapped_column(UtcDateTime())
+    token_id: Mapped[int | None] = mapped_column(ForeignKey("api_tokens.id"), nullable=True)

@@ -124,20 +124,22 @@ async function errorOf(response, sentToken) {
 }
 
 /**
- * Send one request and return the Response. A refused token is forgotten; then a request
- * with `askReason` asks the operator for a token (once) and is sent again with it, any other
- * is sent again without a token (reads are open unless the lab says otherwise).
+ * Send one request (a JSON `body`, or a `raw` {body, type} such as a file) and return the
+ * Response. A refused token is forgotten; then a request with `askReason` asks the operator
+ * for a token (once) and is sent again with it, any other is sent again without a token
+ * (reads are open unless the lab says otherwise).
  */
-async function send(method, path, { query, body, headers = {}, keepalive = false,
+async function send(method, path, { query, body, raw, headers = {}, keepalive = false,
   askReason = null } = {}) {
   for (let attempt = 0; ; attempt += 1) {
     const sent = { ...headers };
     const token = storedToken();
     if (token) sent.Authorization = `Bearer ${token}`;
     if (body !== undefined) sent["Content-Type"] = "application/json";
+    if (raw) sent["Content-Type"] = raw.type;
     const response = await fetch(url(path, query), {
       method, headers: sent, keepalive,
-      body: body === undefined ? undefined : JSON.stringify(body),
+      body: raw ? raw.body : body === undefined ? undefined : JSON.stringify(body),
     });
     if (response.ok) return response;
     const error = await errorOf(response, Boolean(token));
@@ -158,6 +160,8 @@ export const api = {
   post: (path, body, options = {}) => json("POST", path, { ...options, body }),
   put: (path, body) => json("PUT", path, { body }),
   delete: (path, options = {}) => json("DELETE", path, options),
+  /** POST a file (or any Blob) as it is, with its media type; JSON answer. */
+  upload: (path, file, type, query) => json("POST", path, { query, raw: { body: file, type } }),
 
   /** Download a file (exports need the token, so no plain link); onProgress(0..1 or null). */
   async download(path, query, onProgress, options = {}) {

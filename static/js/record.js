@@ -4,6 +4,7 @@
 
 import { api, ApiError, askForToken, storedToken, TOKEN_EVENT } from "./api.js";
 import { loadCatalog, objectOptions, thumbnailUrl } from "./catalog.js";
+import { GloveProposal } from "./glove.js";
 import { bindShortcuts } from "./keys.js";
 import { GraspPalette } from "./palette.js";
 import { sequenceProblem } from "./sequence-rules.js";
@@ -36,6 +37,7 @@ const state = {
 
 let hand;
 let palette;
+let glove; // the proposal from a glove recording, if one was loaded
 
 function objectName(id) {
   return state.catalog.object(id)?.name ?? id;
@@ -76,6 +78,7 @@ async function nextQuery({ skip = false, replay = true } = {}) {
   Object.assign(state, { query, claimed, expires, leaseProblem: claimed ? null : leaseProblem });
   state.sequence = query ? [query.start] : [];
   state.idempotencyKey = null;
+  glove.forget();
   renderQuery();
   renderSequence();
   // Start, goal and back once: the hand ends where the subject begins.
@@ -142,10 +145,12 @@ function renderSequence() {
     const marks = [];
     if (index === 0 && query && id === query.start) marks.push("start");
     if (index === sequence.length - 1 && query && id === query.goal && index > 0) marks.push("goal");
-    return el("li", { class: `chip ${marks.join(" ")}`, dataset: { grasp: id } },
+    const chip = el("li", { class: `chip ${marks.join(" ")}`, dataset: { grasp: id } },
       el("img", { src: thumbnailUrl(id), alt: "", width: 32, height: 32 }),
       el("span", {}, graspLabel(grasp)),
       marks.length ? el("span", { class: "mark" }, marks.join(", ")) : null);
+    glove.decorate(chip, index, id);
+    return chip;
   }));
   if (!sequence.length) sequenceList.append(el("li", { class: "empty" }, "No grasp yet."));
   // An error the server gave for an earlier sequence no longer applies.
@@ -191,6 +196,7 @@ function addGrasp(grasp) {
 
 function undo() {
   state.sequence.pop();
+  glove.truncate(state.sequence.length);
   sequenceChanged();
   const last = state.sequence[state.sequence.length - 1];
   if (last) hand.show(last, currentObject());
@@ -222,7 +228,7 @@ async function record(event) {
   }
   state.idempotencyKey ??= crypto.getRandomValues(new Uint32Array(4)).join("-");
   const sent = { object: currentObject(), sequence: [...state.sequence], subject,
-    notes: form.notes.value };
+    notes: form.notes.value, stream_id: glove.streamId ?? undefined };
   await busy(submit, async () => {
     try {
       const recorded = await api.post("/demonstrations", sent, {
@@ -266,6 +272,7 @@ function bindControls() {
   document.querySelector("#undo").addEventListener("click", undo);
   document.querySelector("#clear").addEventListener("click", () => {
     state.sequence = [];
+    glove.forget();
     sequenceChanged();
   });
   document.querySelector("#play-sequence").addEventListener("click", () =>
@@ -312,6 +319,21 @@ async function main() {
   if (!storedToken()) askForToken(RECORD_REASON);
   state.catalog = catalog;
   state.horizon = settings.horizon;
+  glove = new GloveProposal(document.querySelector("#glove-file"),
+    document.querySelector("#glove-status"), {
+      catalog,
+      context: () => ({ object: currentObject(), subject: form.subject.value.trim() }),
+      onPropose: (sequence) => {
+        state.sequence = [...sequence];
+        sequenceChanged();
+        hand.play(sequence, currentObject());
+      },
+      onSwap: (index, grasp) => {
+        state.sequence[index] = grasp;
+        sequenceChanged();
+        hand.show(grasp, currentObject());
+      },
+    });
   objectOptions(objectChoice, catalog.objects, { value: "", label: "Any (the queue picks)" });
   palette = new GraspPalette(document.querySelector("#palette"), catalog.grasps,
     { onPick: addGrasp });
