@@ -50,13 +50,14 @@ def test_query_sequence_and_record_button_stay_on_screen(laptop: Page, lab: Lab)
     size = page.viewport_size
     assert size is not None
     page.goto(lab.page_url("/"))
-    shown_query(page)
+    _, start, _ = shown_query(page)
     view_session(page)
     parts = ["#query", "#sequence", "#submit", "#hand .viewer-frame", "#grasp-search"]
     assert [p for p in parts if not _on_screen(page, p)] == []
     before = {part: _box(page.locator(part)) for part in parts}
-    # Pick the grasp at the end of the palette by a click: only the palette scrolls.
-    last = page.locator("#palette .grasp").last
+    # Pick the grasp at the end of the palette by a click (not the start: that is a hold):
+    # only the palette scrolls.
+    last = page.locator(f"#palette .grasp:not([data-grasp='{start}'])").last
     last.click()
     expect(page.locator("#sequence li")).to_have_count(2)
     assert page.evaluate("window.scrollY") == 0

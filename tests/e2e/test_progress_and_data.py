@@ -28,6 +28,13 @@ def _record(lab: Lab, object_id: str, sequence: list[int], subject: str) -> int:
     return int(response.json()["id"])
 
 
+def _apply(page: Page, subject: str | None = None) -> None:
+    """Apply the Data page's filters, with this subject's start typed first if given."""
+    if subject is not None:
+        page.fill("#subject", subject)
+    page.click("#filters button[type='submit']")
+
+
 def test_progress_draws_the_histograms_and_the_graph(page: Page, lab: Lab) -> None:
     for subject in ("P1", "P2", "P3"):
         _record(lab, "bottle", [2, 3, 4], subject)
@@ -58,8 +65,7 @@ def test_data_filters_retract_and_download(page: Page, lab: Lab) -> None:
     gone = _record(lab, "key", [16, 17], "D-2")
     page.goto(lab.page_url("/data.html"))
     page.locator("#log-table").wait_for()
-    page.fill("#subject", "D-2")
-    page.click("#filters button[type='submit']")
+    _apply(page, "D-2")
     rows = page.locator("#log-table tbody tr")
     expect(rows).to_have_count(1)
     expect(rows.first).to_have_attribute("data-id", str(gone))
@@ -75,8 +81,7 @@ def test_data_filters_retract_and_download(page: Page, lab: Lab) -> None:
     assert lab.api.get(f"/demonstrations/{kept}").json()["retracted_at"] is None
     expect(page.locator(f"#log-table tr[data-id='{gone}']")).to_have_class("retracted")
     # Cancelling keeps the record.
-    page.fill("#subject", "D-1")
-    page.click("#filters button[type='submit']")
+    _apply(page, "D-1")
     page.locator(f"#log-table tr[data-id='{kept}'] button").click()
     page.keyboard.press("Escape")
     assert lab.api.get(f"/demonstrations/{kept}").json()["retracted_at"] is None
@@ -189,8 +194,7 @@ def test_data_filters_by_subject_prefix_and_checks_the_dates(page: Page, lab: La
         _record(lab, "mug_body", [3, 1], subject)
     page.goto(lab.page_url("/data.html"))
     page.locator("#log-table").wait_for()
-    page.fill("#subject", "prefix-A")
-    page.click("#filters button[type='submit']")
+    _apply(page, "prefix-A")
     subjects = page.locator("#log-table tbody tr td:nth-child(5)")
     expect(subjects).to_have_count(2)
     assert sorted(subjects.all_inner_texts()) == ["Prefix-A1", "prefix-a2"]
@@ -206,9 +210,9 @@ def test_data_filters_by_subject_prefix_and_checks_the_dates(page: Page, lab: La
     expect(error).to_be_visible()
     expect(error).to_contain_text("before From")
     expect(page.locator("#to")).to_have_attribute("aria-invalid", "true")
-    page.click("#filters button[type='submit']")
+    _apply(page)
     expect(page.locator("#log")).to_contain_text("fix the dates")
     page.fill("#to", "2030-01-03")
     expect(error).to_be_hidden()
-    page.click("#filters button[type='submit']")
+    _apply(page)
     expect(page.locator("#log")).to_contain_text("No demonstration matches")

@@ -95,7 +95,9 @@ def test_the_page_shows_the_hand_and_errors_beside_their_field(page: Page, lab: 
     view_session(page)
     image = rendered_view(page, "record-view")
     assert image.std() > 12, "the 3D view is blank"
-    assert skin_share(image) > 0.01, "no hand in the 3D view"
+    # The Record page's view is a wide strip (about 3:1, the Plan page's 4:3.4): the hand
+    # covers a smaller share of it.
+    assert skin_share(image) > 0.005, "no hand in the 3D view"
     page.fill("#subject", "")
     page.click("#submit")
     expect(page.locator("[data-error-for='subject']")).to_be_visible()
