@@ -153,6 +153,8 @@ ObjectParam = Annotated[str, Query(max_length=MAX_OBJECT_ID_LENGTH, description=
 ObjectFilter = Annotated[str | None, Query(max_length=MAX_OBJECT_ID_LENGTH,
                                            description="object id; omit for every object")]
 SubjectFilter = Annotated[str | None, Query(max_length=MAX_NAME_LENGTH)]
+SubjectPrefixFilter = Annotated[str | None, Query(
+    max_length=MAX_NAME_LENGTH, description="only subjects starting with this text, in any case")]
 SubjectPath = Annotated[str, Path(max_length=MAX_NAME_LENGTH, description="subject id")]
 PageSize = Annotated[int, Query(ge=1, le=MAX_PAGE_SIZE)]
 Offset = Annotated[int, Query(ge=0, le=2**63 - 1)]

@@ -7,7 +7,7 @@ from datetime import UTC, datetime
 from fastapi import APIRouter, Response
 
 from app.api.deps import ReadSessionDep, TokenHolder
-from app.api.schemas import ObjectFilter, SubjectFilter
+from app.api.schemas import ObjectFilter, SubjectFilter, SubjectPrefixFilter
 from app.services import demonstration_log
 
 router = APIRouter(prefix="/demonstrations", tags=["demonstrations"])
@@ -20,6 +20,7 @@ def export_log(
     _reader: TokenHolder,
     object: ObjectFilter = None,
     subject: SubjectFilter = None,
+    subject_prefix: SubjectPrefixFilter = None,
     include_retracted: bool = True,
     created_from: datetime | None = None,
     created_before: datetime | None = None,
@@ -28,7 +29,7 @@ def export_log(
     `inhand demo import`)."""
     body = demonstration_log.export_csv(
         session, object_id=object, subject=subject, include_retracted=include_retracted,
-        created_from=created_from, created_before=created_before)
+        created_from=created_from, created_before=created_before, subject_prefix=subject_prefix)
     filename = f"inhand-demonstrations-{datetime.now(UTC):%Y%m%d-%H%M%S}.csv"
     return Response(body, media_type="text/csv",
                     headers={"Content-Disposition": f'attachment; filename="{filename}"'})

@@ -15,6 +15,7 @@ from app.api.schemas import (
     PageSize,
     RecordId,
     SubjectFilter,
+    SubjectPrefixFilter,
 )
 from app.api.strict_json import StrictJsonRoute
 from app.services import demonstrations
@@ -52,6 +53,7 @@ def list_demonstrations(
     _reader: TokenHolder,
     object: ObjectFilter = None,
     subject: SubjectFilter = None,
+    subject_prefix: SubjectPrefixFilter = None,
     include_retracted: bool = True,
     offset: Offset = 0,
     limit: PageSize = 50,
@@ -60,10 +62,12 @@ def list_demonstrations(
     created_before: Annotated[datetime | None, Query(
         description="only those created before this time (ISO 8601; naive = UTC)")] = None,
 ) -> DemonstrationPage:
-    """Demonstrations, newest first, filtered by object, subject and creation time."""
+    """Demonstrations, newest first, filtered by object, subject (exact, or its start in any
+    case) and creation time."""
     return demonstrations.list_page(
         session, object_id=object, subject=subject, include_retracted=include_retracted,
-        offset=offset, limit=limit, created_from=created_from, created_before=created_before)
+        offset=offset, limit=limit, created_from=created_from, created_before=created_before,
+        subject_prefix=subject_prefix)
 
 
 @router.get("/{demonstration_id}", response_model=DemonstrationPublic)
