@@ -76,7 +76,8 @@ def generated_chain(
     """The paper's generation (II-D) step by step: the most probable next grasp not yet in the
     chain from which some chain of moves with W > 0 through new grasps reaches the goal in the
     moves left; ties to the higher P of the move times the best success of such a rest, then to
-    the lower grasp. None when the goal is out of reach."""
+    the higher W of the move times the best W-product of such a rest, then to the lower grasp.
+    None when the goal is out of reach."""
     n_grasps = weights.shape[0]
     chain: tuple[int, ...] = (start,)
     while chain[-1] != goal:
@@ -91,14 +92,17 @@ def generated_chain(
                 rests = [c for c in positive_chains(weights, j, goal, left - 1)
                          if not set(c) & set(chain)]
             if rests:
-                best_rest = max(chain_product(success, c) for c in rests)
-                options.append((j, float(weights[here, j]), float(success[here, j]) * best_rest))
+                move = float(weights[here, j])
+                options.append((j, move,
+                                float(success[here, j]) * max(chain_product(success, c)
+                                                              for c in rests),
+                                move * max(chain_product(weights, c) for c in rests)))
         if not options:
             return None
-        top = max(q for _, q, _ in options)
-        tied = [o for o in options if o[1] >= top * (1 - tie)]
-        top_rest = max(r for _, _, r in tied)
-        chain += (min(j for j, _, r in tied if r >= top_rest * (1 - tie)),)
+        for key in (1, 2, 3):
+            top = max(o[key] for o in options)
+            options = [o for o in options if o[key] >= top * (1 - tie)]
+        chain += (min(o[0] for o in options),)
     return chain
 
 

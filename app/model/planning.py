@@ -11,7 +11,8 @@ Plans come in one of three orders (`PlanOrder`):
   probability of reaching the goal state are generated"): the first chain follows the policy
   from the start, taking at each step the most probable action among those that repeat no grasp
   and can still reach the goal within the transitions left (`generated_chains`); ties go to the
-  action whose best completion has the higher success probability, then to the lower grasp. The
+  action whose best completion has the higher success probability, then to the one whose best
+  completion the policy itself finds likelier, then to the lower grasp. The
   alternatives after it are the best chains by choice score: how far each strays from the
   policy's choices.
 - "success": by the product of P (the robot's chance of success), among the chains the policy
@@ -228,10 +229,11 @@ def generated_chains(
     weights : (S, N, N) W[s, i, j] = q(j | i, goal_s, object); success : (S, N, N) P.
     From the start, each step takes the most probable action W[current, j] among the grasps j
     that are not yet in the chain and from which the goal can still be reached within the
-    transitions left (by moves with W > 0 through grasps not in the chain); ties (within
-    TIE_TOLERANCE) go to the j with the higher P[current, j] times the best success product of
-    such a completion, then to the lower j. Returns (S, N, D + 1) chains padded with -1; a start
-    that cannot reach the goal within D keeps only itself.
+    transitions left (by moves with W > 0 through grasps not in the chain). Ties (within
+    TIE_TOLERANCE) go to the j whose best completion is the surer (P[current, j] times the
+    best product of P over such completions), then to the one the policy itself prefers (the
+    best product of W over them), then to the lower j. Returns (S, N, D + 1) chains padded with
+    -1; a start that cannot reach the goal within D keeps only itself.
     """
     moves = without_holds(weights)
     n_slices, n_grasps, _ = moves.shape
@@ -239,8 +241,7 @@ def generated_chains(
     slice_of = np.repeat(np.arange(n_slices), n_grasps)  # one row per (slice, start)
     start = np.tile(np.arange(n_grasps), n_slices)
     target = goal[slice_of]
-    edges = moves > 0
-    paying = np.where(edges, success, 0.0)
+    paying = np.where(moves > 0, success, 0.0)
     chains = np.full((len(start), horizon + 1), -1, dtype=np.int64)
     chains[:, 0] = start
     current = start.copy()
@@ -252,11 +253,12 @@ def generated_chains(
         if rows.size == 0:
             break
         free = ~in_chain[rows]
-        reach, rest = _completions(edges[slice_of[rows]], paying[slice_of[rows]],
-                                   target[rows], free, horizon - step)
+        likely, sure = _completions(moves[slice_of[rows]], paying[slice_of[rows]],
+                                    target[rows], free, horizon - step)
         here = (slice_of[rows], current[rows])
-        allowed = edges[here] & free & reach
-        chosen = _most_probable(allowed, moves[here], success[here] * rest)
+        allowed = (moves[here] > 0) & free & (likely > 0)
+        chosen = _most_probable(allowed, moves[here], success[here] * sure,
+                                moves[here] * likely)
         moved = allowed.any(axis=1)
         active[rows[~moved]] = False  # only at the first step: the goal is out of reach
         rows, chosen = rows[moved], chosen[moved]
@@ -268,34 +270,34 @@ def generated_chains(
 
 
 def _completions(
-    edges: NDArray[np.bool_],
+    moves: NDArray[np.float64],
     paying: NDArray[np.float64],
     target: NDArray[np.int64],
     free: NDArray[np.bool_],
-    moves: int,
-) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
-    """Per row r (edges and paying (R, N, N), free (R, N)): which grasps reach target[r] within
-    `moves` moves along edges through free grasps only, and the best product of `paying` along
-    such a completion (a max-product programme; with entries <= 1 the best walk is simple)."""
+    count: int,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Per row r (moves and paying (R, N, N), free (R, N)): the best product of `moves` and the
+    best product of `paying` over the completions from each grasp to target[r] within `count`
+    moves through free grasps only (max-product programmes; with entries <= 1 the best walk is
+    simple). A grasp can complete iff its first value is > 0."""
     n_rows, _ = free.shape
-    reach = np.zeros(free.shape, dtype=bool)
-    reach[np.arange(n_rows), target] = True
-    value = reach.astype(np.float64)
-    for _ in range(moves):
-        reach = reach | (free & (edges & reach[:, None, :]).any(axis=2))
-        value = np.maximum(value, np.where(free, (paying * value[:, None, :]).max(axis=2), 0.0))
-    return reach, value
+    likely = np.zeros(free.shape)
+    likely[np.arange(n_rows), target] = 1.0
+    sure = likely.copy()
+    for _ in range(count):
+        likely = np.maximum(likely, np.where(free, (moves * likely[:, None, :]).max(axis=2), 0.0))
+        sure = np.maximum(sure, np.where(free, (paying * sure[:, None, :]).max(axis=2), 0.0))
+    return likely, sure
 
 
-def _most_probable(
-    allowed: NDArray[np.bool_], probability: NDArray[np.float64], rest: NDArray[np.float64]
-) -> NDArray[np.int64]:
-    """Per row, the allowed column of highest probability; ties (TIE_TOLERANCE) to the higher
-    rest, then to the lower column."""
-    best = np.where(allowed, probability, -1.0).max(axis=1, keepdims=True)
-    tied = allowed & (probability >= best * (1.0 - TIE_TOLERANCE))
-    best_rest = np.where(tied, rest, -1.0).max(axis=1, keepdims=True)
-    return (tied & (rest >= best_rest * (1.0 - TIE_TOLERANCE))).argmax(axis=1)
+def _most_probable(allowed: NDArray[np.bool_], *keys: NDArray[np.float64]) -> NDArray[np.int64]:
+    """Per row, the allowed column of the highest first key; ties (TIE_TOLERANCE) to the higher
+    next key, and so on, then to the lower column."""
+    tied = allowed
+    for key in keys:
+        best = np.where(tied, key, -1.0).max(axis=1, keepdims=True)
+        tied = tied & (key >= best * (1.0 - TIE_TOLERANCE))
+    return tied.argmax(axis=1)
 
 
 def _chain_scores(

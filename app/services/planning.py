@@ -124,15 +124,23 @@ def plan(
 
 
 def _why_unplannable(snapshot: LabSnapshot, object_index: int, start: int, goal: int) -> str:
-    """A sentence for an empty plan: a grasp ruled out for the object, or no chain within D."""
+    """A sentence for an empty plan: a grasp ruled out for the object, or no chain within D
+    (saying so when start and goal hold different parts of the object)."""
     item = snapshot.catalog.objects[object_index]
     names = {g.id: g.name for g in snapshot.catalog.grasps}
     for role, grasp in (("start", start), ("goal", goal)):
         if grasp in item.infeasible_grasps:
             return (f"the {role} grasp {grasp} ({names[grasp]}) is impossible for the "
                     f"{item.name.lower()} (seed_data/objects.toml)")
-    return (f"no chain of at most {snapshot.model.horizon} transitions with non-zero "
-            "probability links them under this policy")
+    reason = (f"no chain of at most {snapshot.model.horizon} transitions with non-zero "
+              "probability links them under this policy")
+    held = [{part.name for part in item.parts if grasp in part.grasps} for grasp in (start, goal)]
+    if item.parts and not held[0] & held[1]:
+        reason += (f"; the start grasp holds the {item.name.lower()}'s "
+                   f"{' or '.join(sorted(held[0]))}, the goal grasp its "
+                   f"{' or '.join(sorted(held[1]))}, and a move between grasps that share no "
+                   "part would let go of the object (seed_data/objects.toml)")
+    return reason
 
 
 def sample(

@@ -62,6 +62,22 @@ def test_plan_with_no_feasible_sequence_is_an_empty_list(client: TestClient) -> 
     blocked = ball["infeasible_grasps"][0]
     body = client.get(f"{API}/plan", params={"start": 24, "goal": blocked, "object": "ball"})
     assert body.status_code == 200 and body.json()["sequences"] == []
+    assert f"goal grasp {blocked}" in body.json()["reason"]
+
+
+def test_an_empty_plan_between_parts_names_the_parts(client: TestClient) -> None:
+    """A bottle held by its body cannot end at its cap without letting go (object parts)."""
+    bottle = {o["id"]: o for o in client.get(f"{API}/objects").json()}["bottle"]
+    parts = {p["name"]: set(p["grasps"]) for p in bottle["parts"]}
+
+    def only(name: str) -> int:
+        return min(parts[name].difference(*(g for n, g in parts.items() if n != name)))
+
+    start, goal = only("body"), only("cap")
+    answer = client.get(f"{API}/plan", params={"start": start, "goal": goal,
+                                               "object": "bottle"}).json()
+    assert answer["sequences"] == []
+    assert "the bottle's body" in answer["reason"] and "its cap" in answer["reason"]
 
 
 @pytest.mark.parametrize(

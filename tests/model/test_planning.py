@@ -63,17 +63,25 @@ def test_generation_never_repeats_a_grasp_and_keeps_the_goal_in_reach() -> None:
     assert longer.grasps == (0, 1, 2, 3)
 
 
-def test_generation_breaks_ties_by_success_of_the_rest_then_by_grasp() -> None:
+def test_generation_breaks_ties_by_success_then_likelihood_of_the_rest_then_by_grasp() -> None:
     weights = np.array([
-        [0.0, 0.5, 0.5, 0.0],
-        [0.0, 0.0, 0.0, 1.0],
-        [0.0, 0.0, 0.0, 1.0],
-        [0.0, 0.0, 0.0, 0.0],
+        [0.0, 0.4, 0.4, 0.0, 0.2],
+        [0.0, 0.0, 0.0, 0.6, 0.4],
+        [0.0, 0.0, 0.0, 0.6, 0.4],
+        [0.0, 0.0, 0.0, 0.0, 1.0],
+        [0.0, 0.0, 0.0, 0.0, 0.0],
     ])
-    success = np.ones((4, 4))
-    assert best_sequences(weights, success, 0, 3, 3)[0].grasps == (0, 1, 3)  # lower grasp
+    success = np.ones((5, 5))
+    goal = 3
+    assert best_sequences(weights, success, 0, goal, 3)[0].grasps == (0, 1, 3)  # lower grasp
     success[1, 3] = 0.5
-    assert best_sequences(weights, success, 0, 3, 3)[0].grasps == (0, 2, 3)  # surer rest
+    assert best_sequences(weights, success, 0, goal, 3)[0].grasps == (0, 2, 3)  # surer rest
+    success[1, 3] = 1.0
+    weights[1] = [0.0, 0.0, 0.0, 0.9, 0.1]  # from 1 the policy is surer of its way
+    weights[2] = [0.0, 0.0, 0.0, 0.5, 0.5]
+    assert best_sequences(weights, success, 0, goal, 3)[0].grasps == (0, 1, 3)
+    weights[[1, 2]] = weights[[2, 1]]
+    assert best_sequences(weights, success, 0, goal, 3)[0].grasps == (0, 2, 3)
 
 
 def test_horizon_limits_the_number_of_moves() -> None:
