@@ -142,19 +142,39 @@ def ordered_chains(
     weights: NDArray[np.floating], success: NDArray[np.floating], start: int, goal: int,
     horizon: int, order: str,
 ) -> list[tuple[int, ...]]:
-    """Every chain with W > 0 at each step in the order a plan lists them (ties: fewer grasps,
-    then lexicographic): "policy", the generated chain then by choice score; "success", by the
-    product of P (chains of success 0 left out); "likelihood", by the product of W."""
+    """Every chain with W > 0 at each step in the order a plan lists them: "policy", the
+    generated chain then by choice score; "success", by the product of P (chains of success 0
+    left out); "likelihood", by the product of W. Chains whose number is within a relative 1e-9
+    of the best of their run are tied: for "policy" surer first, then likelier, then shorter;
+    otherwise shorter, then by the other product; last lexicographically."""
     if start == goal:
         return [(start,)]
     found = positive_chains(weights, start, goal, horizon)
     score = {"policy": lambda c: choice_score(weights, c),
              "success": lambda c: chain_product(success, c),
              "likelihood": lambda c: chain_product(weights, c)}[order]
-    scored = [(score(c), c) for c in found]
-    ranked = [c for value, c in sorted(scored, key=lambda e: (-e[0], len(e[1]), e[1]))
-              if value > 0]
+    surer, likelier = (lambda c: chain_product(success, c)), (lambda c: chain_product(weights, c))
+    shorter = lambda c: 1.0 / len(c)  # noqa: E731
+    keys = {"policy": [score, surer, likelier, shorter], "success": [score, shorter, likelier],
+            "likelihood": [score, shorter, surer]}[order]
+    ranked = _ranked([c for c in found if score(c) > 0], keys)
     if order != "policy":
         return ranked
     first = generated_chain(weights, success, start, goal, horizon)
     return [] if first is None else [first, *(c for c in ranked if c != first)]
+
+
+def _ranked(found: list[tuple[int, ...]], keys: list) -> list[tuple[int, ...]]:
+    """Chains by the first key, higher first; values within a relative 1e-9 of the first of
+    their run are tied and ordered by the next key; the last ties lexicographically."""
+    if not keys:
+        return sorted(found)
+    ordered = sorted(found, key=keys[0], reverse=True)
+    runs: list[list[tuple[int, ...]]] = []
+    top = math.inf
+    for chain in ordered:
+        if keys[0](chain) < top * (1 - 1e-9):
+            top = keys[0](chain)
+            runs.append([])
+        runs[-1].append(chain)
+    return [chain for run in runs for chain in _ranked(run, keys[1:])]

@@ -15,6 +15,9 @@ Plans come in one of three orders (`PlanOrder`):
   completion the policy itself finds likelier, then to the lower grasp. The
   alternatives after it are the best chains by choice score: how far each strays from the
   policy's choices.
+Chains tied (TIE_TOLERANCE) on their order's number: the policy's alternatives come surer first,
+then likelier under the policy, then shorter; the surest or likeliest chains shorter first, then
+by the other product; last lexicographically (`tie_broken`).
 - "success": by the product of P (the robot's chance of success), among the chains the policy
   can produce (W > 0 at every step).
 - "likelihood": by the product of W.
@@ -32,6 +35,7 @@ the search its bounds; replanning from an intermediate grasp is a plan from ther
 from __future__ import annotations
 
 import heapq
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal, get_args
 
@@ -363,8 +367,8 @@ def best_sequences(
     index: int = 0,
 ) -> list[PlannedSequence]:
     """Return up to k simple chains start -> goal of at most `horizon` moves in `order`, first
-    the table's chain, then the best others by the order's ranking weights (ties: fewer grasps,
-    then lexicographic); [] if none.
+    the table's chain, then the best others by the order's ranking weights (ties: `tie_broken`);
+    [] if none.
 
     weights : (N, N) q(j | i, goal, object) for this goal and object, entries <= 1.
     success : (N, N) P[object] for the success probability of each chain.
@@ -389,7 +393,49 @@ def best_sequences(
     ratios = choice_ratios(weights)
     rank = ratios if order == "policy" else ranking_weights(order, weights, success)
     others = _search(rank, table.bounds[index], start, goal, k - 1, skip=first.grasps)
-    return [first, *(score_chain(chain, weights, success, ratios) for chain in others)]
+    scored = [(value, score_chain(chain, weights, success, ratios)) for value, chain in others]
+    return [first, *tie_broken(scored, order)[:k - 1]]
+
+
+_Ranked = tuple[float, PlannedSequence]
+
+#: How ties on an order's own number are broken, key after key (higher first, each within
+#: TIE_TOLERANCE), then lexicographically: policy alternatives surer, likelier, shorter; the
+#: surest or likeliest chains shorter first (fewer transitions), then by the other product.
+_TIE_KEYS: dict[PlanOrder, tuple[Callable[[_Ranked], float], ...]] = {
+    "policy": (lambda e: e[0], lambda e: e[1].success_probability,
+               lambda e: e[1].policy_probability, lambda e: 1.0 / len(e[1].grasps)),
+    "success": (lambda e: e[0], lambda e: 1.0 / len(e[1].grasps),
+                lambda e: e[1].policy_probability),
+    "likelihood": (lambda e: e[0], lambda e: 1.0 / len(e[1].grasps),
+                   lambda e: e[1].success_probability),
+}
+
+
+def tie_broken(ranked: list[_Ranked], order: PlanOrder) -> list[PlannedSequence]:
+    """The sequences best first by their ranking value, ties broken by `_TIE_KEYS[order]`, so
+    that the order never falls to float noise or to the search's order."""
+    return [sequence for _, sequence in _tie_sorted(ranked, _TIE_KEYS[order])]
+
+
+def _tie_sorted(entries: list[_Ranked],
+                keys: tuple[Callable[[_Ranked], float], ...]) -> list[_Ranked]:
+    """`entries` sorted by each key (higher first) in turn, a key's runs of tied values ordered
+    by the next key, the last runs by their grasps."""
+    if not keys:
+        return sorted(entries, key=lambda e: e[1].grasps)
+    key, rest = keys[0], keys[1:]
+    entries = sorted(entries, key=lambda e: -key(e))
+    listed: list[_Ranked] = []
+    start = 0
+    while start < len(entries):
+        floor = key(entries[start]) * (1.0 - TIE_TOLERANCE)
+        end = start + 1
+        while end < len(entries) and key(entries[end]) >= floor:
+            end += 1
+        listed += _tie_sorted(entries[start:end], rest)
+        start = end
+    return listed
 
 
 def _search(
@@ -399,31 +445,33 @@ def _search(
     goal: int,
     k: int,
     skip: tuple[int, ...],
-) -> list[tuple[int, ...]]:
+) -> list[tuple[float, tuple[int, ...]]]:
     """Best-first search for the k simple chains other than `skip` of highest product of
-    `weights`: entries are ordered by (product so far) * (bound on the rest), so chains leave
-    the heap best first.
+    `weights`, with their products: entries are ordered by (product so far) * (bound on the
+    rest), so chains leave the heap best first; chains tied with the k-th (TIE_TOLERANCE) are
+    returned too, for `tie_broken` to order.
 
     Profiled: the cost is Python per heap entry and numpy calls on N-element rows. So the
     successors of a (grasp, moves left) pair are listed once per query, and once k complete
     chains are in the heap the k-th best is a floor below which no prefix is pushed.
     """
     horizon = bounds.shape[0]
-    found: list[tuple[int, ...]] = []
+    found: list[tuple[float, tuple[int, ...]]] = []
+    tied_with = 0.0  # once k are found: the k-th's product, below which nothing can tie
     # Heap entries: (-(product so far * bound), length, chain, product so far).
     frontier: list[tuple[float, int, tuple[int, ...], float]] = [(-1.0, 1, (start,), 1.0)]
     complete: list[float] = []  # min-heap of the k best complete chains pushed so far
     floor = 0.0
     listed: dict[tuple[int, int], list[tuple[int, float, float]]] = {}
     pop, push = heapq.heappop, heapq.heappush
-    while frontier:
+    while frontier and -frontier[0][0] >= tied_with:
         _, length, chain, probability = pop(frontier)
         here = chain[-1]
         if here == goal:
             if chain != skip:
-                found.append(chain)
+                found.append((probability, chain))
                 if len(found) == k:
-                    break
+                    tied_with = probability * (1.0 - TIE_TOLERANCE)
             continue
         remaining = horizon - length
         if remaining < 0:
@@ -437,7 +485,7 @@ def _search(
                                   strict=True))
             listed[here, remaining] = successors
         # The floor is exact and keys are within rounding of exact: keep near-ties.
-        least = floor * (1.0 - 1e-9)
+        least = floor * (1.0 - TIE_TOLERANCE)
         for nxt, weight, reach_next in successors:
             key = probability * reach_next
             if key < least or nxt in chain:
@@ -451,7 +499,7 @@ def _search(
                         pop(complete)
                     if len(complete) == k:
                         floor = complete[0]
-                        least = floor * (1.0 - 1e-9)
+                        least = floor * (1.0 - TIE_TOLERANCE)
             push(frontier, (-key, length + 1, chain + (nxt,), extended))
     return found
 

@@ -30,7 +30,8 @@ def test_plan_lists_sequences_in_the_order_it_names(client: TestClient, order) -
     sequences = body["sequences"]
     ranked = sequences[1:] if body["order"] == "policy" else sequences
     values = [s[_RANKED_BY[body["order"]]] for s in ranked]
-    assert len(sequences) == 4 and values == sorted(values, reverse=True)
+    assert len(sequences) == 4
+    assert all(a >= b * (1 - 1e-9) for a, b in zip(values, values[1:]))  # ties within float noise
     assert len({tuple(s["grasps"]) for s in sequences}) == 4
     for s in sequences:
         assert s["grasps"][0] == 24 and s["grasps"][-1] == 27 and len(s["grasps"]) <= 6

@@ -23,9 +23,11 @@ def assert_plans_match_enumeration(
     planned: Sequence[PlannedSequence], weights: np.ndarray, success: np.ndarray, start: int,
     goal: int, horizon: int, k: int, order: str,
 ) -> None:
-    """The plans are the first k chains of `baseline.ordered_chains` (within float ties), each
-    simple, within the horizon and carrying its own three products."""
-    expected = baseline.ordered_chains(weights, success, start, goal, horizon, order)[:k]
+    """The plans are the first k chains of `baseline.ordered_chains` (the first of "success" and
+    "likelihood" any chain tied with the best), each simple, within the horizon and carrying
+    its own three products."""
+    every = baseline.ordered_chains(weights, success, start, goal, horizon, order)
+    expected = every[:k]
     assert len(planned) == len(expected)
     if not expected:
         return
@@ -41,9 +43,11 @@ def assert_plans_match_enumeration(
     if order == "policy":
         assert planned[0].grasps == expected[0]
         planned, expected = planned[1:], expected[1:]
-    scores = [order_score(order, weights, success, c) for c in expected]
-    assert_allclose([order_score(order, weights, success, s.grasps) for s in planned], scores,
-                    rtol=1e-9)
-    if planned:
-        ties = [c for c, score in zip(expected, scores) if np.isclose(score, scores[0])]
-        assert planned[0].grasps in ties
+    else:  # the table's first is one of the chains tied with the best
+        scores = [order_score(order, weights, success, c) for c in expected]
+        assert_allclose(order_score(order, weights, success, planned[0].grasps), scores[0],
+                        rtol=1e-9)
+        first = planned[0].grasps
+        planned, expected = planned[1:], [c for c in every if c != first][:k - 1]
+    # The alternatives: exactly the enumeration's, ties broken by its stated rule.
+    assert [s.grasps for s in planned] == expected
