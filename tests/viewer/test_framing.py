@@ -1,0 +1,79 @@
+"""Camera framing: every point lands inside the image, from any direction, for any lens."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from app.viewer.framing import VIEW_DIRECTIONS, box_corners, frame_points
+
+coordinates = st.floats(-0.5, 0.5)
+clouds = arrays(float, st.tuples(st.integers(1, 30), st.just(3)), elements=coordinates)
+directions = arrays(float, 3, elements=st.floats(-1.0, 1.0)).filter(
+    lambda v: np.linalg.norm(v) > 0.1)
+
+
+def _image_coordinates(point: np.ndarray, position: np.ndarray, look_at: np.ndarray,
+                       roll: float) -> tuple[float, float, float]:
+    """Reference pinhole camera, written out: (x / z, y / z, z) of a point, any roll."""
+    forward = (look_at - position) / np.linalg.norm(look_at - position)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(forward[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    right = np.cross(forward, helper)
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    right, up = (math.cos(roll) * right + math.sin(roll) * up,
+                 -math.sin(roll) * right + math.cos(roll) * up)
+    offset = point - position
+    depth = float(offset @ forward)
+    return float(offset @ right) / depth, float(offset @ up) / depth, depth
+
+
+@given(clouds, directions, st.floats(0.3, 2.0), st.floats(0.5, 2.5), st.floats(0, 6.3),
+       st.floats(0.0, 0.05))
+def test_every_point_is_in_the_image(
+    cloud: np.ndarray, direction: np.ndarray, fov: float, aspect: float, roll: float,
+    padding: float,
+) -> None:
+    pose = frame_points(cloud, direction, vertical_fov=fov, aspect=aspect, padding=padding)
+    limit_x, limit_y = math.tan(fov / 2) * aspect, math.tan(fov / 2)
+    for point in cloud:
+        x, y, depth = _image_coordinates(point, pose.position, pose.look_at, roll)
+        assert depth > 0
+        assert abs(x) <= limit_x + 1e-9 and abs(y) <= limit_y + 1e-9
+    towards = (pose.position - pose.look_at) / np.linalg.norm(pose.position - pose.look_at)
+    np.testing.assert_allclose(towards, direction / np.linalg.norm(direction), atol=1e-9)
+
+
+def test_a_sphere_seen_through_a_square_right_angle_lens() -> None:
+    points = np.array([[1.0, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]])
+    pose = frame_points(points + 2.0, (0, 0, 1), vertical_fov=math.pi / 2, aspect=1.0,
+                        margin=1.0)
+    np.testing.assert_allclose(pose.look_at, [2, 2, 2])
+    np.testing.assert_allclose(pose.position, [2, 2, 2 + math.sqrt(2)])
+
+
+def test_a_wide_image_is_limited_by_its_height_a_tall_one_by_its_width() -> None:
+    points = [[0.0, 0, -1], [0, 0, 1]]
+    wide = frame_points(points, (1, 0, 0), vertical_fov=1.0, aspect=2.0, margin=1.0)
+    tall = frame_points(points, (1, 0, 0), vertical_fov=1.0, aspect=0.5, margin=1.0)
+    assert wide.position[0] == pytest.approx(1 / math.sin(0.5))
+    assert tall.position[0] > wide.position[0]
+
+
+def test_box_corners_are_rotated_and_moved() -> None:
+    quarter_turn_about_z = np.array([[0.0, -1, 0], [1, 0, 0], [0, 0, 1]])
+    corners = box_corners([[1.0, 0, 0]], [[0.5, 0.1, 0.2]], quarter_turn_about_z, [0, 0, 10])
+    assert corners.shape == (8, 3)
+    np.testing.assert_allclose(corners.min(axis=0), [-0.1, 0.5, 9.8])
+    np.testing.assert_allclose(corners.max(axis=0), [0.1, 1.5, 10.2])
+
+
+def test_bad_points_are_refused() -> None:
+    with pytest.raises(ValueError, match="points"):
+        frame_points(np.zeros((0, 3)), (1, 0, 0), vertical_fov=1.0, aspect=1.0)
+    assert set(VIEW_DIRECTIONS) == {"reset", "palm", "side", "top"}
