@@ -22,6 +22,8 @@ from app.services.limits import (
     MAX_TEXT_LENGTH,
 )
 from app.services.planning import ORDER_HELP
+from app.viewer.framing import CameraView
+from app.viewer.playback import SPEEDS
 
 GraspId = Annotated[StrictInt, Field(description="Feix taxonomy grasp number (1-33)")]
 OrderParam = Annotated[PlanOrder, Query(description=ORDER_HELP)]
@@ -108,6 +110,15 @@ class PlaySequence(_Strict):
 
 class StepCommand(_Strict):
     direction: Literal[1, -1] = 1
+
+
+class CameraCommand(_Strict):
+    view: CameraView = "reset"
+
+
+class SpeedCommand(_Strict):
+    speed: float = Field(ge=SPEEDS[0], le=SPEEDS[1], examples=[0.5],
+                         description="playback speed factor (1: grasps held 0.8 s, moves 1 s)")
 
 
 class ExecutionCreate(_Strict):

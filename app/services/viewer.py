@@ -11,6 +11,7 @@ from pydantic import BaseModel, Field
 from app.services.errors import InvalidInput, NotFound, Unavailable
 from app.services.lab_state import LabSnapshot
 from app.services.limits import MAX_SEQUENCE_LENGTH
+from app.viewer.framing import CameraView
 from app.viewer.sessions import ViewerError, ViewerHub, ViewStatus
 from app.viewer.thumbnail_cache import ThumbnailCache
 
@@ -51,6 +52,7 @@ class ViewStatusPublic(BaseModel):
     frames: int
     grasp_position: float = Field(description="grasps passed since the first (1.5: half way "
                                               "from the second to the third)")
+    speed: float = Field(description="playback speed factor (1: grasps held 0.8 s, moves 1 s)")
 
     @classmethod
     def from_status(cls, status: ViewStatus) -> ViewStatusPublic:
@@ -60,7 +62,8 @@ class ViewStatusPublic(BaseModel):
                    command=ViewCommandPublic(kind=command.kind, grasps=list(command.grasps),
                                              object=command.object_id, loop=command.loop),
                    playing=status.playing, paused=status.paused, frame=status.frame,
-                   frames=status.frames, grasp_position=status.grasp_position)
+                   frames=status.frames, grasp_position=status.grasp_position,
+                   speed=status.speed)
 
 
 def require_viewer(hub: ViewerHub | None) -> ViewerHub:
@@ -139,6 +142,16 @@ def resume(hub: ViewerHub | None, session: str) -> ViewStatusPublic:
 def step(hub: ViewerHub | None, session: str, direction: int) -> ViewStatusPublic:
     """Pause and go one grasp forward (1) or back (-1)."""
     return _in_known_session(lambda: require_viewer(hub).step(session, direction))
+
+
+def look(hub: ViewerHub | None, session: str, view: CameraView) -> ViewStatusPublic:
+    """Frame the session's camera on the hand and object from a view."""
+    return _in_known_session(lambda: require_viewer(hub).look(session, view))
+
+
+def set_speed(hub: ViewerHub | None, session: str, speed: float) -> ViewStatusPublic:
+    """Set the session's playback speed (the schema checked its range)."""
+    return _in_known_session(lambda: require_viewer(hub).set_speed(session, speed))
 
 
 def thumbnail(

@@ -21,6 +21,8 @@ from numpy.typing import ArrayLike, NDArray
 DEFAULT_HOLD = 0.8
 #: Seconds of the joint-space move from one grasp to the next.
 DEFAULT_MOVE = 1.0
+#: The slowest and the fastest playback speed factor an operator may choose.
+SPEEDS = (0.25, 4.0)
 
 
 @dataclass(frozen=True, slots=True)

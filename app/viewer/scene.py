@@ -1,39 +1,79 @@
 """A viser scene of the hand and an object: show one grasp, or play a grasp sequence.
 
 One `HandScene` per connected client (or one on `server.scene` for a shared view). Playback
+(app/viewer/playback.py: each grasp held, then a joint-space move to the next, paper Sec. IV)
 runs in a worker thread that paces itself with `threading.Event.wait`, so nothing ever sleeps
 inside viser's event loop; every update of joints and object pose happens under one lock, so
-pause/resume/step from GUI callbacks (which viser runs in its thread pool) never interleave
-with a frame.
+pause/resume/step from other threads never interleave with a frame, and `pause` returns only
+once no frame is being drawn.
+
+The camera of a client is framed on the hand and the object (app/viewer/framing.py) when the
+object changes, when a sequence is played and when the operator asks for a view; the object
+is drawn translucent so that a mug or a book never hides the fingers that hold it.
 """
 
 from __future__ import annotations
 
+import contextlib
 import threading
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Sequence
+from contextlib import AbstractContextManager
 from pathlib import Path
 
 import numpy as np
 import viser
+from numpy.typing import NDArray
 from viser import transforms as vtf
 from viser.extras import ViserUrdf
 
+from app.viewer.framing import (
+    UP,
+    VIEW_DIRECTIONS,
+    CameraPose,
+    CameraView,
+    box_corners,
+    frame_points,
+)
 from app.viewer.hand_model import URDF_PATH
 from app.viewer.placement import (
     PALM_FRAME,
     Pose,
     grasp_object_pose,
+    interpolate_pose,
     load_hand,
-    sequence_object_poses,
 )
-from app.viewer.postures import JointConfig, hand_object, posture, sequence_frames
+from app.viewer.playback import DEFAULT_HOLD, DEFAULT_MOVE, SPEEDS, Timeline, blend
+from app.viewer.postures import JointConfig, hand_object, posture
 
-DEFAULT_STEPS_PER_TRANSITION = 30
 DEFAULT_FRAME_PERIOD = 1.0 / 30.0  # seconds
+#: Opacity of the object: the fingers stay visible through a mug or a book.
+OBJECT_OPACITY = 0.55
+#: Links that are not framed: the forearm stub and the wrist may leave the image.
+UNFRAMED_LINKS = frozenset({"forearm", "wrist"})
+#: The radius of a finger (m): framed points are grown by it.
+FINGER_RADIUS = 0.012
+
+
+def dead_write_scope(target: viser.ViserServer | viser.ClientHandle
+                     ) -> Callable[[], AbstractContextManager[None]]:
+    """Given a scene's target, return a context in which messages to a client that has just
+    left are expected: viser marks a connection closed before it calls the disconnect
+    callbacks, so a frame can cross the departure however fast the hub stops the playback;
+    viser would warn about it once per connection (`sanctioned_dead_writes`, viser 1.1's
+    per-connection message buffer, is its own scope for such benign writes)."""
+    if not isinstance(target, viser.ClientHandle):
+        return contextlib.nullcontext
+    try:
+        return target._websock_connection.get_message_buffer().sanctioned_dead_writes
+    except AttributeError as error:
+        raise RuntimeError(
+            f"viser {viser.__version__} no longer has ClientHandle._websock_connection"
+            ".get_message_buffer().sanctioned_dead_writes; app/viewer/scene.py needs another"
+            " way to send frames that may cross a client's departure") from error
 
 
 class HandScene:
-    """The hand, an optional object and the animation state of one viser scene."""
+    """The hand, an optional object, the animation state and the camera of one viser scene."""
 
     def __init__(
         self,
@@ -42,28 +82,40 @@ class HandScene:
         root: str = "/hand",
         urdf_path: Path = URDF_PATH,
         frame_period: float = DEFAULT_FRAME_PERIOD,
-        steps_per_transition: int = DEFAULT_STEPS_PER_TRANSITION,
+        hold: float = DEFAULT_HOLD,
+        move: float = DEFAULT_MOVE,
     ) -> None:
         self._scene = target.scene
+        self._camera = target.camera if isinstance(target, viser.ClientHandle) else None
+        self._sending = dead_write_scope(target)
         self._root = root
         self._frame_period = frame_period
-        self._steps = steps_per_transition
+        self._hold, self._move = hold, move
         self._lock = threading.Lock()
         # Commands (show, play, stop, ...) may come from several threads at once (HTTP
         # requests, viser callbacks); one at a time, so that no playback thread is orphaned.
         self._control = threading.RLock()
-        self._root_frame = self._scene.add_frame(root, show_axes=False)
-        # ViserUrdf mutates its URDF's configuration; placement gets its own copy for FK.
-        self._display = load_hand(urdf_path, with_meshes=True)
-        self._kinematics = load_hand(urdf_path)
-        self.hand = ViserUrdf(target, self._display, root_node_name=root)
-        self._object_frame = self._scene.add_frame(f"{root}/object", show_axes=False)
+        with self._sending():
+            self._root_frame = self._scene.add_frame(root, show_axes=False)
+            # ViserUrdf mutates its URDF's configuration; placement and framing get their own
+            # copy for forward kinematics.
+            self._display = load_hand(urdf_path, with_meshes=True)
+            self._kinematics = load_hand(urdf_path)
+            self.hand = ViserUrdf(target, self._display, root_node_name=root)
+            self._object_frame = self._scene.add_frame(f"{root}/object", show_axes=False)
+        self._framed_links = [link for link in self._kinematics.link_map
+                              if link not in UNFRAMED_LINKS]
         self._object_nodes: list[viser.SceneNodeHandle] = []
         self._object_id: str | None = None
-        self._frames: list[JointConfig] = []
-        self._poses: list[Pose] = []
-        self._index = 0
+        self._timeline: Timeline | None = None
+        self._keyframes: NDArray[np.float64] = np.zeros((0, len(self.joint_names)))
+        self._key_poses: list[Pose] = []
+        self._clock = 0.0  # seconds into the timeline
+        self._shown_position: float | None = None
+        self._speed = 1.0
         self._loop = False
+        self._framed_grasps: tuple[int, ...] = ()  # the grasps of the last framing
+        self.camera_pose: CameraPose | None = None  # the last framing sent to the camera
         self._worker: threading.Thread | None = None
         self._stop = threading.Event()
         self._running = threading.Event()  # set while not paused
@@ -79,19 +131,26 @@ class HandScene:
         return self._object_id
 
     @property
-    def frame_index(self) -> int:
-        """Return the index of the frame last shown by playback."""
-        return self._index
-
-    @property
     def frame_count(self) -> int:
-        """Return the number of frames of the current sequence (0 if none)."""
-        return len(self._frames)
+        """Return the number of frames of the current sequence at speed 1 (0 if none)."""
+        timeline = self._timeline
+        return 0 if timeline is None else round(timeline.duration / self._frame_period) + 1
 
     @property
-    def steps_per_transition(self) -> int:
-        """Return the number of frames between two grasps of a sequence."""
-        return self._steps
+    def frame_index(self) -> int:
+        """Return the frame (at speed 1) where playback is."""
+        return min(round(self._clock / self._frame_period), max(self.frame_count - 1, 0))
+
+    @property
+    def grasp_position(self) -> float:
+        """Return where playback is: k while grasp k is held, k + f on the way to grasp k + 1."""
+        timeline = self._timeline
+        return 0.0 if timeline is None else float(timeline.grasp_position(self._clock))
+
+    @property
+    def speed(self) -> float:
+        """Return the playback speed (1: each grasp held 0.8 s, each move 1 s)."""
+        return self._speed
 
     @property
     def configuration(self) -> JointConfig:
@@ -106,7 +165,7 @@ class HandScene:
 
     def set_object(self, object_id: str | None) -> None:
         """Given an object id (or None), replace the object primitives shown in the scene."""
-        with self._lock:
+        with self._lock, self._sending():
             for node in self._object_nodes:
                 node.remove()
             self._object_nodes = []
@@ -115,95 +174,98 @@ class HandScene:
                 return
             for index, part in enumerate(hand_object(object_id).parts):
                 name = f"{self._root}/object/{part.shape}{index}"
+                look = {"color": part.color, "position": part.offset, "opacity": OBJECT_OPACITY}
                 if part.shape == "sphere":
-                    node = self._scene.add_icosphere(
-                        name, radius=part.radius, color=part.color, position=part.offset
-                    )
+                    node = self._scene.add_icosphere(name, radius=part.radius, **look)
                 elif part.shape == "cylinder":
                     node = self._scene.add_cylinder(
-                        name,
-                        radius=part.radius,
-                        height=part.length,
-                        color=part.color,
-                        position=part.offset,
-                    )
+                        name, radius=part.radius, height=part.length, **look)
                 else:
-                    node = self._scene.add_box(
-                        name, color=part.color, dimensions=part.size, position=part.offset
-                    )
+                    node = self._scene.add_box(name, dimensions=part.size, **look)
                 self._object_nodes.append(node)
 
-    def show_joints(self, joints: Mapping[str, float], object_pose: Pose | None = None) -> None:
-        """Given a full joint configuration (rad) and an object pose in the palm frame, show it."""
-        with self._lock:
-            self._apply(joints, object_pose)
-
     def show_grasp(self, grasp_id: int, object_id: str | None = None) -> None:
-        """Given a grasp id and optionally an object id, stop playback and show that grasp."""
+        """Given a grasp id and optionally an object id, stop playback and show that grasp;
+        a new object (or the first command) frames the camera on it."""
         with self._control:
             self.stop()
+            changed = object_id != self._object_id or not self._framed_grasps
             if object_id != self._object_id:
                 self.set_object(object_id)
-            pose = None
-            if object_id is not None:
-                pose = grasp_object_pose(self._kinematics, grasp_id, object_id)
-            self.show_joints(posture(grasp_id), pose)
+            pose = None if object_id is None else self._object_pose(grasp_id, object_id)
+            with self._lock:
+                self._timeline, self._key_poses, self._shown_position = None, [], None
+                self._clock = 0.0
+                self._apply(posture(grasp_id), pose)
+            if changed:
+                self._frame([grasp_id], None)
 
     def play(
         self, grasp_ids: Sequence[int], object_id: str | None = None, *, loop: bool = False
     ) -> None:
-        """Given a grasp sequence, animate it from a worker thread (interpolating joints)."""
+        """Given a grasp sequence, frame the camera on all its grasps and animate it from a
+        worker thread: each grasp held, then a joint-space move to the next."""
+        if not grasp_ids:
+            raise ValueError("a sequence to play needs at least one grasp")
         with self._control:
             self.stop()
             if object_id != self._object_id:
                 self.set_object(object_id)
-            frames = sequence_frames(grasp_ids, self._steps)
-            poses = (
-                []
-                if object_id is None
-                else sequence_object_poses(self._kinematics, grasp_ids, object_id, self._steps)
-            )
+            keyframes = np.array([[posture(g)[name] for name in self.joint_names]
+                                  for g in grasp_ids])
+            poses = [] if object_id is None else [self._object_pose(g, object_id)
+                                                  for g in grasp_ids]
             with self._lock:
-                self._frames, self._poses, self._index = frames, poses, 0
+                self._timeline = Timeline(len(grasp_ids), self._hold, self._move)
+                self._keyframes, self._key_poses = keyframes, poses
+                self._clock, self._shown_position = 0.0, None
             self._loop = loop
-            if frames:
-                self._start_worker()
+            self._frame(grasp_ids, None)
+            self._start_worker()
+
+    def look(self, view: CameraView) -> None:
+        """Given a view (reset, palm, side, top), frame the camera on what is shown from it."""
+        with self._control:
+            if self._framed_grasps:
+                self._frame(self._framed_grasps, view)
+
+    def set_speed(self, speed: float) -> None:
+        """Given a speed factor within SPEEDS, play at that speed from the next frame on."""
+        if not SPEEDS[0] <= speed <= SPEEDS[1]:
+            raise ValueError(f"speed must be within {SPEEDS}, got {speed}")
+        with self._lock:
+            self._speed = speed
 
     def pause(self) -> None:
-        """Pause playback at the current frame."""
+        """Pause playback; on return no frame is being drawn and none will be until resumed
+        (the worker checks for a pause under the lock it draws under)."""
         self._running.clear()
+        with self._lock:
+            pass
 
     def resume(self) -> None:
         """Resume a paused playback (or one that ended early through stepping back)."""
         with self._control:
             ended = self._worker is None or not self._worker.is_alive()
-            if ended and self._index + 1 < len(self._frames):
+            timeline = self._timeline
+            if ended and timeline is not None and self._clock < timeline.duration:
                 self._start_worker()
             self._running.set()
 
-    def step(self) -> None:
-        """Pause playback and show the next frame of the sequence (if any)."""
-        self.pause()
-        with self._lock:
-            if self._index + 1 < len(self._frames):
-                self._index += 1
-                self._show_frame(self._index)
-
     def step_grasp(self, direction: int = 1) -> None:
         """Pause playback and show the next grasp of the sequence (the previous one if
-        direction < 0); between two grasps, the one ahead (or behind) the current frame."""
+        direction < 0); between two grasps, the one ahead (or behind)."""
         with self._control:
             self.pause()
             with self._lock:
-                if not self._frames:
+                timeline = self._timeline
+                if timeline is None:
                     return
-                last = len(self._frames) - 1
-                if direction >= 0:
-                    target = min((self._index // self._steps + 1) * self._steps, last)
-                else:
-                    target = max((-(-self._index // self._steps) - 1) * self._steps, 0)
-                self._index = target
-                self._show_frame(target)
+                position = float(timeline.grasp_position(self._clock))
+                target = (int(np.floor(position)) + 1 if direction >= 0
+                          else int(np.ceil(position)) - 1)
+                self._clock = timeline.start_of(target)
+                self._show_clock()
 
     def join(self, timeout: float | None = None) -> bool:
         """Wait up to timeout seconds for playback to end; return whether it has ended."""
@@ -226,14 +288,14 @@ class HandScene:
         """Stop playback and remove the hand and the object from the scene."""
         with self._control:
             self.stop()
-            with self._lock:
+            with self._lock, self._sending():
                 # Removing the root removes every node below it; ViserUrdf.remove() would warn
                 # about removing children twice.
                 self._object_nodes, self._object_id = [], None
                 self._root_frame.remove()
 
     def _start_worker(self) -> None:
-        """Start the playback thread from the current frame."""
+        """Start the playback thread from the current time of the timeline."""
         self._stop.clear()
         self._running.set()
         self._worker = threading.Thread(
@@ -242,36 +304,97 @@ class HandScene:
         self._worker.start()
 
     def _run(self, loop: bool) -> None:
-        """Show frames until the end (or forever if looping), honouring pause and stop."""
+        """Advance the clock by frame period x speed per frame until the end (or forever if
+        looping), honouring pause and stop."""
         with self._lock:
-            self._show_frame(self._index)
+            self._show_clock()
         while not self._stop.is_set():
             self._running.wait()
             if self._stop.wait(self._frame_period):
                 return
             with self._lock:
-                if self._stop.is_set():
+                if self._stop.is_set() or self._timeline is None:
                     return
                 if not self._running.is_set():  # paused (or stepped) while waiting
                     continue
-                if self._index + 1 < len(self._frames):
-                    self._index += 1
-                elif loop:
-                    self._index = 0
-                else:
+                clock = self._clock + self._frame_period * self._speed
+                ended = clock >= self._timeline.duration
+                if ended and loop:
+                    clock = 0.0
+                self._clock = min(clock, self._timeline.duration)
+                self._show_clock()
+                if ended and not loop:
                     return
-                self._show_frame(self._index)
 
-    def _show_frame(self, index: int) -> None:
-        """Show one frame of the current sequence; the caller holds the lock."""
-        self._apply(self._frames[index], self._poses[index] if self._poses else None)
-
-    def _apply(self, joints: Mapping[str, float], object_pose: Pose | None) -> None:
-        """Set the hand's joints and place the object relative to the palm; caller holds lock."""
-        self.hand.update_cfg(np.array([joints[name] for name in self.joint_names]))
-        if object_pose is None:
+    def _show_clock(self) -> None:
+        """Show the hand where the timeline is (nothing to send while a grasp is held); the
+        caller holds the lock."""
+        if self._timeline is None:
             return
-        palm = self._display.get_transform(PALM_FRAME)
-        rotation = palm[:3, :3] @ object_pose.rotation
-        self._object_frame.position = palm[:3, :3] @ object_pose.position + palm[:3, 3]
-        self._object_frame.wxyz = vtf.SO3.from_matrix(rotation).wxyz
+        position = float(self._timeline.grasp_position(self._clock))
+        if position == self._shown_position:
+            return
+        self._shown_position = position
+        joints = blend(self._keyframes, position)
+        pose = None
+        if self._key_poses:
+            low = int(np.floor(position))
+            high = min(low + 1, len(self._key_poses) - 1)
+            pose = interpolate_pose(self._key_poses[low], self._key_poses[high], position - low)
+        self._apply(dict(zip(self.joint_names, map(float, joints), strict=True)), pose)
+
+    def _apply(self, joints: JointConfig, object_pose: Pose | None) -> None:
+        """Set the hand's joints and place the object relative to the palm; caller holds lock."""
+        with self._sending():
+            self.hand.update_cfg(np.array([joints[name] for name in self.joint_names]))
+            if object_pose is None:
+                return
+            palm = self._display.get_transform(PALM_FRAME)
+            rotation = palm[:3, :3] @ object_pose.rotation
+            self._object_frame.position = palm[:3, :3] @ object_pose.position + palm[:3, 3]
+            self._object_frame.wxyz = vtf.SO3.from_matrix(rotation).wxyz
+
+    def _object_pose(self, grasp_id: int, object_id: str) -> Pose:
+        """The object's pose in the palm frame in a grasp (the kinematics copy is shared with
+        framing: callers hold the control lock)."""
+        return grasp_object_pose(self._kinematics, grasp_id, object_id)
+
+    def _frame_points(self, grasp_ids: Sequence[int]) -> NDArray[np.float64]:
+        """The points to keep in view (world frame): the hand's links beyond the wrist and
+        the corners of the object's parts, in each of the grasps."""
+        urdf = self._kinematics
+        parts = hand_object(self._object_id).parts if self._object_id is not None else ()
+        clouds = []
+        for grasp_id in grasp_ids:
+            pose = self._object_pose(grasp_id, self._object_id) if parts else None
+            urdf.update_cfg(posture(grasp_id))  # after placement's own FK of the grasp
+            clouds.append(np.array([urdf.get_transform(link)[:3, 3]
+                                    for link in self._framed_links]))
+            if pose is not None:
+                palm = urdf.get_transform(PALM_FRAME)
+                centres = [part.offset for part in parts]
+                halves = [[part.half_extent(axis) for axis in range(3)] for part in parts]
+                clouds.append(box_corners(centres, halves, palm[:3, :3] @ pose.rotation,
+                                          palm[:3, :3] @ pose.position + palm[:3, 3]))
+        return np.concatenate(clouds)
+
+    def _frame(self, grasp_ids: Sequence[int], view: CameraView | None) -> None:
+        """Aim the client's camera at the hand and object in these grasps, from a view's
+        direction (None: from where the camera is now, so an operator's orbit is kept)."""
+        self._framed_grasps = tuple(grasp_ids)
+        camera = self._camera
+        if camera is None:
+            return
+        direction = np.asarray(VIEW_DIRECTIONS[view or "reset"], dtype=float)
+        if view is None:
+            current = np.asarray(camera.position) - np.asarray(camera.look_at)
+            if np.linalg.norm(current) > 1e-6:
+                direction = current
+        aspect = camera.image_width / camera.image_height if camera.image_height else 1.0
+        pose = frame_points(self._frame_points(grasp_ids), direction,
+                            vertical_fov=camera.fov, aspect=aspect, padding=FINGER_RADIUS)
+        with self._sending():
+            camera.up_direction = UP
+            camera.position = pose.position  # moves look_at along; set it after
+            camera.look_at = pose.look_at
+        self.camera_pose = pose

@@ -27,6 +27,7 @@ from urllib.parse import parse_qs, urlsplit
 
 import viser
 
+from app.viewer.framing import CameraView
 from app.viewer.scene import HandScene
 
 #: Camera of a new client: between the palmar and the thumb side, a little above (world z =
@@ -98,6 +99,7 @@ class ViewStatus:
     frame: int
     frames: int
     grasp_position: float
+    speed: float
 
 
 @dataclass
@@ -105,6 +107,7 @@ class _Session:
     id: str
     command: ViewCommand = field(default_factory=ViewCommand)
     paused: bool = False
+    speed: float = 1.0
     scenes: dict[int, HandScene] = field(default_factory=dict)
     last_seen: float = field(default_factory=time.monotonic)
 
@@ -176,13 +179,13 @@ class ViewerHub:
         session = self._session(session_id)
         scenes = list(session.scenes.values())
         scene = scenes[0] if scenes and session.command.kind == "sequence" else None
-        frames = scene.frame_count if scene is not None else 0
-        frame = scene.frame_index if scene is not None else 0
-        steps = scene.steps_per_transition if scene is not None else 1
         return ViewStatus(
             session=session.id, clients=len(scenes), command=session.command,
             playing=any(s.playing for s in scenes), paused=session.paused,
-            frame=frame, frames=frames, grasp_position=frame / steps if frames else 0.0,
+            frame=scene.frame_index if scene is not None else 0,
+            frames=scene.frame_count if scene is not None else 0,
+            grasp_position=scene.grasp_position if scene is not None else 0.0,
+            speed=session.speed,
         )
 
     def show(self, session_id: str, grasp_id: int, object_id: str | None) -> ViewStatus:
@@ -209,6 +212,25 @@ class ViewerHub:
         """Pause and move to the next (direction 1) or previous (-1) grasp of the sequence."""
         return self._playback(session_id, paused=True,
                               action=lambda scene: scene.step_grasp(direction))
+
+    def look(self, session_id: str, view: CameraView) -> ViewStatus:
+        """Frame the session's cameras on the hand and object from a view (reset, palm, ...)."""
+        session = self._session(session_id)
+        with self._lock:
+            scenes = list(session.scenes.values())
+        for scene in scenes:
+            scene.look(view)
+        return self.status(session_id)
+
+    def set_speed(self, session_id: str, speed: float) -> ViewStatus:
+        """Play the session's sequences at a speed factor (1: grasps held 0.8 s, moves 1 s)."""
+        session = self._session(session_id)
+        with self._lock:
+            session.speed = speed
+            scenes = list(session.scenes.values())
+        for scene in scenes:
+            scene.set_speed(speed)
+        return self.status(session_id)
 
     def _session(self, session_id: str) -> _Session:
         with self._lock:
@@ -267,9 +289,10 @@ class ViewerHub:
             if not gone:
                 session.scenes[client.client_id] = scene
                 session.last_seen = time.monotonic()
-            command, paused = session.command, session.paused
+            command, paused, speed = session.command, session.paused, session.speed
         if gone:
             return
+        scene.set_speed(speed)
         _apply(scene, command)
         if paused:
             scene.pause()

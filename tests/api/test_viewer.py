@@ -53,6 +53,8 @@ def test_a_session_follows_its_commands(viewer_client: TestClient) -> None:
         assert stepped["grasp_position"] == int(stepped["grasp_position"])
         assert viewer_client.post(f"{url}/resume").json()["playing"]
         viewer_client.post(f"{url}/pause")
+        assert viewer_client.post(f"{url}/speed", json={"speed": 0.5}).json()["speed"] == 0.5
+        assert viewer_client.post(f"{url}/camera", json={"view": "top"}).status_code == 200
 
 
 @pytest.mark.parametrize(("path", "body", "field"), [
@@ -61,6 +63,9 @@ def test_a_session_follows_its_commands(viewer_client: TestClient) -> None:
     ("play", {"grasps": []}, "grasps"),
     ("play", {"grasps": [1, 99]}, "grasps"),
     ("step", {"direction": 2}, "direction"),
+    ("camera", {"view": "front"}, "view"),
+    ("speed", {"speed": 10}, "speed"),
+    ("speed", {"speed": "fast"}, "speed"),
 ])
 def test_bad_commands_name_their_field(
     viewer_client: TestClient, path: str, body: dict, field: str

@@ -50,7 +50,8 @@ def test_a_three_grasp_timeline_by_hand() -> None:
     assert math.isclose(timeline.duration, 4.4)
     np.testing.assert_allclose(timeline.grasp_position([0.0, 0.8, 1.3, 1.8, 2.6, 3.1, 9.0]),
                                [0.0, 0.0, 0.5, 1.0, 1.0, 1.5, 2.0])
-    assert timeline.start_of(2) == pytest.approx(3.6) and timeline.start_of(7) == timeline.start_of(2)
+    assert timeline.start_of(2) == pytest.approx(3.6)
+    assert timeline.start_of(7) == timeline.start_of(2)
 
 
 @pytest.mark.parametrize("arguments", [(0,), (2, -0.1, 1.0), (2, 0.5, 0.0)])

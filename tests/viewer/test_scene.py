@@ -1,13 +1,15 @@
 from __future__ import annotations
 
+import time
 from collections.abc import Iterator
 
 import numpy as np
 import pytest
 import viser
 
-from app.viewer.postures import posture
-from app.viewer.scene import HandScene
+from app.viewer.postures import hand_object, posture
+from app.viewer.scene import OBJECT_OPACITY, HandScene
+from tests.viewer.clients import wait_for
 
 
 @pytest.fixture(scope="module")
@@ -19,7 +21,7 @@ def server() -> Iterator[viser.ViserServer]:
 
 @pytest.fixture
 def scene(server: viser.ViserServer) -> Iterator[HandScene]:
-    scene = HandScene(server, frame_period=0.001, steps_per_transition=4)
+    scene = HandScene(server, frame_period=0.001, hold=0.004, move=0.004)
     yield scene
     scene.close()
 
@@ -49,22 +51,41 @@ def test_show_grasp_sets_joints_and_object(scene: HandScene) -> None:
     assert scene.object_id is None
 
 
-def test_play_runs_to_the_last_grasp(scene: HandScene) -> None:
+def test_the_object_is_translucent_so_it_never_hides_the_fingers(scene: HandScene) -> None:
+    scene.show_grasp(3, "book")
+    nodes = scene._object_nodes
+    assert len(nodes) == len(hand_object("book").parts)
+    assert all(node.opacity == OBJECT_OPACITY < 1 for node in nodes)
+
+
+def test_play_holds_each_grasp_and_runs_to_the_last(scene: HandScene) -> None:
     scene.play([22, 9, 29], "pen")
-    assert scene.frame_count == 9
+    # Three holds of 4 ms and two moves of 4 ms, a frame per ms: 21 frames.
+    assert scene.frame_count == 21
     assert scene.join(timeout=10)
-    assert scene.frame_index == 8
+    assert scene.frame_index == 20 and scene.grasp_position == 2.0
     np.testing.assert_allclose(_cfg(scene), _expected(29, scene))
     assert not scene.playing
+
+
+def test_playback_speed_is_bounded(scene: HandScene) -> None:
+    scene.set_speed(0.5)
+    assert scene.speed == 0.5
+    for speed in (0.1, 5.0):
+        with pytest.raises(ValueError, match="speed"):
+            scene.set_speed(speed)
+    assert scene.speed == 0.5
+    with pytest.raises(ValueError, match="at least one grasp"):
+        scene.play([])
 
 
 def test_pause_step_resume(scene: HandScene) -> None:
     scene.play([1, 24], "ball", loop=True)
     scene.pause()
     assert not scene.join(timeout=0.05) and not scene.playing
-    before = scene.frame_index
-    scene.step()
-    assert scene.frame_index == min(before + 1, scene.frame_count - 1)
+    before = scene.grasp_position
+    scene.step_grasp()
+    assert scene.grasp_position == min(np.floor(before) + 1, 1)
     scene.resume()
     assert scene.playing
     scene.stop()
@@ -74,14 +95,35 @@ def test_pause_step_resume(scene: HandScene) -> None:
 def test_step_grasp_moves_between_the_grasps_of_the_sequence(scene: HandScene) -> None:
     scene.play([22, 9, 29], "pen")
     assert scene.join(timeout=10)
-    assert scene.steps_per_transition == 4 and scene.frame_index == 8
+    assert scene.grasp_position == 2.0
     scene.step_grasp(-1)
-    assert scene.frame_index == 4
+    assert scene.grasp_position == 1.0 and scene.frame_index == 8  # the start of 9's hold
     np.testing.assert_allclose(_cfg(scene), _expected(9, scene))
     scene.step_grasp(-1)
     scene.step_grasp(-1)  # stays on the first grasp
-    assert scene.frame_index == 0
+    assert scene.grasp_position == 0.0 and scene.frame_index == 0
     scene.step_grasp()
-    assert scene.frame_index == 4
+    assert scene.grasp_position == 1.0
     scene.resume()  # playback that ended is resumed from where stepping left it
-    assert scene.join(timeout=10) and scene.frame_index == 8
+    assert scene.join(timeout=10) and scene.frame_index == 20
+
+
+def test_pause_returns_once_no_frame_is_being_drawn(
+    scene: HandScene, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    drawn: list[float] = []
+    update = scene.hand.update_cfg
+
+    def slow_update(configuration: np.ndarray) -> None:  # a frame that takes 20 ms to send
+        time.sleep(0.02)
+        update(configuration)
+        drawn.append(time.monotonic())
+
+    monkeypatch.setattr(scene.hand, "update_cfg", slow_update)
+    scene.play([1, 24, 29, 2], "ball", loop=True)
+    wait_for(lambda: len(drawn) >= 3)
+    scene.pause()
+    paused_at = time.monotonic()
+    time.sleep(0.1)
+    assert not scene.playing
+    assert all(at <= paused_at for at in drawn), "a frame was drawn after pause() returned"

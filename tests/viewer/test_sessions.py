@@ -3,12 +3,17 @@
 from __future__ import annotations
 
 import socket
+import threading
 import time
 from collections.abc import Iterator
 
+import numpy as np
 import pytest
 import viser
 
+from app.viewer.framing import VIEW_DIRECTIONS
+from app.viewer.placement import PALM_FRAME, grasp_object_pose, load_hand
+from app.viewer.postures import posture
 from app.viewer.scene import HandScene
 from app.viewer.sessions import (
     ViewerError,
@@ -30,7 +35,7 @@ def server() -> Iterator[viser.ViserServer]:
 @pytest.fixture
 def hub(server: viser.ViserServer) -> ViewerHub:
     return ViewerHub(server, scene_factory=lambda client: HandScene(
-        client, frame_period=0.001, steps_per_transition=4))
+        client, frame_period=0.001, hold=0.004, move=0.004))
 
 
 def test_the_private_connection_table_still_exists(server: viser.ViserServer) -> None:
@@ -71,7 +76,7 @@ def test_each_session_moves_only_its_own_hand(hub: ViewerHub, server: viser.Vise
         wait_for(lambda: hub.status(first).clients == 1 and hub.status(second).clients == 1)
         hub.play(second, [1, 24, 29], "ball")
         wait_for(lambda: not hub.status(second).playing)
-        assert hub.status(second).frames == 9 and hub.status(second).grasp_position == 2.0
+        assert hub.status(second).frames == 21 and hub.status(second).grasp_position == 2.0
         one = hub.status(first)
         assert one.command.kind == "grasp" and one.command.grasps == (24,)
         assert one.command.object_id == "pen" and one.frames == 0
@@ -124,3 +129,98 @@ def test_start_and_stop_on_afree_port() -> None:
         assert hub.port == port
     finally:
         hub.stop()
+
+
+@pytest.fixture
+def scenes() -> list[HandScene]:
+    return []
+
+
+@pytest.fixture
+def recording_hub(server: viser.ViserServer, scenes: list[HandScene]) -> ViewerHub:
+    def factory(client: viser.ClientHandle) -> HandScene:
+        scene = HandScene(client, frame_period=0.001, hold=0.004, move=0.004)
+        scenes.append(scene)
+        return scene
+    return ViewerHub(server, scene_factory=factory)
+
+
+TIPS = ("fftip", "mftip", "rftip", "lftip", "thtip")
+
+
+def _in_image(camera: viser.CameraHandle, point: np.ndarray) -> bool:
+    """Whether a world point projects inside the client's image (pinhole, up = +z)."""
+    forward = camera.look_at - camera.position
+    forward /= np.linalg.norm(forward)
+    right = np.cross(forward, (0.0, 0.0, 1.0))
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    offset = point - camera.position
+    depth = offset @ forward
+    limit = np.tan(camera.fov / 2)
+    aspect = camera.image_width / camera.image_height
+    return bool(depth > 0 and abs(offset @ up) / depth <= limit
+                and abs(offset @ right) / depth <= limit * aspect)
+
+
+def _fingertips_and_object(grasp: int, object_id: str) -> np.ndarray:
+    """Fingertips and the placed object's origin (world frame), by the placement module's FK."""
+    urdf = load_hand()
+    pose = grasp_object_pose(urdf, grasp, object_id)
+    urdf.update_cfg(posture(grasp))
+    palm = urdf.get_transform(PALM_FRAME)
+    tips = [urdf.get_transform(tip)[:3, 3] for tip in TIPS]
+    return np.array([*tips, palm[:3, :3] @ pose.position + palm[:3, 3]])
+
+
+def test_the_camera_frames_fingers_and_object_whatever_the_object(
+    recording_hub: ViewerHub, server: viser.ViserServer, scenes: list[HandScene]
+) -> None:
+    session = recording_hub.create_session()
+    with viser_client(server.get_port(), f"?sid={session}"):
+        wait_for(lambda: recording_hub.status(session).clients == 1)
+        camera = next(iter(server.get_clients().values())).camera
+        distances = {}
+        for object_id, grasp in (("pen", 24), ("book", 3), ("mug_body", 2)):
+            recording_hub.show(session, grasp, object_id)  # a new object: framed
+            assert all(_in_image(camera, p) for p in _fingertips_and_object(grasp, object_id))
+            distances[object_id] = np.linalg.norm(camera.position - camera.look_at)
+        assert distances["book"] > distances["pen"]  # a big object: the camera backs off
+        recording_hub.look(session, "palm")
+        towards = (camera.position - camera.look_at) / distances["mug_body"]
+        expected = np.array(VIEW_DIRECTIONS["palm"]) / np.linalg.norm(VIEW_DIRECTIONS["palm"])
+        np.testing.assert_allclose(towards / np.linalg.norm(towards), expected, atol=1e-6)
+        # A later object is framed from where the operator looks now, not from the default.
+        recording_hub.show(session, 24, "pen")
+        towards = camera.position - camera.look_at
+        np.testing.assert_allclose(towards / np.linalg.norm(towards), expected, atol=1e-6)
+        np.testing.assert_allclose(scenes[0].camera_pose.position, camera.position)
+
+
+def test_speed_is_kept_per_session_and_given_to_late_views(
+    recording_hub: ViewerHub, server: viser.ViserServer, scenes: list[HandScene]
+) -> None:
+    session = recording_hub.create_session()
+    assert recording_hub.set_speed(session, 0.5).speed == 0.5
+    with viser_client(server.get_port(), f"?sid={session}"):
+        wait_for(lambda: recording_hub.status(session).clients == 1)
+        assert scenes[0].speed == 0.5
+        recording_hub.set_speed(session, 2.0)
+        assert scenes[0].speed == 2.0 and recording_hub.status(session).speed == 2.0
+
+
+def test_a_client_leaving_mid_playback_ends_it_quietly(server: viser.ViserServer) -> None:
+    # viser marks the connection closed before it calls the disconnect callbacks; a slow one
+    # ahead of the hub's keeps the hand playing to the closed connection meanwhile. A frame
+    # sent then must not warn (warnings are errors here: the playback thread would die).
+    server.on_client_disconnect(lambda client: time.sleep(0.3))
+    hub = ViewerHub(server, scene_factory=lambda client: HandScene(
+        client, frame_period=0.001, hold=0.004, move=0.004))
+    session = hub.create_session()
+    with viser_client(server.get_port(), f"?sid={session}"):
+        wait_for(lambda: hub.status(session).clients == 1)
+        hub.play(session, [1, 24, 29], "ball", loop=True)
+        wait_for(lambda: hub.status(session).playing)
+    wait_for(lambda: hub.status(session).clients == 0)
+    assert not hub.status(session).playing
+    assert not [t for t in threading.enumerate() if t.name == "hand-scene-playback"]

@@ -8,7 +8,7 @@ from fastapi import APIRouter, Depends, Path, Query, Request
 from fastapi.responses import FileResponse
 
 from app.api.deps import SnapshotDep
-from app.api.schemas import PlaySequence, ShowGrasp, StepCommand
+from app.api.schemas import CameraCommand, PlaySequence, ShowGrasp, SpeedCommand, StepCommand
 from app.api.strict_json import StrictJsonRoute
 from app.services import viewer
 from app.services.limits import MAX_OBJECT_ID_LENGTH
@@ -84,6 +84,18 @@ def resume(session: SessionId, hub: HubDep) -> ViewStatusPublic:
 def step(session: SessionId, body: StepCommand, hub: HubDep) -> ViewStatusPublic:
     """Pause and go to the next (1) or previous (-1) grasp of the sequence."""
     return viewer.step(hub, session, body.direction)
+
+
+@router.post("/viewer/sessions/{session}/camera", response_model=ViewStatusPublic)
+def camera(session: SessionId, body: CameraCommand, hub: HubDep) -> ViewStatusPublic:
+    """Frame the camera on the hand and the object from a view: reset, palm, side or top."""
+    return viewer.look(hub, session, body.view)
+
+
+@router.post("/viewer/sessions/{session}/speed", response_model=ViewStatusPublic)
+def speed(session: SessionId, body: SpeedCommand, hub: HubDep) -> ViewStatusPublic:
+    """Set the playback speed (0.25 to 4; 1 holds each grasp 0.8 s and moves in 1 s)."""
+    return viewer.set_speed(hub, session, body.speed)
 
 
 @router.get("/grasps/{grasp_id}/thumbnail.png", response_class=FileResponse,
