@@ -32,7 +32,7 @@ from app.api.routes import (
 from app.config import Settings, get_settings
 from app.services.glove_mapping import load_mapping
 from app.services.setup import prepare_database
-from app.viewer.sessions import ViewerHub, viser_client_dir
+from app.viewer.sessions import ViewerHub
 from app.viewer.thumbnail_cache import ThumbnailCache
 
 API_PREFIX = "/api/v1"
@@ -73,8 +73,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     # robot's /robot/estimates asks for a reader itself (its /executions need tokens).
     for module in (demonstration_log, demonstrations, claims, tokens, health, robot, glove):
         app.include_router(module.router, prefix=API_PREFIX)
-    app.mount("/viewer/client", StaticFiles(directory=viser_client_dir(), html=True),
-              name="viewer-client")
+    app.include_router(viewer.client_router)
     app.mount("/", StaticFiles(directory=settings.static_dir, html=True), name="pages")
     app.add_middleware(SecurityHeaders)
     app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes,

@@ -1,11 +1,14 @@
 """Where the camera goes so that the hand and the object it holds fill the 3D view.
 
 The points to show (the hand's joints and fingertips, the corners of the object's parts, over
-every grasp a command shows) are enclosed in a sphere about the centre of their bounding box;
-the camera looks at that centre from a chosen direction, far enough that the sphere fits the
-narrower of the two fields of view: a sphere of radius r seen from distance d subtends a cone
-of half angle asin(r / d), so d = margin * r / sin(half_fov) keeps every point in the image
-whatever the camera's roll.
+every grasp a command shows) are seen from a chosen direction by a pinhole camera whose image
+"up" is the world's z (the viewer's orbit controls keep it so). In the camera's basis (right r,
+up u, towards the camera w), a point at (x, y, z) relative to the centre looked at, seen from
+distance d, lies at x / (d - z) and y / (d - z) in the image plane; it is inside the image when
+both stay within tan(half field of view) / margin. The centre is put in the middle of the
+points' extent across the image, and d is the least distance at which every point is inside:
+
+    d = max_i max(z_i + |x_i| / tx, z_i + |y_i| / ty),   tx, ty = tan(fov_x / 2), tan(fov_y / 2)
 
 World frame of the hand model (app/viewer/hand_model.py): z along the forearm towards the
 fingers, x towards the thumb, -y out of the palm.
@@ -54,22 +57,37 @@ def box_corners(
     return local @ np.asarray(rotation, float).T + np.asarray(translation, float)
 
 
+def camera_basis(direction: ArrayLike) -> NDArray[np.float64]:
+    """Given a direction from the centre to the camera, return the rows right, up, towards
+    (3, 3) of the camera's basis with the image's up as close to the world's z as possible."""
+    towards = np.asarray(direction, dtype=float)
+    towards = towards / np.linalg.norm(towards)
+    right = np.cross(-towards, UP)
+    if np.linalg.norm(right) < 1e-9:  # looking straight along z: any right will do
+        right = np.array([1.0, 0.0, 0.0])
+    right = right / np.linalg.norm(right)
+    return np.array([right, np.cross(towards, right), towards])
+
+
 def frame_points(
     points: ArrayLike, direction: ArrayLike, *, vertical_fov: float, aspect: float,
     margin: float = DEFAULT_MARGIN, padding: float = 0.0,
 ) -> CameraPose:
     """Given points (N, 3), a direction from them to the camera, the camera's vertical field of
-    view (rad) and aspect (width / height), return the pose that shows every point, each
-    grown by `padding` metres (the radius of a finger), with `margin` to spare."""
+    view (rad) and aspect (width / height), return the nearest pose that shows every point,
+    each grown by `padding` metres (the radius of a finger), with `margin` to spare."""
     cloud = np.asarray(points, dtype=float)
     if cloud.ndim != 2 or cloud.shape[1] != 3 or len(cloud) == 0:
         raise ValueError(f"points must be a non-empty (N, 3) array, got shape {cloud.shape}")
-    towards = np.asarray(direction, dtype=float)
-    towards = towards / np.linalg.norm(towards)
-    centre = (cloud.min(axis=0) + cloud.max(axis=0)) / 2
-    radius = float(np.linalg.norm(cloud - centre, axis=1).max()) + padding
-    half_vertical = vertical_fov / 2
-    half_horizontal = np.arctan(np.tan(half_vertical) * aspect)
-    half_angle = min(half_vertical, float(half_horizontal))
-    distance = margin * max(radius, 1e-3) / np.sin(half_angle)
-    return CameraPose(position=centre + distance * towards, look_at=centre)
+    basis = camera_basis(direction)
+    middle = (cloud.min(axis=0) + cloud.max(axis=0)) / 2
+    local = (cloud - middle) @ basis.T  # (N, 3): right, up, towards the camera
+    across = (local[:, :2].min(axis=0) + local[:, :2].max(axis=0)) / 2
+    centre = middle + across @ basis[:2]
+    x, y = np.abs(local[:, 0] - across[0]) + padding, np.abs(local[:, 1] - across[1]) + padding
+    z = local[:, 2] + padding
+    tan_y = np.tan(vertical_fov / 2) / margin
+    tan_x = np.tan(vertical_fov / 2) * aspect / margin
+    # 1 mm at least in front of the nearest point, however flat the cloud.
+    distance = float(np.max(np.maximum(z + x / tan_x, z + y / tan_y)).clip(min=z.max() + 1e-3))
+    return CameraPose(position=centre + distance * basis[2], look_at=centre)

@@ -21,6 +21,7 @@ import threading
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from functools import cache
 from pathlib import Path
 from typing import Any, Literal
 from urllib.parse import parse_qs, urlsplit
@@ -48,6 +49,19 @@ class ViewerError(Exception):
 def viser_client_dir() -> Path:
     """The directory of the web client shipped in the viser wheel (a single index.html)."""
     return Path(viser.__file__).resolve().parent / "client" / "build"
+
+
+@cache
+def embedded_client_page(stylesheet: str) -> str:
+    """Given the URL of a stylesheet, return viser's client page with it linked last in the
+    head: the pages embed the client and hide, by CSS, what an operator does not need (the
+    software-WebGL notice, the connection panel); viser 1.1 has no option for either."""
+    page = (viser_client_dir() / "index.html").read_text(encoding="utf-8")
+    head_end = page.rfind("</head>")
+    if head_end < 0:
+        raise RuntimeError(f"viser {viser.__version__}: its client page has no </head>")
+    link = f'<link rel="stylesheet" href="{stylesheet}">'
+    return page[:head_end] + link + page[head_end:]
 
 
 def live_connections(server: viser.ViserServer) -> dict[int, Any]:

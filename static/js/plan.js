@@ -6,7 +6,7 @@ import { graspOptions, loadCatalog, objectOptions } from "./catalog.js";
 import {
   clearErrors, el, format, graspLabel, initPage, sequenceSteps, showError,
 } from "./ui.js";
-import { HandView, sequencePosition } from "./viewer.js";
+import { HandView, viewCaption } from "./viewer.js";
 
 const form = document.querySelector("#plan-form");
 const plans = document.querySelector("#plans");
@@ -88,12 +88,7 @@ function render(answer) {
 async function main() {
   initPage();
   hand = new HandView(document.querySelector("#hand"), {
-    caption: (status) => {
-      const { kind, grasps } = status.command;
-      if (kind === "sequence") return `${grasps.join(" → ")}: ${sequencePosition(status)}.`;
-      if (kind === "grasp") return `Grasp ${graspLabel(catalog.grasp(grasps[0]))}.`;
-      return "";
-    },
+    caption: (status) => (catalog ? viewCaption(status, catalog) : ""),
   });
   catalog = await loadCatalog();
   graspOptions(form.start, catalog.grasps);
@@ -114,7 +109,8 @@ async function main() {
     field.addEventListener("change", () => hand.show(Number(form.start.value), form.object.value));
   }
   form.goal.addEventListener("change", () => hand.show(Number(form.goal.value), form.object.value));
-  if (given.has("start")) plan();
+  if (given.has("start")) await plan();
+  hand.embed(); // the form and the plan are on screen: now the 3D view may start
 }
 
 main();

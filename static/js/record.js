@@ -11,7 +11,7 @@ import { sequenceProblem } from "./sequence-rules.js";
 import {
   busy, chooseToken, clearErrors, clearFieldError, el, format, graspLabel, initPage, showError,
 } from "./ui.js";
-import { HandView, sequencePosition } from "./viewer.js";
+import { HandView, viewCaption } from "./viewer.js";
 
 const RECORD_REASON = "This station needs an operator token to record demonstrations and to "
   + "hold its queries.";
@@ -306,13 +306,7 @@ function advance(options = {}, when = () => true) {
 async function main() {
   initPage();
   hand = new HandView(document.querySelector("#hand"), {
-    caption: (status) => {
-      const { kind, grasps, object } = status.command;
-      const held = object ? ` holding the ${objectName(object).toLowerCase()}` : "";
-      if (kind === "grasp") return `Grasp ${graspLabel(state.catalog.grasp(grasps[0]))}${held}.`;
-      if (kind === "sequence") return `${grasps.join(" → ")}${held}: ${sequencePosition(status)}.`;
-      return "";
-    },
+    caption: (status) => (state.catalog ? viewCaption(status, state.catalog) : ""),
   });
   const [catalog, settings] = await Promise.all([loadCatalog(), api.get("/settings")]);
   // Recording needs a token: ask at once, once (a refused one was forgotten by these reads).
@@ -347,6 +341,7 @@ async function main() {
   addEventListener(TOKEN_EVENT, () => advance({ replay: false },
     () => storedToken() && !state.claimed && state.sequence.length <= 1));
   await advance();
+  hand.embed(); // the query and the palette are on screen: now the 3D view may start
 }
 
 main();

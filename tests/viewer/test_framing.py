@@ -15,54 +15,55 @@ from app.viewer.framing import VIEW_DIRECTIONS, box_corners, frame_points
 coordinates = st.floats(-0.5, 0.5)
 clouds = arrays(float, st.tuples(st.integers(1, 30), st.just(3)), elements=coordinates)
 directions = arrays(float, 3, elements=st.floats(-1.0, 1.0)).filter(
-    lambda v: np.linalg.norm(v) > 0.1)
+    lambda v: np.linalg.norm(v) > 0.1 and abs(v[2]) < 0.99 * np.linalg.norm(v))
 
 
-def _image_coordinates(point: np.ndarray, position: np.ndarray, look_at: np.ndarray,
-                       roll: float) -> tuple[float, float, float]:
-    """Reference pinhole camera, written out: (x / z, y / z, z) of a point, any roll."""
+def _image_coordinates(point: np.ndarray, position: np.ndarray,
+                       look_at: np.ndarray) -> tuple[float, float, float]:
+    """Reference pinhole camera with the world's z up in the image: (x / z, y / z, z)."""
     forward = (look_at - position) / np.linalg.norm(look_at - position)
-    helper = np.array([1.0, 0.0, 0.0]) if abs(forward[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    right = np.cross(forward, helper)
+    right = np.cross(forward, np.array([0.0, 0.0, 1.0]))
     right /= np.linalg.norm(right)
     up = np.cross(right, forward)
-    right, up = (math.cos(roll) * right + math.sin(roll) * up,
-                 -math.sin(roll) * right + math.cos(roll) * up)
     offset = point - position
     depth = float(offset @ forward)
     return float(offset @ right) / depth, float(offset @ up) / depth, depth
 
 
-@given(clouds, directions, st.floats(0.3, 2.0), st.floats(0.5, 2.5), st.floats(0, 6.3),
-       st.floats(0.0, 0.05))
-def test_every_point_is_in_the_image(
-    cloud: np.ndarray, direction: np.ndarray, fov: float, aspect: float, roll: float,
-    padding: float,
+@given(clouds, directions, st.floats(0.3, 2.0), st.floats(0.5, 2.5), st.floats(0.0, 0.05))
+def test_every_point_is_in_the_image_and_one_at_its_edge(
+    cloud: np.ndarray, direction: np.ndarray, fov: float, aspect: float, padding: float,
 ) -> None:
-    pose = frame_points(cloud, direction, vertical_fov=fov, aspect=aspect, padding=padding)
+    margin = 1.1
+    pose = frame_points(cloud, direction, vertical_fov=fov, aspect=aspect, padding=padding,
+                        margin=margin)
     limit_x, limit_y = math.tan(fov / 2) * aspect, math.tan(fov / 2)
+    reach = 0.0  # how far out the farthest point lands, as a share of the image's half size
     for point in cloud:
-        x, y, depth = _image_coordinates(point, pose.position, pose.look_at, roll)
+        x, y, depth = _image_coordinates(point, pose.position, pose.look_at)
         assert depth > 0
-        assert abs(x) <= limit_x + 1e-9 and abs(y) <= limit_y + 1e-9
+        assert abs(x) <= limit_x / margin + 1e-9 and abs(y) <= limit_y / margin + 1e-9
+        reach = max(reach, abs(x) / limit_x, abs(y) / limit_y)
     towards = (pose.position - pose.look_at) / np.linalg.norm(pose.position - pose.look_at)
     np.testing.assert_allclose(towards, direction / np.linalg.norm(direction), atol=1e-9)
+    lateral = cloud - pose.look_at - np.outer((cloud - pose.look_at) @ towards, towards)
+    if padding == 0 and np.linalg.norm(lateral, axis=1).max() > 0.01:  # the frame is tight
+        assert reach == pytest.approx(1 / margin, rel=1e-6)
 
 
-def test_a_sphere_seen_through_a_square_right_angle_lens() -> None:
-    points = np.array([[1.0, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]])
-    pose = frame_points(points + 2.0, (0, 0, 1), vertical_fov=math.pi / 2, aspect=1.0,
-                        margin=1.0)
+def test_a_flat_square_seen_through_a_square_right_angle_lens() -> None:
+    square = np.array([[x, 0.0, z] for x in (-1, 1) for z in (-1, 1)]) + 2.0
+    pose = frame_points(square, (0, -1, 0), vertical_fov=math.pi / 2, aspect=1.0, margin=1.0)
     np.testing.assert_allclose(pose.look_at, [2, 2, 2])
-    np.testing.assert_allclose(pose.position, [2, 2, 2 + math.sqrt(2)])
+    np.testing.assert_allclose(pose.position, [2, 1, 2])  # tan 45 deg = 1: 1 m from the square
 
 
 def test_a_wide_image_is_limited_by_its_height_a_tall_one_by_its_width() -> None:
-    points = [[0.0, 0, -1], [0, 0, 1]]
+    points = [[0.0, 0, -1], [0, 0, 1], [0, 0.5, 0], [0, -0.5, 0]]
     wide = frame_points(points, (1, 0, 0), vertical_fov=1.0, aspect=2.0, margin=1.0)
-    tall = frame_points(points, (1, 0, 0), vertical_fov=1.0, aspect=0.5, margin=1.0)
-    assert wide.position[0] == pytest.approx(1 / math.sin(0.5))
-    assert tall.position[0] > wide.position[0]
+    tall = frame_points(points, (1, 0, 0), vertical_fov=1.0, aspect=0.25, margin=1.0)
+    assert wide.position[0] == pytest.approx(1 / math.tan(0.5))
+    assert tall.position[0] == pytest.approx(0.5 / (0.25 * math.tan(0.5)))
 
 
 def test_box_corners_are_rotated_and_moved() -> None:

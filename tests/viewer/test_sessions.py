@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import socket
-import threading
 import time
 from collections.abc import Iterator
 
@@ -214,8 +213,13 @@ def test_a_client_leaving_mid_playback_ends_it_quietly(server: viser.ViserServer
     # ahead of the hub's keeps the hand playing to the closed connection meanwhile. A frame
     # sent then must not warn (warnings are errors here: the playback thread would die).
     server.on_client_disconnect(lambda client: time.sleep(0.3))
-    hub = ViewerHub(server, scene_factory=lambda client: HandScene(
-        client, frame_period=0.001, hold=0.004, move=0.004))
+    scenes: list[HandScene] = []
+
+    def factory(client: viser.ClientHandle) -> HandScene:
+        scenes.append(HandScene(client, frame_period=0.001, hold=0.004, move=0.004))
+        return scenes[-1]
+
+    hub = ViewerHub(server, scene_factory=factory)
     session = hub.create_session()
     with viser_client(server.get_port(), f"?sid={session}"):
         wait_for(lambda: hub.status(session).clients == 1)
@@ -223,4 +227,4 @@ def test_a_client_leaving_mid_playback_ends_it_quietly(server: viser.ViserServer
         wait_for(lambda: hub.status(session).playing)
     wait_for(lambda: hub.status(session).clients == 0)
     assert not hub.status(session).playing
-    assert not [t for t in threading.enumerate() if t.name == "hand-scene-playback"]
+    assert scenes[0].join(timeout=10), "the playback thread did not end"

@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Annotated
 
 from fastapi import APIRouter, Depends, Path, Query, Request
-from fastapi.responses import FileResponse
+from fastapi.responses import FileResponse, HTMLResponse
 
 from app.api.deps import SnapshotDep
 from app.api.schemas import CameraCommand, PlaySequence, ShowGrasp, SpeedCommand, StepCommand
@@ -13,10 +13,13 @@ from app.api.strict_json import StrictJsonRoute
 from app.services import viewer
 from app.services.limits import MAX_OBJECT_ID_LENGTH
 from app.services.viewer import ViewerInfo, ViewerSessionCreated, ViewStatusPublic
-from app.viewer.sessions import ViewerHub
+from app.viewer.sessions import ViewerHub, embedded_client_page
 from app.viewer.thumbnail_cache import ThumbnailCache
 
 router = APIRouter(tags=["viewer"], route_class=StrictJsonRoute)
+#: The embedded viser client (outside /api/v1, beside the pages).
+client_router = APIRouter(include_in_schema=False)
+EMBED_STYLESHEET = "/css/viewer-embed.css"
 
 
 def get_hub(request: Request) -> ViewerHub | None:
@@ -109,3 +112,9 @@ def grasp_thumbnail(
     path = viewer.thumbnail(snapshot, thumbnails, grasp=grasp_id, object_id=object)
     return FileResponse(path, media_type="image/png",
                         headers={"Cache-Control": "public, max-age=86400"})
+
+
+@client_router.get("/viewer/client/", response_class=HTMLResponse)
+def embedded_client() -> HTMLResponse:
+    """viser's web client, with the stylesheet that trims it for the pages' 3D view."""
+    return HTMLResponse(embedded_client_page(EMBED_STYLESHEET))
