@@ -21,12 +21,14 @@ import threading
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from functools import cache
 from pathlib import Path
 from typing import Any, Literal
 from urllib.parse import parse_qs, urlsplit
 
 import viser
 
+from app.viewer.framing import CameraView
 from app.viewer.scene import HandScene
 
 #: Camera of a new client: between the palmar and the thumb side, a little above (world z =
@@ -47,6 +49,19 @@ class ViewerError(Exception):
 def viser_client_dir() -> Path:
     """The directory of the web client shipped in the viser wheel (a single index.html)."""
     return Path(viser.__file__).resolve().parent / "client" / "build"
+
+
+@cache
+def embedded_client_page(stylesheet: str) -> str:
+    """Given the URL of a stylesheet, return viser's client page with it linked last in the
+    head: the pages embed the client and hide, by CSS, what an operator does not need (the
+    software-WebGL notice, the connection panel); viser 1.1 has no option for either."""
+    page = (viser_client_dir() / "index.html").read_text(encoding="utf-8")
+    head_end = page.rfind("</head>")
+    if head_end < 0:
+        raise RuntimeError(f"viser {viser.__version__}: its client page has no </head>")
+    link = f'<link rel="stylesheet" href="{stylesheet}">'
+    return page[:head_end] + link + page[head_end:]
 
 
 def live_connections(server: viser.ViserServer) -> dict[int, Any]:
@@ -98,6 +113,7 @@ class ViewStatus:
     frame: int
     frames: int
     grasp_position: float
+    speed: float
 
 
 @dataclass
@@ -105,6 +121,7 @@ class _Session:
     id: str
     command: ViewCommand = field(default_factory=ViewCommand)
     paused: bool = False
+    speed: float = 1.0
     scenes: dict[int, HandScene] = field(default_factory=dict)
     last_seen: float = field(default_factory=time.monotonic)
 
@@ -176,13 +193,13 @@ class ViewerHub:
         session = self._session(session_id)
         scenes = list(session.scenes.values())
         scene = scenes[0] if scenes and session.command.kind == "sequence" else None
-        frames = scene.frame_count if scene is not None else 0
-        frame = scene.frame_index if scene is not None else 0
-        steps = scene.steps_per_transition if scene is not None else 1
         return ViewStatus(
             session=session.id, clients=len(scenes), command=session.command,
             playing=any(s.playing for s in scenes), paused=session.paused,
-            frame=frame, frames=frames, grasp_position=frame / steps if frames else 0.0,
+            frame=scene.frame_index if scene is not None else 0,
+            frames=scene.frame_count if scene is not None else 0,
+            grasp_position=scene.grasp_position if scene is not None else 0.0,
+            speed=session.speed,
         )
 
     def show(self, session_id: str, grasp_id: int, object_id: str | None) -> ViewStatus:
@@ -209,6 +226,25 @@ class ViewerHub:
         """Pause and move to the next (direction 1) or previous (-1) grasp of the sequence."""
         return self._playback(session_id, paused=True,
                               action=lambda scene: scene.step_grasp(direction))
+
+    def look(self, session_id: str, view: CameraView) -> ViewStatus:
+        """Frame the session's cameras on the hand and object from a view (reset, palm, ...)."""
+        session = self._session(session_id)
+        with self._lock:
+            scenes = list(session.scenes.values())
+        for scene in scenes:
+            scene.look(view)
+        return self.status(session_id)
+
+    def set_speed(self, session_id: str, speed: float) -> ViewStatus:
+        """Play the session's sequences at a speed factor (1: grasps held 0.8 s, moves 1 s)."""
+        session = self._session(session_id)
+        with self._lock:
+            session.speed = speed
+            scenes = list(session.scenes.values())
+        for scene in scenes:
+            scene.set_speed(speed)
+        return self.status(session_id)
 
     def _session(self, session_id: str) -> _Session:
         with self._lock:
@@ -267,9 +303,10 @@ class ViewerHub:
             if not gone:
                 session.scenes[client.client_id] = scene
                 session.last_seen = time.monotonic()
-            command, paused = session.command, session.paused
+            command, paused, speed = session.command, session.paused, session.speed
         if gone:
             return
+        scene.set_speed(speed)
         _apply(scene, command)
         if paused:
             scene.pause()
