@@ -2,8 +2,11 @@
 
 The benchmarks compare each endpoint with a trivial one of the same app on the same server, so
 this adds two to the app from `app.main.create_app`:
-  GET  /bench/trivial  a constant JSON document (the baseline of GET /api/v1/plan);
-  POST /bench/row      insert one row in one transaction (the baseline of POST /demonstrations).
+  GET  /bench/trivial  an async route returning a constant JSON document: the stack's own limit
+                       (the baseline of the read routes);
+  POST /bench/row      a sync route inserting one row in one transaction through the app's own
+                       write session (same engine, journal mode and synchronous level): the
+                       baseline of POST /demonstrations.
 Loopback only; the viewer is off.
 """
 
@@ -43,7 +46,7 @@ def bench_app(database_url: str) -> FastAPI:
     _METADATA.create_all(get_engine(database_url))
 
     @app.get("/bench/trivial")
-    def trivial() -> dict[str, object]:
+    async def trivial() -> dict[str, object]:
         return {"ok": True, "sequences": []}
 
     @app.post("/bench/row", status_code=201)

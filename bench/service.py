@@ -31,7 +31,7 @@ from app.services.setup import prepare_database
 
 #: The PostgreSQL server the benchmarks use (a database of their own is made there and dropped).
 POSTGRES_URL = os.environ.get("INHAND_BENCH_POSTGRES_URL",
-                              "postgresql+psycopg://127.0.0.1:5432/test")
+                              "postgresql+psycopg://postgres@127.0.0.1:5432/test")
 REPOSITORY = Path(__file__).resolve().parent.parent
 
 
@@ -118,18 +118,36 @@ def _free_port() -> int:
 def running_server(database_url: str, *, timeout: float = 90.0) -> Iterator[str]:
     """Start `python -m bench.server` on a free loopback port; yield its base URL; stop it."""
     port = _free_port()
-    process = subprocess.Popen(
-        [sys.executable, "-m", "bench.server", "--database-url", database_url, "--port",
-         str(port)],
-        cwd=REPOSITORY, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-    )
+    with _serving([sys.executable, "-m", "bench.server", "--database-url", database_url,
+                   "--port", str(port)], port, timeout) as base_url:
+        yield base_url
+
+
+@contextmanager
+def running_inhand(database_url: str, *, workers: int, timeout: float = 90.0) -> Iterator[str]:
+    """Start `inhand serve --workers N --viewer-port 0` on a free loopback port; yield its base
+    URL; stop it (the app as users run it, without the baselines' routes)."""
+    port = _free_port()
+    inhand = str(Path(sys.executable).with_name("inhand"))
+    with _serving([inhand, "serve", "--workers", str(workers), "--viewer-port", "0", "--port",
+                   str(port), "--database-url", database_url], port, timeout) as base_url:
+        yield base_url
+
+
+@contextmanager
+def _serving(command: list[str], port: int, timeout: float) -> Iterator[str]:
+    """Run a server command until its health check answers; yield its base URL; stop it. Its
+    log goes to a temporary file (a pipe nobody reads would fill and stall the server)."""
+    log = tempfile.TemporaryFile()
+    process = subprocess.Popen(command, cwd=REPOSITORY, stdout=log, stderr=subprocess.STDOUT)
     base_url = f"http://127.0.0.1:{port}"
     try:
         deadline = time.monotonic() + timeout
         while True:
             if process.poll() is not None:
-                error = process.stderr.read().decode()[-2000:] if process.stderr else ""
-                raise RuntimeError(f"bench server exited with {process.returncode}: {error}")
+                log.seek(0)
+                error = log.read().decode(errors="replace")[-2000:]
+                raise RuntimeError(f"{command[0]} exited with {process.returncode}: {error}")
             try:
                 if httpx.get(f"{base_url}/api/v1/healthz", timeout=5.0).status_code == 200:
                     break
@@ -146,6 +164,7 @@ def running_server(database_url: str, *, timeout: float = 90.0) -> Iterator[str]
         except subprocess.TimeoutExpired:
             process.kill()
             process.wait(timeout=15)
+        log.close()
 
 
 def failures_note(results: dict[str, LoadResult]) -> str:
