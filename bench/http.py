@@ -127,7 +127,7 @@ def _two_workers(report: Report, plans: list[Request], seconds: float) -> None:
     with postgres_database() as url, running_inhand(url, workers=1) as one, \
             running_inhand(url, workers=2) as two:
         servers = {1: one, 2: two}
-        for workers, base_url in servers.items():
+        for base_url in servers.values():
             load(base_url, plans, headers={}, seconds=1.0, connections=CONNECTIONS)
         for _ in range(2):
             for workers, base_url in servers.items():
