@@ -7,6 +7,7 @@ from typing import Annotated
 
 from fastapi import Depends, Header, Request
 from sqlalchemy.orm import Session
+from starlette.concurrency import run_in_threadpool
 
 from app.config import Settings
 from app.db.engine import session_scope
@@ -15,7 +16,7 @@ from app.services.lab_cache import LabCache, lab_cache
 from app.services.lab_state import LabSnapshot
 
 
-def get_settings_dep(request: Request) -> Settings:
+async def get_settings_dep(request: Request) -> Settings:
     """The settings the app was created with."""
     return request.app.state.settings
 
@@ -23,7 +24,7 @@ def get_settings_dep(request: Request) -> Settings:
 SettingsDep = Annotated[Settings, Depends(get_settings_dep)]
 
 
-def get_cache(settings: SettingsDep) -> LabCache:
+async def get_cache(settings: SettingsDep) -> LabCache:
     """The process's model cache for the app's database."""
     return lab_cache(settings.database_url)
 
@@ -31,9 +32,11 @@ def get_cache(settings: SettingsDep) -> LabCache:
 CacheDep = Annotated[LabCache, Depends(get_cache)]
 
 
-def get_snapshot(cache: CacheDep) -> LabSnapshot:
-    """The model as of the last committed write."""
-    return cache.current()
+async def get_snapshot(cache: CacheDep) -> LabSnapshot:
+    """The model as of the last committed write: checked on the event loop (microseconds),
+    rebuilt in the thread pool when another writer moved it."""
+    snapshot = cache.fresh()
+    return snapshot if snapshot is not None else await run_in_threadpool(cache.current)
 
 
 SnapshotDep = Annotated[LabSnapshot, Depends(get_snapshot)]
@@ -56,13 +59,18 @@ ReadSessionDep = Annotated[Session, Depends(get_read_session)]
 WriteSessionDep = Annotated[Session, Depends(get_write_session, scope="function")]
 
 
-def get_identity_or_none(
+async def get_identity_or_none(
     settings: SettingsDep, authorization: Annotated[str | None, Header()] = None
 ) -> Identity | None:
-    """The token's identity if the request carries one (401 if it is bad), else None."""
+    """The token's identity if the request carries one (401 if it is bad), else None; only
+    a token needs the database (in the thread pool)."""
     if authorization is None:
         return None
-    with session_scope(settings.database_url, snapshot=True) as session:
+    return await run_in_threadpool(_authenticate, settings.database_url, authorization)
+
+
+def _authenticate(database_url: str, authorization: str) -> Identity:
+    with session_scope(database_url, snapshot=True) as session:
         return authenticate(session, authorization)
 
 
@@ -73,7 +81,7 @@ def get_identity(identity: Annotated[Identity | None, Depends(get_identity_or_no
     return identity
 
 
-def require_reader(
+async def require_reader(
     settings: SettingsDep, identity: Annotated[Identity | None, Depends(get_identity_or_none)]
 ) -> None:
     """Reads are open unless the lab set read_access = token."""

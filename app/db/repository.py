@@ -82,12 +82,13 @@ class Hyperparameters(BaseModel):
                                     TransitionClass.IMPOSSIBLE: self.p_impossible})
 
 
-_REVISION = select(HyperparametersRow.revision).where(HyperparametersRow.id == 1)
+#: The stored model revision (also read raw by `db.revision_probe`).
+REVISION_QUERY = select(HyperparametersRow.revision).where(HyperparametersRow.id == 1)
 
 
 def read_revision(connection: Connection | Session) -> int:
     """The revision of the stored model (0 before the first write)."""
-    return int(connection.execute(_REVISION).scalar() or 0)
+    return int(connection.execute(REVISION_QUERY).scalar() or 0)
 
 
 def bump_revision(session: Session) -> int:

@@ -3,9 +3,12 @@ a rebuild when this process itself records a demonstration or a robot execution 
 model is then built again on first use, once per revision).
 
 Every write that changes the model bumps the stored revision in its own transaction
-(`db.repository.bump_revision`). A request compares the stored revision with the cached one; a
-difference it did not make itself (another worker, another host, an override) triggers a full
-rebuild.
+(`db.repository.bump_revision`). A request compares the stored revision (read on a held
+connection, `db.revision_probe`: microseconds) with the cached one; a difference it did not
+make itself (another worker, another host, an override) triggers a full rebuild.
+
+Read routes memoise their encoded answers per (revision, query) in `answers`: an answer is
+reused only while the model it was computed from is the newest.
 """
 
 from __future__ import annotations
@@ -18,9 +21,10 @@ from functools import lru_cache
 from sqlalchemy.orm import Session
 
 from app.db.engine import get_engine, on_commit, session_scope
-from app.db.repository import read_revision
+from app.db.revision_probe import RevisionProbe
 from app.model.learning import Observation
 from app.model.robot import Execution
+from app.services.answer_memo import AnswerMemo
 from app.services.lab_state import LabSnapshot, load_snapshot
 
 
@@ -31,15 +35,25 @@ class LabCache:
         self._database_url = database_url
         self._lock = threading.Lock()
         self._snapshot: LabSnapshot | None = None
+        self._probe = RevisionProbe(get_engine(database_url))
+        #: Encoded answers of read routes, keyed by the revision they were computed at first.
+        self.answers = AnswerMemo()
+
+    def fresh(self) -> LabSnapshot | None:
+        """The cached snapshot if it is as new as the last committed revision, else None (then
+        `current` rebuilds it). Costs microseconds: run on every request, without a thread."""
+        revision = self._probe.revision()
+        snapshot = self._snapshot
+        # Newer than the probe read: this process committed (and advanced the cache) meanwhile.
+        if snapshot is not None and snapshot.revision >= revision:
+            return snapshot
+        return None
 
     def current(self) -> LabSnapshot:
-        """The snapshot at the last committed revision (rebuilt if another writer moved it).
-        The check is one plain SELECT on a pooled connection: it runs on every request."""
-        with get_engine(self._database_url).connect() as connection:
-            revision = read_revision(connection)
-        with self._lock:
-            if self._snapshot is not None and self._snapshot.revision == revision:
-                return self._snapshot
+        """The snapshot at the last committed revision (rebuilt if another writer moved it)."""
+        snapshot = self.fresh()
+        if snapshot is not None:
+            return snapshot
         with session_scope(self._database_url, snapshot=True) as session:
             snapshot = load_snapshot(session)
         with self._lock:
@@ -79,9 +93,11 @@ class LabCache:
             snapshot, robot=snapshot.robot.with_execution(execution)))
 
     def clear(self) -> None:
-        """Forget the snapshot (tests, or after restoring a database)."""
+        """Forget the snapshot and the answers (tests, or after restoring a database)."""
         with self._lock:
             self._snapshot = None
+        self.answers.clear()
+        self._probe.close()
 
 
 @lru_cache(maxsize=8)

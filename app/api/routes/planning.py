@@ -6,8 +6,10 @@ from __future__ import annotations
 from typing import Annotated
 
 from fastapi import APIRouter, Query
+from starlette.responses import Response
 
-from app.api.deps import SnapshotDep
+from app.api.answers import memoised_json
+from app.api.deps import CacheDep, SnapshotDep
 from app.api.schemas import ObjectParam, OrderParam, SamplesPublic
 from app.model.planning import PlanOrder
 from app.services import planning
@@ -17,24 +19,28 @@ router = APIRouter(tags=["planning"])
 
 
 @router.get("/plan", response_model=PlanPublic)
-def plan(
+async def plan(
     snapshot: SnapshotDep,
+    cache: CacheDep,
     start: Annotated[int, Query(description="start grasp number")],
     goal: Annotated[int, Query(description="goal grasp number")],
     object: ObjectParam,
     k: Annotated[int, Query(ge=1, le=planning.MAX_K)] = 3,
     policy: PolicyChoice = "learned",
     order: OrderParam = "policy",
-) -> PlanPublic:
+) -> Response:
     """The first k grasp sequences from start to goal in `order`; [] if none (then `reason`
     says why)."""
-    return planning.plan(snapshot, start=start, goal=goal, object_id=object, k=k,
-                         policy=policy, order=order)
+    return await memoised_json(
+        cache, snapshot, ("plan", start, goal, object, k, policy, order),
+        lambda: planning.plan(snapshot, start=start, goal=goal, object_id=object, k=k,
+                              policy=policy, order=order))
 
 
 @router.get("/plan/samples", response_model=SamplesPublic)
-def samples(
+async def samples(
     snapshot: SnapshotDep,
+    cache: CacheDep,
     start: int,
     goal: int,
     object: ObjectParam,
@@ -44,9 +50,15 @@ def samples(
     order: Annotated[PlanOrder | None, Query(
         description="sort the samples by this order's score (those reaching the goal first); "
                     "omitted: the order drawn")] = None,
-) -> SamplesPublic:
-    """n sequences sampled from the stochastic policy with a seed (human-like variety)."""
-    sequences = planning.sample(snapshot, start=start, goal=goal, object_id=object, n=n,
-                                seed=seed, policy=policy, order=order)
-    return SamplesPublic(start=start, goal=goal, object=object, policy=policy, order=order,
-                         seed=seed, sequences=sequences)
+) -> Response:
+    """n sequences sampled from the stochastic policy with a seed (human-like variety: the
+    same seed gives the same samples at one revision)."""
+
+    def answer() -> SamplesPublic:
+        sequences = planning.sample(snapshot, start=start, goal=goal, object_id=object, n=n,
+                                    seed=seed, policy=policy, order=order)
+        return SamplesPublic(start=start, goal=goal, object=object, policy=policy, order=order,
+                             seed=seed, sequences=sequences)
+
+    return await memoised_json(
+        cache, snapshot, ("plan/samples", start, goal, object, n, seed, policy, order), answer)

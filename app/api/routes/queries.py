@@ -5,8 +5,10 @@ from __future__ import annotations
 from typing import Annotated
 
 from fastapi import APIRouter, Query
+from starlette.responses import Response
 
-from app.api.deps import SnapshotDep
+from app.api.answers import memoised_json
+from app.api.deps import CacheDep, SnapshotDep
 from app.api.schemas import ObjectFilter
 from app.services import queries
 from app.services.planning import PolicyChoice
@@ -27,12 +29,14 @@ def ranked_queries(
 
 
 @router.get("/queries/next", response_model=QueryPublic)
-def next_query(
-    snapshot: SnapshotDep, object: ObjectFilter = None,
+async def next_query(
+    snapshot: SnapshotDep, cache: CacheDep, object: ObjectFilter = None,
     policy: PolicyChoice = "learned",
-) -> QueryPublic:
+) -> Response:
     """The single most useful demonstration to record next."""
-    return queries.next_query(snapshot, object_id=object, policy=policy)
+    return await memoised_json(
+        cache, snapshot, ("queries/next", object, policy),
+        lambda: queries.next_query(snapshot, object_id=object, policy=policy))
 
 
 @router.get("/entropy", response_model=list[ParentSetEntropyPublic])
