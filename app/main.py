@@ -9,6 +9,7 @@ from fastapi import Depends, FastAPI
 from fastapi.middleware.cors import CORSMiddleware
 from fastapi.staticfiles import StaticFiles
 
+from app.api.answers import MemoisedReads
 from app.api.deps import require_reader
 from app.api.errors import add_error_handlers
 from app.api.middleware import BodySizeLimit, QueryTextGuard, SecurityHeaders
@@ -76,6 +77,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.mount("/viewer/client", StaticFiles(directory=viser_client_dir(), html=True),
               name="viewer-client")
     app.mount("/", StaticFiles(directory=settings.static_dir, html=True), name="pages")
+    # Innermost of the middleware: memoised answers get the security headers and limits too.
+    app.add_middleware(MemoisedReads, database_url=settings.database_url,
+                       open_reads=settings.read_access == "open")
     app.add_middleware(SecurityHeaders)
     app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes,
                        larger={f"{API_PREFIX}{path}": settings.max_stream_bytes

@@ -16,6 +16,11 @@ from app.services.auth import renew_local_admin
 from app.services.glove_mapping import MappingError, load_mapping
 from app.services.setup import differences_from_shipped, prepare_database
 
+#: How long uvicorn's supervisor waits for a worker to answer its ping before replacing it: a
+#: worker migrating, seeding and building the model on a busy 2-core machine takes longer than
+#: uvicorn's default 5 s, and was killed and restarted in a loop.
+WORKER_HEALTHCHECK_SECONDS = 60
+
 
 def serve(
     host: Annotated[str, typer.Option(help="Address to bind (127.0.0.1: this machine only).")] = (
@@ -59,7 +64,8 @@ def serve(
         f"inhand: REST API at http://{host}:{port}/api/v1, docs at http://{host}:{port}/docs"
     )
     uvicorn.run(
-        "app.main:create_app", factory=True, host=host, port=port, workers=workers, log_level="info"
+        "app.main:create_app", factory=True, host=host, port=port, workers=workers,
+        log_level="info", timeout_worker_healthcheck=WORKER_HEALTHCHECK_SECONDS,
     )
 
 

@@ -18,13 +18,19 @@ DEFAULT_CAPACITY_BYTES = 32 * 1024 * 1024
 
 
 class AnswerMemo:
-    """A bounded, thread-safe LRU map from (revision, route, query...) to encoded answers."""
+    """A bounded, thread-safe LRU map from (revision, path, query...) to encoded answers."""
 
     def __init__(self, capacity_bytes: int = DEFAULT_CAPACITY_BYTES) -> None:
         self._capacity = capacity_bytes
         self._held = 0
         self._answers: OrderedDict[tuple[Hashable, ...], bytes] = OrderedDict()
+        self._paths: set[Hashable] = set()  # the second element of every key ever put
         self._lock = threading.Lock()
+
+    def holds_path(self, path: Hashable) -> bool:
+        """Whether answers were ever put under keys (revision, path, ...) (a cheap test that
+        lets requests of other paths pass without a revision check)."""
+        return path in self._paths
 
     def get(self, key: tuple[Hashable, ...]) -> bytes | None:
         """The answer stored under key, or None."""
@@ -40,6 +46,8 @@ class AnswerMemo:
         if len(answer) > self._capacity:
             return
         with self._lock:
+            if len(key) > 1:
+                self._paths.add(key[1])
             previous = self._answers.pop(key, None)
             self._held += len(answer) - (len(previous) if previous is not None else 0)
             self._answers[key] = answer

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Query
+from fastapi import APIRouter, Query, Request
 from starlette.responses import Response
 
 from app.api.answers import memoised_json
@@ -22,6 +22,7 @@ router = APIRouter(tags=["planning"])
 async def plan(
     snapshot: SnapshotDep,
     cache: CacheDep,
+    request: Request,
     start: Annotated[int, Query(description="start grasp number")],
     goal: Annotated[int, Query(description="goal grasp number")],
     object: ObjectParam,
@@ -32,7 +33,7 @@ async def plan(
     """The first k grasp sequences from start to goal in `order`; [] if none (then `reason`
     says why)."""
     return await memoised_json(
-        cache, snapshot, ("plan", start, goal, object, k, policy, order),
+        cache, snapshot, request,
         lambda: planning.plan(snapshot, start=start, goal=goal, object_id=object, k=k,
                               policy=policy, order=order))
 
@@ -41,6 +42,7 @@ async def plan(
 async def samples(
     snapshot: SnapshotDep,
     cache: CacheDep,
+    request: Request,
     start: int,
     goal: int,
     object: ObjectParam,
@@ -61,4 +63,4 @@ async def samples(
                              seed=seed, sequences=sequences)
 
     return await memoised_json(
-        cache, snapshot, ("plan/samples", start, goal, object, n, seed, policy, order), answer)
+        cache, snapshot, request, answer)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Query
+from fastapi import APIRouter, Query, Request
 from starlette.responses import Response
 
 from app.api.answers import memoised_json
@@ -30,12 +30,12 @@ def ranked_queries(
 
 @router.get("/queries/next", response_model=QueryPublic)
 async def next_query(
-    snapshot: SnapshotDep, cache: CacheDep, object: ObjectFilter = None,
+    snapshot: SnapshotDep, cache: CacheDep, request: Request, object: ObjectFilter = None,
     policy: PolicyChoice = "learned",
 ) -> Response:
     """The single most useful demonstration to record next."""
     return await memoised_json(
-        cache, snapshot, ("queries/next", object, policy),
+        cache, snapshot, request,
         lambda: queries.next_query(snapshot, object_id=object, policy=policy))
 
 
