@@ -6,18 +6,20 @@ position (`services.catalog.Catalog`). Each reader makes one query.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from typing import Protocol
+from collections.abc import Mapping, Sequence
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field
-from sqlalchemy import Connection, func, select, update
+from sqlalchemy import Connection, func, insert, select, update
+from sqlalchemy.dialects import postgresql, sqlite
 from sqlalchemy.orm import Session
 
 from app.db.tables import (
     ALL_OBJECTS,
     CountRow,
+    DemonstrationRow,
     ExecutionRow,
     HyperparametersRow,
     PriorStrengthOverrideRow,
@@ -98,6 +100,48 @@ def bump_revision(session: Session) -> int:
         .values(revision=HyperparametersRow.revision + 1)
         .returning(HyperparametersRow.revision)
     ).scalar_one())
+
+
+#: Rows per multi-row statement: well within SQLite's and PostgreSQL's bound parameters.
+_ROWS_PER_STATEMENT = 1000
+
+
+def add_counts(session: Session, increments: Mapping[tuple[str, int, int, int], int]) -> None:
+    """N[object, state, goal, action] += n (n > 0) for each ((object, state, goal, action),
+    n), rows created on demand: one INSERT ... ON CONFLICT DO UPDATE per 1000 parent-set
+    actions rather than a read and a write each."""
+    if any(n <= 0 for n in increments.values()):
+        raise ValueError("add_counts adds; subtract_counts takes counts away")
+    upsert = (sqlite.insert if session.get_bind().dialect.name == "sqlite"
+              else postgresql.insert)
+    rows = [{"object_id": m, "state": i, "goal": f, "action": j, "count": n}
+            for (m, i, f, j), n in increments.items()]
+    for first in range(0, len(rows), _ROWS_PER_STATEMENT):
+        statement = upsert(CountRow).values(rows[first:first + _ROWS_PER_STATEMENT])
+        session.execute(statement.on_conflict_do_update(
+            index_elements=[CountRow.object_id, CountRow.state, CountRow.goal, CountRow.action],
+            set_={"count": CountRow.count + statement.excluded["count"]}))
+
+
+def subtract_counts(session: Session, decrements: Mapping[tuple[str, int, int, int], int]) -> bool:
+    """N[object, state, goal, action] -= n for each ((object, state, goal, action), n), one
+    UPDATE each (a retraction touches a few); False, changing nothing the caller keeps, if a
+    count is missing or smaller than n (the caller rolls back)."""
+    for (m, i, f, j), n in decrements.items():
+        key = ((CountRow.object_id == m) & (CountRow.state == i) & (CountRow.goal == f)
+               & (CountRow.action == j) & (CountRow.count >= n))
+        if session.execute(update(CountRow).where(key).values(count=CountRow.count - n)
+                           ).rowcount != 1:
+            return False
+    return True
+
+
+def insert_demonstrations(session: Session, rows: Sequence[Mapping[str, Any]]) -> list[int]:
+    """Insert demonstration rows (DemonstrationRow's columns) in multi-row statements; return
+    their ids in the order given."""
+    statement = insert(DemonstrationRow).returning(DemonstrationRow.id,
+                                                   sort_by_parameter_order=True)
+    return [int(i) for i in session.scalars(statement, list(rows))]
 
 
 def read_hyperparameters(session: Session) -> Hyperparameters:

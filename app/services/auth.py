@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import hashlib
 import secrets
+from collections.abc import Sequence
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from typing import Literal, NoReturn, get_args
 
 from pydantic import BaseModel, ConfigDict, Field
-from sqlalchemy import select
+from sqlalchemy import insert, select
 from sqlalchemy.orm import Session
 
 from app.db.tables import ApiTokenRow, WriteLogRow
@@ -131,6 +132,14 @@ def require_role(identity: Identity, allowed: tuple[str, ...]) -> Identity:
 
 def log_write(session: Session, identity: Identity | None, action: str, target: str = "") -> None:
     """Record which token made a write, in the write's own transaction."""
-    session.add(WriteLogRow(created_at=datetime.now(UTC),
-                            token_id=identity.token_id if identity else None,
-                            action=action, target=target[:256]))
+    log_writes(session, identity, action, [target])
+
+
+def log_writes(
+    session: Session, identity: Identity | None, action: str, targets: Sequence[str]
+) -> None:
+    """Record which token made writes of one action, one row per target, in one statement."""
+    now, token_id = datetime.now(UTC), identity.token_id if identity else None
+    session.execute(insert(WriteLogRow), [
+        {"created_at": now, "token_id": token_id, "action": action, "target": target[:256]}
+        for target in targets])

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from datetime import UTC, datetime, timedelta
 
 from pydantic import BaseModel
-from sqlalchemy import delete, select
+from sqlalchemy import delete, select, tuple_
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
@@ -62,10 +63,18 @@ def claim(
 
 def release(session: Session, object_id: str, start: int, goal: int) -> bool:
     """End the lease on a query if there is one (a submission ends its own); whether there was."""
+    return release_all(session, [(object_id, start, goal)]) > 0
+
+
+def release_all(session: Session, queries: Collection[tuple[str, int, int]]) -> int:
+    """End the leases on these (object, start, goal) queries in one statement; how many
+    there were."""
+    if not queries:
+        return 0
     result = session.execute(delete(QueryClaimRow).where(
-        QueryClaimRow.object_id == object_id, QueryClaimRow.state == start,
-        QueryClaimRow.goal == goal))
-    return bool(result.rowcount)
+        tuple_(QueryClaimRow.object_id, QueryClaimRow.state, QueryClaimRow.goal).in_(
+            sorted(set(queries)))))
+    return int(result.rowcount)
 
 
 def give_back(session: Session, object_id: str, start: int, goal: int) -> None:

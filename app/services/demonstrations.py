@@ -2,18 +2,21 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections import Counter
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from datetime import UTC, datetime
+from typing import TypeVar
 
 from pydantic import BaseModel, Field
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
-from app.db.repository import bump_revision
-from app.db.tables import CountRow, DemonstrationRow
+from app.db.repository import add_counts, bump_revision, insert_demonstrations, subtract_counts
+from app.db.tables import DemonstrationRow
 from app.model.learning import DemonstrationError, Observation, novel_observations, observations
 from app.services import claims, idempotency
-from app.services.auth import Identity, log_write
+from app.services.auth import Identity, log_write, log_writes
 from app.services.errors import Conflict, InvalidInput, NotFound
 from app.services.lab_cache import LabCache
 from app.services.lab_state import LabSnapshot
@@ -121,22 +124,94 @@ def _updates(snapshot: LabSnapshot, observed: Sequence[Observation]) -> list[Par
 
 
 def _add_counts(
-    session: Session, object_id: str, updates: Sequence[ParentSetUpdate], delta: int
+    session: Session, changes: Sequence[tuple[str, Sequence[ParentSetUpdate]]], delta: int
 ) -> None:
-    """Add delta to N[object, state, goal, action] for each update (rows created on demand)."""
-    for u in updates:
-        row = session.get(CountRow, (object_id, u.state, u.goal, u.action))
-        if row is None:
-            if delta < 0:
-                raise Conflict("stored counts disagree with the log; run `inhand db check`")
-            session.add(
-                CountRow(
-                    object_id=object_id, state=u.state, goal=u.goal, action=u.action, count=delta
-                )
-            )
-            session.flush()  # a chain can repeat an observation: the next get must find it
-        else:
-            row.count += delta
+    """Add delta (+1 or -1) to N[object, state, goal, action] for each update of each
+    (object, updates) (eq. 17): one upsert for them all when adding; Conflict if a count
+    would fall below zero."""
+    changed: Counter[tuple[str, int, int, int]] = Counter()
+    for object_id, updates in changes:
+        for u in updates:
+            changed[object_id, u.state, u.goal, u.action] += 1
+    if delta > 0:
+        add_counts(session, changed)
+    elif not subtract_counts(session, changed):
+        raise Conflict("stored counts disagree with the log; run `inhand db check`")
+
+
+@dataclass(frozen=True, slots=True)
+class Recording:
+    """A demonstration to store, as submitted (grasp and object ids)."""
+
+    object_id: str
+    sequence: Sequence[int]
+    subject: str
+    notes: str = ""
+    operator: str = ""
+    stream_id: str | None = None
+
+    def request(self) -> dict[str, object]:
+        """The submission as the Idempotency-Key's hash covers it."""
+        fields: dict[str, object] = {"object": self.object_id, "sequence": list(self.sequence),
+                                     "subject": self.subject, "notes": self.notes,
+                                     "operator": self.operator}
+        if self.stream_id is not None:  # only when given, so that earlier keys keep their hashes
+            fields["stream_id"] = self.stream_id
+        return fields
+
+
+@dataclass(frozen=True, slots=True)
+class _Checked:
+    """A recording validated against the catalog: cleaned texts, indices and updates."""
+
+    recording: Recording
+    object_index: int
+    observed: list[Observation]
+    updated: list[ParentSetUpdate]
+    novel: list[ParentSetUpdate]
+
+
+def _check(snapshot: LabSnapshot, r: Recording) -> _Checked:
+    """Validate one recording (InvalidInput naming the body field)."""
+    subject = clean_text(r.subject, "subject", limit=MAX_NAME_LENGTH, required=True)
+    operator = clean_text(r.operator, "operator", limit=MAX_NAME_LENGTH)
+    notes = clean_text(r.notes, "notes", limit=MAX_TEXT_LENGTH)
+    stream_id = (None if r.stream_id is None else
+                 clean_text(r.stream_id, "stream_id", limit=MAX_NAME_LENGTH, required=True))
+    object_index, observed = checked_observations(snapshot, r.object_id, r.sequence)
+    return _Checked(
+        Recording(r.object_id, r.sequence, subject, notes, operator, stream_id), object_index,
+        observed, _updates(snapshot, observed),
+        _updates(snapshot, novel_observations(snapshot.model.success, object_index, observed)))
+
+
+def _store(
+    session: Session, cache: LabCache, checked: Sequence[_Checked], identity: Identity | None,
+) -> list[DemonstrationRecorded]:
+    """Store validated recordings under one new revision with one statement per table (log
+    rows, counts, claims released, write log); the cache learns of them when the session
+    commits."""
+    revision = bump_revision(session)
+    now = datetime.now(UTC)
+    rows = []
+    for c in checked:
+        grasp_ids = _visited(c.updated)
+        rows.append({
+            "object_id": c.recording.object_id, "sequence": format_sequence(grasp_ids),
+            "start": grasp_ids[0], "goal": grasp_ids[-1], "subject": c.recording.subject,
+            "operator": c.recording.operator or (identity.name if identity else ""),
+            "notes": c.recording.notes, "created_at": now,
+            "token_id": identity.token_id if identity else None,
+            "stream_id": c.recording.stream_id})
+    ids = insert_demonstrations(session, rows)
+    _add_counts(session, [(c.recording.object_id, c.updated) for c in checked], +1)
+    claims.release_all(session, [(r["object_id"], r["start"], r["goal"]) for r in rows])
+    log_writes(session, identity, "demonstration.record",
+               [f"{r['object_id']} {r['sequence']}" for r in rows])
+    cache.advance_all_after_commit(session, revision,
+                                   [(c.object_index, c.observed) for c in checked], +1)
+    return [DemonstrationRecorded(id=i, start=r["start"], goal=r["goal"], updated=c.updated,
+                                  novel=c.novel) for i, r, c in zip(ids, rows, checked)]
 
 
 def record(
@@ -153,37 +228,26 @@ def record(
 ) -> DemonstrationRecorded:
     """Store a demonstration and its counts, release the claim on its query and log the write;
     the cache learns of it when the session commits."""
+    recording = Recording(object_id, sequence, subject, notes, operator, stream_id)
+    return _store(session, cache, [_check(cache.current(), recording)], identity)[0]
+
+
+def record_batch(
+    *, session: Session, cache: LabCache, recordings: Sequence[Recording],
+    identity: Identity | None = None,
+) -> list[DemonstrationRecorded]:
+    """Store demonstrations all or none, in the session's one transaction and under one
+    revision. Every recording is checked before anything is written; the first bad one is
+    named by its index (InvalidInput at ("body", "recordings", index, field...))."""
     snapshot = cache.current()
-    subject = clean_text(subject, "subject", limit=MAX_NAME_LENGTH, required=True)
-    operator = clean_text(operator, "operator", limit=MAX_NAME_LENGTH)
-    notes = clean_text(notes, "notes", limit=MAX_TEXT_LENGTH)
-    if stream_id is not None:
-        stream_id = clean_text(stream_id, "stream_id", limit=MAX_NAME_LENGTH, required=True)
-    object_index, observed = checked_observations(snapshot, object_id, sequence)
-    updated = _updates(snapshot, observed)
-    novel = _updates(snapshot, novel_observations(snapshot.model.success, object_index, observed))
-    revision = bump_revision(session)
-    grasp_ids = _visited(updated)
-    row = DemonstrationRow(
-        object_id=object_id,
-        sequence=format_sequence(grasp_ids),
-        start=grasp_ids[0],
-        goal=grasp_ids[-1],
-        subject=subject,
-        operator=operator or (identity.name if identity else ""),
-        notes=notes,
-        created_at=datetime.now(UTC),
-        token_id=identity.token_id if identity else None,
-        stream_id=stream_id,
-    )
-    session.add(row)
-    _add_counts(session, object_id, updated, +1)
-    claims.release(session, object_id, grasp_ids[0], grasp_ids[-1])
-    log_write(session, identity, "demonstration.record", f"{object_id} {row.sequence}")
-    cache.advance_after_commit(session, revision, object_index, observed, +1)
-    session.flush()  # the row's id
-    return DemonstrationRecorded(id=row.id, start=row.start, goal=row.goal, updated=updated,
-                                 novel=novel)
+    checked = []
+    for index, recording in enumerate(recordings):
+        try:
+            checked.append(_check(snapshot, recording))
+        except InvalidInput as error:
+            raise InvalidInput(f"recordings[{index}]: {error.message}",
+                               ("body", "recordings", index, *error.location[1:])) from None
+    return _store(session, cache, checked, identity) if checked else []
 
 
 def retract(
@@ -202,7 +266,7 @@ def retract(
     object_index, observed = checked_observations(snapshot, row.object_id,
                                                   parse_sequence(row.sequence))
     row.retracted_at = datetime.now(UTC)
-    _add_counts(session, row.object_id, _updates(snapshot, observed), -1)
+    _add_counts(session, [(row.object_id, _updates(snapshot, observed))], -1)
     log_write(session, identity, "demonstration.retract", str(demonstration_id))
     cache.advance_after_commit(session, revision, object_index, observed, -1)
     return DemonstrationPublic.from_row(row)
@@ -272,30 +336,44 @@ def record_once(
 ) -> tuple[DemonstrationRecorded, bool]:
     """Record, or with an Idempotency-Key already answered, replay the first answer; returns
     the answer and whether it is a replay."""
-    request = {
-        "object": object_id,
-        "sequence": list(sequence),
-        "subject": subject,
-        "notes": notes,
-        "operator": operator,
-    }
-    if stream_id is not None:  # only when given, so that earlier keys keep their hashes
-        request["stream_id"] = stream_id
+    recording = Recording(object_id, sequence, subject, notes, operator, stream_id)
+    return _once(session, idempotency_key, recording.request(), DemonstrationRecorded,
+                 lambda: record(session=session, cache=cache, object_id=object_id,
+                                sequence=sequence, subject=subject, notes=notes,
+                                operator=operator, stream_id=stream_id, identity=identity))
+
+
+Answer = TypeVar("Answer", bound=BaseModel)
+
+
+class DemonstrationBatchRecorded(BaseModel):
+    """What each demonstration of a batch contributed, in the order submitted."""
+
+    recorded: list[DemonstrationRecorded]
+
+
+def record_batch_once(
+    *, session: Session, cache: LabCache, idempotency_key: str | None,
+    recordings: Sequence[Recording], identity: Identity | None = None,
+) -> tuple[DemonstrationBatchRecorded, bool]:
+    """Record a batch, or with an Idempotency-Key already answered, replay the first answer;
+    returns the answer and whether it is a replay."""
+    request = {"recordings": [r.request() for r in recordings]}
+    return _once(session, idempotency_key, request, DemonstrationBatchRecorded,
+                 lambda: DemonstrationBatchRecorded(recorded=record_batch(
+                     session=session, cache=cache, recordings=recordings, identity=identity)))
+
+
+def _once(
+    session: Session, idempotency_key: str | None, request: dict[str, object],
+    answer_type: type[Answer], run: Callable[[], Answer],
+) -> tuple[Answer, bool]:
+    """`run()`, unless the key was answered already: then that answer (and True)."""
     if idempotency_key is not None:
         stored = idempotency.reserve(session, idempotency_key, idempotency.request_hash(request))
         if stored is not None:
-            return DemonstrationRecorded.model_validate_json(stored.response), True
-    recorded = record(
-        session=session,
-        cache=cache,
-        object_id=object_id,
-        sequence=sequence,
-        subject=subject,
-        notes=notes,
-        operator=operator,
-        stream_id=stream_id,
-        identity=identity,
-    )
+            return answer_type.model_validate_json(stored.response), True
+    answer = run()
     if idempotency_key is not None:
-        idempotency.store(session, idempotency_key, 201, recorded.model_dump(mode="json"))
-    return recorded, False
+        idempotency.store(session, idempotency_key, 201, answer.model_dump(mode="json"))
+    return answer, False

@@ -14,6 +14,7 @@ reused only while the model it was computed from is the newest.
 from __future__ import annotations
 
 import threading
+from collections import defaultdict
 from collections.abc import Callable, Sequence
 from dataclasses import replace
 from functools import lru_cache
@@ -82,8 +83,26 @@ class LabCache:
         observed: Sequence[Observation], delta: int,
     ) -> None:
         """Once `session` commits revision `revision`, apply its observations to the cache."""
-        self._advance_after_commit(session, revision, lambda snapshot: replace(
-            snapshot, model=snapshot.model.with_observations(object_index, observed, delta)))
+        self.advance_all_after_commit(session, revision, [(object_index, observed)], delta)
+
+    def advance_all_after_commit(
+        self, session: Session, revision: int,
+        demonstrations: Sequence[tuple[int, Sequence[Observation]]], delta: int,
+    ) -> None:
+        """Once `session` commits revision `revision`, apply the observations of each
+        (object index, observations) demonstration to the cache: each touched (object, goal)
+        slice is recomputed once, however many demonstrations touched it."""
+        by_object: defaultdict[int, list[Observation]] = defaultdict(list)
+        for object_index, observed in demonstrations:
+            by_object[object_index].extend(observed)
+
+        def advance(snapshot: LabSnapshot) -> LabSnapshot:
+            model = snapshot.model
+            for object_index, observed in by_object.items():
+                model = model.with_observations(object_index, observed, delta)
+            return replace(snapshot, model=model)
+
+        self._advance_after_commit(session, revision, advance)
 
     def advance_robot_after_commit(
         self, session: Session, revision: int, execution: Execution
