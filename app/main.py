@@ -9,6 +9,7 @@ from fastapi import Depends, FastAPI
 from fastapi.middleware.cors import CORSMiddleware
 from fastapi.staticfiles import StaticFiles
 
+from app.api.contract import serve_contract
 from app.api.deps import require_reader
 from app.api.errors import add_error_handlers
 from app.api.middleware import BodySizeLimit, QueryTextGuard, SecurityHeaders
@@ -31,6 +32,7 @@ from app.api.routes import (
 )
 from app.config import Settings, get_settings
 from app.services.glove_mapping import load_mapping
+from app.services.lab_cache import lab_cache
 from app.services.setup import prepare_database
 from app.viewer.sessions import ViewerHub, viser_client_dir
 from app.viewer.thumbnail_cache import ThumbnailCache
@@ -73,6 +75,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     # robot's /robot/estimates asks for a reader itself (its /executions need tokens).
     for module in (demonstration_log, demonstrations, claims, tokens, health, robot, glove):
         app.include_router(module.router, prefix=API_PREFIX)
+    serve_contract(app, read_access=settings.read_access,
+                   catalog=lambda: lab_cache(settings.database_url).current().catalog)
     app.mount("/viewer/client", StaticFiles(directory=viser_client_dir(), html=True),
               name="viewer-client")
     app.mount("/", StaticFiles(directory=settings.static_dir, html=True), name="pages")

@@ -5,7 +5,8 @@ from __future__ import annotations
 from collections.abc import Iterator
 from typing import Annotated
 
-from fastapi import Depends, Header, Request
+from fastapi import Depends, Request
+from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from sqlalchemy.orm import Session
 
 from app.config import Settings
@@ -56,10 +57,19 @@ ReadSessionDep = Annotated[Session, Depends(get_read_session)]
 WriteSessionDep = Annotated[Session, Depends(get_write_session, scope="function")]
 
 
+#: Declares the Bearer token in the schema; the header is read as sent (below), so that a
+#: malformed one is a 401 rather than an anonymous request.
+bearer_token = HTTPBearer(auto_error=False, scheme_name="token", description=(
+    "An API token: `inhand token create --role operator|admin|robot --name N`, or the one in "
+    "the link `inhand serve` prints"))
+
+
 def get_identity_or_none(
-    settings: SettingsDep, authorization: Annotated[str | None, Header()] = None
+    settings: SettingsDep, request: Request,
+    _declared: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer_token)],
 ) -> Identity | None:
     """The token's identity if the request carries one (401 if it is bad), else None."""
+    authorization = request.headers.get("authorization")
     if authorization is None:
         return None
     with session_scope(settings.database_url, snapshot=True) as session:

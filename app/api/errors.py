@@ -10,12 +10,45 @@ from collections.abc import Iterable, Sequence
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
+from pydantic import BaseModel, Field
 from sqlalchemy.exc import InterfaceError, OperationalError
+from starlette.exceptions import HTTPException
 from starlette.types import Send
 
 from app.services.errors import ServiceError
 
 Location = Sequence[str | int]
+
+#: What each error status means, as the schema and the README say.
+STATUS_MEANINGS: dict[int, str] = {
+    401: "No token, a malformed Authorization header, or an unknown or revoked token.",
+    403: "The token is valid but its role may not do this (the message names the roles "
+         "that may).",
+    404: "No such record (the message names it), or a feature this server runs without.",
+    409: "Valid, but it clashes with the stored state (e.g. already retracted, an "
+         "Idempotency-Key reused for another request, the last admin token).",
+    413: "The request body is larger than the service takes (nothing was read or stored).",
+    415: "A body in a format the operation does not read (the message lists those it does).",
+    422: "Invalid input: `detail[].loc` names the field and `msg` says what is allowed; "
+         "nothing was stored.",
+    503: "The database is locked, full or unreachable; nothing was stored, retry after the "
+         "Retry-After header's seconds.",
+}
+
+
+class ErrorDetail(BaseModel):
+    """One problem with a request: where it is and what is allowed."""
+
+    loc: list[str | int] = Field(description="where: body, query, path or header, then the "
+                                             "field (and index)")
+    msg: str = Field(description="what is wrong and what is allowed")
+    type: str = Field(description="a stable name of the kind of problem")
+
+
+class ErrorBody(BaseModel):
+    """The body of every 4xx and 5xx answer."""
+
+    detail: list[ErrorDetail]
 
 
 def error_body(details: Iterable[tuple[Location, str, str]]) -> dict[str, list[dict[str, object]]]:
@@ -66,8 +99,16 @@ def _database_unavailable(_request: Request, error: Exception) -> JSONResponse:
                           "retry shortly", "Unavailable", headers={"Retry-After": "1"})
 
 
+def _http_error(_request: Request, error: Exception) -> JSONResponse:
+    """Starlette's own errors (an unknown path, a body that is not UTF-8) in the one shape."""
+    assert isinstance(error, HTTPException)
+    return error_response(error.status_code, [], str(error.detail), "HTTPError",
+                          headers=dict(error.headers or {}))
+
+
 def add_error_handlers(app: FastAPI) -> None:
     """Answer service errors, invalid requests and an unavailable database in the one shape."""
+    app.add_exception_handler(HTTPException, _http_error)
     app.add_exception_handler(ServiceError, _service_error)
     app.add_exception_handler(RequestValidationError, _invalid_request)
     app.add_exception_handler(OperationalError, _database_unavailable)

@@ -18,7 +18,9 @@ SECURITY_HEADERS = {
 }
 
 
-_CONTROL = re.compile(r"[\x00-\x1f\x7f]")
+#: Characters no query parameter may hold (a regex character class body, also in the schema).
+CONTROL_CHARACTERS = r"\x00-\x1f\x7f"
+_CONTROL = re.compile(f"[{CONTROL_CHARACTERS}]")
 
 
 class _TooLarge(Exception):

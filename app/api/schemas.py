@@ -5,25 +5,57 @@ What the API answers is defined once, beside the service that builds it (XPublic
 
 from __future__ import annotations
 
+import re
+from datetime import datetime
 from typing import Annotated, Literal
 
 from fastapi import Path, Query
-from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictInt
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    StrictBool,
+    StrictFloat,
+    StrictInt,
+)
 
+from app.api.contract import catalog_field
 from app.model.planning import PlanOrder
 from app.services.auth import Role
 from app.services.claims import MAX_LEASE_SECONDS
 from app.services.glove_streams import MAX_CHANNELS, MAX_FRAMES
+from app.services.hyperparameters import (
+    MAX_HORIZON,
+    MAX_PRIOR_STRENGTH,
+    MIN_HORIZON,
+    VALIDITY_RULE,
+)
 from app.services.limits import (
     MAX_NAME_LENGTH,
     MAX_OBJECT_ID_LENGTH,
     MAX_PAGE_SIZE,
     MAX_SEQUENCE_LENGTH,
     MAX_TEXT_LENGTH,
+    REQUIRED_TEXT_PATTERN,
+    TEXT_PATTERN,
 )
 from app.services.planning import ORDER_HELP
 
-GraspId = Annotated[StrictInt, Field(description="Feix taxonomy grasp number (1-33)")]
+# Grasp and object ids are typed here and checked by the services (which the CLI calls too, and
+# which name what is allowed); the served schema lists the catalog's ids (app/api/contract.py).
+GraspId = Annotated[StrictInt, Field(description="Feix taxonomy grasp number",
+                                     json_schema_extra=catalog_field("grasp"))]
+ObjectId = Annotated[str, Field(max_length=MAX_OBJECT_ID_LENGTH, description="object id",
+                                json_schema_extra=catalog_field("object"))]
+# Text is checked by services.limits.clean_text; the schema states the same patterns.
+_TEXT = {"pattern": TEXT_PATTERN}
+Text = Annotated[str, Field(max_length=MAX_TEXT_LENGTH, json_schema_extra=_TEXT)]
+Name = Annotated[str, Field(max_length=MAX_NAME_LENGTH, json_schema_extra=_TEXT)]
+RequiredName = Annotated[str, Field(max_length=MAX_NAME_LENGTH,
+                                    json_schema_extra={"pattern": REQUIRED_TEXT_PATTERN})]
+Probability = Annotated[StrictFloat, Field(allow_inf_nan=False)]
+PriorStrength = Annotated[StrictFloat, Field(ge=0, le=MAX_PRIOR_STRENGTH, allow_inf_nan=False)]
 OrderParam = Annotated[PlanOrder, Query(description=ORDER_HELP)]
 
 
@@ -43,37 +75,46 @@ class SamplesPublic(BaseModel):
 
 
 class DemonstrationCreate(_Strict):
-    object: str = Field(max_length=MAX_OBJECT_ID_LENGTH, examples=["ball"])
-    sequence: list[GraspId] = Field(max_length=MAX_SEQUENCE_LENGTH, examples=[[22, 24, 29]])
-    subject: str = Field(max_length=MAX_NAME_LENGTH, examples=["S1"])
-    notes: str = Field(default="", max_length=MAX_TEXT_LENGTH)
-    operator: str = Field(default="", max_length=MAX_NAME_LENGTH)
-    stream_id: str | None = Field(default=None, max_length=MAX_NAME_LENGTH, description=(
+    """A demonstration: after consecutive repeats collapse, 2 to D + 1 grasps, start != goal,
+    the goal reached only at the end (422 otherwise)."""
+
+    object: ObjectId = Field(examples=["ball"])
+    sequence: list[GraspId] = Field(min_length=2, max_length=MAX_SEQUENCE_LENGTH,
+                                    examples=[[22, 24, 29]])
+    subject: RequiredName = Field(examples=["S1"])
+    notes: Text = ""
+    operator: Name = ""
+    stream_id: RequiredName | None = Field(default=None, description=(
         "the data-glove stream the sequence was recognised from (POST /recognitions)"))
 
 
 class TransitionOverrideCreate(_Strict):
     transition_class: Literal["easy", "complex", "impossible"] = Field(
         validation_alias="class", serialization_alias="class")
-    object: str | None = Field(default=None, max_length=MAX_OBJECT_ID_LENGTH,
-                               description="one object id, or omitted for every object")
-    reason: str = Field(default="", max_length=MAX_TEXT_LENGTH)
+    object: ObjectId | None = Field(default=None,
+                                    description="one object id, or omitted for every object")
+    reason: Text = ""
 
 
 class HyperparametersUpdate(_Strict):
-    horizon: StrictInt | None = Field(default=None, ge=1, le=8)
-    p_easy: float | None = Field(default=None, ge=0, le=1)
-    p_complex: float | None = Field(default=None, ge=0, le=1)
-    p_impossible: float | None = Field(default=None, ge=0, le=1)
-    prior_strength: float | None = Field(default=None, ge=0, le=1e6)
-    robot_prior_strength: float | None = Field(default=None, ge=0, le=1e6)
+    __doc__ = f"""The settings to change (the others stay). Valid settings: {VALIDITY_RULE};
+    422 naming the field otherwise, and 409 for a horizon shorter than a standing
+    demonstration."""
+
+    horizon: StrictInt | None = Field(default=None, ge=MIN_HORIZON, le=MAX_HORIZON)
+    p_easy: Probability | None = Field(default=None, gt=0, le=1)
+    p_complex: Probability | None = Field(default=None, gt=0, lt=1)
+    p_impossible: Probability | None = Field(default=None, ge=0, le=0,
+                                             description="an impossible transition has p = 0")
+    prior_strength: PriorStrength | None = None
+    robot_prior_strength: PriorStrength | None = None
 
 
 class PriorStrengthCreate(_Strict):
-    object: str = Field(max_length=MAX_OBJECT_ID_LENGTH)
-    state: StrictInt | None = None
-    goal: StrictInt | None = None
-    prior_strength: float = Field(ge=0, le=1e6)
+    object: ObjectId
+    state: GraspId | None = None
+    goal: GraspId | None = None
+    prior_strength: PriorStrength
 
 
 class Health(BaseModel):
@@ -83,27 +124,27 @@ class Health(BaseModel):
 
 
 class ClaimCreate(_Strict):
-    object: str | None = Field(default=None, max_length=MAX_OBJECT_ID_LENGTH,
-                               description="only queries of this object; omitted: any object")
-    station: str = Field(default="", max_length=MAX_NAME_LENGTH,
-                         description="a name for the station; default: the token's")
+    object: ObjectId | None = Field(default=None,
+                                    description="only queries of this object; omitted: any object")
+    station: Name = Field(default="", description="a name for the station; default: the token's")
     lease_seconds: StrictInt | None = Field(default=None, ge=1, le=MAX_LEASE_SECONDS)
 
 
 class TokenCreate(_Strict):
-    name: str = Field(min_length=1, max_length=MAX_NAME_LENGTH)
+    name: RequiredName = Field(min_length=1)
     role: Role
 
 
 class ShowGrasp(_Strict):
     grasp: GraspId
-    object: str | None = Field(default=None, max_length=MAX_OBJECT_ID_LENGTH)
+    object: ObjectId | None = None
 
 
 class PlaySequence(_Strict):
-    grasps: list[GraspId] = Field(max_length=MAX_SEQUENCE_LENGTH, examples=[[22, 24, 29]])
-    object: str | None = Field(default=None, max_length=MAX_OBJECT_ID_LENGTH)
-    loop: bool = False
+    grasps: list[GraspId] = Field(min_length=1, max_length=MAX_SEQUENCE_LENGTH,
+                                  examples=[[22, 24, 29]])
+    object: ObjectId | None = None
+    loop: StrictBool = False
 
 
 class StepCommand(_Strict):
@@ -111,16 +152,17 @@ class StepCommand(_Strict):
 
 
 class ExecutionCreate(_Strict):
-    object: str = Field(max_length=MAX_OBJECT_ID_LENGTH, examples=["ball"])
+    object: ObjectId = Field(examples=["ball"])
     from_grasp: GraspId = Field(validation_alias="from", examples=[24])
     to_grasp: GraspId = Field(validation_alias="to", examples=[14])
     success: StrictBool
-    notes: str = Field(default="", max_length=MAX_TEXT_LENGTH)
+    notes: Text = ""
 
 
 class GloveFrame(_Strict):
-    t: float = Field(description="seconds, strictly increasing")
-    q: list[float] = Field(max_length=MAX_CHANNELS, description="one value per name in joints")
+    t: StrictFloat = Field(description="seconds, strictly increasing")
+    q: list[StrictFloat] = Field(max_length=MAX_CHANNELS,
+                                 description="one value per name in joints")
 
 
 class GloveStreamCreate(_Strict):
@@ -133,10 +175,10 @@ class GloveStreamCreate(_Strict):
 
 
 class RecognitionCreate(GloveStreamCreate):
-    object: str | None = Field(default=None, max_length=MAX_OBJECT_ID_LENGTH, examples=["ball"],
-                               description="weighs down the grasps the object rules out")
-    subject: str | None = Field(default=None, max_length=MAX_NAME_LENGTH, examples=["S1"],
-                                description="use the subject's calibrated postures, if any")
+    object: ObjectId | None = Field(default=None, examples=["ball"],
+                                    description="weighs down the grasps the object rules out")
+    subject: RequiredName | None = Field(default=None, examples=["S1"], description=(
+        "use the subject's calibrated postures, if any"))
 
 
 class CalibrationCreate(GloveStreamCreate):
@@ -147,14 +189,40 @@ class CalibrationCreate(GloveStreamCreate):
 #: Ids the id columns hold (32-bit signed `integer`, as in PostgreSQL) and offsets (64-bit);
 #: larger values are a 422 naming the parameter, not a database error.
 RecordId = Annotated[int, Path(ge=1, le=2**31 - 1)]
-GraspPath = Annotated[int, Path(ge=-(2**31), le=2**31 - 1, description="grasp number (1-33)")]
-ObjectPath = Annotated[str, Path(max_length=MAX_OBJECT_ID_LENGTH)]
-ObjectParam = Annotated[str, Query(max_length=MAX_OBJECT_ID_LENGTH, description="object id")]
-ObjectFilter = Annotated[str | None, Query(max_length=MAX_OBJECT_ID_LENGTH,
-                                           description="object id; omit for every object")]
+_GRASP = {"ge": -(2**31), "le": 2**31 - 1, "json_schema_extra": catalog_field("grasp")}
+GraspPath = Annotated[int, Path(description="grasp number", **_GRASP)]
+GraspParam = Annotated[int, Query(description="grasp number", **_GRASP)]
+_OBJECT = {"max_length": MAX_OBJECT_ID_LENGTH, "json_schema_extra": catalog_field("object")}
+ObjectPath = Annotated[str, Path(description="object id", **_OBJECT)]
+ObjectParam = Annotated[str, Query(description="object id", **_OBJECT)]
+ObjectFilter = Annotated[str | None, Query(description="object id; omit for every object",
+                                           **_OBJECT)]
 SubjectFilter = Annotated[str | None, Query(max_length=MAX_NAME_LENGTH)]
 SubjectPrefixFilter = Annotated[str | None, Query(
     max_length=MAX_NAME_LENGTH, description="only subjects starting with this text, in any case")]
-SubjectPath = Annotated[str, Path(max_length=MAX_NAME_LENGTH, description="subject id")]
+SubjectPath = Annotated[str, Path(max_length=MAX_NAME_LENGTH, description="subject id",
+                                  json_schema_extra={"pattern": REQUIRED_TEXT_PATTERN})]
 PageSize = Annotated[int, Query(ge=1, le=MAX_PAGE_SIZE)]
 Offset = Annotated[int, Query(ge=0, le=2**63 - 1)]
+_BOOLEANS = {"true": True, "false": False}
+
+
+def _true_or_false(value: object) -> object:
+    """A query's boolean is spelled true or false: 1, yes or on are refused, not guessed."""
+    if isinstance(value, str) and value not in _BOOLEANS:
+        raise ValueError("allowed: true or false")
+    return _BOOLEANS.get(value, value) if isinstance(value, str) else value
+
+
+_ISO_DATE = re.compile(r"\d{4}-\d{2}-\d{2}")
+
+
+def _iso_8601(value: object) -> object:
+    """A query's date-time is ISO 8601: pydantic would also read a number as Unix time."""
+    if isinstance(value, str) and not _ISO_DATE.match(value):
+        raise ValueError("allowed: an ISO 8601 date-time such as 2026-05-01T12:00:00Z")
+    return value
+
+
+QueryBool = Annotated[bool, BeforeValidator(_true_or_false)]
+Moment = Annotated[datetime, BeforeValidator(_iso_8601)]

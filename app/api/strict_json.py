@@ -1,4 +1,5 @@
-"""JSON bodies with a key given twice are refused: which value was meant is ambiguous."""
+"""JSON bodies with a key given twice are refused: which value was meant is ambiguous; bodies
+that are not UTF-8 are a 422 like any other malformed JSON."""
 
 from __future__ import annotations
 
@@ -38,6 +39,10 @@ class StrictJsonRoute(APIRoute):
                 body = await request.body()  # cached: the handler reads it again
                 try:
                     json.loads(body or b"null", object_pairs_hook=_refuse_duplicates)
+                except UnicodeDecodeError:
+                    raise RequestValidationError([{
+                        "loc": ("body",), "type": "json_invalid", "input": None,
+                        "msg": "the body is not JSON in UTF-8"}]) from None
                 except _DuplicateKey as duplicate:
                     raise RequestValidationError([{
                         "loc": ("body", duplicate.key), "type": "duplicate_key",

@@ -13,7 +13,7 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.db.tables import ApiTokenRow, WriteLogRow
-from app.services.errors import Forbidden, InvalidInput, NotFound, Unauthorized
+from app.services.errors import Conflict, Forbidden, InvalidInput, NotFound, Unauthorized
 from app.services.limits import MAX_NAME_LENGTH, clean_text
 
 #: operator: record demonstrations and claim queries; admin: also overrides, settings and
@@ -81,16 +81,34 @@ def list_tokens(session: Session) -> list[TokenPublic]:
 
 
 def revoke_token(
-    session: Session, token_id: int, identity: Identity | None = None
+    session: Session, token_id: int, identity: Identity | None = None, *, own_token: bool = False
 ) -> TokenPublic:
-    """Revoke a token and log the write; it is refused from the next request on."""
+    """Revoke a token and log the write; it is refused from the next request on.
+
+    Two revocations are refused (Conflict), so that nobody locks the lab's API out by accident:
+    the last live admin token (nobody could manage tokens or settings any more), and the token
+    the request itself is made with unless `own_token` says that is meant."""
     row = session.get(ApiTokenRow, token_id)
     if row is None:
         raise NotFound(f"no token {token_id}", ("path", "token_id"))
     if row.revoked_at is None:
+        if identity is not None and identity.token_id == token_id and not own_token:
+            raise Conflict(f"token {token_id} is the one this request is made with; revoking it "
+                           "signs you out: repeat with own_token=true if that is meant",
+                           ("query", "own_token"))
+        if row.role == "admin" and _live_admin_count(session) == 1:
+            raise Conflict(f"token {token_id} is the last admin token; without one nobody can "
+                           "manage tokens or settings through the API: create another admin "
+                           "token first", ("path", "token_id"))
         row.revoked_at = datetime.now(UTC)
     log_write(session, identity, "token.revoke", str(token_id))
     return TokenPublic.model_validate(row)
+
+
+def _live_admin_count(session: Session) -> int:
+    """How many admin tokens are not revoked."""
+    return len(session.scalars(select(ApiTokenRow.id).where(
+        ApiTokenRow.role == "admin", ApiTokenRow.revoked_at.is_(None))).all())
 
 
 def renew_local_admin(session: Session) -> str:

@@ -44,12 +44,6 @@ class Forbidden(ServiceError):
     status_code = 403
 
 
-class Unavailable(ServiceError):
-    """The database cannot be reached or written right now; retrying later is safe."""
-
-    status_code = 503
-
-
 class TooLarge(ServiceError):
     """More than the service takes in one request (e.g. frames of a glove stream)."""
 

@@ -3,22 +3,63 @@
 from __future__ import annotations
 
 import math
+from itertools import groupby
 
+from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.db.repository import Hyperparameters, bump_revision, read_hyperparameters
-from app.db.tables import HyperparametersRow, PriorStrengthOverrideRow
+from app.db.tables import DemonstrationRow, HyperparametersRow, PriorStrengthOverrideRow
 from app.services.auth import Identity, log_write
-from app.services.errors import InvalidInput
+from app.services.errors import Conflict, InvalidInput
 from app.services.lab_cache import LabCache
 
-MAX_HORIZON = 8
+#: The horizons D the service plans with (the paper's is 5; each step costs an (N, N, N) table).
+MIN_HORIZON, MAX_HORIZON = 1, 8
+#: The largest prior strength h_i: a million imaginary demonstrations already outweighs any lab.
+MAX_PRIOR_STRENGTH = 1e6
+#: Which settings are valid, as the schema and the README state them.
+VALIDITY_RULE = (f"{MIN_HORIZON} <= horizon <= {MAX_HORIZON}; 1 >= p_easy > p_complex > "
+                 f"p_impossible = 0 (III-A.1: impossible means p = 0); 0 <= prior_strength, "
+                 f"robot_prior_strength <= {MAX_PRIOR_STRENGTH:g} (0: the counts alone where "
+                 "there are any)")
 
 
 def _check_prior_strength(prior_strength: float, name: str = "prior_strength") -> None:
-    """A prior strength is a finite pseudo-count >= 0 (NaN would pass a plain `< 0` test)."""
-    if not (math.isfinite(prior_strength) and prior_strength >= 0):
-        raise InvalidInput(f"{name} must be a finite number >= 0", ("body", name))
+    """A prior strength is a finite pseudo-count in [0, MAX_PRIOR_STRENGTH] (NaN would pass a
+    plain `< 0` test)."""
+    if not (math.isfinite(prior_strength) and 0 <= prior_strength <= MAX_PRIOR_STRENGTH):
+        raise InvalidInput(f"{name} must be a finite number from 0 to {MAX_PRIOR_STRENGTH:g}",
+                           ("body", name))
+
+
+def _check_valid(settings: Hyperparameters, given: set[str]) -> None:
+    """InvalidInput naming a field (one of those `given`, where the rule involves one) unless
+    `settings` satisfy VALIDITY_RULE."""
+    def refuse(names: tuple[str, ...], message: str) -> None:
+        field = next((name for name in names if name in given), names[0])
+        raise InvalidInput(f"{message} ({VALIDITY_RULE})", ("body", field))
+
+    if not MIN_HORIZON <= settings.horizon <= MAX_HORIZON:
+        refuse(("horizon",), f"horizon must be between {MIN_HORIZON} and {MAX_HORIZON}")
+    if settings.p_impossible != 0:
+        refuse(("p_impossible",), "p_impossible must be 0")
+    if not (math.isfinite(settings.p_easy) and settings.p_easy <= 1):
+        refuse(("p_easy",), "p_easy must be at most 1")
+    if not (math.isfinite(settings.p_complex) and settings.p_complex > 0):
+        refuse(("p_complex",), "p_complex must be greater than 0")
+    if not settings.p_easy > settings.p_complex:
+        refuse(("p_easy", "p_complex"), f"p_easy ({settings.p_easy:g}) must be greater than "
+               f"p_complex ({settings.p_complex:g})")
+    _check_prior_strength(settings.prior_strength)
+    _check_prior_strength(settings.robot_prior_strength, "robot_prior_strength")
+
+
+def _longest_standing_demonstration(session: Session) -> int:
+    """The most transitions of a standing demonstration (consecutive repeats collapsed)."""
+    sequences = session.scalars(select(DemonstrationRow.sequence).where(
+        DemonstrationRow.retracted_at.is_(None)))
+    return max((len(list(groupby(text.split("-")))) - 1 for text in sequences), default=0)
 
 
 def update(
@@ -27,25 +68,23 @@ def update(
     prior_strength: float | None = None, robot_prior_strength: float | None = None,
     identity: Identity | None = None,
 ) -> Hyperparameters:
-    """Change any of the hyperparameters; the model is rebuilt on the next read."""
+    """Change any of the hyperparameters; the model is rebuilt on the next read. The settings
+    that result must satisfy VALIDITY_RULE (else InvalidInput naming the field), and the horizon
+    must leave every standing demonstration valid (else Conflict: they would be refused, and
+    could not be retracted). Nothing changes on a refusal."""
+    given = {name: value for name, value in (
+        ("horizon", horizon), ("p_easy", p_easy), ("p_complex", p_complex),
+        ("p_impossible", p_impossible), ("prior_strength", prior_strength),
+        ("robot_prior_strength", robot_prior_strength)) if value is not None}
+    _check_valid(read_hyperparameters(session).model_copy(update=given), set(given))
+    if horizon is not None and horizon < (longest := _longest_standing_demonstration(session)):
+        raise Conflict(f"a standing demonstration has {longest} transitions, more than horizon "
+                       f"{horizon} allows: retract it first, or keep horizon >= {longest}",
+                       ("body", "horizon"))
     bump_revision(session)
     row = session.get_one(HyperparametersRow, 1)
-    for name, value in (("p_easy", p_easy), ("p_complex", p_complex),
-                        ("p_impossible", p_impossible)):
-        if value is not None:
-            if not 0.0 <= value <= 1.0:
-                raise InvalidInput(f"{name} must lie in [0, 1]", ("body", name))
-            setattr(row, name, value)
-    if prior_strength is not None:
-        _check_prior_strength(prior_strength)
-        row.prior_strength = prior_strength
-    if robot_prior_strength is not None:
-        _check_prior_strength(robot_prior_strength, "robot_prior_strength")
-        row.robot_prior_strength = robot_prior_strength
-    if horizon is not None:
-        if not 1 <= horizon <= MAX_HORIZON:
-            raise InvalidInput(f"horizon must be between 1 and {MAX_HORIZON}", ("body", "horizon"))
-        row.horizon = horizon
+    for name, value in given.items():
+        setattr(row, name, value)
     log_write(session, identity, "settings.update")
     session.flush()
     return read_hyperparameters(session)

@@ -4,6 +4,8 @@ database columns hold them (String(128) for names, Text for notes)."""
 
 from __future__ import annotations
 
+import re
+
 from app.services.errors import InvalidInput
 
 #: Object ids in a request. Stored ids have at most 32 characters; a longer id within this limit
@@ -18,16 +20,21 @@ MAX_TEXT_LENGTH = 4000
 MAX_SEQUENCE_LENGTH = 64
 #: Rows on one page of a listing.
 MAX_PAGE_SIZE = 1000
+#: Free text: no control characters but tab and newline (the schema states these patterns).
+TEXT_PATTERN = r"^[^\x00-\x08\x0b-\x1f]*$"
+#: Required free text: also something besides whitespace.
+REQUIRED_TEXT_PATTERN = r"^[^\x00-\x08\x0b-\x1f]*[^\s\x00-\x1f][^\x00-\x08\x0b-\x1f]*$"
 
 
 def clean_text(value: str, field: str, *, limit: int, required: bool = False) -> str:
     """A free-text field stripped, within `limit`, without control characters (InvalidInput
     naming the body field)."""
+    if not re.match(TEXT_PATTERN, value):
+        raise InvalidInput(f"{field} must not contain control characters (tab and newline "
+                           "are allowed)", ("body", field))
     cleaned = value.strip()
     if required and not cleaned:
         raise InvalidInput(f"{field} must not be empty", ("body", field))
     if len(cleaned) > limit:
         raise InvalidInput(f"{field} is longer than {limit} characters", ("body", field))
-    if any(ord(c) < 32 and c not in "\t\n" for c in cleaned):
-        raise InvalidInput(f"{field} must not contain control characters", ("body", field))
     return cleaned

@@ -8,7 +8,7 @@ from typing import Literal
 
 from pydantic import BaseModel, Field
 
-from app.services.errors import InvalidInput, NotFound, Unavailable
+from app.services.errors import InvalidInput, NotFound
 from app.services.lab_state import LabSnapshot
 from app.services.limits import MAX_SEQUENCE_LENGTH
 from app.viewer.sessions import ViewerError, ViewerHub, ViewStatus
@@ -64,9 +64,11 @@ class ViewStatusPublic(BaseModel):
 
 
 def require_viewer(hub: ViewerHub | None) -> ViewerHub:
-    """The viewer, or Unavailable when the lab runs without one (`--viewer-port 0`)."""
+    """The viewer, or NotFound when the lab runs without one (`--viewer-port 0`): a permanent
+    configuration, not a failure worth retrying."""
     if hub is None:
-        raise Unavailable("the 3D viewer is not running (started with --viewer-port 0)")
+        raise NotFound("the 3D viewer is not running on this server (it was started with "
+                       "--viewer-port 0; GET /viewer says whether it runs)")
     return hub
 
 

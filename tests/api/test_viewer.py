@@ -26,10 +26,18 @@ def viewer_client(database_url: str, tmp_path: Path) -> Iterator[TestClient]:
 
 
 def test_viewer_is_off_with_port_zero(client: TestClient) -> None:
+    """A permanent configuration: 404 with the reason (a 503 would invite retries)."""
     assert client.get(f"{API}/viewer").json() == {"enabled": False, "port": None, "sessions": 0}
-    response = client.post(f"{API}/viewer/sessions")
-    assert response.status_code == 503
-    assert "not running" in response.json()["detail"][0]["msg"]
+    for method, path, body in [("post", "/viewer/sessions", None),
+                               ("get", "/viewer/sessions/s1", None),
+                               ("post", "/viewer/sessions/s1/show", {"grasp": 24}),
+                               ("post", "/viewer/sessions/s1/play", {"grasps": [24, 14]}),
+                               ("post", "/viewer/sessions/s1/pause", None),
+                               ("post", "/viewer/sessions/s1/resume", None),
+                               ("post", "/viewer/sessions/s1/step", {"direction": 1})]:
+        response = client.request(method, f"{API}{path}", json=body)
+        assert response.status_code == 404, path
+        assert "--viewer-port 0" in response.json()["detail"][0]["msg"], path
 
 
 def test_a_session_follows_its_commands(viewer_client: TestClient) -> None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 from fastapi import APIRouter
 
 from app.api.deps import Admin, CacheDep, SnapshotDep, WriteSessionDep
-from app.api.schemas import GraspPath, TransitionOverrideCreate
+from app.api.schemas import GraspPath, ObjectFilter, TransitionOverrideCreate
 from app.api.strict_json import StrictJsonRoute
 from app.model.taxonomy import Grasp
 from app.services import transitions
@@ -28,7 +28,7 @@ def list_objects(snapshot: SnapshotDep) -> list[ObjectPublic]:
 
 
 @router.get("/transitions", response_model=list[TransitionPublic])
-def list_transitions(snapshot: SnapshotDep, object: str | None = None) -> list[TransitionPublic]:
+def list_transitions(snapshot: SnapshotDep, object: ObjectFilter = None) -> list[TransitionPublic]:
     """Expert class, success probability p, override flag and deciding rule of every
     transition."""
     return transitions.list_transitions(snapshot, object_id=object)
@@ -36,12 +36,12 @@ def list_transitions(snapshot: SnapshotDep, object: str | None = None) -> list[T
 
 @router.put("/transitions/{from_grasp}/{to_grasp}", response_model=TransitionOverridePublic)
 def override_transition(
+    identity: Admin,
     from_grasp: GraspPath,
     to_grasp: GraspPath,
     body: TransitionOverrideCreate,
     session: WriteSessionDep,
     cache: CacheDep,
-    identity: Admin,
 ) -> TransitionOverridePublic:
     """Set an expert override of one transition's class; the prior is rebuilt, counts stay."""
     return transitions.set_override(

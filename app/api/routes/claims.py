@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from fastapi import APIRouter, Response
 
+from app.api.contract import error_responses
 from app.api.deps import CacheDep, Operator, SettingsDep, WriteSessionDep
 from app.api.schemas import ClaimCreate, GraspPath, ObjectPath
 from app.api.strict_json import StrictJsonRoute
@@ -13,12 +14,13 @@ from app.services.claims import ClaimPublic
 router = APIRouter(prefix="/queries", tags=["active learning"], route_class=StrictJsonRoute)
 
 
-@router.post("/claim", response_model=ClaimPublic, status_code=201)
+@router.post("/claim", response_model=ClaimPublic, status_code=201,
+             responses=error_responses(404))
 def claim_query(
+    identity: Operator,
     body: ClaimCreate,
     session: WriteSessionDep,
     cache: CacheDep,
-    identity: Operator,
     settings: SettingsDep,
 ) -> ClaimPublic:
     """Lease the highest-ranked unclaimed query; released on submission or expiry."""
@@ -33,13 +35,14 @@ def claim_query(
     )
 
 
-@router.delete("/claims/{object_id}/{start}/{goal}", status_code=204)
+@router.delete("/claims/{object_id}/{start}/{goal}", status_code=204,
+               responses=error_responses(404))
 def release_claim(
+    _operator: Operator,
     object_id: ObjectPath,
     start: GraspPath,
     goal: GraspPath,
     session: WriteSessionDep,
-    _operator: Operator,
 ) -> Response:
     """Give a leased query back before its lease ends."""
     claims.give_back(session, object_id, start, goal)

@@ -7,7 +7,7 @@ from datetime import UTC, datetime
 from fastapi import APIRouter, Response
 
 from app.api.deps import ReadSessionDep, TokenHolder
-from app.api.schemas import ObjectFilter, SubjectFilter, SubjectPrefixFilter
+from app.api.schemas import Moment, ObjectFilter, QueryBool, SubjectFilter, SubjectPrefixFilter
 from app.services import demonstration_log
 
 router = APIRouter(prefix="/demonstrations", tags=["demonstrations"])
@@ -21,9 +21,9 @@ def export_log(
     object: ObjectFilter = None,
     subject: SubjectFilter = None,
     subject_prefix: SubjectPrefixFilter = None,
-    include_retracted: bool = True,
-    created_from: datetime | None = None,
-    created_before: datetime | None = None,
+    include_retracted: QueryBool = True,
+    created_from: Moment | None = None,
+    created_before: Moment | None = None,
 ) -> Response:
     """The demonstrations matching the filters as CSV, oldest first (readable by
     `inhand demo import`)."""

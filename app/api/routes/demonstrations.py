@@ -2,17 +2,19 @@
 
 from __future__ import annotations
 
-from datetime import datetime
 from typing import Annotated
 
 from fastapi import APIRouter, Header, Query, Response
 
+from app.api.contract import error_responses
 from app.api.deps import CacheDep, Operator, ReadSessionDep, TokenHolder, WriteSessionDep
 from app.api.schemas import (
     DemonstrationCreate,
+    Moment,
     ObjectFilter,
     Offset,
     PageSize,
+    QueryBool,
     RecordId,
     SubjectFilter,
     SubjectPrefixFilter,
@@ -28,9 +30,10 @@ from app.services.demonstrations import (
 router = APIRouter(prefix="/demonstrations", tags=["demonstrations"], route_class=StrictJsonRoute)
 
 
-@router.post("", response_model=DemonstrationRecorded, status_code=201)
+@router.post("", response_model=DemonstrationRecorded, status_code=201,
+             responses=error_responses(409))
 def record(
-    body: DemonstrationCreate, session: WriteSessionDep, cache: CacheDep, identity: Operator,
+    identity: Operator, body: DemonstrationCreate, session: WriteSessionDep, cache: CacheDep,
     response: Response,
     idempotency_key: Annotated[str | None, Header(
         description="Any unique string per submission: a retry with the same key returns the "
@@ -54,12 +57,12 @@ def list_demonstrations(
     object: ObjectFilter = None,
     subject: SubjectFilter = None,
     subject_prefix: SubjectPrefixFilter = None,
-    include_retracted: bool = True,
+    include_retracted: QueryBool = True,
     offset: Offset = 0,
     limit: PageSize = 50,
-    created_from: Annotated[datetime | None, Query(
+    created_from: Annotated[Moment | None, Query(
         description="only those created at or after this time (ISO 8601; naive = UTC)")] = None,
-    created_before: Annotated[datetime | None, Query(
+    created_before: Annotated[Moment | None, Query(
         description="only those created before this time (ISO 8601; naive = UTC)")] = None,
 ) -> DemonstrationPage:
     """Demonstrations, newest first, filtered by object, subject (exact, or its start in any
@@ -70,7 +73,8 @@ def list_demonstrations(
         subject_prefix=subject_prefix)
 
 
-@router.get("/{demonstration_id}", response_model=DemonstrationPublic)
+@router.get("/{demonstration_id}", response_model=DemonstrationPublic,
+            responses=error_responses(404))
 def get_demonstration(
     demonstration_id: RecordId, session: ReadSessionDep, _reader: TokenHolder
 ) -> DemonstrationPublic:
@@ -78,9 +82,10 @@ def get_demonstration(
     return demonstrations.get(session, demonstration_id)
 
 
-@router.delete("/{demonstration_id}", response_model=DemonstrationPublic)
+@router.delete("/{demonstration_id}", response_model=DemonstrationPublic,
+               responses=error_responses(404, 409))
 def retract(
-    demonstration_id: RecordId, session: WriteSessionDep, cache: CacheDep, identity: Operator
+    identity: Operator, demonstration_id: RecordId, session: WriteSessionDep, cache: CacheDep
 ) -> DemonstrationPublic:
     """Retract: subtract exactly what it added; the record stays, marked."""
     return demonstrations.retract(session=session, cache=cache,

@@ -10,6 +10,7 @@ from fastapi import APIRouter, Depends, Query, Request
 from fastapi.exceptions import RequestValidationError
 from pydantic import BaseModel, ValidationError
 
+from app.api.contract import error_responses
 from app.api.deps import (
     Operator,
     ReadSessionDep,
@@ -21,6 +22,7 @@ from app.api.deps import (
 from app.api.schemas import (
     CalibrationCreate,
     GloveStreamCreate,
+    ObjectFilter,
     RecognitionCreate,
     SubjectPath,
 )
@@ -29,7 +31,7 @@ from app.services import glove_streams, recognition
 from app.services.errors import InvalidInput, UnsupportedMediaType
 from app.services.glove_mapping import GloveMapping
 from app.services.glove_streams import RawStream
-from app.services.limits import MAX_NAME_LENGTH, MAX_OBJECT_ID_LENGTH
+from app.services.limits import MAX_NAME_LENGTH
 from app.services.recognition import HandPublic, RecognitionPublic, SubjectCalibrationPublic
 
 router = APIRouter(tags=["glove"], route_class=StrictJsonRoute)
@@ -122,13 +124,12 @@ def hand(mapping: MappingDep) -> HandPublic:
 
 
 @router.post("/recognitions", response_model=RecognitionPublic,
-             dependencies=[Depends(require_reader)],
+             dependencies=[Depends(require_reader)], responses=error_responses(415),
              openapi_extra=stream_request_body(RecognitionCreate,
                                                "object and subject in the query"))
 def recognise(
     upload: UploadDep, session: ReadSessionDep, snapshot: SnapshotDep, mapping: MappingDep,
-    object: Annotated[str | None, Query(max_length=MAX_OBJECT_ID_LENGTH,
-                                        description="object id")] = None,
+    object: ObjectFilter = None,
     subject: Annotated[str | None, Query(max_length=MAX_NAME_LENGTH,
                                          description="subject id")] = None,
 ) -> RecognitionPublic:
@@ -143,11 +144,11 @@ def recognise(
 
 
 @router.post("/subjects/{subject}/calibration", response_model=SubjectCalibrationPublic,
-             status_code=201,
+             status_code=201, responses=error_responses(415),
              openapi_extra=stream_request_body(CalibrationCreate, "grasps=24,14,27 in the query"))
 def calibrate(
-    subject: SubjectPath, upload: UploadDep, session: WriteSessionDep, mapping: MappingDep,
-    identity: Operator,
+    identity: Operator, subject: SubjectPath, upload: UploadDep, session: WriteSessionDep,
+    mapping: MappingDep,
     grasps: Annotated[str | None, Query(max_length=400, description="CSV only: the grasps "
                                         "held, in order, e.g. 24,14,27")] = None,
 ) -> SubjectCalibrationPublic:
@@ -163,15 +164,17 @@ def calibrate(
                                  grasps=held, identity=identity, where=where)
 
 
-@router.get("/subjects/{subject}/calibration", response_model=SubjectCalibrationPublic)
+@router.get("/subjects/{subject}/calibration", response_model=SubjectCalibrationPublic,
+            responses=error_responses(404))
 def get_calibration(subject: SubjectPath, session: ReadSessionDep,
                     _reader: TokenHolder) -> SubjectCalibrationPublic:
     """The subject's stored glove calibration."""
     return recognition.calibration(session, subject)
 
 
-@router.delete("/subjects/{subject}/calibration", response_model=SubjectCalibrationPublic)
-def forget_calibration(subject: SubjectPath, session: WriteSessionDep,
-                       identity: Operator) -> SubjectCalibrationPublic:
+@router.delete("/subjects/{subject}/calibration", response_model=SubjectCalibrationPublic,
+               responses=error_responses(404))
+def forget_calibration(identity: Operator, subject: SubjectPath,
+                       session: WriteSessionDep) -> SubjectCalibrationPublic:
     """Delete the subject's calibration (recognition falls back to the stored postures)."""
     return recognition.forget_calibration(session=session, subject=subject, identity=identity)

@@ -8,7 +8,7 @@ from typing import Annotated
 from fastapi import APIRouter, Query
 
 from app.api.deps import SnapshotDep
-from app.api.schemas import ObjectParam, OrderParam, SamplesPublic
+from app.api.schemas import GraspParam, ObjectParam, OrderParam, SamplesPublic
 from app.model.planning import PlanOrder
 from app.services import planning
 from app.services.planning import PlanPublic, PolicyChoice
@@ -19,8 +19,8 @@ router = APIRouter(tags=["planning"])
 @router.get("/plan", response_model=PlanPublic)
 def plan(
     snapshot: SnapshotDep,
-    start: Annotated[int, Query(description="start grasp number")],
-    goal: Annotated[int, Query(description="goal grasp number")],
+    start: GraspParam,
+    goal: GraspParam,
     object: ObjectParam,
     k: Annotated[int, Query(ge=1, le=planning.MAX_K)] = 3,
     policy: PolicyChoice = "learned",
@@ -35,8 +35,8 @@ def plan(
 @router.get("/plan/samples", response_model=SamplesPublic)
 def samples(
     snapshot: SnapshotDep,
-    start: int,
-    goal: int,
+    start: GraspParam,
+    goal: GraspParam,
     object: ObjectParam,
     n: Annotated[int, Query(ge=1, le=planning.MAX_SAMPLES)] = 10,
     seed: Annotated[int, Query(ge=0, le=2**63 - 1)] = 0,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from fastapi import APIRouter, Response
 
+from app.api.contract import error_responses
 from app.api.deps import Admin, CacheDep, SnapshotDep, WriteSessionDep
 from app.api.schemas import HyperparametersUpdate, PriorStrengthCreate
 from app.api.strict_json import StrictJsonRoute
@@ -41,9 +42,9 @@ def read_settings(snapshot: SnapshotDep) -> Hyperparameters:
     return snapshot.hyperparameters
 
 
-@router.put("/settings", response_model=Hyperparameters)
+@router.put("/settings", response_model=Hyperparameters, responses=error_responses(409))
 def update_settings(
-    body: HyperparametersUpdate, session: WriteSessionDep, identity: Admin
+    identity: Admin, body: HyperparametersUpdate, session: WriteSessionDep
 ) -> Hyperparameters:
     """Change the prior strengths (h_i, the robot's Beta prior), class probabilities or horizon;
     the policy is rebuilt."""
@@ -54,7 +55,7 @@ def update_settings(
 
 @router.put("/settings/prior-strength", status_code=204)
 def set_prior_strength(
-    body: PriorStrengthCreate, session: WriteSessionDep, cache: CacheDep, identity: Admin
+    identity: Admin, body: PriorStrengthCreate, session: WriteSessionDep, cache: CacheDep
 ) -> Response:
     """Override h_i for one object, or for one parent set (state and goal)."""
     hyperparameters.set_prior_strength(

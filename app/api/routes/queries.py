@@ -6,6 +6,7 @@ from typing import Annotated
 
 from fastapi import APIRouter, Query
 
+from app.api.contract import error_responses
 from app.api.deps import SnapshotDep
 from app.api.schemas import ObjectFilter
 from app.services import queries
@@ -26,7 +27,7 @@ def ranked_queries(
     return queries.ranked(snapshot, object_id=object, limit=limit, policy=policy)
 
 
-@router.get("/queries/next", response_model=QueryPublic)
+@router.get("/queries/next", response_model=QueryPublic, responses=error_responses(404))
 def next_query(
     snapshot: SnapshotDep, object: ObjectFilter = None,
     policy: PolicyChoice = "learned",

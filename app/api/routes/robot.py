@@ -24,7 +24,7 @@ router = APIRouter(tags=["robot"], route_class=StrictJsonRoute)
 
 @router.post("/executions", response_model=ExecutionPublic, status_code=201)
 def record(
-    body: ExecutionCreate, session: WriteSessionDep, cache: CacheDep, identity: Executor
+    identity: Executor, body: ExecutionCreate, session: WriteSessionDep, cache: CacheDep
 ) -> ExecutionPublic:
     """Store one attempt of the robot at from -> to with an object (robot, operator or admin
     token); `policy=robot` learns p from it. A 201 means it is committed."""

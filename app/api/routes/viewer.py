@@ -4,14 +4,14 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Depends, Path, Query, Request
+from fastapi import APIRouter, Depends, Path, Request
 from fastapi.responses import FileResponse
 
+from app.api.contract import error_responses
 from app.api.deps import SnapshotDep
-from app.api.schemas import PlaySequence, ShowGrasp, StepCommand
+from app.api.schemas import GraspPath, ObjectFilter, PlaySequence, ShowGrasp, StepCommand
 from app.api.strict_json import StrictJsonRoute
 from app.services import viewer
-from app.services.limits import MAX_OBJECT_ID_LENGTH
 from app.services.viewer import ViewerInfo, ViewerSessionCreated, ViewStatusPublic
 from app.viewer.sessions import ViewerHub
 from app.viewer.thumbnail_cache import ThumbnailCache
@@ -31,6 +31,8 @@ def get_thumbnails(request: Request) -> ThumbnailCache:
 
 HubDep = Annotated[ViewerHub | None, Depends(get_hub)]
 ThumbnailsDep = Annotated[ThumbnailCache, Depends(get_thumbnails)]
+#: Every session operation: 404 for an unknown session, or when the viewer is off.
+_NO_VIEWER_OR_SESSION = error_responses(404)
 SessionId = Annotated[str, Path(pattern=r"^[A-Za-z0-9_-]{1,64}$",
                                 description="id from POST /viewer/sessions")]
 
@@ -41,26 +43,30 @@ def viewer_info(hub: HubDep) -> ViewerInfo:
     return viewer.info(hub)
 
 
-@router.post("/viewer/sessions", response_model=ViewerSessionCreated, status_code=201)
+@router.post("/viewer/sessions", response_model=ViewerSessionCreated, status_code=201,
+             responses=_NO_VIEWER_OR_SESSION)
 def create_session(hub: HubDep) -> ViewerSessionCreated:
     """A new view of the hand; embed /viewer/client/?websocket=ws://HOST:PORT/?sid=SESSION."""
     return viewer.create_session(hub)
 
 
-@router.get("/viewer/sessions/{session}", response_model=ViewStatusPublic)
+@router.get("/viewer/sessions/{session}", response_model=ViewStatusPublic,
+            responses=_NO_VIEWER_OR_SESSION)
 def session_status(session: SessionId, hub: HubDep) -> ViewStatusPublic:
     """What the session shows, how many views are connected, how far playback is."""
     return viewer.status(hub, session)
 
 
-@router.post("/viewer/sessions/{session}/show", response_model=ViewStatusPublic)
+@router.post("/viewer/sessions/{session}/show", response_model=ViewStatusPublic,
+             responses=_NO_VIEWER_OR_SESSION)
 def show(session: SessionId, body: ShowGrasp, hub: HubDep,
          snapshot: SnapshotDep) -> ViewStatusPublic:
     """Show one grasp, with the object in the hand."""
     return viewer.show(snapshot, hub, session=session, grasp=body.grasp, object_id=body.object)
 
 
-@router.post("/viewer/sessions/{session}/play", response_model=ViewStatusPublic)
+@router.post("/viewer/sessions/{session}/play", response_model=ViewStatusPublic,
+             responses=_NO_VIEWER_OR_SESSION)
 def play(session: SessionId, body: PlaySequence, hub: HubDep,
          snapshot: SnapshotDep) -> ViewStatusPublic:
     """Play a grasp sequence by interpolating joint angles from grasp to grasp."""
@@ -68,19 +74,22 @@ def play(session: SessionId, body: PlaySequence, hub: HubDep,
                        object_id=body.object, loop=body.loop)
 
 
-@router.post("/viewer/sessions/{session}/pause", response_model=ViewStatusPublic)
+@router.post("/viewer/sessions/{session}/pause", response_model=ViewStatusPublic,
+             responses=_NO_VIEWER_OR_SESSION)
 def pause(session: SessionId, hub: HubDep) -> ViewStatusPublic:
     """Pause playback."""
     return viewer.pause(hub, session)
 
 
-@router.post("/viewer/sessions/{session}/resume", response_model=ViewStatusPublic)
+@router.post("/viewer/sessions/{session}/resume", response_model=ViewStatusPublic,
+             responses=_NO_VIEWER_OR_SESSION)
 def resume(session: SessionId, hub: HubDep) -> ViewStatusPublic:
     """Resume playback."""
     return viewer.resume(hub, session)
 
 
-@router.post("/viewer/sessions/{session}/step", response_model=ViewStatusPublic)
+@router.post("/viewer/sessions/{session}/step", response_model=ViewStatusPublic,
+             responses=_NO_VIEWER_OR_SESSION)
 def step(session: SessionId, body: StepCommand, hub: HubDep) -> ViewStatusPublic:
     """Pause and go to the next (1) or previous (-1) grasp of the sequence."""
     return viewer.step(hub, session, body.direction)
@@ -89,9 +98,8 @@ def step(session: SessionId, body: StepCommand, hub: HubDep) -> ViewStatusPublic
 @router.get("/grasps/{grasp_id}/thumbnail.png", response_class=FileResponse,
             responses={200: {"content": {"image/png": {}}}})
 def grasp_thumbnail(
-    grasp_id: int, snapshot: SnapshotDep, thumbnails: ThumbnailsDep,
-    object: Annotated[str | None, Query(max_length=MAX_OBJECT_ID_LENGTH,
-                                        description="object held")] = None,
+    grasp_id: GraspPath, snapshot: SnapshotDep, thumbnails: ThumbnailsDep,
+    object: ObjectFilter = None,
 ) -> FileResponse:
     """A PNG of the grasp on the project's hand model (rendered once, then cached)."""
     path = viewer.thumbnail(snapshot, thumbnails, grasp=grasp_id, object_id=object)
