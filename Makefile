@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 
 POSTGRES_TEST_URL ?= postgresql+psycopg://postgres@127.0.0.1:5432/test
 
-.PHONY: serve test test-fast test-postgres lint bench browser clean
+.PHONY: serve test test-fast test-postgres lint bench fuzz browser clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -39,6 +39,9 @@ lint: $(VENV)/.dev
 
 bench: $(VENV)/.dev  ## the benchmarks (never part of the tests)
 	$(BIN)/python -m bench --quick
+
+fuzz: $(VENV)/.dev  ## schemathesis against a real `inhand serve`, every check, >= 10,000 cases
+	$(BIN)/python -m tests.contract_fuzz --max-examples 150
 
 clean:
 	rm -rf $(VENV) *.egg-info .pytest_cache .hypothesis

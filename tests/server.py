@@ -10,6 +10,7 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
+from pathlib import Path
 
 import httpx
 
@@ -34,15 +35,20 @@ class ServerProcess:
         self.process.wait(timeout=10)
 
 
-def start_server(database_url: str, *, workers: int = 1, timeout: float = 60.0) -> ServerProcess:
-    """Start the app on a free port and wait until /healthz answers."""
+def start_server(database_url: str, *, workers: int = 1, timeout: float = 60.0,
+                 inhand_serve: bool = False) -> ServerProcess:
+    """Start the app on a free port and wait until /healthz answers: with uvicorn, or as the
+    lab does, with `inhand serve` (which also makes its local admin token)."""
     port = free_port()
     env = dict(os.environ, INHAND_DATABASE_URL=database_url, INHAND_VIEWER_PORT="0")
-    process = subprocess.Popen(
-        [sys.executable, "-m", "uvicorn", "app.main:create_app", "--factory", "--host",
-         "127.0.0.1", "--port", str(port), "--workers", str(workers), "--log-level", "warning"],
-        env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-    )
+    command = ([str(Path(sys.executable).parent / "inhand"), "serve", "--port", str(port),
+                "--viewer-port", "0", "--workers", str(workers), "--database-url", database_url]
+               if inhand_serve else
+               [sys.executable, "-m", "uvicorn", "app.main:create_app", "--factory", "--host",
+                "127.0.0.1", "--port", str(port), "--workers", str(workers), "--log-level",
+                "warning"])
+    process = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL,
+                               stderr=subprocess.DEVNULL)
     base_url = f"http://127.0.0.1:{port}"
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
@@ -58,9 +64,10 @@ def start_server(database_url: str, *, workers: int = 1, timeout: float = 60.0) 
 
 
 @contextmanager
-def running_server(database_url: str, *, workers: int = 1) -> Iterator[ServerProcess]:
+def running_server(database_url: str, *, workers: int = 1,
+                   inhand_serve: bool = False) -> Iterator[ServerProcess]:
     """A server for the block; terminated afterwards."""
-    server = start_server(database_url, workers=workers)
+    server = start_server(database_url, workers=workers, inhand_serve=inhand_serve)
     try:
         yield server
     finally:

@@ -5,14 +5,14 @@ FastAPI describes the types; this module adds what it cannot know:
   derived from the operation's dependencies (a token: 401; a role: 403; the database: 503; a
   body: 413; any input: 422) plus those its route declares with `error_responses` (404, 409...);
 - the lab's grasps and objects, read from the catalog when the schema is first served, as
-  ranges and enums of every field marked with `catalog_field`;
+  ranges and enums of every field marked with `schemas.catalog_field`;
 - which operations take a token only optionally (open reads), so a client knows which need one.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
-from typing import Any, Literal
+from typing import Any
 
 from fastapi import FastAPI
 from fastapi.dependencies.models import Dependant
@@ -31,26 +31,25 @@ from app.api.deps import (
 )
 from app.api.errors import STATUS_MEANINGS, ErrorBody
 from app.api.middleware import CONTROL_CHARACTERS
+from app.api.schemas import CATALOG_KEY
 from app.services.catalog import Catalog
-
-#: The schema key marking a field whose values are the catalog's grasp or object ids.
-CATALOG_KEY = "x-inhand-catalog"
-CatalogKind = Literal["grasp", "object"]
 
 _DATABASE = {get_cache, get_read_session, get_write_session, get_identity_or_none}
 _ROLE_CHECKS = {require_operator, require_executor, require_admin}
 _ERROR_REF = {"$ref": "#/components/schemas/ErrorBody"}
 
 
-def catalog_field(kind: CatalogKind) -> dict[str, Any]:
-    """json_schema_extra of a field holding a grasp or object id (constrained when served)."""
-    return {CATALOG_KEY: kind}
-
-
 def error_responses(*statuses: int) -> dict[int | str, dict[str, Any]]:
     """`responses=` of a route that answers these error statuses beyond those its
     dependencies imply (e.g. 404 for an unknown id, 409 for a clash with the stored state)."""
     return {status: {"description": STATUS_MEANINGS[status]} for status in statuses}
+
+
+def link(operation_id: str, **parameters: str) -> dict[str, Any]:
+    """An OpenAPI link to the operation `operation_id`, each parameter taken from the answer's
+    body by JSON pointer (how a client, and schemathesis' stateful phase, chains calls)."""
+    return {"operationId": operation_id, "parameters": {
+        name: f"$response.body#{pointer}" for name, pointer in parameters.items()}}
 
 
 def _calls(dependant: Dependant) -> Iterator[Callable[..., Any]]:
@@ -132,6 +131,7 @@ def document(schema: dict[str, Any], routes: list[RouteContext], *, read_access:
     components["ErrorBody"] = error_body
     for name in ("HTTPValidationError", "ValidationError"):
         components.pop(name, None)
+    _constrain_catalog_fields(schema, catalog)
     for route in routes:
         for method in route.methods:
             operation = schema["paths"][route.path_format][method.lower()]
@@ -144,7 +144,6 @@ def document(schema: dict[str, Any], routes: list[RouteContext], *, read_access:
             if operation.get("security") and not token_required(route, read_access=read_access):
                 operation["security"].append({})  # the token is optional here
             _refuse_control_characters(operation)
-    _constrain_catalog_fields(schema, catalog)
 
 
 def serve_contract(app: FastAPI, *, read_access: str, catalog: Callable[[], Catalog]) -> None:

@@ -9,6 +9,7 @@ from fastapi import Depends, Request
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from sqlalchemy.orm import Session
 
+from app.api.schemas import ObjectFilter
 from app.config import Settings
 from app.db.engine import session_scope
 from app.services.auth import Identity, authenticate, missing_token, require_role
@@ -38,6 +39,17 @@ def get_snapshot(cache: CacheDep) -> LabSnapshot:
 
 
 SnapshotDep = Annotated[LabSnapshot, Depends(get_snapshot)]
+
+
+def known_object_filter(snapshot: SnapshotDep, object: ObjectFilter = None) -> str | None:
+    """The `object` query filter of a listing, checked against the catalog: an unknown id is a
+    422 naming the allowed ones, not an empty list."""
+    if object is not None:
+        snapshot.catalog.index_of_object(object, ("query", "object"))
+    return object
+
+
+KnownObjectFilter = Annotated[str | None, Depends(known_object_filter)]
 
 
 def get_read_session(settings: SettingsDep) -> Iterator[Session]:

@@ -17,10 +17,8 @@ from pydantic import (
     Field,
     StrictBool,
     StrictFloat,
-    StrictInt,
 )
 
-from app.api.contract import catalog_field
 from app.model.planning import PlanOrder
 from app.services.auth import Role
 from app.services.claims import MAX_LEASE_SECONDS
@@ -42,9 +40,36 @@ from app.services.limits import (
 )
 from app.services.planning import ORDER_HELP
 
+#: The schema key marking a field whose values are the catalog's grasp or object ids.
+CATALOG_KEY = "x-inhand-catalog"
+
+
+def catalog_field(kind: Literal["grasp", "object"]) -> dict[str, str]:
+    """json_schema_extra of a field holding a grasp or object id (app/api/contract.py lists the
+    catalog's ids there when the schema is served)."""
+    return {CATALOG_KEY: kind}
+
+
+def _json_integer(value: object) -> object:
+    """A JSON integer, as JSON Schema defines it (22 or 22.0), never a boolean or a string."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ValueError("allowed: an integer")
+    return int(value) if isinstance(value, float) and value.is_integer() else value
+
+
+#: An integer in a JSON body: strict about type (true and "22" are refused), not about
+#: spelling (22.0 is JSON Schema's integer too).
+Integer = Annotated[int, BeforeValidator(_json_integer)]
+
+
+def integer_from(low: int, high: int) -> object:
+    """Integer from low to high (the bounds come first so that the schema states them)."""
+    return Annotated[int, Field(ge=low, le=high), BeforeValidator(_json_integer)]
+
+
 # Grasp and object ids are typed here and checked by the services (which the CLI calls too, and
 # which name what is allowed); the served schema lists the catalog's ids (app/api/contract.py).
-GraspId = Annotated[StrictInt, Field(description="Feix taxonomy grasp number",
+GraspId = Annotated[Integer, Field(description="Feix taxonomy grasp number",
                                      json_schema_extra=catalog_field("grasp"))]
 ObjectId = Annotated[str, Field(max_length=MAX_OBJECT_ID_LENGTH, description="object id",
                                 json_schema_extra=catalog_field("object"))]
@@ -101,7 +126,7 @@ class HyperparametersUpdate(_Strict):
     422 naming the field otherwise, and 409 for a horizon shorter than a standing
     demonstration."""
 
-    horizon: StrictInt | None = Field(default=None, ge=MIN_HORIZON, le=MAX_HORIZON)
+    horizon: integer_from(MIN_HORIZON, MAX_HORIZON) | None = None  # type: ignore[valid-type]
     p_easy: Probability | None = Field(default=None, gt=0, le=1)
     p_complex: Probability | None = Field(default=None, gt=0, lt=1)
     p_impossible: Probability | None = Field(default=None, ge=0, le=0,
@@ -127,7 +152,7 @@ class ClaimCreate(_Strict):
     object: ObjectId | None = Field(default=None,
                                     description="only queries of this object; omitted: any object")
     station: Name = Field(default="", description="a name for the station; default: the token's")
-    lease_seconds: StrictInt | None = Field(default=None, ge=1, le=MAX_LEASE_SECONDS)
+    lease_seconds: integer_from(1, MAX_LEASE_SECONDS) | None = None  # type: ignore[valid-type]
 
 
 class TokenCreate(_Strict):

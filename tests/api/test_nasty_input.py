@@ -230,8 +230,15 @@ def test_a_body_over_the_size_limit_is_refused_unread(client: TestClient) -> Non
             ("body", "prior_strength"),
             id="settings-minus-infinity",
         ),
+        pytest.param(  # 2.0 is an integer to JSON Schema, 2.5 is not
+            "PUT", f"{API}/settings", b'{"horizon": 2.5}', ("body", "horizon"), id="horizon-float"
+        ),
         pytest.param(
-            "PUT", f"{API}/settings", b'{"horizon": 2.0}', ("body", "horizon"), id="horizon-float"
+            "PUT", f"{API}/settings", b'{"horizon": true}', ("body", "horizon"), id="horizon-bool"
+        ),
+        pytest.param(
+            "PUT", f"{API}/settings", b'{"robot_prior_strength": false}',
+            ("body", "robot_prior_strength"), id="prior-strength-bool"
         ),
         pytest.param(
             "PUT",

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from fastapi import APIRouter, Response
 
-from app.api.contract import error_responses
+from app.api.contract import error_responses, link
 from app.api.deps import CacheDep, Operator, SettingsDep, WriteSessionDep
 from app.api.schemas import ClaimCreate, GraspPath, ObjectPath
 from app.api.strict_json import StrictJsonRoute
@@ -14,8 +14,10 @@ from app.services.claims import ClaimPublic
 router = APIRouter(prefix="/queries", tags=["active learning"], route_class=StrictJsonRoute)
 
 
-@router.post("/claim", response_model=ClaimPublic, status_code=201,
-             responses=error_responses(404))
+@router.post("/claim", response_model=ClaimPublic, status_code=201, responses={
+    201: {"description": "Leased", "links": {"ReleaseClaim": link(
+        "release_claim", object_id="/query/object", start="/query/start", goal="/query/goal")}},
+    **error_responses(404)})
 def claim_query(
     identity: Operator,
     body: ClaimCreate,
@@ -36,7 +38,7 @@ def claim_query(
 
 
 @router.delete("/claims/{object_id}/{start}/{goal}", status_code=204,
-               responses=error_responses(404))
+               operation_id="release_claim", responses=error_responses(404))
 def release_claim(
     _operator: Operator,
     object_id: ObjectPath,

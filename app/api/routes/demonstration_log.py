@@ -6,8 +6,8 @@ from datetime import UTC, datetime
 
 from fastapi import APIRouter, Response
 
-from app.api.deps import ReadSessionDep, TokenHolder
-from app.api.schemas import Moment, ObjectFilter, QueryBool, SubjectFilter, SubjectPrefixFilter
+from app.api.deps import KnownObjectFilter, ReadSessionDep, TokenHolder
+from app.api.schemas import Moment, QueryBool, SubjectFilter, SubjectPrefixFilter
 from app.services import demonstration_log
 
 router = APIRouter(prefix="/demonstrations", tags=["demonstrations"])
@@ -18,7 +18,7 @@ router = APIRouter(prefix="/demonstrations", tags=["demonstrations"])
 def export_log(
     session: ReadSessionDep,
     _reader: TokenHolder,
-    object: ObjectFilter = None,
+    object: KnownObjectFilter,
     subject: SubjectFilter = None,
     subject_prefix: SubjectPrefixFilter = None,
     include_retracted: QueryBool = True,

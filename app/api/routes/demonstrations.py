@@ -6,12 +6,18 @@ from typing import Annotated
 
 from fastapi import APIRouter, Header, Query, Response
 
-from app.api.contract import error_responses
-from app.api.deps import CacheDep, Operator, ReadSessionDep, TokenHolder, WriteSessionDep
+from app.api.contract import error_responses, link
+from app.api.deps import (
+    CacheDep,
+    KnownObjectFilter,
+    Operator,
+    ReadSessionDep,
+    TokenHolder,
+    WriteSessionDep,
+)
 from app.api.schemas import (
     DemonstrationCreate,
     Moment,
-    ObjectFilter,
     Offset,
     PageSize,
     QueryBool,
@@ -30,8 +36,11 @@ from app.services.demonstrations import (
 router = APIRouter(prefix="/demonstrations", tags=["demonstrations"], route_class=StrictJsonRoute)
 
 
-@router.post("", response_model=DemonstrationRecorded, status_code=201,
-             responses=error_responses(409))
+@router.post("", response_model=DemonstrationRecorded, status_code=201, responses={
+    201: {"description": "Recorded and committed", "links": {
+        "GetDemonstration": link("get_demonstration", demonstration_id="/id"),
+        "RetractDemonstration": link("retract_demonstration", demonstration_id="/id")}},
+    **error_responses(409)})
 def record(
     identity: Operator, body: DemonstrationCreate, session: WriteSessionDep, cache: CacheDep,
     response: Response,
@@ -54,7 +63,7 @@ def record(
 def list_demonstrations(
     session: ReadSessionDep,
     _reader: TokenHolder,
-    object: ObjectFilter = None,
+    object: KnownObjectFilter,
     subject: SubjectFilter = None,
     subject_prefix: SubjectPrefixFilter = None,
     include_retracted: QueryBool = True,
@@ -74,7 +83,7 @@ def list_demonstrations(
 
 
 @router.get("/{demonstration_id}", response_model=DemonstrationPublic,
-            responses=error_responses(404))
+            operation_id="get_demonstration", responses=error_responses(404))
 def get_demonstration(
     demonstration_id: RecordId, session: ReadSessionDep, _reader: TokenHolder
 ) -> DemonstrationPublic:
@@ -83,7 +92,7 @@ def get_demonstration(
 
 
 @router.delete("/{demonstration_id}", response_model=DemonstrationPublic,
-               responses=error_responses(404, 409))
+               operation_id="retract_demonstration", responses=error_responses(404, 409))
 def retract(
     identity: Operator, demonstration_id: RecordId, session: WriteSessionDep, cache: CacheDep
 ) -> DemonstrationPublic:

@@ -6,7 +6,7 @@ from typing import Annotated
 
 from fastapi import APIRouter, Query
 
-from app.api.deps import ReadSessionDep, SettingsDep, SnapshotDep, TokenHolder
+from app.api.deps import KnownObjectFilter, ReadSessionDep, SettingsDep, SnapshotDep, TokenHolder
 from app.api.schemas import ObjectFilter, ObjectParam
 from app.model.strategies import PAPER_BATCH
 from app.services import progress
@@ -60,8 +60,7 @@ def changed_plans(
 
 @router.get("/subjects", response_model=list[SubjectCountPublic])
 def subjects(
-    session: ReadSessionDep, _reader: TokenHolder,
-    object: ObjectFilter = None,
+    session: ReadSessionDep, _reader: TokenHolder, object: KnownObjectFilter,
 ) -> list[SubjectCountPublic]:
     """Demonstrations per subject (standing and retracted), most first."""
     return progress.subject_counts(session, object_id=object)

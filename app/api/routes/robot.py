@@ -8,6 +8,7 @@ from fastapi import APIRouter, Depends
 from app.api.deps import (
     CacheDep,
     Executor,
+    KnownObjectFilter,
     ReadSessionDep,
     SnapshotDep,
     TokenHolder,
@@ -37,7 +38,7 @@ def record(
 def list_executions(
     session: ReadSessionDep,
     _reader: TokenHolder,
-    object: ObjectFilter = None,
+    object: KnownObjectFilter,
     offset: Offset = 0,
     limit: PageSize = 50,
 ) -> ExecutionPage:

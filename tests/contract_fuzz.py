@@ -1,0 +1,150 @@
+"""Schemathesis from outside: `inhand serve` on a free port with a temporary SQLite lab, tokens of
+each role, every check on, all four phases (the stateful one follows the schema's links).
+
+Used by tests/api/test_contract.py (a bounded run) and by `make fuzz`
+(`python -m tests.contract_fuzz --max-examples 150`: >= 10,000 cases).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import subprocess
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import httpx
+
+from app.db.engine import session_scope
+from app.services.auth import create_token
+from app.services.setup import prepare_database
+from tests.server import running_server
+
+#: The checks the issue asks for, all of them on.
+CHECKS = ("not_a_server_error", "status_code_conformance", "content_type_conformance",
+          "response_schema_conformance", "negative_data_rejection", "positive_data_acceptance",
+          "ignored_auth", "use_after_free", "ensure_resource_availability")
+#: Environment variable naming the run's own token ids (tests/fuzz_hooks.py never revokes them).
+OWN_TOKEN_IDS = "INHAND_FUZZ_OWN_TOKEN_IDS"
+#: Operations that refuse some schema-valid requests by rules across fields or stored state a
+#: JSON schema cannot state (each named in its operation's description): 422 is an answer
+#: there, as it is for a client that breaks those rules.
+CROSS_FIELD_RULES = (
+    "POST /api/v1/demonstrations",  # holds collapse; start != goal; at most D + 1 grasps
+    "PUT /api/v1/settings",  # 1 >= p_easy > p_complex > p_impossible = 0
+    "PUT /api/v1/settings/prior-strength",  # state and goal both or neither
+    "POST /api/v1/executions",  # from != to
+    "POST /api/v1/recognitions",  # frames: t increasing, one q per joint
+    "POST /api/v1/subjects/{subject}/calibration",  # the same, and each grasp held once
+    "PUT /api/v1/transitions/{from_grasp}/{to_grasp}",  # from != to
+)
+_ACCEPTED_WITH_RULES = '["2xx", "401", "403", "404", "409", "422"]'
+
+
+@dataclass(frozen=True)
+class FuzzRun:
+    """What a run printed, and its exit code."""
+
+    returncode: int
+    output: str
+
+    @property
+    def cases(self) -> int:
+        """Test cases generated (from schemathesis' summary)."""
+        found = re.search(r"(\d+) generated", self.output)
+        return int(found.group(1)) if found else 0
+
+
+def _config(*, max_examples: int) -> str:
+    """schemathesis.toml of a run: the admin token by default, the operator's on the
+    operator's operations, the robot's on recording executions. (Each [[operations]] has one
+    filter: two would select the operations either one matches.)"""
+    lines = [
+        'headers = { Authorization = "Bearer ${INHAND_FUZZ_ADMIN}" }',
+        f"generation.max-examples = {max_examples}",
+        "",
+        "[[operations]]",
+        'include-path-regex = "^/api/v1/(demonstrations|queries/claim|subjects/)"',
+        'headers = { Authorization = "Bearer ${INHAND_FUZZ_OPERATOR}" }',
+        "",
+        "[[operations]]",
+        'include-name = "POST /api/v1/executions"',
+        'headers = { Authorization = "Bearer ${INHAND_FUZZ_ROBOT}" }',
+    ]
+    for name in CROSS_FIELD_RULES:
+        lines += ["", "[[operations]]", f'include-name = "{name}"',
+                  f"checks.positive_data_acceptance.expected-statuses = {_ACCEPTED_WITH_RULES}"]
+    return "\n".join(lines) + "\n"
+
+
+def run_schemathesis(base_url: str, tokens: dict[str, tuple[int, str]], *, max_examples: int,
+                     workdir: Path, seed: int | None = None) -> FuzzRun:
+    """Run schemathesis' CLI against `base_url` with `tokens` (role -> (id, token))."""
+    config = workdir / "schemathesis.toml"
+    config.write_text(_config(max_examples=max_examples))
+    env = dict(os.environ, INHAND_FUZZ_ADMIN=tokens["admin"][1],
+               INHAND_FUZZ_OPERATOR=tokens["operator"][1], INHAND_FUZZ_ROBOT=tokens["robot"][1],
+               SCHEMATHESIS_HOOKS="tests.fuzz_hooks",
+               PYTHONPATH=str(Path(__file__).resolve().parent.parent))
+    env[OWN_TOKEN_IDS] = ",".join(str(token_id) for token_id, _ in tokens.values())
+    command = [str(Path(sys.executable).parent / "schemathesis"), "--config-file", str(config),
+               "run", f"{base_url}/openapi.json", "--checks", ",".join(CHECKS),
+               "--phases", "examples,coverage,fuzzing,stateful", "--workers", "2",
+               "--suppress-health-check", "all", "--no-color"]
+    if seed is not None:
+        command += ["--seed", str(seed)]
+    done = subprocess.run(command, env=env, cwd=workdir, capture_output=True, text=True,
+                          check=False)
+    return FuzzRun(done.returncode, done.stdout + done.stderr)
+
+
+def make_tokens(database_url: str) -> dict[str, tuple[int, str]]:
+    """One token of each role in the lab: role -> (id, token)."""
+    tokens = {}
+    with session_scope(database_url, write=True) as session:
+        for role in ("admin", "operator", "robot"):
+            made = create_token(session, name=f"fuzz-{role}", role=role)
+            tokens[role] = (made.id, made.token)
+    return tokens
+
+
+def own_tokens_live(base_url: str, tokens: dict[str, tuple[int, str]]) -> bool:
+    """Whether the run's tokens are all still valid afterwards."""
+    listed = httpx.get(f"{base_url}/api/v1/tokens",
+                       headers={"Authorization": f"Bearer {tokens['admin'][1]}"}).json()
+    ids = {token_id for token_id, _ in tokens.values()}
+    return all(row["revoked_at"] is None for row in listed if row["id"] in ids)
+
+
+def fuzz_lab(workdir: Path, *, max_examples: int, seed: int | None = None) -> FuzzRun:
+    """A fresh lab in `workdir`, served by `inhand serve`, fuzzed."""
+    database_url = f"sqlite:///{workdir / 'lab.db'}"
+    prepare_database(database_url)
+    tokens = make_tokens(database_url)
+    with running_server(database_url, inhand_serve=True) as server:
+        run = run_schemathesis(server.base_url, tokens, max_examples=max_examples,
+                               workdir=workdir, seed=seed)
+        if not own_tokens_live(server.base_url, tokens):
+            return FuzzRun(1, run.output + "\nthe run's own tokens were revoked\n")
+    return run
+
+
+def main() -> None:
+    """`make fuzz`: a long run; prints schemathesis' report, exits with its code."""
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--max-examples", type=int, default=150)
+    parser.add_argument("--seed", type=int, default=None)
+    arguments = parser.parse_args()
+    with tempfile.TemporaryDirectory(prefix="inhand-fuzz-") as directory:
+        run = fuzz_lab(Path(directory), max_examples=arguments.max_examples,
+                       seed=arguments.seed)
+    print(run.output)
+    print(f"inhand fuzz: {run.cases} test cases, exit code {run.returncode}")
+    sys.exit(run.returncode)
+
+
+if __name__ == "__main__":
+    main()
