@@ -25,12 +25,13 @@ VALIDITY_RULE = (f"{MIN_HORIZON} <= horizon <= {MAX_HORIZON}; 1 >= p_easy > p_co
                  "there are any)")
 
 
-def _check_prior_strength(prior_strength: float, name: str = "prior_strength") -> None:
+def _check_prior_strength(prior_strength: float, name: str = "prior_strength", *,
+                          rule: str = "") -> None:
     """A prior strength is a finite pseudo-count in [0, MAX_PRIOR_STRENGTH] (NaN would pass a
-    plain `< 0` test)."""
+    plain `< 0` test); `rule` ends the message."""
     if not (math.isfinite(prior_strength) and 0 <= prior_strength <= MAX_PRIOR_STRENGTH):
-        raise InvalidInput(f"{name} must be a finite number from 0 to {MAX_PRIOR_STRENGTH:g}",
-                           ("body", name))
+        raise InvalidInput(f"{name} must be a finite number from 0 to "
+                           f"{MAX_PRIOR_STRENGTH:g}{rule}", ("body", name))
 
 
 def _check_valid(settings: Hyperparameters, given: set[str]) -> None:
@@ -51,8 +52,8 @@ def _check_valid(settings: Hyperparameters, given: set[str]) -> None:
     if not settings.p_easy > settings.p_complex:
         refuse(("p_easy", "p_complex"), f"p_easy ({settings.p_easy:g}) must be greater than "
                f"p_complex ({settings.p_complex:g})")
-    _check_prior_strength(settings.prior_strength)
-    _check_prior_strength(settings.robot_prior_strength, "robot_prior_strength")
+    for name in ("prior_strength", "robot_prior_strength"):
+        _check_prior_strength(getattr(settings, name), name, rule=f" ({VALIDITY_RULE})")
 
 
 def _longest_standing_demonstration(session: Session) -> int:

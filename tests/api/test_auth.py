@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
+
 import pytest
 from fastapi.testclient import TestClient
 from sqlalchemy import select
 
+from app.api.contract import api_routes
+from app.api.deps import get_write_session, require_admin, require_executor, require_operator
 from app.config import Settings
-from app.db.engine import session_scope
+from app.db.engine import _writer_lock, session_scope
 from app.db.tables import ApiTokenRow, DemonstrationRow, WriteLogRow
 from app.main import create_app
 from app.services.auth import hash_token
@@ -105,3 +109,92 @@ def test_request_body_limit(client):
     response = client.post(f"{API}/demonstrations", json=huge)
     assert response.status_code == 413
     assert client.get(f"{API}/demonstrations").json()["total"] == 0
+
+
+#: Concrete values of the write routes' path parameters.
+_PATH_VALUES = {"demonstration_id": "1", "token_id": "1", "from_grasp": "24", "to_grasp": "14",
+                "object_id": "ball", "start": "24", "goal": "14", "subject": "S1"}
+
+
+def _write_routes(app) -> list[tuple[str, str]]:
+    """(method, url) of every operation that opens a write session."""
+    routes = []
+    for route in api_routes(app):
+        if get_write_session in {call for call in _dependency_calls(route.dependant)}:
+            url = route.path_format.format(**_PATH_VALUES)
+            routes += [(method, url) for method in route.methods]
+    return routes
+
+
+def _dependency_calls(dependant):
+    for sub in dependant.dependencies:
+        yield from _dependency_calls(sub)
+        yield sub.call
+
+
+def test_every_write_route_authorises_before_it_opens_its_session(settings):
+    """In the order FastAPI resolves them, the role check comes before the write session (and
+    with it the writer lock and SQLite's BEGIN IMMEDIATE)."""
+    app = create_app(settings)
+    checked = 0
+    for route in api_routes(app):
+        calls = list(_dependency_calls(route.dependant))
+        if get_write_session in calls:
+            roles = [calls.index(check) for check in (require_operator, require_executor,
+                                                      require_admin) if check in calls]
+            assert roles and max(roles) < calls.index(get_write_session), route.path_format
+            checked += 1
+    assert checked >= 12
+
+
+def test_a_flood_of_anonymous_writes_never_queues_for_the_writer_lock(settings, operator_token,
+                                                                      database_url):
+    """While another writer holds the lock, 200 anonymous writes (to every write route) and
+    wrong-role writes are all answered; the operator's own write waits for the lock, and is
+    recorded once the lock is free: the flood finished before it, none of it ahead of it."""
+    app = create_app(settings)
+    with TestClient(app) as client, ThreadPoolExecutor(max_workers=16) as pool:
+        routes = _write_routes(app)
+        with _writer_lock(database_url):
+            honest = pool.submit(_call, client, "post", f"{API}/demonstrations", DEMO,
+                                 operator_token)
+            flood = [pool.submit(_call, client, *routes[k % len(routes)], {}, None)
+                     for k in range(200)]
+            wrong_role = [pool.submit(_call, client, method, url, {}, operator_token)
+                          for method, url in routes if "/tokens" in url or "/settings" in url]
+            flood_statuses = {future.result(timeout=60).status_code for future in flood}
+            wrong_statuses = {future.result(timeout=60).status_code for future in wrong_role}
+            assert not honest.done()  # it queues for the lock, as it should
+        assert honest.result(timeout=60).status_code == 201
+    assert flood_statuses == {401} and wrong_statuses == {403}
+
+
+def _token_id(client: TestClient, name: str) -> int:
+    return next(t["id"] for t in client.get(f"{API}/tokens").json() if t["name"] == name)
+
+
+def test_the_token_in_use_is_revoked_only_when_asked_explicitly(client, anonymous_client):
+    other = client.post(f"{API}/tokens", json={"name": "admin-2", "role": "admin"}).json()
+    own = _token_id(client, "test-admin")
+    refused = client.delete(f"{API}/tokens/{own}")
+    assert refused.status_code == 409
+    assert refused.json()["detail"][0]["loc"] == ["query", "own_token"]
+    assert client.get(f"{API}/tokens").status_code == 200  # still signed in
+    revoked = client.delete(f"{API}/tokens/{own}", params={"own_token": "true"})
+    assert revoked.status_code == 200 and revoked.json()["revoked_at"] is not None
+    assert client.get(f"{API}/tokens").status_code == 401
+    assert _call(anonymous_client, "get", f"{API}/tokens", None,
+                 other["token"]).status_code == 200
+
+
+def test_the_last_admin_token_cannot_be_revoked(client, anonymous_client, database_url):
+    other = client.post(f"{API}/tokens", json={"name": "admin-2", "role": "admin"}).json()
+    own = _token_id(client, "test-admin")
+    assert client.delete(f"{API}/tokens/{other['id']}").status_code == 200
+    last = client.delete(f"{API}/tokens/{own}", params={"own_token": "true"})
+    assert last.status_code == 409 and "last admin token" in last.json()["detail"][0]["msg"]
+    operator = client.post(f"{API}/tokens", json={"name": "op", "role": "operator"}).json()
+    assert client.delete(f"{API}/tokens/{operator['id']}").status_code == 200
+    with session_scope(database_url) as session:
+        live = session.scalars(select(ApiTokenRow).where(ApiTokenRow.revoked_at.is_(None)))
+        assert [row.name for row in live] == ["test-admin"]
