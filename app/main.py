@@ -10,6 +10,7 @@ from fastapi.middleware.cors import CORSMiddleware
 from fastapi.staticfiles import StaticFiles
 
 from app.api.answers import MemoisedReads
+from app.api.contract import serve_contract
 from app.api.deps import require_reader
 from app.api.errors import add_error_handlers
 from app.api.middleware import BodySizeLimit, QueryTextGuard, SecurityHeaders
@@ -32,6 +33,7 @@ from app.api.routes import (
 )
 from app.config import Settings, get_settings
 from app.services.glove_mapping import load_mapping
+from app.services.lab_cache import lab_cache
 from app.services.setup import prepare_database
 from app.viewer.sessions import ViewerHub
 from app.viewer.thumbnail_cache import ThumbnailCache
@@ -75,6 +77,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     for module in (demonstration_log, demonstrations, claims, tokens, health, robot, glove):
         app.include_router(module.router, prefix=API_PREFIX)
     app.include_router(viewer.client_router)
+    serve_contract(app, read_access=settings.read_access,
+                   catalog=lambda: lab_cache(settings.database_url).current().catalog)
     app.mount("/", StaticFiles(directory=settings.static_dir, html=True), name="pages")
     # Innermost of the middleware: memoised answers get the security headers and limits too.
     app.add_middleware(MemoisedReads, database_url=settings.database_url,

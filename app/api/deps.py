@@ -5,10 +5,12 @@ from __future__ import annotations
 from collections.abc import Iterator
 from typing import Annotated
 
-from fastapi import Depends, Header, Request
+from fastapi import Depends, Request
+from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from sqlalchemy.orm import Session
 from starlette.concurrency import run_in_threadpool
 
+from app.api.schemas import ObjectFilter
 from app.config import Settings
 from app.db.engine import session_scope
 from app.services.auth import Identity, authenticate, missing_token, require_role
@@ -42,6 +44,17 @@ async def get_snapshot(cache: CacheDep) -> LabSnapshot:
 SnapshotDep = Annotated[LabSnapshot, Depends(get_snapshot)]
 
 
+def known_object_filter(snapshot: SnapshotDep, object: ObjectFilter = None) -> str | None:
+    """The `object` query filter of a listing, checked against the catalog: an unknown id is a
+    422 naming the allowed ones, not an empty list."""
+    if object is not None:
+        snapshot.catalog.index_of_object(object, ("query", "object"))
+    return object
+
+
+KnownObjectFilter = Annotated[str | None, Depends(known_object_filter)]
+
+
 def get_read_session(settings: SettingsDep) -> Iterator[Session]:
     """A consistent read-only view of the database for one request."""
     with session_scope(settings.database_url, snapshot=True) as session:
@@ -59,11 +72,20 @@ ReadSessionDep = Annotated[Session, Depends(get_read_session)]
 WriteSessionDep = Annotated[Session, Depends(get_write_session, scope="function")]
 
 
+#: Declares the Bearer token in the schema; the header is read as sent (below), so that a
+#: malformed one is a 401 rather than an anonymous request.
+bearer_token = HTTPBearer(auto_error=False, scheme_name="token", description=(
+    "An API token: `inhand token create --role operator|admin|robot --name N`, or the one in "
+    "the link `inhand serve` prints"))
+
+
 async def get_identity_or_none(
-    settings: SettingsDep, authorization: Annotated[str | None, Header()] = None
+    settings: SettingsDep, request: Request,
+    _declared: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer_token)],
 ) -> Identity | None:
     """The token's identity if the request carries one (401 if it is bad), else None; only
     a token needs the database (in the thread pool)."""
+    authorization = request.headers.get("authorization")
     if authorization is None:
         return None
     return await run_in_threadpool(_authenticate, settings.database_url, authorization)

@@ -6,8 +6,8 @@ from datetime import UTC, datetime
 
 from fastapi import APIRouter, Response
 
-from app.api.deps import ReadSessionDep, TokenHolder
-from app.api.schemas import ObjectFilter, SubjectFilter, SubjectPrefixFilter
+from app.api.deps import KnownObjectFilter, ReadSessionDep, TokenHolder
+from app.api.schemas import Moment, QueryBool, SubjectFilter, SubjectPrefixFilter
 from app.services import demonstration_log
 
 router = APIRouter(prefix="/demonstrations", tags=["demonstrations"])
@@ -18,12 +18,12 @@ router = APIRouter(prefix="/demonstrations", tags=["demonstrations"])
 def export_log(
     session: ReadSessionDep,
     _reader: TokenHolder,
-    object: ObjectFilter = None,
+    object: KnownObjectFilter,
     subject: SubjectFilter = None,
     subject_prefix: SubjectPrefixFilter = None,
-    include_retracted: bool = True,
-    created_from: datetime | None = None,
-    created_before: datetime | None = None,
+    include_retracted: QueryBool = True,
+    created_from: Moment | None = None,
+    created_before: Moment | None = None,
 ) -> Response:
     """The demonstrations matching the filters as CSV, oldest first (readable by
     `inhand demo import`)."""

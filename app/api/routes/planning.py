@@ -10,7 +10,7 @@ from starlette.responses import Response
 
 from app.api.answers import memoised_json
 from app.api.deps import CacheDep, SnapshotDep
-from app.api.schemas import ObjectParam, OrderParam, SamplesPublic
+from app.api.schemas import GraspParam, ObjectParam, OrderParam, SamplesPublic
 from app.model.planning import PlanOrder
 from app.services import planning
 from app.services.planning import PlanPublic, PolicyChoice
@@ -23,8 +23,8 @@ async def plan(
     snapshot: SnapshotDep,
     cache: CacheDep,
     request: Request,
-    start: Annotated[int, Query(description="start grasp number")],
-    goal: Annotated[int, Query(description="goal grasp number")],
+    start: GraspParam,
+    goal: GraspParam,
     object: ObjectParam,
     k: Annotated[int, Query(ge=1, le=planning.MAX_K)] = 3,
     policy: PolicyChoice = "learned",
@@ -43,8 +43,8 @@ async def samples(
     snapshot: SnapshotDep,
     cache: CacheDep,
     request: Request,
-    start: int,
-    goal: int,
+    start: GraspParam,
+    goal: GraspParam,
     object: ObjectParam,
     n: Annotated[int, Query(ge=1, le=planning.MAX_SAMPLES)] = 10,
     seed: Annotated[int, Query(ge=0, le=2**63 - 1)] = 0,

@@ -8,6 +8,7 @@ from fastapi import APIRouter, Query, Request
 from starlette.responses import Response
 
 from app.api.answers import memoised_json
+from app.api.contract import error_responses
 from app.api.deps import CacheDep, SnapshotDep
 from app.api.schemas import ObjectFilter
 from app.services import queries
@@ -28,7 +29,7 @@ def ranked_queries(
     return queries.ranked(snapshot, object_id=object, limit=limit, policy=policy)
 
 
-@router.get("/queries/next", response_model=QueryPublic)
+@router.get("/queries/next", response_model=QueryPublic, responses=error_responses(404))
 async def next_query(
     snapshot: SnapshotDep, cache: CacheDep, request: Request, object: ObjectFilter = None,
     policy: PolicyChoice = "learned",

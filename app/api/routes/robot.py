@@ -8,6 +8,7 @@ from fastapi import APIRouter, Depends
 from app.api.deps import (
     CacheDep,
     Executor,
+    KnownObjectFilter,
     ReadSessionDep,
     SnapshotDep,
     TokenHolder,
@@ -24,7 +25,7 @@ router = APIRouter(tags=["robot"], route_class=StrictJsonRoute)
 
 @router.post("/executions", response_model=ExecutionPublic, status_code=201)
 def record(
-    body: ExecutionCreate, session: WriteSessionDep, cache: CacheDep, identity: Executor
+    identity: Executor, body: ExecutionCreate, session: WriteSessionDep, cache: CacheDep
 ) -> ExecutionPublic:
     """Store one attempt of the robot at from -> to with an object (robot, operator or admin
     token); `policy=robot` learns p from it. A 201 means it is committed."""
@@ -37,7 +38,7 @@ def record(
 def list_executions(
     session: ReadSessionDep,
     _reader: TokenHolder,
-    object: ObjectFilter = None,
+    object: KnownObjectFilter,
     offset: Offset = 0,
     limit: PageSize = 50,
 ) -> ExecutionPage:
