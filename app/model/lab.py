@@ -125,16 +125,18 @@ class LabModel:
         weak_prior: NDArray[np.bool_],
         prior_cache: dict[str, Policy],
         prior_tables: dict[tuple[str, int, int], PlanTable],
+        learned_tables: dict[tuple[str, int, int], PlanTable] | None = None,
     ) -> None:
         """Set every attribute (the one place that does). prior_cache and prior_tables are
-        shared with the models derived from this one (the prior does not change)."""
+        shared with the models derived from this one (the prior does not change); learned_tables
+        are the tables of learned slices this model shares with the one it was derived from."""
         self.success, self.horizon, self.continuation = success, horizon, continuation
         self.prior_status, self.prior_strength, self.prior_plans = (
             prior_status, prior_strength, prior_plans)
         self.observed, self.learned_slices, self.learned_plans = (
             observed, learned_slices, learned_plans)
         self.weak_prior, self._prior_cache, self._cache = weak_prior, prior_cache, {}
-        self._prior_tables, self._learned_tables = prior_tables, {}
+        self._prior_tables, self._learned_tables = prior_tables, dict(learned_tables or {})
 
     @classmethod
     def _from_parts(cls, **parts: object) -> LabModel:
@@ -297,6 +299,7 @@ class LabModel:
         learned_slices = dict(self.learned_slices)
         learned_plans = dict(self.learned_plans)
         keys = [(object_index, goal) for goal in by_goal]
+        touched = set(keys)
         _update_learned(self, keys, counts, learned_slices, learned_plans)
         return LabModel._from_parts(
             success=self.success, horizon=self.horizon, continuation=self.continuation,
@@ -304,6 +307,9 @@ class LabModel:
             prior_plans=self.prior_plans, observed=counts, learned_slices=learned_slices,
             learned_plans=learned_plans, weak_prior=self.weak_prior,
             prior_cache=self._prior_cache, prior_tables=self._prior_tables,
+            # Tables of the slices this demonstration did not touch stay valid.
+            learned_tables={key: table for key, table in self._learned_tables.items()
+                            if (key[1], key[2]) not in touched},
         )
 
     def _prior_slice(self, object_index: int, goal: int) -> Policy:

@@ -13,20 +13,36 @@ of the object and a batch is its k best distinct ones (the paper recorded a batc
 H' measures how spread the humans' choice is, which more recordings do not shrink; the expected
 KL reduction measures how much one more recording is expected to move the estimate, which falls
 like (K - 1) / (2 (h_i + N_i)^2) as a parent set is recorded.
+
+Aimed at plans (issue 15; the generated plan takes each parent set's most probable move):
+- ``margin``: minus the gap q1 - q2 between a parent set's two most probable moves under the
+  learned policy (`margins`): where the generated plan's choice is least sure.
+- ``expected-plan-change``: the expected number of the object's generated plans whose choice
+  flips after one more recording of the query, over the parent sets it passes through
+  (`expected_plan_changes`, `path_gain`).
+
+``batch-X`` takes the top k of X at once (as the paper's batch of 20); ``joint-X`` chooses the k
+jointly: greedily, each next query scored as if the ones already chosen had been recorded with
+their expected transitions (`ObjectBelief.after`), so k stations do not all ask what one
+recording would settle.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from app.model.lab import LabModel
+from app.model.planning import TIE_TOLERANCE, without_holds
 
 #: Scores (N, N), axes state, goal, for one object; -inf where the parent set is not DECIDED.
 Scorer = Callable[[LabModel, int, np.random.Generator], NDArray[np.float64]]
+
+#: Values (N, N), axes start, goal, of every query of one object's belief (0 where not decided).
+BeliefScorer = Callable[["ObjectBelief"], NDArray[np.float64]]
 
 
 def object_counts(model: LabModel, object_index: int) -> NDArray[np.int64]:
@@ -99,6 +115,140 @@ def path_gain(
     return total
 
 
+def margins(q: NDArray[np.floating]) -> NDArray[np.float64]:
+    """Given q (..., N, N) with the state on the second-last axis and the action last, return
+    q1 - q2 (..., N), the gap between each row's two most probable moves (holds j == i excluded;
+    q2 = 0 for a single move, so the gap is 1 there and 0 for a row without any)."""
+    ordered = np.sort(without_holds(q), axis=-1)
+    second = ordered[..., -2] if ordered.shape[-1] > 1 else 0.0
+    return ordered[..., -1] - second
+
+
+def flip_probabilities(alpha: NDArray[np.floating]) -> NDArray[np.float64]:
+    """Given Dirichlet parameters alpha (..., K), return F (..., K): for each action c, the
+    probability that one more observation puts an action strictly above c that was not above it
+    (a plan taking c, the most probable move it may take, would then take another).
+
+    The next observation is k with the posterior predictive probability m_k = alpha_k / a, and
+    turns alpha into alpha + e_k; the posterior mean's order is alpha's. So
+
+        F_c = sum_{k != c, alpha_k <= alpha_c < alpha_k + 1} alpha_k / a
+
+    (comparisons within TIE_TOLERANCE: an exact tie after the update is left to the plan's tie
+    rules and not counted). F_c = 0 where alpha_c = 0 (c is not a possible choice).
+    """
+    alpha = np.asarray(alpha, dtype=np.float64)
+    total = alpha.sum(axis=-1, keepdims=True)
+    mean = np.divide(alpha, total, out=np.zeros_like(alpha), where=total > 0)
+    # overtakes[..., c, k]: observing k puts it strictly above c, where it was not.
+    level = alpha[..., :, None] * (1.0 + TIE_TOLERANCE)
+    overtakes = (alpha[..., None, :] <= level) & (alpha[..., None, :] + 1.0 > level)
+    overtakes &= ~np.eye(alpha.shape[-1], dtype=bool)
+    flips = np.einsum("...ck,...k->...c", overtakes.astype(np.float64), mean)
+    return np.where(alpha > 0, flips, 0.0)
+
+
+def expected_plan_changes(
+    alpha: NDArray[np.floating], traffic: NDArray[np.floating]
+) -> NDArray[np.float64]:
+    """Given alpha (..., K) and traffic (..., K), how many generated plans take each action at
+    each parent set, return sum_c traffic_c F_c (...) (`flip_probabilities`): the expected
+    number of plans whose choice at the parent set flips after one more observation of it."""
+    return np.sum(np.asarray(traffic, dtype=np.float64) * flip_probabilities(alpha), axis=-1)
+
+
+def object_plans(model: LabModel, object_index: int) -> NDArray[np.int64]:
+    """The generated plan (policy order) of every (start, goal) of one object under the learned
+    policy: (N, N, D + 1), axes goal, start, step, padded with -1 (the PlanTables, cached)."""
+    return np.stack([model.plan_table("learned", "policy", object_index, goal)[0].chains[0]
+                     for goal in range(model.n_grasps)]).astype(np.int64)
+
+
+def plan_traffic(chains: NDArray[np.integer], pairs: NDArray[np.bool_]) -> NDArray[np.float64]:
+    """Given plans (N, N, D + 1), axes goal, start, step (`object_plans`) and the (start, goal)
+    pairs (N, N) that count, return T (N, N, N), axes state, goal, action: how many of their
+    plans take the action at the parent set."""
+    n = chains.shape[0]
+    starts, goals = np.nonzero(pairs)
+    steps = np.asarray(chains)[goals, starts]
+    here, there = steps[:, :-1], steps[:, 1:]
+    moved = there >= 0
+    traffic = np.zeros((n, n, n))
+    np.add.at(traffic, (here[moved], np.broadcast_to(goals[:, None], here.shape)[moved],
+                        there[moved]), 1.0)
+    return traffic
+
+
+def expected_visits(
+    q: NDArray[np.floating], start: int, goal: int, horizon: int
+) -> NDArray[np.float64]:
+    """Given one goal's q (N, N), axes state, action, return v (N): the expected number of times
+    a walk of q from start visits each grasp other than the goal before reaching it or using
+    up the horizon (the parent sets a recording of (start, goal) passes through)."""
+    current = np.eye(q.shape[0])[start]
+    visits = np.zeros(q.shape[0])
+    for _ in range(horizon):
+        current[goal] = 0.0
+        visits += current
+        current = current @ q
+    return visits
+
+
+@dataclass(frozen=True, slots=True)
+class ObjectBelief:
+    """What the strategies aimed at plans know of one object: the Dirichlet parameters alpha
+    (N, N, N), axes state, goal, action (eq. 17), the decided parent sets (N, N), the moves of
+    the generated plans (`plan_traffic`, (N, N, N)) and the horizon D."""
+
+    alpha: NDArray[np.float64]
+    decided: NDArray[np.bool_]
+    traffic: NDArray[np.float64]
+    horizon: int
+
+    @property
+    def q(self) -> NDArray[np.float64]:
+        """The posterior mean alpha / sum alpha (eq. 17), 0 where not decided."""
+        total = self.alpha.sum(axis=-1, keepdims=True)
+        keep = (total > 0) & self.decided[..., None]
+        return np.divide(self.alpha, total, out=np.zeros_like(self.alpha), where=keep)
+
+    def after(self, start: int, goal: int) -> ObjectBelief:
+        """The belief as if (start, goal) had been recorded with its expected transitions: the
+        expected visits v(i) (`expected_visits`) times q(j | i, goal) added to alpha[:, goal]
+        (holds excluded: a demonstration never records one). The plans stay: they change only
+        with real recordings."""
+        q = without_holds(self.q[:, goal, :])
+        alpha = self.alpha.copy()
+        alpha[:, goal, :] += expected_visits(q, start, goal, self.horizon)[:, None] * q
+        return replace(self, alpha=alpha)
+
+
+def object_belief(model: LabModel, object_index: int) -> ObjectBelief:
+    """The belief of one object of the model: its posterior, decided sets and plans' traffic."""
+    decided = model.object_policy("learned", object_index).decided
+    return ObjectBelief(alpha=dirichlet_parameters(model, object_index), decided=decided,
+                        traffic=plan_traffic(object_plans(model, object_index), decided),
+                        horizon=model.horizon)
+
+
+def kl_values(belief: ObjectBelief) -> NDArray[np.float64]:
+    """Expected KL reduction (nats) of one more observation of each parent set itself."""
+    return np.where(belief.decided, expected_kl_reduction(belief.alpha), 0.0)
+
+
+def kl_path_values(belief: ObjectBelief) -> NDArray[np.float64]:
+    """Expected KL reduction (nats) of a recording of each query over the parent sets it passes
+    through (`path_gain`)."""
+    return np.where(belief.decided, path_gain(belief.q, kl_values(belief), belief.horizon), 0.0)
+
+
+def plan_change_values(belief: ObjectBelief) -> NDArray[np.float64]:
+    """Expected number of generated plans whose choice flips after one recording of each query:
+    `expected_plan_changes` of every parent set, summed along the recording (`path_gain`)."""
+    flips = np.where(belief.decided, expected_plan_changes(belief.alpha, belief.traffic), 0.0)
+    return np.where(belief.decided, path_gain(belief.q, flips, belief.horizon), 0.0)
+
+
 def entropy_scores(
     model: LabModel, object_index: int, rng: np.random.Generator
 ) -> NDArray[np.float64]:
@@ -118,21 +268,23 @@ def random_scores(
     return np.where(decided, rng.random(decided.shape), -np.inf)
 
 
-def expected_kl_scores(
+def margin_scores(
     model: LabModel, object_index: int, rng: np.random.Generator
 ) -> NDArray[np.float64]:
-    """Tong & Koller's expected KL reduction of the queried parent set, -inf where not decided."""
-    decided = model.object_policy("learned", object_index).decided
-    gain = expected_kl_reduction(dirichlet_parameters(model, object_index))
-    return np.where(decided, gain, -np.inf)
+    """Minus the margin q1 - q2 of the learned policy (`margins`), -inf where not decided."""
+    learned = model.object_policy("learned", object_index)
+    return np.where(learned.decided, -margins(learned.q), -np.inf)
 
 
-def expected_kl_path_scores(
-    model: LabModel, object_index: int, rng: np.random.Generator
-) -> NDArray[np.float64]:
-    """Expected KL reduction summed along the expected recording, -inf where not decided."""
-    decided = model.object_policy("learned", object_index).decided
-    return np.where(decided, query_gains(model, object_index), -np.inf)
+def _belief_scorer(values: BeliefScorer) -> Scorer:
+    """The Scorer of a belief scorer: its values on the model's belief, -inf where not decided."""
+
+    def score(model: LabModel, object_index: int, rng: np.random.Generator) -> NDArray[np.float64]:
+        belief = object_belief(model, object_index)
+        return np.where(belief.decided, values(belief), -np.inf)
+
+    score.__doc__ = values.__doc__
+    return score
 
 
 def query_gains(model: LabModel, object_index: int) -> NDArray[np.float64]:
@@ -154,37 +306,79 @@ def top_queries(scores: NDArray[np.floating], k: int) -> list[tuple[int, int]]:
     return [(int(states[i]), int(goals[i])) for i in order]
 
 
+def joint_queries(
+    belief: ObjectBelief, values: BeliefScorer, k: int,
+    pending: Sequence[tuple[int, int]] = (),
+) -> list[tuple[int, int]]:
+    """Return k distinct queries chosen jointly: greedily, each the best by `values` of the
+    belief after the `pending` queries and the ones already chosen (`ObjectBelief.after`);
+    ties by state then goal ascending."""
+    if k < 1:
+        raise ValueError("batch size must be >= 1")
+    for start, goal in pending:
+        belief = belief.after(start, goal)
+    chosen: list[tuple[int, int]] = []
+    taken = np.zeros_like(belief.decided)
+    for start, goal in pending:
+        taken[start, goal] = True
+    while len(chosen) < k:
+        scores = np.where(belief.decided & ~taken, values(belief), -np.inf)
+        best = top_queries(scores, 1)
+        if not best:
+            break
+        chosen.append(best[0])
+        taken[best[0]] = True
+        belief = belief.after(*best[0])
+    return chosen
+
+
 @dataclass(frozen=True, slots=True)
 class Strategy:
-    """A named query strategy: its scorer and how many distinct queries it picks at a time."""
+    """A named query strategy: its scorer, how many distinct queries it picks at a time, and
+    for ``joint-`` strategies the belief scorer the batch is chosen jointly with."""
 
     name: str
     score: Scorer
     batch: int = 1
+    joint: BeliefScorer | None = None
 
     def select(
         self, model: LabModel, object_index: int, rng: np.random.Generator, k: int | None = None
     ) -> list[tuple[int, int]]:
         """Return the next batch (k, default self.batch) of distinct (state, goal) queries."""
-        return top_queries(self.score(model, object_index, rng), self.batch if k is None else k)
+        size = self.batch if k is None else k
+        if self.joint is not None:
+            return joint_queries(object_belief(model, object_index), self.joint, size)
+        return top_queries(self.score(model, object_index, rng), size)
 
 
 #: Batch size of the paper's experiment (IV: the 20 highest-entropy parent sets).
 PAPER_BATCH = 20
 
+#: The strategies that score a belief, so that a batch of them can be chosen jointly.
+BELIEF_SCORERS: dict[str, BeliefScorer] = {
+    "expected-kl": kl_values,
+    "expected-kl-path": kl_path_values,
+    "expected-plan-change": plan_change_values,
+}
+
 _SCORERS: dict[str, Scorer] = {
     "entropy": entropy_scores,
     "random": random_scores,
-    "expected-kl": expected_kl_scores,
-    "expected-kl-path": expected_kl_path_scores,
+    "margin": margin_scores,
+    **{name: _belief_scorer(values) for name, values in BELIEF_SCORERS.items()},
 }
 
-STRATEGY_NAMES: tuple[str, ...] = tuple(_SCORERS) + tuple(f"batch-{name}" for name in _SCORERS)
+STRATEGY_NAMES: tuple[str, ...] = (tuple(_SCORERS) + tuple(f"batch-{name}" for name in _SCORERS)
+                                   + tuple(f"joint-{name}" for name in BELIEF_SCORERS))
 
 
 def strategy(name: str, batch: int = PAPER_BATCH) -> Strategy:
-    """Return the strategy called `name`; ``batch-X`` is X choosing `batch` queries at a time."""
-    base = name.removeprefix("batch-")
+    """Return the strategy called `name`; ``batch-X`` is X choosing its top `batch` queries at a
+    time, ``joint-X`` X choosing `batch` queries jointly (`joint_queries`)."""
     if name not in STRATEGY_NAMES:
         raise ValueError(f"unknown strategy {name!r}; choose one of {', '.join(STRATEGY_NAMES)}")
-    return Strategy(name=name, score=_SCORERS[base], batch=batch if name != base else 1)
+    base = name.removeprefix("batch-").removeprefix("joint-")
+    joint = BELIEF_SCORERS[base] if name.startswith("joint-") else None
+    return Strategy(name=name, score=_SCORERS[base], batch=batch if name != base else 1,
+                    joint=joint)

@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
-from numpy.testing import assert_allclose
+from numpy.testing import assert_allclose, assert_array_equal
 
 from app.model.active import rank_parent_sets
 from app.model.lab import build_lab_model
@@ -18,7 +18,17 @@ from app.model.strategies import (
     STRATEGY_NAMES,
     dirichlet_parameters,
     expected_kl_reduction,
+    expected_plan_changes,
+    expected_visits,
+    flip_probabilities,
+    joint_queries,
+    kl_path_values,
+    kl_values,
+    margins,
+    object_belief,
+    object_plans,
     path_gain,
+    plan_traffic,
     query_gains,
     strategy,
     top_queries,
@@ -166,7 +176,7 @@ def test_every_strategy_picks_distinct_decided_parent_sets(p: np.ndarray, name: 
     model = _model(p)
     chosen = strategy(name, batch=5).select(model, 0, np.random.default_rng(1))
     decided = int(model.learned.decided[0].sum())
-    expected = min(decided, 5 if name.startswith("batch-") else 1)
+    expected = min(decided, 5 if name.startswith(("batch-", "joint-")) else 1)
     assert len(chosen) == len(set(chosen)) == expected
     assert all(model.learned.decided[0, s, g] for s, g in chosen)
 
@@ -186,3 +196,125 @@ def test_unknown_strategy_names_the_allowed_ones() -> None:
         strategy("greedy")
     assert strategy("batch-random", batch=7).batch == 7
     assert strategy("random", batch=7).batch == 1
+
+
+_ROWS = arrays(np.float64, st.tuples(st.integers(1, 3), st.integers(2, 5)),
+               elements=st.sampled_from([0.0, 0.0, 0.1, 0.25, 0.25, 0.5]) | st.floats(0, 1))
+
+
+@settings(max_examples=60, deadline=None)
+@given(_ROWS)
+def test_margins_are_the_gap_between_the_two_most_probable_moves(rows: np.ndarray) -> None:
+    n = rows.shape[1]
+    q = np.broadcast_to(rows[:, None, :], (len(rows), n, n)).copy()  # same row at every state
+    gaps = margins(q)
+    for m, i in itertools.product(range(len(rows)), range(n)):
+        moves = sorted((q[m, i, j] for j in range(n) if j != i), reverse=True) + [0.0]
+        assert gaps[m, i] == pytest.approx(moves[0] - moves[1])
+
+
+def _flip_reference(alpha: list[float]) -> list[float]:
+    total = sum(alpha)
+    level = [a * (1 + 1e-9) for a in alpha]
+    return [0.0 if a_c == 0 else sum(a_k / total for k, a_k in enumerate(alpha)
+                                     if k != c and a_k <= level[c] < a_k + 1)
+            for c, a_c in enumerate(alpha)]
+
+
+@settings(max_examples=60, deadline=None)
+@given(_ALPHAS)
+def test_flip_probabilities_match_the_reference(alpha: np.ndarray) -> None:
+    if alpha.sum() == 0:
+        assert np.all(flip_probabilities(alpha) == 0)
+        return
+    assert_allclose(flip_probabilities(alpha), _flip_reference(alpha.tolist()), atol=1e-12)
+
+
+@pytest.mark.parametrize("alpha, traffic", [
+    ([10.0, 10.0, 0.5], [3.0, 0.0, 0.0]),      # a tie: observing the other move flips
+    ([12.0, 11.4, 2.0, 0.2], [2.0, 1.0, 0.0, 0.0]),  # a plan that may not take 0 takes 1
+    ([30.0, 5.0], [4.0, 0.0]),                 # settled: nothing flips
+])
+def test_expected_plan_changes_monte_carlo(alpha, traffic) -> None:
+    # Draw theta ~ Dir(alpha), the next observation k ~ theta; count the plans whose move c has
+    # a move strictly above it after alpha + e_k that was not before.
+    rng = np.random.default_rng(3)
+    a, plans = np.array(alpha), np.array(traffic)
+    theta = rng.dirichlet(a, size=200_000)
+    k = (theta.cumsum(axis=1) < rng.random(len(theta))[:, None]).sum(axis=1)
+    after = a + np.eye(len(a))[k]
+    changed = np.zeros(len(after))
+    for c in np.flatnonzero(plans):
+        before = np.delete(a, c) > a[c] * (1 + 1e-9)
+        overtaken = ((np.delete(after, c, axis=1) > after[:, [c]] * (1 + 1e-9)) & ~before).any(1)
+        changed += plans[c] * overtaken
+    error = max(changed.std() / math.sqrt(len(changed)), 1e-3)
+    assert abs(changed.mean() - expected_plan_changes(a, plans)) < 5 * error
+
+
+@settings(max_examples=30, deadline=None)
+@given(_P, st.integers(1, 3))
+def test_plan_traffic_counts_the_moves_of_the_generated_plans(p: np.ndarray, horizon: int) -> None:
+    model = _model(p, horizon)
+    chains = object_plans(model, 0)
+    decided = model.learned.decided[0]
+    traffic = plan_traffic(chains, decided)
+    expected = np.zeros((4, 4, 4))
+    for start, goal in itertools.product(range(4), repeat=2):
+        if decided[start, goal]:
+            found = model.plan("learned", 0, start, goal)
+            assert (not found and chains[goal, start, 1] < 0) or \
+                tuple(g for g in chains[goal, start] if g >= 0) == found[0].grasps
+            grasps = found[0].grasps if found else (start,)
+            for a, b in itertools.pairwise(grasps):
+                expected[a, goal, b] += 1
+    assert_array_equal(traffic, expected)
+
+
+@settings(max_examples=30, deadline=None)
+@given(_P, st.integers(1, 3), st.integers(0, 3), st.integers(0, 3))
+def test_expected_visits_equal_walk_enumeration(p, horizon, start, goal) -> None:
+    q = _model(p, horizon).learned.q[0][:, goal, :]
+
+    def visits(state: int, moves: int) -> np.ndarray:
+        here = np.zeros(4)
+        if moves == 0 or state == goal:
+            return here
+        here[state] = 1.0
+        return here + sum(q[state, j] * visits(j, moves - 1) for j in range(4) if q[state, j])
+
+    assert_allclose(expected_visits(q, start, goal, horizon), visits(start, horizon), atol=1e-12)
+
+
+def test_a_belief_after_a_query_adds_its_expected_transitions() -> None:
+    model = _model(np.full((3, 3), 0.8), 2)
+    belief = object_belief(model, 0)
+    after = belief.after(0, 2)
+    added = after.alpha - belief.alpha
+    assert_allclose(added.sum(axis=-1)[:, 2], expected_visits(belief.q[:, 2], 0, 2, 2))
+    assert np.all(added[:, :2] == 0) and np.all(added[[0, 1, 2], :, [0, 1, 2]] == 0)
+    assert np.all(kl_values(after)[0, 2] < kl_values(belief)[0, 2])
+
+
+def test_joint_batches_spread_where_top_k_would_repeat_one_recording() -> None:
+    # Two moves of the same class tie everywhere on this model: the top queries of a one-at-a-time
+    # score pass through the same parent sets; chosen jointly, the batch goes elsewhere.
+    p = np.array([[0, 0.8, 0.8, 0.8], [0.8, 0, 0.8, 0.8], [0.8, 0.8, 0, 0.8],
+                  [0.8, 0.8, 0.8, 0]])
+    model = _model(p, 3)
+    rng = np.random.default_rng(0)
+    top = strategy("batch-expected-kl-path", batch=4).select(model, 0, rng)
+    joint = strategy("joint-expected-kl-path", batch=4).select(model, 0, rng)
+    assert joint[0] == top[0] and len(set(joint)) == 4
+    belief = object_belief(model, 0)
+    assert joint == joint_queries(belief, kl_path_values, 4)
+    # The joint batch's value, each counted after the ones before it, beats the top k's.
+    def batch_value(batch: list[tuple[int, int]]) -> float:
+        value, state = 0.0, belief
+        for query in batch:
+            value += float(kl_path_values(state)[query])
+            state = state.after(*query)
+        return value
+    assert batch_value(joint) >= batch_value(top)
+    # Pending (leased) queries are not chosen again and count as recorded.
+    assert joint_queries(belief, kl_path_values, 3, pending=[joint[0]]) == joint[1:]
