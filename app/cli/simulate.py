@@ -24,15 +24,18 @@ from app.cli.model_commands import PolicyOption
 from app.figures.experiments import draw_entropy_changes, draw_learning_curves, draw_plan_changes
 from app.model.experiment import PAPER_SUBJECTS
 from app.model.simulation import PopulationSettings
+from app.model.stopping import DEFAULT_STOP_THRESHOLD
 from app.model.strategies import PAPER_BATCH, STRATEGY_NAMES
 from app.services import experiments, planning
-from app.services.experiments import DEFAULT_STRATEGIES, SeedLab, SimulationSettings
+from app.services.experiments import CAMPAIGN, DEFAULT_STRATEGIES, SeedLab, SimulationSettings
 
 _DEFAULT_POPULATION = PopulationSettings()
 
 
 def simulate(
-    object_id: Annotated[str, typer.Option("--object", help="Object id.")] = "ball",
+    object_id: Annotated[str, typer.Option(
+        "--object", help=f"Object id, or {CAMPAIGN!r}: a whole-lab campaign where the strategy "
+        "also picks the object.")] = "ball",
     strategies: Annotated[list[str] | None, typer.Option(
         "--strategy", help=f"Query strategy, repeatable: {', '.join(STRATEGY_NAMES)} "
         f"[default: {', '.join(DEFAULT_STRATEGIES)}]", show_default=False)] = None,
@@ -52,13 +55,17 @@ def simulate(
     novel_fraction: Annotated[float, typer.Option(
         help="Fraction of parent sets where humans use a move the expert called impossible.",
         min=0.0, max=1.0)] = _DEFAULT_POPULATION.novel_fraction,
+    stop_threshold: Annotated[float, typer.Option(
+        help="Stopping advice: stop when the best next query is expected to change fewer plans.",
+        min=0.0)] = DEFAULT_STOP_THRESHOLD,
     random_seed: Annotated[int, typer.Option("--random-seed", help="Seed of everything.")] = 0,
     json_file: Annotated[Path | None, typer.Option("--json", help="Write the curves as JSON.",
                                                    dir_okay=False)] = None,
     png_file: Annotated[Path | None, typer.Option("--png", help="Draw the curves as PNG.",
                                                   dir_okay=False)] = None,
 ) -> None:
-    """Run the active-learning loop against simulated subjects and compare query strategies."""
+    """Run the active-learning loop against simulated subjects and compare query strategies by
+    plan regret and agreement (and KL), paired against random."""
     settings = SimulationSettings(
         object=object_id, strategies=tuple(strategies or DEFAULT_STRATEGIES), budget=budget,
         subjects=subjects, seeds=seeds, batch=batch, checkpoint_every=checkpoint_every,
@@ -73,7 +80,7 @@ def simulate(
         task = progress.add_task("recordings", total=len(settings.strategies) * seeds * budget)
         curves = experiments.simulate(
             lab, settings, progress=lambda done, _total: progress.update(task, completed=done))
-    summary = experiments.curve_summary(curves)
+    summary = experiments.curve_summary(curves, stop_threshold)
     _print_summary(object_id, summary)
     if json_file is not None:
         json_file.write_text(json.dumps({"settings": settings.document(lab), "summary": summary,
@@ -86,21 +93,27 @@ def simulate(
 
 def _print_summary(object_id: str, summary: dict[str, Any]) -> None:
     """Print one line per strategy."""
-    typer.echo(f"{object_id}: KL(target || prior) = {summary['initial_kl']:.4f}; "
-               f"{summary['reference']} reaches {summary['reference_kl']:.4f} "
-               f"after {summary['budget']} recordings")
-    print_table(["strategy", right("KL"), right("+-sd"), right("vs ref"), right("+-se"),
-                 right("plans"), right("H_norm"), right("to ref"), right("saved")],
-                ([name, f"{row['kl']:.4f}", f"{row['kl_std']:.4f}",
-                  f"{row['kl_minus_reference']:+.4f}", f"{row['kl_minus_reference_se']:.4f}",
-                  f"{row['plan_agreement']:.3f}", f"{row['normalized_entropy']:.4f}",
-                  _count(row["recordings_to_reference_kl"], "{:.0f}"),
-                  _count(row["recordings_saved"], "{:+.0f}")]
+    typer.echo(f"{object_id}: plan regret {summary['initial_plan_regret']:.4f} and agreement "
+               f"{summary['initial_plan_agreement']:.3f} before learning, "
+               f"KL(target || prior) = {summary['initial_kl']:.4f}; after {summary['budget']} "
+               f"recordings, paired against {summary['reference']} (+- s.e.):")
+    print_table(["strategy", right("regret"), right("+-sd"), right("vs ref"), right("+-se"),
+                 right("agree"), right("vs ref"), right("KL"), right("vs ref"),
+                 right("half regret"), right("stop at"), right("agree cost")],
+                ([name, f"{row['plan_regret']:.4f}", f"{row['plan_regret_std']:.4f}",
+                  f"{row['plan_regret_minus_reference']:+.4f}",
+                  f"{row['plan_regret_minus_reference_se']:.4f}",
+                  f"{row['plan_agreement']:.3f}",
+                  f"{row['plan_agreement_minus_reference']:+.3f}",
+                  f"{row['kl']:.4f}", f"{row['kl_minus_reference']:+.4f}",
+                  _count(row["recordings_to_half_regret"], "{:.0f}"),
+                  f"{row['stopping']['recordings_at_stop']:.0f}",
+                  f"{row['stopping']['plan_agreement_cost']:+.3f}"]
                  for name, row in summary["strategies"].items()))
 
 
 def _count(value: float | None, style: str) -> str:
-    """A number of recordings, or '-' where the reference is never reached."""
+    """A number of recordings, or '-' where the level is never reached."""
     return "-" if value is None else style.format(value)
 
 
@@ -111,7 +124,9 @@ experiment_app = typer.Typer(help="Reproduce the paper's experiments.", no_args_
 def paper_ball(
     output: Annotated[Path, typer.Option("-o", "--output", help="Directory for PNG and JSON.",
                                          file_okay=False)] = Path("paper-ball"),
-    object_id: Annotated[str, typer.Option("--object", help="Object id.")] = "ball",
+    object_id: Annotated[str, typer.Option(
+        "--object", help=f"Object id, or {CAMPAIGN!r}: a whole-lab campaign where the strategy "
+        "also picks the object.")] = "ball",
     random_seed: Annotated[int, typer.Option("--random-seed", help="Seed of the subjects.")] = 0,
 ) -> None:
     """The paper's experiment (IV): h_i = 30, the 20 highest-entropy parent sets, 5 simulated

@@ -17,11 +17,12 @@ _DPI = 110
 
 
 def draw_learning_curves(curves: LearningCurves, title: str, path: Path) -> None:
-    """The four learning curves, seed mean and 10-90 % band."""
-    figure = Figure(figsize=(12, 8), layout="constrained")
-    axes = figure.subplots(2, 2, sharex=True)
+    """The learning curves (`METRICS`), seed mean and 10-90 % band."""
+    figure = Figure(figsize=(12, 11), layout="constrained")
+    axes = figure.subplots(3, 2, sharex=True)
     x = curves.demonstrations
-    for axis, (metric, label) in zip(axes.flat, METRICS.items(), strict=True):
+    axes.flat[-1].set_visible(False)
+    for axis, (metric, label) in zip(axes.flat, METRICS.items(), strict=False):
         for s, name in enumerate(curves.strategies):
             values = getattr(curves, metric)[s]
             line, = axis.plot(x, values.mean(axis=0), label=name)
@@ -29,7 +30,7 @@ def draw_learning_curves(curves: LearningCurves, title: str, path: Path) -> None
                               color=line.get_color(), alpha=0.15, linewidth=0)
         axis.set_ylabel(label)
         axis.grid(alpha=0.3)
-    for axis in axes[1]:
+    for axis in (axes[2, 0], axes[1, 1]):
         axis.set_xlabel("recordings")
     axes[0, 0].legend()
     figure.suptitle(f"Active learning against simulated subjects ({title}); band: 10-90 % of seeds")

@@ -12,10 +12,12 @@ q_s(j | i, f) R_{D-1}(j, f) / R_D(i, f), R_r the probability of reaching f withi
 (`answer_policy`); the learning target is the mean of these over subjects, since every
 subject is asked equally often.
 
-The loop. A strategy picks a batch of distinct queries of one object, subjects answer them in
-turn, eq. 17 absorbs every transition of every answer; after each checkpoint the learned policy
-is scored against the target: mean KL(target || learned) over parent sets, agreement of the
-best planned sequence over fixed (start, goal) queries, mean normalised entropy (eq. 19).
+The loop. A strategy picks a batch of distinct queries of one object (or, in a whole-lab
+campaign, of any object), subjects answer them in turn, eq. 17 absorbs every transition of every
+answer; after each checkpoint the learned policy is scored against the target: mean
+KL(target || learned) over parent sets, plan regret and plan agreement of the generated plans of
+every decided (start, goal) pair (`plan_measures`), mean normalised entropy (eq. 19), and the
+expected plan changes of the best next query (the stopping advice's measure).
 """
 
 from __future__ import annotations
@@ -30,9 +32,16 @@ from numpy.typing import NDArray
 from app.model.active import entropies
 from app.model.lab import LabModel, build_lab_model
 from app.model.learning import observations
-from app.model.planning import plan_table, sample_sequences
+from app.model.plan_measures import PlanMeasures, plan_scores, truth_ratios
+from app.model.planning import sample_sequences
 from app.model.policy import ParentSetStatus, Policy, normalize_rows
-from app.model.strategies import Strategy, object_counts, query_gains
+from app.model.strategies import (
+    Strategy,
+    object_belief,
+    object_counts,
+    object_plans,
+    plan_change_values,
+)
 
 #: Mixing weight of the base policy in a Dirichlet draw: gamma variates of tiny shape underflow
 #: to 0, which would cut moves (and so answers) the base allows.
@@ -193,22 +202,6 @@ def object_model(model: LabModel, object_index: int) -> LabModel:
     )
 
 
-def best_chains(
-    policy: Policy, success: NDArray[np.floating], queries: Sequence[tuple[int, int]], horizon: int
-) -> list[tuple[int, ...] | None]:
-    """Return the generated chain (`planning.plan_table` in the policy order, as
-    `LabModel.plan`) of a one-object policy (N, N, N) for each (start, goal) query; None where
-    there is none."""
-    n = policy.q.shape[-1]
-    weights = np.swapaxes(policy.q, 0, 1)  # (goal, state, action) slices
-    table = plan_table(weights, np.broadcast_to(success, (n, n, n)), np.arange(n), horizon)
-    chains = []
-    for start, goal in queries:
-        found = table.best(goal, start)
-        chains.append(None if found is None else found.grasps)
-    return chains
-
-
 def population_target(population: HumanPopulation, horizon: int) -> Policy:
     """Return the mean over subjects of their answer policies: what pooled recordings estimate."""
     answers = [answer_policy(subject, horizon) for subject in population.subjects]
@@ -221,10 +214,11 @@ def population_target(population: HumanPopulation, horizon: int) -> Policy:
 
 @dataclass(frozen=True, slots=True)
 class PolicyScore:
-    """How close a learned policy of one object is to the target (see module docstring)."""
+    """How close a learned policy is to the target (see module docstring)."""
 
     kl: float
     missing_mass: float
+    plan_regret: float
     plan_agreement: float
     normalized_entropy: float
 
@@ -239,23 +233,18 @@ def kl_divergence(
     return np.sum(np.where(positive, target * np.log(ratio), 0.0), axis=-1)
 
 
-def score_policy(
-    learned: Policy,
-    target: Policy,
-    learned_plans: Sequence[tuple[int, ...] | None],
-    target_plans: Sequence[tuple[int, ...] | None],
-) -> PolicyScore:
-    """Score a one-object learned policy (N, N, N) against the target over the target's decided
-    parent sets, and its best chains against the target's for the same queries."""
+def score_policy(learned: Policy, target: Policy, plans: PlanMeasures) -> PolicyScore:
+    """Score a learned policy against the target over the target's decided parent sets, with
+    the plan measures of its generated plans (`plan_measures`)."""
     decided = target.decided
     kl = kl_divergence(target.q[decided], learned.q[decided])
     missing = np.sum(np.where(learned.q[decided] > 0, 0.0, target.q[decided]), axis=-1)
-    matches = sum(a == b for a, b in zip(learned_plans, target_plans, strict=True))
     entropy = entropies(learned.q).normalized[learned.decided]
     return PolicyScore(
         kl=float(kl.mean()) if kl.size else 0.0,
         missing_mass=float(missing.mean()) if missing.size else 0.0,
-        plan_agreement=matches / len(target_plans) if target_plans else 1.0,
+        plan_regret=plans.regret,
+        plan_agreement=plans.agreement,
         normalized_entropy=float(entropy.mean()) if entropy.size else 0.0,
     )
 
@@ -263,68 +252,87 @@ def score_policy(
 @dataclass(frozen=True, slots=True)
 class LearningCurves:
     """Scores after each checkpoint, arrays (strategies, seeds, checkpoints); `demonstrations`
-    (checkpoints,) counts the recordings made before each checkpoint (0: the prior)."""
+    (checkpoints,) counts the recordings made before each checkpoint (0: the prior);
+    `best_plan_change` is the expected plan changes of the best next query (the stopping
+    advice's measure). object_index None: a whole-lab campaign."""
 
-    object_index: int
+    object_index: int | None
     strategies: tuple[str, ...]
     demonstrations: NDArray[np.int64]
     kl: NDArray[np.float64]
     missing_mass: NDArray[np.float64]
+    plan_regret: NDArray[np.float64]
     plan_agreement: NDArray[np.float64]
     normalized_entropy: NDArray[np.float64]
-    best_gain: NDArray[np.float64]
+    best_plan_change: NDArray[np.float64]
 
-    def demonstrations_to_reach(self, kl: float) -> dict[str, float | None]:
-        """Per strategy, the recordings after which the seed-mean KL first drops to `kl`
-        (linear interpolation between checkpoints; None if it never does)."""
+    def demonstrations_to_reach(
+        self, level: float, metric: str = "kl"
+    ) -> dict[str, float | None]:
+        """Per strategy, the recordings after which the seed mean of `metric` (falling with
+        learning: kl or plan_regret) first drops to `level` (linear interpolation between
+        checkpoints; None if it never does)."""
         reached: dict[str, float | None] = {}
-        for name, curve in zip(self.strategies, self.kl.mean(axis=1), strict=True):
-            below = np.flatnonzero(curve <= kl)
-            if not below.size:
-                reached[name] = None
-            elif below[0] == 0:
-                reached[name] = 0.0
-            else:
-                i = below[0]
-                x0, x1 = self.demonstrations[i - 1], self.demonstrations[i]
-                y0, y1 = curve[i - 1], curve[i]
-                reached[name] = float(x0 + (y0 - kl) / (y0 - y1) * (x1 - x0))
+        curves = getattr(self, metric).mean(axis=1)
+        for name, curve in zip(self.strategies, curves, strict=True):
+            reached[name] = first_crossing(self.demonstrations, curve, level)
         return reached
+
+
+def first_crossing(
+    x: NDArray[np.integer], curve: NDArray[np.floating], level: float
+) -> float | None:
+    """The x at which a curve first drops to `level` (linear interpolation; None: never)."""
+    below = np.flatnonzero(curve <= level)
+    if not below.size:
+        return None
+    i = int(below[0])
+    if i == 0:
+        return float(x[0])
+    x0, x1, y0, y1 = x[i - 1], x[i], curve[i - 1], curve[i]
+    return float(x0 + (y0 - level) / (y0 - y1) * (x1 - x0))
 
 
 @dataclass(frozen=True, slots=True)
 class _GroundTruth:
-    """One simulated population of one object: its subjects, the learning target (N, N, N) and
-    the (start, goal) queries whose best plans are scored, with the target's plans."""
+    """One simulated population of the objects of a model: its subjects (M, N, N, N), the
+    learning target per object (N, N, N), its decided (start, goal) pairs and its choice ratios
+    (`plan_measures.truth_ratios`)."""
 
     subjects: tuple[Policy, ...]
-    target: Policy
-    queries: list[tuple[int, int]]
-    target_plans: list[tuple[int, ...] | None]
+    targets: tuple[Policy, ...]
+    pairs: tuple[tuple[NDArray[np.int64], NDArray[np.int64]], ...]
+    ratios: tuple[NDArray[np.float64], ...]
 
 
 def _ground_truth(
     base: LabModel, subjects: int, rng: np.random.Generator, population: PopulationSettings,
-    plan_queries: int,
 ) -> _GroundTruth:
-    """Draw a population for a one-object model and the plan queries it is scored on."""
+    """Draw a population for the model's objects and what its plans are scored on."""
     people = human_population(base.prior, base.success, subjects, rng, population)
     target = population_target(people, base.horizon)
-    rows = Policy(target.q[0], target.status[0])
-    pairs = np.argwhere(rows.decided)
-    pairs = pairs[rng.permutation(len(pairs))[:plan_queries]]
-    queries = [(int(s), int(f)) for s, f in pairs]
-    return _GroundTruth(people.subjects, rows, queries,
-                        best_chains(rows, base.success[0], queries, base.horizon))
+    targets = tuple(Policy(target.q[m], target.status[m]) for m in range(base.n_objects))
+    pairs = tuple(tuple(np.nonzero(t.decided)) for t in targets)
+    return _GroundTruth(people.subjects, targets, pairs,  # type: ignore[arg-type]
+                        tuple(truth_ratios(t) for t in targets))
 
 
 def _score(learner: LabModel, truth: _GroundTruth) -> tuple[PolicyScore, float]:
-    """The learner's score against the truth, and the expected gain of its best next query."""
-    plans = [learner.plan("learned", 0, start, goal) for start, goal in truth.queries]
-    score = score_policy(learner.object_policy("learned", 0), truth.target,
-                         [found[0].grasps if found else None for found in plans],
-                         truth.target_plans)
-    return score, float(query_gains(learner, 0).max())
+    """The learner's score against the truth, pooled over the objects' parent sets and pairs,
+    and the expected plan changes of its best next query."""
+    scores, best_change = [], 0.0
+    for m, (starts, goals) in enumerate(truth.pairs):
+        chains = object_plans(learner, m)[goals, starts]
+        scores.append(plan_scores(chains, goals, truth.ratios[m]))
+        best_change = max(best_change,
+                          float(plan_change_values(object_belief(learner, m)).max(initial=0.0)))
+    pooled = np.concatenate(scores)
+    plans = PlanMeasures(regret=float(1.0 - pooled.mean()) if pooled.size else 0.0,
+                         agreement=float(np.mean(pooled == 1.0)) if pooled.size else 1.0)
+    learned = learner.policy("learned")
+    target = Policy(np.stack([t.q for t in truth.targets]),
+                    np.stack([t.status for t in truth.targets]))
+    return score_policy(learned, target, plans), best_change
 
 
 def _learning_run(
@@ -332,27 +340,32 @@ def _learning_run(
     checkpoints: NDArray[np.int64], rng: np.random.Generator, recorded: Callable[[], None],
 ) -> list[tuple[PolicyScore, float]]:
     """One strategy against one population: `budget` recordings, subjects in turn, each batch
-    chosen from the model as it stands (III-B.2); the score at every checkpoint. `recorded()`
-    hears of each recording."""
+    chosen from the model as it stands over all its objects (III-B.2); the score at every
+    checkpoint. `recorded()` hears of each recording."""
     learner, pending, scores = base, [], []
     for done in range(budget):
         if done in checkpoints:
             scores.append(_score(learner, truth))
         if not pending:
-            pending = chosen.select(learner, 0, rng, min(chosen.batch, budget - done))
-        start, goal = pending.pop(0)
+            pending = chosen.select(learner, rng, min(chosen.batch, budget - done))
+        m, start, goal = pending.pop(0)
         subject = truth.subjects[done % len(truth.subjects)]
-        answer = demonstrate(subject, 0, start, goal, base.horizon, rng)
-        learner = learner.with_observations(0, observations(answer, base.horizon))
+        answer = demonstrate(subject, m, start, goal, base.horizon, rng)
+        learner = learner.with_observations(m, observations(answer, base.horizon))
         recorded()
     scores.append(_score(learner, truth))  # the budget is the last checkpoint
     return scores
 
 
+def _campaign_model(model: LabModel, object_index: int | None) -> LabModel:
+    """The model a run learns: one object (`object_model`), or every object (a campaign)."""
+    return model if object_index is None else object_model(model, object_index)
+
+
 def run_learning_loop(
     model: LabModel,
     *,
-    object_index: int,
+    object_index: int | None,
     strategies: Sequence[Strategy],
     budget: int,
     subjects: int,
@@ -360,26 +373,39 @@ def run_learning_loop(
     rng: np.random.Generator,
     population: PopulationSettings = PopulationSettings(),
     checkpoint_every: int = 10,
-    plan_queries: int = 100,
     progress: Callable[[int, int], None] | None = None,
 ) -> LearningCurves:
-    """Run every strategy for `budget` recordings against `seeds` simulated populations of
-    `subjects` (the same populations and plan queries for every strategy) and return the curves.
+    """Run every strategy for `budget` recordings of one object (object_index None: of the
+    whole lab, the strategy picking the object too) against `seeds` simulated populations of
+    `subjects` (the same populations for every strategy) and return the curves.
 
     Recordings go to subjects in turn; a checkpoint is scored every `checkpoint_every` recordings
     and at the end. `progress(done, total)` is told the recordings made so far over all runs.
     """
     if budget < 1 or seeds < 1 or checkpoint_every < 1:
         raise ValueError("budget, seeds and checkpoint_every must be >= 1")
-    base = object_model(model, object_index)
+    base = _campaign_model(model, object_index)
     if not base.prior.decided.any():
         raise ValueError("the object has no parent set to query")
     checkpoints = np.unique(np.r_[np.arange(0, budget, checkpoint_every), budget])
-    shape = (len(strategies), seeds, len(checkpoints))
+    runs = _all_runs(base, strategies, budget, subjects, seeds, rng, population, checkpoints,
+                     _counter(len(strategies) * seeds * budget, progress))
     names = [field.name for field in fields(PolicyScore)]
-    scores = {name: np.zeros(shape) for name in names}
-    best_gain = np.zeros(shape)
-    total, done = len(strategies) * seeds * budget, 0
+    scores = {name: np.array([[[getattr(score, name) for score, _ in run] for run in by_seed]
+                              for by_seed in runs]) for name in names}
+    return LearningCurves(
+        object_index=object_index,
+        strategies=tuple(chosen.name for chosen in strategies),
+        demonstrations=checkpoints.astype(np.int64),
+        best_plan_change=np.array([[[change for _, change in run] for run in by_seed]
+                                   for by_seed in runs]),
+        **scores,
+    )
+
+
+def _counter(total: int, progress: Callable[[int, int], None] | None) -> Callable[[], None]:
+    """A callback counting recordings and telling `progress(done, total)`."""
+    done = 0
 
     def recorded() -> None:
         nonlocal done
@@ -387,20 +413,21 @@ def run_learning_loop(
         if progress is not None:
             progress(done, total)
 
-    for seed, seed_rng in enumerate(rng.spawn(seeds)):
-        truth = _ground_truth(base, subjects, seed_rng, population, plan_queries)
+    return recorded
+
+
+def _all_runs(
+    base: LabModel, strategies: Sequence[Strategy], budget: int, subjects: int, seeds: int,
+    rng: np.random.Generator, population: PopulationSettings, checkpoints: NDArray[np.int64],
+    recorded: Callable[[], None],
+) -> list[list[list[tuple[PolicyScore, float]]]]:
+    """The scores [strategy][seed][checkpoint] of every strategy against every population; each
+    seed's population and loop randomness are shared by the strategies (paired comparisons)."""
+    runs: list[list[list[tuple[PolicyScore, float]]]] = [[] for _ in strategies]
+    for seed_rng in rng.spawn(seeds):
+        truth = _ground_truth(base, subjects, seed_rng, population)
         loop_seed = int(seed_rng.integers(2**63))
         for s, chosen in enumerate(strategies):
-            run = _learning_run(base, chosen, truth, budget, checkpoints,
-                                np.random.default_rng(loop_seed), recorded)
-            for c, (score, gain) in enumerate(run):
-                for name in names:
-                    scores[name][s, seed, c] = getattr(score, name)
-                best_gain[s, seed, c] = gain
-    return LearningCurves(
-        object_index=object_index,
-        strategies=tuple(chosen.name for chosen in strategies),
-        demonstrations=checkpoints.astype(np.int64),
-        best_gain=best_gain,
-        **scores,
-    )
+            runs[s].append(_learning_run(base, chosen, truth, budget, checkpoints,
+                                         np.random.default_rng(loop_seed), recorded))
+    return runs

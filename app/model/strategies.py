@@ -29,17 +29,15 @@ recording would settle.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
+from app.model.active import entropies
 from app.model.lab import LabModel
 from app.model.planning import TIE_TOLERANCE, without_holds
-
-#: Scores (N, N), axes state, goal, for one object; -inf where the parent set is not DECIDED.
-Scorer = Callable[[LabModel, int, np.random.Generator], NDArray[np.float64]]
 
 #: Values (N, N), axes start, goal, of every query of one object's belief (0 where not decided).
 BeliefScorer = Callable[["ObjectBelief"], NDArray[np.float64]]
@@ -197,13 +195,13 @@ def expected_visits(
 @dataclass(frozen=True, slots=True)
 class ObjectBelief:
     """What the strategies aimed at plans know of one object: the Dirichlet parameters alpha
-    (N, N, N), axes state, goal, action (eq. 17), the decided parent sets (N, N), the moves of
-    the generated plans (`plan_traffic`, (N, N, N)) and the horizon D."""
+    (N, N, N), axes state, goal, action (eq. 17), the decided parent sets (N, N), the horizon D
+    and the moves of the generated plans (`plan_traffic`, (N, N, N); None when not needed)."""
 
     alpha: NDArray[np.float64]
     decided: NDArray[np.bool_]
-    traffic: NDArray[np.float64]
     horizon: int
+    traffic: NDArray[np.float64] | None = None
 
     @property
     def q(self) -> NDArray[np.float64]:
@@ -223,12 +221,13 @@ class ObjectBelief:
         return replace(self, alpha=alpha)
 
 
-def object_belief(model: LabModel, object_index: int) -> ObjectBelief:
-    """The belief of one object of the model: its posterior, decided sets and plans' traffic."""
+def object_belief(model: LabModel, object_index: int, *, plans: bool = True) -> ObjectBelief:
+    """The belief of one object of the model: its posterior, decided sets and (unless `plans`
+    is False) its plans' traffic."""
     decided = model.object_policy("learned", object_index).decided
+    traffic = plan_traffic(object_plans(model, object_index), decided) if plans else None
     return ObjectBelief(alpha=dirichlet_parameters(model, object_index), decided=decided,
-                        traffic=plan_traffic(object_plans(model, object_index), decided),
-                        horizon=model.horizon)
+                        horizon=model.horizon, traffic=traffic)
 
 
 def kl_values(belief: ObjectBelief) -> NDArray[np.float64]:
@@ -245,46 +244,124 @@ def kl_path_values(belief: ObjectBelief) -> NDArray[np.float64]:
 def plan_change_values(belief: ObjectBelief) -> NDArray[np.float64]:
     """Expected number of generated plans whose choice flips after one recording of each query:
     `expected_plan_changes` of every parent set, summed along the recording (`path_gain`)."""
-    flips = np.where(belief.decided, expected_plan_changes(belief.alpha, belief.traffic), 0.0)
+    if belief.traffic is None:
+        raise ValueError("this belief was built without the plans' traffic")
+    flips = np.zeros(belief.decided.shape)
+    decided = belief.decided
+    flips[decided] = expected_plan_changes(belief.alpha[decided], belief.traffic[decided])
     return np.where(belief.decided, path_gain(belief.q, flips, belief.horizon), 0.0)
 
 
-def entropy_scores(
+def _entropy_values(
     model: LabModel, object_index: int, rng: np.random.Generator
-) -> NDArray[np.float64]:
-    """Minus the rank by H' (eq. 19) of the learned policy in `LabModel.ranked_parent_sets` (so
-    batches match the /queries ranking, ties included), -inf where not decided."""
-    ranked = model.ranked_parent_sets("learned", object_index)
-    scores = np.full((model.n_grasps, model.n_grasps), -np.inf)
-    scores[ranked.state, ranked.goal] = -np.arange(len(ranked), dtype=np.float64)
-    return scores
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """H' (eq. 19) of the learned policy, ties to the higher H (eq. 18): the paper's ranking."""
+    values = entropies(model.object_policy("learned", object_index).q)
+    return values.normalized, values.entropy
 
 
-def random_scores(
+def _random_values(
     model: LabModel, object_index: int, rng: np.random.Generator
-) -> NDArray[np.float64]:
-    """Uniform random scores (a random batch), -inf where not decided."""
-    decided = model.object_policy("learned", object_index).decided
-    return np.where(decided, rng.random(decided.shape), -np.inf)
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Uniform random values (a random batch)."""
+    n = model.n_grasps
+    return rng.random((n, n)), np.zeros((n, n))
 
 
-def margin_scores(
+def _margin_values(
     model: LabModel, object_index: int, rng: np.random.Generator
-) -> NDArray[np.float64]:
-    """Minus the margin q1 - q2 of the learned policy (`margins`), -inf where not decided."""
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Minus the margin q1 - q2 of the learned policy (`margins`): the least sure choice first."""
     learned = model.object_policy("learned", object_index)
-    return np.where(learned.decided, -margins(learned.q), -np.inf)
+    return -margins(learned.q), np.zeros(learned.decided.shape)
 
 
-def _belief_scorer(values: BeliefScorer) -> Scorer:
-    """The Scorer of a belief scorer: its values on the model's belief, -inf where not decided."""
+#: Strategies that look at the learned policy only: (primary, tie-breaking) values (N, N).
+_POLICY_VALUES: dict[str, Callable[[LabModel, int, np.random.Generator],
+                                   tuple[NDArray[np.float64], NDArray[np.float64]]]] = {
+    "entropy": _entropy_values,
+    "random": _random_values,
+    "margin": _margin_values,
+}
 
-    def score(model: LabModel, object_index: int, rng: np.random.Generator) -> NDArray[np.float64]:
-        belief = object_belief(model, object_index)
-        return np.where(belief.decided, values(belief), -np.inf)
+#: The strategies that score a belief, so that a batch of them can be chosen jointly.
+BELIEF_SCORERS: dict[str, BeliefScorer] = {
+    "expected-kl": kl_values,
+    "expected-kl-path": kl_path_values,
+    "expected-plan-change": plan_change_values,
+}
 
-    score.__doc__ = values.__doc__
-    return score
+#: The belief strategies that need the plans' traffic.
+PLAN_STRATEGIES = frozenset({"expected-plan-change"})
+
+#: The one-at-a-time strategies.
+BASE_STRATEGIES: tuple[str, ...] = (*_POLICY_VALUES, *BELIEF_SCORERS)
+
+#: Pending queries per object: leased to a station, or already in the batch being chosen.
+Pending = Mapping[int, Sequence[tuple[int, int]]]
+
+
+@dataclass(frozen=True, slots=True)
+class RankedQueries:
+    """Queries of a lab, best first: object, state and goal indices (K,) and each one's value
+    under the strategy (K,), comparable across objects (H', -margin, nats or plan changes)."""
+
+    object_index: NDArray[np.int64]
+    state: NDArray[np.int64]
+    goal: NDArray[np.int64]
+    score: NDArray[np.float64]
+
+    def __len__(self) -> int:
+        return len(self.state)
+
+    def first(self, k: int) -> list[tuple[int, int, int]]:
+        """The first k queries as (object, state, goal)."""
+        return list(zip(self.object_index[:k].tolist(), self.state[:k].tolist(),
+                        self.goal[:k].tolist(), strict=True))
+
+
+def _beliefs(
+    model: LabModel, objects: Sequence[int], pending: Pending, name: str
+) -> dict[int, ObjectBelief]:
+    """Each object's belief for the strategy `name` after its pending queries
+    (`ObjectBelief.after`)."""
+    beliefs = {}
+    for m in objects:
+        belief = object_belief(model, m, plans=name in PLAN_STRATEGIES)
+        for start, goal in pending.get(m, ()):
+            belief = belief.after(start, goal)
+        beliefs[m] = belief
+    return beliefs
+
+
+def rank_queries(
+    model: LabModel, name: str, rng: np.random.Generator, *,
+    objects: Sequence[int] | None = None, pending: Pending | None = None,
+) -> RankedQueries:
+    """Every decided parent set of the objects (default: all) that is not pending, by the value
+    of the one-at-a-time strategy `name` (belief strategies: after the pending queries), best
+    first; ties by the tie-breaking value (entropy: H), then object, state and goal ascending."""
+    if name not in BASE_STRATEGIES:
+        raise ValueError(f"unknown strategy {name!r}; choose one of {', '.join(BASE_STRATEGIES)}")
+    objects = range(model.n_objects) if objects is None else objects
+    pending = pending or {}
+    beliefs = _beliefs(model, objects, pending, name) if name in BELIEF_SCORERS else {}
+    parts = []
+    for m in objects:
+        decided = model.object_policy("learned", m).decided.copy()
+        for start, goal in pending.get(m, ()):
+            decided[start, goal] = False
+        if name in BELIEF_SCORERS:
+            primary, secondary = BELIEF_SCORERS[name](beliefs[m]), np.zeros(decided.shape)
+        else:
+            primary, secondary = _POLICY_VALUES[name](model, m, rng)
+        states, goals = np.nonzero(decided)
+        parts.append((np.full(len(states), m), states, goals, primary[states, goals],
+                      secondary[states, goals]))
+    m, states, goals, primary, secondary = (np.concatenate(column) for column in zip(*parts))
+    order = np.lexsort((goals, states, m, -secondary, -primary))
+    return RankedQueries(m[order].astype(np.int64), states[order].astype(np.int64),
+                         goals[order].astype(np.int64), primary[order].astype(np.float64))
 
 
 def query_gains(model: LabModel, object_index: int) -> NDArray[np.float64]:
@@ -307,70 +384,88 @@ def top_queries(scores: NDArray[np.floating], k: int) -> list[tuple[int, int]]:
 
 
 def joint_queries(
-    belief: ObjectBelief, values: BeliefScorer, k: int,
-    pending: Sequence[tuple[int, int]] = (),
-) -> list[tuple[int, int]]:
-    """Return k distinct queries chosen jointly: greedily, each the best by `values` of the
-    belief after the `pending` queries and the ones already chosen (`ObjectBelief.after`);
-    ties by state then goal ascending."""
+    beliefs: Mapping[int, ObjectBelief], values: BeliefScorer, k: int,
+    pending: Pending | None = None,
+) -> list[tuple[int, int, int]]:
+    """Return up to k distinct (object, state, goal) chosen jointly: greedily, each the best by
+    `values` of the beliefs after the `pending` queries and the ones already chosen
+    (`ObjectBelief.after`); ties by object, state, goal ascending."""
     if k < 1:
         raise ValueError("batch size must be >= 1")
-    for start, goal in pending:
-        belief = belief.after(start, goal)
-    chosen: list[tuple[int, int]] = []
-    taken = np.zeros_like(belief.decided)
-    for start, goal in pending:
-        taken[start, goal] = True
+    pending = pending or {}
+    beliefs, scores = dict(beliefs), {}
+    for m, belief in beliefs.items():
+        taken = np.zeros_like(belief.decided)
+        for start, goal in pending.get(m, ()):
+            belief = belief.after(start, goal)
+            taken[start, goal] = True
+        beliefs[m] = belief
+        scores[m] = (taken, np.where(belief.decided & ~taken, values(belief), -np.inf))
+    chosen: list[tuple[int, int, int]] = []
     while len(chosen) < k:
-        scores = np.where(belief.decided & ~taken, values(belief), -np.inf)
-        best = top_queries(scores, 1)
-        if not best:
+        best = max(((float(score.max()), -m) for m, (_, score) in scores.items()
+                    if np.isfinite(score).any()), default=None)
+        if best is None:
             break
-        chosen.append(best[0])
-        taken[best[0]] = True
-        belief = belief.after(*best[0])
+        m = -best[1]
+        taken, score = scores[m]
+        state, goal = top_queries(score, 1)[0]
+        chosen.append((m, state, goal))
+        taken[state, goal] = True
+        beliefs[m] = beliefs[m].after(state, goal)
+        scores[m] = (taken, np.where(beliefs[m].decided & ~taken, values(beliefs[m]), -np.inf))
     return chosen
 
 
 @dataclass(frozen=True, slots=True)
 class Strategy:
-    """A named query strategy: its scorer, how many distinct queries it picks at a time, and
-    for ``joint-`` strategies the belief scorer the batch is chosen jointly with."""
+    """A named query strategy: its one-at-a-time ranking (`base`), how many distinct queries it
+    picks at a time, and whether a batch is chosen jointly (``joint-``) or as the top k."""
 
     name: str
-    score: Scorer
+    base: str
     batch: int = 1
-    joint: BeliefScorer | None = None
+    joint: bool = False
 
     def select(
-        self, model: LabModel, object_index: int, rng: np.random.Generator, k: int | None = None
-    ) -> list[tuple[int, int]]:
-        """Return the next batch (k, default self.batch) of distinct (state, goal) queries."""
+        self, model: LabModel, rng: np.random.Generator, k: int | None = None, *,
+        objects: Sequence[int] | None = None, pending: Pending | None = None,
+    ) -> list[tuple[int, int, int]]:
+        """Return the next batch (k, default self.batch) of distinct (object, state, goal)
+        queries of the objects (default: all), none of them pending."""
         size = self.batch if k is None else k
-        if self.joint is not None:
-            return joint_queries(object_belief(model, object_index), self.joint, size)
-        return top_queries(self.score(model, object_index, rng), size)
+        if size < 1:
+            raise ValueError("batch size must be >= 1")
+        if self.joint:
+            objects = range(model.n_objects) if objects is None else objects
+            return joint_queries(_beliefs(model, objects, {}, self.base),
+                                 BELIEF_SCORERS[self.base], size, pending)
+        return rank_queries(model, self.base, rng, objects=objects, pending=pending).first(size)
 
 
 #: Batch size of the paper's experiment (IV: the 20 highest-entropy parent sets).
 PAPER_BATCH = 20
 
-#: The strategies that score a belief, so that a batch of them can be chosen jointly.
-BELIEF_SCORERS: dict[str, BeliefScorer] = {
-    "expected-kl": kl_values,
-    "expected-kl-path": kl_path_values,
-    "expected-plan-change": plan_change_values,
-}
-
-_SCORERS: dict[str, Scorer] = {
-    "entropy": entropy_scores,
-    "random": random_scores,
-    "margin": margin_scores,
-    **{name: _belief_scorer(values) for name, values in BELIEF_SCORERS.items()},
-}
-
-STRATEGY_NAMES: tuple[str, ...] = (tuple(_SCORERS) + tuple(f"batch-{name}" for name in _SCORERS)
+STRATEGY_NAMES: tuple[str, ...] = (BASE_STRATEGIES
+                                   + tuple(f"batch-{name}" for name in BASE_STRATEGIES)
                                    + tuple(f"joint-{name}" for name in BELIEF_SCORERS))
+
+
+#: The strategies a lab's Record queue can use (`query_strategy` setting): not random.
+QUEUE_STRATEGIES: tuple[str, ...] = tuple(name for name in BASE_STRATEGIES if name != "random")
+
+#: The queue's strategy when the lab has not chosen one (from the simulations: README,
+#: "Learning science").
+DEFAULT_QUEUE_STRATEGY = "expected-plan-change"
+
+
+def queue_strategy(name: str, batch: int = 1) -> Strategy:
+    """The queue's strategy `name` choosing `batch` queries, as k stations are given them:
+    jointly where the strategy scores a belief (``joint-``), else its top k."""
+    if name not in QUEUE_STRATEGIES:
+        raise ValueError(f"unknown query strategy {name!r}; choose one of "
+                         f"{', '.join(QUEUE_STRATEGIES)}")
+    return strategy(f"joint-{name}" if name in BELIEF_SCORERS else f"batch-{name}", batch)
 
 
 def strategy(name: str, batch: int = PAPER_BATCH) -> Strategy:
@@ -379,6 +474,5 @@ def strategy(name: str, batch: int = PAPER_BATCH) -> Strategy:
     if name not in STRATEGY_NAMES:
         raise ValueError(f"unknown strategy {name!r}; choose one of {', '.join(STRATEGY_NAMES)}")
     base = name.removeprefix("batch-").removeprefix("joint-")
-    joint = BELIEF_SCORERS[base] if name.startswith("joint-") else None
-    return Strategy(name=name, score=_SCORERS[base], batch=batch if name != base else 1,
-                    joint=joint)
+    return Strategy(name=name, base=base, batch=batch if name != base else 1,
+                    joint=name.startswith("joint-"))

@@ -15,22 +15,35 @@ from app.model.experiment import paper_ball_experiment as run_paper_ball
 from app.model.lab import LabModel
 from app.model.planning import PlannedSequence
 from app.model.policy import DEFAULT_PRIOR_STRENGTH
-from app.model.simulation import LearningCurves, PopulationSettings, run_learning_loop
+from app.model.simulation import (
+    LearningCurves,
+    PopulationSettings,
+    first_crossing,
+    run_learning_loop,
+)
 from app.model.strategies import PAPER_BATCH, STRATEGY_NAMES, strategy
 from app.seed import SeedData, load_seed
 from app.services.errors import InvalidInput
 from app.services.model_inputs import seed_inputs
 
 #: Strategies compared when none is named.
-DEFAULT_STRATEGIES = ("entropy", "random", "expected-kl", "expected-kl-path", "batch-entropy")
+DEFAULT_STRATEGIES = ("entropy", "random", "margin", "expected-kl", "expected-kl-path",
+                      "expected-plan-change")
 
 #: The curves' scores and what each measures.
 METRICS = {
+    "plan_regret": "plan regret (1 - mean score under the truth)",
+    "plan_agreement": "plan agreement (fraction of plans scoring 1)",
     "kl": "mean KL(target || learned), nats",
-    "plan_agreement": "best plan = target's (fraction)",
     "normalized_entropy": "mean normalised entropy H'",
-    "best_gain": "expected gain of best next query, nats",
+    "best_plan_change": "expected plan changes of the best next query",
 }
+
+#: Object id of a whole-lab campaign (the strategy also picks the object).
+CAMPAIGN = "all"
+
+#: Recordings random may use to halve the initial plan regret (issue 15's target).
+TARGET_BUDGET = 2000
 
 
 @dataclass(frozen=True, slots=True)
@@ -84,13 +97,15 @@ class SimulationSettings:
                 "novel_fraction": self.population.novel_fraction}
 
 
-def check_simulation(lab: SeedLab, settings: SimulationSettings) -> int:
-    """The index of the settings' object, once its strategies are known ones (InvalidInput
-    naming the first bad one)."""
+def check_simulation(lab: SeedLab, settings: SimulationSettings) -> int | None:
+    """The index of the settings' object (None: the campaign, object "all"), once its
+    strategies are known ones (InvalidInput naming the first bad one)."""
     for name in settings.strategies:
         if name not in STRATEGY_NAMES:
             raise InvalidInput(f"unknown strategy {name!r}; allowed: "
                                f"{', '.join(STRATEGY_NAMES)}", ("strategy",))
+    if settings.object == CAMPAIGN:
+        return None
     return lab.object_index(settings.object)
 
 
@@ -124,32 +139,77 @@ def curve_table(curves: LearningCurves) -> dict[str, Any]:
     return table
 
 
-def curve_summary(curves: LearningCurves) -> dict[str, Any]:
-    """Final scores per strategy and the recordings each needs to reach the KL that the
-    random baseline (or the first strategy) reaches with the whole budget."""
+def _paired(values: np.ndarray, reference: np.ndarray) -> tuple[float, float]:
+    """Mean and standard error of per-seed differences (the same populations face every
+    strategy)."""
+    difference = values - reference
+    se = float(difference.std(ddof=1) / np.sqrt(len(difference))) if len(difference) > 1 else 0.0
+    return float(difference.mean()), se
+
+
+def stopping_rule(
+    curves: LearningCurves, strategy_index: int, threshold: float
+) -> dict[str, float | None]:
+    """Where the stopping advice (expected plan changes of the best next query < threshold)
+    first fires, per seed, and what stopping there costs: mean recordings at the stop, recordings
+    saved against the budget, and plan agreement / regret at the stop minus at the budget."""
+    budget = int(curves.demonstrations[-1])
+    stops, agreement, regret = [], [], []
+    for seed in range(curves.kl.shape[1]):
+        below = np.flatnonzero(curves.best_plan_change[strategy_index, seed] < threshold)
+        c = int(below[0]) if below.size else len(curves.demonstrations) - 1
+        stops.append(int(curves.demonstrations[c]))
+        agreement.append(curves.plan_agreement[strategy_index, seed, c]
+                         - curves.plan_agreement[strategy_index, seed, -1])
+        regret.append(curves.plan_regret[strategy_index, seed, c]
+                      - curves.plan_regret[strategy_index, seed, -1])
+    return {"threshold": threshold, "recordings_at_stop": float(np.mean(stops)),
+            "recordings_saved": float(budget - np.mean(stops)),
+            "plan_agreement_cost": float(-np.mean(agreement)),
+            "plan_regret_cost": float(np.mean(regret))}
+
+
+def curve_summary(curves: LearningCurves, stop_threshold: float) -> dict[str, Any]:
+    """Final scores per strategy with paired differences against random (or the first
+    strategy), the recordings each needs to halve the initial plan regret and to reach the KL
+    random reaches with the whole budget, and what the stopping advice saves and costs."""
     reference = "random" if "random" in curves.strategies else curves.strategies[0]
-    target_kl = float(curves.kl[curves.strategies.index(reference)].mean(axis=0)[-1])
-    needed = curves.demonstrations_to_reach(target_kl)
+    r = curves.strategies.index(reference)
+    target_kl = float(curves.kl[r].mean(axis=0)[-1])
+    initial_regret = float(curves.plan_regret[:, :, 0].mean())
+    to_kl = curves.demonstrations_to_reach(target_kl)
+    to_half = curves.demonstrations_to_reach(initial_regret / 2, "plan_regret")
     budget = int(curves.demonstrations[-1])
     rows = {}
     for s, name in enumerate(curves.strategies):
-        final = curves.kl[s, :, -1]
-        # Paired over seeds: the same populations face every strategy.
-        difference = final - curves.kl[curves.strategies.index(reference), :, -1]
+        regret, agreement, kl = (curves.plan_regret[s, :, -1], curves.plan_agreement[s, :, -1],
+                                 curves.kl[s, :, -1])
+        regret_diff, regret_se = _paired(regret, curves.plan_regret[r, :, -1])
+        agreement_diff, agreement_se = _paired(agreement, curves.plan_agreement[r, :, -1])
+        kl_diff, kl_se = _paired(kl, curves.kl[r, :, -1])
         rows[name] = {
-            "kl": float(final.mean()),
-            "kl_std": float(final.std()),
-            "kl_minus_reference": float(difference.mean()),
-            "kl_minus_reference_se": float(difference.std(ddof=1) / np.sqrt(len(difference)))
-            if len(difference) > 1 else 0.0,
-            "plan_agreement": float(curves.plan_agreement[s, :, -1].mean()),
+            "plan_regret": float(regret.mean()), "plan_regret_std": float(regret.std()),
+            "plan_regret_minus_reference": regret_diff, "plan_regret_minus_reference_se": regret_se,
+            "plan_agreement": float(agreement.mean()),
+            "plan_agreement_std": float(agreement.std()),
+            "plan_agreement_minus_reference": agreement_diff,
+            "plan_agreement_minus_reference_se": agreement_se,
+            "kl": float(kl.mean()), "kl_std": float(kl.std()),
+            "kl_minus_reference": kl_diff, "kl_minus_reference_se": kl_se,
             "normalized_entropy": float(curves.normalized_entropy[s, :, -1].mean()),
-            "best_gain": float(curves.best_gain[s, :, -1].mean()),
-            "recordings_to_reference_kl": needed[name],
-            "recordings_saved": None if needed[name] is None else budget - needed[name],
+            "best_plan_change": float(curves.best_plan_change[s, :, -1].mean()),
+            "recordings_to_half_regret": to_half[name],
+            "recordings_to_half_regret_by_seed": [
+                first_crossing(curves.demonstrations, curve, initial_regret / 2)
+                for curve in curves.plan_regret[s]],
+            "recordings_to_reference_kl": to_kl[name],
+            "recordings_saved": None if to_kl[name] is None else budget - to_kl[name],
+            "stopping": stopping_rule(curves, s, stop_threshold),
         }
     return {"reference": reference, "reference_kl": target_kl, "budget": budget,
-            "initial_kl": float(curves.kl[:, :, 0].mean()), "strategies": rows}
+            "initial_kl": float(curves.kl[:, :, 0].mean()), "initial_plan_regret": initial_regret,
+            "initial_plan_agreement": float(curves.plan_agreement[:, :, 0].mean()),
+            "strategies": rows}
 
 
 def paper_ball(lab: SeedLab, object_id: str, random_seed: int) -> PaperBallResult:

@@ -13,6 +13,7 @@ from numpy.testing import assert_allclose, assert_array_equal
 
 from app.model.lab import build_lab_model
 from app.model.learning import observations
+from app.model.plan_measures import plan_measures, truth_ratios
 from app.model.policy import ParentSetStatus, Policy
 from app.model.simulation import (
     KL_FLOOR,
@@ -21,7 +22,6 @@ from app.model.simulation import (
     UnanswerableQuery,
     add_novel_transitions,
     answer_policy,
-    best_chains,
     demonstrate,
     human_population,
     kl_divergence,
@@ -31,7 +31,7 @@ from app.model.simulation import (
     run_learning_loop,
     score_policy,
 )
-from app.model.strategies import strategy
+from app.model.strategies import object_plans, strategy
 
 _P = arrays(np.float64, (4, 4), elements=st.sampled_from([0.0, 0.2, 0.8, 1.0]))
 
@@ -182,21 +182,24 @@ def test_kl_divergence_hand_solved_and_floored() -> None:
 def test_a_policy_scored_against_itself_is_perfect() -> None:
     model = _model(np.random.default_rng(10).choice([0.2, 0.8], (5, 5)))
     rows = Policy(model.prior.q[0], model.prior.status[0])
-    queries = [(0, 3), (2, 4), (1, 0)]
-    plans = best_chains(rows, model.success[0], queries, 3)
-    assert plans == [model.plan("initial", 0, s, g)[0].grasps for s, g in queries]
-    score = score_policy(rows, rows, plans, plans)
-    assert score.kl == 0.0 and score.missing_mass == 0.0 and score.plan_agreement == 1.0
-    wrong = score_policy(rows, rows, plans, [plans[0], None, (1, 0)])
-    assert wrong.plan_agreement == (1 + (plans[2] == (1, 0))) / 3
+    starts, goals = np.nonzero(rows.decided)
+    chains = object_plans(model, 0)[goals, starts]
+    measures = plan_measures(chains, goals, truth_ratios(rows))
+    score = score_policy(rows, rows, measures)
+    assert score.kl == 0.0 and score.missing_mass == 0.0
+    assert score.plan_agreement == 1.0 and score.plan_regret == 0.0
 
 
 def test_demonstrations_to_reach_interpolates_the_seed_mean() -> None:
     kl = np.array([[[1.0, 0.6, 0.2]], [[1.0, 0.9, 0.8]]])
     zero = np.zeros_like(kl)
-    curves = LearningCurves(0, ("a", "b"), np.array([0, 10, 20]), kl, zero, zero, zero, zero)
+    curves = LearningCurves(0, ("a", "b"), np.array([0, 10, 20]), kl, zero, kl[::-1], zero,
+                            zero, zero)
     assert curves.demonstrations_to_reach(0.4) == {"a": 15.0, "b": None}
     assert curves.demonstrations_to_reach(1.0) == {"a": 0.0, "b": 0.0}
+    # plan_regret holds the curves swapped: "a" falls 1.0, 0.9, 0.8 and "b" 1.0, 0.6, 0.2.
+    assert curves.demonstrations_to_reach(0.85, "plan_regret") == {
+        "a": pytest.approx(15.0), "b": pytest.approx(3.75)}
 
 
 def _loop(model, names, budget, seeds, seed=0, **kwargs):
@@ -218,7 +221,8 @@ def test_learning_curves_have_one_row_per_strategy_seed_and_checkpoint() -> None
     assert_array_equal(curves.demonstrations, [0, 10, 20, 25])
     assert curves.kl.shape == (3, 2, 4)
     # Before any recording every strategy scores the prior against the same targets.
-    for values in (curves.kl, curves.plan_agreement, curves.normalized_entropy, curves.best_gain):
+    for values in (curves.kl, curves.plan_regret, curves.plan_agreement,
+                   curves.normalized_entropy, curves.best_plan_change):
         assert_allclose(values[:, :, 0], values[:1, :, 0].repeat(3, axis=0))
     assert seen[-1] == (150, 150) and len(seen) == 150
     again = _loop(model, ["entropy", "random", "batch-expected-kl"], 25, 2, checkpoint_every=10)
@@ -228,7 +232,7 @@ def test_learning_curves_have_one_row_per_strategy_seed_and_checkpoint() -> None
 def _converging(name: str) -> LearningCurves:
     model = build_lab_model(transition_p=_SMALL, feasible=np.ones((1, 5), dtype=bool), horizon=2,
                             prior_strength=5.0)
-    return _loop(model, [name], 400, 2, checkpoint_every=100, plan_queries=20,
+    return _loop(model, [name], 400, 2, checkpoint_every=100,
                  population=PopulationSettings(concentration=3.0))
 
 
@@ -237,7 +241,7 @@ def test_learning_converges_towards_the_target(name: str) -> None:
     curves = _converging(name)
     kl = curves.kl[0].mean(axis=0)
     assert kl[-1] < 0.4 * kl[0]
-    assert np.all(np.diff(curves.best_gain[0].mean(axis=0)) < 0)
+    assert curves.plan_regret[0].mean(axis=0)[-1] <= curves.plan_regret[0].mean(axis=0)[0]
 
 
 def test_entropy_learns_but_stalls_on_the_sets_humans_find_equally_good() -> None:

@@ -166,29 +166,30 @@ def test_top_queries_are_distinct_best_first_ties_by_state_then_goal() -> None:
 def test_entropy_batch_is_the_paper_ranking(p: np.ndarray, k: int) -> None:
     model = _model(p)
     ranked = rank_parent_sets(model.learned, 0)
-    chosen = strategy("batch-entropy", batch=k).select(model, 0, np.random.default_rng(0))
-    assert chosen == list(zip(ranked.state[:k].tolist(), ranked.goal[:k].tolist(), strict=True))
+    chosen = strategy("batch-entropy", batch=k).select(model, np.random.default_rng(0))
+    assert chosen == [(0, s, g) for s, g in zip(ranked.state[:k].tolist(),
+                                                ranked.goal[:k].tolist(), strict=True)]
 
 
 @settings(max_examples=30, deadline=None)
 @given(_P, st.sampled_from(STRATEGY_NAMES))
 def test_every_strategy_picks_distinct_decided_parent_sets(p: np.ndarray, name: str) -> None:
     model = _model(p)
-    chosen = strategy(name, batch=5).select(model, 0, np.random.default_rng(1))
+    chosen = strategy(name, batch=5).select(model, np.random.default_rng(1))
     decided = int(model.learned.decided[0].sum())
     expected = min(decided, 5 if name.startswith(("batch-", "joint-")) else 1)
     assert len(chosen) == len(set(chosen)) == expected
-    assert all(model.learned.decided[0, s, g] for s, g in chosen)
+    assert all(m == 0 and model.learned.decided[0, s, g] for m, s, g in chosen)
 
 
 def test_expected_kl_prefers_the_less_recorded_parent_set() -> None:
     p = np.full((3, 3), 0.8)
     counts = np.zeros((1, 3, 3, 3), dtype=np.int64)
     model = _model(p, 2, counts)
-    first = strategy("expected-kl").select(model, 0, np.random.default_rng(0))[0]
-    counts[0, first[0], first[1], [g for g in range(3) if g != first[0]]] = 50
+    first = strategy("expected-kl").select(model, np.random.default_rng(0))[0]
+    counts[0, first[1], first[2], [g for g in range(3) if g != first[1]]] = 50
     recorded = _model(p, 2, counts)
-    assert strategy("expected-kl").select(recorded, 0, np.random.default_rng(0))[0] != first
+    assert strategy("expected-kl").select(recorded, np.random.default_rng(0))[0] != first
 
 
 def test_unknown_strategy_names_the_allowed_ones() -> None:
@@ -303,11 +304,11 @@ def test_joint_batches_spread_where_top_k_would_repeat_one_recording() -> None:
                   [0.8, 0.8, 0.8, 0]])
     model = _model(p, 3)
     rng = np.random.default_rng(0)
-    top = strategy("batch-expected-kl-path", batch=4).select(model, 0, rng)
-    joint = strategy("joint-expected-kl-path", batch=4).select(model, 0, rng)
-    assert joint[0] == top[0] and len(set(joint)) == 4
+    top = [q[1:] for q in strategy("batch-expected-kl-path", batch=4).select(model, rng)]
+    joint = [q[1:] for q in strategy("joint-expected-kl-path", batch=4).select(model, rng)]
+    assert joint[0] == top[0] and len(set(joint)) == 4 and joint != top
     belief = object_belief(model, 0)
-    assert joint == joint_queries(belief, kl_path_values, 4)
+    assert joint == [q[1:] for q in joint_queries({0: belief}, kl_path_values, 4)]
     # The joint batch's value, each counted after the ones before it, beats the top k's.
     def batch_value(batch: list[tuple[int, int]]) -> float:
         value, state = 0.0, belief
@@ -317,4 +318,5 @@ def test_joint_batches_spread_where_top_k_would_repeat_one_recording() -> None:
         return value
     assert batch_value(joint) >= batch_value(top)
     # Pending (leased) queries are not chosen again and count as recorded.
-    assert joint_queries(belief, kl_path_values, 3, pending=[joint[0]]) == joint[1:]
+    later = joint_queries({0: belief}, kl_path_values, 3, pending={0: [joint[0]]})
+    assert [q[1:] for q in later] == joint[1:]
