@@ -36,7 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from app.model.active import entropies
-from app.model.lab import LabModel
+from app.model.lab import LabModel, PolicyName
 from app.model.planning import TIE_TOLERANCE, without_holds
 
 #: Values (N, N), axes start, goal, of every query of one object's belief (0 where not decided).
@@ -53,12 +53,16 @@ def object_counts(model: LabModel, object_index: int) -> NDArray[np.int64]:
     return counts
 
 
-def dirichlet_parameters(model: LabModel, object_index: int) -> NDArray[np.float64]:
+def dirichlet_parameters(
+    model: LabModel, object_index: int, policy: PolicyName = "learned"
+) -> NDArray[np.float64]:
     """Return alpha = h_i q0 + N (N, N, N) of one object, axes state, goal, action: the
-    Dirichlet posterior behind eq. 17 (h_i = 0 where the prior has no distribution)."""
+    Dirichlet posterior behind eq. 17 (h_i = 0 where the prior has no distribution); the prior
+    alone, h_i q0, for the initial policy."""
     prior = model.object_policy("initial", object_index)
     strength = np.where(prior.decided, model.prior_strength[object_index], 0.0)
-    return strength[..., None] * prior.q + object_counts(model, object_index)
+    alpha = strength[..., None] * prior.q
+    return alpha + object_counts(model, object_index) if policy == "learned" else alpha
 
 
 def expected_kl_reduction(alpha: NDArray[np.floating]) -> NDArray[np.float64]:
@@ -155,10 +159,12 @@ def expected_plan_changes(
     return np.sum(np.asarray(traffic, dtype=np.float64) * flip_probabilities(alpha), axis=-1)
 
 
-def object_plans(model: LabModel, object_index: int) -> NDArray[np.int64]:
-    """The generated plan (policy order) of every (start, goal) of one object under the learned
-    policy: (N, N, D + 1), axes goal, start, step, padded with -1 (the PlanTables, cached)."""
-    return np.stack([model.plan_table("learned", "policy", object_index, goal)[0].chains[0]
+def object_plans(
+    model: LabModel, object_index: int, policy: PolicyName = "learned"
+) -> NDArray[np.int64]:
+    """The generated plan (policy order) of every (start, goal) of one object under the policy:
+    (N, N, D + 1), axes goal, start, step, padded with -1 (the PlanTables, cached)."""
+    return np.stack([model.plan_table(policy, "policy", object_index, goal)[0].chains[0]
                      for goal in range(model.n_grasps)]).astype(np.int64)
 
 
@@ -221,12 +227,14 @@ class ObjectBelief:
         return replace(self, alpha=alpha)
 
 
-def object_belief(model: LabModel, object_index: int, *, plans: bool = True) -> ObjectBelief:
-    """The belief of one object of the model: its posterior, decided sets and (unless `plans`
-    is False) its plans' traffic."""
-    decided = model.object_policy("learned", object_index).decided
-    traffic = plan_traffic(object_plans(model, object_index), decided) if plans else None
-    return ObjectBelief(alpha=dirichlet_parameters(model, object_index), decided=decided,
+def object_belief(
+    model: LabModel, object_index: int, *, plans: bool = True, policy: PolicyName = "learned"
+) -> ObjectBelief:
+    """The belief of one object of the model under a policy: its Dirichlet parameters, decided
+    sets and (unless `plans` is False) its plans' traffic."""
+    decided = model.object_policy(policy, object_index).decided
+    traffic = plan_traffic(object_plans(model, object_index, policy), decided) if plans else None
+    return ObjectBelief(alpha=dirichlet_parameters(model, object_index, policy), decided=decided,
                         horizon=model.horizon, traffic=traffic)
 
 
@@ -253,15 +261,15 @@ def plan_change_values(belief: ObjectBelief) -> NDArray[np.float64]:
 
 
 def _entropy_values(
-    model: LabModel, object_index: int, rng: np.random.Generator
+    model: LabModel, object_index: int, rng: np.random.Generator, policy: PolicyName
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """H' (eq. 19) of the learned policy, ties to the higher H (eq. 18): the paper's ranking."""
-    values = entropies(model.object_policy("learned", object_index).q)
+    """H' (eq. 19) of the policy, ties to the higher H (eq. 18): the paper's ranking."""
+    values = entropies(model.object_policy(policy, object_index).q)
     return values.normalized, values.entropy
 
 
 def _random_values(
-    model: LabModel, object_index: int, rng: np.random.Generator
+    model: LabModel, object_index: int, rng: np.random.Generator, policy: PolicyName
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Uniform random values (a random batch)."""
     n = model.n_grasps
@@ -269,15 +277,15 @@ def _random_values(
 
 
 def _margin_values(
-    model: LabModel, object_index: int, rng: np.random.Generator
+    model: LabModel, object_index: int, rng: np.random.Generator, policy: PolicyName
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Minus the margin q1 - q2 of the learned policy (`margins`): the least sure choice first."""
-    learned = model.object_policy("learned", object_index)
-    return -margins(learned.q), np.zeros(learned.decided.shape)
+    """Minus the margin q1 - q2 of the policy (`margins`): the least sure choice first."""
+    chosen = model.object_policy(policy, object_index)
+    return -margins(chosen.q), np.zeros(chosen.decided.shape)
 
 
 #: Strategies that look at the learned policy only: (primary, tie-breaking) values (N, N).
-_POLICY_VALUES: dict[str, Callable[[LabModel, int, np.random.Generator],
+_POLICY_VALUES: dict[str, Callable[[LabModel, int, np.random.Generator, PolicyName],
                                    tuple[NDArray[np.float64], NDArray[np.float64]]]] = {
     "entropy": _entropy_values,
     "random": _random_values,
@@ -321,13 +329,14 @@ class RankedQueries:
 
 
 def _beliefs(
-    model: LabModel, objects: Sequence[int], pending: Pending, name: str
+    model: LabModel, objects: Sequence[int], pending: Pending, name: str,
+    policy: PolicyName = "learned",
 ) -> dict[int, ObjectBelief]:
     """Each object's belief for the strategy `name` after its pending queries
     (`ObjectBelief.after`)."""
     beliefs = {}
     for m in objects:
-        belief = object_belief(model, m, plans=name in PLAN_STRATEGIES)
+        belief = object_belief(model, m, plans=name in PLAN_STRATEGIES, policy=policy)
         for start, goal in pending.get(m, ()):
             belief = belief.after(start, goal)
         beliefs[m] = belief
@@ -337,24 +346,26 @@ def _beliefs(
 def rank_queries(
     model: LabModel, name: str, rng: np.random.Generator, *,
     objects: Sequence[int] | None = None, pending: Pending | None = None,
+    policy: PolicyName = "learned",
 ) -> RankedQueries:
     """Every decided parent set of the objects (default: all) that is not pending, by the value
-    of the one-at-a-time strategy `name` (belief strategies: after the pending queries), best
-    first; ties by the tie-breaking value (entropy: H), then object, state and goal ascending."""
+    of the one-at-a-time strategy `name` under the policy (belief strategies: after the pending
+    queries), best first; ties by the tie-breaking value (entropy: H), then object, state and
+    goal ascending."""
     if name not in BASE_STRATEGIES:
         raise ValueError(f"unknown strategy {name!r}; choose one of {', '.join(BASE_STRATEGIES)}")
     objects = range(model.n_objects) if objects is None else objects
     pending = pending or {}
-    beliefs = _beliefs(model, objects, pending, name) if name in BELIEF_SCORERS else {}
+    beliefs = _beliefs(model, objects, pending, name, policy) if name in BELIEF_SCORERS else {}
     parts = []
     for m in objects:
-        decided = model.object_policy("learned", m).decided.copy()
+        decided = model.object_policy(policy, m).decided.copy()
         for start, goal in pending.get(m, ()):
             decided[start, goal] = False
         if name in BELIEF_SCORERS:
             primary, secondary = BELIEF_SCORERS[name](beliefs[m]), np.zeros(decided.shape)
         else:
-            primary, secondary = _POLICY_VALUES[name](model, m, rng)
+            primary, secondary = _POLICY_VALUES[name](model, m, rng, policy)
         states, goals = np.nonzero(decided)
         parts.append((np.full(len(states), m), states, goals, primary[states, goals],
                       secondary[states, goals]))
@@ -362,15 +373,6 @@ def rank_queries(
     order = np.lexsort((goals, states, m, -secondary, -primary))
     return RankedQueries(m[order].astype(np.int64), states[order].astype(np.int64),
                          goals[order].astype(np.int64), primary[order].astype(np.float64))
-
-
-def query_gains(model: LabModel, object_index: int) -> NDArray[np.float64]:
-    """Return (N, N), axes start, goal: the expected KL reduction (nats) one recording of each
-    query of the object brings over all the parent sets it passes through; 0 where not decided."""
-    learned = model.object_policy("learned", object_index)
-    gain = np.where(learned.decided,
-                    expected_kl_reduction(dirichlet_parameters(model, object_index)), 0.0)
-    return np.where(learned.decided, path_gain(learned.q, gain, model.horizon), 0.0)
 
 
 def top_queries(scores: NDArray[np.floating], k: int) -> list[tuple[int, int]]:

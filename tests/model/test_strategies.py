@@ -29,7 +29,6 @@ from app.model.strategies import (
     object_plans,
     path_gain,
     plan_traffic,
-    query_gains,
     strategy,
     top_queries,
 )
@@ -142,10 +141,10 @@ def test_dirichlet_parameters_are_prior_pseudo_counts_plus_counts() -> None:
     assert np.all(alpha[[0, 1, 2], [0, 1, 2]] == 0)  # terminal parent sets
 
 
-def test_query_gains_are_zero_outside_decided_parent_sets() -> None:
+def test_path_kl_values_are_zero_outside_decided_parent_sets() -> None:
     p = np.array([[0, 0.8, 0], [0.8, 0, 0.2], [0, 0, 0]])
     model = _model(p)
-    gains = query_gains(model, 0)
+    gains = kl_path_values(object_belief(model, 0, plans=False))
     assert np.all(gains[~model.learned.decided[0]] == 0)
     assert np.all(gains[model.learned.decided[0]] >= 0)
     # A single possible move teaches nothing; a choice does.
