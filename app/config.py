@@ -44,9 +44,9 @@ class Settings(BaseSettings):
     glove_mapping: Path | None = None
     #: Default lease of a claimed query (seconds).
     claim_seconds: int = 600
-    #: Expected gain (nats) of the best next recording below which GET /progress advises to
-    #: stop recording an object. Advice only (the model does not depend on it), so a setting
-    #: per process; a request may ask with its own ?threshold=.
+    #: Expected plan changes of the most promising next recording below which GET /progress
+    #: advises to stop recording an object (app.model.stopping). Advice only (the model does
+    #: not depend on it), so a setting per process; a request may ask with its own ?threshold=.
     stop_threshold: float = DEFAULT_STOP_THRESHOLD
 
 

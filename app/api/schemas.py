@@ -11,6 +11,7 @@ from fastapi import Path, Query
 from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictInt
 
 from app.model.planning import PlanOrder
+from app.model.strategies import QueryStrategy
 from app.services.auth import Role
 from app.services.claims import MAX_LEASE_SECONDS
 from app.services.glove_streams import MAX_CHANNELS, MAX_FRAMES
@@ -67,6 +68,8 @@ class HyperparametersUpdate(_Strict):
     p_impossible: float | None = Field(default=None, ge=0, le=1)
     prior_strength: float | None = Field(default=None, ge=0, le=1e6)
     robot_prior_strength: float | None = Field(default=None, ge=0, le=1e6)
+    query_strategy: QueryStrategy | None = Field(
+        default=None, description="the strategy ranking the Record queue and the advice")
 
 
 class PriorStrengthCreate(_Strict):

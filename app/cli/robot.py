@@ -97,13 +97,13 @@ def progress(
     object: ObjectFilterOption = None,
     batch: Annotated[int, typer.Option("--batch", help="Size of the next batch.")] = PAPER_BATCH,
     threshold: Annotated[float | None, typer.Option(
-        "--threshold", help="Stop below this expected gain in nats (default: the "
-        "stop_threshold setting).", show_default=False)] = None,
+        "--threshold", help="Stop below this many expected plan changes of the best next "
+        "recording (default: the stop_threshold setting).", show_default=False)] = None,
     database_url: DatabaseOption = None,
     as_json: JsonOption = False,
 ) -> None:
-    """Per object: demonstrations so far, expected gain of the next query and batch, whether to
-    stop recording, and how much the subjects agree."""
+    """Per object: demonstrations so far, the lab strategy's next query and batch with the plans
+    they are expected to change, whether to stop recording, and how much the subjects agree."""
     url, cache = open_lab(database_url)
     with user_errors(), session_scope(url, snapshot=True) as session:
         found = progress_service.progress(session, cache.current(), object_id=object,
@@ -118,8 +118,10 @@ def progress(
         typer.echo(f"{p.object}: {p.demonstrations} demonstration(s) by {p.subjects} "
                    f"subject(s); {verdict}")
         best = f"{s.best_query.start} -> {s.best_query.goal}" if s.best_query else "none"
-        typer.echo(f"  best next query {best}: expected gain {s.best_gain:.2e} nats "
-                   f"(threshold {s.threshold:.2e}); next {len(s.batch)}: {s.batch_gain:.2e}")
+        typer.echo(f"  best next query ({s.strategy}) {best}: expected to change "
+                   f"{s.best_plan_changes:.3f} plan(s); next {len(s.batch)}: "
+                   f"{s.batch_plan_changes:.3f}; at most {s.most_plan_changes:.3f} for one "
+                   f"query (stop below {s.threshold:g})")
         if a.most_disputed is not None:
             d = a.most_disputed
             typer.echo(f"  subjects compared on {a.compared_parent_sets} parent set(s), mean "

@@ -27,6 +27,7 @@ from app.db.tables import (
 from app.model.mdp import DEFAULT_HORIZON
 from app.model.policy import DEFAULT_PRIOR_STRENGTH
 from app.model.robot import DEFAULT_EXECUTION_PRIOR_STRENGTH
+from app.model.strategies import DEFAULT_QUEUE_STRATEGY, QueryStrategy
 from app.model.taxonomy import (
     PAPER_CLASS_PROBABILITIES,
     Grasp,
@@ -64,11 +65,15 @@ class Hyperparameters(BaseModel):
     prior_strength: float
     robot_prior_strength: float = Field(
         description="imaginary trials behind the expert's guess of each p_ijm (Beta prior)")
+    query_strategy: QueryStrategy = Field(
+        default=DEFAULT_QUEUE_STRATEGY,
+        description="the strategy ranking the Record queue, /queries and the Progress advice")
 
     @classmethod
     def paper_defaults(cls) -> Hyperparameters:
         """The paper's: D = 5 (II-A), easy 0.8 / complex 0.2 / impossible 0 (III-A.1),
-        h_i = 30 (IV), and the default strength of the robot's Beta prior (V)."""
+        h_i = 30 (IV), the default strength of the robot's Beta prior (V) and the default query
+        strategy (not the paper's entropy: README, "Learning science")."""
         p = PAPER_CLASS_PROBABILITIES
         return cls(horizon=DEFAULT_HORIZON, p_easy=p[TransitionClass.EASY],
                    p_complex=p[TransitionClass.COMPLEX], p_impossible=p[TransitionClass.IMPOSSIBLE],
@@ -104,7 +109,8 @@ def read_hyperparameters(session: Session) -> Hyperparameters:
     row = session.get_one(HyperparametersRow, 1)
     return Hyperparameters(horizon=row.horizon, p_easy=row.p_easy, p_complex=row.p_complex,
                            p_impossible=row.p_impossible, prior_strength=row.prior_strength,
-                           robot_prior_strength=row.robot_prior_strength)
+                           robot_prior_strength=row.robot_prior_strength,
+                           query_strategy=row.query_strategy)
 
 
 def _positions(catalog: CatalogOrder) -> tuple[dict[str, int], dict[int, int]]:

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
+from typing import Literal, get_args
 
 import numpy as np
 from numpy.typing import NDArray
@@ -453,12 +454,14 @@ STRATEGY_NAMES: tuple[str, ...] = (BASE_STRATEGIES
                                    + tuple(f"joint-{name}" for name in BELIEF_SCORERS))
 
 
-#: The strategies a lab's Record queue can use (`query_strategy` setting): not random.
-QUEUE_STRATEGIES: tuple[str, ...] = tuple(name for name in BASE_STRATEGIES if name != "random")
+#: The strategies a lab's Record queue can use (`query_strategy` setting): all but random.
+QueryStrategy = Literal["entropy", "margin", "expected-kl", "expected-kl-path",
+                        "expected-plan-change"]
+QUEUE_STRATEGIES: tuple[QueryStrategy, ...] = get_args(QueryStrategy)
 
 #: The queue's strategy when the lab has not chosen one (from the simulations: README,
 #: "Learning science").
-DEFAULT_QUEUE_STRATEGY = "expected-plan-change"
+DEFAULT_QUEUE_STRATEGY: QueryStrategy = "expected-plan-change"
 
 
 def queue_strategy(name: str, batch: int = 1) -> Strategy:

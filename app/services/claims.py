@@ -31,9 +31,10 @@ def claim(
     *, session: Session, cache: LabCache, identity: Identity | None, object_id: str | None,
     station: str = "", lease_seconds: int | None = None, default_lease_seconds: int,
 ) -> ClaimPublic:
-    """Lease the highest-ranked query nobody holds for `lease_seconds` (default: the lab's
-    `default_lease_seconds`); expired leases no longer count. The station is named after the
-    token unless given."""
+    """Lease the best query nobody holds for `lease_seconds` (default: the lab's
+    `default_lease_seconds`), by the lab's query strategy with the held ones counted as recorded
+    (`queries.ranked`): k stations get k queries chosen jointly. Expired leases no longer count.
+    The station is named after the token unless given."""
     station = clean_text(station or (identity.name if identity else ""), "station",
                          limit=MAX_NAME_LENGTH)
     lease_seconds = lease_seconds or default_lease_seconds
@@ -42,12 +43,10 @@ def claim(
                            ("body", "lease_seconds"))
     now = datetime.now(UTC)
     session.execute(delete(QueryClaimRow).where(QueryClaimRow.expires_at <= now))
-    held = {(o, s, g) for o, s, g in session.execute(
-        select(QueryClaimRow.object_id, QueryClaimRow.state, QueryClaimRow.goal))}
+    held = sorted((o, s, g) for o, s, g in session.execute(
+        select(QueryClaimRow.object_id, QueryClaimRow.state, QueryClaimRow.goal)))
     expires = now + timedelta(seconds=lease_seconds)
-    for query in ranked(cache.current(), object_id=object_id, limit=MAX_LIMIT):
-        if (query.object, query.start, query.goal) in held:
-            continue
+    for query in ranked(cache.current(), object_id=object_id, limit=MAX_LIMIT, pending=held):
         try:
             with session.begin_nested():  # another station may take the same one right now
                 session.add(QueryClaimRow(

@@ -1,4 +1,5 @@
-"""Changing the policy hyperparameters: class probabilities, prior strengths, horizon."""
+"""Changing the lab settings: class probabilities, prior strengths, horizon (the policy's
+hyperparameters) and the strategy ranking the Record queue."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from sqlalchemy.orm import Session
 
 from app.db.repository import Hyperparameters, bump_revision, read_hyperparameters
 from app.db.tables import HyperparametersRow, PriorStrengthOverrideRow
+from app.model.strategies import QUEUE_STRATEGIES
 from app.services.auth import Identity, log_write
 from app.services.errors import InvalidInput
 from app.services.lab_cache import LabCache
@@ -25,9 +27,9 @@ def update(
     *, session: Session, horizon: int | None = None, p_easy: float | None = None,
     p_complex: float | None = None, p_impossible: float | None = None,
     prior_strength: float | None = None, robot_prior_strength: float | None = None,
-    identity: Identity | None = None,
+    query_strategy: str | None = None, identity: Identity | None = None,
 ) -> Hyperparameters:
-    """Change any of the hyperparameters; the model is rebuilt on the next read."""
+    """Change any of the settings; the model is rebuilt on the next read."""
     bump_revision(session)
     row = session.get_one(HyperparametersRow, 1)
     for name, value in (("p_easy", p_easy), ("p_complex", p_complex),
@@ -46,6 +48,11 @@ def update(
         if not 1 <= horizon <= MAX_HORIZON:
             raise InvalidInput(f"horizon must be between 1 and {MAX_HORIZON}", ("body", "horizon"))
         row.horizon = horizon
+    if query_strategy is not None:
+        if query_strategy not in QUEUE_STRATEGIES:
+            raise InvalidInput(f"query_strategy must be one of {', '.join(QUEUE_STRATEGIES)}",
+                               ("body", "query_strategy"))
+        row.query_strategy = query_strategy
     log_write(session, identity, "settings.update")
     session.flush()
     return read_hyperparameters(session)

@@ -1,6 +1,7 @@
-"""How the lab's learning is going, per object: recordings so far, when to stop (expected
-information gain still on offer, `app.model.stopping`), the Fig. 8 histograms, the plans
-learning changed (Fig. 9) and the demonstrations per subject, in ids for the API."""
+"""How the lab's learning is going, per object: recordings so far, when to stop (expected plan
+changes still on offer, with the lab strategy's next queries, `app.model.stopping`), the Fig. 8
+histograms, the plans learning changed (Fig. 9) and the demonstrations per subject, in ids for
+the API."""
 
 from __future__ import annotations
 
@@ -38,16 +39,20 @@ class QueryKeyPublic(BaseModel):
 
 
 class StoppingPublic(BaseModel):
-    """Expected information gain (nats) of the best next query and of the next batch, and
-    whether to stop."""
+    """The lab strategy's best next query and next batch (what the Record queue gives), the
+    plans they are expected to change, and whether to stop."""
 
+    strategy: str = Field(description="the lab's query_strategy, which chose the queries")
     best_query: QueryKeyPublic | None
-    best_gain: float = Field(description="expected KL reduction (nats) of the best next query")
+    best_plan_changes: float = Field(
+        description="expected number of generated plans whose choice one recording of the best "
+        "next query flips")
     batch: list[QueryKeyPublic]
     batch_size: int
-    batch_gain: float = Field(description="expected gain (nats) of the next batch")
-    threshold: float
-    stop: bool = Field(description="best_gain < threshold, or nothing left to ask")
+    batch_plan_changes: float = Field(description="the same, summed over the next batch")
+    most_plan_changes: float = Field(description="the most plan changes any one query offers")
+    threshold: float = Field(description="stop below this many expected plan changes")
+    stop: bool = Field(description="most_plan_changes < threshold, or nothing left to ask")
 
 
 class ObjectProgressPublic(BaseModel):
@@ -100,12 +105,15 @@ class SubjectCountPublic(BaseModel):
 def _stopping(
     snapshot: LabSnapshot, object_index: int, batch: int, threshold: float
 ) -> StoppingPublic:
-    advice = stopping_advice(snapshot.model, object_index, batch=batch, threshold=threshold)
+    advice = stopping_advice(snapshot.model, object_index, batch=batch, threshold=threshold,
+                             strategy_name=snapshot.hyperparameters.query_strategy)
     grasps = snapshot.catalog.grasps
     queries = [QueryKeyPublic(start=grasps[i].id, goal=grasps[f].id) for i, f in advice.batch]
-    return StoppingPublic(best_query=queries[0] if queries else None, best_gain=advice.best_gain,
-                          batch=queries, batch_size=batch, batch_gain=advice.batch_gain,
-                          threshold=advice.threshold, stop=advice.stop)
+    return StoppingPublic(
+        strategy=advice.strategy, best_query=queries[0] if queries else None,
+        best_plan_changes=advice.best_plan_changes, batch=queries, batch_size=batch,
+        batch_plan_changes=advice.batch_plan_changes,
+        most_plan_changes=advice.most_plan_changes, threshold=advice.threshold, stop=advice.stop)
 
 
 def progress(

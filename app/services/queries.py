@@ -1,11 +1,16 @@
-"""Active-learning queries: parent sets ranked by normalised entropy (III-B.2, eqs. 18-19)."""
+"""Active-learning queries: parent sets ranked by the lab's query strategy (III-B.2; the paper's
+normalised entropy, eqs. 18-19, is one of them: `app.model.strategies`)."""
 
 from __future__ import annotations
 
+from collections import defaultdict
+from collections.abc import Sequence
+
 import numpy as np
-from pydantic import BaseModel
+from pydantic import BaseModel, Field
 
 from app.model.active import entropies
+from app.model.strategies import QUEUE_STRATEGIES, rank_queries
 from app.services.errors import InvalidInput, NotFound
 from app.services.lab_state import LabSnapshot
 from app.services.planning import policy_model
@@ -14,11 +19,15 @@ MAX_LIMIT = 10000
 
 
 class QueryPublic(BaseModel):
-    """A parent set worth demonstrating: start (state), goal and object, in ids."""
+    """A parent set worth demonstrating: start (state), goal and object, in ids, with its value
+    under the ranking strategy and its entropies."""
 
     object: str
     start: int
     goal: int
+    strategy: str = Field(description="the strategy that ranked it (default: query_strategy)")
+    score: float = Field(description="its value under the strategy: H' (entropy), minus the "
+                         "margin (margin), nats (expected-kl*), plans (expected-plan-change)")
     normalized_entropy: float
     entropy: float
     actions: int
@@ -42,46 +51,67 @@ def _object_filter(snapshot: LabSnapshot, object_id: str | None) -> int | None:
     return snapshot.catalog.index_of_object(object_id, ("query", "object"))
 
 
+def check_strategy(strategy: str, where: tuple[str, ...] = ("query", "strategy")) -> str:
+    """A queue strategy's name (InvalidInput naming the allowed ones)."""
+    if strategy not in QUEUE_STRATEGIES:
+        raise InvalidInput(f"strategy must be one of {', '.join(QUEUE_STRATEGIES)}", where)
+    return strategy
+
+
 def ranked(
     snapshot: LabSnapshot,
     *,
     object_id: str | None = None,
     limit: int = 20,
     policy: str = "learned",
+    strategy: str | None = None,
+    pending: Sequence[tuple[str, int, int]] = (),
 ) -> list[QueryPublic]:
-    """The best `limit` queries, highest normalised entropy first (of the policy's q; the
-    demonstrations are the humans' whichever the policy)."""
+    """The best `limit` queries by the strategy (default: the lab's query_strategy) under the
+    policy, best first; `pending` (object, start, goal) queries, leased to other stations, are
+    left out and, for the strategies that can, counted as recorded (a joint batch,
+    `strategies.rank_queries`). The demonstrations are the humans' whichever the policy."""
     if not 1 <= limit <= MAX_LIMIT:
         raise InvalidInput(f"limit must be between 1 and {MAX_LIMIT}", ("query", "limit"))
+    name = check_strategy(strategy or snapshot.hyperparameters.query_strategy)
     model, which = policy_model(snapshot, policy)
-    order = model.ranked_parent_sets(which, _object_filter(snapshot, object_id))
+    only = _object_filter(snapshot, object_id)
+    order = rank_queries(model, name, np.random.default_rng(0),
+                         objects=None if only is None else [only],
+                         pending=_pending_indices(snapshot, pending), policy=which)
     grasps, objects = snapshot.catalog.grasps, snapshot.catalog.objects
+    chosen = order.first(limit)
+    values = {m: entropies(model.object_policy(which, m).q) for m in {m for m, _, _ in chosen}}
     return [
         QueryPublic(
-            object=objects[m].id,
-            start=grasps[i].id,
-            goal=grasps[f].id,
-            normalized_entropy=float(h_norm),
-            entropy=float(h),
-            actions=int(k),
-            demonstrations=_demonstrations(snapshot, m, i, f),
-        )
-        for m, i, f, h_norm, h, k in zip(
-            order.object_index[:limit],
-            order.state[:limit],
-            order.goal[:limit],
-            order.normalized_entropy[:limit],
-            order.entropy[:limit],
-            order.actions[:limit],
-        )
+            object=objects[m].id, start=grasps[i].id, goal=grasps[f].id, strategy=name,
+            score=float(score), normalized_entropy=float(values[m].normalized[i, f]),
+            entropy=float(values[m].entropy[i, f]), actions=int(values[m].actions[i, f]),
+            demonstrations=_demonstrations(snapshot, m, i, f))
+        for (m, i, f), score in zip(chosen, order.score[:limit], strict=True)
     ]
 
 
+def _pending_indices(
+    snapshot: LabSnapshot, pending: Sequence[tuple[str, int, int]]
+) -> dict[int, list[tuple[int, int]]]:
+    """Pending (object id, start id, goal id) queries as indices per object (unknown ones, e.g.
+    of an object since removed, are skipped)."""
+    catalog, by_object = snapshot.catalog, defaultdict(list)
+    objects = {o.id: m for m, o in enumerate(catalog.objects)}
+    grasps = {g.id: i for i, g in enumerate(catalog.grasps)}
+    for object_id, start, goal in pending:
+        if object_id in objects and start in grasps and goal in grasps:
+            by_object[objects[object_id]].append((grasps[start], grasps[goal]))
+    return dict(by_object)
+
+
 def next_query(
-    snapshot: LabSnapshot, *, object_id: str | None = None, policy: str = "learned"
+    snapshot: LabSnapshot, *, object_id: str | None = None, policy: str = "learned",
+    strategy: str | None = None,
 ) -> QueryPublic:
     """The single best query; NotFound when no parent set has a distribution to learn."""
-    found = ranked(snapshot, object_id=object_id, limit=1, policy=policy)
+    found = ranked(snapshot, object_id=object_id, limit=1, policy=policy, strategy=strategy)
     if not found:
         raise NotFound("no parent set has a distribution to learn", ("query", "object"))
     return found[0]

@@ -80,12 +80,14 @@ async function advice(object) {
   const stop = report.stopping;
   document.querySelector("#advice").replaceChildren(
     el("p", { class: stop.stop ? "ok" : "" }, stop.stop
-      ? `Stop: the best next query would gain ${stop.best_gain.toExponential(1)} nats, below the `
-        + `threshold ${stop.threshold.toExponential(1)}.`
-      : `Keep recording: the best next query (${stop.best_query.start} → ${stop.best_query.goal}) `
-        + `is expected to gain ${stop.best_gain.toExponential(2)} nats, the next batch of `
-        + `${stop.batch_size} ${stop.batch_gain.toExponential(2)} nats `
-        + `(stop below ${stop.threshold.toExponential(1)}).`),
+      ? `Stop: no next recording is expected to change more than `
+        + `${stop.most_plan_changes.toFixed(3)} of the plans, below the threshold `
+        + `${stop.threshold}.`
+      : `Keep recording: the best next query (${stop.best_query.start} → ${stop.best_query.goal}, `
+        + `the queue's, by ${stop.strategy}) is expected to change `
+        + `${stop.best_plan_changes.toFixed(3)} of the generated plans, the next batch of `
+        + `${stop.batch_size} ${stop.batch_plan_changes.toFixed(2)} `
+        + `(stop when no recording offers ${stop.threshold}).`),
     el("p", { class: "muted" }, `${report.demonstrations} demonstrations by ${report.subjects} `
       + "subject(s) so far."));
 }

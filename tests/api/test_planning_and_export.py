@@ -123,12 +123,13 @@ def test_samples_sorted_by_an_order_are_the_same_draws(client: TestClient) -> No
 
 
 def test_queries_are_ranked_by_normalised_entropy(client: TestClient) -> None:
-    ranked = client.get(f"{API}/queries", params={"object": "ball", "limit": 50}).json()
+    entropy = {"object": "ball", "strategy": "entropy"}
+    ranked = client.get(f"{API}/queries", params={**entropy, "limit": 50}).json()
     assert len(ranked) == 50
     values = [q["normalized_entropy"] for q in ranked]
     assert values == sorted(values, reverse=True)
     assert all(q["object"] == "ball" and q["start"] != q["goal"] for q in ranked)
-    assert client.get(f"{API}/queries/next", params={"object": "ball"}).json() == ranked[0]
+    assert client.get(f"{API}/queries/next", params=entropy).json() == ranked[0]
 
 
 def _normalized_entropy(q: list[float]) -> float:
@@ -206,7 +207,8 @@ def test_settings_change_rebuilds_the_policy(client: TestClient) -> None:
     assert client.get(f"{API}/settings").json() == {"horizon": 5, "p_easy": 0.8,
                                                     "p_complex": 0.2, "p_impossible": 0.0,
                                                     "prior_strength": 30.0,
-                                                    "robot_prior_strength": 10.0}
+                                                    "robot_prior_strength": 10.0,
+                                                    "query_strategy": "expected-plan-change"}
     client.post(f"{API}/demonstrations", json={"object": "ball", "sequence": [24, 14],
                                                 "subject": "S"})
     response = client.put(f"{API}/settings", json={"prior_strength": 0})

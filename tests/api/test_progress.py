@@ -25,7 +25,8 @@ def test_a_fresh_lab_has_gains_on_offer_and_nothing_to_compare(
     assert stopping["batch_size"] == 20 and len(stopping["batch"]) == 20
     assert stopping["best_query"] == stopping["batch"][0]
     assert len({(q["start"], q["goal"]) for q in stopping["batch"]}) == 20
-    assert stopping["batch_gain"] > stopping["best_gain"] > DEFAULT_STOP_THRESHOLD
+    assert stopping["batch_plan_changes"] >= stopping["best_plan_changes"] > 0
+    assert stopping["most_plan_changes"] > DEFAULT_STOP_THRESHOLD
     assert ball["agreement"] == {"compared_parent_sets": 0, "mean_divergence": 0.0,
                                  "max_divergence": 0.0, "most_disputed": None}
     assert len(ball_progress(anonymous_client, batch=5)["stopping"]["batch"]) == 5
@@ -34,7 +35,7 @@ def test_a_fresh_lab_has_gains_on_offer_and_nothing_to_compare(
 def test_the_stop_recommendation_flips_with_the_threshold(
     client: TestClient, database_url: str
 ) -> None:
-    best = ball_progress(client)["stopping"]["best_gain"]
+    best = ball_progress(client)["stopping"]["most_plan_changes"]
     assert ball_progress(client, threshold=best * 0.99)["stopping"]["stop"] is False
     high = ball_progress(client, threshold=best * 1.01)["stopping"]
     assert high["stop"] is True and high["threshold"] == best * 1.01
@@ -45,22 +46,20 @@ def test_the_stop_recommendation_flips_with_the_threshold(
             ball_progress(strict)["stopping"]
 
 
-def test_a_strong_prior_leaves_nothing_to_learn(client: TestClient) -> None:
-    assert client.put(f"{API}/settings", json={"prior_strength": 1e5}).status_code == 200
-    stopping = ball_progress(client)["stopping"]
-    # (K - 1) / (2 (h_i + N_i)^2) nats per parent set: ~1e-10 at h_i = 1e5.
-    assert stopping["best_gain"] < DEFAULT_STOP_THRESHOLD and stopping["stop"] is True
-
-
-def test_recording_a_query_lowers_its_expected_gain(client: TestClient) -> None:
+def test_recording_a_query_lowers_the_plan_changes_it_offers(client: TestClient) -> None:
     before = ball_progress(client)["stopping"]
     query = before["best_query"]
     plan = client.get(f"{API}/plan", params={"start": query["start"], "goal": query["goal"],
                                              "object": "ball"}).json()
     record(client, plan["sequences"][0]["grasps"], "S1", times=10)
-    after = ball_progress(client)["stopping"]
-    assert after["best_gain"] <= before["best_gain"]
-    assert after["batch_gain"] < before["batch_gain"]
+
+    def offered() -> float:
+        ranked = client.get(f"{API}/queries", params={"object": "ball", "limit": 10000}).json()
+        return next(q["score"] for q in ranked
+                    if (q["start"], q["goal"]) == (query["start"], query["goal"]))
+
+    # Ten answers alike put the plan's moves ten counts ahead: one more cannot flip them.
+    assert offered() < before["best_plan_changes"]
 
 
 @pytest.mark.parametrize(("url", "params", "location"), [

@@ -63,6 +63,7 @@ def test_concurrent_retries_with_one_key_store_once(client) -> None:
 
 
 def test_claims_hand_out_distinct_queries_in_rank_order(client) -> None:
+    assert client.put(f"{API}/settings", json={"query_strategy": "entropy"}).status_code == 200
     ranked = client.get(f"{API}/queries", params={"object": "ball", "limit": 3}).json()
     first = client.post(f"{API}/queries/claim", json={"object": "ball", "station": "A"}).json()
     second = client.post(f"{API}/queries/claim", json={"object": "ball", "station": "B"}).json()

@@ -15,6 +15,9 @@ from numpy.testing import assert_allclose, assert_array_equal
 from app.model.active import rank_parent_sets
 from app.model.lab import build_lab_model
 from app.model.strategies import (
+    BASE_STRATEGIES,
+    DEFAULT_QUEUE_STRATEGY,
+    QUEUE_STRATEGIES,
     STRATEGY_NAMES,
     dirichlet_parameters,
     expected_kl_reduction,
@@ -29,6 +32,7 @@ from app.model.strategies import (
     object_plans,
     path_gain,
     plan_traffic,
+    queue_strategy,
     strategy,
     top_queries,
 )
@@ -319,3 +323,12 @@ def test_joint_batches_spread_where_top_k_would_repeat_one_recording() -> None:
     # Pending (leased) queries are not chosen again and count as recorded.
     later = joint_queries({0: belief}, kl_path_values, 3, pending={0: [joint[0]]})
     assert [q[1:] for q in later] == joint[1:]
+
+
+def test_the_queue_offers_every_strategy_but_random() -> None:
+    assert set(QUEUE_STRATEGIES) == set(BASE_STRATEGIES) - {"random"}
+    assert DEFAULT_QUEUE_STRATEGY in QUEUE_STRATEGIES
+    assert queue_strategy("entropy", 3).name == "batch-entropy"
+    assert queue_strategy("expected-plan-change", 3).joint
+    with pytest.raises(ValueError, match="margin"):
+        queue_strategy("random")

@@ -20,7 +20,7 @@ from app.services.lab_cache import lab_cache
 def test_replaying_the_ball_experiment_changes_entropy_as_eq17_says(database_url: str) -> None:
     cache = lab_cache(database_url)
     before = cache.current()
-    top = queries.ranked(before, object_id="ball", limit=20)
+    top = queries.ranked(before, object_id="ball", limit=20, strategy="entropy")  # the paper's
     assert len(top) == 20
     rng = np.random.default_rng(2013)
     demonstrated = []

@@ -40,7 +40,7 @@ def _dense_ranking(snapshot: LabSnapshot, policy: str) -> list[tuple]:
 
 @pytest.mark.parametrize("policy", ["initial", "learned"])
 def test_ranking_equals_the_dense_ranking(snapshot: LabSnapshot, policy: str) -> None:
-    found = queries.ranked(snapshot, limit=queries.MAX_LIMIT, policy=policy)
+    found = queries.ranked(snapshot, limit=queries.MAX_LIMIT, policy=policy, strategy="entropy")
     expected = _dense_ranking(snapshot, policy)[:queries.MAX_LIMIT]
     assert [(q.object, q.start, q.goal, q.actions, q.demonstrations) for q in found] == [
         (o, s, g, k, n) for o, s, g, _, _, k, n in expected]
@@ -50,8 +50,8 @@ def test_ranking_equals_the_dense_ranking(snapshot: LabSnapshot, policy: str) ->
 
 
 def test_ranking_of_one_object_is_its_part_of_the_whole(snapshot: LabSnapshot) -> None:
-    every = queries.ranked(snapshot, limit=queries.MAX_LIMIT)
-    pen = queries.ranked(snapshot, object_id="pen", limit=queries.MAX_LIMIT)
+    every = queries.ranked(snapshot, limit=queries.MAX_LIMIT, strategy="entropy")
+    pen = queries.ranked(snapshot, object_id="pen", limit=queries.MAX_LIMIT, strategy="entropy")
     assert pen == [q for q in every if q.object == "pen"]
 
 

@@ -45,8 +45,8 @@ def read_settings(snapshot: SnapshotDep) -> Hyperparameters:
 def update_settings(
     body: HyperparametersUpdate, session: WriteSessionDep, identity: Admin
 ) -> Hyperparameters:
-    """Change the prior strengths (h_i, the robot's Beta prior), class probabilities or horizon;
-    the policy is rebuilt."""
+    """Change the prior strengths (h_i, the robot's Beta prior), class probabilities, horizon
+    (the policy is rebuilt) or the query strategy of the Record queue and the advice."""
     return hyperparameters.update(
         session=session, identity=identity, **body.model_dump(exclude_none=True)
     )

@@ -29,11 +29,13 @@ def object_progress(
     batch: Annotated[int, Query(ge=1, le=progress.MAX_BATCH)] = PAPER_BATCH,
     threshold: Annotated[float | None, Query(
         ge=0, allow_inf_nan=False,
-        description="stop below this expected gain (nats); default: the stop_threshold setting",
+        description="stop below this many expected plan changes of the best next recording; "
+        "default: the stop_threshold setting",
     )] = None,
 ) -> list[ObjectProgressPublic]:
-    """Per object: demonstrations so far, the expected information gain of the best next query
-    and of the next batch with a recommended stop, and a summary of the subjects' agreement."""
+    """Per object: demonstrations so far, the lab strategy's best next query and next batch (the
+    Record queue's) with the plans they are expected to change and a recommended stop, and a
+    summary of the subjects' agreement."""
     return progress.progress(session, snapshot, object_id=object, batch=batch,
                              threshold=threshold, default_threshold=settings.stop_threshold)
 

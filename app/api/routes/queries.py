@@ -8,11 +8,15 @@ from fastapi import APIRouter, Query
 
 from app.api.deps import SnapshotDep
 from app.api.schemas import ObjectFilter
+from app.model.strategies import QueryStrategy
 from app.services import queries
 from app.services.planning import PolicyChoice
 from app.services.queries import ParentSetEntropyPublic, QueryPublic
 
 router = APIRouter(tags=["active learning"])
+
+StrategyFilter = Annotated[QueryStrategy | None, Query(
+    description="ranking strategy; default: the lab's query_strategy setting")]
 
 
 @router.get("/queries", response_model=list[QueryPublic])
@@ -21,18 +25,21 @@ def ranked_queries(
     object: ObjectFilter = None,
     limit: Annotated[int, Query(ge=1, le=queries.MAX_LIMIT)] = 20,
     policy: PolicyChoice = "learned",
+    strategy: StrategyFilter = None,
 ) -> list[QueryPublic]:
-    """Parent sets (start, goal, object) by normalised entropy, best query first (eq. 19)."""
-    return queries.ranked(snapshot, object_id=object, limit=limit, policy=policy)
+    """Parent sets (start, goal, object) by the query strategy (default: the lab's
+    query_strategy setting), best query first."""
+    return queries.ranked(snapshot, object_id=object, limit=limit, policy=policy,
+                          strategy=strategy)
 
 
 @router.get("/queries/next", response_model=QueryPublic)
 def next_query(
     snapshot: SnapshotDep, object: ObjectFilter = None,
-    policy: PolicyChoice = "learned",
+    policy: PolicyChoice = "learned", strategy: StrategyFilter = None,
 ) -> QueryPublic:
-    """The single most useful demonstration to record next."""
-    return queries.next_query(snapshot, object_id=object, policy=policy)
+    """The single most useful demonstration to record next, by the query strategy."""
+    return queries.next_query(snapshot, object_id=object, policy=policy, strategy=strategy)
 
 
 @router.get("/entropy", response_model=list[ParentSetEntropyPublic])
