@@ -13,6 +13,7 @@ from app.cli import (
     robot,
     seed,
     serve,
+    settings,
     simulate,
     tokens,
 )
@@ -25,6 +26,7 @@ app = typer.Typer(
 model_commands.register(app)
 serve.register(app)
 simulate.register(app)
+settings.register(app)
 figures.register(app)
 robot.register(app)
 glove.register(app)

@@ -20,6 +20,7 @@ from app.cli.common import (
 )
 from app.figures.progress import draw_transition_graph
 from app.model.planning import PlanOrder
+from app.model.strategies import QUEUE_STRATEGIES
 from app.services import export as export_service
 from app.services import graph as graph_service
 from app.services import planning, queries
@@ -108,20 +109,25 @@ def query_list(
     object: ObjectFilterOption = None,
     top: Annotated[int, typer.Option("--top", help="How many.")] = 20,
     policy: PolicyOption = "learned",
+    strategy: Annotated[str | None, typer.Option(
+        help=f"Ranking strategy: {', '.join(QUEUE_STRATEGIES)} [default: the lab's "
+        "query_strategy setting]", show_default=False)] = None,
     database_url: DatabaseOption = None,
     as_json: JsonOption = False,
 ) -> None:
-    """Print the parent sets to demonstrate next, by normalised entropy (eq. 19)."""
+    """Print the parent sets to demonstrate next, by the lab's query strategy (or the one
+    given; entropy is the paper's, eq. 19)."""
     _, cache = open_lab(database_url)
     with user_errors():
-        found = queries.ranked(cache.current(), object_id=object, limit=top, policy=policy)
+        found = queries.ranked(cache.current(), object_id=object, limit=top, policy=policy,
+                               strategy=strategy)
     if as_json:
         print_json(found)
         return
-    print_table(["object", right("start"), right("goal"), right("H_norm"), right("H"),
-                 right("actions"), right("demos")],
-                ([q.object, q.start, q.goal, f"{q.normalized_entropy:.4f}", f"{q.entropy:.4f}",
-                  q.actions, q.demonstrations] for q in found))
+    print_table(["object", right("start"), right("goal"), right("score"), right("H_norm"),
+                 right("H"), right("actions"), right("demos")],
+                ([q.object, q.start, q.goal, f"{q.score:.4g}", f"{q.normalized_entropy:.4f}",
+                  f"{q.entropy:.4f}", q.actions, q.demonstrations] for q in found))
 
 
 def export(

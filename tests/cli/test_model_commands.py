@@ -72,8 +72,9 @@ def test_queries_json_is_ranked(database_url: str) -> None:
                  database_url=database_url)
     rows = json.loads(result.output)
     assert len(rows) == 5
-    assert {"object", "start", "goal", "normalized_entropy", "entropy", "actions"} <= set(rows[0])
-    values = [r["normalized_entropy"] for r in rows]
+    assert {"object", "start", "goal", "strategy", "score", "normalized_entropy", "entropy",
+            "actions"} <= set(rows[0])
+    values = [r["score"] for r in rows]
     assert values == sorted(values, reverse=True)
 
 
@@ -110,3 +111,16 @@ def test_graph_prints_the_groups_and_draws_a_png(database_url: str, tmp_path: Pa
     assert target.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     text = run("graph", database_url=database_url).output
     assert "no hubs" in text and "group A: 1 Large Diameter" in text  # seed_data/README.md
+
+
+def test_settings_show_and_change_the_query_strategy(database_url: str) -> None:
+    shown = run("settings", database_url=database_url)
+    assert shown.exit_code == 0 and "query_strategy: expected-plan-change" in shown.output
+    changed = run("settings", "--query-strategy", "entropy", "--json", database_url=database_url)
+    assert changed.exit_code == 0 and json.loads(changed.output)["query_strategy"] == "entropy"
+    ranked = json.loads(run("queries", "--object", "ball", "--top", "3", "--json",
+                            database_url=database_url).output)
+    assert [q["strategy"] for q in ranked] == ["entropy"] * 3
+    refused = run("settings", "--query-strategy", "random", database_url=database_url)
+    assert refused.exit_code == 2 and "must be one of entropy" in refused.output
+    assert "query_strategy: entropy" in run("settings", database_url=database_url).output

@@ -16,7 +16,7 @@ def test_simulate_a_small_run(tmp_path: Path) -> None:
     done = runner.invoke(app, ["simulate", "--budget", "5", "--seeds", "1", "--subjects", "2",
                                "--json", str(curves), "--png", str(figure)])
     assert done.exit_code == 0, done.output
-    assert "ball: KL(target || prior)" in done.output and "entropy" in done.output
+    assert "ball: plan regret" in done.output and "expected-plan-change" in done.output
     document = json.loads(curves.read_text())
     assert document["settings"] | {"budget": 5, "seeds": 1, "subjects": 2} == \
         document["settings"]
@@ -33,7 +33,7 @@ def test_experiment_paper_ball(tmp_path: Path, database_url: str) -> None:
     document = json.loads((output / "paper_ball.json").read_text())
     # The 20 queried parent sets are the lab's 20 best queries under the initial policy.
     top = json.loads(run("queries", "--object", "ball", "--top", "20", "--policy", "initial",
-                         "--json", database_url=database_url).output)
+                         "--strategy", "entropy", "--json", database_url=database_url).output)
     queried = [(q["start"], q["goal"]) for q in document["queried"]]
     assert queried == [(q["start"], q["goal"]) for q in top]
     # Five subjects record each of them once, from its start to its goal.

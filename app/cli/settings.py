@@ -1,0 +1,45 @@
+"""`inhand settings`: show or change the lab settings, as PUT /settings does."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import typer
+
+from app.cli.common import DatabaseOption, JsonOption, open_lab, print_json, user_errors
+from app.db.engine import session_scope
+from app.db.repository import read_hyperparameters
+from app.model.strategies import QUEUE_STRATEGIES
+from app.services import hyperparameters
+
+
+def settings(
+    query_strategy: Annotated[str | None, typer.Option(
+        help=f"Strategy ranking the Record queue and the Progress advice: "
+        f"{', '.join(QUEUE_STRATEGIES)}.", show_default=False)] = None,
+    horizon: Annotated[int | None, typer.Option(help="Horizon D (transitions per plan).",
+                                                show_default=False)] = None,
+    prior_strength: Annotated[float | None, typer.Option(
+        help="Default prior strength h_i (eq. 17).", show_default=False)] = None,
+    database_url: DatabaseOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Show the lab settings, or change those given (the model is rebuilt on the next read)."""
+    url, _ = open_lab(database_url)
+    changes = {"query_strategy": query_strategy, "horizon": horizon,
+               "prior_strength": prior_strength}
+    with user_errors(), session_scope(url, write=True) as session:
+        if any(value is not None for value in changes.values()):
+            found = hyperparameters.update(session=session, **changes)
+        else:
+            found = read_hyperparameters(session)
+    if as_json:
+        print_json(found)
+        return
+    for name, value in found.model_dump().items():
+        typer.echo(f"{name}: {value}")
+
+
+def register(app: typer.Typer) -> None:
+    """Add `settings` to the `inhand` command line."""
+    app.command("settings")(settings)
