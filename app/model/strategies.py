@@ -19,7 +19,8 @@ Aimed at plans (issue 15; the generated plan takes each parent set's most probab
   learned policy (`margins`): where the generated plan's choice is least sure.
 - ``expected-plan-change``: the expected number of the object's generated plans whose choice
   flips after one more recording of the query, over the parent sets it passes through
-  (`expected_plan_changes`, `path_gain`).
+  (`expected_plan_changes`, `path_gain`); ties (all queries at 0 once no single recording can
+  flip a plan's move) go to the expected-kl-path value.
 
 ``batch-X`` takes the top k of X at once (as the paper's batch of 20); ``joint-X`` chooses the k
 jointly: greedily, each next query scored as if the ones already chosen had been recorded with
@@ -300,6 +301,10 @@ BELIEF_SCORERS: dict[str, BeliefScorer] = {
     "expected-plan-change": plan_change_values,
 }
 
+#: Tie-breaking values of belief strategies: expected plan changes are 0 for every query once
+#: no recording can flip a plan's move, and would then ask the first query forever.
+_BELIEF_TIES: dict[str, BeliefScorer] = {"expected-plan-change": kl_path_values}
+
 #: The belief strategies that need the plans' traffic.
 PLAN_STRATEGIES = frozenset({"expected-plan-change"})
 
@@ -364,7 +369,7 @@ def rank_queries(
         for start, goal in pending.get(m, ()):
             decided[start, goal] = False
         if name in BELIEF_SCORERS:
-            primary, secondary = BELIEF_SCORERS[name](beliefs[m]), np.zeros(decided.shape)
+            primary, secondary = belief_values(name, beliefs[m])
         else:
             primary, secondary = _POLICY_VALUES[name](model, m, rng, policy)
         states, goals = np.nonzero(decided)
@@ -386,37 +391,54 @@ def top_queries(scores: NDArray[np.floating], k: int) -> list[tuple[int, int]]:
     return [(int(states[i]), int(goals[i])) for i in order]
 
 
+def belief_values(
+    name: str, belief: ObjectBelief
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The (primary, tie-breaking) values (N, N) of the belief strategy `name`."""
+    tie = _BELIEF_TIES.get(name)
+    return (BELIEF_SCORERS[name](belief),
+            tie(belief) if tie is not None else np.zeros(belief.decided.shape))
+
+
 def joint_queries(
-    beliefs: Mapping[int, ObjectBelief], values: BeliefScorer, k: int,
-    pending: Pending | None = None,
+    beliefs: Mapping[int, ObjectBelief], name: str, k: int, pending: Pending | None = None,
 ) -> list[tuple[int, int, int]]:
     """Return up to k distinct (object, state, goal) chosen jointly: greedily, each the best by
-    `values` of the beliefs after the `pending` queries and the ones already chosen
-    (`ObjectBelief.after`); ties by object, state, goal ascending."""
+    the belief strategy `name` (`belief_values`) of the beliefs after the `pending` queries and
+    the ones already chosen (`ObjectBelief.after`); ties by object, state, goal ascending."""
     if k < 1:
         raise ValueError("batch size must be >= 1")
     pending = pending or {}
-    beliefs, scores = dict(beliefs), {}
+    beliefs, taken = dict(beliefs), {}
     for m, belief in beliefs.items():
-        taken = np.zeros_like(belief.decided)
+        taken[m] = np.zeros_like(belief.decided)
         for start, goal in pending.get(m, ()):
             belief = belief.after(start, goal)
-            taken[start, goal] = True
+            taken[m][start, goal] = True
         beliefs[m] = belief
-        scores[m] = (taken, np.where(belief.decided & ~taken, values(belief), -np.inf))
+
+    def best_of(m: int) -> tuple[float, float, int, int, int] | None:
+        """The best free query of object m as a sort key (higher first) with its indices."""
+        primary, secondary = belief_values(name, beliefs[m])
+        states, goals = np.nonzero(beliefs[m].decided & ~taken[m])
+        if not states.size:
+            return None
+        i = np.lexsort((goals, states, -secondary[states, goals], -primary[states, goals]))[0]
+        state, goal = int(states[i]), int(goals[i])
+        return float(primary[state, goal]), float(secondary[state, goal]), -m, state, goal
+
+    candidates = {m: best_of(m) for m in beliefs}
     chosen: list[tuple[int, int, int]] = []
     while len(chosen) < k:
-        best = max(((float(score.max()), -m) for m, (_, score) in scores.items()
-                    if np.isfinite(score).any()), default=None)
-        if best is None:
+        found = [c for c in candidates.values() if c is not None]
+        if not found:
             break
-        m = -best[1]
-        taken, score = scores[m]
-        state, goal = top_queries(score, 1)[0]
+        _, _, negative_m, state, goal = max(found, key=lambda c: c[:3])
+        m = -negative_m
         chosen.append((m, state, goal))
-        taken[state, goal] = True
+        taken[m][state, goal] = True
         beliefs[m] = beliefs[m].after(state, goal)
-        scores[m] = (taken, np.where(beliefs[m].decided & ~taken, values(beliefs[m]), -np.inf))
+        candidates[m] = best_of(m)
     return chosen
 
 
@@ -441,8 +463,8 @@ class Strategy:
             raise ValueError("batch size must be >= 1")
         if self.joint:
             objects = range(model.n_objects) if objects is None else objects
-            return joint_queries(_beliefs(model, objects, {}, self.base),
-                                 BELIEF_SCORERS[self.base], size, pending)
+            return joint_queries(_beliefs(model, objects, {}, self.base), self.base, size,
+                                 pending)
         return rank_queries(model, self.base, rng, objects=objects, pending=pending).first(size)
 
 

@@ -24,3 +24,20 @@ def test_progress_page_shows_stopping_advice_and_disagreement(lab: Lab, page: Pa
     assert ("Keep recording" in advice or "Stop" in advice) and "subject(s) so far" in advice
     agreement = page.locator("#agreement").inner_text()
     assert f"{query['start']} → {query['goal']}" in agreement
+
+
+def test_the_record_queue_and_the_progress_advice_name_the_same_query(
+    lab: Lab, page: Page
+) -> None:
+    # Issue 14 bug 7: both rank by the lab's query_strategy setting.
+    strategy = lab.api.get("/settings").json()["query_strategy"]
+    page.goto(lab.page_url("/"))
+    page.select_option("#object-choice", "book")
+    query = page.locator("#query[data-object='book']")
+    query.wait_for()
+    queued = f"{query.get_attribute('data-start')} → {query.get_attribute('data-goal')}"
+    assert page.locator("#query-strategy").inner_text() == strategy
+    page.goto(lab.page_url("/progress.html?object=book"))
+    page.wait_for_selector("body[data-loaded]", timeout=30000)
+    advice = page.locator("#advice").inner_text()
+    assert f"best next query ({queued}, the queue's, by {strategy})" in advice

@@ -31,8 +31,10 @@ from app.model.strategies import (
     object_belief,
     object_plans,
     path_gain,
+    plan_change_values,
     plan_traffic,
     queue_strategy,
+    rank_queries,
     strategy,
     top_queries,
 )
@@ -311,7 +313,7 @@ def test_joint_batches_spread_where_top_k_would_repeat_one_recording() -> None:
     joint = [q[1:] for q in strategy("joint-expected-kl-path", batch=4).select(model, rng)]
     assert joint[0] == top[0] and len(set(joint)) == 4 and joint != top
     belief = object_belief(model, 0)
-    assert joint == [q[1:] for q in joint_queries({0: belief}, kl_path_values, 4)]
+    assert joint == [q[1:] for q in joint_queries({0: belief}, "expected-kl-path", 4)]
     # The joint batch's value, each counted after the ones before it, beats the top k's.
     def batch_value(batch: list[tuple[int, int]]) -> float:
         value, state = 0.0, belief
@@ -321,7 +323,7 @@ def test_joint_batches_spread_where_top_k_would_repeat_one_recording() -> None:
         return value
     assert batch_value(joint) >= batch_value(top)
     # Pending (leased) queries are not chosen again and count as recorded.
-    later = joint_queries({0: belief}, kl_path_values, 3, pending={0: [joint[0]]})
+    later = joint_queries({0: belief}, "expected-kl-path", 3, pending={0: [joint[0]]})
     assert [q[1:] for q in later] == joint[1:]
 
 
@@ -332,3 +334,21 @@ def test_the_queue_offers_every_strategy_but_random() -> None:
     assert queue_strategy("expected-plan-change", 3).joint
     with pytest.raises(ValueError, match="margin"):
         queue_strategy("random")
+
+
+def test_plan_change_ties_go_to_the_path_kl_value() -> None:
+    # Every move of every parent set 3 counts ahead of the next: no single recording flips a
+    # plan, so expected plan changes are 0 everywhere and the path KL value decides.
+    p = np.array([[0, 0.8, 0.2, 0.8], [0.8, 0, 0.8, 0.2], [0.2, 0.8, 0, 0.8], [0.8, 0.2, 0.8, 0]])
+    base = _model(p, 3)
+    counts = np.rint(40 * base.prior.q).astype(np.int64)
+    counts += np.where(counts > 0, 3 * np.arange(4), 0)
+    counts[:, np.arange(4), :, np.arange(4)] = 0
+    model = _model(p, 3, counts)
+    assert np.all(plan_change_values(object_belief(model, 0)) == 0)
+    rng = np.random.default_rng(0)
+    by_plans = rank_queries(model, "expected-plan-change", rng)
+    by_kl = rank_queries(model, "expected-kl-path", rng)
+    assert by_plans.first(len(by_kl)) == by_kl.first(len(by_kl))
+    assert strategy("joint-expected-plan-change", 3).select(model, rng) == \
+        strategy("joint-expected-kl-path", 3).select(model, rng)
