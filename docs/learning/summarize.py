@@ -1,0 +1,83 @@
+"""The README's learning-science tables (issue 15), from the `inhand simulate --json` files here.
+
+    python docs/learning/summarize.py
+
+Each NAME.json is one run (`docs/learning/runs.sh` lists them); NAME-plan-change.json reruns
+random and expected-plan-change on the same populations after its tie-break was fixed, and
+replaces the run's expected-plan-change row (its random row must be the run's, number for
+number: the populations are the same). Prints markdown: per run, plan regret after the budget
+(paired difference against random +- standard error), plan agreement, the recordings to halve
+the initial regret (seed-mean curve, and the median over seeds), and the stopping advice.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from statistics import median
+from typing import Any
+
+HERE = Path(__file__).parent
+
+
+def load(name: str) -> dict[str, Any]:
+    """A run's document with the rerun's expected-plan-change row merged in."""
+    document = json.loads((HERE / f"{name}.json").read_text())
+    rerun = HERE / f"{name}-plan-change.json"
+    if rerun.exists():
+        fixed = json.loads(rerun.read_text())["summary"]["strategies"]
+        rows = document["summary"]["strategies"]
+        same = all(math.isclose(fixed["random"][key], rows["random"][key], rel_tol=1e-9)
+                   for key in ("plan_regret", "plan_agreement", "kl"))
+        if not same:
+            raise SystemExit(f"{rerun.name}: random differs from {name}.json's")
+        rows["expected-plan-change"] = fixed["expected-plan-change"]
+    return document
+
+
+def _recordings(value: float | None) -> str:
+    return "never" if value is None else f"{value:.0f}"
+
+
+def _median_of_seeds(values: list[float | None]) -> str:
+    """Median over seeds, a seed that never gets there counting as beyond the budget."""
+    if sum(v is None for v in values) * 2 >= len(values):
+        return "never"
+    return f"{median(math.inf if v is None else v for v in values):.0f}"
+
+
+def table(name: str) -> str:
+    """One run's markdown table."""
+    document = load(name)
+    settings, summary = document["settings"], document["summary"]
+    lines = [f"**{name}** ({settings['object']}, {settings['budget']} recordings, "
+             f"{settings['seeds']} seeds, subject concentration "
+             f"{settings['subject_concentration']:g}): plan regret before learning "
+             f"{summary['initial_plan_regret']:.4f}, agreement "
+             f"{summary['initial_plan_agreement']:.3f}", "",
+             "| strategy | plan regret | vs random (+- s.e.) | agreement | to halve regret "
+             "(mean curve / median seed) | KL | stop advice: at / agreement cost |",
+             "|---|---|---|---|---|---|---|"]
+    for strategy, row in summary["strategies"].items():
+        stop = row["stopping"]
+        lines.append(
+            f"| {strategy} | {row['plan_regret']:.4f} | "
+            f"{row['plan_regret_minus_reference']:+.4f} +- "
+            f"{row['plan_regret_minus_reference_se']:.4f} | {row['plan_agreement']:.3f} | "
+            f"{_recordings(row['recordings_to_half_regret'])} / "
+            f"{_median_of_seeds(row['recordings_to_half_regret_by_seed'])} | "
+            f"{row['kl']:.4f} | {stop['recordings_at_stop']:.0f} / "
+            f"{stop['plan_agreement_cost']:+.3f} |")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    """Print every run's table, the runs in the order they were made."""
+    names = sorted(p.stem for p in HERE.glob("*.json") if not p.stem.endswith("-plan-change"))
+    for name in names:
+        print(table(name), end="\n\n")
+
+
+if __name__ == "__main__":
+    main()
