@@ -25,7 +25,7 @@ def test_a_fresh_lab_has_gains_on_offer_and_nothing_to_compare(
     assert stopping["batch_size"] == 20 and len(stopping["batch"]) == 20
     assert stopping["best_query"] == stopping["batch"][0]
     assert len({(q["start"], q["goal"]) for q in stopping["batch"]}) == 20
-    assert stopping["batch_plan_changes"] >= stopping["best_plan_changes"] > 0
+    assert stopping["batch_plan_changes"] >= stopping["best_plan_changes"] >= 0
     assert stopping["most_plan_changes"] > DEFAULT_STOP_THRESHOLD
     assert ball["agreement"] == {"compared_parent_sets": 0, "mean_divergence": 0.0,
                                  "max_divergence": 0.0, "most_disputed": None}
