@@ -47,19 +47,20 @@ def test_the_stop_recommendation_flips_with_the_threshold(
 
 
 def test_recording_a_query_lowers_the_plan_changes_it_offers(client: TestClient) -> None:
-    before = ball_progress(client)["stopping"]
-    query = before["best_query"]
+    by_plans = {"object": "ball", "strategy": "expected-plan-change", "limit": 10000}
+
+    def offered(start: int, goal: int) -> float:
+        ranked = client.get(f"{API}/queries", params=by_plans).json()
+        return next(q["score"] for q in ranked if (q["start"], q["goal"]) == (start, goal))
+
+    query = client.get(f"{API}/queries", params=by_plans).json()[0]
+    before = offered(query["start"], query["goal"])
+    assert before > 0
     plan = client.get(f"{API}/plan", params={"start": query["start"], "goal": query["goal"],
                                              "object": "ball"}).json()
     record(client, plan["sequences"][0]["grasps"], "S1", times=10)
-
-    def offered() -> float:
-        ranked = client.get(f"{API}/queries", params={"object": "ball", "limit": 10000}).json()
-        return next(q["score"] for q in ranked
-                    if (q["start"], q["goal"]) == (query["start"], query["goal"]))
-
     # Ten answers alike put the plan's moves ten counts ahead: one more cannot flip them.
-    assert offered() < before["best_plan_changes"]
+    assert offered(query["start"], query["goal"]) < before
 
 
 @pytest.mark.parametrize(("url", "params", "location"), [
