@@ -20,6 +20,7 @@ from pydantic import (
 )
 
 from app.model.planning import PlanOrder
+from app.model.strategies import QueryStrategy
 from app.services.auth import Role
 from app.services.claims import MAX_LEASE_SECONDS
 from app.services.glove_streams import MAX_CHANNELS, MAX_FRAMES
@@ -135,6 +136,8 @@ class HyperparametersUpdate(_Strict):
                                              description="an impossible transition has p = 0")
     prior_strength: PriorStrength | None = None
     robot_prior_strength: PriorStrength | None = None
+    query_strategy: QueryStrategy | None = Field(
+        default=None, description="the strategy ranking the Record queue and the advice")
 
 
 class PriorStrengthCreate(_Strict):

@@ -1,4 +1,5 @@
-"""Changing the policy hyperparameters: class probabilities, prior strengths, horizon."""
+"""Changing the lab settings: class probabilities, prior strengths, horizon (the policy's
+hyperparameters) and the strategy ranking the Record queue."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ from sqlalchemy.orm import Session
 
 from app.db.repository import Hyperparameters, bump_revision, read_hyperparameters
 from app.db.tables import DemonstrationRow, HyperparametersRow, PriorStrengthOverrideRow
+from app.model.strategies import QUEUE_STRATEGIES
 from app.services.auth import Identity, log_write
 from app.services.errors import Conflict, InvalidInput
 from app.services.lab_cache import LabCache
@@ -67,17 +69,22 @@ def update(
     *, session: Session, horizon: int | None = None, p_easy: float | None = None,
     p_complex: float | None = None, p_impossible: float | None = None,
     prior_strength: float | None = None, robot_prior_strength: float | None = None,
-    identity: Identity | None = None,
+    query_strategy: str | None = None, identity: Identity | None = None,
 ) -> Hyperparameters:
-    """Change any of the hyperparameters; the model is rebuilt on the next read. The settings
-    that result must satisfy VALIDITY_RULE (else InvalidInput naming the field), and the horizon
-    must leave every standing demonstration valid (else Conflict: they would be refused, and
-    could not be retracted). Nothing changes on a refusal."""
+    """Change any of the settings; the model is rebuilt on the next read. The settings that
+    result must satisfy VALIDITY_RULE and name a queue strategy (else InvalidInput naming the
+    field), and the horizon must leave every standing demonstration valid (else Conflict: they
+    would be refused, and could not be retracted). Nothing changes on a refusal."""
     given = {name: value for name, value in (
         ("horizon", horizon), ("p_easy", p_easy), ("p_complex", p_complex),
         ("p_impossible", p_impossible), ("prior_strength", prior_strength),
         ("robot_prior_strength", robot_prior_strength)) if value is not None}
     _check_valid(read_hyperparameters(session).model_copy(update=given), set(given))
+    if query_strategy is not None:
+        if query_strategy not in QUEUE_STRATEGIES:
+            raise InvalidInput(f"query_strategy must be one of {', '.join(QUEUE_STRATEGIES)}",
+                               ("body", "query_strategy"))
+        given["query_strategy"] = query_strategy
     if horizon is not None and horizon < (longest := _longest_standing_demonstration(session)):
         raise Conflict(f"a standing demonstration has {longest} transitions, more than horizon "
                        f"{horizon} allows: retract it first, or keep horizon >= {longest}",

@@ -10,16 +10,31 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
-from numpy.testing import assert_allclose
+from numpy.testing import assert_allclose, assert_array_equal
 
 from app.model.active import rank_parent_sets
 from app.model.lab import build_lab_model
 from app.model.strategies import (
+    BASE_STRATEGIES,
+    DEFAULT_QUEUE_STRATEGY,
+    QUEUE_STRATEGIES,
     STRATEGY_NAMES,
     dirichlet_parameters,
     expected_kl_reduction,
+    expected_plan_changes,
+    expected_visits,
+    flip_probabilities,
+    joint_queries,
+    kl_path_values,
+    kl_values,
+    margins,
+    object_belief,
+    object_plans,
     path_gain,
-    query_gains,
+    plan_change_values,
+    plan_traffic,
+    queue_strategy,
+    rank_queries,
     strategy,
     top_queries,
 )
@@ -132,10 +147,10 @@ def test_dirichlet_parameters_are_prior_pseudo_counts_plus_counts() -> None:
     assert np.all(alpha[[0, 1, 2], [0, 1, 2]] == 0)  # terminal parent sets
 
 
-def test_query_gains_are_zero_outside_decided_parent_sets() -> None:
+def test_path_kl_values_are_zero_outside_decided_parent_sets() -> None:
     p = np.array([[0, 0.8, 0], [0.8, 0, 0.2], [0, 0, 0]])
     model = _model(p)
-    gains = query_gains(model, 0)
+    gains = kl_path_values(object_belief(model, 0, plans=False))
     assert np.all(gains[~model.learned.decided[0]] == 0)
     assert np.all(gains[model.learned.decided[0]] >= 0)
     # A single possible move teaches nothing; a choice does.
@@ -156,29 +171,30 @@ def test_top_queries_are_distinct_best_first_ties_by_state_then_goal() -> None:
 def test_entropy_batch_is_the_paper_ranking(p: np.ndarray, k: int) -> None:
     model = _model(p)
     ranked = rank_parent_sets(model.learned, 0)
-    chosen = strategy("batch-entropy", batch=k).select(model, 0, np.random.default_rng(0))
-    assert chosen == list(zip(ranked.state[:k].tolist(), ranked.goal[:k].tolist(), strict=True))
+    chosen = strategy("batch-entropy", batch=k).select(model, np.random.default_rng(0))
+    assert chosen == [(0, s, g) for s, g in zip(ranked.state[:k].tolist(),
+                                                ranked.goal[:k].tolist(), strict=True)]
 
 
 @settings(max_examples=30, deadline=None)
 @given(_P, st.sampled_from(STRATEGY_NAMES))
 def test_every_strategy_picks_distinct_decided_parent_sets(p: np.ndarray, name: str) -> None:
     model = _model(p)
-    chosen = strategy(name, batch=5).select(model, 0, np.random.default_rng(1))
+    chosen = strategy(name, batch=5).select(model, np.random.default_rng(1))
     decided = int(model.learned.decided[0].sum())
-    expected = min(decided, 5 if name.startswith("batch-") else 1)
+    expected = min(decided, 5 if name.startswith(("batch-", "joint-")) else 1)
     assert len(chosen) == len(set(chosen)) == expected
-    assert all(model.learned.decided[0, s, g] for s, g in chosen)
+    assert all(m == 0 and model.learned.decided[0, s, g] for m, s, g in chosen)
 
 
 def test_expected_kl_prefers_the_less_recorded_parent_set() -> None:
     p = np.full((3, 3), 0.8)
     counts = np.zeros((1, 3, 3, 3), dtype=np.int64)
     model = _model(p, 2, counts)
-    first = strategy("expected-kl").select(model, 0, np.random.default_rng(0))[0]
-    counts[0, first[0], first[1], [g for g in range(3) if g != first[0]]] = 50
+    first = strategy("expected-kl").select(model, np.random.default_rng(0))[0]
+    counts[0, first[1], first[2], [g for g in range(3) if g != first[1]]] = 50
     recorded = _model(p, 2, counts)
-    assert strategy("expected-kl").select(recorded, 0, np.random.default_rng(0))[0] != first
+    assert strategy("expected-kl").select(recorded, np.random.default_rng(0))[0] != first
 
 
 def test_unknown_strategy_names_the_allowed_ones() -> None:
@@ -186,3 +202,153 @@ def test_unknown_strategy_names_the_allowed_ones() -> None:
         strategy("greedy")
     assert strategy("batch-random", batch=7).batch == 7
     assert strategy("random", batch=7).batch == 1
+
+
+_ROWS = arrays(np.float64, st.tuples(st.integers(1, 3), st.integers(2, 5)),
+               elements=st.sampled_from([0.0, 0.0, 0.1, 0.25, 0.25, 0.5]) | st.floats(0, 1))
+
+
+@settings(max_examples=60, deadline=None)
+@given(_ROWS)
+def test_margins_are_the_gap_between_the_two_most_probable_moves(rows: np.ndarray) -> None:
+    n = rows.shape[1]
+    q = np.broadcast_to(rows[:, None, :], (len(rows), n, n)).copy()  # same row at every state
+    gaps = margins(q)
+    for m, i in itertools.product(range(len(rows)), range(n)):
+        moves = sorted((q[m, i, j] for j in range(n) if j != i), reverse=True) + [0.0]
+        assert gaps[m, i] == pytest.approx(moves[0] - moves[1])
+
+
+def _flip_reference(alpha: list[float]) -> list[float]:
+    total = sum(alpha)
+    level = [a * (1 + 1e-9) for a in alpha]
+    return [0.0 if a_c == 0 else sum(a_k / total for k, a_k in enumerate(alpha)
+                                     if k != c and a_k <= level[c] < a_k + 1)
+            for c, a_c in enumerate(alpha)]
+
+
+@settings(max_examples=60, deadline=None)
+@given(_ALPHAS)
+def test_flip_probabilities_match_the_reference(alpha: np.ndarray) -> None:
+    if alpha.sum() == 0:
+        assert np.all(flip_probabilities(alpha) == 0)
+        return
+    assert_allclose(flip_probabilities(alpha), _flip_reference(alpha.tolist()), atol=1e-12)
+
+
+@pytest.mark.parametrize("alpha, traffic", [
+    ([10.0, 10.0, 0.5], [3.0, 0.0, 0.0]),      # a tie: observing the other move flips
+    ([12.0, 11.4, 2.0, 0.2], [2.0, 1.0, 0.0, 0.0]),  # a plan that may not take 0 takes 1
+    ([30.0, 5.0], [4.0, 0.0]),                 # settled: nothing flips
+])
+def test_expected_plan_changes_monte_carlo(alpha, traffic) -> None:
+    # Draw theta ~ Dir(alpha), the next observation k ~ theta; count the plans whose move c has
+    # a move strictly above it after alpha + e_k that was not before.
+    rng = np.random.default_rng(3)
+    a, plans = np.array(alpha), np.array(traffic)
+    theta = rng.dirichlet(a, size=200_000)
+    k = (theta.cumsum(axis=1) < rng.random(len(theta))[:, None]).sum(axis=1)
+    after = a + np.eye(len(a))[k]
+    changed = np.zeros(len(after))
+    for c in np.flatnonzero(plans):
+        before = np.delete(a, c) > a[c] * (1 + 1e-9)
+        overtaken = ((np.delete(after, c, axis=1) > after[:, [c]] * (1 + 1e-9)) & ~before).any(1)
+        changed += plans[c] * overtaken
+    error = max(changed.std() / math.sqrt(len(changed)), 1e-3)
+    assert abs(changed.mean() - expected_plan_changes(a, plans)) < 5 * error
+
+
+@settings(max_examples=30, deadline=None)
+@given(_P, st.integers(1, 3))
+def test_plan_traffic_counts_the_moves_of_the_generated_plans(p: np.ndarray, horizon: int) -> None:
+    model = _model(p, horizon)
+    chains = object_plans(model, 0)
+    decided = model.learned.decided[0]
+    traffic = plan_traffic(chains, decided)
+    expected = np.zeros((4, 4, 4))
+    for start, goal in itertools.product(range(4), repeat=2):
+        if decided[start, goal]:
+            found = model.plan("learned", 0, start, goal)
+            assert (not found and chains[goal, start, 1] < 0) or \
+                tuple(g for g in chains[goal, start] if g >= 0) == found[0].grasps
+            grasps = found[0].grasps if found else (start,)
+            for a, b in itertools.pairwise(grasps):
+                expected[a, goal, b] += 1
+    assert_array_equal(traffic, expected)
+
+
+@settings(max_examples=30, deadline=None)
+@given(_P, st.integers(1, 3), st.integers(0, 3), st.integers(0, 3))
+def test_expected_visits_equal_walk_enumeration(p, horizon, start, goal) -> None:
+    q = _model(p, horizon).learned.q[0][:, goal, :]
+
+    def visits(state: int, moves: int) -> np.ndarray:
+        here = np.zeros(4)
+        if moves == 0 or state == goal:
+            return here
+        here[state] = 1.0
+        return here + sum(q[state, j] * visits(j, moves - 1) for j in range(4) if q[state, j])
+
+    assert_allclose(expected_visits(q, start, goal, horizon), visits(start, horizon), atol=1e-12)
+
+
+def test_a_belief_after_a_query_adds_its_expected_transitions() -> None:
+    model = _model(np.full((3, 3), 0.8), 2)
+    belief = object_belief(model, 0)
+    after = belief.after(0, 2)
+    added = after.alpha - belief.alpha
+    assert_allclose(added.sum(axis=-1)[:, 2], expected_visits(belief.q[:, 2], 0, 2, 2))
+    assert np.all(added[:, :2] == 0) and np.all(added[[0, 1, 2], :, [0, 1, 2]] == 0)
+    assert np.all(kl_values(after)[0, 2] < kl_values(belief)[0, 2])
+
+
+def test_joint_batches_spread_where_top_k_would_repeat_one_recording() -> None:
+    # Two moves of the same class tie everywhere on this model: the top queries of a one-at-a-time
+    # score pass through the same parent sets; chosen jointly, the batch goes elsewhere.
+    p = np.array([[0, 0.8, 0.8, 0.8], [0.8, 0, 0.8, 0.8], [0.8, 0.8, 0, 0.8],
+                  [0.8, 0.8, 0.8, 0]])
+    model = _model(p, 3)
+    rng = np.random.default_rng(0)
+    top = [q[1:] for q in strategy("batch-expected-kl-path", batch=4).select(model, rng)]
+    joint = [q[1:] for q in strategy("joint-expected-kl-path", batch=4).select(model, rng)]
+    assert joint[0] == top[0] and len(set(joint)) == 4 and joint != top
+    belief = object_belief(model, 0)
+    assert joint == [q[1:] for q in joint_queries({0: belief}, "expected-kl-path", 4)]
+    # The joint batch's value, each counted after the ones before it, beats the top k's.
+    def batch_value(batch: list[tuple[int, int]]) -> float:
+        value, state = 0.0, belief
+        for query in batch:
+            value += float(kl_path_values(state)[query])
+            state = state.after(*query)
+        return value
+    assert batch_value(joint) >= batch_value(top)
+    # Pending (leased) queries are not chosen again and count as recorded.
+    later = joint_queries({0: belief}, "expected-kl-path", 3, pending={0: [joint[0]]})
+    assert [q[1:] for q in later] == joint[1:]
+
+
+def test_the_queue_offers_every_strategy_but_random() -> None:
+    assert set(QUEUE_STRATEGIES) == set(BASE_STRATEGIES) - {"random"}
+    assert DEFAULT_QUEUE_STRATEGY in QUEUE_STRATEGIES
+    assert queue_strategy("entropy", 3).name == "batch-entropy"
+    assert queue_strategy("expected-plan-change", 3).joint
+    with pytest.raises(ValueError, match="margin"):
+        queue_strategy("random")
+
+
+def test_plan_change_ties_go_to_the_path_kl_value() -> None:
+    # Every move of every parent set 3 counts ahead of the next: no single recording flips a
+    # plan, so expected plan changes are 0 everywhere and the path KL value decides.
+    p = np.array([[0, 0.8, 0.2, 0.8], [0.8, 0, 0.8, 0.2], [0.2, 0.8, 0, 0.8], [0.8, 0.2, 0.8, 0]])
+    base = _model(p, 3)
+    counts = np.rint(40 * base.prior.q).astype(np.int64)
+    counts += np.where(counts > 0, 3 * np.arange(4), 0)
+    counts[:, np.arange(4), :, np.arange(4)] = 0
+    model = _model(p, 3, counts)
+    assert np.all(plan_change_values(object_belief(model, 0)) == 0)
+    rng = np.random.default_rng(0)
+    by_plans = rank_queries(model, "expected-plan-change", rng)
+    by_kl = rank_queries(model, "expected-kl-path", rng)
+    assert by_plans.first(len(by_kl)) == by_kl.first(len(by_kl))
+    assert strategy("joint-expected-plan-change", 3).select(model, rng) == \
+        strategy("joint-expected-kl-path", 3).select(model, rng)

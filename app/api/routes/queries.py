@@ -11,11 +11,15 @@ from app.api.answers import memoised_json
 from app.api.contract import error_responses
 from app.api.deps import CacheDep, SnapshotDep
 from app.api.schemas import ObjectFilter
+from app.model.strategies import QueryStrategy
 from app.services import queries
 from app.services.planning import PolicyChoice
 from app.services.queries import ParentSetEntropyPublic, QueryPublic
 
 router = APIRouter(tags=["active learning"])
+
+StrategyFilter = Annotated[QueryStrategy | None, Query(
+    description="ranking strategy; default: the lab's query_strategy setting")]
 
 
 @router.get("/queries", response_model=list[QueryPublic])
@@ -24,20 +28,23 @@ def ranked_queries(
     object: ObjectFilter = None,
     limit: Annotated[int, Query(ge=1, le=queries.MAX_LIMIT)] = 20,
     policy: PolicyChoice = "learned",
+    strategy: StrategyFilter = None,
 ) -> list[QueryPublic]:
-    """Parent sets (start, goal, object) by normalised entropy, best query first (eq. 19)."""
-    return queries.ranked(snapshot, object_id=object, limit=limit, policy=policy)
+    """Parent sets (start, goal, object) by the query strategy (default: the lab's
+    query_strategy setting), best query first."""
+    return queries.ranked(snapshot, object_id=object, limit=limit, policy=policy,
+                          strategy=strategy)
 
 
 @router.get("/queries/next", response_model=QueryPublic, responses=error_responses(404))
 async def next_query(
     snapshot: SnapshotDep, cache: CacheDep, request: Request, object: ObjectFilter = None,
-    policy: PolicyChoice = "learned",
+    policy: PolicyChoice = "learned", strategy: StrategyFilter = None,
 ) -> Response:
-    """The single most useful demonstration to record next."""
+    """The single most useful demonstration to record next, by the query strategy."""
     return await memoised_json(
         cache, snapshot, request,
-        lambda: queries.next_query(snapshot, object_id=object, policy=policy))
+        lambda: queries.next_query(snapshot, object_id=object, policy=policy, strategy=strategy))
 
 
 @router.get("/entropy", response_model=list[ParentSetEntropyPublic])
