@@ -26,6 +26,7 @@ from app.api.routes import (
     progress,
     queries,
     robot,
+    skips,
     tokens,
     viewer,
 )
@@ -71,7 +72,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.include_router(module.router, prefix=API_PREFIX, dependencies=readable)
     # demonstration_log's /demonstrations/export.csv must come before /demonstrations/{id}.
     # robot's /robot/estimates asks for a reader itself (its /executions need tokens).
-    for module in (demonstration_log, demonstrations, claims, tokens, health, robot, glove):
+    for module in (demonstration_log, demonstrations, claims, skips, tokens, health, robot,
+                   glove):
         app.include_router(module.router, prefix=API_PREFIX)
     app.mount("/viewer/client", StaticFiles(directory=viser_client_dir(), html=True),
               name="viewer-client")

@@ -22,6 +22,7 @@ from app.services.limits import (
     MAX_TEXT_LENGTH,
 )
 from app.services.planning import ORDER_HELP
+from app.services.skips import SkipReason
 
 GraspId = Annotated[StrictInt, Field(description="Feix taxonomy grasp number (1-33)")]
 OrderParam = Annotated[PlanOrder, Query(description=ORDER_HELP)]
@@ -88,6 +89,18 @@ class ClaimCreate(_Strict):
     station: str = Field(default="", max_length=MAX_NAME_LENGTH,
                          description="a name for the station; default: the token's")
     lease_seconds: StrictInt | None = Field(default=None, ge=1, le=MAX_LEASE_SECONDS)
+
+
+class SkipCreate(_Strict):
+    object: str = Field(max_length=MAX_OBJECT_ID_LENGTH, examples=["ball"])
+    start: GraspId = Field(examples=[24])
+    goal: GraspId = Field(examples=[27])
+    reason: SkipReason = Field(description=(
+        "could_not_do_it: the subject tried and could not; dropped_object: the object fell; "
+        "other: say what in notes"))
+    subject: str = Field(default="", max_length=MAX_NAME_LENGTH, examples=["S1"],
+                         description="required unless the reason is other")
+    notes: str = Field(default="", max_length=MAX_TEXT_LENGTH)
 
 
 class TokenCreate(_Strict):

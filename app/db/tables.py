@@ -120,6 +120,26 @@ class TransitionOverrideRow(Base):
     created_at: Mapped[datetime] = mapped_column(UtcDateTime())
 
 
+class TransitionOverrideEventRow(Base):
+    """One change of an expert override (set, or undone back to the rule), with its reason and
+    token: the audit of the expert's page, kept when the override itself is undone."""
+
+    __tablename__ = "transition_override_events"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    created_at: Mapped[datetime] = mapped_column(UtcDateTime(), index=True)
+    token_id: Mapped[int | None] = mapped_column(ForeignKey("api_tokens.id"), nullable=True)
+    scope: Mapped[str] = mapped_column(String(32))
+    from_grasp: Mapped[int] = mapped_column(ForeignKey("grasps.id"))
+    to_grasp: Mapped[int] = mapped_column(ForeignKey("grasps.id"))
+    #: "set" or "undo".
+    change: Mapped[str] = mapped_column(String(8))
+    #: The override's class before and after; None: no override (the rule decides).
+    class_before: Mapped[str | None] = mapped_column(String(16), nullable=True)
+    class_after: Mapped[str | None] = mapped_column(String(16), nullable=True)
+    reason: Mapped[str] = mapped_column(Text, default="")
+
+
 class HyperparametersRow(Base):
     """The single row of policy hyperparameters and the lab's model revision."""
 
@@ -169,6 +189,25 @@ class DemonstrationRow(Base):
     token_id: Mapped[int | None] = mapped_column(ForeignKey("api_tokens.id"), nullable=True)
     #: The data-glove stream the sequence was recognised from (POST /recognitions), if any.
     stream_id: Mapped[str | None] = mapped_column(String(128), nullable=True)
+
+
+class QuerySkipRow(Base):
+    """A query (parent set) the operator skipped for a subject, and why: a skip "could not do
+    it" by several subjects is evidence that the transition is hard (issue 14)."""
+
+    __tablename__ = "query_skips"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    object_id: Mapped[str] = mapped_column(ForeignKey("objects.id"), index=True)
+    start: Mapped[int] = mapped_column(ForeignKey("grasps.id"))
+    goal: Mapped[int] = mapped_column(ForeignKey("grasps.id"))
+    subject: Mapped[str] = mapped_column(String(128), default="", index=True)
+    #: One of services.skips.SKIP_REASONS.
+    reason: Mapped[str] = mapped_column(String(32))
+    notes: Mapped[str] = mapped_column(Text, default="")
+    operator: Mapped[str] = mapped_column(String(128), default="")
+    created_at: Mapped[datetime] = mapped_column(UtcDateTime(), index=True)
+    token_id: Mapped[int | None] = mapped_column(ForeignKey("api_tokens.id"), nullable=True)
 
 
 class CountRow(Base):

@@ -19,6 +19,8 @@ WRITES = [
     ("post", f"{API}/demonstrations", DEMO, "operator"),
     ("delete", f"{API}/demonstrations/1", None, "operator"),
     ("post", f"{API}/queries/claim", {}, "operator"),
+    ("post", f"{API}/queries/skips", {"object": "ball", "start": 24, "goal": 27,
+                                      "subject": "S1", "reason": "could_not_do_it"}, "operator"),
     ("put", f"{API}/transitions/24/14", {"class": "easy"}, "admin"),
     ("put", f"{API}/settings", {"prior_strength": 10}, "admin"),
     ("put", f"{API}/settings/prior-strength", {"object": "ball", "prior_strength": 3}, "admin"),

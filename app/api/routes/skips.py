@@ -1,0 +1,73 @@
+"""Skipped queries: record why (an operator's write), list and export them (they name
+subjects: a token), and the queries several subjects could not do (open like Progress)."""
+
+from __future__ import annotations
+
+from datetime import UTC, datetime
+from typing import Annotated
+
+from fastapi import APIRouter, Depends, Query, Response
+
+from app.api.deps import (
+    CacheDep,
+    Operator,
+    ReadSessionDep,
+    TokenHolder,
+    WriteSessionDep,
+    require_reader,
+)
+from app.api.schemas import ObjectFilter, Offset, PageSize, SkipCreate, SubjectPrefixFilter
+from app.api.strict_json import StrictJsonRoute
+from app.services import skips
+from app.services.skips import HardQueryPublic, SkipPage, SkipPublic, SkipReason
+
+router = APIRouter(prefix="/queries", tags=["active learning"], route_class=StrictJsonRoute)
+
+ReasonFilter = Annotated[SkipReason | None, Query(description="only skips with this reason")]
+
+
+@router.post("/skips", response_model=SkipPublic, status_code=201)
+def skip_query(
+    body: SkipCreate, session: WriteSessionDep, cache: CacheDep, identity: Operator,
+) -> SkipPublic:
+    """Store why a query was not recorded for a subject and give its lease back."""
+    return skips.record(session=session, catalog=cache.current().catalog, object_id=body.object,
+                        start=body.start, goal=body.goal, subject=body.subject,
+                        reason=body.reason, notes=body.notes, identity=identity)
+
+
+@router.get("/skips", response_model=SkipPage)
+def list_skips(
+    session: ReadSessionDep, _reader: TokenHolder, object: ObjectFilter = None,
+    subject_prefix: SubjectPrefixFilter = None, reason: ReasonFilter = None,
+    offset: Offset = 0, limit: PageSize = 50,
+) -> SkipPage:
+    """Skipped queries, newest first, filtered by object, subject (its start, any case) and
+    reason."""
+    return skips.list_page(session, object_id=object, subject_prefix=subject_prefix,
+                           reason=reason, offset=offset, limit=limit)
+
+
+@router.get("/skips/export.csv", response_class=Response,
+            responses={200: {"content": {"text/csv": {}}}})
+def export_skips(
+    session: ReadSessionDep, _reader: TokenHolder, object: ObjectFilter = None,
+    subject_prefix: SubjectPrefixFilter = None, reason: ReasonFilter = None,
+) -> Response:
+    """The skips matching the filters as CSV, oldest first."""
+    body = skips.export_csv(session, object_id=object, subject_prefix=subject_prefix,
+                            reason=reason)
+    filename = f"inhand-skips-{datetime.now(UTC):%Y%m%d-%H%M%S}.csv"
+    return Response(body, media_type="text/csv",
+                    headers={"Content-Disposition": f'attachment; filename="{filename}"'})
+
+
+@router.get("/hard", response_model=list[HardQueryPublic], dependencies=[Depends(require_reader)])
+def hard_queries(
+    session: ReadSessionDep, object: ObjectFilter = None,
+    min_subjects: Annotated[int, Query(ge=1, le=1000, description=(
+        "shown from this many different subjects"))] = skips.HARD_EVIDENCE_SUBJECTS,
+) -> list[HardQueryPublic]:
+    """Queries that several subjects could not do (skips "could_not_do_it"), most subjects
+    first: evidence that the transition is hard."""
+    return skips.hard_queries(session, object_id=object, min_subjects=min_subjects)
