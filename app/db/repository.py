@@ -113,23 +113,42 @@ def _positions(catalog: CatalogOrder) -> tuple[dict[str, int], dict[int, int]]:
             {g.id: i for i, g in enumerate(catalog.grasps)})
 
 
-def read_object_classes(session: Session, catalog: CatalogOrder) -> ObjectClasses:
-    """Every object's classes from the derived rows and the overrides, decided by
-    taxonomy.object_classes (per object beats the object rules beats all objects beats
-    derived)."""
-    derived = {
+def read_derived_rules(session: Session) -> dict[tuple[int, int], TransitionRule]:
+    """The stored direct class of every (from, to), with its movements, deciding rule and the
+    listed grasps between (transition_classes, III-A.1)."""
+    return {
         (row.from_grasp, row.to_grasp): TransitionRule(
             TransitionClass(row.transition_class),
             tuple(Movement(m) for m in row.movements.split(MOVEMENT_SEPARATOR) if m), row.rule,
             tuple(int(g) for g in row.intermediates.split(GRASP_SEPARATOR) if g))
         for row in session.scalars(select(TransitionClassRow))}
-    overrides = list(session.scalars(select(TransitionOverrideRow)))
+
+
+#: An override to apply on top of the stored ones: (scope, from, to, class), class None
+#: removing it.
+OverrideChange = tuple[str, int, int, TransitionClass | None]
+
+
+def read_object_classes(
+    session: Session, catalog: CatalogOrder, *, change: OverrideChange | None = None
+) -> ObjectClasses:
+    """Every object's classes from the derived rows and the overrides, decided by
+    taxonomy.object_classes (per object beats the object rules beats all objects beats
+    derived); with `change`, as they would be after it (the expert page's preview)."""
+    overrides = {(r.scope, r.from_grasp, r.to_grasp): TransitionClass(r.transition_class)
+                 for r in session.scalars(select(TransitionOverrideRow))}
+    if change is not None:
+        scope, source, target, changed_class = change
+        if changed_class is None:
+            overrides.pop((scope, source, target), None)
+        else:
+            overrides[scope, source, target] = changed_class
     return object_classes(
-        grasp_ids=[g.id for g in catalog.grasps], derived=derived, objects=catalog.objects,
-        overrides={(r.from_grasp, r.to_grasp): TransitionClass(r.transition_class)
-                   for r in overrides if r.scope == ALL_OBJECTS},
-        object_overrides={(r.scope, r.from_grasp, r.to_grasp): TransitionClass(r.transition_class)
-                          for r in overrides if r.scope != ALL_OBJECTS},
+        grasp_ids=[g.id for g in catalog.grasps], derived=read_derived_rules(session),
+        objects=catalog.objects,
+        overrides={(source, target): cls for (scope, source, target), cls in overrides.items()
+                   if scope == ALL_OBJECTS},
+        object_overrides={key: cls for key, cls in overrides.items() if key[0] != ALL_OBJECTS},
     )
 
 

@@ -85,23 +85,29 @@ class ChangedPlan:
 def changed_best_plans(
     initial_q: NDArray[np.floating], learned_q: NDArray[np.floating],
     success: NDArray[np.floating], horizon: int,
+    learned_success: NDArray[np.floating] | None = None,
 ) -> list[ChangedPlan]:
-    """Given one object's policies q (N, N, N) (axes state, goal, action) and P (N, N), return
-    the (start, goal) pairs whose generated sequence (II-D, `planning.generated_chains`)
-    changed, by goal then start.
+    """Given one object's policies q (N, N, N) (axes state, goal, action) and P (N, N) (or P
+    before and `learned_success` after, as an expert override changes it), return the
+    (start, goal) pairs whose generated sequence (II-D, `planning.generated_chains`) changed,
+    by goal then start.
 
-    Only goals whose policy slice changed can change a plan: eq. 17 leaves every parent set
-    without counts at its prior. Ties between equally probable moves are broken by the same
-    rules in both policies, so float noise never shows as a change."""
+    With one P, only goals whose policy slice changed can change a plan: eq. 17 leaves every
+    parent set without counts at its prior. Ties between equally probable moves are broken by
+    the same rules in both policies, so float noise never shows as a change."""
     n_grasps = initial_q.shape[0]
+    after_success = success if learned_success is None else learned_success
+    same_success = np.array_equal(success, after_success)
     goals = [f for f in range(n_grasps)
-             if not np.array_equal(initial_q[:, f, :], learned_q[:, f, :])]
+             if not (same_success and np.array_equal(initial_q[:, f, :], learned_q[:, f, :]))]
     if not goals:
         return []
     slices = np.array(goals)
-    pays = np.broadcast_to(success, (len(goals), n_grasps, n_grasps))
-    before = plan_table(np.swapaxes(initial_q, 0, 1)[slices], pays, slices, horizon)
-    after = plan_table(np.swapaxes(learned_q, 0, 1)[slices], pays, slices, horizon)
+    before = plan_table(np.swapaxes(initial_q, 0, 1)[slices],
+                        np.broadcast_to(success, (len(goals), n_grasps, n_grasps)), slices, horizon)
+    after = plan_table(np.swapaxes(learned_q, 0, 1)[slices],
+                       np.broadcast_to(after_success, (len(goals), n_grasps, n_grasps)), slices,
+                       horizon)
     changed = []
     for index, goal in enumerate(goals):
         for start in range(n_grasps):
@@ -111,6 +117,37 @@ def changed_best_plans(
             if (old and old.grasps) != (new and new.grasps):
                 changed.append(ChangedPlan(start, goal, old, new))
     return changed
+
+
+@dataclass(frozen=True, slots=True)
+class ChangedParentSets:
+    """The parent sets (K,) whose distribution over moves changed, as indices: state, goal,
+    the largest change of any q, and the most probable move before and after (-1: none)."""
+
+    state: NDArray[np.int64]
+    goal: NDArray[np.int64]
+    shift: NDArray[np.float64]
+    action_before: NDArray[np.int64]
+    action_after: NDArray[np.int64]
+
+
+def changed_parent_sets(
+    before_q: NDArray[np.floating], after_q: NDArray[np.floating],
+) -> ChangedParentSets:
+    """Given one object's q (N, N, N) (axes state, goal, action) before and after a change of
+    the model, return the parent sets whose q moved by more than UNCHANGED_TOLERANCE, largest
+    change first (eq. 15: the policy the change gives)."""
+    shift = np.abs(np.asarray(after_q, dtype=np.float64) - before_q).max(axis=2)
+    state, goal = np.nonzero(shift > UNCHANGED_TOLERANCE)
+    order = np.lexsort((state, goal, -shift[state, goal]))
+    state, goal = state[order], goal[order]
+
+    def favourite(q: NDArray[np.floating]) -> NDArray[np.int64]:
+        rows = np.asarray(q)[state, goal]
+        return np.where(rows.max(axis=1, initial=0.0) > 0, rows.argmax(axis=1), -1)
+
+    return ChangedParentSets(state=state, goal=goal, shift=shift[state, goal],
+                             action_before=favourite(before_q), action_after=favourite(after_q))
 
 
 def ranked_by_shift(plans: list[ChangedPlan]) -> list[ChangedPlan]:

@@ -9,10 +9,11 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.db.repository import bump_revision
-from app.db.tables import ALL_OBJECTS, TransitionOverrideRow
+from app.db.tables import ALL_OBJECTS, TransitionOverrideEventRow, TransitionOverrideRow
 from app.model.taxonomy import CLASS_OF_CODE, TransitionClass
 from app.services.auth import Identity, log_write
-from app.services.errors import InvalidInput
+from app.services.catalog import Catalog
+from app.services.errors import InvalidInput, NotFound
 from app.services.lab_cache import LabCache
 from app.services.lab_state import LabSnapshot
 from app.services.limits import MAX_TEXT_LENGTH, clean_text
@@ -20,6 +21,8 @@ from app.services.limits import MAX_TEXT_LENGTH, clean_text
 #: The write-log action of an override (services/setup.py tells an admin's overrides from the
 #: seed's by it).
 OVERRIDE_ACTION = "transition.override"
+#: The write-log action of undoing an override (the rule decides the cell again).
+UNDO_ACTION = "transition.override.undo"
 
 
 class TransitionPublic(BaseModel):
@@ -76,6 +79,53 @@ def list_transitions(
     ]
 
 
+def checked_cell(
+    catalog: Catalog, from_grasp: int, to_grasp: int, object_id: str | None,
+    object_location: tuple[str, ...] = ("body", "object"),
+) -> str:
+    """The override scope (object id, or ALL_OBJECTS) of a valid cell; InvalidInput naming
+    the bad part otherwise."""
+    catalog.index_of_grasp(from_grasp, ("path", "from_grasp"))
+    catalog.index_of_grasp(to_grasp, ("path", "to_grasp"))
+    if from_grasp == to_grasp:
+        raise InvalidInput(
+            "from and to must differ: holding a grasp always succeeds (eq. 8)", ("path", "to_grasp")
+        )
+    if object_id is None:
+        return ALL_OBJECTS
+    catalog.index_of_object(object_id, object_location)
+    return object_id
+
+
+def checked_class(transition_class: str, location: tuple[str, ...]) -> TransitionClass:
+    """The TransitionClass of a name; InvalidInput listing the allowed ones otherwise."""
+    try:
+        return TransitionClass(transition_class)
+    except ValueError:
+        allowed = ", ".join(c.value for c in TransitionClass)
+        raise InvalidInput(
+            f"unknown class {transition_class!r}; allowed: {allowed}", location) from None
+
+
+def _stored_override(
+    session: Session, scope: str, from_grasp: int, to_grasp: int
+) -> TransitionOverrideRow | None:
+    return session.scalar(select(TransitionOverrideRow).where(
+        TransitionOverrideRow.scope == scope, TransitionOverrideRow.from_grasp == from_grasp,
+        TransitionOverrideRow.to_grasp == to_grasp))
+
+
+def _log_event(
+    session: Session, identity: Identity | None, *, scope: str, from_grasp: int, to_grasp: int,
+    change: str, before: str | None, after: str | None, reason: str,
+) -> None:
+    """Keep the change in the override audit (it outlives an undone override's row)."""
+    session.add(TransitionOverrideEventRow(
+        created_at=datetime.now(UTC), token_id=identity.token_id if identity else None,
+        scope=scope, from_grasp=from_grasp, to_grasp=to_grasp, change=change,
+        class_before=before, class_after=after, reason=reason))
+
+
 def set_override(
     *,
     session: Session,
@@ -89,39 +139,50 @@ def set_override(
 ) -> TransitionOverridePublic:
     """Set the expert class of one transition (for one object, or all); counts stay, the prior
     is rebuilt on the next read."""
-    snapshot = cache.current()
-    catalog = snapshot.catalog
-    catalog.index_of_grasp(from_grasp, ("path", "from_grasp"))
-    catalog.index_of_grasp(to_grasp, ("path", "to_grasp"))
-    if from_grasp == to_grasp:
-        raise InvalidInput(
-            "from and to must differ: holding a grasp always succeeds (eq. 8)", ("path", "to_grasp")
-        )
-    scope = ALL_OBJECTS
-    if object_id is not None:
-        catalog.index_of_object(object_id, ("body", "object"))
-        scope = object_id
-    try:
-        cls = TransitionClass(transition_class)
-    except ValueError:
-        allowed = ", ".join(c.value for c in TransitionClass)
-        raise InvalidInput(
-            f"unknown class {transition_class!r}; allowed: {allowed}", ("body", "transition_class")
-        ) from None
+    scope = checked_cell(cache.current().catalog, from_grasp, to_grasp, object_id)
+    cls = checked_class(transition_class, ("body", "transition_class"))
+    reason = clean_text(reason, "reason", limit=MAX_TEXT_LENGTH)
     bump_revision(session)
-    row = session.scalar(
-        select(TransitionOverrideRow).where(
-            TransitionOverrideRow.scope == scope,
-            TransitionOverrideRow.from_grasp == from_grasp,
-            TransitionOverrideRow.to_grasp == to_grasp,
-        )
-    )
+    row = _stored_override(session, scope, from_grasp, to_grasp)
+    before = None if row is None else row.transition_class
     if row is None:
         row = TransitionOverrideRow(scope=scope, from_grasp=from_grasp, to_grasp=to_grasp)
         session.add(row)
     row.transition_class = cls.value
-    row.reason = clean_text(reason, "reason", limit=MAX_TEXT_LENGTH)
+    row.reason = reason
     row.created_at = datetime.now(UTC)
     log_write(session, identity, OVERRIDE_ACTION, f"{scope} {from_grasp}->{to_grasp} {cls.value}")
+    _log_event(session, identity, scope=scope, from_grasp=from_grasp, to_grasp=to_grasp,
+               change="set", before=before, after=cls.value, reason=reason)
     session.flush()
     return TransitionOverridePublic.model_validate(row)
+
+
+def remove_override(
+    *,
+    session: Session,
+    cache: LabCache,
+    from_grasp: int,
+    to_grasp: int,
+    object_id: str | None = None,
+    reason: str = "",
+    identity: Identity | None = None,
+) -> TransitionOverridePublic:
+    """Undo the override of one transition (for one object, or the all-object one): the rules
+    decide the cell again; the removed override is returned and kept in the audit."""
+    scope = checked_cell(cache.current().catalog, from_grasp, to_grasp, object_id,
+                         ("query", "object"))
+    reason = clean_text(reason, "reason", limit=MAX_TEXT_LENGTH)
+    bump_revision(session)
+    row = _stored_override(session, scope, from_grasp, to_grasp)
+    if row is None:
+        where = "every object" if scope == ALL_OBJECTS else f"the {scope}"
+        raise NotFound(f"no override of {from_grasp} -> {to_grasp} for {where}",
+                       ("path", "to_grasp"))
+    removed = TransitionOverridePublic.model_validate(row)
+    session.delete(row)
+    log_write(session, identity, UNDO_ACTION, f"{scope} {from_grasp}->{to_grasp}")
+    _log_event(session, identity, scope=scope, from_grasp=from_grasp, to_grasp=to_grasp,
+               change="undo", before=removed.transition_class, after=None, reason=reason)
+    session.flush()
+    return removed

@@ -22,6 +22,7 @@ WRITES = [
     ("post", f"{API}/queries/skips", {"object": "ball", "start": 24, "goal": 27,
                                       "subject": "S1", "reason": "could_not_do_it"}, "operator"),
     ("put", f"{API}/transitions/24/14", {"class": "easy"}, "admin"),
+    ("delete", f"{API}/transitions/24/14?object=ball", None, "admin"),
     ("put", f"{API}/settings", {"prior_strength": 10}, "admin"),
     ("put", f"{API}/settings/prior-strength", {"object": "ball", "prior_strength": 3}, "admin"),
     ("post", f"{API}/tokens", {"name": "x", "role": "operator"}, "admin"),

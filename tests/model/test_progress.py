@@ -4,12 +4,16 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 from numpy.testing import assert_allclose, assert_array_equal
 
 from app.model.planning import PlannedSequence
 from app.model.progress import (
     ChangedPlan,
     changed_best_plans,
+    changed_parent_sets,
     entropy_histograms,
     ranked_by_shift,
 )
@@ -60,6 +64,41 @@ def test_only_pairs_whose_best_chain_moved_are_reported() -> None:
     assert [(c.start, c.goal) for c in changed] == [(0, 3)]
     assert changed[0].initial.grasps == (0, 1, 3) and changed[0].learned.grasps == (0, 2, 3)
     assert changed_best_plans(initial, initial.copy(), success, horizon=3) == []
+
+
+def test_a_changed_success_changes_plans_even_where_q_stays() -> None:
+    success = np.full((4, 4), 0.8)
+    rows = {(0, 3): {1: 0.5, 2: 0.5}, (1, 3): {3: 1.0}, (2, 3): {3: 1.0}}
+    q = _policy(rows)
+    # Equally probable moves: the surer completion decides (II-D); an override making 1 -> 3
+    # complex turns the generated 0 -> 1 -> 3 into 0 -> 2 -> 3 with the same q.
+    surer_via_two = success.copy()
+    surer_via_two[1, 3] = 0.2
+    assert changed_best_plans(q, q.copy(), success, horizon=3) == []
+    changed = changed_best_plans(q, q.copy(), success, horizon=3, learned_success=surer_via_two)
+    assert [(c.start, c.goal, c.initial.grasps, c.learned.grasps) for c in changed] == [
+        (0, 3, (0, 1, 3), (0, 2, 3))]
+
+
+policies = arrays(np.float64, (3, 3, 3), elements=st.sampled_from([0.0, 0.25, 0.5, 1.0]))
+
+
+@settings(max_examples=50, deadline=None)
+@given(before=policies, after=policies)
+def test_changed_parent_sets_agree_with_a_loop(before, after) -> None:
+    expected = []
+    for state in range(3):
+        for goal in range(3):
+            shift = max(abs(after[state, goal, a] - before[state, goal, a]) for a in range(3))
+            if shift > 1e-9:
+                best = [int(np.argmax(q[state, goal])) if q[state, goal].max() > 0 else -1
+                        for q in (before, after)]
+                expected.append((-shift, goal, state, shift, *best))
+    expected.sort()
+    found = changed_parent_sets(before, after)
+    assert [(int(s), int(g), float(d), int(a), int(b)) for s, g, d, a, b in zip(
+        found.state, found.goal, found.shift, found.action_before, found.action_after,
+        strict=True)] == [(s, g, d, a, b) for _, g, s, d, a, b in expected]
 
 
 def test_ranking_puts_the_largest_shift_first() -> None:

@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
-from fastapi import APIRouter
+from typing import Annotated, Literal
 
-from app.api.deps import Admin, CacheDep, SnapshotDep, WriteSessionDep
-from app.api.schemas import GraspPath, TransitionOverrideCreate
+from fastapi import APIRouter, Query
+
+from app.api.deps import Admin, CacheDep, ReadSessionDep, SnapshotDep, WriteSessionDep
+from app.api.schemas import GraspPath, ObjectFilter, ObjectParam, TransitionOverrideCreate
 from app.api.strict_json import StrictJsonRoute
 from app.model.taxonomy import Grasp
-from app.services import transitions
+from app.services import expert, transitions
 from app.services.catalog import ObjectPublic
+from app.services.expert import ExpertMatrixPublic, OverrideEventPublic, OverrideImpactPublic
+from app.services.limits import MAX_TEXT_LENGTH
 from app.services.transitions import TransitionOverridePublic, TransitionPublic
 
 router = APIRouter(tags=["catalog"], route_class=StrictJsonRoute)
@@ -34,6 +38,37 @@ def list_transitions(snapshot: SnapshotDep, object: str | None = None) -> list[T
     return transitions.list_transitions(snapshot, object_id=object)
 
 
+@router.get("/transitions/matrix", response_model=ExpertMatrixPublic)
+def transition_matrix(
+    session: ReadSessionDep, snapshot: SnapshotDep, object: ObjectParam,
+) -> ExpertMatrixPublic:
+    """One object's 33 x 33 classes (rows from, columns to) with each cell's deciding rule and
+    movements, and the overrides in force (the expert's page, III-A.1)."""
+    return expert.matrix(session, snapshot, object_id=object)
+
+
+@router.get("/transitions/events", response_model=list[OverrideEventPublic])
+def override_events(
+    session: ReadSessionDep, object: ObjectFilter = None,
+    limit: Annotated[int, Query(ge=1, le=1000)] = 100,
+) -> list[OverrideEventPublic]:
+    """The audit of override changes (set, undone), newest first: who, when, why."""
+    return expert.override_events(session, object_id=object, limit=limit)
+
+
+@router.get("/transitions/{from_grasp}/{to_grasp}/impact", response_model=OverrideImpactPublic)
+def override_impact(
+    from_grasp: GraspPath, to_grasp: GraspPath, session: ReadSessionDep, snapshot: SnapshotDep,
+    object: ObjectParam,
+    transition_class: Annotated[Literal["easy", "complex", "impossible"] | None, Query(
+        alias="class", description="the class to try; omitted: undo the object's override")] = None,
+) -> OverrideImpactPublic:
+    """What an override of the cell for the object would change in the learned policy and its
+    generated plans, before it is stored."""
+    return expert.override_impact(session, snapshot, object_id=object, from_grasp=from_grasp,
+                                  to_grasp=to_grasp, transition_class=transition_class)
+
+
 @router.put("/transitions/{from_grasp}/{to_grasp}", response_model=TransitionOverridePublic)
 def override_transition(
     from_grasp: GraspPath,
@@ -54,3 +89,20 @@ def override_transition(
         reason=body.reason,
         identity=identity,
     )
+
+
+@router.delete("/transitions/{from_grasp}/{to_grasp}", response_model=TransitionOverridePublic)
+def undo_override(
+    from_grasp: GraspPath,
+    to_grasp: GraspPath,
+    session: WriteSessionDep,
+    cache: CacheDep,
+    identity: Admin,
+    object: ObjectFilter = None,
+    reason: Annotated[str, Query(max_length=MAX_TEXT_LENGTH)] = "",
+) -> TransitionOverridePublic:
+    """Undo an override (of one object, or omitted the all-object one): the rules decide the
+    cell again; the change is kept in the audit."""
+    return transitions.remove_override(
+        session=session, cache=cache, from_grasp=from_grasp, to_grasp=to_grasp,
+        object_id=object, reason=reason, identity=identity)
