@@ -6,9 +6,11 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Literal
 
+from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from app.model.stopping import DEFAULT_STOP_THRESHOLD
+from app.model.strategies import PAPER_BATCH
 
 #: The repository root: seed_data/, migrations/ and static/ live beside the app package.
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
@@ -48,6 +50,10 @@ class Settings(BaseSettings):
     #: stop recording an object. Advice only (the model does not depend on it), so a setting
     #: per process; a request may ask with its own ?threshold=.
     stop_threshold: float = DEFAULT_STOP_THRESHOLD
+    #: Recordings a subject should give in one session, shown on the Record page against what
+    #: this browser session recorded (advice only). The paper recorded each of its 5 subjects
+    #: on the 20 parent sets of highest entropy (IV).
+    session_target: int = Field(default=PAPER_BATCH, ge=1, le=10_000)
 
 
 @lru_cache

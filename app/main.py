@@ -27,6 +27,7 @@ from app.api.routes import (
     queries,
     robot,
     skips,
+    subjects,
     tokens,
     viewer,
 )
@@ -72,8 +73,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.include_router(module.router, prefix=API_PREFIX, dependencies=readable)
     # demonstration_log's /demonstrations/export.csv must come before /demonstrations/{id}.
     # robot's /robot/estimates asks for a reader itself (its /executions need tokens).
-    for module in (demonstration_log, demonstrations, claims, skips, tokens, health, robot,
-                   glove):
+    for module in (demonstration_log, demonstrations, claims, skips, subjects, tokens, health,
+                   robot, glove):
         app.include_router(module.router, prefix=API_PREFIX)
     app.mount("/viewer/client", StaticFiles(directory=viser_client_dir(), html=True),
               name="viewer-client")
