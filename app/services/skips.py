@@ -13,7 +13,6 @@ from sqlalchemy import Select, func, select
 from sqlalchemy.orm import Session
 
 from app.db.tables import QuerySkipRow
-from app.services import claims
 from app.services.auth import Identity, log_write
 from app.services.catalog import Catalog
 from app.services.errors import InvalidInput
@@ -75,8 +74,9 @@ def record(
     *, session: Session, catalog: Catalog, object_id: str, start: int, goal: int, subject: str,
     reason: str, notes: str = "", identity: Identity | None = None,
 ) -> SkipPublic:
-    """Store why a query was skipped and give its lease back. "could not do it" and "dropped
-    the object" happen to a subject, so they need one; "other" needs notes saying what."""
+    """Store why a query was skipped. "could not do it" and "dropped the object" happen to a
+    subject, so they need one; "other" needs notes saying what. A lease on the query stays:
+    the station gives it back as it moves on (so its next claim is another query)."""
     catalog.index_of_object(object_id, ("body", "object"))
     catalog.index_of_grasp(start, ("body", "start"))
     catalog.index_of_grasp(goal, ("body", "goal"))
@@ -95,16 +95,22 @@ def record(
                        created_at=datetime.now(UTC),
                        token_id=identity.token_id if identity else None)
     session.add(row)
-    claims.release(session, object_id, start, goal)
     log_write(session, identity, "query.skip", f"{object_id} {start}->{goal} {reason}")
     session.flush()
     return SkipPublic.from_row(row)
 
 
+def _utc(moment: datetime) -> datetime:
+    """An aware UTC datetime (naive ones are taken as UTC), as the table stores them."""
+    return moment.replace(tzinfo=UTC) if moment.tzinfo is None else moment.astimezone(UTC)
+
+
 def _filtered(
     object_id: str | None, subject_prefix: str | None, reason: str | None,
+    created_from: datetime | None = None, created_before: datetime | None = None,
 ) -> Select[tuple[QuerySkipRow]]:
-    """The skips matching the filters (an unknown reason is a 422 naming it)."""
+    """The skips matching the filters (an unknown reason is a 422 naming it), created in
+    [created_from, created_before) when given."""
     if reason is not None and reason not in SKIP_REASONS:
         raise InvalidInput(f"unknown reason {reason!r}; allowed: {', '.join(SKIP_REASONS)}",
                            ("query", "reason"))
@@ -115,15 +121,20 @@ def _filtered(
         query = query.where(QuerySkipRow.subject.istartswith(subject_prefix, autoescape=True))
     if reason is not None:
         query = query.where(QuerySkipRow.reason == reason)
+    if created_from is not None:
+        query = query.where(QuerySkipRow.created_at >= _utc(created_from))
+    if created_before is not None:
+        query = query.where(QuerySkipRow.created_at < _utc(created_before))
     return query
 
 
 def list_page(
     session: Session, *, object_id: str | None = None, subject_prefix: str | None = None,
     reason: str | None = None, offset: int = 0, limit: int = 50,
+    created_from: datetime | None = None, created_before: datetime | None = None,
 ) -> SkipPage:
     """A page of skips, newest first (filters as the demonstration log's)."""
-    query = _filtered(object_id, subject_prefix, reason)
+    query = _filtered(object_id, subject_prefix, reason, created_from, created_before)
     total = session.scalar(select(func.count()).select_from(query.subquery())) or 0
     rows = session.scalars(query.order_by(QuerySkipRow.id.desc()).offset(offset).limit(limit))
     return SkipPage(items=[SkipPublic.from_row(r) for r in rows], total=int(total),
@@ -132,10 +143,12 @@ def list_page(
 
 def export_csv(
     session: Session, *, object_id: str | None = None, subject_prefix: str | None = None,
-    reason: str | None = None,
+    reason: str | None = None, created_from: datetime | None = None,
+    created_before: datetime | None = None,
 ) -> bytes:
     """The skips matching the filters as CSV (UTF-8, header CSV_HEADER), oldest first."""
-    query = _filtered(object_id, subject_prefix, reason).order_by(QuerySkipRow.id)
+    query = _filtered(object_id, subject_prefix, reason, created_from,
+                      created_before).order_by(QuerySkipRow.id)
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(CSV_HEADER)

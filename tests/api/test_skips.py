@@ -24,13 +24,16 @@ def skip(client: TestClient, subject: str, reason: str = "could_not_do_it", *,
     return response.json()
 
 
-def test_a_skip_is_stored_with_its_token_and_gives_the_lease_back(client, database_url):
+def test_a_skip_is_stored_with_its_token_and_the_next_claim_is_another_query(client,
+                                                                          database_url):
     claimed = client.post(f"{API}/queries/claim", json={"object": "ball"}).json()["query"]
     stored = skip(client, "S1", start=claimed["start"], goal=claimed["goal"])
     assert stored["reason"] == "could_not_do_it" and stored["subject"] == "S1"
     assert stored["operator"] == "test-admin"
+    following = client.post(f"{API}/queries/claim", json={"object": "ball"}).json()["query"]
+    assert (following["start"], following["goal"]) != (claimed["start"], claimed["goal"])
     with session_scope(database_url) as session:
-        assert session.scalars(select(QueryClaimRow)).all() == []
+        assert len(session.scalars(select(QueryClaimRow)).all()) == 2
         (row,) = session.scalars(select(QuerySkipRow)).all()
         assert row.token_id is not None
         assert [e.action for e in session.scalars(select(WriteLogRow))][-1] == "query.skip"
@@ -68,6 +71,10 @@ def test_skips_are_listed_newest_first_filtered_and_need_a_token(client, anonymo
     assert page["total"] == 3 and [s["subject"] for s in page["items"]] == ["T3", "s2", "S1"]
     only = client.get(f"{API}/queries/skips", params={"subject_prefix": "S"}).json()
     assert [s["subject"] for s in only["items"]] == ["s2", "S1"]
+    assert client.get(f"{API}/queries/skips", params={
+        "created_before": "2000-01-01T00:00:00"}).json()["total"] == 0
+    assert client.get(f"{API}/queries/skips", params={
+        "created_from": "2000-01-01T00:00:00"}).json()["total"] == 3
     dropped = client.get(f"{API}/queries/skips", params={"reason": "dropped_object"}).json()
     assert [s["subject"] for s in dropped["items"]] == ["s2"]
     assert client.get(f"{API}/queries/skips", params={"reason": "x"}).status_code == 422

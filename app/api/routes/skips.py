@@ -24,13 +24,18 @@ from app.services.skips import HardQueryPublic, SkipPage, SkipPublic, SkipReason
 router = APIRouter(prefix="/queries", tags=["active learning"], route_class=StrictJsonRoute)
 
 ReasonFilter = Annotated[SkipReason | None, Query(description="only skips with this reason")]
+CreatedFrom = Annotated[datetime | None, Query(
+    description="only those created at or after this time (ISO 8601; naive = UTC)")]
+CreatedBefore = Annotated[datetime | None, Query(
+    description="only those created before this time (ISO 8601; naive = UTC)")]
 
 
 @router.post("/skips", response_model=SkipPublic, status_code=201)
 def skip_query(
     body: SkipCreate, session: WriteSessionDep, cache: CacheDep, identity: Operator,
 ) -> SkipPublic:
-    """Store why a query was not recorded for a subject and give its lease back."""
+    """Store why a query was not recorded for a subject (its lease, if any, stays until the
+    station gives it back)."""
     return skips.record(session=session, catalog=cache.current().catalog, object_id=body.object,
                         start=body.start, goal=body.goal, subject=body.subject,
                         reason=body.reason, notes=body.notes, identity=identity)
@@ -40,12 +45,14 @@ def skip_query(
 def list_skips(
     session: ReadSessionDep, _reader: TokenHolder, object: ObjectFilter = None,
     subject_prefix: SubjectPrefixFilter = None, reason: ReasonFilter = None,
-    offset: Offset = 0, limit: PageSize = 50,
+    offset: Offset = 0, limit: PageSize = 50, created_from: CreatedFrom = None,
+    created_before: CreatedBefore = None,
 ) -> SkipPage:
     """Skipped queries, newest first, filtered by object, subject (its start, any case) and
     reason."""
     return skips.list_page(session, object_id=object, subject_prefix=subject_prefix,
-                           reason=reason, offset=offset, limit=limit)
+                           reason=reason, offset=offset, limit=limit,
+                           created_from=created_from, created_before=created_before)
 
 
 @router.get("/skips/export.csv", response_class=Response,
@@ -53,10 +60,12 @@ def list_skips(
 def export_skips(
     session: ReadSessionDep, _reader: TokenHolder, object: ObjectFilter = None,
     subject_prefix: SubjectPrefixFilter = None, reason: ReasonFilter = None,
+    created_from: CreatedFrom = None, created_before: CreatedBefore = None,
 ) -> Response:
     """The skips matching the filters as CSV, oldest first."""
     body = skips.export_csv(session, object_id=object, subject_prefix=subject_prefix,
-                            reason=reason)
+                            reason=reason, created_from=created_from,
+                            created_before=created_before)
     filename = f"inhand-skips-{datetime.now(UTC):%Y%m%d-%H%M%S}.csv"
     return Response(body, media_type="text/csv",
                     headers={"Content-Disposition": f'attachment; filename="{filename}"'})
