@@ -1,6 +1,8 @@
 // Record: the queue says what to demonstrate next (highest normalised entropy, leased to this
 // station), the hand shows its start and goal, the operator picks the grasps the subject
-// goes through and submits; the next query follows.
+// goes through and submits; the next query follows. A query can be skipped with a reason
+// (stored), the last recording of the session undone (retracted), and the session's
+// recordings per subject are counted against the lab's target.
 
 import { api, ApiError, askForToken, storedToken, TOKEN_EVENT } from "./api.js";
 import { loadCatalog, objectOptions, thumbnailUrl } from "./catalog.js";
@@ -9,12 +11,20 @@ import { bindShortcuts } from "./keys.js";
 import { GraspPalette } from "./palette.js";
 import { sequenceProblem } from "./sequence-rules.js";
 import {
+  lastStanding, lastSubject, markRetracted, perSubject, rememberRecording, sessionRecordings,
+} from "./session.js";
+import {
   busy, chooseToken, clearErrors, clearFieldError, el, format, graspLabel, initPage, showError,
 } from "./ui.js";
 import { HandView, sequencePosition } from "./viewer.js";
 
 const RECORD_REASON = "This station needs an operator token to record demonstrations and to "
   + "hold its queries.";
+const SKIP_REASONS = {
+  could_not_do_it: "the subject could not do it",
+  dropped_object: "the subject dropped the object",
+  other: "other",
+};
 
 const form = document.querySelector("#record-form");
 const objectChoice = document.querySelector("#object-choice");
@@ -33,6 +43,8 @@ const state = {
   leaseProblem: null, // why the query is not leased, in the operator's words
   sequence: [],
   idempotencyKey: null, // one per submission, kept for its retries
+  carried: null, // {subject, id}: the subject kept from an earlier recording, not confirmed yet
+  target: null, // the lab's recordings per subject and session (GET /subjects)
 };
 
 let hand;
@@ -81,6 +93,7 @@ async function nextQuery({ skip = false, replay = true } = {}) {
   glove.forget();
   renderQuery();
   renderSequence();
+  renderCarried();
   // Start, goal and back once: the hand ends where the subject begins.
   if (query && (replay || moved)) hand.play([query.start, query.goal, query.start], query.object);
 }
@@ -234,8 +247,13 @@ async function record(event) {
       const recorded = await api.post("/demonstrations", sent, {
         headers: { "Idempotency-Key": state.idempotencyKey }, askReason: RECORD_REASON });
       state.claimed = false; // the lease ends with the submission
+      rememberRecording({ id: recorded.id, object: sent.object, sequence: sent.sequence,
+        subject });
       showResult(recorded, sent);
       form.notes.value = "";
+      state.carried = { subject, id: recorded.id }; // the next query may be another subject's
+      renderSession();
+      loadSubjects();
       await advance();
       palette.search.focus();
     } catch (error) {
@@ -258,10 +276,174 @@ function showResult(recorded, sent) {
   result.dataset.id = recorded.id;
 }
 
+/** The warning beside Subject while it holds a subject carried over from a recording. */
+function renderCarried() {
+  const box = document.querySelector("#subject-carried");
+  const { carried } = state;
+  const shown = Boolean(carried && form.subject.value.trim() === carried.subject);
+  box.hidden = !shown;
+  form.subject.classList.toggle("carried", shown);
+  if (!shown) return;
+  const from = carried.id ? `from #${carried.id}` : "from the last recording";
+  box.querySelector("span").textContent = `Subject ${carried.subject} carried over ${from}: `
+    + "change it if another subject does this one.";
+}
+
+/** This session's recordings, per subject against the lab's target, and the undo button. */
+function renderSession() {
+  const counts = perSubject();
+  const total = [...counts.values()].reduce((a, b) => a + b, 0);
+  const retracted = sessionRecordings().filter((r) => r.retracted).length;
+  const target = state.target;
+  const summary = document.querySelector("#session-summary");
+  summary.textContent = total || retracted
+    ? `This session: ${total} recording${total === 1 ? "" : "s"}`
+      + `${retracted ? ` (${retracted} undone)` : ""}${target ? `, target ${target} per subject` : ""}:`
+    : `This session: none yet${target ? `, target ${target} per subject` : ""}.`;
+  const current = form.subject.value.trim();
+  document.querySelector("#session-subjects").replaceChildren(...[...counts].map(
+    ([subject, count]) => el("li", { class: subject === current ? "current" : "",
+      dataset: { subject, count } },
+    el("span", { class: "who" }, subject),
+    target ? el("meter", { min: 0, max: target, value: Math.min(count, target),
+      "aria-label": `${subject}: ${count} of ${target}` }) : null,
+    el("span", { class: "count" }, target ? `${count}/${target}` : String(count),
+      target && count >= target ? " ✓ done" : ""))));
+  const last = lastStanding();
+  const undo = document.querySelector("#undo-recording");
+  undo.disabled = !last;
+  undo.title = last ? `Retract #${last.id} (${objectName(last.object)}, `
+    + `${last.sequence.join(" → ")}, subject ${last.subject})`
+    : "Nothing recorded in this session to undo";
+}
+
+/** Fill the subject picker with the subjects who recorded last (needs a token: else quiet). */
+async function loadSubjects() {
+  if (!storedToken()) return;
+  try {
+    const subjects = await api.get("/subjects", { limit: 10 });
+    state.target = subjects.session_target;
+    document.querySelector("#recent-subjects").replaceChildren(...subjects.recent.map((s) =>
+      el("option", { value: s.subject },
+        `${s.demonstrations} demonstration${s.demonstrations === 1 ? "" : "s"}, last `
+        + format.clock(s.last_at))));
+    renderSession();
+  } catch (error) {
+    if (!(error instanceof ApiError)) throw error; // the picker is a help: recording goes on
+  }
+}
+
+/** Retract this session's last standing recording after a confirmation (as the Data page). */
+function confirmUndo() {
+  const last = lastStanding();
+  if (!last) return;
+  const dialog = document.querySelector("#undo-dialog");
+  document.querySelector("#undo-what").textContent = `#${last.id}: ${objectName(last.object)}, `
+    + `${last.sequence.join(" → ")}, subject ${last.subject}, recorded ${format.clock(last.at)}.`;
+  dialog.returnValue = "";
+  dialog.onclose = async () => {
+    const button = document.querySelector("#undo-recording");
+    if (dialog.returnValue !== "retract") {
+      button.focus();
+      return;
+    }
+    try {
+      await api.delete(`/demonstrations/${last.id}`, { askReason: RECORD_REASON });
+      markRetracted(last.id);
+      result.replaceChildren(el("p", { class: "ok" }, el("strong",
+        {}, `Demonstration #${last.id} retracted`),
+      ": its counts were subtracted; the record stays in the log, marked retracted."));
+    } catch (error) {
+      if (error instanceof ApiError && error.status === 409) {
+        markRetracted(last.id); // retracted elsewhere (the Data page) already
+        result.replaceChildren(el("p", {}, `Demonstration #${last.id} was already retracted.`));
+      } else {
+        result.replaceChildren(el("p", { class: "problem" },
+          `Could not retract #${last.id}: ${error.message}`));
+      }
+    }
+    renderSession();
+    loadSubjects();
+    button.focus();
+  };
+  dialog.showModal();
+}
+
+/** Skip the query: with a reason it is stored for the subject; without, just the next one. */
+function openSkip() {
+  const dialog = document.querySelector("#skip-dialog");
+  const skipForm = document.querySelector("#skip-form");
+  const query = state.query;
+  if (!query) return advance({ skip: true });
+  const subject = form.subject.value.trim();
+  document.querySelector("#skip-what").textContent = `${graspLabel(state.catalog.grasp(query.start))}`
+    + ` → ${graspLabel(state.catalog.grasp(query.goal))} with the ${objectName(query.object).toLowerCase()}`
+    + `, ${subject ? `subject ${subject}` : "no subject entered"}.`;
+  clearErrors(skipForm);
+  dialog.showModal();
+  return null;
+}
+
+async function skip(event) {
+  event.preventDefault();
+  const dialog = document.querySelector("#skip-dialog");
+  const skipForm = event.currentTarget;
+  clearErrors(skipForm);
+  const reason = skipForm.reason.value;
+  const query = state.query;
+  if (!reason) {
+    dialog.close();
+    await advance({ skip: true });
+    return;
+  }
+  const body = { object: query.object, start: query.start, goal: query.goal, reason,
+    subject: form.subject.value.trim(), notes: skipForm.notes.value.trim() };
+  if (reason !== "other" && !body.subject) {
+    showError(skipForm, new ApiError(422, [{ loc: [], msg: "Enter the subject first: this "
+      + "reason is stored for the subject (Cancel, then fill in Subject)." }]));
+    return;
+  }
+  if (reason === "other" && !body.notes) {
+    showError(skipForm, new ApiError(422, [{ loc: [], msg: "Say what happened beside Other." }]));
+    skipForm.notes.focus();
+    return;
+  }
+  try {
+    const stored = await api.post("/queries/skips", body, { askReason: RECORD_REASON });
+    dialog.close();
+    skipForm.reset();
+    result.replaceChildren(el("p", {}, el("strong", {}, `Skipped ${query.start} → ${query.goal}`),
+      ` (${objectName(query.object)})${body.subject ? ` for ${body.subject}` : ""}: `
+      + `${SKIP_REASONS[reason]}${body.notes ? ` (${body.notes})` : ""}. Stored as skip #${stored.id}; `
+      + "the Data page lists it."));
+    result.dataset.skip = stored.id;
+    await advance({ skip: true });
+  } catch (error) {
+    showError(skipForm, error);
+  }
+}
+
 function bindControls() {
   objectChoice.addEventListener("change", () => advance());
-  document.querySelector("#skip-query").addEventListener("click", (event) =>
-    busy(event.currentTarget, () => advance({ skip: true })));
+  document.querySelector("#skip-query").addEventListener("click", openSkip);
+  const skipForm = document.querySelector("#skip-form");
+  skipForm.addEventListener("submit", skip);
+  skipForm.querySelector(".cancel").addEventListener("click", () =>
+    document.querySelector("#skip-dialog").close());
+  skipForm.notes.addEventListener("input", () => {
+    if (skipForm.notes.value) skipForm.reason.value = "other";
+  });
+  document.querySelector("#undo-recording").addEventListener("click", confirmUndo);
+  document.querySelector("#same-subject").addEventListener("click", () => {
+    state.carried = null;
+    renderCarried();
+    palette.search.focus();
+  });
+  form.subject.addEventListener("input", () => {
+    state.carried = null;
+    renderCarried();
+    renderSession();
+  });
   const query = () => state.query;
   document.querySelector("#show-start").addEventListener("click", () =>
     hand.show(query().start, query().object));
@@ -339,13 +521,23 @@ async function main() {
     { onPick: addGrasp });
   await hand.start();
   bindControls();
+  // A reload keeps the session: its recordings, and its last subject (carried over).
+  if (lastSubject()) {
+    form.subject.value = lastSubject();
+    state.carried = { subject: lastSubject(), id: lastStanding()?.id ?? null };
+  }
+  renderSession();
+  loadSubjects();
   addEventListener("pagehide", () => {
     if (state.claimed && state.query) release(state.query, true);
   });
   // Lease as soon as there is a token, unless the operator is already entering a sequence
   // (the next query is leased at its submission).
-  addEventListener(TOKEN_EVENT, () => advance({ replay: false },
-    () => storedToken() && !state.claimed && state.sequence.length <= 1));
+  addEventListener(TOKEN_EVENT, () => {
+    loadSubjects();
+    advance({ replay: false },
+      () => storedToken() && !state.claimed && state.sequence.length <= 1);
+  });
   await advance();
 }
 
