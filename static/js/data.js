@@ -1,5 +1,6 @@
 // Data: the demonstration log with filters (object, subject by its start in any case, dates),
-// retraction with a confirmation, and downloads of the policy tables and of the log.
+// retraction with a confirmation, the queries skipped with a reason under the same filters,
+// and downloads of the policy tables, of the log and of the skips.
 
 import { api, ApiError } from "./api.js";
 import { loadCatalog, objectOptions } from "./catalog.js";
@@ -10,6 +11,12 @@ import {
 const LOG_REASON = "The demonstration log names the subjects: it needs an API token of the lab.";
 
 const PAGE = 50;
+const SKIPS_SHOWN = 100;
+const SKIP_REASONS = {
+  could_not_do_it: "could not do it",
+  dropped_object: "dropped the object",
+  other: "other",
+};
 const form = document.querySelector("#filters");
 const log = document.querySelector("#log");
 const message = document.querySelector("#data-message");
@@ -32,6 +39,12 @@ function filters() {
     created_before: localMidnight(form.created_before.value, 1),
     include_retracted: form.include_retracted.checked,
   };
+}
+
+/** The filters the skips share with the log (retraction does not apply), and the reason. */
+function skipFilters() {
+  const { include_retracted: _, ...shared } = filters();
+  return { ...shared, reason: document.querySelector("#skip-reason").value || undefined };
 }
 
 /** A To date before the From date matches nothing: say so beside To (null when fine). */
@@ -62,6 +75,7 @@ async function load() {
     const page = await api.get("/demonstrations", { ...filters(), offset, limit: PAGE },
       { askReason: LOG_REASON });
     render(page);
+    await loadSkips();
   } catch (error) {
     showError(form, error);
   }
@@ -83,6 +97,33 @@ function render(page) {
     el("thead", {}, el("tr", {}, ["#", "Recorded", "Object", "Sequence", "Subject", "Operator",
       "Notes", "Status", ""].map((h) => el("th", {}, h)))),
     el("tbody", {}, page.items.map(row))));
+}
+
+async function loadSkips() {
+  const box = document.querySelector("#skips");
+  const page = await api.get("/queries/skips", { ...skipFilters(), limit: SKIPS_SHOWN },
+    { askReason: LOG_REASON });
+  document.querySelector("#skip-count").textContent = page.total > page.items.length
+    ? `newest ${page.items.length} of ${page.total} (the CSV has all)`
+    : `${page.total} skip${page.total === 1 ? "" : "s"}`;
+  if (!page.items.length) {
+    box.replaceChildren(el("p", { class: "muted" }, "No skipped query matches these filters."));
+    return;
+  }
+  const name = (id) => catalog.grasp(id)?.name ?? "";
+  box.replaceChildren(el("table", { id: "skips-table" },
+    el("thead", {}, el("tr", {}, ["#", "Skipped", "Object", "Start → goal", "Subject", "Reason",
+      "Notes", "Operator"].map((h) => el("th", {}, h)))),
+    el("tbody", {}, page.items.map((item) => el("tr", { dataset: { id: item.id } },
+      el("td", { class: "number" }, String(item.id)),
+      el("td", {}, format.time(item.created_at)),
+      el("td", {}, catalog.object(item.object)?.name ?? item.object),
+      el("td", {}, el("abbr", { title: `${name(item.start)} → ${name(item.goal)}` },
+        `${item.start} → ${item.goal}`)),
+      el("td", {}, item.subject || el("span", { class: "muted" }, "—")),
+      el("td", { class: "reason" }, SKIP_REASONS[item.reason] ?? item.reason),
+      el("td", {}, item.notes),
+      el("td", {}, item.operator))))));
 }
 
 function row(item) {
@@ -175,6 +216,14 @@ async function main() {
       download(logButton, "/demonstrations/export.csv", filters(), { askReason: LOG_REASON });
     }
   });
+  const skipsButton = document.querySelector("#download-skips");
+  skipsButton.addEventListener("click", () => {
+    if (checkDates()) {
+      download(skipsButton, "/queries/skips/export.csv", skipFilters(), { askReason: LOG_REASON });
+    }
+  });
+  document.querySelector("#skip-reason").addEventListener("change", () =>
+    loadSkips().catch((error) => showError(form, error)));
   for (const input of [form.created_from, form.created_before]) {
     input.addEventListener("change", checkDates);
   }

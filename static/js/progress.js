@@ -1,7 +1,7 @@
 // Progress: how learning moved the policy of one object. Fig. 8's histograms of H' before and
 // after learning and of their difference, demonstrations per subject, the sequences whose best
 // plan changed (Fig. 9), when to stop recording, where subjects disagree, and the grasp
-// transition graph with its groups (Fig. 6).
+// transition graph with its groups (Fig. 6), and the queries several subjects could not do.
 
 import { api, ApiError } from "./api.js";
 import { loadCatalog, objectOptions } from "./catalog.js";
@@ -106,6 +106,29 @@ async function agreement(object) {
       el("td", {}, row.divergence.toFixed(4)))))));
 }
 
+async function hard(object) {
+  const rows = await api.get("/queries/hard", { object });
+  const box = document.querySelector("#hard");
+  if (!rows.length) {
+    box.replaceChildren(el("p", { class: "muted" },
+      "No query of this object has been skipped as “could not do it” by two subjects."));
+    return;
+  }
+  const name = (id) => catalog.grasp(id)?.name ?? "";
+  box.replaceChildren(el("table", { id: "hard-table" },
+    el("thead", {}, el("tr", {}, ["Start → goal", "Subjects who could not", "Skips", "Last",
+      ""].map((h) => el("th", {}, h)))),
+    el("tbody", {}, rows.map((row) => el("tr", { dataset: { start: row.start, goal: row.goal } },
+      el("td", {}, `${row.start} ${name(row.start)} → ${row.goal} ${name(row.goal)}`),
+      el("td", { class: "number" }, String(row.subjects)),
+      el("td", { class: "number" }, String(row.skips)),
+      el("td", {}, format.time(row.last_at)),
+      el("td", {}, el("a", { href: `/expert.html?${new URLSearchParams({ object,
+        from: row.start, to: row.goal })}` }, "Expert"), " ",
+      el("a", { href: `/plan.html?${new URLSearchParams({ start: row.start, goal: row.goal,
+        object, policy: "learned", k: 3 })}` }, "Plan")))))));
+}
+
 async function graph(object) {
   const answer = await api.get("/graph", graphObject.checked ? { object } : {});
   const options = { grasp: (id) => catalog.grasp(id) };
@@ -119,7 +142,7 @@ async function refresh() {
   history.replaceState(null, "", `?object=${encodeURIComponent(object)}${location.hash}`);
   try {
     await Promise.all([entropy(object, form.bins.value), subjects(object), changed(object),
-      advice(object), agreement(object), graph(object)]);
+      advice(object), agreement(object), hard(object), graph(object)]);
     document.body.dataset.loaded = object;
   } catch (error) {
     showError(form, error);
