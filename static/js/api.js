@@ -158,7 +158,7 @@ async function json(method, path, options) {
 export const api = {
   get: (path, query, options = {}) => json("GET", path, { ...options, query }),
   post: (path, body, options = {}) => json("POST", path, { ...options, body }),
-  put: (path, body) => json("PUT", path, { body }),
+  put: (path, body, options = {}) => json("PUT", path, { ...options, body }),
   delete: (path, options = {}) => json("DELETE", path, options),
   /** POST a file (or any Blob) as it is, with its media type; JSON answer. */
   upload: (path, file, type, query) => json("POST", path, { query, raw: { body: file, type } }),
