@@ -28,6 +28,8 @@ from app.api.routes import (
     progress,
     queries,
     robot,
+    skips,
+    subjects,
     tokens,
     viewer,
 )
@@ -74,7 +76,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.include_router(module.router, prefix=API_PREFIX, dependencies=readable)
     # demonstration_log's /demonstrations/export.csv must come before /demonstrations/{id}.
     # robot's /robot/estimates asks for a reader itself (its /executions need tokens).
-    for module in (demonstration_log, demonstrations, claims, tokens, health, robot, glove):
+    for module in (demonstration_log, demonstrations, claims, skips, subjects, tokens, health,
+                   robot, glove):
         app.include_router(module.router, prefix=API_PREFIX)
     app.include_router(viewer.client_router)
     serve_contract(app, read_access=settings.read_access,

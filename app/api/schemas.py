@@ -40,6 +40,7 @@ from app.services.limits import (
     TEXT_PATTERN,
 )
 from app.services.planning import ORDER_HELP
+from app.services.skips import SkipReason
 from app.viewer.framing import CameraView
 from app.viewer.playback import SPEEDS
 
@@ -158,6 +159,18 @@ class ClaimCreate(_Strict):
                                     description="only queries of this object; omitted: any object")
     station: Name = Field(default="", description="a name for the station; default: the token's")
     lease_seconds: integer_from(1, MAX_LEASE_SECONDS) | None = None  # type: ignore[valid-type]
+
+
+class SkipCreate(_Strict):
+    object: ObjectId = Field(examples=["ball"])
+    start: GraspId = Field(examples=[24])
+    goal: GraspId = Field(examples=[27])
+    reason: SkipReason = Field(description=(
+        "could_not_do_it: the subject tried and could not; dropped_object: the object fell; "
+        "other: say what in notes"))
+    subject: Name = Field(default="", examples=["S1"],
+                          description="required unless the reason is other")
+    notes: Text = ""
 
 
 class TokenCreate(_Strict):
