@@ -93,11 +93,11 @@ def override_transition(
 
 @router.delete("/transitions/{from_grasp}/{to_grasp}", response_model=TransitionOverridePublic)
 def undo_override(
+    identity: Admin,
     from_grasp: GraspPath,
     to_grasp: GraspPath,
     session: WriteSessionDep,
     cache: CacheDep,
-    identity: Admin,
     object: ObjectFilter = None,
     reason: Annotated[str, Query(max_length=MAX_TEXT_LENGTH)] = "",
 ) -> TransitionOverridePublic:

@@ -16,7 +16,14 @@ from app.api.deps import (
     WriteSessionDep,
     require_reader,
 )
-from app.api.schemas import ObjectFilter, Offset, PageSize, SkipCreate, SubjectPrefixFilter
+from app.api.schemas import (
+    Moment,
+    ObjectFilter,
+    Offset,
+    PageSize,
+    SkipCreate,
+    SubjectPrefixFilter,
+)
 from app.api.strict_json import StrictJsonRoute
 from app.services import skips
 from app.services.skips import HardQueryPublic, SkipPage, SkipPublic, SkipReason
@@ -24,15 +31,15 @@ from app.services.skips import HardQueryPublic, SkipPage, SkipPublic, SkipReason
 router = APIRouter(prefix="/queries", tags=["active learning"], route_class=StrictJsonRoute)
 
 ReasonFilter = Annotated[SkipReason | None, Query(description="only skips with this reason")]
-CreatedFrom = Annotated[datetime | None, Query(
+CreatedFrom = Annotated[Moment | None, Query(
     description="only those created at or after this time (ISO 8601; naive = UTC)")]
-CreatedBefore = Annotated[datetime | None, Query(
+CreatedBefore = Annotated[Moment | None, Query(
     description="only those created before this time (ISO 8601; naive = UTC)")]
 
 
 @router.post("/skips", response_model=SkipPublic, status_code=201)
 def skip_query(
-    body: SkipCreate, session: WriteSessionDep, cache: CacheDep, identity: Operator,
+    identity: Operator, body: SkipCreate, session: WriteSessionDep, cache: CacheDep,
 ) -> SkipPublic:
     """Store why a query was not recorded for a subject (its lease, if any, stays until the
     station gives it back)."""
