@@ -82,9 +82,11 @@ def token_required(route: RouteContext, *, read_access: str) -> bool:
 
 
 def api_routes(app: FastAPI) -> list[RouteContext]:
-    """The app's operations as served (prefixes and router dependencies included)."""
+    """The app's operations as served (prefixes and router dependencies included), those in
+    the schema."""
     return [route for route in iter_route_contexts(app.routes)
-            if isinstance(route.original_route, APIRoute)]
+            if isinstance(route.original_route, APIRoute)
+            and route.original_route.include_in_schema]
 
 
 def _constrain_catalog_fields(node: Any, catalog: Catalog) -> None:
