@@ -40,6 +40,9 @@ CROSS_FIELD_RULES = (
     "POST /api/v1/recognitions",  # frames: t increasing, one q per joint
     "POST /api/v1/subjects/{subject}/calibration",  # the same, and each grasp held once
     "PUT /api/v1/transitions/{from_grasp}/{to_grasp}",  # from != to
+    "DELETE /api/v1/transitions/{from_grasp}/{to_grasp}",  # from != to
+    "GET /api/v1/transitions/{from_grasp}/{to_grasp}/impact",  # from != to
+    "POST /api/v1/queries/skips",  # start != goal; notes say why when the reason is other
 )
 _ACCEPTED_WITH_RULES = '["2xx", "401", "403", "404", "409", "422"]'
 

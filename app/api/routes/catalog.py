@@ -6,7 +6,14 @@ from typing import Annotated, Literal
 
 from fastapi import APIRouter, Query
 
-from app.api.deps import Admin, CacheDep, ReadSessionDep, SnapshotDep, WriteSessionDep
+from app.api.deps import (
+    Admin,
+    CacheDep,
+    KnownObjectFilter,
+    ReadSessionDep,
+    SnapshotDep,
+    WriteSessionDep,
+)
 from app.api.schemas import GraspPath, ObjectFilter, ObjectParam, TransitionOverrideCreate
 from app.api.strict_json import StrictJsonRoute
 from app.model.taxonomy import Grasp
@@ -49,7 +56,7 @@ def transition_matrix(
 
 @router.get("/transitions/events", response_model=list[OverrideEventPublic])
 def override_events(
-    session: ReadSessionDep, object: ObjectFilter = None,
+    session: ReadSessionDep, object: KnownObjectFilter,
     limit: Annotated[int, Query(ge=1, le=1000)] = 100,
 ) -> list[OverrideEventPublic]:
     """The audit of override changes (set, undone), newest first: who, when, why."""

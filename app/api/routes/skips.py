@@ -10,6 +10,7 @@ from fastapi import APIRouter, Depends, Query, Response
 
 from app.api.deps import (
     CacheDep,
+    KnownObjectFilter,
     Operator,
     ReadSessionDep,
     TokenHolder,
@@ -18,7 +19,6 @@ from app.api.deps import (
 )
 from app.api.schemas import (
     Moment,
-    ObjectFilter,
     Offset,
     PageSize,
     SkipCreate,
@@ -50,7 +50,7 @@ def skip_query(
 
 @router.get("/skips", response_model=SkipPage)
 def list_skips(
-    session: ReadSessionDep, _reader: TokenHolder, object: ObjectFilter = None,
+    session: ReadSessionDep, _reader: TokenHolder, object: KnownObjectFilter,
     subject_prefix: SubjectPrefixFilter = None, reason: ReasonFilter = None,
     offset: Offset = 0, limit: PageSize = 50, created_from: CreatedFrom = None,
     created_before: CreatedBefore = None,
@@ -65,7 +65,7 @@ def list_skips(
 @router.get("/skips/export.csv", response_class=Response,
             responses={200: {"content": {"text/csv": {}}}})
 def export_skips(
-    session: ReadSessionDep, _reader: TokenHolder, object: ObjectFilter = None,
+    session: ReadSessionDep, _reader: TokenHolder, object: KnownObjectFilter,
     subject_prefix: SubjectPrefixFilter = None, reason: ReasonFilter = None,
     created_from: CreatedFrom = None, created_before: CreatedBefore = None,
 ) -> Response:
@@ -80,7 +80,7 @@ def export_skips(
 
 @router.get("/hard", response_model=list[HardQueryPublic], dependencies=[Depends(require_reader)])
 def hard_queries(
-    session: ReadSessionDep, object: ObjectFilter = None,
+    session: ReadSessionDep, object: KnownObjectFilter,
     min_subjects: Annotated[int, Query(ge=1, le=1000, description=(
         "shown from this many different subjects"))] = skips.HARD_EVIDENCE_SUBJECTS,
 ) -> list[HardQueryPublic]:

@@ -106,13 +106,15 @@ def step(session: SessionId, body: StepCommand, hub: HubDep) -> ViewStatusPublic
     return viewer.step(hub, session, body.direction)
 
 
-@router.post("/viewer/sessions/{session}/camera", response_model=ViewStatusPublic)
+@router.post("/viewer/sessions/{session}/camera", response_model=ViewStatusPublic,
+             responses=_NO_VIEWER_OR_SESSION)
 def camera(session: SessionId, body: CameraCommand, hub: HubDep) -> ViewStatusPublic:
     """Frame the camera on the hand and the object from a view: reset, palm, side or top."""
     return viewer.look(hub, session, body.view)
 
 
-@router.post("/viewer/sessions/{session}/speed", response_model=ViewStatusPublic)
+@router.post("/viewer/sessions/{session}/speed", response_model=ViewStatusPublic,
+             responses=_NO_VIEWER_OR_SESSION)
 def speed(session: SessionId, body: SpeedCommand, hub: HubDep) -> ViewStatusPublic:
     """Set the playback speed (0.25 to 4; 1 holds each grasp 0.8 s and moves in 1 s)."""
     return viewer.set_speed(hub, session, body.speed)
