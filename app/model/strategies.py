@@ -381,16 +381,6 @@ def rank_queries(
                          goals[order].astype(np.int64), primary[order].astype(np.float64))
 
 
-def top_queries(scores: NDArray[np.floating], k: int) -> list[tuple[int, int]]:
-    """Given scores (N, N) axes state, goal (-inf: not a query), return the k best distinct
-    (state, goal), best first; ties by state then goal ascending."""
-    if k < 1:
-        raise ValueError("batch size must be >= 1")
-    states, goals = np.nonzero(np.isfinite(scores))
-    order = np.lexsort((goals, states, -scores[states, goals]))[:k]
-    return [(int(states[i]), int(goals[i])) for i in order]
-
-
 def belief_values(
     name: str, belief: ObjectBelief
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

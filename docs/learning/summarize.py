@@ -72,9 +72,45 @@ def table(name: str) -> str:
     return "\n".join(lines)
 
 
+#: Columns of the overview: the one-at-a-time strategies.
+STRATEGIES = ("random", "entropy", "margin", "expected-kl", "expected-kl-path",
+              "expected-plan-change")
+
+
+def overview(names: list[str]) -> str:
+    """Two compact tables over runs: plan regret after the budget, paired against random
+    (+- s.e.), and the recordings to halve the initial regret (median over seeds)."""
+    head = "| run | budget | regret before | " + " | ".join(STRATEGIES) + " |"
+    rule = "|---" * (3 + len(STRATEGIES)) + "|"
+    regret, halve = [head, rule], [head.replace("regret before", "n_random / 2"), rule]
+    for name in names:
+        summary = load(name)["summary"]
+        rows, budget = summary["strategies"], summary["budget"]
+        cells = []
+        for strategy in STRATEGIES:
+            row = rows.get(strategy)
+            if row is None:
+                cells.append("")
+            elif strategy == "random":
+                cells.append(f"{row['plan_regret']:.4f}")
+            else:
+                cells.append(f"{row['plan_regret_minus_reference']:+.4f} +- "
+                             f"{row['plan_regret_minus_reference_se']:.4f}")
+        regret.append(f"| {name} | {budget} | {summary['initial_plan_regret']:.4f} | "
+                      + " | ".join(cells) + " |")
+        seeds = {strategy: _median_of_seeds(row["recordings_to_half_regret_by_seed"])
+                 for strategy, row in rows.items()}
+        random_half = seeds.get("random", "never")
+        target = "never" if random_half == "never" else f"{float(random_half) / 2:.0f}"
+        halve.append(f"| {name} | {budget} | {target} | "
+                     + " | ".join(seeds.get(strategy, "") for strategy in STRATEGIES) + " |")
+    return "\n".join(regret) + "\n\n" + "\n".join(halve)
+
+
 def main() -> None:
-    """Print every run's table, the runs in the order they were made."""
+    """Print the overview of every object run, then every run's own table."""
     names = sorted(p.stem for p in HERE.glob("*.json") if not p.stem.endswith("-plan-change"))
+    print(overview(names), end="\n\n")
     for name in names:
         print(table(name), end="\n\n")
 

@@ -36,7 +36,6 @@ from app.model.strategies import (
     queue_strategy,
     rank_queries,
     strategy,
-    top_queries,
 )
 
 _ALPHAS = arrays(np.float64, st.integers(1, 6),
@@ -158,12 +157,15 @@ def test_path_kl_values_are_zero_outside_decided_parent_sets() -> None:
     assert choice.any() and np.all(gains[choice] > 0)
 
 
-def test_top_queries_are_distinct_best_first_ties_by_state_then_goal() -> None:
-    scores = np.array([[-np.inf, 2.0, 1.0], [2.0, -np.inf, 3.0], [0.5, 2.0, -np.inf]])
-    assert top_queries(scores, 4) == [(1, 2), (0, 1), (1, 0), (2, 1)]
-    assert len(top_queries(scores, 100)) == 6
+def test_rankings_are_best_first_ties_by_object_state_goal() -> None:
+    model = _model(np.full((3, 3), 0.8), 2)
+    ranked = rank_queries(model, "margin", np.random.default_rng(0))
+    keys = list(zip(-ranked.score, ranked.object_index, ranked.state, ranked.goal, strict=True))
+    assert keys == sorted(keys) and len(ranked) == int(model.learned.decided.sum())
     with pytest.raises(ValueError, match="batch size"):
-        top_queries(scores, 0)
+        strategy("batch-margin").select(model, np.random.default_rng(0), 0)
+    with pytest.raises(ValueError, match="unknown strategy"):
+        rank_queries(model, "joint-margin", np.random.default_rng(0))
 
 
 @settings(max_examples=30, deadline=None)

@@ -1,0 +1,45 @@
+#!/bin/bash
+# The runs behind README's "Learning science" tables (issue 15): each writes NAME.json, NAME.png
+# and NAME.txt here; `python docs/learning/summarize.py` prints the tables. About 1.5 h of CPU
+# in all on this project's 2-core machine (ran as three nice'd streams beside other jobs).
+set -e
+cd "$(dirname "$0")/../.."
+run() {  # NAME STRATEGIES... -- inhand simulate options
+  name=$1; shift
+  strategies=()
+  while [ "$1" != "--" ]; do strategies+=(--strategy "$1"); shift; done
+  shift
+  nice -n 19 .venv/bin/inhand simulate "$@" "${strategies[@]}" \
+    --json docs/learning/$name.json --png docs/learning/$name.png > docs/learning/$name.txt
+}
+ALL="random entropy margin expected-kl expected-kl-path expected-plan-change"
+# The issue's target objects: the ball and the median object by parent sets (phone, 156 of
+# 72-420), up to 2000 recordings; the other seven objects up to 1000.
+run ball $ALL -- --object ball --budget 2000 --seeds 5 --checkpoint-every 50
+run phone $ALL -- --object phone --budget 2000 --seeds 5 --checkpoint-every 50
+for object in key mug_handle mug_body pen ladle book bottle; do
+  run $object $ALL -- --object $object --budget 1000 --seeds 5 --checkpoint-every 50
+done
+# expected-plan-change again after its tie-break (ties to the path KL value) was added: the
+# same populations, so random must come out number for number (summarize.py checks).
+for object in key mug_handle mug_body pen; do
+  run $object-plan-change random expected-plan-change -- --object $object --budget 1000 \
+    --seeds 5 --checkpoint-every 50
+done
+for object in ball phone; do
+  run $object-plan-change random expected-plan-change -- --object $object --budget 2000 \
+    --seeds 5 --checkpoint-every 50
+done
+# Two other populations: subjects sharing one habit, and each with their own.
+for object in ball phone; do
+  run $object-shared-habit $ALL -- --object $object --budget 1000 --seeds 5 \
+    --checkpoint-every 50 --subject-concentration 10000
+  run $object-own-habits $ALL -- --object $object --budget 1000 --seeds 5 \
+    --checkpoint-every 50 --subject-concentration 3
+done
+# Batches for 10 stations: top 10 of one-at-a-time values vs chosen jointly.
+run batch-ball random expected-kl-path batch-expected-kl-path joint-expected-kl-path -- \
+  --object ball --budget 600 --seeds 5 --checkpoint-every 50 --batch 10
+# The whole-lab campaign: the strategy also picks the object.
+run campaign random entropy expected-kl-path expected-plan-change -- --object all \
+  --budget 600 --seeds 3 --checkpoint-every 100
