@@ -37,9 +37,12 @@ for object in ball phone; do
   run $object-own-habits $ALL -- --object $object --budget 1000 --seeds 5 \
     --checkpoint-every 50 --subject-concentration 3
 done
-# Batches for 10 stations: top 10 of one-at-a-time values vs chosen jointly.
+# Batches for several stations (10 on the ball, 20 on the phone): the top k of one-at-a-time
+# values against k chosen jointly.
 run batch-ball random expected-kl-path batch-expected-kl-path joint-expected-kl-path -- \
   --object ball --budget 600 --seeds 5 --checkpoint-every 50 --batch 10
+run batch-phone random expected-kl-path batch-expected-kl-path joint-expected-kl-path -- \
+  --object phone --budget 600 --seeds 5 --checkpoint-every 50 --batch 20
 # The whole-lab campaign: the strategy also picks the object.
 run campaign random entropy expected-kl-path expected-plan-change -- --object all \
   --budget 600 --seeds 3 --checkpoint-every 100

@@ -131,11 +131,11 @@ function renderQuery() {
       el("dd", { title: `over the ${query.actions} moves the policy allows here` },
         el("meter", { min: 0, max: 1, value: entropy, "aria-label": "H′" }),
         ` ${format.entropy(entropy)}`),
-      el("dt", { title: "the lab's query_strategy setting, which the Progress advice uses too" },
-        "Ranked by"),
-      el("dd", { id: "query-strategy" }, query.strategy),
       el("dt", {}, "Queue"),
-      el("dd", { id: "query-lease", dataset: { leased: String(state.claimed) } }, leaseText())));
+      el("dd", { id: "query-lease", dataset: { leased: String(state.claimed) } },
+        el("span", { id: "query-strategy", class: "muted",
+          title: "the lab's query_strategy setting, which the Progress advice uses too" },
+        query.strategy), " · ", leaseText())));
   queryBox.dataset.start = query.start;
   queryBox.dataset.goal = query.goal;
   queryBox.dataset.object = query.object;
