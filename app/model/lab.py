@@ -17,8 +17,8 @@ N = 33 grasps each would be 287 MB.
 from __future__ import annotations
 
 from collections import defaultdict
-from collections.abc import Mapping, Sequence
-from typing import Literal
+from collections.abc import Callable, Hashable, Mapping, Sequence
+from typing import Literal, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -42,6 +42,8 @@ _BLOCK_ELEMENTS = 1 << 20
 
 SliceKey = tuple[int, int]
 
+T = TypeVar("T")
+
 
 class LabModel:
     """P (M, N, N), the factorised prior, sparse counts and the learned slices, index-based.
@@ -62,7 +64,8 @@ class LabModel:
 
     __slots__ = ("success", "horizon", "continuation", "prior_status", "prior_strength",
                  "prior_plans", "observed", "learned_slices", "learned_plans", "weak_prior",
-                 "_prior_cache", "_prior_tables", "_learned_tables", "_cache")
+                 "_prior_cache", "_prior_tables", "_learned_tables", "_cache",
+                 "_object_cache")
 
     success: NDArray[np.float64]
     horizon: int
@@ -78,6 +81,7 @@ class LabModel:
     _prior_tables: dict[tuple[str, int, int], PlanTable]
     _learned_tables: dict[tuple[str, int, int], PlanTable]
     _cache: dict[str, object]
+    _object_cache: dict[tuple[int, Hashable], object]
 
     def __init__(
         self,
@@ -126,10 +130,12 @@ class LabModel:
         prior_cache: dict[str, Policy],
         prior_tables: dict[tuple[str, int, int], PlanTable],
         learned_tables: dict[tuple[str, int, int], PlanTable] | None = None,
+        object_cache: dict[tuple[int, Hashable], object] | None = None,
     ) -> None:
         """Set every attribute (the one place that does). prior_cache and prior_tables are
         shared with the models derived from this one (the prior does not change); learned_tables
-        are the tables of learned slices this model shares with the one it was derived from."""
+        are the tables of learned slices this model shares with the one it was derived from, and
+        object_cache its `derived` values of objects the derivation did not touch."""
         self.success, self.horizon, self.continuation = success, horizon, continuation
         self.prior_status, self.prior_strength, self.prior_plans = (
             prior_status, prior_strength, prior_plans)
@@ -137,6 +143,7 @@ class LabModel:
             observed, learned_slices, learned_plans)
         self.weak_prior, self._prior_cache, self._cache = weak_prior, prior_cache, {}
         self._prior_tables, self._learned_tables = prior_tables, dict(learned_tables or {})
+        self._object_cache = dict(object_cache or {})
 
     @classmethod
     def _from_parts(cls, **parts: object) -> LabModel:
@@ -187,6 +194,15 @@ class LabModel:
                 dense[m, :, f, :] = part
             self._cache["counts"] = dense
         return dense
+
+    def derived(self, object_index: int, key: Hashable, build: Callable[[], T]) -> T:
+        """`build()`, a value derived from one object's part of the model (such as the query
+        strategies' beliefs), computed once and kept: a model never changes, and the models
+        `with_observations` derives for other objects keep it too."""
+        found = self._object_cache.get((object_index, key))
+        if found is None:
+            found = self._object_cache[object_index, key] = build()
+        return found  # type: ignore[return-value]
 
     def policy(self, name: PolicyName) -> Policy:
         """The dense initial (expert) or learned (posterior) policy."""
@@ -310,6 +326,8 @@ class LabModel:
             # Tables of the slices this demonstration did not touch stay valid.
             learned_tables={key: table for key, table in self._learned_tables.items()
                             if (key[1], key[2]) not in touched},
+            object_cache={key: value for key, value in self._object_cache.items()
+                          if key[0] != object_index},
         )
 
     def _prior_slice(self, object_index: int, goal: int) -> Policy:

@@ -233,7 +233,15 @@ def object_belief(
     model: LabModel, object_index: int, *, plans: bool = True, policy: PolicyName = "learned"
 ) -> ObjectBelief:
     """The belief of one object of the model under a policy: its Dirichlet parameters, decided
-    sets and (unless `plans` is False) its plans' traffic."""
+    sets and (unless `plans` is False) its plans' traffic (kept with the model)."""
+    return model.derived(object_index, ("belief", plans, policy),
+                         lambda: _object_belief(model, object_index, plans, policy))
+
+
+def _object_belief(
+    model: LabModel, object_index: int, plans: bool, policy: PolicyName
+) -> ObjectBelief:
+    """`object_belief`, computed."""
     decided = model.object_policy(policy, object_index).decided
     traffic = plan_traffic(object_plans(model, object_index, policy), decided) if plans else None
     return ObjectBelief(alpha=dirichlet_parameters(model, object_index, policy), decided=decided,
@@ -473,7 +481,7 @@ QUEUE_STRATEGIES: tuple[QueryStrategy, ...] = get_args(QueryStrategy)
 
 #: The queue's strategy when the lab has not chosen one (from the simulations: README,
 #: "Learning science").
-DEFAULT_QUEUE_STRATEGY: QueryStrategy = "expected-kl-path"
+DEFAULT_QUEUE_STRATEGY: QueryStrategy = "expected-plan-change"
 
 
 def queue_strategy(name: str, batch: int = 1) -> Strategy:

@@ -31,10 +31,11 @@ for object in ball phone; do
     --seeds 5 --checkpoint-every 50
 done
 # Two other populations: subjects sharing one habit, and each with their own.
+POPULATION="random entropy margin expected-kl-path expected-plan-change"
 for object in ball phone; do
-  run $object-shared-habit $ALL -- --object $object --budget 1000 --seeds 5 \
+  run $object-shared-habit $POPULATION -- --object $object --budget 600 --seeds 5 \
     --checkpoint-every 50 --subject-concentration 10000
-  run $object-own-habits $ALL -- --object $object --budget 1000 --seeds 5 \
+  run $object-own-habits $POPULATION -- --object $object --budget 600 --seeds 5 \
     --checkpoint-every 50 --subject-concentration 3
 done
 # Batches for several stations (10 on the ball, 20 on the phone): the top k of one-at-a-time

@@ -7,7 +7,8 @@ random and expected-plan-change on the same populations after its tie-break was 
 replaces the run's expected-plan-change row (its random row must be the run's, number for
 number: the populations are the same). Prints markdown: per run, plan regret after the budget
 (paired difference against random +- standard error), plan agreement, the recordings to halve
-the initial regret (seed-mean curve, and the median over seeds), and the stopping advice.
+the initial regret (seed-mean curve, and the median over seeds), and the stopping advice; the
+overviews put the runs side by side.
 """
 
 from __future__ import annotations
@@ -17,6 +18,8 @@ import math
 from pathlib import Path
 from statistics import median
 from typing import Any
+
+from app.model.strategies import DEFAULT_QUEUE_STRATEGY
 
 HERE = Path(__file__).parent
 
@@ -107,12 +110,41 @@ def overview(names: list[str]) -> str:
     return "\n".join(regret) + "\n\n" + "\n".join(halve)
 
 
-def main() -> None:
-    """Print the overview of every object run, then every run's own table."""
-    names = sorted(p.stem for p in HERE.glob("*.json") if not p.stem.endswith("-plan-change"))
-    print(overview(names), end="\n\n")
+def stopping(names: list[str], strategy: str) -> str:
+    """The stopping advice of one strategy per run: where it first fires (mean over seeds), the
+    recordings that saves against the budget, and the plan agreement and regret it costs."""
+    lines = ["| run | budget | stop at | saved | agreement cost | regret cost |",
+             "|---|---|---|---|---|---|"]
     for name in names:
-        print(table(name), end="\n\n")
+        summary = load(name)["summary"]
+        stop = summary["strategies"][strategy]["stopping"]
+        lines.append(f"| {name} | {summary['budget']} | {stop['recordings_at_stop']:.0f} | "
+                     f"{stop['recordings_saved']:.0f} | {stop['plan_agreement_cost']:+.3f} | "
+                     f"{stop['plan_regret_cost']:+.4f} |")
+    return "\n".join(lines)
+
+
+#: The runs on each object (the issue's targets first: the ball and the median object, phone).
+OBJECT_RUNS = ("ball", "phone", "key", "mug_handle", "mug_body", "pen", "ladle", "book", "bottle")
+
+#: The default population and the two others (subjects sharing one habit; each their own).
+POPULATION_RUNS = ("ball", "ball-shared-habit", "ball-own-habits", "phone", "phone-shared-habit",
+                   "phone-own-habits")
+
+#: Runs shown with their own table.
+OTHER_RUNS = ("batch-ball", "batch-phone", "campaign")
+
+
+def main() -> None:
+    """Print the overviews of the object and population runs, then the other runs' tables."""
+    present = {p.stem for p in HERE.glob("*.json")}
+    print(overview([name for name in OBJECT_RUNS if name in present]), end="\n\n")
+    print(overview([name for name in POPULATION_RUNS if name in present]), end="\n\n")
+    print(stopping([name for name in OBJECT_RUNS if name in present], DEFAULT_QUEUE_STRATEGY),
+          end="\n\n")
+    for name in OTHER_RUNS:
+        if name in present:
+            print(table(name), end="\n\n")
 
 
 if __name__ == "__main__":

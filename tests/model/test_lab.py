@@ -49,3 +49,20 @@ def test_removing_what_was_never_added_is_refused() -> None:
     model = _model(np.full((3, 3), 0.8), np.ones((1, 3), dtype=bool))
     with pytest.raises(ValueError, match="never added"):
         model.with_observations(0, observations([0, 1], 3), delta=-1)
+
+
+def test_derived_values_are_kept_for_the_objects_a_demonstration_did_not_touch() -> None:
+    p = np.array([[0, 0.8, 0.2], [0.8, 0, 0.8], [0.2, 0.8, 0]])
+    model = build_lab_model(transition_p=p, feasible=np.ones((2, 3), dtype=bool), horizon=2,
+                            prior_strength=30.0)
+    built: list[int] = []
+
+    def build(m: int):
+        return lambda: built.append(m) or f"value of {m}"
+
+    assert [model.derived(m, "key", build(m)) for m in (0, 1, 0)] == [
+        "value of 0", "value of 1", "value of 0"]
+    after = model.with_observations(1, observations((0, 1, 2), 2))
+    assert after.derived(0, "key", build(0)) == "value of 0"
+    assert after.derived(1, "key", build(1)) == "value of 1"
+    assert built == [0, 1, 1]  # object 1 changed: built again; object 0 kept
