@@ -312,8 +312,11 @@ def _ground_truth(
     people = human_population(base.prior, base.success, subjects, rng, population)
     target = population_target(people, base.horizon)
     targets = tuple(Policy(target.q[m], target.status[m]) for m in range(base.n_objects))
-    pairs = tuple(tuple(np.nonzero(t.decided)) for t in targets)
-    return _GroundTruth(people.subjects, targets, pairs,  # type: ignore[arg-type]
+    pairs = []
+    for t in targets:
+        starts, goals = np.nonzero(t.decided)
+        pairs.append((starts, goals))
+    return _GroundTruth(people.subjects, targets, tuple(pairs),
                         tuple(truth_ratios(t) for t in targets))
 
 
