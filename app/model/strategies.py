@@ -481,7 +481,7 @@ QUEUE_STRATEGIES: tuple[QueryStrategy, ...] = get_args(QueryStrategy)
 
 #: The queue's strategy when the lab has not chosen one (from the simulations: README,
 #: "Learning science").
-DEFAULT_QUEUE_STRATEGY: QueryStrategy = "expected-plan-change"
+DEFAULT_QUEUE_STRATEGY: QueryStrategy = "expected-kl-path"
 
 
 def queue_strategy(name: str, batch: int = 1) -> Strategy:

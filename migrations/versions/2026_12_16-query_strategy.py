@@ -20,7 +20,7 @@ def upgrade() -> None:
     # The lab's existing row gets the default strategy (app.model.strategies).
     with op.batch_alter_table('hyperparameters', schema=None) as batch_op:
         batch_op.add_column(sa.Column('query_strategy', sa.String(length=32), nullable=False,
-                                      server_default='expected-plan-change'))
+                                      server_default='expected-kl-path'))
 
 
 def downgrade() -> None:
