@@ -233,7 +233,15 @@ def object_belief(
     model: LabModel, object_index: int, *, plans: bool = True, policy: PolicyName = "learned"
 ) -> ObjectBelief:
     """The belief of one object of the model under a policy: its Dirichlet parameters, decided
-    sets and (unless `plans` is False) its plans' traffic."""
+    sets and (unless `plans` is False) its plans' traffic (kept with the model)."""
+    return model.derived(object_index, ("belief", plans, policy),
+                         lambda: _object_belief(model, object_index, plans, policy))
+
+
+def _object_belief(
+    model: LabModel, object_index: int, plans: bool, policy: PolicyName
+) -> ObjectBelief:
+    """`object_belief`, computed."""
     decided = model.object_policy(policy, object_index).decided
     traffic = plan_traffic(object_plans(model, object_index, policy), decided) if plans else None
     return ObjectBelief(alpha=dirichlet_parameters(model, object_index, policy), decided=decided,
@@ -379,16 +387,6 @@ def rank_queries(
     order = np.lexsort((goals, states, m, -secondary, -primary))
     return RankedQueries(m[order].astype(np.int64), states[order].astype(np.int64),
                          goals[order].astype(np.int64), primary[order].astype(np.float64))
-
-
-def top_queries(scores: NDArray[np.floating], k: int) -> list[tuple[int, int]]:
-    """Given scores (N, N) axes state, goal (-inf: not a query), return the k best distinct
-    (state, goal), best first; ties by state then goal ascending."""
-    if k < 1:
-        raise ValueError("batch size must be >= 1")
-    states, goals = np.nonzero(np.isfinite(scores))
-    order = np.lexsort((goals, states, -scores[states, goals]))[:k]
-    return [(int(states[i]), int(goals[i])) for i in order]
 
 
 def belief_values(

@@ -7,7 +7,8 @@ random and expected-plan-change on the same populations after its tie-break was 
 replaces the run's expected-plan-change row (its random row must be the run's, number for
 number: the populations are the same). Prints markdown: per run, plan regret after the budget
 (paired difference against random +- standard error), plan agreement, the recordings to halve
-the initial regret (seed-mean curve, and the median over seeds), and the stopping advice.
+the initial regret (seed-mean curve, and the median over seeds), and the stopping advice; the
+overviews put the runs side by side.
 """
 
 from __future__ import annotations
@@ -17,6 +18,8 @@ import math
 from pathlib import Path
 from statistics import median
 from typing import Any
+
+from app.model.strategies import DEFAULT_QUEUE_STRATEGY
 
 HERE = Path(__file__).parent
 
@@ -72,11 +75,76 @@ def table(name: str) -> str:
     return "\n".join(lines)
 
 
-def main() -> None:
-    """Print every run's table, the runs in the order they were made."""
-    names = sorted(p.stem for p in HERE.glob("*.json") if not p.stem.endswith("-plan-change"))
+#: Columns of the overview: the one-at-a-time strategies.
+STRATEGIES = ("random", "entropy", "margin", "expected-kl", "expected-kl-path",
+              "expected-plan-change")
+
+
+def overview(names: list[str]) -> str:
+    """Two compact tables over runs: plan regret after the budget, paired against random
+    (+- s.e.), and the recordings to halve the initial regret (median over seeds)."""
+    head = "| run | budget | regret before | " + " | ".join(STRATEGIES) + " |"
+    rule = "|---" * (3 + len(STRATEGIES)) + "|"
+    regret, halve = [head, rule], [head.replace("regret before", "n_random / 2"), rule]
     for name in names:
-        print(table(name), end="\n\n")
+        summary = load(name)["summary"]
+        rows, budget = summary["strategies"], summary["budget"]
+        cells = []
+        for strategy in STRATEGIES:
+            row = rows.get(strategy)
+            if row is None:
+                cells.append("")
+            elif strategy == "random":
+                cells.append(f"{row['plan_regret']:.4f}")
+            else:
+                cells.append(f"{row['plan_regret_minus_reference']:+.4f} +- "
+                             f"{row['plan_regret_minus_reference_se']:.4f}")
+        regret.append(f"| {name} | {budget} | {summary['initial_plan_regret']:.4f} | "
+                      + " | ".join(cells) + " |")
+        seeds = {strategy: _median_of_seeds(row["recordings_to_half_regret_by_seed"])
+                 for strategy, row in rows.items()}
+        random_half = seeds.get("random", "never")
+        target = "never" if random_half == "never" else f"{float(random_half) / 2:.0f}"
+        halve.append(f"| {name} | {budget} | {target} | "
+                     + " | ".join(seeds.get(strategy, "") for strategy in STRATEGIES) + " |")
+    return "\n".join(regret) + "\n\n" + "\n".join(halve)
+
+
+def stopping(names: list[str], strategy: str) -> str:
+    """The stopping advice of one strategy per run: where it first fires (mean over seeds), the
+    recordings that saves against the budget, and the plan agreement and regret it costs."""
+    lines = ["| run | budget | stop at | saved | agreement cost | regret cost |",
+             "|---|---|---|---|---|---|"]
+    for name in names:
+        summary = load(name)["summary"]
+        stop = summary["strategies"][strategy]["stopping"]
+        lines.append(f"| {name} | {summary['budget']} | {stop['recordings_at_stop']:.0f} | "
+                     f"{stop['recordings_saved']:.0f} | {stop['plan_agreement_cost']:+.3f} | "
+                     f"{stop['plan_regret_cost']:+.4f} |")
+    return "\n".join(lines)
+
+
+#: The runs on each object (the issue's targets first: the ball and the median object, phone).
+OBJECT_RUNS = ("ball", "phone", "key", "mug_handle", "mug_body", "pen", "ladle", "book", "bottle")
+
+#: The default population and the two others (subjects sharing one habit; each their own).
+POPULATION_RUNS = ("ball", "ball-shared-habit", "ball-own-habits", "phone", "phone-shared-habit",
+                   "phone-own-habits")
+
+#: Runs shown with their own table.
+OTHER_RUNS = ("batch-ball", "batch-phone", "campaign")
+
+
+def main() -> None:
+    """Print the overviews of the object and population runs, then the other runs' tables."""
+    present = {p.stem for p in HERE.glob("*.json")}
+    print(overview([name for name in OBJECT_RUNS if name in present]), end="\n\n")
+    print(overview([name for name in POPULATION_RUNS if name in present]), end="\n\n")
+    print(stopping([name for name in OBJECT_RUNS if name in present], DEFAULT_QUEUE_STRATEGY),
+          end="\n\n")
+    for name in OTHER_RUNS:
+        if name in present:
+            print(table(name), end="\n\n")
 
 
 if __name__ == "__main__":
