@@ -177,19 +177,16 @@ def tab_to(page: Page, selector: str, limit: int = 120) -> None:
 def view_session(page: Page, selector: str = "#hand") -> str:
     """The viewer session of the page's 3D view, once its client has connected."""
     view = page.locator(f"{selector}[data-connected='true']")
-    view.wait_for(timeout=60_000)
+    view.wait_for(timeout=150_000)  # software WebGL on a loaded machine: minutes, at worst
     return str(view.get_attribute("data-session"))
 
 
 def rendered_view(page: Page, name: str, *, timeout: float = 45.0) -> np.ndarray:
-    """Screenshot the 3D view until the hand shows (WebGL in SwiftShader takes real time)."""
-    frame = page.frame_locator("#hand iframe")
-    close = frame.locator(".mantine-Notification-closeButton")
+    """Screenshot the 3D view, once its stand-in picture is gone, until the hand shows (WebGL
+    in SwiftShader takes real time)."""
+    page.locator("#hand[data-ready='true']").wait_for(timeout=90_000)
     deadline = time.monotonic() + timeout
     while True:
-        if close.count():
-            close.first.click()
-            frame.locator(".mantine-Notification-root").first.wait_for(state="detached")
         image = pixels(screenshot(page.locator("#hand .viewer-frame"), name))
         skin = skin_share(image)
         if skin > 0.01 or time.monotonic() > deadline:

@@ -67,7 +67,7 @@ def test_plan_play_pause_and_step_a_sequence(page: Page, lab: Lab) -> None:
         page.get_by_role("button", name="Previous grasp").click()
     back = _wait(lab, session, lambda s: s["grasp_position"] == len(grasps) - 2)
     assert back["paused"]
-    expect(page.locator(".viewer-caption")).to_contain_text(f"grasp {len(grasps) - 1} of")
+    expect(page.locator(".viewer-caption")).to_contain_text(f"({len(grasps) - 1} of {len(grasps)})")
     with page.expect_response(lambda r: r.url.endswith("/resume")):
         toggle.click()
     _wait(lab, session, lambda s: s["grasp_position"] == len(grasps) - 1 and not s["playing"])

@@ -29,7 +29,7 @@ def test_a_demonstration_recorded_with_the_keyboard_alone(page: Page, lab: Lab) 
     page.goto(lab.page_url("/"))
     page.locator("#query[data-start]").wait_for()
     view_session(page)
-    rendered_view(page, "record-query-view", timeout=10)  # (closes SwiftShader's notice)
+    rendered_view(page, "record-query-view", timeout=10)
     page.evaluate("document.activeElement?.blur()")  # from the top of the page, by Tab alone
     tab_to(page, "#object-choice")
     page.keyboard.type("Ball")  # type-ahead picks the option, the queue follows
