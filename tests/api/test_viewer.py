@@ -107,5 +107,11 @@ def _check_thumbnails(client: TestClient, tmp_path: Path) -> None:
 def test_the_pages_and_the_viser_client_are_served(client: TestClient) -> None:
     home = client.get("/")
     assert home.status_code == 200 and "text/html" in home.headers["content-type"]
-    embedded = client.get("/viewer/client/")
+    embedded = client.get("/viewer/client/", params={"websocket": "ws://127.0.0.1:1/?sid=a"})
     assert embedded.status_code == 200 and "Viser" in embedded.text
+    # Trimmed for the pages: viser's notice and panel hidden by the lab's own stylesheet.
+    link = '<link rel="stylesheet" href="/css/viewer-embed.css"></head>'
+    assert link in embedded.text
+    style = client.get("/css/viewer-embed.css")
+    assert style.status_code == 200
+    assert "#webgl-software-rendering" in style.text and "floating-panel" in style.text
