@@ -186,8 +186,13 @@ def rendered_view(page: Page, name: str, *, timeout: float = 45.0) -> np.ndarray
     in SwiftShader takes real time)."""
     page.locator("#hand[data-ready='true']").wait_for(timeout=90_000)
     deadline = time.monotonic() + timeout
+    ARTIFACTS.mkdir(parents=True, exist_ok=True)
+    path = ARTIFACTS / f"{name}.png"
     while True:
-        image = pixels(screenshot(page.locator("#hand .viewer-frame"), name))
+        # A clip of the page, not an element screenshot: that waits for the element to be
+        # "stable" over animation frames, which a page busy with software WebGL rarely gives.
+        page.screenshot(path=str(path), clip=page.locator("#hand .viewer-frame").bounding_box())
+        image = pixels(path)
         skin = skin_share(image)
         if skin > 0.01 or time.monotonic() > deadline:
             return image
