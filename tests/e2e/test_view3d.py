@@ -62,7 +62,8 @@ def test_a_book_leaves_the_fingers_visible_and_viser_adds_nothing(
 
 def test_camera_views_frame_the_hand_from_their_side(page: Page, lab: Lab) -> None:
     page.set_viewport_size({"width": 1366, "height": 768})
-    page.goto(lab.page_url("/plan.html?start=3&goal=16&object=mug_body&k=2"))
+    # A pen leaves the skin's own tone on most of the hand (a mug tints the fingers behind it).
+    page.goto(lab.page_url("/plan.html?start=24&goal=20&object=pen&k=2"))
     session = view_session(page)
     pictures = {"reset": rendered_view(page, "view3d-view-reset")}
     for view in ("palm", "side", "top", "reset"):
