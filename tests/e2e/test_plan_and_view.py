@@ -80,8 +80,11 @@ def test_plan_play_pause_and_step_a_sequence(page: Page, lab: Lab) -> None:
     toggle.click()
     paused = _wait(lab, session, lambda s: s["paused"] and not s["playing"])
     expect(toggle).to_have_text("Play")  # the page has the answer: its buttons are current
+    # Each grasp is held 0.8 s, so the pause often lands on one; on the last, step back.
+    last = len(api_plan[0]["grasps"]) - 1
+    button = "Previous grasp" if paused["grasp_position"] == last else "Next grasp"
     with page.expect_response(lambda r: r.url.endswith("/step")):
-        page.get_by_role("button", name="Next grasp").click()
+        page.get_by_role("button", name=button).click()
     stepped = _wait(lab, session, lambda s: s["grasp_position"] != paused["grasp_position"])
     assert stepped["grasp_position"] == int(stepped["grasp_position"])
     assert_no_sideways_scroll(page)
