@@ -34,7 +34,7 @@ VIEW_DIRECTIONS: dict[CameraView, tuple[float, float, float]] = {
     "top": (0.0, -0.35, 1.0),
 }
 UP = (0.0, 0.0, 1.0)
-#: Room around the framed points (1.0: the bounding sphere touches the image's shorter side).
+#: Room around the framed points (1.0: the outermost point touches the edge of the image).
 DEFAULT_MARGIN = 1.1
 
 
