@@ -62,7 +62,8 @@ def test_plan_play_pause_and_step_a_sequence(page: Page, lab: Lab) -> None:
     assert end["command"]["grasps"] == grasps and end["command"]["object"] == "ball"
     assert end["grasp_position"] == len(grasps) - 1
     toggle = page.locator(".viewer-controls button").nth(1)
-    expect(toggle).to_have_text("Play")
+    # The page polls while playing; a page busy with software WebGL may answer late.
+    expect(toggle).to_have_text("Play", timeout=20_000)
     with page.expect_response(lambda r: r.url.endswith("/step")):
         page.get_by_role("button", name="Previous grasp").click()
     back = _wait(lab, session, lambda s: s["grasp_position"] == len(grasps) - 2)
