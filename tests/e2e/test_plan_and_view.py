@@ -62,12 +62,13 @@ def test_plan_play_pause_and_step_a_sequence(page: Page, lab: Lab) -> None:
     assert end["command"]["grasps"] == grasps and end["command"]["object"] == "ball"
     assert end["grasp_position"] == len(grasps) - 1
     toggle = page.locator(".viewer-controls button").nth(1)
-    expect(toggle).to_have_text("Play")
+    # The page polls while playing; a page busy with software WebGL may answer late.
+    expect(toggle).to_have_text("Play", timeout=20_000)
     with page.expect_response(lambda r: r.url.endswith("/step")):
         page.get_by_role("button", name="Previous grasp").click()
     back = _wait(lab, session, lambda s: s["grasp_position"] == len(grasps) - 2)
     assert back["paused"]
-    expect(page.locator(".viewer-caption")).to_contain_text(f"grasp {len(grasps) - 1} of")
+    expect(page.locator(".viewer-caption")).to_contain_text(f"({len(grasps) - 1} of {len(grasps)})")
     with page.expect_response(lambda r: r.url.endswith("/resume")):
         toggle.click()
     _wait(lab, session, lambda s: s["grasp_position"] == len(grasps) - 1 and not s["playing"])
@@ -80,8 +81,11 @@ def test_plan_play_pause_and_step_a_sequence(page: Page, lab: Lab) -> None:
     toggle.click()
     paused = _wait(lab, session, lambda s: s["paused"] and not s["playing"])
     expect(toggle).to_have_text("Play")  # the page has the answer: its buttons are current
+    # Each grasp is held 0.8 s, so the pause often lands on one; on the last, step back.
+    last = len(api_plan[0]["grasps"]) - 1
+    button = "Previous grasp" if paused["grasp_position"] == last else "Next grasp"
     with page.expect_response(lambda r: r.url.endswith("/step")):
-        page.get_by_role("button", name="Next grasp").click()
+        page.get_by_role("button", name=button).click()
     stepped = _wait(lab, session, lambda s: s["grasp_position"] != paused["grasp_position"])
     assert stepped["grasp_position"] == int(stepped["grasp_position"])
     assert_no_sideways_scroll(page)
