@@ -94,33 +94,34 @@ def read_revision(connection: Connection | Session) -> int:
 
 
 def bump_revision(session: Session) -> int:
-    """Start a model-changing write: take the writers' lock and return the new revision."""
-    return int(session.execute(
+    """Start a model-changing write: take the writers' lock and return the new revision.
+
+    The write statements here run on the session's connection, past the ORM: its bulk-DML
+    layer costs ten times the statement itself, and no loaded object needs refreshing."""
+    return int(session.connection().execute(
         update(HyperparametersRow).where(HyperparametersRow.id == 1)
         .values(revision=HyperparametersRow.revision + 1)
         .returning(HyperparametersRow.revision)
     ).scalar_one())
 
 
-#: Rows per multi-row statement: well within SQLite's and PostgreSQL's bound parameters.
-_ROWS_PER_STATEMENT = 1000
-
-
 def add_counts(session: Session, increments: Mapping[tuple[str, int, int, int], int]) -> None:
     """N[object, state, goal, action] += n (n > 0) for each ((object, state, goal, action),
-    n), rows created on demand: one INSERT ... ON CONFLICT DO UPDATE per 1000 parent-set
-    actions rather than a read and a write each."""
+    n), rows created on demand: one INSERT ... ON CONFLICT DO UPDATE executed for all rows
+    rather than a read and a write each."""
     if any(n <= 0 for n in increments.values()):
         raise ValueError("add_counts adds; subtract_counts takes counts away")
     upsert = (sqlite.insert if session.get_bind().dialect.name == "sqlite"
               else postgresql.insert)
     rows = [{"object_id": m, "state": i, "goal": f, "action": j, "count": n}
             for (m, i, f, j), n in increments.items()]
-    for first in range(0, len(rows), _ROWS_PER_STATEMENT):
-        statement = upsert(CountRow).values(rows[first:first + _ROWS_PER_STATEMENT])
-        session.execute(statement.on_conflict_do_update(
-            index_elements=[CountRow.object_id, CountRow.state, CountRow.goal, CountRow.action],
-            set_={"count": CountRow.count + statement.excluded["count"]}))
+    if not rows:
+        return
+    statement = upsert(CountRow)
+    # One statement for every row set (cached compiled), the driver sending the rows at once.
+    session.connection().execute(statement.on_conflict_do_update(
+        index_elements=[CountRow.object_id, CountRow.state, CountRow.goal, CountRow.action],
+        set_={"count": CountRow.count + statement.excluded["count"]}), rows)
 
 
 def subtract_counts(session: Session, decrements: Mapping[tuple[str, int, int, int], int]) -> bool:
@@ -130,8 +131,8 @@ def subtract_counts(session: Session, decrements: Mapping[tuple[str, int, int, i
     for (m, i, f, j), n in decrements.items():
         key = ((CountRow.object_id == m) & (CountRow.state == i) & (CountRow.goal == f)
                & (CountRow.action == j) & (CountRow.count >= n))
-        if session.execute(update(CountRow).where(key).values(count=CountRow.count - n)
-                           ).rowcount != 1:
+        if session.connection().execute(
+                update(CountRow).where(key).values(count=CountRow.count - n)).rowcount != 1:
             return False
     return True
 
@@ -141,7 +142,7 @@ def insert_demonstrations(session: Session, rows: Sequence[Mapping[str, Any]]) -
     their ids in the order given."""
     statement = insert(DemonstrationRow).returning(DemonstrationRow.id,
                                                    sort_by_parameter_order=True)
-    return [int(i) for i in session.scalars(statement, list(rows))]
+    return [int(i) for i in session.connection().execute(statement, list(rows)).scalars()]
 
 
 def read_hyperparameters(session: Session) -> Hyperparameters:

@@ -140,6 +140,6 @@ def log_writes(
 ) -> None:
     """Record which token made writes of one action, one row per target, in one statement."""
     now, token_id = datetime.now(UTC), identity.token_id if identity else None
-    session.execute(insert(WriteLogRow), [
+    session.connection().execute(insert(WriteLogRow), [  # past the ORM, as db.repository
         {"created_at": now, "token_id": token_id, "action": action, "target": target[:256]}
         for target in targets])

@@ -71,7 +71,7 @@ def release_all(session: Session, queries: Collection[tuple[str, int, int]]) -> 
     there were."""
     if not queries:
         return 0
-    result = session.execute(delete(QueryClaimRow).where(
+    result = session.connection().execute(delete(QueryClaimRow).where(  # past the ORM
         tuple_(QueryClaimRow.object_id, QueryClaimRow.state, QueryClaimRow.goal).in_(
             sorted(set(queries)))))
     return int(result.rowcount)
