@@ -52,6 +52,16 @@ class DemonstrationCreate(_Strict):
         "the data-glove stream the sequence was recognised from (POST /recognitions)"))
 
 
+#: Recordings one POST /demonstrations/batch takes (one transaction).
+MAX_BATCH_RECORDINGS = 1000
+
+
+class DemonstrationBatchCreate(_Strict):
+    recordings: list[DemonstrationCreate] = Field(
+        min_length=1, max_length=MAX_BATCH_RECORDINGS,
+        description=f"1 to {MAX_BATCH_RECORDINGS} demonstrations, stored all or none")
+
+
 class TransitionOverrideCreate(_Strict):
     transition_class: Literal["easy", "complex", "impossible"] = Field(
         validation_alias="class", serialization_alias="class")

@@ -16,7 +16,6 @@ from app.cli.common import (
     open_lab,
     print_json,
     print_table,
-    progress_bar,
     right,
     user_errors,
 )
@@ -106,14 +105,22 @@ def import_command(
     if missing:
         typer.echo(f"error: {path}: missing column(s) {', '.join(sorted(missing))}", err=True)
         raise typer.Exit(2)
-    with user_errors(), session_scope(url, write=True) as session, progress_bar() as progress:
-        for line, row in progress.track(list(enumerate(rows, start=2)),
-                                        description="importing"):
+    with user_errors():
+        recordings = []
+        for line, row in enumerate(rows, start=2):
             try:
-                demonstrations.record(
-                    session=session, cache=cache, object_id=row["object"].strip(),
-                    sequence=demonstrations.parse_sequence(row["sequence"]),
-                    subject=row["subject"], notes=row.get("notes") or "", operator="import")
+                sequence = demonstrations.parse_sequence(row["sequence"] or "")
             except InvalidInput as error:
                 raise InvalidInput(f"{path}:{line}: {error.message}", error.location) from None
+            recordings.append(demonstrations.Recording(
+                row["object"].strip(), sequence, row["subject"] or "", row.get("notes") or "",
+                "import"))
+        try:
+            with session_scope(url, write=True) as session:
+                demonstrations.record_batch(session=session, cache=cache, recordings=recordings)
+        except InvalidInput as error:  # at ("body", "recordings", index, field...)
+            index = error.location[2] if len(error.location) > 2 else 0
+            line = int(index) + 2
+            message = error.message.split(": ", 1)[-1]
+            raise InvalidInput(f"{path}:{line}: {message}", error.location[3:]) from None
     typer.echo(f"imported {len(rows)} demonstration(s) from {path}")

@@ -9,6 +9,7 @@ from fastapi import APIRouter, Header, Query, Response
 
 from app.api.deps import CacheDep, Operator, ReadSessionDep, TokenHolder, WriteSessionDep
 from app.api.schemas import (
+    DemonstrationBatchCreate,
     DemonstrationCreate,
     ObjectFilter,
     Offset,
@@ -20,9 +21,11 @@ from app.api.schemas import (
 from app.api.strict_json import StrictJsonRoute
 from app.services import demonstrations
 from app.services.demonstrations import (
+    DemonstrationBatchRecorded,
     DemonstrationPage,
     DemonstrationPublic,
     DemonstrationRecorded,
+    Recording,
 )
 
 router = APIRouter(prefix="/demonstrations", tags=["demonstrations"], route_class=StrictJsonRoute)
@@ -42,6 +45,25 @@ def record(
         session=session, cache=cache, idempotency_key=idempotency_key, object_id=body.object,
         sequence=body.sequence, subject=body.subject, notes=body.notes, operator=body.operator,
         stream_id=body.stream_id, identity=identity)
+    if replayed:
+        response.headers["Idempotent-Replay"] = "true"
+    return recorded
+
+
+@router.post("/batch", response_model=DemonstrationBatchRecorded, status_code=201)
+def record_batch(
+    body: DemonstrationBatchCreate, session: WriteSessionDep, cache: CacheDep,
+    identity: Operator, response: Response,
+    idempotency_key: Annotated[str | None, Header(
+        description="Any unique string per batch: a retry with the same key returns the "
+                    "first answer and stores nothing twice")] = None,
+) -> DemonstrationBatchRecorded:
+    """Store up to 1000 demonstrations in one transaction, all or none (a bad one is named by
+    its index in `recordings`). A 201 means every one and its counts are committed."""
+    recorded, replayed = demonstrations.record_batch_once(
+        session=session, cache=cache, idempotency_key=idempotency_key, identity=identity,
+        recordings=[Recording(r.object, r.sequence, r.subject, r.notes, r.operator,
+                              r.stream_id) for r in body.recordings])
     if replayed:
         response.headers["Idempotent-Replay"] = "true"
     return recorded
