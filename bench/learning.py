@@ -1,6 +1,8 @@
-"""Part 4: learning over HTTP. Sustained POST /api/v1/demonstrations against a trivial endpoint
-of the same app that inserts one row, on SQLite and on PostgreSQL; and the time from a
-submission to the updated plan with 10, 10k and 100k demonstrations already stored.
+"""Part 4: learning over HTTP. Sustained POST /api/v1/demonstrations against a sync route of
+the same app that inserts and commits one row through the app's write session (same journal
+mode and synchronous level), on SQLite and on PostgreSQL; POST /demonstrations/batch per
+recording against POST /demonstrations; and the time from a submission to the updated plan
+with 10, 10k and 100k demonstrations already stored.
 
 Demonstrations are sampled from the seed lab's initial policy (human-like chains that reach
 their goal, `planning.sample_sequences`). The stored ones are bulk-inserted with their counts, as
@@ -48,6 +50,8 @@ from bench.service import (
 
 SECTION = "learning"
 CONNECTIONS = 4
+#: Recordings per POST /demonstrations/batch in the batch ingest figure.
+BATCH_SIZE = 100
 
 
 @dataclass(frozen=True, slots=True)
@@ -108,15 +112,20 @@ def _ingest(report: Report, url: str, database: str, bodies: Sequence[Demonstrat
     headers = {"Authorization": f"Bearer {token}", "Content-Type": "application/json"}
     posts = [Request("POST", "/api/v1/demonstrations", d.body()) for d in bodies]
     rows = [Request("POST", "/bench/row", json.dumps({"payload": d.body()})) for d in bodies]
-    rounds: dict[str, list[LoadResult]] = {"demonstrations": [], "row": []}
+    batches = [Request("POST", "/api/v1/demonstrations/batch", json.dumps(
+        {"recordings": [json.loads(d.body()) for d in bodies[first:first + BATCH_SIZE]]}))
+        for first in range(0, len(bodies), BATCH_SIZE)]
+    rounds: dict[str, list[LoadResult]] = {"demonstrations": [], "row": [], "batch": []}
     with running_server(url) as base_url:
-        load(base_url, posts[:50] + rows[:50], headers=headers, seconds=1.0,
+        load(base_url, posts[:50] + rows[:50] + batches[:1], headers=headers, seconds=1.0,
              connections=CONNECTIONS)
         for _ in range(1 if quick else 2):
             rounds["row"].append(load(base_url, rows, headers=headers, seconds=seconds,
                                       connections=CONNECTIONS))
             rounds["demonstrations"].append(load(base_url, posts, headers=headers,
                                                  seconds=seconds, connections=CONNECTIONS))
+            rounds["batch"].append(load(base_url, batches, headers=headers,
+                                        seconds=seconds, connections=CONNECTIONS))
     best = {name: max(results, key=lambda r: r.requests_per_second)
             for name, results in rounds.items()}
     ours, base = best["demonstrations"], best["row"]
@@ -129,6 +138,12 @@ def _ingest(report: Report, url: str, database: str, bodies: Sequence[Demonstrat
                       ours.requests_per_second / base.requests_per_second, 0.5, note))
     report.add(Figure(SECTION, f"POST /demonstrations p99, {database} (row as baseline)",
                       ours.p99_ms, base.p99_ms, "ms", base.p99_ms / ours.p99_ms, None))
+    per_recording = best["batch"].requests_per_second * BATCH_SIZE
+    report.add(Figure(
+        SECTION, f"batch ingest per recording vs per request, {database}", per_recording,
+        ours.requests_per_second, "rec/s", per_recording / ours.requests_per_second, 10.0,
+        failures_note({"batch": best["batch"]})
+        + f"POST /demonstrations/batch of {BATCH_SIZE} against POST /demonstrations"))
 
 
 def _submit_to_plan(report: Report, *, quick: bool) -> None:
