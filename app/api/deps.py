@@ -70,7 +70,9 @@ async def get_identity_or_none(
 
 
 def _authenticate(database_url: str, authorization: str) -> Identity:
-    with session_scope(database_url, snapshot=True) as session:
+    # One SELECT is consistent by itself: no REPEATABLE READ transaction (a PostgreSQL round
+    # trip) around it.
+    with session_scope(database_url) as session:
         return authenticate(session, authorization)
 
 
