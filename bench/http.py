@@ -32,6 +32,7 @@ from bench.service import (
     running_inhand,
     running_server,
     sqlite_database,
+    warm,
 )
 
 SECTION = "http"
@@ -86,6 +87,9 @@ def run(report: Report, *, quick: bool) -> None:
     trivial = [Request("GET", "/bench/trivial")]
     rounds: dict[str, list[LoadResult]] = {name: [] for name in ["trivial", *loads]}
     with sqlite_database() as url, running_server(url) as base_url:
+        # Steady state: every distinct query answered once (memoised per revision) before the
+        # rounds; on a loaded machine a short warm-up load would not reach them all.
+        warm(base_url, [r for requests in loads.values() for r in requests])
         load(base_url, [r for requests in loads.values() for r in requests] + trivial,
              headers={}, seconds=1.0, connections=CONNECTIONS)
         for _ in range(2):
@@ -128,6 +132,8 @@ def _two_workers(report: Report, plans: list[Request], seconds: float) -> None:
             running_inhand(url, workers=2) as two:
         servers = {1: one, 2: two}
         for base_url in servers.values():
+            for _ in range(2):  # each worker (the kernel spreads connections) sees each query
+                warm(base_url, plans)
             load(base_url, plans, headers={}, seconds=1.0, connections=CONNECTIONS)
         for _ in range(2):
             for workers, base_url in servers.items():

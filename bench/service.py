@@ -115,7 +115,7 @@ def _free_port() -> int:
 
 
 @contextmanager
-def running_server(database_url: str, *, timeout: float = 90.0) -> Iterator[str]:
+def running_server(database_url: str, *, timeout: float = 300.0) -> Iterator[str]:
     """Start `python -m bench.server` on a free loopback port; yield its base URL; stop it."""
     port = _free_port()
     with _serving([sys.executable, "-m", "bench.server", "--database-url", database_url,
@@ -124,7 +124,7 @@ def running_server(database_url: str, *, timeout: float = 90.0) -> Iterator[str]
 
 
 @contextmanager
-def running_inhand(database_url: str, *, workers: int, timeout: float = 90.0) -> Iterator[str]:
+def running_inhand(database_url: str, *, workers: int, timeout: float = 300.0) -> Iterator[str]:
     """Start `inhand serve --workers N --viewer-port 0` on a free loopback port; yield its base
     URL; stop it (the app as users run it, without the baselines' routes)."""
     port = _free_port()
@@ -165,6 +165,15 @@ def _serving(command: list[str], port: int, timeout: float) -> Iterator[str]:
             process.kill()
             process.wait(timeout=15)
         log.close()
+
+
+def warm(base_url: str, requests: Sequence[Request]) -> None:
+    """Send each distinct request once, in turn, on fresh connections (so that with several
+    workers more than one answers), checking that it succeeds."""
+    for r in dict.fromkeys(requests):
+        with httpx.Client(base_url=base_url, timeout=60.0) as client:
+            response = client.request(r.method, r.path, content=r.body)
+        assert response.status_code < 300, f"{r.path}: {response.status_code} {response.text}"
 
 
 def failures_note(results: dict[str, LoadResult]) -> str:
