@@ -16,6 +16,7 @@ A connection the server dropped (a restart, a network cut) is replaced once, at 
 from __future__ import annotations
 
 import threading
+import weakref
 from typing import Any
 
 from sqlalchemy import Engine
@@ -34,6 +35,7 @@ class RevisionProbe:
         self._lock = threading.Lock()
         self._held: Any = None  # the pool's wrapper, detached: keeps the connection alive
         self._connection: Any = None  # the DB-API connection, opened on first use
+        self._closer: weakref.finalize | None = None  # closes it, at the latest when collected
         self._data_version: int | None = None  # SQLite: at the last read of the revision
         self._revision = 0
 
@@ -54,6 +56,8 @@ class RevisionProbe:
     def _read(self) -> int:
         if self._connection is None:
             self._held, self._connection = self._open()
+            self._closer = weakref.finalize(self, _close_quietly, self._connection,
+                                            self._engine.dialect.loaded_dbapi.Error)
         cursor = self._connection.cursor()
         try:
             if self._sqlite:
@@ -83,10 +87,16 @@ class RevisionProbe:
         return held, connection
 
     def _discard(self) -> None:
-        if self._connection is not None:
-            try:
-                self._connection.close()
-            except self._engine.dialect.loaded_dbapi.Error:
-                pass  # already gone
-        self._held = self._connection = None
+        if self._closer is not None:
+            self._closer()
+        self._closer = self._held = self._connection = None
         self._data_version = None
+
+
+def _close_quietly(connection: Any, error: type[Exception]) -> None:
+    """Close a DB-API connection that may be gone already (a probe dropped or collected: a
+    connection left open is a ResourceWarning, and a server-side session)."""
+    try:
+        connection.close()
+    except error:
+        pass
