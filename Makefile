@@ -41,7 +41,7 @@ bench: $(VENV)/.dev  ## the benchmarks (never part of the tests)
 	$(BIN)/python -m bench --quick
 
 fuzz: $(VENV)/.dev  ## schemathesis against a real `inhand serve`, every check, >= 10,000 cases
-	$(BIN)/python -m tests.contract_fuzz --max-examples 150
+	$(BIN)/python -m tests.contract_fuzz --max-examples 200
 
 clean:
 	rm -rf $(VENV) *.egg-info .pytest_cache .hypothesis

@@ -2,7 +2,7 @@
 each role, every check on, all four phases (the stateful one follows the schema's links).
 
 Used by tests/api/test_contract.py (a bounded run) and by `make fuzz`
-(`python -m tests.contract_fuzz --max-examples 150`: >= 10,000 cases).
+(`python -m tests.contract_fuzz --max-examples 200`: >= 10,000 cases).
 """
 
 from __future__ import annotations
@@ -135,7 +135,7 @@ def fuzz_lab(workdir: Path, *, max_examples: int, seed: int | None = None) -> Fu
 def main() -> None:
     """`make fuzz`: a long run; prints schemathesis' report, exits with its code."""
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--max-examples", type=int, default=150)
+    parser.add_argument("--max-examples", type=int, default=200)
     parser.add_argument("--seed", type=int, default=None)
     arguments = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="inhand-fuzz-") as directory:

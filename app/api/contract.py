@@ -52,17 +52,18 @@ def link(operation_id: str, **parameters: str) -> dict[str, Any]:
         name: f"$response.body#{pointer}" for name, pointer in parameters.items()}}
 
 
-def _calls(dependant: Dependant) -> Iterator[Callable[..., Any]]:
-    """Every dependency the operation resolves, sub-dependencies included."""
+def dependency_calls(dependant: Dependant) -> Iterator[Callable[..., Any]]:
+    """Every dependency the operation resolves, in the order FastAPI resolves them
+    (sub-dependencies first)."""
     for sub in dependant.dependencies:
-        yield from _calls(sub)
+        yield from dependency_calls(sub)
         if sub.call is not None:
             yield sub.call
 
 
 def error_statuses(route: RouteContext) -> set[int]:
     """The error statuses an operation can answer, from what it depends on and declares."""
-    calls = set(_calls(route.dependant))
+    calls = set(dependency_calls(route.dependant))
     statuses = {422} | {int(status) for status in route.responses if int(status) >= 400}
     if calls & _DATABASE:
         statuses.add(503)
@@ -77,7 +78,7 @@ def error_statuses(route: RouteContext) -> set[int]:
 
 def token_required(route: RouteContext, *, read_access: str) -> bool:
     """Whether the operation refuses a request without a token."""
-    calls = set(_calls(route.dependant))
+    calls = set(dependency_calls(route.dependant))
     return get_identity in calls or (read_access == "token" and require_reader in calls)
 
 

@@ -8,7 +8,7 @@ import pytest
 from fastapi.testclient import TestClient
 from sqlalchemy import select
 
-from app.api.contract import api_routes
+from app.api.contract import api_routes, dependency_calls
 from app.api.deps import get_write_session, require_admin, require_executor, require_operator
 from app.config import Settings
 from app.db.engine import _writer_lock, session_scope
@@ -120,16 +120,10 @@ def _write_routes(app) -> list[tuple[str, str]]:
     """(method, url) of every operation that opens a write session."""
     routes = []
     for route in api_routes(app):
-        if get_write_session in {call for call in _dependency_calls(route.dependant)}:
+        if get_write_session in set(dependency_calls(route.dependant)):
             url = route.path_format.format(**_PATH_VALUES)
             routes += [(method, url) for method in route.methods]
     return routes
-
-
-def _dependency_calls(dependant):
-    for sub in dependant.dependencies:
-        yield from _dependency_calls(sub)
-        yield sub.call
 
 
 def test_every_write_route_authorises_before_it_opens_its_session(settings):
@@ -138,7 +132,7 @@ def test_every_write_route_authorises_before_it_opens_its_session(settings):
     app = create_app(settings)
     checked = 0
     for route in api_routes(app):
-        calls = list(_dependency_calls(route.dependant))
+        calls = list(dependency_calls(route.dependant))
         if get_write_session in calls:
             roles = [calls.index(check) for check in (require_operator, require_executor,
                                                       require_admin) if check in calls]

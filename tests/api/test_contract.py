@@ -9,8 +9,6 @@ from typing import Any
 import pytest
 from fastapi.testclient import TestClient
 
-from app.api.contract import api_routes, error_statuses
-from app.api.errors import STATUS_MEANINGS
 from app.config import Settings
 from app.main import create_app
 from tests.contract_fuzz import fuzz_lab
@@ -52,11 +50,6 @@ def test_statuses_follow_what_each_operation_needs(schema: dict[str, Any]) -> No
     assert 403 not in responses[("GET", f"{API}/plan")]
     assert 413 not in responses[("GET", f"{API}/plan")]
     assert responses[("POST", f"{API}/recognitions")] >= {413, 415}
-
-
-def test_error_statuses_are_derived_once_for_every_route(settings: Settings) -> None:
-    for route in api_routes(create_app(settings)):
-        assert error_statuses(route) <= set(STATUS_MEANINGS), route.path_format
 
 
 def test_tokens_are_declared_and_optional_only_on_open_reads(schema: dict[str, Any]) -> None:

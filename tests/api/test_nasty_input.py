@@ -71,9 +71,10 @@ def _assert_refused(response: Any, location: tuple[str | int, ...]) -> None:
         ),
         pytest.param({**VALID, "sequence": [-1, 24]}, ("body", "sequence", 0), id="grasp-negative"),
         pytest.param({**VALID, "sequence": [0, 24]}, ("body", "sequence", 0), id="grasp-zero"),
-        pytest.param(
-            {**VALID, "sequence": [24.0, 14]}, ("body", "sequence", 0), id="grasp-float-24.0"
-        ),
+        # 24.0 is an integer to JSON Schema (and accepted); a boolean or a string is not.
+        pytest.param({**VALID, "sequence": [True, 14]}, ("body", "sequence", 0), id="grasp-bool"),
+        pytest.param({**VALID, "sequence": ["24", 14]}, ("body", "sequence", 0),
+                     id="grasp-string"),
         pytest.param(
             {**VALID, "sequence": [24, 14.5]}, ("body", "sequence", 1), id="grasp-float-14.5"
         ),
