@@ -124,7 +124,8 @@ def fuzz_lab(workdir: Path, *, max_examples: int, seed: int | None = None) -> Fu
     database_url = f"sqlite:///{workdir / 'lab.db'}"
     prepare_database(database_url)
     tokens = make_tokens(database_url)
-    with running_server(database_url, inhand_serve=True) as server:
+    # A loaded CI machine may need minutes to import, migrate and seed.
+    with running_server(database_url, inhand_serve=True, timeout=300) as server:
         run = run_schemathesis(server.base_url, tokens, max_examples=max_examples,
                                workdir=workdir, seed=seed)
         if not own_tokens_live(server.base_url, tokens):

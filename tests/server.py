@@ -64,10 +64,11 @@ def start_server(database_url: str, *, workers: int = 1, timeout: float = 60.0,
 
 
 @contextmanager
-def running_server(database_url: str, *, workers: int = 1,
-                   inhand_serve: bool = False) -> Iterator[ServerProcess]:
+def running_server(database_url: str, *, workers: int = 1, inhand_serve: bool = False,
+                   timeout: float = 60.0) -> Iterator[ServerProcess]:
     """A server for the block; terminated afterwards."""
-    server = start_server(database_url, workers=workers, inhand_serve=inhand_serve)
+    server = start_server(database_url, workers=workers, inhand_serve=inhand_serve,
+                          timeout=timeout)
     try:
         yield server
     finally:
