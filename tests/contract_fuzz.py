@@ -2,7 +2,7 @@
 each role, every check on, all four phases (the stateful one follows the schema's links).
 
 Used by tests/api/test_contract.py (a bounded run) and by `make fuzz`
-(`python -m tests.contract_fuzz --max-examples 150`: >= 10,000 cases).
+(`python -m tests.contract_fuzz --max-examples 200`: >= 10,000 cases).
 """
 
 from __future__ import annotations
@@ -127,7 +127,8 @@ def fuzz_lab(workdir: Path, *, max_examples: int, seed: int | None = None) -> Fu
     database_url = f"sqlite:///{workdir / 'lab.db'}"
     prepare_database(database_url)
     tokens = make_tokens(database_url)
-    with running_server(database_url, inhand_serve=True) as server:
+    # A loaded CI machine may need minutes to import, migrate and seed.
+    with running_server(database_url, inhand_serve=True, timeout=300) as server:
         run = run_schemathesis(server.base_url, tokens, max_examples=max_examples,
                                workdir=workdir, seed=seed)
         if not own_tokens_live(server.base_url, tokens):
@@ -138,7 +139,7 @@ def fuzz_lab(workdir: Path, *, max_examples: int, seed: int | None = None) -> Fu
 def main() -> None:
     """`make fuzz`: a long run; prints schemathesis' report, exits with its code."""
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--max-examples", type=int, default=150)
+    parser.add_argument("--max-examples", type=int, default=200)
     parser.add_argument("--seed", type=int, default=None)
     arguments = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="inhand-fuzz-") as directory:
