@@ -285,8 +285,10 @@ function renderCarried() {
   form.subject.classList.toggle("carried", shown);
   if (!shown) return;
   const from = carried.id ? `from #${carried.id}` : "from the last recording";
-  box.querySelector("span").textContent = `Subject ${carried.subject} carried over ${from}: `
-    + "change it if another subject does this one.";
+  const text = box.querySelector(".text");
+  text.textContent = `⚠ carried over ${from}`;
+  box.title = `Subject ${carried.subject} carried over ${from}: change it if another subject `
+    + "does this one, or press Same subject.";
 }
 
 /** This session's recordings, per subject against the lab's target, and the undo button. */
@@ -296,10 +298,10 @@ function renderSession() {
   const retracted = sessionRecordings().filter((r) => r.retracted).length;
   const target = state.target;
   const summary = document.querySelector("#session-summary");
+  const each = target ? ` (target ${target} each)` : "";
   summary.textContent = total || retracted
-    ? `This session: ${total} recording${total === 1 ? "" : "s"}`
-      + `${retracted ? ` (${retracted} undone)` : ""}${target ? `, target ${target} per subject` : ""}:`
-    : `This session: none yet${target ? `, target ${target} per subject` : ""}.`;
+    ? `Session: ${total} recorded${retracted ? `, ${retracted} undone` : ""}${each}`
+    : `Session: none yet${each}`;
   const current = form.subject.value.trim();
   document.querySelector("#session-subjects").replaceChildren(...[...counts].map(
     ([subject, count]) => el("li", { class: subject === current ? "current" : "",
@@ -473,6 +475,7 @@ function bindControls() {
     if (event.target.name) clearFieldError(form, event.target.name);
   });
   bindShortcuts(form, { allowWhileTyping: (field) => field === palette.search && !field.value });
+  bindShortcuts(document.querySelector("#session-progress"));
 }
 
 let pending = Promise.resolve();
@@ -519,8 +522,6 @@ async function main() {
   objectOptions(objectChoice, catalog.objects, { value: "", label: "Any (the queue picks)" });
   palette = new GraspPalette(document.querySelector("#palette"), catalog.grasps,
     { onPick: addGrasp });
-  await hand.start();
-  bindControls();
   // A reload keeps the session: its recordings, and its last subject (carried over).
   if (lastSubject()) {
     form.subject.value = lastSubject();
@@ -528,6 +529,8 @@ async function main() {
   }
   renderSession();
   loadSubjects();
+  await hand.start();
+  bindControls();
   addEventListener("pagehide", () => {
     if (state.claimed && state.query) release(state.query, true);
   });

@@ -123,6 +123,7 @@ LAPTOP_PAGES = {  # path: what shows once the page has loaded
     "/plan.html?start=11&goal=26&object=ball&k=3": "#plan-table",
     "/progress.html?object=ball": "body[data-loaded='ball']",
     "/data.html": "#log > *",
+    "/expert.html?object=ball": "body[data-loaded='ball']",
 }
 
 

@@ -1,0 +1,221 @@
+"""What an operator still wanted (issue 14), in a real browser: undo the last submission, the
+session's progress per subject against the lab's target, recent subjects and a warning when
+one carries over, skipping with a reason (Data, export, Progress), and the expert's page."""
+
+from __future__ import annotations
+
+import csv
+import io
+
+import pytest
+from playwright.sync_api import Browser, Page, expect
+
+from tests.e2e.conftest import (
+    Lab,
+    PageWatch,
+    add_grasps,
+    assert_no_sideways_scroll,
+    open_page,
+    screenshot,
+)
+
+pytestmark = pytest.mark.e2e
+
+SIZES = [(1366, 768), (1024, 700)]
+
+
+def _record_query(page: Page, subject: str) -> int:
+    """Record the shown query as its direct move start -> goal for `subject`; the new id."""
+    query = page.locator("#query[data-start]")
+    query.wait_for(timeout=90_000)  # the first waits for the 3D view (software WebGL)
+    before = page.locator("#result").get_attribute("data-id")
+    page.fill("#subject", subject)
+    add_grasps(page, [int(query.get_attribute("data-goal"))])
+    page.click("#submit")
+    page.wait_for_function("(before) => (document.querySelector('#result').dataset.id ?? before)"
+                           " !== before", arg=before)
+    return int(page.locator("#result").get_attribute("data-id"))
+
+
+def test_the_session_counts_per_subject_and_undoes_its_last_recording(
+    page: Page, lab: Lab
+) -> None:
+    page.goto(lab.page_url("/"))
+    expect(page.locator("#session-summary")).to_contain_text("Session: none yet (target 20 each)",
+                                                              timeout=30_000)
+    expect(page.locator("#undo-recording")).to_be_disabled()
+    first = _record_query(page, "U1")
+    # The subject carries over to the next query: said beside the field until it is confirmed.
+    carried = page.locator("#subject-carried")
+    expect(carried).to_be_visible()
+    expect(carried).to_contain_text(f"carried over from #{first}")
+    page.click("#same-subject")
+    expect(carried).to_be_hidden()
+    second = _record_query(page, "U1")
+    page.fill("#subject", "U2")
+    expect(carried).to_be_hidden()  # a subject typed for this query is no carry-over
+    third = _record_query(page, "U2")
+    expect(page.locator("#session-summary")).to_contain_text("Session: 3 recorded")
+    expect(page.locator("#session-subjects li[data-subject='U1']")).to_have_attribute(
+        "data-count", "2")
+    expect(page.locator("#session-subjects li[data-subject='U1']")).to_contain_text("2/20")
+    expect(page.locator("#session-subjects li[data-subject='U2']")).to_contain_text("1/20")
+    # Recent subjects are offered in the picker, most recent first.
+    options = page.locator("#recent-subjects option")
+    expect(options.first).to_have_attribute("value", "U2")
+    assert "U1" in [o.get_attribute("value") for o in options.all()]
+    for width, height in SIZES:
+        page.set_viewport_size({"width": width, "height": height})
+        assert_no_sideways_scroll(page)
+        expect(page.locator("#submit")).to_be_in_viewport()
+        expect(page.locator("#undo-recording")).to_be_in_viewport()
+        screenshot(page, f"record-session-{width}x{height}")
+
+    # Undo (Alt+Z) asks first, then retracts the last recording as the Data page does.
+    page.keyboard.press("Alt+z")
+    dialog = page.locator("#undo-dialog")
+    expect(dialog).to_be_visible()
+    expect(dialog).to_contain_text(f"#{third}")
+    expect(dialog).to_contain_text("subject U2")
+    page.click("#undo-dialog button[value='retract']")
+    expect(page.locator("#result")).to_contain_text(f"Demonstration #{third} retracted")
+    assert lab.api.get(f"/demonstrations/{third}").json()["retracted_at"] is not None
+    assert lab.api.get(f"/demonstrations/{second}").json()["retracted_at"] is None
+    expect(page.locator("#session-summary")).to_contain_text("2 recorded, 1 undone")
+    expect(page.locator("#session-subjects li[data-subject='U2']")).to_have_count(0)
+    # Within the session: a reload keeps its recordings, and the next undo is the one before.
+    page.reload()
+    expect(page.locator("#session-summary")).to_contain_text("2 recorded, 1 undone")
+    expect(page.locator("#subject")).to_have_value("U2")
+    expect(carried).to_be_visible()
+    page.click("#undo-recording")
+    expect(page.locator("#undo-dialog")).to_contain_text(f"#{second}")
+    page.click("#undo-dialog button[value='cancel']")
+    assert lab.api.get(f"/demonstrations/{second}").json()["retracted_at"] is None
+
+
+def test_a_skip_with_a_reason_is_stored_listed_exported_and_shown_as_evidence(
+    browser: Browser, watch: PageWatch, page: Page, lab: Lab
+) -> None:
+    page.goto(lab.page_url("/"))
+    page.select_option("#object-choice", "phone")
+    query = page.locator("#query[data-object='phone']")
+    query.wait_for(timeout=90_000)
+    start, goal = int(query.get_attribute("data-start")), int(query.get_attribute("data-goal"))
+    page.keyboard.press("Alt+n")
+    dialog = page.locator("#skip-dialog")
+    expect(dialog).to_be_visible()
+    page.check("#skip-dialog input[value='could_not_do_it']")
+    page.click("#skip-dialog button.primary")
+    expect(dialog.locator(".form-error")).to_contain_text("Enter the subject first")
+    page.click("#skip-dialog .cancel")
+    page.fill("#subject", "K1")
+    page.click("#skip-query")
+    page.check("#skip-dialog input[value='could_not_do_it']")
+    screenshot(page, "record-skip-dialog")
+    page.click("#skip-dialog button.primary")
+    expect(page.locator("#result")).to_contain_text(
+        f"Skipped {start} → {goal} (Phone) for K1: the subject could not do it")
+    expect(page.locator("#query[data-object='phone']")).not_to_have_attribute(
+        "data-start", str(start))  # the queue moved on
+    skips = lab.api.get("/queries/skips", params={"subject_prefix": "K1"}).json()["items"]
+    assert [(s["object"], s["start"], s["goal"], s["reason"]) for s in skips] == [
+        ("phone", start, goal, "could_not_do_it")]
+    # "Other" needs a word on what happened.
+    page.click("#skip-query")
+    page.check("#skip-dialog input[value='other']")
+    page.click("#skip-dialog button.primary")
+    expect(dialog.locator(".form-error")).to_contain_text("Say what happened")
+    page.fill("#skip-notes", "fire alarm")
+    page.click("#skip-dialog button.primary")
+    expect(page.locator("#result")).to_contain_text("other (fire alarm)")
+
+    # A second subject could not do it either: Progress shows the query as hard.
+    lab.api.post("/queries/skips", json={"object": "phone", "start": start, "goal": goal,
+                                         "subject": "K2", "reason": "could_not_do_it"})
+    progress = open_page(browser, watch)
+    try:
+        progress.goto(f"{lab.base_url}/progress.html?object=phone")  # open to read, no token
+        progress.locator("body[data-loaded='phone']").wait_for()
+        row = progress.locator(f"#hard-table tr[data-start='{start}'][data-goal='{goal}']")
+        expect(row).to_contain_text("2")
+        expect(row.locator("a", has_text="Expert")).to_have_attribute(
+            "href", f"/expert.html?object=phone&from={start}&to={goal}")
+    finally:
+        progress.close()
+
+    # The Data page lists the skips under its filters, and downloads them.
+    page.goto(lab.page_url("/data.html"))
+    page.fill("#subject", "k")
+    page.click("#filters button[type='submit']")
+    table = page.locator("#skips-table")
+    expect(table.locator("tbody tr")).to_have_count(3)
+    expect(table.locator("tbody tr", has_text="fire alarm")).to_have_count(1)
+    page.select_option("#skip-reason", "could_not_do_it")
+    expect(table.locator("tbody tr")).to_have_count(2)
+    with page.expect_download() as download:
+        page.click("#download-skips")
+    rows = list(csv.DictReader(io.StringIO(download.value.path().read_text())))
+    assert [(r["subject"], r["reason"]) for r in rows] == [
+        ("K1", "could_not_do_it"), ("K2", "could_not_do_it")]
+    page.locator("#skips-title").scroll_into_view_if_needed()
+    screenshot(page, "data-skips")
+
+
+def test_the_expert_overrides_a_cell_after_seeing_what_it_changes_and_undoes_it(
+    page: Page, lab: Lab
+) -> None:
+    page.goto(lab.page_url("/expert.html?object=ball"))
+    page.locator("body[data-loaded='ball']").wait_for()
+    cells = page.locator("#class-matrix button.cell")
+    expect(cells).to_have_count(33 * 32)
+    cell = page.locator("button.cell[data-from='9'][data-to='33']")
+    expect(cell).to_have_text("E")  # the class in a letter as well as a colour
+    # One Tab stop: the arrow keys walk the matrix.
+    cell.focus()
+    page.keyboard.press("ArrowLeft")
+    assert page.evaluate("document.activeElement.dataset.to") == "32"
+    page.keyboard.press("ArrowRight")
+    page.keyboard.press("Enter")
+    expect(page.locator("#cell-title")).to_contain_text("9 Palmar Pinch → 33 Inferior Pincer")
+    expect(page.locator("#cell-rule")).to_contain_text("single_movement")
+    expect(page.locator("#cell-rule")).to_contain_text("single in-hand movement")
+    expect(page.locator("#cell-movements")).to_have_text("pinch")
+
+    page.check("#override-form input[value='impossible']")
+    impact = lab.api.get("/transitions/9/33/impact",
+                         params={"object": "ball", "class": "impossible"}).json()
+    expect(page.locator("#impact-counts")).to_contain_text(
+        f"{impact['parent_sets_changed']} parent sets of the learned policy and "
+        f"{impact['plans_changed']} generated plans change")
+    expect(page.locator("#impact-plans tbody tr")).to_have_count(len(impact["plans"]))
+    page.click("#apply-override")
+    expect(page.locator("#reason-error")).to_contain_text("Say why")
+    page.fill("#reason", "the ball rolls off before the pincer closes")
+    for width, height in SIZES:
+        page.set_viewport_size({"width": width, "height": height})
+        assert_no_sideways_scroll(page)
+        screenshot(page, f"expert-{width}x{height}")
+    page.set_viewport_size({"width": 1366, "height": 1100})
+    screenshot(page, "expert-page")
+    page.click("#apply-override")
+    expect(page.locator("#override-result")).to_contain_text("Stored: 9 → 33 is impossible")
+    expect(cell).to_have_class("cell impossible overridden selected")
+    plan = impact["plans"][0]
+    now = lab.api.get("/plan", params={"start": plan["start"], "goal": plan["goal"],
+                                       "object": "ball"}).json()["sequences"]
+    assert now[0]["grasps"] == plan["after"]["grasps"]  # the policy uses the override
+    history = page.locator("#history-table tbody tr").first
+    expect(history).to_contain_text("rule → impossible")
+    expect(history).to_contain_text("the ball rolls off")
+
+    # Undo shows its own impact first, then the rules decide again.
+    page.click("#undo-override")
+    expect(page.locator("#impact")).to_contain_text("Undoing the override: impossible → easy")
+    page.click("#apply-override")
+    expect(page.locator("#override-result")).to_contain_text("Undone")
+    expect(cell).to_have_class("cell easy selected")
+    expect(page.locator("#history-table tbody tr").first).to_contain_text("undone")
+    now = lab.api.get("/plan", params={"start": plan["start"], "goal": plan["goal"],
+                                       "object": "ball"}).json()["sequences"]
+    assert now[0]["grasps"] == plan["before"]["grasps"]
