@@ -97,7 +97,9 @@ function moveFocus(event) {
   const step = steps[event.key];
   if (!step) return;
   event.preventDefault();
-  let { row, column } = focusCell;
+  const from = event.target.closest("button.cell")?.dataset;
+  let row = from ? Number(from.row) : focusCell.row;
+  let column = from ? Number(from.column) : focusCell.column;
   row += step[0];
   column += step[1];
   if (row === column) { row += step[0]; column += step[1]; } // over the hold on the diagonal

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import csv
 import io
+from collections.abc import Iterator
 
 import pytest
 from playwright.sync_api import Browser, Page, expect
@@ -22,6 +23,15 @@ from tests.e2e.conftest import (
 pytestmark = pytest.mark.e2e
 
 SIZES = [(1366, 768), (1024, 700)]
+
+
+@pytest.fixture(autouse=True)
+def patient(page: Page) -> Iterator[None]:
+    """Software WebGL on a shared machine: give every action and check time."""
+    page.set_default_timeout(90_000)
+    expect.set_options(timeout=30_000)
+    yield
+    expect.set_options(timeout=5_000)  # Playwright's default, for the other modules
 
 
 def _record_query(page: Page, subject: str) -> int:
