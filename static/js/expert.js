@@ -7,7 +7,7 @@
 import { api, ApiError } from "./api.js";
 import { loadCatalog, objectOptions } from "./catalog.js";
 import {
-  busy, clearErrors, el, format, graspLabel, initPage, sequenceSteps, showError,
+  busy, clearErrors, clearFieldError, el, format, graspLabel, initPage, sequenceSteps, showError,
 } from "./ui.js";
 
 const ADMIN_REASON = "Changing the expert's transition classes needs an admin token of the lab.";
@@ -305,6 +305,7 @@ async function main() {
     if (event.target.name === "class") preview("set", event.target.value);
   });
   overrideForm.addEventListener("submit", apply);
+  overrideForm.reason.addEventListener("input", () => clearFieldError(overrideForm, "reason"));
   undoButton.addEventListener("click", () => preview("undo", null));
   const from = Number(given.get("from"));
   const to = Number(given.get("to"));

@@ -202,12 +202,14 @@ def test_the_expert_overrides_a_cell_after_seeing_what_it_changes_and_undoes_it(
     page.click("#apply-override")
     expect(page.locator("#reason-error")).to_contain_text("Say why")
     page.fill("#reason", "the ball rolls off before the pincer closes")
+    expect(page.locator("#reason-error")).to_be_hidden()
     for width, height in SIZES:
         page.set_viewport_size({"width": width, "height": height})
         assert_no_sideways_scroll(page)
         screenshot(page, f"expert-{width}x{height}")
     page.set_viewport_size({"width": 1366, "height": 1100})
-    screenshot(page, "expert-page")
+    page.evaluate("window.scrollTo(0, 0)")
+    screenshot(page, "expert-page")  # docs/expert-page.png is a copy of this one
     page.click("#apply-override")
     expect(page.locator("#override-result")).to_contain_text("Stored: 9 → 33 is impossible")
     expect(cell).to_have_class("cell impossible overridden selected")
