@@ -38,7 +38,7 @@ IMPACT_LIMIT = 20
 
 #: What each deciding rule means, in the words of app/model/taxonomy.py.
 RULE_HELP: dict[str, str] = {
-    **{rule.__name__: " ".join(inspect.getdoc(rule).split()) for rule in RULES},  # type: ignore[union-attr]
+    **{rule.__name__: " ".join((inspect.getdoc(rule) or "").split()) for rule in RULES},
     INTERMEDIATE_GRASP: "Impossible: a listed grasp lies between the two and holds a part of "
                         "the object both hold, so the hand passes through it (III-A.1).",
     OVERRIDE: "An expert override for every object.",
@@ -148,8 +148,8 @@ def matrix(session: Session, snapshot: LabSnapshot, *, object_id: str) -> Expert
     m = catalog.index_of_object(object_id, ("query", "object"))
     ids = [g.id for g in catalog.grasps]
     derived = read_derived_rules(session)
-    codes, rules, names = snapshot.class_codes[m], snapshot.classes.rule[m], \
-        snapshot.classes.rule_names
+    codes, rules = snapshot.class_codes[m], snapshot.classes.rule[m]
+    names = snapshot.classes.rule_names
 
     def cell(i: int, j: int) -> tuple[str | None, str | None]:
         if i == j:
