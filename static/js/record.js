@@ -286,7 +286,7 @@ function renderCarried() {
   if (!shown) return;
   const from = carried.id ? `from #${carried.id}` : "from the last recording";
   const text = box.querySelector(".text");
-  text.textContent = `⚠ carried over ${from}`;
+  text.textContent = "⚠ carried over";
   box.title = `Subject ${carried.subject} carried over ${from}: change it if another subject `
     + "does this one, or press Same subject.";
 }
@@ -298,10 +298,11 @@ function renderSession() {
   const retracted = sessionRecordings().filter((r) => r.retracted).length;
   const target = state.target;
   const summary = document.querySelector("#session-summary");
-  const each = target ? ` (target ${target} each)` : "";
+  const each = target ? ` (target ${target} each)` : ""; // hidden on narrow screens
   summary.textContent = total || retracted
-    ? `Session: ${total} recorded${retracted ? `, ${retracted} undone` : ""}${each}`
-    : `Session: none yet${each}`;
+    ? `Session: ${total} recorded${retracted ? `, ${retracted} undone` : ""}`
+    : "Session: none yet";
+  summary.append(el("span", { class: "target" }, each));
   const current = form.subject.value.trim();
   document.querySelector("#session-subjects").replaceChildren(...[...counts].map(
     ([subject, count]) => el("li", { class: subject === current ? "current" : "",

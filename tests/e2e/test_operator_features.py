@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import csv
 import io
+import re
 from collections.abc import Iterator
 
 import pytest
@@ -58,7 +59,8 @@ def test_the_session_counts_per_subject_and_undoes_its_last_recording(
     # The subject carries over to the next query: said beside the field until it is confirmed.
     carried = page.locator("#subject-carried")
     expect(carried).to_be_visible()
-    expect(carried).to_contain_text(f"carried over from #{first}")
+    expect(carried).to_contain_text("carried over")
+    expect(carried).to_have_attribute("title", re.compile(f"Subject U1 carried over from #{first}"))
     page.click("#same-subject")
     expect(carried).to_be_hidden()
     second = _record_query(page, "U1")
