@@ -7,7 +7,7 @@
 import { api, ApiError } from "./api.js";
 import { loadCatalog, objectOptions } from "./catalog.js";
 import {
-  busy, clearErrors, el, format, graspLabel, initPage, sequenceSteps, showError,
+  busy, clearErrors, clearFieldError, el, format, graspLabel, initPage, sequenceSteps, showError,
 } from "./ui.js";
 
 const ADMIN_REASON = "Changing the expert's transition classes needs an admin token of the lab.";
@@ -97,7 +97,9 @@ function moveFocus(event) {
   const step = steps[event.key];
   if (!step) return;
   event.preventDefault();
-  let { row, column } = focusCell;
+  const from = event.target.closest("button.cell")?.dataset;
+  let row = from ? Number(from.row) : focusCell.row;
+  let column = from ? Number(from.column) : focusCell.column;
   row += step[0];
   column += step[1];
   if (row === column) { row += step[0]; column += step[1]; } // over the hold on the diagonal
@@ -303,6 +305,7 @@ async function main() {
     if (event.target.name === "class") preview("set", event.target.value);
   });
   overrideForm.addEventListener("submit", apply);
+  overrideForm.reason.addEventListener("input", () => clearFieldError(overrideForm, "reason"));
   undoButton.addEventListener("click", () => preview("undo", null));
   const from = Number(given.get("from"));
   const to = Number(given.get("to"));

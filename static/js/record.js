@@ -288,8 +288,10 @@ function renderCarried() {
   form.subject.classList.toggle("carried", shown);
   if (!shown) return;
   const from = carried.id ? `from #${carried.id}` : "from the last recording";
-  box.querySelector("span").textContent = `Subject ${carried.subject} carried over ${from}: `
-    + "change it if another subject does this one.";
+  const text = box.querySelector(".text");
+  text.textContent = "⚠ carried over";
+  box.title = `Subject ${carried.subject} carried over ${from}: change it if another subject `
+    + "does this one, or press Same subject.";
 }
 
 /** This session's recordings, per subject against the lab's target, and the undo button. */
@@ -299,10 +301,11 @@ function renderSession() {
   const retracted = sessionRecordings().filter((r) => r.retracted).length;
   const target = state.target;
   const summary = document.querySelector("#session-summary");
+  const each = target ? ` (target ${target} each)` : ""; // hidden on narrow screens
   summary.textContent = total || retracted
-    ? `This session: ${total} recording${total === 1 ? "" : "s"}`
-      + `${retracted ? ` (${retracted} undone)` : ""}${target ? `, target ${target} per subject` : ""}:`
-    : `This session: none yet${target ? `, target ${target} per subject` : ""}.`;
+    ? `Session: ${total} recorded${retracted ? `, ${retracted} undone` : ""}`
+    : "Session: none yet";
+  summary.append(el("span", { class: "target" }, each));
   const current = form.subject.value.trim();
   document.querySelector("#session-subjects").replaceChildren(...[...counts].map(
     ([subject, count]) => el("li", { class: subject === current ? "current" : "",
@@ -476,6 +479,7 @@ function bindControls() {
     if (event.target.name) clearFieldError(form, event.target.name);
   });
   bindShortcuts(form, { allowWhileTyping: (field) => field === palette.search && !field.value });
+  bindShortcuts(document.querySelector("#session-progress"));
 }
 
 let pending = Promise.resolve();
@@ -516,8 +520,6 @@ async function main() {
   objectOptions(objectChoice, catalog.objects, { value: "", label: "Any (the queue picks)" });
   palette = new GraspPalette(document.querySelector("#palette"), catalog.grasps,
     { onPick: addGrasp });
-  await hand.start();
-  bindControls();
   // A reload keeps the session: its recordings, and its last subject (carried over).
   if (lastSubject()) {
     form.subject.value = lastSubject();
@@ -525,6 +527,8 @@ async function main() {
   }
   renderSession();
   loadSubjects();
+  await hand.start();
+  bindControls();
   addEventListener("pagehide", () => {
     if (state.claimed && state.query) release(state.query, true);
   });
