@@ -15,6 +15,7 @@ from app.cli import (
     serve,
     simulate,
     tokens,
+    viewer,
 )
 
 app = typer.Typer(
@@ -28,6 +29,7 @@ simulate.register(app)
 figures.register(app)
 robot.register(app)
 glove.register(app)
+viewer.register(app)
 app.add_typer(database.app, name="db")
 app.add_typer(demos.app, name="demo")
 app.add_typer(tokens.app, name="token")

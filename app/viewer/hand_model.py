@@ -12,7 +12,7 @@ Shadow Robot Company's published Dexterous Hand specifications and the sr_descri
 kinematics; the forearm is shortened to a stub and the abduction signs are chosen so that a
 positive J4 spreads a finger (the index and middle finger towards the thumb side).
 
-`python -m app.viewer.hand_model` rewrites seed_data/hand/inhand_hand.urdf.
+`inhand viewer urdf` rewrites seed_data/hand/inhand_hand.urdf.
 """
 
 from __future__ import annotations
@@ -82,7 +82,7 @@ SHADOW_LIKE = HandDimensions(
     forearm_length=0.12,
     forearm_radius=0.032,
     wrist_xyz=(0.0, -0.010, 0.13),
-    palm_xyz=(0.0, 0.0, 0.034),
+    palm_xyz=(0.0, 0.0, 0.018),  # the palm's base cylinder rests on the wrist (no gap)
     palm_size=(0.064, 0.024, 0.086),
     palm_center=(0.0105, 0.0, 0.052),
     palm_pad_xyz=(0.005, -0.013, 0.065),
@@ -220,11 +220,8 @@ class _UrdfWriter:
         return link
 
 
-def hand_urdf(dims: HandDimensions = SHADOW_LIKE) -> str:
-    """Given a dimension table, return the hand's URDF XML text."""
-    w = _UrdfWriter("inhand_hand")
-    limits = dims.limits
-
+def _forearm_and_wrist(w: _UrdfWriter, dims: HandDimensions) -> None:
+    """Add the forearm stub and the wrist link on WRJ2 (radial/ulnar deviation)."""
     forearm = w.link("forearm")
     w.visual(
         forearm,
@@ -237,70 +234,74 @@ def hand_urdf(dims: HandDimensions = SHADOW_LIKE) -> str:
     wrist = w.link("wrist")
     w.visual(wrist, "cylinder", "wrist", rpy=_X_CYLINDER, radius="0.016", length="0.05")
     w.visual(wrist, "box", "wrist", xyz=(0, 0, -0.008), size="0.05 0.03 0.016")
-    w.joint("WRJ2", "forearm", "wrist", dims.wrist_xyz, axis=(0, 1, 0), limit=limits["WRJ2"])
+    w.joint("WRJ2", "forearm", "wrist", dims.wrist_xyz, axis=(0, 1, 0), limit=dims.limits["WRJ2"])
 
+
+def _palm(w: _UrdfWriter, dims: HandDimensions) -> None:
+    """Add the palm on WRJ1 (flexion/extension) and the palm pad frame on its palmar face."""
     palm = w.link("palm")
     w.visual(palm, "box", "skin", xyz=dims.palm_center, size=_fmt(*dims.palm_size))
     w.visual(
         palm, "cylinder", "skin", xyz=(0, 0, 0.009), rpy=_X_CYLINDER, radius="0.012", length="0.07"
     )
     w.visual(palm, "sphere", "skin", xyz=(0.024, -0.009, 0.032), radius="0.017")
-    w.joint("WRJ1", "wrist", "palm", dims.palm_xyz, axis=(1, 0, 0), limit=limits["WRJ1"])
-
+    w.joint("WRJ1", "wrist", "palm", dims.palm_xyz, axis=(1, 0, 0), limit=dims.limits["WRJ1"])
     w.link("palmpad")
     w.joint("palmpad_fixed", "palm", "palmpad", dims.palm_pad_xyz)
 
-    for finger in dims.fingers:
-        p, upper = finger.prefix, finger.prefix.upper()
-        if p == "lf":
-            metacarpal = w.link("lfmetacarpal")
-            w.visual(
-                metacarpal,
-                "box",
-                "skin",
-                xyz=(0, 0, dims.lf_metacarpal_length / 2),
-                size=_fmt(0.021, dims.palm_size[1], dims.lf_metacarpal_length),
-            )
-            w.joint(
-                "LFJ5",
-                "palm",
-                "lfmetacarpal",
-                dims.lf_metacarpal_xyz,
-                axis=dims.lf_metacarpal_axis,
-                limit=limits["LFJ5"],
-            )
-        knuckle = w.link(f"{p}knuckle")
-        w.visual(knuckle, "sphere", "knuckle", radius=_fmt(finger.radii[0] * 1.1))
-        w.joint(
-            f"{upper}J4",
-            "lfmetacarpal" if p == "lf" else "palm",
-            f"{p}knuckle",
-            finger.knuckle_xyz,
-            axis=finger.spread_axis,
-            limit=limits["J4"],
-        )
-        parent = f"{p}knuckle"
-        origin: Vec3 = (0.0, 0.0, 0.0)
-        for segment, joint, length, radius in zip(
-            ("proximal", "middle", "distal"),
-            ("J3", "J2", "J1"),
-            finger.lengths,
-            finger.radii,
-            strict=True,
-        ):
-            w.phalanx(f"{p}{segment}", length, radius, tip=segment == "distal")
-            w.joint(
-                f"{upper}{joint}",
-                parent,
-                f"{p}{segment}",
-                origin,
-                axis=(1, 0, 0),
-                limit=limits[joint],
-            )
-            parent, origin = f"{p}{segment}", (0.0, 0.0, length)
-        w.link(f"{p}tip")
-        w.joint(f"{p}tip_fixed", parent, f"{p}tip", origin)
 
+def _little_finger_metacarpal(w: _UrdfWriter, dims: HandDimensions) -> str:
+    """Add the little finger's metacarpal on LFJ5 (cupping the palm) and return its name."""
+    metacarpal = w.link("lfmetacarpal")
+    w.visual(
+        metacarpal,
+        "box",
+        "skin",
+        xyz=(0, 0, dims.lf_metacarpal_length / 2),
+        size=_fmt(0.021, dims.palm_size[1], dims.lf_metacarpal_length),
+    )
+    w.joint(
+        "LFJ5",
+        "palm",
+        "lfmetacarpal",
+        dims.lf_metacarpal_xyz,
+        axis=dims.lf_metacarpal_axis,
+        limit=dims.limits["LFJ5"],
+    )
+    return "lfmetacarpal"
+
+
+def _finger(w: _UrdfWriter, finger: Finger, parent: str, limits: dict[str, Limit]) -> None:
+    """Add one finger on `parent`: knuckle on J4, phalanges on J3, J2, J1, and its tip frame."""
+    p, upper = finger.prefix, finger.prefix.upper()
+    knuckle = w.link(f"{p}knuckle")
+    w.visual(knuckle, "sphere", "knuckle", radius=_fmt(finger.radii[0] * 1.1))
+    w.joint(
+        f"{upper}J4",
+        parent,
+        f"{p}knuckle",
+        finger.knuckle_xyz,
+        axis=finger.spread_axis,
+        limit=limits["J4"],
+    )
+    parent = f"{p}knuckle"
+    origin: Vec3 = (0.0, 0.0, 0.0)
+    for segment, joint, length, radius in zip(
+        ("proximal", "middle", "distal"), ("J3", "J2", "J1"), finger.lengths, finger.radii,
+        strict=True,
+    ):
+        w.phalanx(f"{p}{segment}", length, radius, tip=segment == "distal")
+        w.joint(f"{upper}{joint}", parent, f"{p}{segment}", origin, axis=(1, 0, 0),
+                limit=limits[joint])
+        parent, origin = f"{p}{segment}", (0.0, 0.0, length)
+    w.link(f"{p}tip")
+    w.joint(f"{p}tip_fixed", parent, f"{p}tip", origin)
+
+
+def _thumb(w: _UrdfWriter, dims: HandDimensions) -> None:
+    """Add the thumb: base on THJ5, proximal on THJ4, hub on THJ3, middle on THJ2, distal on
+    THJ1, and its tip frame."""
+    limits = dims.limits
     thbase = w.link("thbase")
     w.visual(thbase, "sphere", "knuckle", radius=_fmt(dims.thumb_radii[0] * 1.15))
     w.joint(
@@ -329,9 +330,19 @@ def hand_urdf(dims: HandDimensions = SHADOW_LIKE) -> str:
     w.link("thtip")
     w.joint("thtip_fixed", "thdistal", "thtip", (0, 0, distal_length))
 
+
+def hand_urdf(dims: HandDimensions = SHADOW_LIKE) -> str:
+    """Given a dimension table, return the hand's URDF XML text."""
+    w = _UrdfWriter("inhand_hand")
+    _forearm_and_wrist(w, dims)
+    _palm(w, dims)
+    for finger in dims.fingers:
+        parent = _little_finger_metacarpal(w, dims) if finger.prefix == "lf" else "palm"
+        _finger(w, finger, parent, dims.limits)
+    _thumb(w, dims)
     ET.indent(w.robot, space="  ")
     header = ET.Comment(
-        " Generated by `python -m app.viewer.hand_model`; do not edit by hand. "
+        " Generated by `inhand viewer urdf`; do not edit by hand. "
         "A Shadow-like right hand from box/sphere/cylinder primitives, 24 revolute joints. "
         "Lengths (m) and limits (rad) are APPROXIMATE, after the Shadow Robot Company's "
         "published Dexterous Hand specifications and the sr_description kinematics. "
@@ -345,12 +356,8 @@ def hand_urdf(dims: HandDimensions = SHADOW_LIKE) -> str:
     )
 
 
-def main() -> None:
-    """Rewrite the stored URDF from the dimension table."""
-    URDF_PATH.parent.mkdir(parents=True, exist_ok=True)
-    URDF_PATH.write_text(hand_urdf(), encoding="utf-8")
-    print(f"wrote {URDF_PATH}")
-
-
-if __name__ == "__main__":
-    main()
+def write_urdf(path: Path = URDF_PATH, dims: HandDimensions = SHADOW_LIKE) -> Path:
+    """Given a path, write the hand's URDF there and return the path."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(hand_urdf(dims), encoding="utf-8")
+    return path

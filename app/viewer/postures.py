@@ -39,7 +39,12 @@ GRASP_IDS: tuple[int, ...] = tuple(range(1, 34))
 
 @dataclass(frozen=True)
 class Posture:
-    """One hand posture: joint angles (rad) and the frames of its two virtual fingers."""
+    """One hand posture: joint angles (rad), its virtual fingers' frames, how it holds its object.
+
+    object_axis: the palm-frame direction the object's long axis lies closest to;
+    palm_contact: whether the object rests on the palm (grasps.csv's palm_contact);
+    holds: the id of the object (seed_data/hand/objects.toml) the posture is shaped around.
+    """
 
     key: str
     name: str
@@ -47,6 +52,8 @@ class Posture:
     vf1: tuple[str, ...]
     vf2: tuple[str, ...]
     object_axis: Vec3
+    palm_contact: bool
+    holds: str | None
 
 
 @dataclass(frozen=True)
@@ -106,6 +113,8 @@ def _posture(key: str, entry: Mapping[str, Any]) -> Posture:
         vf1=tuple(str(frame) for frame in entry.get("vf1", ())),
         vf2=tuple(str(frame) for frame in entry.get("vf2", ())),
         object_axis=(x, y, z),
+        palm_contact=bool(entry.get("palm_contact", False)),
+        holds=str(entry["holds"]) if "holds" in entry else None,
     )
 
 

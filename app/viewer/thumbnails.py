@@ -3,13 +3,11 @@
 The hand's URDF primitives (and optionally an object's) are turned into low-resolution
 triangle meshes, posed by yourdfpy's forward kinematics in the palm frame, Lambert-shaded and
 drawn with matplotlib's Agg backend (painter's algorithm over one depth-sorted collection).
-
-    python -m app.viewer.thumbnails OUTDIR [--size 256] [--object pen]
+`inhand viewer thumbnails OUTDIR` writes one per grasp.
 """
 
 from __future__ import annotations
 
-import argparse
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -129,27 +127,24 @@ def render_thumbnail(
     return path
 
 
-def render_all(outdir: Path, *, size: int = 256, object_id: str | None = None) -> list[Path]:
-    """Given a directory, write grasp_01.png .. grasp_33.png there and return their paths."""
+def render_all(
+    outdir: Path, *, size: int = 256, object_id: str | None = None, held: bool = False
+) -> list[Path]:
+    """Given a directory, write grasp_01.png .. grasp_33.png there and return their paths.
+
+    Each grasp holds `object_id` if given, or with `held` the object its posture is shaped
+    around (postures.toml `holds`), or nothing.
+    """
+    if held and object_id is not None:
+        raise ValueError("give an object or held, not both")
     urdf = load_hand()
     return [
         render_thumbnail(
-            urdf, grasp_id, outdir / f"grasp_{grasp_id:02d}.png", size=size, object_id=object_id
+            urdf,
+            grasp_id,
+            outdir / f"grasp_{grasp_id:02d}.png",
+            size=size,
+            object_id=grasp_posture(grasp_id).holds if held else object_id,
         )
         for grasp_id in GRASP_IDS
     ]
-
-
-def main() -> None:
-    """Parse OUTDIR and options from the command line and render every grasp."""
-    parser = argparse.ArgumentParser(description="Render a PNG thumbnail of each grasp.")
-    parser.add_argument("outdir", type=Path)
-    parser.add_argument("--size", type=int, default=256, help="image width/height in pixels")
-    parser.add_argument("--object", dest="object_id", help="object id to show, e.g. pen")
-    args = parser.parse_args()
-    for path in render_all(args.outdir, size=args.size, object_id=args.object_id):
-        print(path)
-
-
-if __name__ == "__main__":
-    main()

@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 import yourdfpy
 
+from app.model.taxonomy import vf2_digits
+from app.seed import load_seed
 from app.viewer.hand_model import URDF_PATH
 from app.viewer.postures import (
     GRASP_IDS,
@@ -106,3 +108,44 @@ def test_sequence_frames_length_and_keyframes() -> None:
     assert sequence_frames([5], 10) == [posture(5)]
     with pytest.raises(ValueError):
         sequence_frames([1, 2], 0)
+
+
+DIGIT_PREFIX = {1: "th", 2: "ff", 3: "mf", 4: "rf", 5: "lf"}
+
+
+def test_second_virtual_finger_is_the_seed_grasps() -> None:
+    for grasp in load_seed().grasps:
+        frames = grasp_posture(grasp.id).vf2
+        expected = {DIGIT_PREFIX[digit] for digit in vf2_digits(grasp.virtual_fingers)}
+        assert {frame[:2] for frame in frames} == expected, grasp.id
+
+
+def test_writing_tripod_rests_the_pen_on_the_middle_finger() -> None:
+    writing = grasp_posture(20)
+    assert writing.vf2 == ("mfdistal",) and set(writing.vf1) == {"thtip", "fftip"}
+
+
+@pytest.mark.parametrize("grasp_id", [12, 13, 26, 28])
+def test_thumb_tip_is_not_curled_into_the_palm_in_disk_and_sphere_grasps(grasp_id: int) -> None:
+    assert math.degrees(posture(grasp_id)["THJ1"]) <= 40
+
+
+def _degrees(grasp_id: int, *names: str) -> list[float]:
+    return [math.degrees(posture(grasp_id)[name]) for name in names]
+
+
+@pytest.mark.parametrize(("a", "b"), [(9, 33), (24, 31), (29, 32)])
+def test_look_alike_grasps_are_far_apart(a: int, b: int) -> None:
+    difference = np.array(_degrees(a, *JOINT_NAMES)) - np.array(_degrees(b, *JOINT_NAMES))
+    assert np.linalg.norm(difference) > 60
+
+
+def test_index_shapes_follow_the_feix_descriptions() -> None:
+    # Inferior Pincer: the thumb meets the extended index; Palmar Pinch: pad to pad, index bent.
+    assert max(_degrees(33, "FFJ2", "FFJ1")) <= 10 < sum(_degrees(9, "FFJ2", "FFJ1")) - 20
+    # Ventral: the object lies along the extended index; Stick: across the bent index's side.
+    assert sum(_degrees(32, "FFJ3", "FFJ2", "FFJ1")) <= 35 < sum(_degrees(29, "FFJ2", "FFJ1")) - 40
+    # Ring: the index curls round the handle into a ring with the thumb, the other fingers open;
+    # Tip Pinch: the two tips meet.
+    ring, tip_pinch = sum(_degrees(31, "FFJ2", "FFJ1")), sum(_degrees(24, "FFJ2", "FFJ1"))
+    assert ring >= tip_pinch + 20 and sum(_degrees(31, "MFJ3", "MFJ2", "MFJ1")) <= 60
