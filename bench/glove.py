@@ -301,10 +301,15 @@ def markdown(found: Findings) -> str:
                      f"{', '.join(pair['differ_in'])} |")
     errors = 1 - np.diag(counts[:, :OPEN_HAND]) / np.maximum(counts.sum(axis=1), 1)
     near = found.nearest_rms_deg <= LOOK_ALIKE_DEG
-    lines += ["", f"The {near.sum()} grasps whose nearest other posture lies within "
-              f"{LOOK_ALIKE_DEG:g} deg RMS are recognised wrongly {errors[near].mean():.1%} of "
-              f"the time, the other {(~near).sum()} {errors[~near].mean():.1%} (correlation of "
-              "error and nearest-posture distance "
+    look_alikes = (
+        f"The {near.sum()} grasps whose nearest other posture lies within {LOOK_ALIKE_DEG:g} "
+        f"deg RMS are recognised wrongly {errors[near].mean():.1%} of the time, the other "
+        f"{(~near).sum()} {errors[~near].mean():.1%}"
+        if near.any() else
+        f"No posture lies within {LOOK_ALIKE_DEG:g} deg RMS of another; the 33 are recognised "
+        f"wrongly {errors.mean():.1%} of the time"
+    )
+    lines += ["", f"{look_alikes} (correlation of error and nearest-posture distance "
               f"{np.corrcoef(found.nearest_rms_deg, errors)[0, 1]:+.2f})."]
     model, whole, frames = found.speed
     lines += ["", f"Speed, one core, {frames} frames at 120 Hz: recognition {model:,.0f} frames/s"
