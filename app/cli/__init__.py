@@ -16,6 +16,7 @@ from app.cli import (
     settings,
     simulate,
     tokens,
+    viewer,
 )
 
 app = typer.Typer(
@@ -30,6 +31,7 @@ settings.register(app)
 figures.register(app)
 robot.register(app)
 glove.register(app)
+viewer.register(app)
 app.add_typer(database.app, name="db")
 app.add_typer(demos.app, name="demo")
 app.add_typer(tokens.app, name="token")
