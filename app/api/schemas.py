@@ -6,11 +6,12 @@ What the API answers is defined once, beside the service that builds it (XPublic
 from __future__ import annotations
 
 import re
-from datetime import datetime
+from datetime import UTC, datetime
 from typing import Annotated, Literal
 
 from fastapi import Path, Query
 from pydantic import (
+    AfterValidator,
     BaseModel,
     BeforeValidator,
     ConfigDict,
@@ -249,5 +250,13 @@ def _iso_8601(value: object) -> object:
     return value
 
 
+def _in_utc(moment: datetime) -> datetime:
+    """The moment in UTC (naive = UTC): 0001-01-01T00:00+00:01 has no UTC date-time."""
+    try:
+        return moment.replace(tzinfo=UTC) if moment.tzinfo is None else moment.astimezone(UTC)
+    except OverflowError:
+        raise ValueError("allowed: a date-time from 0001-01-01 to 9999-12-31 in UTC") from None
+
+
 QueryBool = Annotated[bool, BeforeValidator(_true_or_false)]
-Moment = Annotated[datetime, BeforeValidator(_iso_8601)]
+Moment = Annotated[datetime, BeforeValidator(_iso_8601), AfterValidator(_in_utc)]

@@ -90,6 +90,7 @@ def test_settings_ranges_are_in_the_schema(schema: dict[str, Any]) -> None:
 
 @pytest.mark.parametrize("query", [{"created_from": "0.5"}, {"created_before": "1700000000"},
                                    {"include_retracted": "yes"}, {"include_retracted": "1"},
+                                   {"created_before": "0001-01-01T00:00:00+00:01"},
                                    {"object": "spoon"}])
 def test_list_filters_are_strict(client: TestClient, query: dict[str, str]) -> None:
     response = client.get(f"{API}/demonstrations", params=query)
