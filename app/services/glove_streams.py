@@ -14,7 +14,7 @@ import csv
 import hashlib
 import io
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -92,11 +92,11 @@ def parse_csv(body: bytes) -> RawStream:
         text = body.decode("utf-8-sig")
     except UnicodeDecodeError as error:
         raise InvalidInput(f"not UTF-8 text (byte {error.start})", ("body",)) from None
-    reader = csv.reader(io.StringIO(text))
+    reader = csv.reader(io.StringIO(text, newline=""))
     header: list[str] | None = None
     rows: list[list[float]] = []
     lines: list[int] = []
-    for row in reader:
+    for row in _csv_rows(reader):
         if not row or not "".join(row).strip() or row[0].lstrip().startswith("#"):
             continue
         cells = [cell.strip() for cell in row]
@@ -126,6 +126,18 @@ def parse_csv(body: bytes) -> RawStream:
     return _checked(RawStream(channels=tuple(header[1:]), times=table[:, 0],
                               values=table[:, 1:], lines=np.array(lines, dtype=np.int64),
                               stream_id=stream_id(body)))
+
+
+def _csv_rows(reader: Iterator[list[str]]) -> Iterator[list[str]]:
+    """The reader's rows; a line the csv module cannot read is InvalidInput naming it."""
+    while True:
+        try:
+            yield next(reader)
+        except StopIteration:
+            return
+        except csv.Error as error:
+            raise InvalidInput(f"not CSV: {error}",
+                               ("body", "line", getattr(reader, "line_num", 0))) from None
 
 
 def _is_number(cell: str) -> bool:

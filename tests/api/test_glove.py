@@ -174,6 +174,8 @@ def test_object_given_in_body_and_query_is_refused(client: TestClient) -> None:
     ("t,FFJ3\n0.2,0.1\n0.1,0.1\n", ("body", "line", 3, "t"), "strictly increasing"),
     ("# only a comment\n\n", ("body",), "empty"),
     ("t,FFJ3\n", ("body",), "at least 2"),
+    ("t\r\x0b,", ("body", "line", 1), "no channels"),  # found by schemathesis: was a 500
+    ("t,FFJ3\n0," + "1" * 200_000 + "\n", ("body", "line", 2), "not CSV"),  # field too long
 ])
 def test_bad_csv_is_refused_naming_the_line(client, text, location, says) -> None:
     response = client.post(f"{API}/recognitions", content=text,
