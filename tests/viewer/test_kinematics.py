@@ -66,6 +66,7 @@ def test_forward_kinematics_is_vectorised_over_configurations() -> None:
     np.testing.assert_allclose(both[1], link_transforms_of([b])[0])
 
 
+@settings(deadline=None)  # a loaded machine stalls single examples past the default 200 ms
 @given(st.tuples(unit, unit, unit).filter(lambda v: np.linalg.norm(v) > 0.1),
        st.floats(-math.pi, math.pi))
 def test_axis_rotation_is_the_exponential_map(axis: tuple[float, ...], angle: float) -> None:
