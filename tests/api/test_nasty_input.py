@@ -454,7 +454,7 @@ def test_every_route_with_a_json_body_refuses_repeated_keys(client: TestClient) 
                for m in pkgutil.iter_modules(app.api.routes.__path__)]
     with_body = [route for router in routers for route in router.routes
                  if isinstance(route, APIRoute) and route.body_field is not None]
-    assert len(with_body) == 10
+    assert len(with_body) == 11  # with POST /demonstrations/batch
     assert [route.path for route in with_body if not isinstance(route, StrictJsonRoute)] == []
     repeated = b'{"object": "ball", "from": 24, "to": 14, "success": true, "success": false}'
     response = client.post("/api/v1/executions", content=repeated, headers=JSON)
