@@ -34,6 +34,7 @@ OWN_TOKEN_IDS = "INHAND_FUZZ_OWN_TOKEN_IDS"
 #: there, as it is for a client that breaks those rules.
 CROSS_FIELD_RULES = (
     "POST /api/v1/demonstrations",  # holds collapse; start != goal; at most D + 1 grasps
+    "POST /api/v1/demonstrations/batch",  # the same for each recording
     "PUT /api/v1/settings",  # 1 >= p_easy > p_complex > p_impossible = 0
     "PUT /api/v1/settings/prior-strength",  # state and goal both or neither
     "POST /api/v1/executions",  # from != to

@@ -6,6 +6,7 @@ from typing import Annotated, Literal
 
 from fastapi import APIRouter, Query
 
+from app.api.contract import error_responses
 from app.api.deps import (
     Admin,
     CacheDep,
@@ -98,7 +99,8 @@ def override_transition(
     )
 
 
-@router.delete("/transitions/{from_grasp}/{to_grasp}", response_model=TransitionOverridePublic)
+@router.delete("/transitions/{from_grasp}/{to_grasp}", response_model=TransitionOverridePublic,
+               responses=error_responses(404))
 def undo_override(
     identity: Admin,
     from_grasp: GraspPath,

@@ -62,10 +62,11 @@ def record(
     return recorded
 
 
-@router.post("/batch", response_model=DemonstrationBatchRecorded, status_code=201)
+@router.post("/batch", response_model=DemonstrationBatchRecorded, status_code=201,
+             responses=error_responses(409))
 def record_batch(
-    body: DemonstrationBatchCreate, session: WriteSessionDep, cache: CacheDep,
-    identity: Operator, response: Response,
+    identity: Operator, body: DemonstrationBatchCreate, session: WriteSessionDep,
+    cache: CacheDep, response: Response,
     idempotency_key: Annotated[str | None, Header(
         description="Any unique string per batch: a retry with the same key returns the "
                     "first answer and stores nothing twice")] = None,
