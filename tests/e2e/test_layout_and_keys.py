@@ -89,9 +89,9 @@ def test_keys_are_shown_on_the_buttons_and_press_them(page: Page, lab: Lab) -> N
     caption = page.locator(".viewer-caption")  # what the hand shows, from its session
     page.locator("#grasp-search").focus()
     page.keyboard.press("Alt+G")
-    expect(caption).to_contain_text(f"Grasp {goal} ", timeout=30_000)
+    expect(caption).to_contain_text(f"({goal}), ", timeout=30_000)  # "Name (goal), object."
     page.keyboard.press("Alt+S")
-    expect(caption).to_contain_text(f"Grasp {start} ", timeout=30_000)
+    expect(caption).to_contain_text(f"({start}), ", timeout=30_000)
     add_grasps(page, [goal])
     expect(page.locator("#sequence li")).to_have_count(2)
     page.keyboard.press("Backspace")  # in the empty search: undo the last grasp
@@ -103,7 +103,8 @@ def test_keys_are_shown_on_the_buttons_and_press_them(page: Page, lab: Lab) -> N
     page.fill("#grasp-search", "")
     page.keyboard.press("Alt+C")
     expect(page.locator("#sequence li.chip")).to_have_count(0)
-    page.keyboard.press("Alt+N")
+    page.keyboard.press("Alt+N")  # asks why; the default is no reason, nothing stored
+    page.click("#skip-dialog button.primary")
     page.wait_for_function(
         "([s, g]) => { const q = document.querySelector('#query');"
         " return q.dataset.start !== s || q.dataset.goal !== g; }", arg=[str(start), str(goal)])

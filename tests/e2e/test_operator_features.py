@@ -128,8 +128,9 @@ def test_a_skip_with_a_reason_is_stored_listed_exported_and_shown_as_evidence(
     page.click("#skip-dialog button.primary")
     expect(page.locator("#result")).to_contain_text(
         f"Skipped {start} → {goal} (Phone) for K1: the subject could not do it")
-    expect(page.locator("#query[data-object='phone']")).not_to_have_attribute(
-        "data-start", str(start))  # the queue moved on
+    page.wait_for_function(  # the queue moved on to another (start, goal)
+        "([s, g]) => { const q = document.querySelector('#query');"
+        " return q.dataset.start !== s || q.dataset.goal !== g; }", arg=[str(start), str(goal)])
     skips = lab.api.get("/queries/skips", params={"subject_prefix": "K1"}).json()["items"]
     assert [(s["object"], s["start"], s["goal"], s["reason"]) for s in skips] == [
         ("phone", start, goal, "could_not_do_it")]

@@ -78,6 +78,7 @@ def test_skip_hands_out_the_next_query(page: Page, lab: Lab) -> None:
     query.wait_for()
     first = (query.get_attribute("data-start"), query.get_attribute("data-goal"))
     page.click("#skip-query")
+    page.click("#skip-dialog button.primary")  # no reason (the default): nothing stored
     page.wait_for_function(
         "([s, g]) => { const q = document.querySelector('#query');"
         " return q.dataset.start !== s || q.dataset.goal !== g; }", arg=list(first))
