@@ -99,10 +99,16 @@ function render(page) {
     el("tbody", {}, page.items.map(row))));
 }
 
+/** Each skips request's number: an answer to an older one (slower, for other filters) is
+ * dropped, never drawn over the newer. */
+let skipsRequest = 0;
+
 async function loadSkips() {
   const box = document.querySelector("#skips");
+  const asked = ++skipsRequest;
   const page = await api.get("/queries/skips", { ...skipFilters(), limit: SKIPS_SHOWN },
     { askReason: LOG_REASON });
+  if (asked !== skipsRequest) return;
   document.querySelector("#skip-count").textContent = page.total > page.items.length
     ? `newest ${page.items.length} of ${page.total} (the CSV has all)`
     : `${page.total} skip${page.total === 1 ? "" : "s"}`;
