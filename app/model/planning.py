@@ -15,12 +15,12 @@ Plans come in one of three orders (`PlanOrder`):
   completion the policy itself finds likelier, then to the lower grasp. The
   alternatives after it are the best chains by choice score: how far each strays from the
   policy's choices.
-Chains tied (TIE_TOLERANCE) on their order's number: the policy's alternatives come surer first,
-then likelier under the policy, then shorter; the surest or likeliest chains shorter first, then
-by the other product; last lexicographically (`tie_broken`).
 - "success": by the product of P (the robot's chance of success), among the chains the policy
   can produce (W > 0 at every step).
 - "likelihood": by the product of W.
+Chains tied (TIE_TOLERANCE) on their order's number: the policy's alternatives come surer first,
+then likelier under the policy, then shorter; the surest or likeliest chains shorter first, then
+by the other product; last lexicographically (`tie_broken`).
 
 The best chain of an order from every start comes out of one max-product dynamic programme with
 back-pointers, U_r(i) = max(U_{r-1}(i), max_j R[i, j] U_{r-1}(j)) on the order's ranking weights
