@@ -31,7 +31,6 @@ from app.model.planning import (
     PlannedSequence,
     PlanTable,
     best_sequences,
-    choice_ratios,
     plan_table,
     score_chain,
 )
@@ -165,7 +164,7 @@ def _success_table(model: LabModel) -> PlanTable:
 def _sequence(path: Sequence[int], weights: NDArray[np.float64],
               success: NDArray[np.float64]) -> PlannedSequence:
     """A networkx path with the same numbers our planner reports."""
-    return score_chain(tuple(int(g) for g in path), weights, success, choice_ratios(weights))
+    return score_chain(tuple(int(g) for g in path), weights, success)
 
 
 def _paired(

@@ -30,8 +30,9 @@ from app.model.planning import (
     PlannedSequence,
     PlanOrder,
     PlanTable,
-    best_sequences,
+    SliceRows,
     plan_table,
+    planned_sequences,
 )
 from app.model.policy import ParentSetStatus, Policy, initial_policy, posterior_policy
 
@@ -39,6 +40,10 @@ PolicyName = Literal["initial", "learned"]
 
 #: Elements of the (objects, N, N, N) blocks the dense and whole-lab passes work on (8 MB).
 _BLOCK_ELEMENTS = 1 << 20
+
+#: Slices whose `SliceRows` a model keeps for k-best queries (each at most N rows of W and P as
+#: Python floats: ~70 kB at N = 33); when full, the cache starts over.
+_ROWS_KEPT = 1024
 
 SliceKey = tuple[int, int]
 
@@ -64,8 +69,8 @@ class LabModel:
 
     __slots__ = ("success", "horizon", "continuation", "prior_status", "prior_strength",
                  "prior_plans", "observed", "learned_slices", "learned_plans", "weak_prior",
-                 "_prior_cache", "_prior_tables", "_learned_tables", "_cache",
-                 "_object_cache")
+                 "_prior_cache", "_prior_tables", "_learned_tables", "_prior_rows",
+                 "_learned_rows", "_cache", "_object_cache")
 
     success: NDArray[np.float64]
     horizon: int
@@ -80,6 +85,8 @@ class LabModel:
     _prior_cache: dict[str, Policy]
     _prior_tables: dict[tuple[str, int, int], PlanTable]
     _learned_tables: dict[tuple[str, int, int], PlanTable]
+    _prior_rows: dict[SliceKey, SliceRows]
+    _learned_rows: dict[SliceKey, SliceRows]
     _cache: dict[str, object]
     _object_cache: dict[tuple[int, Hashable], object]
 
@@ -130,12 +137,15 @@ class LabModel:
         prior_cache: dict[str, Policy],
         prior_tables: dict[tuple[str, int, int], PlanTable],
         learned_tables: dict[tuple[str, int, int], PlanTable] | None = None,
+        prior_rows: dict[SliceKey, SliceRows] | None = None,
+        learned_rows: dict[SliceKey, SliceRows] | None = None,
         object_cache: dict[tuple[int, Hashable], object] | None = None,
     ) -> None:
-        """Set every attribute (the one place that does). prior_cache and prior_tables are
-        shared with the models derived from this one (the prior does not change); learned_tables
-        are the tables of learned slices this model shares with the one it was derived from, and
-        object_cache its `derived` values of objects the derivation did not touch."""
+        """Set every attribute (the one place that does). prior_cache, prior_tables and
+        prior_rows are shared with the models derived from this one (the prior does not change);
+        learned_tables and learned_rows are those of learned slices this model shares with the
+        one it was derived from, and object_cache its `derived` values of objects the derivation
+        did not touch."""
         self.success, self.horizon, self.continuation = success, horizon, continuation
         self.prior_status, self.prior_strength, self.prior_plans = (
             prior_status, prior_strength, prior_plans)
@@ -143,6 +153,8 @@ class LabModel:
             observed, learned_slices, learned_plans)
         self.weak_prior, self._prior_cache, self._cache = weak_prior, prior_cache, {}
         self._prior_tables, self._learned_tables = prior_tables, dict(learned_tables or {})
+        self._prior_rows = {} if prior_rows is None else prior_rows
+        self._learned_rows = dict(learned_rows or {})
         self._object_cache = dict(object_cache or {})
 
     @classmethod
@@ -240,14 +252,28 @@ class LabModel:
     ) -> list[PlannedSequence]:
         """The first k chains start -> goal under the policy in `order`
         (`planning.best_sequences`): the first looked up in the PlanTable, the others found by
-        its bounded search."""
+        its bounded search on the slice's kept rows."""
         table, index = self.plan_table(name, order, object_index, goal)
         if k == 1 and start != goal:
             found = table.best(index, start)
             return [] if found is None else [found]
-        weights = self.policy_slice(name, object_index, goal).q
-        return best_sequences(weights, self.success[object_index], start, goal, self.horizon, k,
-                              order=order, table=table, index=index)
+        return planned_sequences(self.slice_rows(name, object_index, goal), table, index, start,
+                                 goal, k, order)
+
+    def slice_rows(self, name: PolicyName, object_index: int, goal: int) -> SliceRows:
+        """The rows of one (object, goal) slice of a policy that k-best queries read, kept (the
+        prior's shared by every model derived from this one): they do not depend on the start,
+        and filling them costs a query more than its search."""
+        key = (object_index, goal)
+        learned = name == "learned" and key in self.learned_slices
+        kept = self._learned_rows if learned else self._prior_rows
+        rows = kept.get(key)
+        if rows is None:
+            if len(kept) >= _ROWS_KEPT:
+                kept.clear()  # one atomic step: safe for the threads that share the model
+            rows = kept[key] = SliceRows(self.policy_slice(name, object_index, goal).q,
+                                         self.success[object_index])
+        return rows
 
     def plan_table(
         self, name: PolicyName, order: PlanOrder, object_index: int, goal: int
@@ -326,6 +352,9 @@ class LabModel:
             # Tables of the slices this demonstration did not touch stay valid.
             learned_tables={key: table for key, table in self._learned_tables.items()
                             if (key[1], key[2]) not in touched},
+            prior_rows=self._prior_rows,
+            learned_rows={key: rows for key, rows in self._learned_rows.items()
+                          if key not in touched},
             object_cache={key: value for key, value in self._object_cache.items()
                           if key[0] != object_index},
         )

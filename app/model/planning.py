@@ -37,6 +37,7 @@ from __future__ import annotations
 import heapq
 from collections.abc import Callable
 from dataclasses import dataclass
+from itertools import compress
 from typing import Literal, get_args
 
 import numpy as np
@@ -338,20 +339,135 @@ def _round_up(values: NDArray[np.float64]) -> NDArray[np.float32]:
     return np.where(single < values, np.nextafter(single, np.float32(np.inf)), single)
 
 
+_Move = tuple[float, int, float]
+
+
+class Children(dict[tuple[int, int], list[_Move]]):
+    """(grasp, r) -> the moves from the grasp as (reach, j, R[grasp, j]) with reach =
+    R[grasp, j] * U_r(j) > 0, highest reach first, listed on first lookup (a dict: a lookup of
+    a listed one costs no Python call)."""
+
+    __slots__ = ("_moves_of", "_levels")
+
+    def __init__(self, moves_of: Callable[[int], dict[int, float]],
+                 levels: list[list[float]]) -> None:
+        super().__init__()
+        self._moves_of, self._levels = moves_of, levels
+
+    def __missing__(self, key: tuple[int, int]) -> list[_Move]:
+        grasp, level = key
+        bound = self._levels[level]
+        found = [(weight * bound[j], j, weight)
+                 for j, weight in self._moves_of(grasp).items() if bound[j] > 0]
+        found.sort(key=lambda move: -move[0])
+        self[key] = found
+        return found
+
+
+class SliceRows:
+    """The rows of one slice's W and P as Python lists, each fetched on first use.
+
+    A k-best query touches ~10 of the N rows, and its heap loop works on Python floats: reading
+    those rows beats whole N x N numpy passes (`choice_ratios`, `ranking_weights`) per query.
+    Every number equals its array counterpart: the same IEEE products and quotients.
+    """
+
+    __slots__ = ("_weights", "_success", "_weight_rows", "_success_rows", "_peaks", "_moves",
+                 "_children")
+
+    def __init__(self, weights: NDArray[np.floating], success: NDArray[np.floating]) -> None:
+        self._weights = np.asarray(weights, dtype=np.float64)
+        self._success = np.asarray(success, dtype=np.float64)
+        n_grasps = len(self._weights)
+        self._weight_rows: list[list[float] | None] = [None] * n_grasps
+        self._success_rows: list[list[float] | None] = [None] * n_grasps
+        self._peaks: list[float | None] = [None] * n_grasps
+        self._moves: dict[PlanOrder, list[dict[int, float] | None]] = {
+            order: [None] * n_grasps for order in PLAN_ORDERS}
+        self._children: dict[PlanOrder, Children] = {}
+
+    def weights(self, grasp: int) -> list[float]:
+        """W[grasp, :]."""
+        row = self._weight_rows[grasp]
+        if row is None:
+            row = self._weight_rows[grasp] = self._weights[grasp].tolist()
+        return row
+
+    def success(self, grasp: int) -> list[float]:
+        """P[grasp, :]."""
+        row = self._success_rows[grasp]
+        if row is None:
+            row = self._success_rows[grasp] = self._success[grasp].tolist()
+        return row
+
+    def peak(self, grasp: int) -> float:
+        """The largest move's weight max_{j != grasp} W[grasp, j], by which `choice_ratios`
+        divides the row."""
+        peak = self._peaks[grasp]
+        if peak is None:
+            row = self.weights(grasp)
+            if row[grasp] == 0.0:  # a policy never holds (eq. 8): no need to leave it out
+                peak = max(row)
+            else:
+                peak = max(max(row[:grasp], default=0.0), max(row[grasp + 1:], default=0.0))
+            self._peaks[grasp] = peak
+        return peak
+
+    def moves(self, order: PlanOrder, grasp: int) -> dict[int, float]:
+        """The moves {j: R[grasp, j]} with R > 0 of `ranking_weights(order, W, P)`'s row."""
+        listed = self._moves.get(order)
+        if listed is None:
+            raise ValueError(f"unknown plan order {order!r}; allowed: {', '.join(PLAN_ORDERS)}")
+        found = listed[grasp]
+        if found is None:
+            found = listed[grasp] = self._ranked_moves(order, grasp)
+        return found
+
+    def children(self, order: PlanOrder, bounds: NDArray[np.float32]) -> Children:
+        """The moves of `order` from each (grasp, moves left), filled on first use; bounds :
+        (D, N) U_r of the order's PlanTable slice (read once per order: a slice's rows serve
+        one table per order)."""
+        found = self._children.get(order)
+        if found is None:
+            found = self._children[order] = Children(lambda grasp: self.moves(order, grasp),
+                                                     bounds.tolist())
+        return found
+
+    def _ranked_moves(self, order: PlanOrder, grasp: int) -> dict[int, float]:
+        row = self.weights(grasp)
+        # Weights are >= 0: `compress` keeps the nonzero ones, at C speed.
+        moves = [j for j in compress(range(len(row)), row) if j != grasp]
+        if order == "likelihood":
+            return {j: row[j] for j in moves}
+        if order == "success":
+            pays = self.success(grasp)
+            return {j: pays[j] for j in moves if pays[j] > 0}
+        peak = self.peak(grasp)
+        return {j: row[j] / peak for j in moves}
+
+    def score(self, chain: tuple[int, ...]) -> PlannedSequence:
+        """The chain with its policy probability (W), success probability (P) and choice score
+        (`choice_ratios` of W), each the product along it, left to right."""
+        policy = chance = choice = 1.0
+        # The rows are fetched already for most steps (the search's): read the caches inline.
+        weight_rows, success_rows, peaks = self._weight_rows, self._success_rows, self._peaks
+        for a, b in zip(chain, chain[1:]):
+            weights = weight_rows[a] or self.weights(a)
+            peak = peaks[a]
+            if peak is None:
+                peak = self.peak(a)
+            weight = weights[b]
+            policy *= weight
+            chance *= (success_rows[a] or self.success(a))[b]
+            choice *= weight / peak if peak > 0 else 0.0
+        return PlannedSequence(tuple(chain), policy, chance, choice)
+
+
 def score_chain(
-    chain: tuple[int, ...],
-    weights: NDArray[np.floating],
-    success: NDArray[np.floating],
-    ratios: NDArray[np.floating],
+    chain: tuple[int, ...], weights: NDArray[np.floating], success: NDArray[np.floating]
 ) -> PlannedSequence:
-    """The chain with its policy probability (W), success probability (P) and choice score
-    (`choice_ratios` of W), each the product along it, left to right."""
-    policy = chance = choice = 1.0
-    for a, b in zip(chain[:-1], chain[1:]):
-        policy *= float(weights[a, b])
-        chance *= float(success[a, b])
-        choice *= float(ratios[a, b])
-    return PlannedSequence(tuple(chain), policy, chance, choice)
+    """`SliceRows.score` of one chain under W (N, N) and P (N, N)."""
+    return SliceRows(weights, success).score(chain)
 
 
 def best_sequences(
@@ -375,25 +491,34 @@ def best_sequences(
     table : a PlanTable of this order whose slice `index` was built from these weights and this
         goal (built here when not given). start == goal gives the one-grasp chain.
     """
-    if k < 1:
-        raise ValueError("k must be >= 1")
-    if start == goal:
-        return [PlannedSequence((start,), 1.0, 1.0, 1.0)]
     if table is None:
         table = plan_table(np.asarray(weights)[None], np.asarray(success)[None],
                            np.array([goal]), horizon, order)
         index = 0
     elif table.goal.item(index) != goal or table.bounds.shape[1] != horizon:
         raise ValueError(f"plan table slice {index} is not for goal {goal} and horizon {horizon}")
+    return planned_sequences(SliceRows(weights, success), table, index, start, goal, k, order)
+
+
+def planned_sequences(
+    rows: SliceRows, table: PlanTable, index: int, start: int, goal: int, k: int,
+    order: PlanOrder,
+) -> list[PlannedSequence]:
+    """`best_sequences` from the slice's rows and its PlanTable slice `index` of `order` (for
+    the same weights and goal): what a model that keeps both calls per query."""
+    if k < 1:
+        raise ValueError("k must be >= 1")
+    if start == goal:
+        return [PlannedSequence((start,), 1.0, 1.0, 1.0)]
     first = table.best(index, start)
     if first is None:
         return []
     if k == 1:
         return [first]
-    ratios = choice_ratios(weights)
-    rank = ratios if order == "policy" else ranking_weights(order, weights, success)
-    others = _search(rank, table.bounds[index], start, goal, k - 1, skip=first.grasps)
-    scored = [(value, score_chain(chain, weights, success, ratios)) for value, chain in others]
+    bounds = table.bounds[index]
+    others = _search(rows.children(order, bounds), start, goal, bounds.shape[0], k - 1,
+                     skip=first.grasps)
+    scored = [(value, rows.score(chain)) for value, chain in others]
     return [first, *tie_broken(scored, order)[:k - 1]]
 
 
@@ -425,82 +550,73 @@ def _tie_sorted(entries: list[_Ranked],
     if not keys:
         return sorted(entries, key=lambda e: e[1].grasps)
     key, rest = keys[0], keys[1:]
-    entries = sorted(entries, key=lambda e: -key(e))
+    valued = sorted(((key(e), e) for e in entries), key=lambda pair: -pair[0])
     listed: list[_Ranked] = []
     start = 0
-    while start < len(entries):
-        floor = key(entries[start]) * (1.0 - TIE_TOLERANCE)
+    while start < len(valued):
+        floor = valued[start][0] * (1.0 - TIE_TOLERANCE)
         end = start + 1
-        while end < len(entries) and key(entries[end]) >= floor:
+        while end < len(valued) and valued[end][0] >= floor:
             end += 1
-        listed += _tie_sorted(entries[start:end], rest)
+        if end - start > 1:
+            listed += _tie_sorted([e for _, e in valued[start:end]], rest)
+        else:
+            listed.append(valued[start][1])
         start = end
     return listed
 
 
 def _search(
-    weights: NDArray[np.floating],
-    bounds: NDArray[np.float32],
+    children: Children,
     start: int,
     goal: int,
+    horizon: int,
     k: int,
     skip: tuple[int, ...],
 ) -> list[tuple[float, tuple[int, ...]]]:
-    """Best-first search for the k simple chains other than `skip` of highest product of
-    `weights`, with their products: entries are ordered by (product so far) * (bound on the
-    rest), so chains leave the heap best first; chains tied with the k-th (TIE_TOLERANCE) are
+    """Best-first search for the k simple chains other than `skip` of highest product of the
+    ranking weights R, with their products; chains tied with the k-th (TIE_TOLERANCE) are
     returned too, for `tie_broken` to order.
 
-    Profiled: the cost is Python per heap entry and numpy calls on N-element rows. So the
-    successors of a (grasp, moves left) pair are listed once per query, and once k complete
-    chains are in the heap the k-th best is a floor below which no prefix is pushed.
+    children[i, r] : the moves from i as (reach, j, R[i, j]) with reach = R[i, j] U_r(j) > 0,
+    highest first (U_r: the best product from j to the goal within r moves, an admissible bound).
+    A heap entry stands for one move from a prefix, keyed by (prefix's product) * reach, so
+    chains leave the heap best first. Children are taken lazily, best first: popping a move
+    pushes only the prefix's next move (its next sibling) and the new prefix's best move, so a
+    query costs ~2 entries per move of the chains it returns, however many moves each grasp has
+    (profiled: the cost is Python per heap entry).
     """
-    horizon = bounds.shape[0]
     found: list[tuple[float, tuple[int, ...]]] = []
     tied_with = 0.0  # once k are found: the k-th's product, below which nothing can tie
-    # Heap entries: (-(product so far * bound), length, chain, product so far).
-    frontier: list[tuple[float, int, tuple[int, ...], float]] = [(-1.0, 1, (start,), 1.0)]
-    complete: list[float] = []  # min-heap of the k best complete chains pushed so far
-    floor = 0.0
-    listed: dict[tuple[int, int], list[tuple[int, float, float]]] = {}
+    # Heap entries: (-key, prefix length, prefix, prefix product, prefix's moves, move taken).
+    frontier: list[tuple[float, int, tuple[int, ...], float, list[_Move], int]] = []
     pop, push = heapq.heappop, heapq.heappush
+    moves = children[start, horizon - 1]
+    if moves:
+        push(frontier, (-moves[0][0], 1, (start,), 1.0, moves, 0))
     while frontier and -frontier[0][0] >= tied_with:
-        _, length, chain, probability = pop(frontier)
-        here = chain[-1]
-        if here == goal:
-            if chain != skip:
-                found.append((probability, chain))
+        _, length, chain, probability, moves, taken = pop(frontier)
+        for sibling in range(taken + 1, len(moves)):
+            if moves[sibling][1] not in chain:
+                push(frontier, (-probability * moves[sibling][0], length, chain, probability,
+                                moves, sibling))
+                break
+        _, nxt, weight = moves[taken]
+        extended = probability * weight
+        grown = chain + (nxt,)
+        if nxt == goal:  # its key was its product: U_r(goal) = 1
+            if grown != skip:
+                found.append((extended, grown))
                 if len(found) == k:
-                    tied_with = probability * (1.0 - TIE_TOLERANCE)
+                    tied_with = extended * (1.0 - TIE_TOLERANCE)
             continue
-        remaining = horizon - length
-        if remaining < 0:
+        if length == horizon:  # no move left
             continue
-        successors = listed.get((here, remaining))
-        if successors is None:
-            row = weights[here]
-            reach = row * bounds[remaining]
-            chosen = reach.nonzero()[0]
-            successors = list(zip(chosen.tolist(), row[chosen].tolist(), reach[chosen].tolist(),
-                                  strict=True))
-            listed[here, remaining] = successors
-        # The floor is exact and keys are within rounding of exact: keep near-ties.
-        least = floor * (1.0 - TIE_TOLERANCE)
-        for nxt, weight, reach_next in successors:
-            key = probability * reach_next
-            if key < least or nxt in chain:
-                continue
-            extended = probability * weight
-            if nxt == goal:
-                key = extended
-                if chain + (goal,) != skip:
-                    push(complete, extended)
-                    if len(complete) > k:
-                        pop(complete)
-                    if len(complete) == k:
-                        floor = complete[0]
-                        least = floor * (1.0 - TIE_TOLERANCE)
-            push(frontier, (-key, length + 1, chain + (nxt,), extended))
+        onward = children[nxt, horizon - length - 1]
+        for first, (reach, after, _) in enumerate(onward):
+            if after not in grown:
+                push(frontier, (-extended * reach, length + 1, grown, extended, onward, first))
+                break
     return found
 
 
@@ -564,13 +680,13 @@ def ranked_samples(
 ) -> list[tuple[int, ...]]:
     """The sampled chains sorted by an order's score, highest first, those that reached the
     goal before the others; equal scores keep the order they were drawn in."""
-    ratios = choice_ratios(weights)
+    rows = SliceRows(weights, success)
     chains = sampled.chains()
     score = _ORDER_SCORE[order]
 
     def key(index: int) -> tuple[bool, float]:
         if not sampled.reached_goal[index]:
             return True, 0.0
-        return False, -getattr(score_chain(chains[index], weights, success, ratios), score)
+        return False, -getattr(rows.score(chains[index]), score)
 
     return [chains[index] for index in sorted(range(len(chains)), key=key)]
