@@ -257,8 +257,8 @@ class LabModel:
         if k == 1 and start != goal:
             found = table.best(index, start)
             return [] if found is None else [found]
-        return planned_sequences(self.slice_rows(name, object_index, goal), table, index, start,
-                                 goal, k, order)
+        return planned_sequences(lambda: self.slice_rows(name, object_index, goal), table, index,
+                                 start, goal, k, order)
 
     def slice_rows(self, name: PolicyName, object_index: int, goal: int) -> SliceRows:
         """The rows of one (object, goal) slice of a policy that k-best queries read, kept (the

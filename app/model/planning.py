@@ -497,15 +497,17 @@ def best_sequences(
         index = 0
     elif table.goal.item(index) != goal or table.bounds.shape[1] != horizon:
         raise ValueError(f"plan table slice {index} is not for goal {goal} and horizon {horizon}")
-    return planned_sequences(SliceRows(weights, success), table, index, start, goal, k, order)
+    return planned_sequences(lambda: SliceRows(weights, success), table, index, start, goal, k,
+                             order)
 
 
 def planned_sequences(
-    rows: SliceRows, table: PlanTable, index: int, start: int, goal: int, k: int,
+    rows: Callable[[], SliceRows], table: PlanTable, index: int, start: int, goal: int, k: int,
     order: PlanOrder,
 ) -> list[PlannedSequence]:
-    """`best_sequences` from the slice's rows and its PlanTable slice `index` of `order` (for
-    the same weights and goal): what a model that keeps both calls per query."""
+    """`best_sequences` from the slice's rows (`rows()`, asked for only when k > 1) and its
+    PlanTable slice `index` of `order` (for the same weights and goal): what a model that
+    keeps both calls per query."""
     if k < 1:
         raise ValueError("k must be >= 1")
     if start == goal:
@@ -516,9 +518,10 @@ def planned_sequences(
     if k == 1:
         return [first]
     bounds = table.bounds[index]
-    others = _search(rows.children(order, bounds), start, goal, bounds.shape[0], k - 1,
+    kept = rows()
+    others = _search(kept.children(order, bounds), start, goal, bounds.shape[0], k - 1,
                      skip=first.grasps)
-    scored = [(value, rows.score(chain)) for value, chain in others]
+    scored = [(value, kept.score(chain)) for value, chain in others]
     return [first, *tie_broken(scored, order)[:k - 1]]
 
 
