@@ -340,6 +340,10 @@ def _round_up(values: NDArray[np.float64]) -> NDArray[np.float32]:
 
 
 _Move = tuple[float, int, float]
+_Factors = tuple[float, float, float]
+
+#: The step factor (of `SliceRows.steps`) whose product each order ranks chains by.
+_ORDER_FACTOR: dict[PlanOrder, int] = {"likelihood": 0, "success": 1, "policy": 2}
 
 
 class Children(dict[tuple[int, int], list[_Move]]):
@@ -365,53 +369,37 @@ class Children(dict[tuple[int, int], list[_Move]]):
 
 
 class SliceRows:
-    """The rows of one slice's W and P as Python lists, each fetched on first use.
+    """The rows of one slice's W and P as Python floats, each row read on first use.
 
     A k-best query touches ~10 of the N rows, and its heap loop works on Python floats: reading
     those rows beats whole N x N numpy passes (`choice_ratios`, `ranking_weights`) per query.
     Every number equals its array counterpart: the same IEEE products and quotients.
     """
 
-    __slots__ = ("_weights", "_success", "_weight_rows", "_success_rows", "_peaks", "_moves",
-                 "_children")
+    __slots__ = ("_weights", "_success", "_steps", "_moves", "_children")
 
     def __init__(self, weights: NDArray[np.floating], success: NDArray[np.floating]) -> None:
         self._weights = np.asarray(weights, dtype=np.float64)
         self._success = np.asarray(success, dtype=np.float64)
         n_grasps = len(self._weights)
-        self._weight_rows: list[list[float] | None] = [None] * n_grasps
-        self._success_rows: list[list[float] | None] = [None] * n_grasps
-        self._peaks: list[float | None] = [None] * n_grasps
+        self._steps: list[dict[int, _Factors] | None] = [None] * n_grasps
         self._moves: dict[PlanOrder, list[dict[int, float] | None]] = {
             order: [None] * n_grasps for order in PLAN_ORDERS}
         self._children: dict[PlanOrder, Children] = {}
 
-    def weights(self, grasp: int) -> list[float]:
-        """W[grasp, :]."""
-        row = self._weight_rows[grasp]
-        if row is None:
-            row = self._weight_rows[grasp] = self._weights[grasp].tolist()
-        return row
-
-    def success(self, grasp: int) -> list[float]:
-        """P[grasp, :]."""
-        row = self._success_rows[grasp]
-        if row is None:
-            row = self._success_rows[grasp] = self._success[grasp].tolist()
-        return row
-
-    def peak(self, grasp: int) -> float:
-        """The largest move's weight max_{j != grasp} W[grasp, j], by which `choice_ratios`
-        divides the row."""
-        peak = self._peaks[grasp]
-        if peak is None:
-            row = self.weights(grasp)
-            if row[grasp] == 0.0:  # a policy never holds (eq. 8): no need to leave it out
-                peak = max(row)
-            else:
-                peak = max(max(row[:grasp], default=0.0), max(row[grasp + 1:], default=0.0))
-            self._peaks[grasp] = peak
-        return peak
+    def steps(self, grasp: int) -> dict[int, _Factors]:
+        """{j: (W, P, choice ratio)} of the moves j != grasp with W[grasp, j] > 0: the factors
+        each of a chain's three numbers takes from the step (the ratio: W over the row's
+        largest move, as `choice_ratios`)."""
+        found = self._steps[grasp]
+        if found is None:
+            row = self._weights[grasp].tolist()
+            pays = self._success[grasp].tolist()
+            # Weights are >= 0: `compress` keeps the nonzero ones, at C speed.
+            moves = [j for j in compress(range(len(row)), row) if j != grasp]
+            peak = max([row[j] for j in moves], default=0.0)
+            found = self._steps[grasp] = {j: (row[j], pays[j], row[j] / peak) for j in moves}
+        return found
 
     def moves(self, order: PlanOrder, grasp: int) -> dict[int, float]:
         """The moves {j: R[grasp, j]} with R > 0 of `ranking_weights(order, W, P)`'s row."""
@@ -420,7 +408,10 @@ class SliceRows:
             raise ValueError(f"unknown plan order {order!r}; allowed: {', '.join(PLAN_ORDERS)}")
         found = listed[grasp]
         if found is None:
-            found = listed[grasp] = self._ranked_moves(order, grasp)
+            column = _ORDER_FACTOR[order]
+            found = listed[grasp] = {j: factors[column]
+                                     for j, factors in self.steps(grasp).items()
+                                     if factors[column] > 0}
         return found
 
     def children(self, order: PlanOrder, bounds: NDArray[np.float32]) -> Children:
@@ -433,33 +424,18 @@ class SliceRows:
                                                      bounds.tolist())
         return found
 
-    def _ranked_moves(self, order: PlanOrder, grasp: int) -> dict[int, float]:
-        row = self.weights(grasp)
-        # Weights are >= 0: `compress` keeps the nonzero ones, at C speed.
-        moves = [j for j in compress(range(len(row)), row) if j != grasp]
-        if order == "likelihood":
-            return {j: row[j] for j in moves}
-        if order == "success":
-            pays = self.success(grasp)
-            return {j: pays[j] for j in moves if pays[j] > 0}
-        peak = self.peak(grasp)
-        return {j: row[j] / peak for j in moves}
-
     def score(self, chain: tuple[int, ...]) -> PlannedSequence:
         """The chain with its policy probability (W), success probability (P) and choice score
         (`choice_ratios` of W), each the product along it, left to right."""
         policy = chance = choice = 1.0
-        # The rows are fetched already for most steps (the search's): read the caches inline.
-        weight_rows, success_rows, peaks = self._weight_rows, self._success_rows, self._peaks
+        steps = self._steps  # read inline: the search has listed most of these rows already
         for a, b in zip(chain, chain[1:]):
-            weights = weight_rows[a] or self.weights(a)
-            peak = peaks[a]
-            if peak is None:
-                peak = self.peak(a)
-            weight = weights[b]
-            policy *= weight
-            chance *= (success_rows[a] or self.success(a))[b]
-            choice *= weight / peak if peak > 0 else 0.0
+            factors = (steps[a] or self.steps(a)).get(b)
+            if factors is None:  # W = 0 or a hold: choice_ratios gives 0
+                factors = (float(self._weights[a, b]), float(self._success[a, b]), 0.0)
+            policy *= factors[0]
+            chance *= factors[1]
+            choice *= factors[2]
         return PlannedSequence(tuple(chain), policy, chance, choice)
 
 
@@ -593,12 +569,12 @@ def _search(
     tied_with = 0.0  # once k are found: the k-th's product, below which nothing can tie
     # Heap entries: (-key, prefix length, prefix, prefix product, prefix's moves, move taken).
     frontier: list[tuple[float, int, tuple[int, ...], float, list[_Move], int]] = []
-    pop, push = heapq.heappop, heapq.heappush
+    pop, push, pushpop = heapq.heappop, heapq.heappush, heapq.heappushpop
     moves = children[start, horizon - 1]
-    if moves:
-        push(frontier, (-moves[0][0], 1, (start,), 1.0, moves, 0))
-    while frontier and -frontier[0][0] >= tied_with:
-        _, length, chain, probability, moves, taken = pop(frontier)
+    entry = (-moves[0][0], 1, (start,), 1.0, moves, 0) if moves else None
+    while entry is not None and -entry[0] >= tied_with:
+        _, length, chain, probability, moves, taken = entry
+        entry = None
         for sibling in range(taken + 1, len(moves)):
             if moves[sibling][1] not in chain:
                 push(frontier, (-probability * moves[sibling][0], length, chain, probability,
@@ -612,14 +588,16 @@ def _search(
                 found.append((extended, grown))
                 if len(found) == k:
                     tied_with = extended * (1.0 - TIE_TOLERANCE)
-            continue
-        if length == horizon:  # no move left
-            continue
-        onward = children[nxt, horizon - length - 1]
-        for first, (reach, after, _) in enumerate(onward):
-            if after not in grown:
-                push(frontier, (-extended * reach, length + 1, grown, extended, onward, first))
-                break
+        elif length < horizon:  # a move is left
+            onward = children[nxt, horizon - length - 1]
+            for first, (reach, after, _) in enumerate(onward):
+                if after not in grown:
+                    # Often the best entry: heappushpop then hands it back untouched.
+                    entry = pushpop(frontier, (-extended * reach, length + 1, grown, extended,
+                                               onward, first))
+                    break
+        if entry is None and frontier:
+            entry = pop(frontier)
     return found
 
 
