@@ -41,9 +41,9 @@ PolicyName = Literal["initial", "learned"]
 #: Elements of the (objects, N, N, N) blocks the dense and whole-lab passes work on (8 MB).
 _BLOCK_ELEMENTS = 1 << 20
 
-#: Slices whose `SliceRows` a model keeps for k-best queries (each at most N rows of W and P as
-#: Python floats: ~70 kB at N = 33); when full, the cache starts over.
-_ROWS_KEPT = 1024
+#: Slices whose `SliceRows` a model keeps for k-best queries (the rows a query touched, as Python
+#: floats: tens of kB a slice at N = 33; the seed lab has 297 slices); when full, it starts over.
+_ROWS_KEPT = 512
 
 SliceKey = tuple[int, int]
 

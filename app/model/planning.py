@@ -529,7 +529,11 @@ def _tie_sorted(entries: list[_Ranked],
     if not keys:
         return sorted(entries, key=lambda e: e[1].grasps)
     key, rest = keys[0], keys[1:]
-    valued = sorted(((key(e), e) for e in entries), key=lambda pair: -pair[0])
+    values = [key(e) for e in entries]
+    if all(later < earlier * (1.0 - TIE_TOLERANCE)
+           for earlier, later in zip(values, values[1:], strict=False)):
+        return entries  # best first already (as the search finds them), and nothing tied
+    valued = sorted(zip(values, entries, strict=True), key=lambda pair: -pair[0])
     listed: list[_Ranked] = []
     start = 0
     while start < len(valued):
@@ -577,8 +581,9 @@ def _search(
         entry = None
         for sibling in range(taken + 1, len(moves)):
             if moves[sibling][1] not in chain:
-                push(frontier, (-probability * moves[sibling][0], length, chain, probability,
-                                moves, sibling))
+                key = probability * moves[sibling][0]
+                if key >= tied_with:  # else neither it nor its later siblings can enter
+                    push(frontier, (-key, length, chain, probability, moves, sibling))
                 break
         _, nxt, weight = moves[taken]
         extended = probability * weight

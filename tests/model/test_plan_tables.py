@@ -152,3 +152,22 @@ def test_initial_policy_in_place_equals_the_copying_one() -> None:
     in_place = initial_policy(value.copy(), overwrite=True)
     assert_array_equal(in_place.q, copied.q)
     assert_array_equal(in_place.status, copied.status)
+
+
+@settings(max_examples=30, deadline=None)
+@given(_P, _FEASIBLE, _SEQUENCES, st.sampled_from(PLAN_ORDERS))
+def test_kept_slice_rows_follow_every_demonstration(p, feasible, demonstrations, order) -> None:
+    # Plan every slice before each demonstration, so that the rows a model keeps (and shares
+    # with the models derived from it) are there to go stale if they were ever reused wrongly.
+    model = build_lab_model(transition_p=p, feasible=feasible, horizon=3, prior_strength=1.0)
+    for object_index, sequence in [*demonstrations, (0, [])]:
+        dense = model.policy("learned").q
+        for m, start, goal in np.ndindex(2, 5, 5):
+            planned = model.plan("learned", m, start, goal, 3, order)
+            assert_plans_match_enumeration(planned, dense[m, :, goal, :], model.success[m],
+                                           start, goal, 3, 3, order)
+        if len(sequence) >= 2:
+            try:
+                model = model.with_observations(object_index, observations(sequence, 3))
+            except ValueError:
+                continue

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -10,7 +12,14 @@ from hypothesis.extra.numpy import arrays
 from numpy.testing import assert_allclose
 
 from app.model.mdp import action_values
-from app.model.planning import PLAN_ORDERS, best_sequences, sample_sequences
+from app.model.planning import (
+    PLAN_ORDERS,
+    SliceRows,
+    best_sequences,
+    choice_ratios,
+    ranking_weights,
+    sample_sequences,
+)
 from app.model.policy import initial_policy
 from tests.model.plans import assert_plans_match_enumeration
 from tests.model.strategies import success_tensors
@@ -140,3 +149,26 @@ def test_sampling_stops_where_the_policy_has_no_distribution() -> None:
     sampled = sample_sequences(weights, 0, 2, horizon=5, n=3, rng=np.random.default_rng(0))
     assert sampled.chains() == [(0, 1)] * 3
     assert not sampled.reached_goal.any()
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(2, 6).flatmap(lambda n: st.tuples(
+    arrays(np.float64, (n, n), elements=st.sampled_from([0.0, 0.25, 1.0]) | st.floats(0.0, 1.0)),
+    arrays(np.float64, (n, n), elements=st.sampled_from([0.0, 0.2, 0.8]) | st.floats(0.0, 1.0)),
+)))
+def test_slice_rows_equal_the_array_functions_exactly(matrices) -> None:
+    weights, success = matrices
+    n = len(weights)
+    rows = SliceRows(weights, success)
+    ratios = choice_ratios(weights)
+    for order in PLAN_ORDERS:
+        rank = ranking_weights(order, weights, success)
+        for i in range(n):
+            assert rows.moves(order, i) == {j: rank[i, j] for j in range(n) if rank[i, j] > 0}
+    for chain in [(0, 1), (1, 0), (0, 1, 0), tuple(range(n))]:
+        scored = rows.score(chain)
+        steps = list(zip(chain, chain[1:]))
+        assert scored.grasps == chain
+        assert scored.policy_probability == math.prod([weights[a, b] for a, b in steps])
+        assert scored.success_probability == math.prod([success[a, b] for a, b in steps])
+        assert scored.choice_score == math.prod([ratios[a, b] for a, b in steps])
