@@ -5,8 +5,10 @@ sequence, `shortest_simple_paths` (Yen) for the k best. Both sides answer the sa
 the same output, a chain with its policy and success probabilities, ranked by likelihood (the
 product of the weights: `order="likelihood"`; the default order is the policy's own generation,
 which a shortest path does not compute), from structures built in
-advance (ours: the lab model with its plan tables; networkx: one graph per (object, goal) for
--log q, one per object for -log p; their build times are reported beside).
+advance (ours: the lab model with its plan tables, and for the k best the slice rows the model
+keeps from a slice's first k-best query, filled here by the pass that checks the answers;
+networkx: one graph per (object, goal) for -log q, one per object for -log p; their build times
+are reported beside).
 
 Fairness: our planner allows at most D moves (II-A) and networkx knows no horizon. The best
 sequences must agree wherever networkx's best path has at most D moves (asserted; elsewhere ours

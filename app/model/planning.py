@@ -361,8 +361,8 @@ class Children(dict[tuple[int, int], list[_Move]]):
     def __missing__(self, key: tuple[int, int]) -> list[_Move]:
         grasp, level = key
         bound = self._levels[level]
-        found = [(weight * bound[j], j, weight)
-                 for j, weight in self._moves_of(grasp).items() if bound[j] > 0]
+        found = [(reach, j, weight) for j, weight in self._moves_of(grasp).items()
+                 if (reach := weight * bound[j]) > 0]
         found.sort(key=lambda move: -move[0])
         self[key] = found
         return found
