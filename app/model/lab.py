@@ -261,14 +261,30 @@ class LabModel:
             if learned:
                 return self.learned_plans[key], 0
             return self.prior_plans, object_index * self.n_grasps + goal
-        tables = self._learned_tables if learned else self._prior_tables
-        table = tables.get((order, *key))
-        if table is None:
-            weights = self.policy_slice(name, object_index, goal).q
-            table = plan_table(weights[None], self.success[object_index][None], np.array([goal]),
-                               self.horizon, order)
-            tables[order, object_index, goal] = table
-        return table, 0
+        return self.object_plan_tables(name, order, object_index, [goal])[0], 0
+
+    def object_plan_tables(
+        self, name: PolicyName, order: PlanOrder, object_index: int,
+        goals: Sequence[int] | None = None,
+    ) -> list[PlanTable]:
+        """The one-slice PlanTables of an object's goals (default: all) in an order other than
+        likelihood, those not kept yet built in one stacked pass (`planning.plan_table`) and
+        kept (the prior's shared by every model derived from this one)."""
+        goals = range(self.n_grasps) if goals is None else goals
+
+        def kept(goal: int) -> dict[tuple[str, int, int], PlanTable]:
+            learned = name == "learned" and (object_index, goal) in self.learned_slices
+            return self._learned_tables if learned else self._prior_tables
+
+        missing = [f for f in goals if (order, object_index, f) not in kept(f)]
+        if missing:
+            weights = np.stack([self.policy_slice(name, object_index, f).q for f in missing])
+            stack = plan_table(weights, np.broadcast_to(self.success[object_index],
+                                                        weights.shape),
+                               np.array(missing), self.horizon, order)
+            for index, f in enumerate(missing):
+                kept(f)[order, object_index, f] = _one_slice(stack, index)
+        return [kept(f)[order, object_index, f] for f in goals]
 
     def ranked_parent_sets(
         self, name: PolicyName, object_index: int | None = None
@@ -435,6 +451,13 @@ def _prior_plans(
     table = PlanTable(*(np.concatenate([getattr(t, name) for t in tables])
                         for name in ("goal", "bounds", "chains", "probabilities")))
     return table, np.concatenate(statuses)
+
+
+def _one_slice(table: PlanTable, index: int) -> PlanTable:
+    """Slice `index` of a stacked PlanTable as a PlanTable of its own (views, no copies)."""
+    part = slice(index, index + 1)
+    return PlanTable(goal=table.goal[part], bounds=table.bounds[part], chains=table.chains[part],
+                     probabilities=table.probabilities[part])
 
 
 def build_lab_model(

@@ -246,6 +246,10 @@ def generated_chains(
     start = np.tile(np.arange(n_grasps), n_slices)
     target = goal[slice_of]
     paying = np.where(moves > 0, success, 0.0)
+    # The best completions ignoring the chain (one programme per slice): exact for every row
+    # whose candidates' best completions avoid the chain, the others are computed as they are.
+    likely_bound, likely_pointer, _ = _programme(moves, goal, horizon)
+    sure_bound, sure_pointer, _ = _programme(paying, goal, horizon)
     chains = np.full((len(start), horizon + 1), -1, dtype=np.int64)
     chains[:, 0] = start
     current = start.copy()
@@ -257,10 +261,18 @@ def generated_chains(
         if rows.size == 0:
             break
         free = ~in_chain[rows]
-        likely, sure = _completions(moves[slice_of[rows]], paying[slice_of[rows]],
-                                    target[rows], free, horizon - step)
         here = (slice_of[rows], current[rows])
-        allowed = (moves[here] > 0) & free & (likely > 0)
+        count, slices = horizon - step, slice_of[rows]
+        likely, sure = likely_bound[slices, count], sure_bound[slices, count]
+        movable = (moves[here] > 0) & free
+        blocked = (_path_meets(likely_pointer, slices, target[rows], in_chain[rows], count)
+                   | _path_meets(sure_pointer, slices, target[rows], in_chain[rows], count))
+        detour = np.flatnonzero((movable & (likely > 0) & blocked).any(axis=1))
+        if detour.size:
+            likely[detour], sure[detour] = _completions(
+                moves[slices[detour]], paying[slices[detour]], target[rows[detour]],
+                free[detour], count)
+        allowed = movable & (likely > 0)
         chosen = _most_probable(allowed, moves[here], success[here] * sure,
                                 moves[here] * likely)
         moved = allowed.any(axis=1)
@@ -271,6 +283,31 @@ def generated_chains(
         current[rows] = chosen
         active[rows] = chosen != target[rows]
     return chains.reshape(n_slices, n_grasps, horizon + 1)
+
+
+def _path_meets(
+    pointer: NDArray[np.int64],
+    slices: NDArray[np.int64],
+    target: NDArray[np.int64],
+    in_chain: NDArray[np.bool_],
+    count: int,
+) -> NDArray[np.bool_]:
+    """Per row r and grasp j (R, N): whether the best walk from j to target[r] within `count`
+    moves that the programme's pointers (D + 1, S, N) give passes, after j, through a grasp of
+    the row's chain (in_chain (R, N)). Where it does not, the best completion through free grasps only is
+    the programme's own value: that walk is among them and none is better."""
+    n_rows, n_grasps = in_chain.shape
+    current = np.tile(np.arange(n_grasps), (n_rows, 1))
+    # Flat offsets: np.take is several times faster than indexing with two arrays here.
+    slice_offset = (slices * n_grasps)[:, None]
+    row_offset = (np.arange(n_rows) * n_grasps)[:, None]
+    flat_pointer = pointer.reshape(pointer.shape[0], -1)
+    meets = np.zeros(in_chain.shape, dtype=bool)
+    for level in range(count, 0, -1):
+        ahead = np.take(flat_pointer[level], slice_offset + current)
+        current = np.where(current == target[:, None], current, ahead)
+        meets |= np.take(in_chain, row_offset + current)
+    return meets
 
 
 def _completions(

@@ -166,8 +166,8 @@ def object_plans(
 ) -> NDArray[np.int64]:
     """The generated plan (policy order) of every (start, goal) of one object under the policy:
     (N, N, D + 1), axes goal, start, step, padded with -1 (the PlanTables, cached)."""
-    return np.stack([model.plan_table(policy, "policy", object_index, goal)[0].chains[0]
-                     for goal in range(model.n_grasps)]).astype(np.int64)
+    return np.stack([table.chains[0] for table in
+                     model.object_plan_tables(policy, "policy", object_index)]).astype(np.int64)
 
 
 def plan_traffic(chains: NDArray[np.integer], pairs: NDArray[np.bool_]) -> NDArray[np.float64]:

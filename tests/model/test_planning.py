@@ -10,7 +10,8 @@ from hypothesis.extra.numpy import arrays
 from numpy.testing import assert_allclose
 
 from app.model.mdp import action_values
-from app.model.planning import PLAN_ORDERS, best_sequences, sample_sequences
+from app.model import baseline
+from app.model.planning import PLAN_ORDERS, best_sequences, generated_chains, sample_sequences
 from app.model.policy import initial_policy
 from tests.model.plans import assert_plans_match_enumeration
 from tests.model.strategies import success_tensors
@@ -119,6 +120,24 @@ def test_every_order_equals_enumeration_of_all_chains(success, horizon, k, order
         weights = initial_policy(action_values(success, horizon)).q[0, :, goal, :]
     planned = best_sequences(weights, success[0], start, goal, horizon, k, order=order)
     assert_plans_match_enumeration(planned, weights, success[0], start, goal, horizon, k, order)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(3, 7), st.integers(1, 4), st.data())
+def test_generation_of_a_whole_stack_equals_the_step_by_step_reference(n, horizon, data) -> None:
+    """Every (goal, start) of a stack at once, including the rows where the best completion
+    ignoring the chain runs through it (sparse, tied weights make those common)."""
+    values = st.sampled_from([0.0, 0.0, 0.0, 0.25, 0.5, 1.0]) | st.floats(0.0, 1.0, width=32)
+    # fill=nothing: every element drawn, not most of them one fill value.
+    weights = data.draw(arrays(np.float64, (n, n, n), elements=values, fill=st.nothing()))
+    success = data.draw(arrays(np.float64, (n, n), elements=values, fill=st.nothing()))
+    goals = np.arange(n)
+    chains = generated_chains(weights, np.broadcast_to(success, weights.shape), goals, horizon)
+    for goal in goals:
+        for start in range(n):
+            expected = baseline.generated_chain(weights[goal], success, start, goal, horizon)
+            found = [int(g) for g in chains[goal, start] if g >= 0]
+            assert tuple(found) == (expected or (start,))
 
 
 def test_sampling_is_seeded_and_follows_the_policy() -> None:
