@@ -21,7 +21,6 @@ def draw_learning_curves(curves: LearningCurves, title: str, path: Path) -> None
     figure = Figure(figsize=(12, 11), layout="constrained")
     axes = figure.subplots(3, 2, sharex=True)
     x = curves.demonstrations
-    axes.flat[-1].set_visible(False)
     for axis, (metric, label) in zip(axes.flat, METRICS.items(), strict=False):
         for s, name in enumerate(curves.strategies):
             values = getattr(curves, metric)[s]
@@ -30,7 +29,7 @@ def draw_learning_curves(curves: LearningCurves, title: str, path: Path) -> None
                               color=line.get_color(), alpha=0.15, linewidth=0)
         axis.set_ylabel(label)
         axis.grid(alpha=0.3)
-    for axis in (axes[2, 0], axes[1, 1]):
+    for axis in axes[2]:
         axis.set_xlabel("recordings")
     axes[0, 0].legend()
     figure.suptitle(f"Active learning against simulated subjects ({title}); band: 10-90 % of seeds")

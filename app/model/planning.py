@@ -294,8 +294,8 @@ def _path_meets(
 ) -> NDArray[np.bool_]:
     """Per row r and grasp j (R, N): whether the best walk from j to target[r] within `count`
     moves that the programme's pointers (D + 1, S, N) give passes, after j, through a grasp of
-    the row's chain (in_chain (R, N)). Where it does not, the best completion through free grasps only is
-    the programme's own value: that walk is among them and none is better."""
+    the row's chain (in_chain (R, N)). Where it does not, the best completion through free
+    grasps only is the programme's own value: that walk is among them and none is better."""
     n_rows, n_grasps = in_chain.shape
     current = np.tile(np.arange(n_grasps), (n_rows, 1))
     # Flat offsets: np.take is several times faster than indexing with two arrays here.

@@ -40,6 +40,7 @@ from app.model.strategies import (
     object_belief,
     object_counts,
     object_plans,
+    plan_change_ahead_values,
     plan_change_values,
 )
 
@@ -253,8 +254,9 @@ def score_policy(learned: Policy, target: Policy, plans: PlanMeasures) -> Policy
 class LearningCurves:
     """Scores after each checkpoint, arrays (strategies, seeds, checkpoints); `demonstrations`
     (checkpoints,) counts the recordings made before each checkpoint (0: the prior);
-    `best_plan_change` is the expected plan changes of the best next query (the stopping
-    advice's measure). object_index None: a whole-lab campaign."""
+    `best_plan_change` is the most expected plan changes any next query offers (the stopping
+    advice's measure), `best_plan_change_ahead` the same per recording over the next
+    LOOKAHEAD_RECORDINGS of each parent set. object_index None: a whole-lab campaign."""
 
     object_index: int | None
     strategies: tuple[str, ...]
@@ -265,6 +267,7 @@ class LearningCurves:
     plan_agreement: NDArray[np.float64]
     normalized_entropy: NDArray[np.float64]
     best_plan_change: NDArray[np.float64]
+    best_plan_change_ahead: NDArray[np.float64]
 
     def demonstrations_to_reach(
         self, level: float, metric: str = "kl"
@@ -320,28 +323,30 @@ def _ground_truth(
                         tuple(truth_ratios(t) for t in targets))
 
 
-def _score(learner: LabModel, truth: _GroundTruth) -> tuple[PolicyScore, float]:
+def _score(learner: LabModel, truth: _GroundTruth) -> tuple[PolicyScore, float, float]:
     """The learner's score against the truth, pooled over the objects' parent sets and pairs,
-    and the expected plan changes of its best next query."""
-    scores, best_change = [], 0.0
+    and the most plan changes any next query offers, after one recording and per recording
+    over the next few (`plan_change_ahead_values`)."""
+    scores, best_change, best_ahead = [], 0.0, 0.0
     for m, (starts, goals) in enumerate(truth.pairs):
         chains = object_plans(learner, m)[goals, starts]
         scores.append(plan_scores(chains, goals, truth.ratios[m]))
-        best_change = max(best_change,
-                          float(plan_change_values(object_belief(learner, m)).max(initial=0.0)))
+        belief = object_belief(learner, m)
+        best_change = max(best_change, float(plan_change_values(belief).max(initial=0.0)))
+        best_ahead = max(best_ahead, float(plan_change_ahead_values(belief).max(initial=0.0)))
     pooled = np.concatenate(scores)
     plans = PlanMeasures(regret=float(1.0 - pooled.mean()) if pooled.size else 0.0,
                          agreement=float(np.mean(pooled == 1.0)) if pooled.size else 1.0)
     learned = learner.policy("learned")
     target = Policy(np.stack([t.q for t in truth.targets]),
                     np.stack([t.status for t in truth.targets]))
-    return score_policy(learned, target, plans), best_change
+    return score_policy(learned, target, plans), best_change, best_ahead
 
 
 def _learning_run(
     base: LabModel, chosen: Strategy, truth: _GroundTruth, budget: int,
     checkpoints: NDArray[np.int64], rng: np.random.Generator, recorded: Callable[[], None],
-) -> list[tuple[PolicyScore, float]]:
+) -> list[tuple[PolicyScore, float, float]]:
     """One strategy against one population: `budget` recordings, subjects in turn, each batch
     chosen from the model as it stands over all its objects (III-B.2); the score at every
     checkpoint. `recorded()` hears of each recording."""
@@ -394,14 +399,16 @@ def run_learning_loop(
     runs = _all_runs(base, strategies, budget, subjects, seeds, rng, population, checkpoints,
                      _counter(len(strategies) * seeds * budget, progress))
     names = [field.name for field in fields(PolicyScore)]
-    scores = {name: np.array([[[getattr(score, name) for score, _ in run] for run in by_seed]
+    scores = {name: np.array([[[getattr(score, name) for score, *_ in run] for run in by_seed]
                               for by_seed in runs]) for name in names}
     return LearningCurves(
         object_index=object_index,
         strategies=tuple(chosen.name for chosen in strategies),
         demonstrations=checkpoints.astype(np.int64),
-        best_plan_change=np.array([[[change for _, change in run] for run in by_seed]
+        best_plan_change=np.array([[[change for _, change, _ in run] for run in by_seed]
                                    for by_seed in runs]),
+        best_plan_change_ahead=np.array([[[ahead for *_, ahead in run] for run in by_seed]
+                                         for by_seed in runs]),
         **scores,
     )
 

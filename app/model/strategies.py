@@ -161,6 +161,56 @@ def expected_plan_changes(
     return np.sum(np.asarray(traffic, dtype=np.float64) * flip_probabilities(alpha), axis=-1)
 
 
+def overtaking_moves(
+    alpha: NDArray[np.floating], traffic: NDArray[np.floating], recordings: int
+) -> NDArray[np.float64]:
+    """Given alpha (R, K), traffic (R, K) (`plan_traffic`) and a number of recordings s, return
+    sum_c traffic_c O_c (R,): O_c the expected number of moves k != c, not above c now, that s
+    more observations of the parent set put strictly above it (comparisons as in
+    `flip_probabilities`, which is O for s = 1, when at most one move can overtake).
+
+    The s observations' counts n follow the posterior predictive, Dirichlet-multinomial
+    DirMult(s, alpha); for a pair (c, k) only (n_c, n_k) matter, with the rest r = a - alpha_c -
+    alpha_k pooled:
+
+        P(n_c = x, n_k = y) = s! / (x! y! (s - x - y)!) (alpha_c)_x (alpha_k)_y (r)_(s-x-y) / (a)_s
+
+    ((z)_n the rising factorial), and O_c = sum_{k != c} sum_{alpha_k + y > alpha_c + x} P.
+    """
+    alpha = np.asarray(alpha, dtype=np.float64)
+    traffic = np.asarray(traffic, dtype=np.float64)
+    n_rows, n_moves = alpha.shape
+    row, c, k = np.nonzero((traffic[:, :, None] > 0) & (alpha[:, None, :] > 0)
+                           & ~np.eye(n_moves, dtype=bool))
+    alpha_c, alpha_k = alpha[row, c], alpha[row, k]
+    below = alpha_k <= alpha_c * (1.0 + TIE_TOLERANCE)
+    row, c, alpha_c, alpha_k = row[below], c[below], alpha_c[below], alpha_k[below]
+    rest = np.maximum(alpha[row].sum(axis=1) - alpha_c - alpha_k, 0.0)
+    steps = np.arange(recordings + 1)
+    x, y = steps[:, None], steps[None, :]
+    fits = x + y <= recordings
+    left = np.where(fits, recordings - x - y, 0)
+    log_factorial = np.concatenate([[0.0], np.cumsum(np.log(np.arange(1, recordings + 1)))])
+    multinomial = np.exp(log_factorial[recordings] - log_factorial[x] - log_factorial[y]
+                         - log_factorial[left])
+    chance = (multinomial * _rising(alpha_c, recordings)[:, :, None]
+              * _rising(alpha_k, recordings)[:, None, :]
+              * _rising(rest, recordings)[:, left]
+              / _rising(alpha_c + alpha_k + rest, recordings)[:, [recordings]][:, :, None])
+    overtakes = fits & (alpha_k[:, None, None] + y > (alpha_c[:, None, None] + x)
+                        * (1.0 + TIE_TOLERANCE))
+    per_pair = np.where(overtakes, chance, 0.0).sum(axis=(1, 2))
+    changes = np.zeros(n_rows)
+    np.add.at(changes, row, traffic[row, c] * per_pair)
+    return changes
+
+
+def _rising(z: NDArray[np.float64], most: int) -> NDArray[np.float64]:
+    """Rising factorials (z)_n = z (z + 1) ... (z + n - 1) for n = 0..most: (len(z), most + 1)."""
+    factors = z[:, None] + np.arange(most)[None, :]
+    return np.concatenate([np.ones((len(z), 1)), np.cumprod(factors, axis=1)], axis=1)
+
+
 def object_plans(
     model: LabModel, object_index: int, policy: PolicyName = "learned"
 ) -> NDArray[np.int64]:
@@ -270,6 +320,25 @@ def plan_change_values(belief: ObjectBelief) -> NDArray[np.float64]:
     return np.where(belief.decided, path_gain(belief.q, flips, belief.horizon), 0.0)
 
 
+#: Recordings of a parent set `plan_change_ahead_values` looks ahead over.
+LOOKAHEAD_RECORDINGS = 10
+
+
+def plan_change_ahead_values(belief: ObjectBelief) -> NDArray[np.float64]:
+    """Expected plan changes per recording over the next L = LOOKAHEAD_RECORDINGS recordings of
+    each parent set: sum_c traffic_c O_c / L (`overtaking_moves`, the moves L observations put
+    above the plans' move c), summed along a recording of each query (`path_gain`). Where plans
+    may yet change, not only where a single recording changes them; L = 1 is
+    `plan_change_values`."""
+    if belief.traffic is None:
+        raise ValueError("this belief was built without the plans' traffic")
+    changes = np.zeros(belief.decided.shape)
+    decided = belief.decided
+    changes[decided] = overtaking_moves(belief.alpha[decided], belief.traffic[decided],
+                                        LOOKAHEAD_RECORDINGS) / LOOKAHEAD_RECORDINGS
+    return np.where(decided, path_gain(belief.q, changes, belief.horizon), 0.0)
+
+
 def _entropy_values(
     model: LabModel, object_index: int, rng: np.random.Generator, policy: PolicyName
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -307,14 +376,16 @@ BELIEF_SCORERS: dict[str, BeliefScorer] = {
     "expected-kl": kl_values,
     "expected-kl-path": kl_path_values,
     "expected-plan-change": plan_change_values,
+    "expected-plan-change-ahead": plan_change_ahead_values,
 }
 
 #: Tie-breaking values of belief strategies: expected plan changes are 0 for every query once
 #: no recording can flip a plan's move, and would then ask the first query forever.
-_BELIEF_TIES: dict[str, BeliefScorer] = {"expected-plan-change": kl_path_values}
+_BELIEF_TIES: dict[str, BeliefScorer] = {"expected-plan-change": kl_path_values,
+                                         "expected-plan-change-ahead": kl_path_values}
 
 #: The belief strategies that need the plans' traffic.
-PLAN_STRATEGIES = frozenset({"expected-plan-change"})
+PLAN_STRATEGIES = frozenset({"expected-plan-change", "expected-plan-change-ahead"})
 
 #: The one-at-a-time strategies.
 BASE_STRATEGIES: tuple[str, ...] = (*_POLICY_VALUES, *BELIEF_SCORERS)
@@ -476,7 +547,7 @@ STRATEGY_NAMES: tuple[str, ...] = (BASE_STRATEGIES
 
 #: The strategies a lab's Record queue can use (`query_strategy` setting): all but random.
 QueryStrategy = Literal["entropy", "margin", "expected-kl", "expected-kl-path",
-                        "expected-plan-change"]
+                        "expected-plan-change", "expected-plan-change-ahead"]
 QUEUE_STRATEGIES: tuple[QueryStrategy, ...] = get_args(QueryStrategy)
 
 #: The queue's strategy when the lab has not chosen one (from the simulations: README,

@@ -21,7 +21,7 @@ from app.model.simulation import (
     first_crossing,
     run_learning_loop,
 )
-from app.model.strategies import PAPER_BATCH, STRATEGY_NAMES, strategy
+from app.model.strategies import LOOKAHEAD_RECORDINGS, PAPER_BATCH, STRATEGY_NAMES, strategy
 from app.seed import SeedData, load_seed
 from app.services.errors import InvalidInput
 from app.services.model_inputs import seed_inputs
@@ -36,8 +36,13 @@ METRICS = {
     "plan_agreement": "plan agreement (fraction of plans scoring 1)",
     "kl": "mean KL(target || learned), nats",
     "normalized_entropy": "mean normalised entropy H'",
-    "best_plan_change": "expected plan changes of the best next query",
+    "best_plan_change": "most expected plan changes of a next query",
+    "best_plan_change_ahead": "the same per recording over the next "
+                              f"{LOOKAHEAD_RECORDINGS} of each parent set",
 }
+
+#: Recordings over which the windowed stopping rule needs the measure to stay below threshold.
+STOP_WINDOW = 200
 
 #: Object id of a whole-lab campaign (the strategy also picks the object).
 CAMPAIGN = "all"
@@ -148,16 +153,23 @@ def _paired(values: np.ndarray, reference: np.ndarray) -> tuple[float, float]:
 
 
 def stopping_rule(
-    curves: LearningCurves, strategy_index: int, threshold: float
+    curves: LearningCurves, strategy_index: int, threshold: float,
+    measure: str = "best_plan_change", window: int = 0,
 ) -> dict[str, float | None]:
-    """Where the stopping advice (expected plan changes of the best next query < threshold)
-    first fires, per seed, and what stopping there costs: mean recordings at the stop, recordings
-    saved against the budget, and plan agreement / regret at the stop minus at the budget."""
+    """Where a stopping rule first fires, per seed, and what stopping there costs: mean
+    recordings at the stop, recordings saved against the budget, and plan agreement / regret at
+    the stop minus at the budget. The rule: the measure (a curve of `curves`) is below the
+    threshold at every checkpoint of the last `window` recordings (0: at this one)."""
     budget = int(curves.demonstrations[-1])
+    x = curves.demonstrations
     stops, agreement, regret = [], [], []
     for seed in range(curves.kl.shape[1]):
-        below = np.flatnonzero(curves.best_plan_change[strategy_index, seed] < threshold)
-        c = int(below[0]) if below.size else len(curves.demonstrations) - 1
+        above = getattr(curves, measure)[strategy_index, seed] >= threshold
+        # The last checkpoint at or above the threshold up to each one (-1: none yet).
+        last_above = np.maximum.accumulate(np.where(above, np.arange(len(x)), -1))
+        since = np.where(last_above >= 0, x - x[np.maximum(last_above, 0)], x + 1)
+        fires = np.flatnonzero(~above & (x >= window) & (since > window))
+        c = int(fires[0]) if fires.size else len(x) - 1
         stops.append(int(curves.demonstrations[c]))
         agreement.append(curves.plan_agreement[strategy_index, seed, c]
                          - curves.plan_agreement[strategy_index, seed, -1])
@@ -205,6 +217,9 @@ def curve_summary(curves: LearningCurves, stop_threshold: float) -> dict[str, An
             "recordings_to_reference_kl": to_kl[name],
             "recordings_saved": None if to_kl[name] is None else budget - to_kl[name],
             "stopping": stopping_rule(curves, s, stop_threshold),
+            "stopping_window": stopping_rule(curves, s, stop_threshold, window=STOP_WINDOW),
+            "stopping_ahead": stopping_rule(curves, s, stop_threshold,
+                                            measure="best_plan_change_ahead"),
         }
     return {"reference": reference, "reference_kl": target_kl, "budget": budget,
             "initial_kl": float(curves.kl[:, :, 0].mean()), "initial_plan_regret": initial_regret,

@@ -9,8 +9,8 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from numpy.testing import assert_allclose
 
-from app.model.mdp import action_values
 from app.model import baseline
+from app.model.mdp import action_values
 from app.model.planning import PLAN_ORDERS, best_sequences, generated_chains, sample_sequences
 from app.model.policy import initial_policy
 from tests.model.plans import assert_plans_match_enumeration

@@ -194,7 +194,7 @@ def test_demonstrations_to_reach_interpolates_the_seed_mean() -> None:
     kl = np.array([[[1.0, 0.6, 0.2]], [[1.0, 0.9, 0.8]]])
     zero = np.zeros_like(kl)
     curves = LearningCurves(0, ("a", "b"), np.array([0, 10, 20]), kl, zero, kl[::-1], zero,
-                            zero, zero)
+                            zero, zero, zero)
     assert curves.demonstrations_to_reach(0.4) == {"a": 15.0, "b": None}
     assert curves.demonstrations_to_reach(1.0) == {"a": 0.0, "b": 0.0}
     # plan_regret holds the curves swapped: "a" falls 1.0, 0.9, 0.8 and "b" 1.0, 0.6, 0.2.

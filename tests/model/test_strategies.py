@@ -30,7 +30,9 @@ from app.model.strategies import (
     margins,
     object_belief,
     object_plans,
+    overtaking_moves,
     path_gain,
+    plan_change_ahead_values,
     plan_change_values,
     plan_traffic,
     queue_strategy,
@@ -354,3 +356,48 @@ def test_plan_change_ties_go_to_the_path_kl_value() -> None:
     assert by_plans.first(len(by_kl)) == by_kl.first(len(by_kl))
     assert strategy("joint-expected-plan-change", 3).select(model, rng) == \
         strategy("joint-expected-kl-path", 3).select(model, rng)
+
+
+@settings(max_examples=60, deadline=None)
+@given(arrays(np.float64, (4, 5), elements=st.sampled_from([0.0, 0.5, 1.0, 3.0, 3.5])
+              | st.floats(0.01, 50.0), fill=st.nothing()),
+       arrays(np.float64, (4, 5), elements=st.sampled_from([0.0, 1.0, 2.0]), fill=st.nothing()))
+def test_overtaking_after_one_recording_is_the_flip_probability(alpha, traffic) -> None:
+    assert_allclose(overtaking_moves(alpha, traffic, 1),
+                    expected_plan_changes(alpha, traffic), atol=1e-12)
+
+
+@pytest.mark.parametrize("alpha, traffic, recordings", [
+    ([12.0, 9.0, 3.0, 0.5], [2.0, 1.0, 0.0, 0.0], 6),  # 3 counts behind: 6 recordings may do
+    ([10.0, 10.0, 10.0], [1.0, 0.0, 0.0], 4),           # two rivals at once
+    ([30.0, 5.0], [4.0, 0.0], 10),                      # settled: 25 counts behind
+    ([2.0, 0.0, 1.0], [1.0, 0.0, 0.0], 3),              # a move nobody makes never overtakes
+])
+def test_overtaking_moves_monte_carlo(alpha, traffic, recordings) -> None:
+    # Draw theta ~ Dir(alpha), then the next recordings' counts n ~ Multinomial(s, theta);
+    # count, per plan move c, the moves not above it before and strictly above it after.
+    rng = np.random.default_rng(5)
+    a, plans = np.array(alpha), np.array(traffic)
+    theta = rng.dirichlet(a, size=100_000)
+    after = a + np.array([rng.multinomial(recordings, t) for t in theta])
+    overtaking = np.zeros(len(after))
+    for c in np.flatnonzero(plans):
+        for k in range(len(a)):
+            if k != c and a[k] <= a[c] * (1 + 1e-9):
+                overtaking += plans[c] * (after[:, k] > after[:, c] * (1 + 1e-9))
+    error = max(overtaking.std() / math.sqrt(len(overtaking)), 1e-3)
+    expected = overtaking_moves(a[None], plans[None], recordings)[0]
+    assert abs(overtaking.mean() - expected) < 5 * error
+
+
+def test_looking_ahead_sees_plans_one_recording_cannot_change(monkeypatch) -> None:
+    # The same model as above: no single recording flips a plan, several may.
+    p = np.array([[0, 0.8, 0.2, 0.8], [0.8, 0, 0.8, 0.2], [0.2, 0.8, 0, 0.8], [0.8, 0.2, 0.8, 0]])
+    base = _model(p, 3)
+    counts = np.rint(40 * base.prior.q).astype(np.int64)
+    counts += np.where(counts > 0, 3 * np.arange(4), 0)
+    counts[:, np.arange(4), :, np.arange(4)] = 0
+    belief = object_belief(_model(p, 3, counts), 0)
+    assert plan_change_ahead_values(belief).max() > 0
+    monkeypatch.setattr("app.model.strategies.LOOKAHEAD_RECORDINGS", 1)
+    assert_allclose(plan_change_ahead_values(belief), plan_change_values(belief), atol=1e-12)
