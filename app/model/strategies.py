@@ -447,7 +447,11 @@ def rank_queries(
         decided = model.object_policy(policy, m).decided.copy()
         for start, goal in pending.get(m, ()):
             decided[start, goal] = False
-        if name in BELIEF_SCORERS:
+        if name in BELIEF_SCORERS and not pending.get(m):
+            # Kept with the model: the next request of the same revision ranks by lookup.
+            primary, secondary = model.derived(m, ("values", name, policy),
+                                               lambda m=m: belief_values(name, beliefs[m]))
+        elif name in BELIEF_SCORERS:
             primary, secondary = belief_values(name, beliefs[m])
         else:
             primary, secondary = _POLICY_VALUES[name](model, m, rng, policy)
