@@ -30,6 +30,11 @@ for object in ball phone; do
   run $object-plan-change random expected-plan-change -- --object $object --budget 2000 \
     --seeds 5 --checkpoint-every 50
 done
+# expected-plan-change-ahead (issue 15's median-object target) on the same populations.
+for object in phone ball; do
+  run $object-ahead random expected-plan-change-ahead -- --object $object --budget 2000 \
+    --seeds 5 --checkpoint-every 50
+done
 # Two other populations: subjects sharing one habit, and each with their own.
 POPULATION="random entropy margin expected-kl-path expected-plan-change"
 for object in ball phone; do

@@ -4,8 +4,9 @@
 
 Each NAME.json is one run (`docs/learning/runs.sh` lists them); NAME-plan-change.json reruns
 random and expected-plan-change on the same populations after its tie-break was fixed, and
-replaces the run's expected-plan-change row (its random row must be the run's, number for
-number: the populations are the same). Prints markdown: per run, plan regret after the budget
+replaces the run's expected-plan-change row; NAME-ahead.json adds expected-plan-change-ahead the
+same way (each rerun's random row must be the run's, number for number: the populations are the
+same). Prints markdown: per run, plan regret after the budget
 (paired difference against random +- standard error), plan agreement, the recordings to halve
 the initial regret (seed-mean curve, and the median over seeds), and the stopping advice; the
 overviews put the runs side by side.
@@ -24,18 +25,24 @@ from app.model.strategies import DEFAULT_QUEUE_STRATEGY
 HERE = Path(__file__).parent
 
 
+#: Reruns on a run's populations: file suffix and the strategy row each brings.
+RERUNS = {"plan-change": "expected-plan-change", "ahead": "expected-plan-change-ahead"}
+
+
 def load(name: str) -> dict[str, Any]:
-    """A run's document with the rerun's expected-plan-change row merged in."""
+    """A run's document with its reruns' rows merged in (`RERUNS`)."""
     document = json.loads((HERE / f"{name}.json").read_text())
-    rerun = HERE / f"{name}-plan-change.json"
-    if rerun.exists():
+    rows = document["summary"]["strategies"]
+    for suffix, strategy in RERUNS.items():
+        rerun = HERE / f"{name}-{suffix}.json"
+        if not rerun.exists():
+            continue
         fixed = json.loads(rerun.read_text())["summary"]["strategies"]
-        rows = document["summary"]["strategies"]
         same = all(math.isclose(fixed["random"][key], rows["random"][key], rel_tol=1e-9)
                    for key in ("plan_regret", "plan_agreement", "kl"))
         if not same:
             raise SystemExit(f"{rerun.name}: random differs from {name}.json's")
-        rows["expected-plan-change"] = fixed["expected-plan-change"]
+        rows[strategy] = fixed[strategy]
     return document
 
 
@@ -77,7 +84,7 @@ def table(name: str) -> str:
 
 #: Columns of the overview: the one-at-a-time strategies.
 STRATEGIES = ("random", "entropy", "margin", "expected-kl", "expected-kl-path",
-              "expected-plan-change")
+              "expected-plan-change", "expected-plan-change-ahead")
 
 
 def overview(names: list[str]) -> str:
@@ -110,18 +117,25 @@ def overview(names: list[str]) -> str:
     return "\n".join(regret) + "\n\n" + "\n".join(halve)
 
 
-def stopping(names: list[str], strategy: str) -> str:
-    """The stopping advice of one strategy per run: where it first fires (mean over seeds), the
+#: The stopping rules the simulations score (`services.experiments.curve_summary`).
+STOPPING_RULES = ("stopping", "stopping_window", "stopping_ahead")
+
+
+def stopping(names: list[str], strategy: str, rule: str = "stopping") -> str:
+    """A stopping rule under one strategy per run: where it first fires (mean over seeds), the
     recordings that saves against the budget, and the plan agreement and regret it costs."""
-    lines = ["| run | budget | stop at | saved | agreement cost | regret cost |",
+    lines = [f"{strategy}, {rule}:", "",
+             "| run | budget | stop at | saved | agreement cost | regret cost |",
              "|---|---|---|---|---|---|"]
     for name in names:
         summary = load(name)["summary"]
-        stop = summary["strategies"][strategy]["stopping"]
+        stop = summary["strategies"].get(strategy, {}).get(rule)
+        if stop is None:  # not run, or run before the rule was scored
+            continue
         lines.append(f"| {name} | {summary['budget']} | {stop['recordings_at_stop']:.0f} | "
                      f"{stop['recordings_saved']:.0f} | {stop['plan_agreement_cost']:+.3f} | "
                      f"{stop['plan_regret_cost']:+.4f} |")
-    return "\n".join(lines)
+    return "\n".join(lines) if len(lines) > 4 else ""
 
 
 #: The runs on each object (the issue's targets first: the ball and the median object, phone).
@@ -140,8 +154,11 @@ def main() -> None:
     present = {p.stem for p in HERE.glob("*.json")}
     print(overview([name for name in OBJECT_RUNS if name in present]), end="\n\n")
     print(overview([name for name in POPULATION_RUNS if name in present]), end="\n\n")
-    print(stopping([name for name in OBJECT_RUNS if name in present], DEFAULT_QUEUE_STRATEGY),
-          end="\n\n")
+    for strategy in dict.fromkeys(("expected-plan-change", DEFAULT_QUEUE_STRATEGY)):
+        for rule in STOPPING_RULES:
+            found = stopping([name for name in OBJECT_RUNS if name in present], strategy, rule)
+            if found:
+                print(found, end="\n\n")
     for name in OTHER_RUNS:
         if name in present:
             print(table(name), end="\n\n")
