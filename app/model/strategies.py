@@ -179,11 +179,12 @@ def overtaking_moves(
     """
     alpha = np.asarray(alpha, dtype=np.float64)
     traffic = np.asarray(traffic, dtype=np.float64)
-    n_rows, n_moves = alpha.shape
-    row, c, k = np.nonzero((traffic[:, :, None] > 0) & (alpha[:, None, :] > 0)
-                           & ~np.eye(n_moves, dtype=bool))
+    n_rows = alpha.shape[0]
+    row, c = np.nonzero(traffic > 0)
+    pair, k = np.nonzero(alpha[row] > 0)
+    row, c = row[pair], c[pair]
     alpha_c, alpha_k = alpha[row, c], alpha[row, k]
-    below = alpha_k <= alpha_c * (1.0 + TIE_TOLERANCE)
+    below = (alpha_k <= alpha_c * (1.0 + TIE_TOLERANCE)) & (k != c)
     row, c, alpha_c, alpha_k = row[below], c[below], alpha_c[below], alpha_k[below]
     rest = np.maximum(alpha[row].sum(axis=1) - alpha_c - alpha_k, 0.0)
     steps = np.arange(recordings + 1)
@@ -200,9 +201,7 @@ def overtaking_moves(
     overtakes = fits & (alpha_k[:, None, None] + y > (alpha_c[:, None, None] + x)
                         * (1.0 + TIE_TOLERANCE))
     per_pair = np.where(overtakes, chance, 0.0).sum(axis=(1, 2))
-    changes = np.zeros(n_rows)
-    np.add.at(changes, row, traffic[row, c] * per_pair)
-    return changes
+    return np.bincount(row, weights=traffic[row, c] * per_pair, minlength=n_rows)
 
 
 def _rising(z: NDArray[np.float64], most: int) -> NDArray[np.float64]:
@@ -267,6 +266,12 @@ class ObjectBelief:
         total = self.alpha.sum(axis=-1, keepdims=True)
         keep = (total > 0) & self.decided[..., None]
         return np.divide(self.alpha, total, out=np.zeros_like(self.alpha), where=keep)
+
+    def of_goal(self, goal: int) -> ObjectBelief:
+        """The belief restricted to one goal: arrays (N, 1, N) and (N, 1), the goal axis kept."""
+        part = slice(goal, goal + 1)
+        return replace(self, alpha=self.alpha[:, part], decided=self.decided[:, part],
+                       traffic=None if self.traffic is None else self.traffic[:, part])
 
     def after(self, start: int, goal: int) -> ObjectBelief:
         """The belief as if (start, goal) had been recorded with its expected transitions: the
@@ -482,17 +487,18 @@ def joint_queries(
     if k < 1:
         raise ValueError("batch size must be >= 1")
     pending = pending or {}
-    beliefs, taken = dict(beliefs), {}
+    beliefs, taken, values = dict(beliefs), {}, {}
     for m, belief in beliefs.items():
         taken[m] = np.zeros_like(belief.decided)
         for start, goal in pending.get(m, ()):
             belief = belief.after(start, goal)
             taken[m][start, goal] = True
         beliefs[m] = belief
+        values[m] = tuple(v.copy() for v in belief_values(name, belief))
 
     def best_of(m: int) -> tuple[float, float, int, int, int] | None:
         """The best free query of object m as a sort key (higher first) with its indices."""
-        primary, secondary = belief_values(name, beliefs[m])
+        primary, secondary = values[m]
         states, goals = np.nonzero(beliefs[m].decided & ~taken[m])
         if not states.size:
             return None
@@ -511,6 +517,11 @@ def joint_queries(
         chosen.append((m, state, goal))
         taken[m][state, goal] = True
         beliefs[m] = beliefs[m].after(state, goal)
+        # A recording of (state, goal) changes alpha of that goal only, and every value of a
+        # query depends on its own goal's parent sets alone.
+        for column, updated in zip(values[m], belief_values(name, beliefs[m].of_goal(goal)),
+                                   strict=True):
+            column[:, goal] = updated[:, 0]
         candidates[m] = best_of(m)
     return chosen
 
