@@ -567,7 +567,7 @@ QUEUE_STRATEGIES: tuple[QueryStrategy, ...] = get_args(QueryStrategy)
 
 #: The queue's strategy when the lab has not chosen one (from the simulations: README,
 #: "Learning science").
-DEFAULT_QUEUE_STRATEGY: QueryStrategy = "expected-kl-path"
+DEFAULT_QUEUE_STRATEGY: QueryStrategy = "expected-plan-change-ahead"
 
 
 def queue_strategy(name: str, batch: int = 1) -> Strategy:

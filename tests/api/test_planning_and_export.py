@@ -209,7 +209,7 @@ def test_settings_change_rebuilds_the_policy(client: TestClient) -> None:
                                                     "p_complex": 0.2, "p_impossible": 0.0,
                                                     "prior_strength": 30.0,
                                                     "robot_prior_strength": 10.0,
-                                                    "query_strategy": "expected-kl-path"}
+                                                    "query_strategy": "expected-plan-change-ahead"}
     client.post(f"{API}/demonstrations", json={"object": "ball", "sequence": [24, 14],
                                                 "subject": "S"})
     response = client.put(f"{API}/settings", json={"prior_strength": 0})

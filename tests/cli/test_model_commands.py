@@ -115,7 +115,7 @@ def test_graph_prints_the_groups_and_draws_a_png(database_url: str, tmp_path: Pa
 
 def test_settings_show_and_change_the_query_strategy(database_url: str) -> None:
     shown = run("settings", database_url=database_url)
-    assert shown.exit_code == 0 and "query_strategy: expected-kl-path" in shown.output
+    assert shown.exit_code == 0 and "query_strategy: expected-plan-change-ahead" in shown.output
     changed = run("settings", "--query-strategy", "entropy", "--json", database_url=database_url)
     assert changed.exit_code == 0 and json.loads(changed.output)["query_strategy"] == "entropy"
     ranked = json.loads(run("queries", "--object", "ball", "--top", "3", "--json",
