@@ -270,6 +270,8 @@ class LabModel:
         """The one-slice PlanTables of an object's goals (default: all) in an order other than
         likelihood, those not kept yet built in one stacked pass (`planning.plan_table`) and
         kept (the prior's shared by every model derived from this one)."""
+        if order == "likelihood":
+            raise ValueError("likelihood tables are built with the model: use plan_table")
         goals = range(self.n_grasps) if goals is None else goals
 
         def kept(goal: int) -> dict[tuple[str, int, int], PlanTable]:
