@@ -30,11 +30,12 @@ for object in ball phone; do
   run $object-plan-change random expected-plan-change -- --object $object --budget 2000 \
     --seeds 5 --checkpoint-every 50
 done
-# expected-plan-change-ahead (issue 15's median-object target) on the same populations.
-for object in phone ball; do
-  run $object-ahead random expected-plan-change-ahead -- --object $object --budget 2000 \
-    --seeds 5 --checkpoint-every 50
-done
+# expected-plan-change-ahead (issue 15's median-object target) on the same populations; the
+# ball to 1000 only (CPU time), so it gets its own table instead of a column.
+run phone-ahead random expected-plan-change-ahead -- --object phone --budget 2000 --seeds 5 \
+  --checkpoint-every 50
+run ball-ahead-1000 random expected-plan-change-ahead -- --object ball --budget 1000 --seeds 5 \
+  --checkpoint-every 50
 # Two other populations: subjects sharing one habit, and each with their own.
 POPULATION="random entropy margin expected-kl-path expected-plan-change"
 for object in ball phone; do

@@ -146,7 +146,7 @@ POPULATION_RUNS = ("ball", "ball-shared-habit", "ball-own-habits", "phone", "pho
                    "phone-own-habits")
 
 #: Runs shown with their own table.
-OTHER_RUNS = ("batch-ball", "batch-phone", "campaign")
+OTHER_RUNS = ("ball-ahead-1000", "batch-ball", "batch-phone", "campaign")
 
 
 def main() -> None:
