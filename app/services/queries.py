@@ -27,7 +27,8 @@ class QueryPublic(BaseModel):
     goal: int
     strategy: str = Field(description="the strategy that ranked it (default: query_strategy)")
     score: float = Field(description="its value under the strategy: H' (entropy), minus the "
-                         "margin (margin), nats (expected-kl*), plans (expected-plan-change)")
+                         "margin (margin), nats (expected-kl*), plans (expected-plan-change), "
+                         "plans per recording over the next 10 (expected-plan-change-ahead)")
     normalized_entropy: float
     entropy: float
     actions: int
