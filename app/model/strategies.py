@@ -161,13 +161,62 @@ def expected_plan_changes(
     return np.sum(np.asarray(traffic, dtype=np.float64) * flip_probabilities(alpha), axis=-1)
 
 
+def overtaking_moves(
+    alpha: NDArray[np.floating], traffic: NDArray[np.floating], recordings: int
+) -> NDArray[np.float64]:
+    """Given alpha (R, K), traffic (R, K) (`plan_traffic`) and a number of recordings s, return
+    sum_c traffic_c O_c (R,): O_c the expected number of moves k != c, not above c now, that s
+    more observations of the parent set put strictly above it (comparisons as in
+    `flip_probabilities`, which is O for s = 1, when at most one move can overtake).
+
+    The s observations' counts n follow the posterior predictive, Dirichlet-multinomial
+    DirMult(s, alpha); for a pair (c, k) only (n_c, n_k) matter, with the rest r = a - alpha_c -
+    alpha_k pooled:
+
+        P(n_c = x, n_k = y) = s! / (x! y! (s - x - y)!) (alpha_c)_x (alpha_k)_y (r)_(s-x-y) / (a)_s
+
+    ((z)_n the rising factorial), and O_c = sum_{k != c} sum_{alpha_k + y > alpha_c + x} P.
+    """
+    alpha = np.asarray(alpha, dtype=np.float64)
+    traffic = np.asarray(traffic, dtype=np.float64)
+    n_rows = alpha.shape[0]
+    row, c = np.nonzero(traffic > 0)
+    pair, k = np.nonzero(alpha[row] > 0)
+    row, c = row[pair], c[pair]
+    alpha_c, alpha_k = alpha[row, c], alpha[row, k]
+    below = (alpha_k <= alpha_c * (1.0 + TIE_TOLERANCE)) & (k != c)
+    row, c, alpha_c, alpha_k = row[below], c[below], alpha_c[below], alpha_k[below]
+    rest = np.maximum(alpha[row].sum(axis=1) - alpha_c - alpha_k, 0.0)
+    steps = np.arange(recordings + 1)
+    x, y = steps[:, None], steps[None, :]
+    fits = x + y <= recordings
+    left = np.where(fits, recordings - x - y, 0)
+    log_factorial = np.concatenate([[0.0], np.cumsum(np.log(np.arange(1, recordings + 1)))])
+    multinomial = np.exp(log_factorial[recordings] - log_factorial[x] - log_factorial[y]
+                         - log_factorial[left])
+    chance = (multinomial * _rising(alpha_c, recordings)[:, :, None]
+              * _rising(alpha_k, recordings)[:, None, :]
+              * _rising(rest, recordings)[:, left]
+              / _rising(alpha_c + alpha_k + rest, recordings)[:, [recordings]][:, :, None])
+    overtakes = fits & (alpha_k[:, None, None] + y > (alpha_c[:, None, None] + x)
+                        * (1.0 + TIE_TOLERANCE))
+    per_pair = np.where(overtakes, chance, 0.0).sum(axis=(1, 2))
+    return np.bincount(row, weights=traffic[row, c] * per_pair, minlength=n_rows)
+
+
+def _rising(z: NDArray[np.float64], most: int) -> NDArray[np.float64]:
+    """Rising factorials (z)_n = z (z + 1) ... (z + n - 1) for n = 0..most: (len(z), most + 1)."""
+    factors = z[:, None] + np.arange(most)[None, :]
+    return np.concatenate([np.ones((len(z), 1)), np.cumprod(factors, axis=1)], axis=1)
+
+
 def object_plans(
     model: LabModel, object_index: int, policy: PolicyName = "learned"
 ) -> NDArray[np.int64]:
     """The generated plan (policy order) of every (start, goal) of one object under the policy:
     (N, N, D + 1), axes goal, start, step, padded with -1 (the PlanTables, cached)."""
-    return np.stack([model.plan_table(policy, "policy", object_index, goal)[0].chains[0]
-                     for goal in range(model.n_grasps)]).astype(np.int64)
+    return np.stack([table.chains[0] for table in
+                     model.object_plan_tables(policy, "policy", object_index)]).astype(np.int64)
 
 
 def plan_traffic(chains: NDArray[np.integer], pairs: NDArray[np.bool_]) -> NDArray[np.float64]:
@@ -217,6 +266,12 @@ class ObjectBelief:
         total = self.alpha.sum(axis=-1, keepdims=True)
         keep = (total > 0) & self.decided[..., None]
         return np.divide(self.alpha, total, out=np.zeros_like(self.alpha), where=keep)
+
+    def of_goal(self, goal: int) -> ObjectBelief:
+        """The belief restricted to one goal: arrays (N, 1, N) and (N, 1), the goal axis kept."""
+        part = slice(goal, goal + 1)
+        return replace(self, alpha=self.alpha[:, part], decided=self.decided[:, part],
+                       traffic=None if self.traffic is None else self.traffic[:, part])
 
     def after(self, start: int, goal: int) -> ObjectBelief:
         """The belief as if (start, goal) had been recorded with its expected transitions: the
@@ -270,6 +325,25 @@ def plan_change_values(belief: ObjectBelief) -> NDArray[np.float64]:
     return np.where(belief.decided, path_gain(belief.q, flips, belief.horizon), 0.0)
 
 
+#: Recordings of a parent set `plan_change_ahead_values` looks ahead over.
+LOOKAHEAD_RECORDINGS = 10
+
+
+def plan_change_ahead_values(belief: ObjectBelief) -> NDArray[np.float64]:
+    """Expected plan changes per recording over the next L = LOOKAHEAD_RECORDINGS recordings of
+    each parent set: sum_c traffic_c O_c / L (`overtaking_moves`, the moves L observations put
+    above the plans' move c), summed along a recording of each query (`path_gain`). Where plans
+    may yet change, not only where a single recording changes them; L = 1 is
+    `plan_change_values`."""
+    if belief.traffic is None:
+        raise ValueError("this belief was built without the plans' traffic")
+    changes = np.zeros(belief.decided.shape)
+    decided = belief.decided
+    changes[decided] = overtaking_moves(belief.alpha[decided], belief.traffic[decided],
+                                        LOOKAHEAD_RECORDINGS) / LOOKAHEAD_RECORDINGS
+    return np.where(decided, path_gain(belief.q, changes, belief.horizon), 0.0)
+
+
 def _entropy_values(
     model: LabModel, object_index: int, rng: np.random.Generator, policy: PolicyName
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -307,14 +381,16 @@ BELIEF_SCORERS: dict[str, BeliefScorer] = {
     "expected-kl": kl_values,
     "expected-kl-path": kl_path_values,
     "expected-plan-change": plan_change_values,
+    "expected-plan-change-ahead": plan_change_ahead_values,
 }
 
 #: Tie-breaking values of belief strategies: expected plan changes are 0 for every query once
 #: no recording can flip a plan's move, and would then ask the first query forever.
-_BELIEF_TIES: dict[str, BeliefScorer] = {"expected-plan-change": kl_path_values}
+_BELIEF_TIES: dict[str, BeliefScorer] = {"expected-plan-change": kl_path_values,
+                                         "expected-plan-change-ahead": kl_path_values}
 
 #: The belief strategies that need the plans' traffic.
-PLAN_STRATEGIES = frozenset({"expected-plan-change"})
+PLAN_STRATEGIES = frozenset({"expected-plan-change", "expected-plan-change-ahead"})
 
 #: The one-at-a-time strategies.
 BASE_STRATEGIES: tuple[str, ...] = (*_POLICY_VALUES, *BELIEF_SCORERS)
@@ -376,7 +452,11 @@ def rank_queries(
         decided = model.object_policy(policy, m).decided.copy()
         for start, goal in pending.get(m, ()):
             decided[start, goal] = False
-        if name in BELIEF_SCORERS:
+        if name in BELIEF_SCORERS and not pending.get(m):
+            # Kept with the model: the next request of the same revision ranks by lookup.
+            primary, secondary = model.derived(m, ("values", name, policy),
+                                               lambda m=m: belief_values(name, beliefs[m]))
+        elif name in BELIEF_SCORERS:
             primary, secondary = belief_values(name, beliefs[m])
         else:
             primary, secondary = _POLICY_VALUES[name](model, m, rng, policy)
@@ -407,17 +487,18 @@ def joint_queries(
     if k < 1:
         raise ValueError("batch size must be >= 1")
     pending = pending or {}
-    beliefs, taken = dict(beliefs), {}
+    beliefs, taken, values = dict(beliefs), {}, {}
     for m, belief in beliefs.items():
         taken[m] = np.zeros_like(belief.decided)
         for start, goal in pending.get(m, ()):
             belief = belief.after(start, goal)
             taken[m][start, goal] = True
         beliefs[m] = belief
+        values[m] = tuple(v.copy() for v in belief_values(name, belief))
 
     def best_of(m: int) -> tuple[float, float, int, int, int] | None:
         """The best free query of object m as a sort key (higher first) with its indices."""
-        primary, secondary = belief_values(name, beliefs[m])
+        primary, secondary = values[m]
         states, goals = np.nonzero(beliefs[m].decided & ~taken[m])
         if not states.size:
             return None
@@ -436,6 +517,11 @@ def joint_queries(
         chosen.append((m, state, goal))
         taken[m][state, goal] = True
         beliefs[m] = beliefs[m].after(state, goal)
+        # A recording of (state, goal) changes alpha of that goal only, and every value of a
+        # query depends on its own goal's parent sets alone.
+        for column, updated in zip(values[m], belief_values(name, beliefs[m].of_goal(goal)),
+                                   strict=True):
+            column[:, goal] = updated[:, 0]
         candidates[m] = best_of(m)
     return chosen
 
@@ -476,12 +562,12 @@ STRATEGY_NAMES: tuple[str, ...] = (BASE_STRATEGIES
 
 #: The strategies a lab's Record queue can use (`query_strategy` setting): all but random.
 QueryStrategy = Literal["entropy", "margin", "expected-kl", "expected-kl-path",
-                        "expected-plan-change"]
+                        "expected-plan-change", "expected-plan-change-ahead"]
 QUEUE_STRATEGIES: tuple[QueryStrategy, ...] = get_args(QueryStrategy)
 
 #: The queue's strategy when the lab has not chosen one (from the simulations: README,
 #: "Learning science").
-DEFAULT_QUEUE_STRATEGY: QueryStrategy = "expected-kl-path"
+DEFAULT_QUEUE_STRATEGY: QueryStrategy = "expected-plan-change-ahead"
 
 
 def queue_strategy(name: str, batch: int = 1) -> Strategy:
