@@ -18,8 +18,11 @@ SECTIONS: dict[str, Callable[..., None]] = {
     "planning": planning.run,
     "http": http.run,
     "learning": learning.run,
+    "ingest": learning.run_ingest,
     "glove": glove.run,
 }
+#: What a run without --only runs: "ingest" (the write figures alone) is part of "learning".
+DEFAULT_SECTIONS = [name for name in SECTIONS if name != "ingest"]
 DEFAULT_OUT = Path(__file__).resolve().parent / "results"
 
 
@@ -29,7 +32,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="a short run (< 2 minutes)")
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
                         help=f"directory for the results (default {DEFAULT_OUT})")
-    parser.add_argument("--only", nargs="+", choices=list(SECTIONS), default=list(SECTIONS),
+    parser.add_argument("--only", nargs="+", choices=list(SECTIONS), default=DEFAULT_SECTIONS,
                         help="run only these sections")
     args = parser.parse_args(argv)
     report = Report(quick=args.quick)

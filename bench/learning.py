@@ -91,6 +91,12 @@ def demonstrations(count: int, seed: int = 0) -> list[Demonstration]:
 
 def run(report: Report, *, quick: bool) -> None:
     """Ingest on SQLite and PostgreSQL, then submit-to-plan at three sizes of the log."""
+    run_ingest(report, quick=quick)
+    _submit_to_plan(report, quick=quick)
+
+
+def run_ingest(report: Report, *, quick: bool) -> None:
+    """Only the write figures: ingest on SQLite and PostgreSQL (`--only ingest`)."""
     seconds = 2.0 if quick else 10.0
     bodies = demonstrations(400)
     with sqlite_database() as url:
@@ -101,7 +107,6 @@ def run(report: Report, *, quick: bool) -> None:
             _ingest(report, url, "PostgreSQL", bodies, seconds, quick=quick)
     else:
         report.skip("learning (PostgreSQL)", reason)
-    _submit_to_plan(report, quick=quick)
 
 
 def _ingest(report: Report, url: str, database: str, bodies: Sequence[Demonstration],
