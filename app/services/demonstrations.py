@@ -12,6 +12,7 @@ from pydantic import BaseModel, Field
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
+from app.db.demonstration_write import DemonstrationWrite, store_demonstration
 from app.db.repository import add_counts, bump_revision, insert_demonstrations, subtract_counts
 from app.db.tables import DemonstrationRow
 from app.model.learning import DemonstrationError, Observation, novel_observations, observations
@@ -214,6 +215,25 @@ def _store(
                                   novel=c.novel) for i, r, c in zip(ids, rows, checked)]
 
 
+def _store_one(
+    session: Session, cache: LabCache, checked: _Checked, identity: Identity | None,
+) -> DemonstrationRecorded:
+    """Store one validated recording as `_store` does, in a few driver calls
+    (`db.demonstration_write`: a request's write costs what its statements cost)."""
+    r, grasp_ids = checked.recording, _visited(checked.updated)
+    sequence = format_sequence(grasp_ids)
+    counts = Counter((u.state, u.goal, u.action) for u in checked.updated)
+    revision, demonstration_id = store_demonstration(session, DemonstrationWrite(
+        object_id=r.object_id, sequence=sequence, start=grasp_ids[0], goal=grasp_ids[-1],
+        subject=r.subject, operator=r.operator or (identity.name if identity else ""),
+        notes=r.notes, created_at=datetime.now(UTC),
+        token_id=identity.token_id if identity else None, stream_id=r.stream_id,
+        counts=counts, action="demonstration.record", target=f"{r.object_id} {sequence}"))
+    cache.advance_after_commit(session, revision, checked.object_index, checked.observed, +1)
+    return DemonstrationRecorded(id=demonstration_id, start=grasp_ids[0], goal=grasp_ids[-1],
+                                 updated=checked.updated, novel=checked.novel)
+
+
 def record(
     *,
     session: Session,
@@ -229,7 +249,7 @@ def record(
     """Store a demonstration and its counts, release the claim on its query and log the write;
     the cache learns of it when the session commits."""
     recording = Recording(object_id, sequence, subject, notes, operator, stream_id)
-    return _store(session, cache, [_check(cache.current(), recording)], identity)[0]
+    return _store_one(session, cache, _check(cache.current(), recording), identity)
 
 
 def record_batch(

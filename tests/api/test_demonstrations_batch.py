@@ -3,9 +3,12 @@ one request per recording, the bad recording named by index and field, Idempoten
 
 from __future__ import annotations
 
+from datetime import datetime
+
 from fastapi.testclient import TestClient
 
 from app.api.schemas import MAX_BATCH_RECORDINGS
+from app.db.engine import get_engine
 from app.services.lab_cache import lab_cache
 
 API = "/api/v1"
@@ -107,3 +110,43 @@ def test_a_retried_batch_with_its_key_is_stored_once(client: TestClient) -> None
 def test_a_batch_needs_an_operator_token(anonymous_client: TestClient) -> None:
     response = anonymous_client.post(f"{API}/demonstrations/batch", json={"recordings": BATCH})
     assert response.status_code == 401
+
+
+def _stored_rows(database_url: str) -> list[tuple]:
+    """Every row a demonstration writes, as the database holds it (ids aside; the time as
+    its stored type and, on SQLite, the shape of its text)."""
+    with get_engine(database_url).connect() as connection:
+        def rows(sql: str) -> list[tuple]:
+            return [tuple(type(v).__name__ if isinstance(v, datetime) else v for v in row)
+                    for row in connection.exec_driver_sql(sql)]
+        shape = "length(created_at)" if connection.dialect.name == "sqlite" else "created_at"
+        return [*rows("SELECT object_id, sequence, start, goal, subject, operator, notes, "
+                      f"token_id IS NOT NULL, stream_id, {shape} FROM demonstrations"),
+                *rows("SELECT object_id, state, goal, action, count FROM counts WHERE count > 0"),
+                *rows(f"SELECT token_id IS NOT NULL, action, target, {shape} FROM write_log "
+                      "WHERE action = 'demonstration.record'"),
+                *rows("SELECT object_id, state, goal FROM query_claims")]
+
+
+def test_one_request_stores_the_same_rows_as_a_batch_of_one(
+    client: TestClient, database_url: str
+) -> None:
+    """POST /demonstrations writes on the driver (db.demonstration_write), the batch through
+    SQLAlchemy: the same recording of a claimed query leaves the same rows and releases the
+    claim."""
+    stored = []
+    for batch in (False, True):
+        before = _revision(client)
+        query = client.post(f"{API}/queries/claim", json={"object": "ball"}).json()["query"]
+        recording = {"object": "ball", "sequence": [query["start"], query["goal"]],
+                     "subject": "S1", "notes": "n", "stream_id": "glove-1"}
+        response = (client.post(f"{API}/demonstrations/batch", json={"recordings": [recording]})
+                    if batch else client.post(f"{API}/demonstrations", json=recording))
+        assert response.status_code == 201, response.text
+        assert _revision(client) == before + 1
+        stored.append(_stored_rows(database_url))
+        with get_engine(database_url).begin() as connection:  # the next one starts as this did
+            for table in ("demonstrations", "counts", "write_log"):
+                connection.exec_driver_sql(f"DELETE FROM {table}")
+        lab_cache(database_url).clear()
+    assert stored[0] == stored[1] and stored[0]
