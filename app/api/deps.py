@@ -12,7 +12,7 @@ from starlette.concurrency import run_in_threadpool
 
 from app.api.schemas import ObjectFilter
 from app.config import Settings
-from app.db.engine import session_scope
+from app.db.engine import get_engine, session_scope
 from app.services.auth import Identity, authenticate, missing_token, require_role
 from app.services.lab_cache import LabCache, lab_cache
 from app.services.lab_state import LabSnapshot
@@ -88,14 +88,8 @@ async def get_identity_or_none(
     authorization = request.headers.get("authorization")
     if authorization is None:
         return None
-    return await run_in_threadpool(_authenticate, settings.database_url, authorization)
-
-
-def _authenticate(database_url: str, authorization: str) -> Identity:
-    # One SELECT is consistent by itself: no REPEATABLE READ transaction (a PostgreSQL round
-    # trip) around it.
-    with session_scope(database_url) as session:
-        return authenticate(session, authorization)
+    return await run_in_threadpool(authenticate, get_engine(settings.database_url),
+                                   authorization)
 
 
 def get_identity(identity: Annotated[Identity | None, Depends(get_identity_or_none)]) -> Identity:

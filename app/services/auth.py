@@ -10,10 +10,11 @@ from datetime import UTC, datetime
 from typing import Literal, NoReturn, get_args
 
 from pydantic import BaseModel, ConfigDict, Field
-from sqlalchemy import insert, select
+from sqlalchemy import Engine, insert, select
 from sqlalchemy.orm import Session
 
 from app.db.tables import ApiTokenRow, WriteLogRow
+from app.db.token_lookup import find_token
 from app.services.errors import Conflict, Forbidden, InvalidInput, NotFound, Unauthorized
 from app.services.limits import MAX_NAME_LENGTH, clean_text
 
@@ -126,18 +127,17 @@ def missing_token() -> NoReturn:
                        "(make one with `inhand token create`)", ("header", "authorization"))
 
 
-def authenticate(session: Session, authorization: str | None) -> Identity:
+def authenticate(engine: Engine, authorization: str | None) -> Identity:
     """The identity behind an `Authorization: Bearer <token>` header (401 if none)."""
     if not authorization:
         missing_token()
     scheme, _, token = authorization.partition(" ")
     if scheme.lower() != "bearer" or not token.strip():
         raise Unauthorized("Authorization must be 'Bearer <token>'", ("header", "authorization"))
-    row = session.scalar(select(ApiTokenRow).where(ApiTokenRow.token_hash == hash_token(
-        token.strip())))
-    if row is None or row.revoked_at is not None:
+    stored = find_token(engine, hash_token(token.strip()))
+    if stored is None or stored.revoked:
         raise Unauthorized("unknown or revoked token", ("header", "authorization"))
-    return Identity(token_id=row.id, name=row.name, role=row.role)
+    return Identity(token_id=stored.id, name=stored.name, role=stored.role)
 
 
 def require_role(identity: Identity, allowed: tuple[str, ...]) -> Identity:
