@@ -92,8 +92,11 @@ async def get_identity_or_none(
                                    authorization)
 
 
-def get_identity(identity: Annotated[Identity | None, Depends(get_identity_or_none)]) -> Identity:
-    """Any valid token (401 without one)."""
+async def get_identity(
+    identity: Annotated[Identity | None, Depends(get_identity_or_none)],
+) -> Identity:
+    """Any valid token (401 without one). This and the role checks are async: they never
+    block, and a sync dependency costs a hop to the thread pool and back."""
     if identity is None:
         missing_token()
     return identity
@@ -107,17 +110,17 @@ async def require_reader(
         missing_token()
 
 
-def require_operator(identity: Annotated[Identity, Depends(get_identity)]) -> Identity:
+async def require_operator(identity: Annotated[Identity, Depends(get_identity)]) -> Identity:
     """A token that may record and retract demonstrations and claim queries."""
     return require_role(identity, ("operator", "admin"))
 
 
-def require_executor(identity: Annotated[Identity, Depends(get_identity)]) -> Identity:
+async def require_executor(identity: Annotated[Identity, Depends(get_identity)]) -> Identity:
     """A token that may record the robot's executions (a robot's own, or an operator's)."""
     return require_role(identity, ("robot", "operator", "admin"))
 
 
-def require_admin(identity: Annotated[Identity, Depends(get_identity)]) -> Identity:
+async def require_admin(identity: Annotated[Identity, Depends(get_identity)]) -> Identity:
     """A token that may change expert overrides, settings and tokens."""
     return require_role(identity, ("admin",))
 
