@@ -12,7 +12,7 @@ from starlette.concurrency import run_in_threadpool
 
 from app.api.schemas import ObjectFilter
 from app.config import Settings
-from app.db.engine import session_scope
+from app.db.engine import get_engine, session_scope
 from app.services.auth import Identity, authenticate, missing_token, require_role
 from app.services.lab_cache import LabCache, lab_cache
 from app.services.lab_state import LabSnapshot
@@ -88,18 +88,15 @@ async def get_identity_or_none(
     authorization = request.headers.get("authorization")
     if authorization is None:
         return None
-    return await run_in_threadpool(_authenticate, settings.database_url, authorization)
+    return await run_in_threadpool(authenticate, get_engine(settings.database_url),
+                                   authorization)
 
 
-def _authenticate(database_url: str, authorization: str) -> Identity:
-    # One SELECT is consistent by itself: no REPEATABLE READ transaction (a PostgreSQL round
-    # trip) around it.
-    with session_scope(database_url) as session:
-        return authenticate(session, authorization)
-
-
-def get_identity(identity: Annotated[Identity | None, Depends(get_identity_or_none)]) -> Identity:
-    """Any valid token (401 without one)."""
+async def get_identity(
+    identity: Annotated[Identity | None, Depends(get_identity_or_none)],
+) -> Identity:
+    """Any valid token (401 without one). This and the role checks are async: they never
+    block, and a sync dependency costs a hop to the thread pool and back."""
     if identity is None:
         missing_token()
     return identity
@@ -113,17 +110,17 @@ async def require_reader(
         missing_token()
 
 
-def require_operator(identity: Annotated[Identity, Depends(get_identity)]) -> Identity:
+async def require_operator(identity: Annotated[Identity, Depends(get_identity)]) -> Identity:
     """A token that may record and retract demonstrations and claim queries."""
     return require_role(identity, ("operator", "admin"))
 
 
-def require_executor(identity: Annotated[Identity, Depends(get_identity)]) -> Identity:
+async def require_executor(identity: Annotated[Identity, Depends(get_identity)]) -> Identity:
     """A token that may record the robot's executions (a robot's own, or an operator's)."""
     return require_role(identity, ("robot", "operator", "admin"))
 
 
-def require_admin(identity: Annotated[Identity, Depends(get_identity)]) -> Identity:
+async def require_admin(identity: Annotated[Identity, Depends(get_identity)]) -> Identity:
     """A token that may change expert overrides, settings and tokens."""
     return require_role(identity, ("admin",))
 
