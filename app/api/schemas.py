@@ -31,6 +31,7 @@ from app.services.hyperparameters import (
     MIN_HORIZON,
     VALIDITY_RULE,
 )
+from app.services.idempotency import KEY_PATTERN, MAX_KEY_LENGTH
 from app.services.limits import (
     MAX_NAME_LENGTH,
     MAX_OBJECT_ID_LENGTH,
@@ -265,6 +266,9 @@ SubjectPrefixFilter = Annotated[str | None, Query(
     max_length=MAX_NAME_LENGTH, description="only subjects starting with this text, in any case")]
 SubjectPath = Annotated[str, Path(max_length=MAX_NAME_LENGTH, description="subject id",
                                   json_schema_extra={"pattern": REQUIRED_TEXT_PATTERN})]
+#: An Idempotency-Key header's value (services.idempotency.reserve checks the pattern).
+IdempotencyKey = Annotated[str, Field(min_length=1, max_length=MAX_KEY_LENGTH,
+                                      json_schema_extra={"pattern": KEY_PATTERN})]
 PageSize = Annotated[int, Query(ge=1, le=MAX_PAGE_SIZE)]
 Offset = Annotated[int, Query(ge=0, le=2**63 - 1)]
 _BOOLEANS = {"true": True, "false": False}

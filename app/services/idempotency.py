@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
 from datetime import UTC, datetime
 
 from sqlalchemy.exc import IntegrityError
@@ -13,6 +14,10 @@ from app.db.tables import IdempotencyKeyRow
 from app.services.errors import Conflict, InvalidInput
 
 MAX_KEY_LENGTH = 128
+#: Printable Latin-1 (what an HTTP header carries) without spaces at either end, as the schema
+#: states it: no control characters, no NBSP (\xa0) or soft hyphen (\xad).
+_VISIBLE = r"\x21-\x7e\xa1-\xac\xae-\xff"
+KEY_PATTERN = rf"^[{_VISIBLE}]([{_VISIBLE} ]*[{_VISIBLE}])?$"
 
 
 def request_hash(body: object) -> str:
@@ -23,7 +28,7 @@ def request_hash(body: object) -> str:
 def reserve(session: Session, key: str, digest: str) -> IdempotencyKeyRow | None:
     """Return the stored answer for `key` if there is one; else reserve the key in this
     transaction (a concurrent request with the same key waits for it, then replays)."""
-    if not key or len(key) > MAX_KEY_LENGTH or not key.isprintable():
+    if len(key) > MAX_KEY_LENGTH or not re.match(KEY_PATTERN, key):
         raise InvalidInput(f"Idempotency-Key must be 1 to {MAX_KEY_LENGTH} printable characters",
                            ("header", "idempotency-key"))
     existing = session.get(IdempotencyKeyRow, key)

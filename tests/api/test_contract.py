@@ -3,6 +3,7 @@ schemathesis, from outside against a real `inhand serve`, finds nothing it does 
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
 
@@ -86,6 +87,36 @@ def test_settings_ranges_are_in_the_schema(schema: dict[str, Any]) -> None:
     assert fields["p_easy"]["exclusiveMinimum"] == 0 and fields["p_easy"]["maximum"] == 1
     assert fields["p_impossible"]["maximum"] == 0
     assert "p_easy > p_complex" in settings["description"]
+
+
+@pytest.mark.parametrize("path", ["/demonstrations", "/demonstrations/batch"])
+def test_the_idempotency_key_header_states_what_is_accepted(schema: dict[str, Any],
+                                                           path: str) -> None:
+    header = next(p for p in schema["paths"][f"{API}{path}"]["post"]["parameters"]
+                  if p["name"] == "idempotency-key")
+    key = header["schema"]["anyOf"][0]
+    assert (key["minLength"], key["maxLength"]) == (1, 128)
+    assert re.fullmatch(key["pattern"], "7f3c-9a1e_KEY.1")
+    for refused in (" ", " key", "key ", "k\x7fey", "k\xa0ey", "k\xadey"):
+        assert not re.match(key["pattern"], refused), repr(refused)
+
+
+@pytest.mark.parametrize("key", ["k" * 129, "k\xa0ey", "k\xadey", "k\x85ey"])
+def test_a_key_the_schema_refuses_is_a_422_naming_the_header(client: TestClient,
+                                                             key: str) -> None:
+    response = client.post(f"{API}/demonstrations",
+                           headers={"Idempotency-Key": key.encode("latin-1")},
+                           json={"object": "ball", "sequence": [24, 14, 27], "subject": "S1"})
+    assert response.status_code == 422, response.text
+    assert response.json()["detail"][0]["loc"] == ["header", "idempotency-key"]
+    assert client.get(f"{API}/demonstrations").json()["total"] == 0
+
+
+def test_a_key_with_latin_1_letters_is_accepted(client: TestClient) -> None:
+    response = client.post(f"{API}/demonstrations",
+                           headers={"Idempotency-Key": "clé ü-1".encode("latin-1")},
+                           json={"object": "ball", "sequence": [24, 14, 27], "subject": "S1"})
+    assert response.status_code == 201, response.text
 
 
 @pytest.mark.parametrize("query", [{"created_from": "0.5"}, {"created_before": "1700000000"},

@@ -18,6 +18,7 @@ from app.api.deps import (
 from app.api.schemas import (
     DemonstrationBatchCreate,
     DemonstrationCreate,
+    IdempotencyKey,
     Moment,
     Offset,
     PageSize,
@@ -47,7 +48,7 @@ router = APIRouter(prefix="/demonstrations", tags=["demonstrations"], route_clas
 def record(
     identity: Operator, body: DemonstrationCreate, session: WriteSessionDep, cache: CacheDep,
     response: Response,
-    idempotency_key: Annotated[str | None, Header(
+    idempotency_key: Annotated[IdempotencyKey | None, Header(
         description="Any unique string per submission: a retry with the same key returns the "
                     "first answer and stores nothing twice")] = None,
 ) -> DemonstrationRecorded:
@@ -67,7 +68,7 @@ def record(
 def record_batch(
     identity: Operator, body: DemonstrationBatchCreate, session: WriteSessionDep,
     cache: CacheDep, response: Response,
-    idempotency_key: Annotated[str | None, Header(
+    idempotency_key: Annotated[IdempotencyKey | None, Header(
         description="Any unique string per batch: a retry with the same key returns the "
                     "first answer and stores nothing twice")] = None,
 ) -> DemonstrationBatchRecorded:
