@@ -6,6 +6,7 @@ import os
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -22,23 +23,53 @@ def free_port() -> int:
         return int(probe.getsockname()[1])
 
 
+#: How long one readiness probe may take: a loaded machine answers the first requests slowly.
+PROBE_TIMEOUT_SECONDS = 10.0
+#: Fresh ports tried when another process took the free port before the server bound it.
+PORT_ATTEMPTS = 3
+
+
 @dataclass
 class ServerProcess:
-    """A started server: its base URL and process."""
+    """A started server: its base URL, process and log (its stdout and stderr)."""
 
     base_url: str
     process: subprocess.Popen[bytes]
+    log: Path
 
     def kill(self) -> None:
         """SIGKILL: no shutdown hooks, no flushing, as in a power cut."""
         self.process.kill()
         self.process.wait(timeout=10)
 
+    def log_tail(self, characters: int = 4000) -> str:
+        """The end of the server's log, for a failure's message."""
+        return self.log.read_text(errors="replace")[-characters:]
+
+
+class _PortTaken(Exception):
+    """Another process bound the port between `free_port` and the server's own bind."""
+
 
 def start_server(database_url: str, *, workers: int = 1, timeout: float = 60.0,
                  inhand_serve: bool = False) -> ServerProcess:
-    """Start the app on a free port and wait until /healthz answers: with uvicorn, or as the
-    lab does, with `inhand serve` (which also makes its local admin token)."""
+    """Start the app on a free port and wait until it is ready: with uvicorn, or as the lab
+    does, with `inhand serve` (which also makes its local admin token). A port another process
+    took first is retried on a fresh one."""
+    for _ in range(PORT_ATTEMPTS):
+        try:
+            return _start_on_free_port(database_url, workers=workers, timeout=timeout,
+                                       inhand_serve=inhand_serve)
+        except _PortTaken:
+            continue
+    raise RuntimeError(f"{PORT_ATTEMPTS} free ports were taken before the server bound them")
+
+
+def _start_on_free_port(database_url: str, *, workers: int, timeout: float,
+                        inhand_serve: bool) -> ServerProcess:
+    """One attempt of `start_server`: ready means uvicorn logged that it listens on the port
+    (so the answers come from this process, not from another that holds the port) and
+    /healthz answers 200."""
     port = free_port()
     env = dict(os.environ, INHAND_DATABASE_URL=database_url, INHAND_VIEWER_PORT="0")
     command = ([str(Path(sys.executable).parent / "inhand"), "serve", "--port", str(port),
@@ -46,27 +77,42 @@ def start_server(database_url: str, *, workers: int = 1, timeout: float = 60.0,
                if inhand_serve else
                [sys.executable, "-m", "uvicorn", "app.main:create_app", "--factory", "--host",
                 "127.0.0.1", "--port", str(port), "--workers", str(workers), "--log-level",
-                "warning"])
-    process = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL,
-                               stderr=subprocess.DEVNULL)
-    base_url = f"http://127.0.0.1:{port}"
+                "info", "--no-access-log"])
+    log = Path(tempfile.mkstemp(prefix=f"inhand-server-{port}-", suffix=".log")[1])
+    with log.open("wb") as output:
+        process = subprocess.Popen(command, env=env, stdout=output, stderr=subprocess.STDOUT)
+    server = ServerProcess(f"http://127.0.0.1:{port}", process, log)
+    listening = f"running on http://127.0.0.1:{port}"
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         if process.poll() is not None:
-            raise RuntimeError(f"server exited with {process.returncode}")
-        try:
-            if httpx.get(f"{base_url}/api/v1/healthz", timeout=1.0).status_code == 200:
-                return ServerProcess(base_url, process)
-        except httpx.HTTPError:
-            time.sleep(0.1)
-    process.kill()
-    raise RuntimeError("server did not become healthy in time")
+            tail = server.log_tail()
+            log.unlink()
+            if "address already in use" in tail.lower():
+                raise _PortTaken(port)
+            raise RuntimeError(f"server exited with {process.returncode}:\n{tail}")
+        if listening in server.log_tail() and _healthy(server.base_url):
+            return server
+        time.sleep(0.2)
+    server.kill()
+    tail = server.log_tail()
+    log.unlink()
+    raise RuntimeError(f"server not ready within {timeout} s:\n{tail}")
+
+
+def _healthy(base_url: str) -> bool:
+    """Whether /healthz answers 200 now."""
+    try:
+        return httpx.get(f"{base_url}/api/v1/healthz",
+                         timeout=PROBE_TIMEOUT_SECONDS).status_code == 200
+    except httpx.HTTPError:
+        return False
 
 
 @contextmanager
 def running_server(database_url: str, *, workers: int = 1, inhand_serve: bool = False,
                    timeout: float = 60.0) -> Iterator[ServerProcess]:
-    """A server for the block; terminated afterwards."""
+    """A server for the block; terminated afterwards, its log removed."""
     server = start_server(database_url, workers=workers, inhand_serve=inhand_serve,
                           timeout=timeout)
     try:
@@ -78,3 +124,4 @@ def running_server(database_url: str, *, workers: int = 1, inhand_serve: bool = 
                 server.process.wait(timeout=10)
             except subprocess.TimeoutExpired:
                 server.kill()
+        server.log.unlink(missing_ok=True)
