@@ -46,6 +46,11 @@ CROSS_FIELD_RULES = (
     "POST /api/v1/queries/skips",  # start != goal; notes say why when the reason is other
 )
 _ACCEPTED_WITH_RULES = '["2xx", "401", "403", "404", "409", "422"]'
+#: Seconds schemathesis waits for an answer (its default, 10, fails a run on a loaded machine;
+#: speed is measured in bench/, not asserted here). Bounded, so a hung server still ends a run.
+REQUEST_TIMEOUT_SECONDS = 300
+#: uvicorn's access log line: `INFO:     127.0.0.1:48972 - "GET /api/v1/healthz HTTP/1.1" 200 OK`.
+_ACCESS_LINE = re.compile(r'^INFO: +[0-9.]+:\d+ - "')
 
 
 @dataclass(frozen=True)
@@ -69,6 +74,7 @@ def _config(*, max_examples: int) -> str:
     lines = [
         'headers = { Authorization = "Bearer ${INHAND_FUZZ_ADMIN}" }',
         f"generation.max-examples = {max_examples}",
+        f"request-timeout = {REQUEST_TIMEOUT_SECONDS}",
         "",
         "[[operations]]",
         'include-path-regex = "^/api/v1/(demonstrations|queries/claim|subjects/)"',
@@ -118,7 +124,8 @@ def make_tokens(database_url: str) -> dict[str, tuple[int, str]]:
 def own_tokens_live(base_url: str, tokens: dict[str, tuple[int, str]]) -> bool:
     """Whether the run's tokens are all still valid afterwards."""
     listed = httpx.get(f"{base_url}/api/v1/tokens",
-                       headers={"Authorization": f"Bearer {tokens['admin'][1]}"}).json()
+                       headers={"Authorization": f"Bearer {tokens['admin'][1]}"},
+                       timeout=REQUEST_TIMEOUT_SECONDS).json()
     ids = {token_id for token_id, _ in tokens.values()}
     return all(row["revoked_at"] is None for row in listed if row["id"] in ids)
 
@@ -133,8 +140,17 @@ def fuzz_lab(workdir: Path, *, max_examples: int, seed: int | None = None) -> Fu
         run = run_schemathesis(server.base_url, tokens, max_examples=max_examples,
                                workdir=workdir, seed=seed)
         if not own_tokens_live(server.base_url, tokens):
-            return FuzzRun(1, run.output + "\nthe run's own tokens were revoked\n")
+            run = FuzzRun(1, run.output + "\nthe run's own tokens were revoked\n")
+        if run.returncode != 0:
+            run = FuzzRun(run.returncode, run.output + "\nthe server's log, requests left out:\n"
+                          + server_messages(server.log.read_text(errors="replace")))
     return run
+
+
+def server_messages(log: str) -> str:
+    """The lines of a server's log that are not access lines (start-up, warnings, tracebacks)."""
+    return "".join(line for line in log.splitlines(keepends=True)
+                   if not _ACCESS_LINE.match(line))
 
 
 def main() -> None:
