@@ -8,12 +8,14 @@ Used by tests/api/test_contract.py (a bounded run) and by `make fuzz`
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import re
 import subprocess
 import sys
 import tempfile
-from dataclasses import dataclass
+from collections import Counter
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import httpx
@@ -53,18 +55,48 @@ REQUEST_TIMEOUT_SECONDS = 300
 _ACCESS_LINE = re.compile(r'^INFO: +[0-9.]+:\d+ - "')
 
 
+#: phase -> check -> status ("success", "failure", ...) -> test cases.
+CheckTotals = dict[str, dict[str, Counter[str]]]
+
+
 @dataclass(frozen=True)
 class FuzzRun:
-    """What a run printed, and its exit code."""
+    """What a run printed, its exit code, and how often each check ran in each phase."""
 
     returncode: int
     output: str
+    checks: CheckTotals = field(default_factory=dict)
 
     @property
     def cases(self) -> int:
         """Test cases generated (from schemathesis' summary)."""
         found = re.search(r"(\d+) generated", self.output)
         return int(found.group(1)) if found else 0
+
+
+def check_totals(events: Path) -> CheckTotals:
+    """Given schemathesis' NDJSON events, the test cases each check judged, by phase and
+    status (each case once, though a scenario is reported again as it grows)."""
+    judged: dict[tuple[str, str, str], str] = {}
+    with events.open() as lines:
+        for line in lines:
+            finished = json.loads(line).get("ScenarioFinished")
+            if finished is None:
+                continue
+            for case_id, checks in finished["recorder"].get("checks", {}).items():
+                for check in checks:
+                    judged[(finished["phase"], check["name"], case_id)] = check["status"]
+    totals: CheckTotals = {}
+    for (phase, check, _), status in judged.items():
+        totals.setdefault(phase, {}).setdefault(check, Counter())[status] += 1
+    return totals
+
+
+def format_totals(totals: CheckTotals) -> str:
+    """A table of `check_totals`: one line per phase and check."""
+    return "\n".join(f"{phase:<10} {check:<30} " + ", ".join(
+        f"{count} {status}" for status, count in sorted(statuses.items()))
+        for phase, checks in totals.items() for check, statuses in sorted(checks.items()))
 
 
 def _config(*, max_examples: int) -> str:
@@ -93,7 +125,7 @@ def _config(*, max_examples: int) -> str:
 def run_schemathesis(base_url: str, tokens: dict[str, tuple[int, str]], *, max_examples: int,
                      workdir: Path, seed: int | None = None) -> FuzzRun:
     """Run schemathesis' CLI against `base_url` with `tokens` (role -> (id, token))."""
-    config = workdir / "schemathesis.toml"
+    config, events = workdir / "schemathesis.toml", workdir / "events.ndjson"
     config.write_text(_config(max_examples=max_examples))
     env = dict(os.environ, INHAND_FUZZ_ADMIN=tokens["admin"][1],
                INHAND_FUZZ_OPERATOR=tokens["operator"][1], INHAND_FUZZ_ROBOT=tokens["robot"][1],
@@ -103,12 +135,14 @@ def run_schemathesis(base_url: str, tokens: dict[str, tuple[int, str]], *, max_e
     command = [str(Path(sys.executable).parent / "schemathesis"), "--config-file", str(config),
                "run", f"{base_url}/openapi.json", "--checks", ",".join(CHECKS),
                "--phases", "examples,coverage,fuzzing,stateful", "--workers", "2",
-               "--suppress-health-check", "all", "--no-color"]
+               "--suppress-health-check", "all", "--no-color", "--report", "ndjson",
+               "--report-ndjson-path", str(events)]
     if seed is not None:
         command += ["--seed", str(seed)]
     done = subprocess.run(command, env=env, cwd=workdir, capture_output=True, text=True,
                           check=False)
-    return FuzzRun(done.returncode, done.stdout + done.stderr)
+    return FuzzRun(done.returncode, done.stdout + done.stderr,
+                   check_totals(events) if events.exists() else {})
 
 
 def make_tokens(database_url: str) -> dict[str, tuple[int, str]]:
@@ -140,9 +174,10 @@ def fuzz_lab(workdir: Path, *, max_examples: int, seed: int | None = None) -> Fu
         run = run_schemathesis(server.base_url, tokens, max_examples=max_examples,
                                workdir=workdir, seed=seed)
         if not own_tokens_live(server.base_url, tokens):
-            run = FuzzRun(1, run.output + "\nthe run's own tokens were revoked\n")
+            run = replace(run, returncode=1,
+                          output=run.output + "\nthe run's own tokens were revoked\n")
         if run.returncode != 0:
-            run = FuzzRun(run.returncode, run.output + "\nthe server's log, requests left out:\n"
+            run = replace(run, output=run.output + "\nthe server's log, requests left out:\n"
                           + server_messages(server.log.read_text(errors="replace")))
     return run
 
@@ -163,6 +198,7 @@ def main() -> None:
         run = fuzz_lab(Path(directory), max_examples=arguments.max_examples,
                        seed=arguments.seed)
     print(run.output)
+    print(format_totals(run.checks))
     print(f"inhand fuzz: {run.cases} test cases, exit code {run.returncode}")
     sys.exit(run.returncode)
 

@@ -7,12 +7,13 @@ import re
 from pathlib import Path
 from typing import Any
 
+import jsonschema
 import pytest
 from fastapi.testclient import TestClient
 
 from app.config import Settings
 from app.main import create_app
-from tests.contract_fuzz import fuzz_lab
+from tests.contract_fuzz import CHECKS, format_totals, fuzz_lab
 
 API = "/api/v1"
 ERROR_BODY = {"$ref": "#/components/schemas/ErrorBody"}
@@ -119,6 +120,29 @@ def test_a_key_with_latin_1_letters_is_accepted(client: TestClient) -> None:
     assert response.status_code == 201, response.text
 
 
+SKIP = {"object": "ball", "start": 24, "goal": 27}
+
+
+@pytest.mark.parametrize(("fields", "accepted"), [
+    ({"reason": "could_not_do_it", "subject": "S1"}, True),
+    ({"reason": "could_not_do_it"}, False),
+    ({"reason": "dropped_object", "subject": "  "}, False),
+    ({"reason": "other", "notes": "the glove slipped"}, True),
+    ({"reason": "other", "subject": "S1"}, False),
+    ({"reason": "other", "notes": " \n"}, False),
+])
+def test_the_skip_schema_states_which_reason_needs_a_subject_or_notes(
+        client: TestClient, schema: dict[str, Any], fields: dict[str, str],
+        accepted: bool) -> None:
+    """A body the schema accepts is stored; one it refuses is a 422 (start != goal aside)."""
+    skip_schema = dict(schema["components"]["schemas"]["SkipCreate"],
+                       components=schema["components"])
+    body = SKIP | fields
+    valid = jsonschema.Draft202012Validator(skip_schema).is_valid(body)
+    response = client.post(f"{API}/queries/skips", json=body)
+    assert (valid, response.status_code) == (accepted, 201 if accepted else 422), response.text
+
+
 @pytest.mark.parametrize("query", [{"created_from": "0.5"}, {"created_before": "1700000000"},
                                    {"include_retracted": "yes"}, {"include_retracted": "1"},
                                    {"created_before": "0001-01-01T00:00:00+00:01"},
@@ -154,3 +178,6 @@ def test_schemathesis_finds_nothing_against_a_real_server(tmp_path: Path) -> Non
     run = fuzz_lab(tmp_path, max_examples=5, seed=1)
     assert run.returncode == 0, run.output[-20000:]
     assert run.cases > 1000, run.output[-2000:]
+    judged = {check for checks in run.checks.values() for check in checks}
+    assert judged >= set(CHECKS), format_totals(run.checks)
+    assert set(run.checks) >= {"coverage", "fuzzing", "stateful"}, format_totals(run.checks)
