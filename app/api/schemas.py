@@ -215,7 +215,7 @@ class PlaySequence(_Strict):
 
 
 class StepCommand(_Strict):
-    direction: Literal[1, -1] = 1
+    direction: Annotated[Literal[1, -1], BeforeValidator(_json_integer)] = 1
 
 
 class CameraCommand(_Strict):
@@ -223,7 +223,7 @@ class CameraCommand(_Strict):
 
 
 class SpeedCommand(_Strict):
-    speed: float = Field(ge=SPEEDS[0], le=SPEEDS[1], examples=[0.5],
+    speed: StrictFloat = Field(ge=SPEEDS[0], le=SPEEDS[1], allow_inf_nan=False, examples=[0.5],
                          description="playback speed factor (1: grasps held 0.8 s, moves 1 s)")
 
 

@@ -74,6 +74,11 @@ def test_a_session_follows_its_commands(viewer_client: TestClient) -> None:
     ("camera", {"view": "front"}, "view"),
     ("speed", {"speed": 10}, "speed"),
     ("speed", {"speed": "fast"}, "speed"),
+    ("speed", {"speed": True}, "speed"),
+    ("speed", {"speed": "1.5"}, "speed"),
+    ("step", {"direction": True}, "direction"),
+    ("step", {"direction": "1"}, "direction"),
+    ("play", {"grasps": [22], "loop": 1}, "loop"),
 ])
 def test_bad_commands_name_their_field(
     viewer_client: TestClient, path: str, body: dict, field: str
