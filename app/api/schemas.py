@@ -173,19 +173,7 @@ class ClaimCreate(_Strict):
     lease_seconds: integer_from(1, MAX_LEASE_SECONDS) | None = None  # type: ignore[valid-type]
 
 
-def _required_text(field: str) -> dict[str, object]:
-    """A JSON Schema requiring `field` with something besides whitespace."""
-    return {"required": [field], "properties": {field: {"pattern": REQUIRED_TEXT_PATTERN}}}
-
-
 class SkipCreate(_Strict):
-    """A skipped query. services.skips.record checks who must be named; the schema states it:
-    the subject unless the reason is other, then notes saying why."""
-
-    model_config = ConfigDict(json_schema_extra={
-        "if": {"properties": {"reason": {"const": "other"}}},
-        "then": _required_text("notes"), "else": _required_text("subject")})
-
     object: ObjectId = Field(examples=["ball"])
     start: GraspId = Field(examples=[24])
     goal: GraspId = Field(examples=[27])

@@ -7,7 +7,6 @@ import re
 from pathlib import Path
 from typing import Any
 
-import jsonschema
 import pytest
 from fastapi.testclient import TestClient
 
@@ -118,29 +117,6 @@ def test_a_key_with_latin_1_letters_is_accepted(client: TestClient) -> None:
                            headers={"Idempotency-Key": "clé ü-1".encode("latin-1")},
                            json={"object": "ball", "sequence": [24, 14, 27], "subject": "S1"})
     assert response.status_code == 201, response.text
-
-
-SKIP = {"object": "ball", "start": 24, "goal": 27}
-
-
-@pytest.mark.parametrize(("fields", "accepted"), [
-    ({"reason": "could_not_do_it", "subject": "S1"}, True),
-    ({"reason": "could_not_do_it"}, False),
-    ({"reason": "dropped_object", "subject": "  "}, False),
-    ({"reason": "other", "notes": "the glove slipped"}, True),
-    ({"reason": "other", "subject": "S1"}, False),
-    ({"reason": "other", "notes": " \n"}, False),
-])
-def test_the_skip_schema_states_which_reason_needs_a_subject_or_notes(
-        client: TestClient, schema: dict[str, Any], fields: dict[str, str],
-        accepted: bool) -> None:
-    """A body the schema accepts is stored; one it refuses is a 422 (start != goal aside)."""
-    skip_schema = dict(schema["components"]["schemas"]["SkipCreate"],
-                       components=schema["components"])
-    body = SKIP | fields
-    valid = jsonschema.Draft202012Validator(skip_schema).is_valid(body)
-    response = client.post(f"{API}/queries/skips", json=body)
-    assert (valid, response.status_code) == (accepted, 201 if accepted else 422), response.text
 
 
 @pytest.mark.parametrize("query", [{"created_from": "0.5"}, {"created_before": "1700000000"},
