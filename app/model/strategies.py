@@ -67,6 +67,21 @@ def dirichlet_parameters(
     return alpha + object_counts(model, object_index) if policy == "learned" else alpha
 
 
+#: Below this, 1 / x overflows (a subnormal pseudo-count from a tiny prior strength).
+_RECIPROCAL_OVERFLOWS = 1.0 / np.finfo(np.float64).max
+
+
+def _log1p_reciprocal(x: NDArray[np.float64], where: NDArray[np.bool_]) -> NDArray[np.float64]:
+    """ln(1 + 1/x) where `where` (0 elsewhere): log1p(1/x), or ln(1 + x) - ln(x) where 1/x
+    would overflow."""
+    tiny = where & (x < _RECIPROCAL_OVERFLOWS)
+    normal = where & ~tiny
+    result = np.log1p(np.divide(1.0, x, where=normal, out=np.zeros_like(x)), where=normal,
+                      out=np.zeros_like(x))
+    np.subtract(np.log1p(x), np.log(x, where=tiny, out=np.ones_like(x)), out=result, where=tiny)
+    return result
+
+
 def expected_kl_reduction(alpha: NDArray[np.floating]) -> NDArray[np.float64]:
     """Given Dirichlet parameters alpha (..., K), return Tong & Koller's expected risk reduction
     (...) of one more observation, in nats (closed form; 0 where fewer than 2 alpha_k > 0).
@@ -93,11 +108,12 @@ def expected_kl_reduction(alpha: NDArray[np.floating]) -> NDArray[np.float64]:
     positive = alpha > 0
     total = alpha.sum(axis=-1)
     terms = np.zeros_like(alpha)
-    np.multiply(alpha * (alpha + 1.0), np.log1p(np.divide(1.0, alpha, where=positive,
-                out=np.zeros_like(alpha))), out=terms, where=positive)
+    np.multiply(alpha * (alpha + 1.0), _log1p_reciprocal(alpha, positive), out=terms,
+                where=positive)
     informative = positive.sum(axis=-1) > 1
     safe_total = np.where(informative, total, 1.0)
-    reduction = terms.sum(axis=-1) / (safe_total * (safe_total + 1.0)) - np.log1p(1.0 / safe_total)
+    reduction = (terms.sum(axis=-1) / (safe_total * (safe_total + 1.0))
+                 - _log1p_reciprocal(safe_total, np.ones_like(safe_total, dtype=bool)))
     # Cancellation can leave a hair below 0 when the reduction is ~1e-17.
     return np.where(informative, np.maximum(reduction, 0.0), 0.0)
 

@@ -59,3 +59,13 @@ def test_unknown_strategies_are_refused_naming_the_field(
     assert response.json()["detail"][0]["loc"] == location
     assert "expected-plan-change" in response.text
     assert client.get(f"{API}/settings").json() == before
+
+
+@pytest.mark.parametrize("strategy", ["expected-kl", "expected-kl-path"])
+def test_a_tiny_prior_strength_still_scores_every_query(client: TestClient,
+                                                        strategy: str) -> None:
+    """prior_strength 1e-320 makes subnormal pseudo-counts; every score stays a number (it was
+    null, against the schema: found by the long schemathesis run)."""
+    assert client.put(f"{API}/settings", json={"prior_strength": 1e-320}).status_code == 200
+    ranked = client.get(f"{API}/queries", params={"strategy": strategy, "limit": 10000}).json()
+    assert ranked and all(isinstance(query["score"], float) for query in ranked)

@@ -64,6 +64,14 @@ def test_expected_kl_reduction_hand_solved() -> None:
     assert_allclose(expected, 2 / 3 * math.log(2) - math.log(1.5))
 
 
+@pytest.mark.parametrize("alpha", [[1e-310, 2.0], [5e-324, 1.0], [5e-324, 5e-324, 3.0]])
+def test_expected_kl_reduction_is_finite_for_subnormal_pseudo_counts(alpha: list[float]) -> None:
+    """A tiny prior strength (PUT /settings allows any >= 0) gives subnormal alphas: 1 / alpha
+    overflows, the score must not (found by the long schemathesis run: a null score)."""
+    reduction = expected_kl_reduction(np.array(alpha))
+    assert np.isfinite(reduction) and reduction >= 0.0
+
+
 @settings(max_examples=60, deadline=None)
 @given(_ALPHAS)
 def test_expected_kl_reduction_equals_expected_kl_of_updated_mean(alpha: np.ndarray) -> None:
