@@ -3,6 +3,7 @@ schemathesis, from outside against a real `inhand serve`, finds nothing it does 
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
 
@@ -11,7 +12,7 @@ from fastapi.testclient import TestClient
 
 from app.config import Settings
 from app.main import create_app
-from tests.contract_fuzz import fuzz_lab
+from tests.contract_fuzz import CHECKS, format_totals, fuzz_lab
 
 API = "/api/v1"
 ERROR_BODY = {"$ref": "#/components/schemas/ErrorBody"}
@@ -88,6 +89,36 @@ def test_settings_ranges_are_in_the_schema(schema: dict[str, Any]) -> None:
     assert "p_easy > p_complex" in settings["description"]
 
 
+@pytest.mark.parametrize("path", ["/demonstrations", "/demonstrations/batch"])
+def test_the_idempotency_key_header_states_what_is_accepted(schema: dict[str, Any],
+                                                           path: str) -> None:
+    header = next(p for p in schema["paths"][f"{API}{path}"]["post"]["parameters"]
+                  if p["name"] == "idempotency-key")
+    key = header["schema"]["anyOf"][0]
+    assert (key["minLength"], key["maxLength"]) == (1, 128)
+    assert re.fullmatch(key["pattern"], "7f3c-9a1e_KEY.1")
+    for refused in (" ", " key", "key ", "k\x7fey", "k\xa0ey", "k\xadey"):
+        assert not re.match(key["pattern"], refused), repr(refused)
+
+
+@pytest.mark.parametrize("key", ["k" * 129, "k\xa0ey", "k\xadey", "k\x85ey"])
+def test_a_key_the_schema_refuses_is_a_422_naming_the_header(client: TestClient,
+                                                             key: str) -> None:
+    response = client.post(f"{API}/demonstrations",
+                           headers={"Idempotency-Key": key.encode("latin-1")},
+                           json={"object": "ball", "sequence": [24, 14, 27], "subject": "S1"})
+    assert response.status_code == 422, response.text
+    assert response.json()["detail"][0]["loc"] == ["header", "idempotency-key"]
+    assert client.get(f"{API}/demonstrations").json()["total"] == 0
+
+
+def test_a_key_with_latin_1_letters_is_accepted(client: TestClient) -> None:
+    response = client.post(f"{API}/demonstrations",
+                           headers={"Idempotency-Key": "clé ü-1".encode("latin-1")},
+                           json={"object": "ball", "sequence": [24, 14, 27], "subject": "S1"})
+    assert response.status_code == 201, response.text
+
+
 @pytest.mark.parametrize("query", [{"created_from": "0.5"}, {"created_before": "1700000000"},
                                    {"include_retracted": "yes"}, {"include_retracted": "1"},
                                    {"created_before": "0001-01-01T00:00:00+00:01"},
@@ -123,3 +154,6 @@ def test_schemathesis_finds_nothing_against_a_real_server(tmp_path: Path) -> Non
     run = fuzz_lab(tmp_path, max_examples=5, seed=1)
     assert run.returncode == 0, run.output[-20000:]
     assert run.cases > 1000, run.output[-2000:]
+    judged = {check for checks in run.checks.values() for check in checks}
+    assert judged >= set(CHECKS), format_totals(run.checks)
+    assert set(run.checks) >= {"coverage", "fuzzing", "stateful"}, format_totals(run.checks)
