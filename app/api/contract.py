@@ -24,6 +24,7 @@ from app.api.deps import (
     get_identity_or_none,
     get_read_session,
     get_write_session,
+    get_write_transaction,
     require_admin,
     require_executor,
     require_operator,
@@ -34,7 +35,8 @@ from app.api.middleware import CONTROL_CHARACTERS
 from app.api.schemas import CATALOG_KEY
 from app.services.catalog import Catalog
 
-_DATABASE = {get_cache, get_read_session, get_write_session, get_identity_or_none}
+_DATABASE = {get_cache, get_read_session, get_write_session, get_write_transaction,
+             get_identity_or_none}
 _ROLE_CHECKS = {require_operator, require_executor, require_admin}
 _ERROR_REF = {"$ref": "#/components/schemas/ErrorBody"}
 

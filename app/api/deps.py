@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-from typing import Annotated
+from collections.abc import Callable, Iterator
+from typing import Annotated, TypeVar
 
 from fastapi import Depends, Request
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
@@ -16,6 +16,8 @@ from app.db.engine import get_engine, session_scope
 from app.services.auth import Identity, authenticate, missing_token, require_role
 from app.services.lab_cache import LabCache, lab_cache
 from app.services.lab_state import LabSnapshot
+
+Answer = TypeVar("Answer")
 
 
 async def get_settings_dep(request: Request) -> Settings:
@@ -68,8 +70,33 @@ def get_write_session(settings: SettingsDep) -> Iterator[Session]:
         yield session
 
 
+class WriteTransaction:
+    """A write transaction not begun yet: `run(work)` takes the writer lock, runs
+    `work(session)` and commits before it returns, all in one hop to the thread pool (as a
+    sync session dependency and a sync route the same costs three: enter, route, exit)."""
+
+    def __init__(self, database_url: str) -> None:
+        self._database_url = database_url
+
+    async def run(self, work: Callable[[Session], Answer]) -> Answer:
+        """`work(session)`, committed (or rolled back on any error) before this returns."""
+
+        def in_transaction() -> Answer:
+            with session_scope(self._database_url, write=True) as session:
+                return work(session)
+
+        return await run_in_threadpool(in_transaction)
+
+
+async def get_write_transaction(settings: SettingsDep) -> WriteTransaction:
+    """The request's write transaction, begun only when the route runs it (after every
+    dependency, the role checks among them)."""
+    return WriteTransaction(settings.database_url)
+
+
 ReadSessionDep = Annotated[Session, Depends(get_read_session)]
 WriteSessionDep = Annotated[Session, Depends(get_write_session, scope="function")]
+WriteTransactionDep = Annotated[WriteTransaction, Depends(get_write_transaction)]
 
 
 #: Declares the Bearer token in the schema; the header is read as sent (below), so that a

@@ -1,22 +1,23 @@
-"""One demonstration's write (POST /demonstrations) on the DB-API connection, in a few calls.
+"""Demonstrations' writes (POST /demonstrations and /batch) on the DB-API connection.
 
-A demonstration bumps the revision, inserts its log row, adds its counts (eq. 17), releases the
-claim on its query and logs the write, all in the session's one transaction. Built and run
-through SQLAlchemy each of those statements costs ten times what the driver does with it, so
-here they are fixed SQL sent on the session's own DB-API connection (the drivers keep them
-prepared):
+Storing demonstrations bumps the revision, inserts their log rows, adds their counts (eq. 17),
+releases the claims on their queries and logs the writes, all in the session's one
+transaction. Built and run through SQLAlchemy each of those statements costs ten times what the
+driver does with it, so here they are fixed SQL sent on the session's own DB-API connection (the
+drivers keep them prepared), whether one demonstration or a batch of a thousand:
 
-- SQLite: five statements, each a few microseconds inside the database;
+- SQLite: the revision bump, one INSERT per log row, then one executemany per table, each row a
+  few microseconds inside the database;
 - PostgreSQL: two round trips: the revision bump, which takes the writers' row lock first (as
   every model-changing write does, so concurrent writers of several processes queue on it and
-  never deadlock on count rows), then one data-modifying CTE doing the rest.
-
-Batches (`db.repository`) keep SQLAlchemy's multi-row statements: their cost is per batch.
+  never deadlock on count rows), then one data-modifying CTE doing the rest, the rows arriving
+  as arrays.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections import Counter
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from datetime import datetime
 from functools import lru_cache
@@ -38,36 +39,46 @@ _ADD_COUNT = (
 _RELEASE_CLAIM = "DELETE FROM query_claims WHERE object_id = ? AND state = ? AND goal = ?"
 _LOG_WRITE = "INSERT INTO write_log (created_at, token_id, action, target) VALUES (?, ?, ?, ?)"
 
-#: PostgreSQL: everything but the revision bump in one round trip; the counts arrive as four
-#: arrays (state, goal, action, n), one element per parent set the demonstration updated.
+#: PostgreSQL: everything but the revision bump in one round trip, each table's rows as arrays
+#: (one element per row). The log rows are inserted in the order given, so their ids, drawn
+#: from the sequence in that order, sorted are the ids of the demonstrations as given.
 _POSTGRES_REST = """
 WITH demonstration AS (
     INSERT INTO demonstrations (object_id, sequence, start, goal, subject, operator, notes,
                                 created_at, token_id, stream_id)
-    VALUES (%(object_id)s, %(sequence)s, %(start)s, %(goal)s, %(subject)s, %(operator)s,
-            %(notes)s, %(created_at)s, %(token_id)s, %(stream_id)s)
+    SELECT o, q, s, g, sub, op, n, %(created_at)s::timestamptz, %(token_id)s::integer, st
+    FROM unnest(%(objects)s::text[], %(sequences)s::text[], %(starts)s::integer[],
+                %(goals)s::integer[], %(subjects)s::text[], %(operators)s::text[],
+                %(notes)s::text[], %(streams)s::text[])
+         WITH ORDINALITY AS given(o, q, s, g, sub, op, n, st, k)
+    ORDER BY k
     RETURNING id
 ), counted AS (
     INSERT INTO counts (object_id, state, goal, action, count)
-    SELECT %(object_id)s, s, g, a, n
-    FROM unnest(%(states)s::integer[], %(goals)s::integer[], %(actions)s::integer[],
-                %(counts)s::integer[]) AS added(s, g, a, n)
+    SELECT o, s, g, a, n
+    FROM unnest(%(count_objects)s::text[], %(count_states)s::integer[],
+                %(count_goals)s::integer[], %(count_actions)s::integer[],
+                %(counts)s::integer[]) AS added(o, s, g, a, n)
     ON CONFLICT (object_id, state, goal, action)
     DO UPDATE SET count = counts.count + excluded.count
 ), released AS (
-    DELETE FROM query_claims
-    WHERE object_id = %(object_id)s AND state = %(start)s AND goal = %(goal)s
+    DELETE FROM query_claims AS claim
+    USING unnest(%(objects)s::text[], %(starts)s::integer[], %(goals)s::integer[])
+          AS recorded(o, s, g)
+    WHERE claim.object_id = recorded.o AND claim.state = recorded.s AND claim.goal = recorded.g
 ), logged AS (
     INSERT INTO write_log (created_at, token_id, action, target)
-    VALUES (%(created_at)s, %(token_id)s, %(action)s, %(target)s)
+    SELECT %(created_at)s::timestamptz, %(token_id)s::integer, %(action)s::text, t
+    FROM unnest(%(targets)s::text[]) WITH ORDINALITY AS written(t, k)
+    ORDER BY k
 )
-SELECT id FROM demonstration
+SELECT id FROM demonstration ORDER BY id
 """
 
 
 @dataclass(frozen=True, slots=True)
 class DemonstrationWrite:
-    """What one demonstration stores: its log row, its counts and its write-log row."""
+    """What one demonstration stores: its log row, its counts and its write-log target."""
 
     object_id: str
     sequence: str
@@ -76,53 +87,67 @@ class DemonstrationWrite:
     subject: str
     operator: str
     notes: str
-    created_at: datetime
-    token_id: int | None
     stream_id: str | None
     #: n added to N[object, state, goal, action] for each (state, goal, action), n > 0.
     counts: Mapping[tuple[int, int, int], int]
-    action: str
     target: str
 
 
-def store_demonstration(session: Session, write: DemonstrationWrite) -> tuple[int, int]:
-    """Store one demonstration in the session's transaction (not committed); return the new
-    revision and the demonstration's id."""
-    if not write.counts or any(n <= 0 for n in write.counts.values()):
-        raise ValueError("a demonstration adds at least one count, each n > 0")
+def store_demonstrations(
+    session: Session, writes: Sequence[DemonstrationWrite], *, created_at: datetime,
+    token_id: int | None, action: str,
+) -> tuple[int, list[int]]:
+    """Store demonstrations under one new revision in the session's transaction (not
+    committed), all created at `created_at` by token `token_id`; return the revision and the
+    demonstrations' ids in the order given."""
+    if not writes or any(not w.counts or any(n <= 0 for n in w.counts.values())
+                         for w in writes):
+        raise ValueError("each demonstration adds at least one count, each n > 0")
     connection = session.connection()
     dialect = connection.dialect
-    created_at = _datetime_binder(dialect)(write.created_at)
+    stamp = _datetime_binder(dialect)(created_at)
+    counts: Counter[tuple[str, int, int, int]] = Counter()
+    for w in writes:
+        for (s, g, a), n in w.counts.items():
+            counts[w.object_id, s, g, a] += n
     cursor = connection.connection.driver_connection.cursor()  # type: ignore[union-attr]
     try:
         cursor.execute(_BUMP_REVISION)
         revision = int(cursor.fetchone()[0])
         if dialect.name == "sqlite":
-            return revision, _store_on_sqlite(cursor, write, created_at)
+            return revision, _store_on_sqlite(cursor, writes, counts, stamp, token_id, action)
         cursor.execute(_POSTGRES_REST, {
-            "object_id": write.object_id, "sequence": write.sequence, "start": write.start,
-            "goal": write.goal, "subject": write.subject, "operator": write.operator,
-            "notes": write.notes, "created_at": created_at, "token_id": write.token_id,
-            "stream_id": write.stream_id, "states": [s for s, _, _ in write.counts],
-            "goals": [g for _, g, _ in write.counts], "actions": [a for _, _, a in write.counts],
-            "counts": list(write.counts.values()), "action": write.action,
-            "target": write.target[:256]})
-        return revision, int(cursor.fetchone()[0])
+            "created_at": stamp, "token_id": token_id, "action": action,
+            "objects": [w.object_id for w in writes], "sequences": [w.sequence for w in writes],
+            "starts": [w.start for w in writes], "goals": [w.goal for w in writes],
+            "subjects": [w.subject for w in writes], "operators": [w.operator for w in writes],
+            "notes": [w.notes for w in writes], "streams": [w.stream_id for w in writes],
+            "count_objects": [m for m, _, _, _ in counts],
+            "count_states": [s for _, s, _, _ in counts],
+            "count_goals": [g for _, _, g, _ in counts],
+            "count_actions": [a for _, _, _, a in counts], "counts": list(counts.values()),
+            "targets": [w.target[:256] for w in writes]})
+        return revision, [int(row[0]) for row in cursor.fetchall()]
     finally:
         cursor.close()
 
 
-def _store_on_sqlite(cursor: Any, write: DemonstrationWrite, created_at: object) -> int:
-    """The four statements after the revision bump; the demonstration's id."""
-    cursor.execute(_INSERT_DEMONSTRATION, (
-        write.object_id, write.sequence, write.start, write.goal, write.subject, write.operator,
-        write.notes, created_at, write.token_id, write.stream_id))
-    demonstration_id = int(cursor.lastrowid)
-    cursor.executemany(_ADD_COUNT, [(write.object_id, s, g, a, n)
-                                    for (s, g, a), n in write.counts.items()])
-    cursor.execute(_RELEASE_CLAIM, (write.object_id, write.start, write.goal))
-    cursor.execute(_LOG_WRITE, (created_at, write.token_id, write.action, write.target[:256]))
-    return demonstration_id
+def _store_on_sqlite(
+    cursor: Any, writes: Sequence[DemonstrationWrite],
+    counts: Mapping[tuple[str, int, int, int], int], stamp: object, token_id: int | None,
+    action: str,
+) -> list[int]:
+    """The statements after the revision bump; the demonstrations' ids."""
+    ids = []
+    for w in writes:  # one execute each: executemany would not report the ids
+        cursor.execute(_INSERT_DEMONSTRATION, (
+            w.object_id, w.sequence, w.start, w.goal, w.subject, w.operator, w.notes, stamp,
+            token_id, w.stream_id))
+        ids.append(int(cursor.lastrowid))
+    cursor.executemany(_ADD_COUNT, [(*key, n) for key, n in counts.items()])
+    cursor.executemany(_RELEASE_CLAIM, [(w.object_id, w.start, w.goal) for w in writes])
+    cursor.executemany(_LOG_WRITE, [(stamp, token_id, action, w.target[:256]) for w in writes])
+    return ids
 
 
 @lru_cache(maxsize=4)

@@ -7,19 +7,17 @@ position (`services.catalog.Catalog`). Each reader makes one query.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any, Protocol
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field
-from sqlalchemy import Connection, func, insert, select, update
-from sqlalchemy.dialects import postgresql, sqlite
+from sqlalchemy import Connection, func, select, update
 from sqlalchemy.orm import Session
 
 from app.db.tables import (
     ALL_OBJECTS,
     CountRow,
-    DemonstrationRow,
     ExecutionRow,
     HyperparametersRow,
     PriorStrengthOverrideRow,
@@ -110,25 +108,6 @@ def bump_revision(session: Session) -> int:
     ).scalar_one())
 
 
-def add_counts(session: Session, increments: Mapping[tuple[str, int, int, int], int]) -> None:
-    """N[object, state, goal, action] += n (n > 0) for each ((object, state, goal, action),
-    n), rows created on demand: one INSERT ... ON CONFLICT DO UPDATE executed for all rows
-    rather than a read and a write each."""
-    if any(n <= 0 for n in increments.values()):
-        raise ValueError("add_counts adds; subtract_counts takes counts away")
-    upsert = (sqlite.insert if session.get_bind().dialect.name == "sqlite"
-              else postgresql.insert)
-    rows = [{"object_id": m, "state": i, "goal": f, "action": j, "count": n}
-            for (m, i, f, j), n in increments.items()]
-    if not rows:
-        return
-    statement = upsert(CountRow)
-    # One statement for every row set (cached compiled), the driver sending the rows at once.
-    session.connection().execute(statement.on_conflict_do_update(
-        index_elements=[CountRow.object_id, CountRow.state, CountRow.goal, CountRow.action],
-        set_={"count": CountRow.count + statement.excluded["count"]}), rows)
-
-
 def subtract_counts(session: Session, decrements: Mapping[tuple[str, int, int, int], int]) -> bool:
     """N[object, state, goal, action] -= n for each ((object, state, goal, action), n), one
     UPDATE each (a retraction touches a few); False, changing nothing the caller keeps, if a
@@ -140,14 +119,6 @@ def subtract_counts(session: Session, decrements: Mapping[tuple[str, int, int, i
                 update(CountRow).where(key).values(count=CountRow.count - n)).rowcount != 1:
             return False
     return True
-
-
-def insert_demonstrations(session: Session, rows: Sequence[Mapping[str, Any]]) -> list[int]:
-    """Insert demonstration rows (DemonstrationRow's columns) in multi-row statements; return
-    their ids in the order given."""
-    statement = insert(DemonstrationRow).returning(DemonstrationRow.id,
-                                                   sort_by_parameter_order=True)
-    return [int(i) for i in session.connection().execute(statement, list(rows)).scalars()]
 
 
 def read_hyperparameters(session: Session) -> Hyperparameters:

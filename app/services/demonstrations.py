@@ -12,12 +12,12 @@ from pydantic import BaseModel, Field
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
-from app.db.demonstration_write import DemonstrationWrite, store_demonstration
-from app.db.repository import add_counts, bump_revision, insert_demonstrations, subtract_counts
+from app.db.demonstration_write import DemonstrationWrite, store_demonstrations
+from app.db.repository import bump_revision, subtract_counts
 from app.db.tables import DemonstrationRow
 from app.model.learning import DemonstrationError, Observation, novel_observations, observations
-from app.services import claims, idempotency
-from app.services.auth import Identity, log_write, log_writes
+from app.services import idempotency
+from app.services.auth import Identity, log_write
 from app.services.errors import Conflict, InvalidInput, NotFound
 from app.services.lab_cache import LabCache
 from app.services.lab_state import LabSnapshot
@@ -124,19 +124,13 @@ def _updates(snapshot: LabSnapshot, observed: Sequence[Observation]) -> list[Par
             for o in observed]
 
 
-def _add_counts(
-    session: Session, changes: Sequence[tuple[str, Sequence[ParentSetUpdate]]], delta: int
+def _subtract_counts(
+    session: Session, object_id: str, updates: Sequence[ParentSetUpdate]
 ) -> None:
-    """Add delta (+1 or -1) to N[object, state, goal, action] for each update of each
-    (object, updates) (eq. 17): one upsert for them all when adding; Conflict if a count
-    would fall below zero."""
-    changed: Counter[tuple[str, int, int, int]] = Counter()
-    for object_id, updates in changes:
-        for u in updates:
-            changed[object_id, u.state, u.goal, u.action] += 1
-    if delta > 0:
-        add_counts(session, changed)
-    elif not subtract_counts(session, changed):
+    """Take away what a demonstration's updates added to N[object, state, goal, action]
+    (eq. 17); Conflict if a count would fall below zero."""
+    if not subtract_counts(session, Counter((object_id, u.state, u.goal, u.action)
+                                            for u in updates)):
         raise Conflict("stored counts disagree with the log; run `inhand db check`")
 
 
@@ -189,49 +183,27 @@ def _check(snapshot: LabSnapshot, r: Recording) -> _Checked:
 def _store(
     session: Session, cache: LabCache, checked: Sequence[_Checked], identity: Identity | None,
 ) -> list[DemonstrationRecorded]:
-    """Store validated recordings under one new revision with one statement per table (log
-    rows, counts, claims released, write log); the cache learns of them when the session
-    commits."""
-    revision = bump_revision(session)
-    now = datetime.now(UTC)
-    rows = []
+    """Store validated recordings under one new revision in a few driver calls
+    (`db.demonstration_write`: log rows, counts, claims released, write log); the cache learns
+    of them, in one update, when the session commits."""
+    operator = identity.name if identity else ""
+    writes, visited = [], []
     for c in checked:
-        grasp_ids = _visited(c.updated)
-        rows.append({
-            "object_id": c.recording.object_id, "sequence": format_sequence(grasp_ids),
-            "start": grasp_ids[0], "goal": grasp_ids[-1], "subject": c.recording.subject,
-            "operator": c.recording.operator or (identity.name if identity else ""),
-            "notes": c.recording.notes, "created_at": now,
-            "token_id": identity.token_id if identity else None,
-            "stream_id": c.recording.stream_id})
-    ids = insert_demonstrations(session, rows)
-    _add_counts(session, [(c.recording.object_id, c.updated) for c in checked], +1)
-    claims.release_all(session, [(r["object_id"], r["start"], r["goal"]) for r in rows])
-    log_writes(session, identity, "demonstration.record",
-               [f"{r['object_id']} {r['sequence']}" for r in rows])
+        r, grasp_ids = c.recording, _visited(c.updated)
+        sequence = format_sequence(grasp_ids)
+        visited.append(grasp_ids)
+        writes.append(DemonstrationWrite(
+            object_id=r.object_id, sequence=sequence, start=grasp_ids[0], goal=grasp_ids[-1],
+            subject=r.subject, operator=r.operator or operator, notes=r.notes,
+            stream_id=r.stream_id, counts=Counter((u.state, u.goal, u.action) for u in c.updated),
+            target=f"{r.object_id} {sequence}"))
+    revision, ids = store_demonstrations(
+        session, writes, created_at=datetime.now(UTC),
+        token_id=identity.token_id if identity else None, action="demonstration.record")
     cache.advance_all_after_commit(session, revision,
                                    [(c.object_index, c.observed) for c in checked], +1)
-    return [DemonstrationRecorded(id=i, start=r["start"], goal=r["goal"], updated=c.updated,
-                                  novel=c.novel) for i, r, c in zip(ids, rows, checked)]
-
-
-def _store_one(
-    session: Session, cache: LabCache, checked: _Checked, identity: Identity | None,
-) -> DemonstrationRecorded:
-    """Store one validated recording as `_store` does, in a few driver calls
-    (`db.demonstration_write`: a request's write costs what its statements cost)."""
-    r, grasp_ids = checked.recording, _visited(checked.updated)
-    sequence = format_sequence(grasp_ids)
-    counts = Counter((u.state, u.goal, u.action) for u in checked.updated)
-    revision, demonstration_id = store_demonstration(session, DemonstrationWrite(
-        object_id=r.object_id, sequence=sequence, start=grasp_ids[0], goal=grasp_ids[-1],
-        subject=r.subject, operator=r.operator or (identity.name if identity else ""),
-        notes=r.notes, created_at=datetime.now(UTC),
-        token_id=identity.token_id if identity else None, stream_id=r.stream_id,
-        counts=counts, action="demonstration.record", target=f"{r.object_id} {sequence}"))
-    cache.advance_after_commit(session, revision, checked.object_index, checked.observed, +1)
-    return DemonstrationRecorded(id=demonstration_id, start=grasp_ids[0], goal=grasp_ids[-1],
-                                 updated=checked.updated, novel=checked.novel)
+    return [DemonstrationRecorded(id=i, start=g[0], goal=g[-1], updated=c.updated, novel=c.novel)
+            for i, g, c in zip(ids, visited, checked)]
 
 
 def record(
@@ -249,7 +221,7 @@ def record(
     """Store a demonstration and its counts, release the claim on its query and log the write;
     the cache learns of it when the session commits."""
     recording = Recording(object_id, sequence, subject, notes, operator, stream_id)
-    return _store_one(session, cache, _check(cache.current(), recording), identity)
+    return _store(session, cache, [_check(cache.current(), recording)], identity)[0]
 
 
 def record_batch(
@@ -286,7 +258,7 @@ def retract(
     object_index, observed = checked_observations(snapshot, row.object_id,
                                                   parse_sequence(row.sequence))
     row.retracted_at = datetime.now(UTC)
-    _add_counts(session, [(row.object_id, _updates(snapshot, observed))], -1)
+    _subtract_counts(session, row.object_id, _updates(snapshot, observed))
     log_write(session, identity, "demonstration.retract", str(demonstration_id))
     cache.advance_after_commit(session, revision, object_index, observed, -1)
     return DemonstrationPublic.from_row(row)
@@ -357,7 +329,7 @@ def record_once(
     """Record, or with an Idempotency-Key already answered, replay the first answer; returns
     the answer and whether it is a replay."""
     recording = Recording(object_id, sequence, subject, notes, operator, stream_id)
-    return _once(session, idempotency_key, recording.request(), DemonstrationRecorded,
+    return _once(session, idempotency_key, recording.request, DemonstrationRecorded,
                  lambda: record(session=session, cache=cache, object_id=object_id,
                                 sequence=sequence, subject=subject, notes=notes,
                                 operator=operator, stream_id=stream_id, identity=identity))
@@ -378,19 +350,22 @@ def record_batch_once(
 ) -> tuple[DemonstrationBatchRecorded, bool]:
     """Record a batch, or with an Idempotency-Key already answered, replay the first answer;
     returns the answer and whether it is a replay."""
-    request = {"recordings": [r.request() for r in recordings]}
-    return _once(session, idempotency_key, request, DemonstrationBatchRecorded,
+    return _once(session, idempotency_key,
+                 lambda: {"recordings": [r.request() for r in recordings]},
+                 DemonstrationBatchRecorded,
                  lambda: DemonstrationBatchRecorded(recorded=record_batch(
                      session=session, cache=cache, recordings=recordings, identity=identity)))
 
 
 def _once(
-    session: Session, idempotency_key: str | None, request: dict[str, object],
+    session: Session, idempotency_key: str | None, request: Callable[[], dict[str, object]],
     answer_type: type[Answer], run: Callable[[], Answer],
 ) -> tuple[Answer, bool]:
-    """`run()`, unless the key was answered already: then that answer (and True)."""
+    """`run()`, unless the key was answered already: then that answer (and True). The
+    submission as the key's hash covers it, `request()`, is built only when there is a key."""
     if idempotency_key is not None:
-        stored = idempotency.reserve(session, idempotency_key, idempotency.request_hash(request))
+        stored = idempotency.reserve(session, idempotency_key,
+                                     idempotency.request_hash(request()))
         if stored is not None:
             return answer_type.model_validate_json(stored.response), True
     answer = run()

@@ -9,7 +9,13 @@ from fastapi.testclient import TestClient
 from sqlalchemy import select
 
 from app.api.contract import api_routes, dependency_calls
-from app.api.deps import get_write_session, require_admin, require_executor, require_operator
+from app.api.deps import (
+    get_write_session,
+    get_write_transaction,
+    require_admin,
+    require_executor,
+    require_operator,
+)
 from app.config import Settings
 from app.db.engine import _writer_lock, session_scope
 from app.db.tables import ApiTokenRow, DemonstrationRow, WriteLogRow
@@ -114,6 +120,10 @@ def test_request_body_limit(client):
     assert client.get(f"{API}/demonstrations").json()["total"] == 0
 
 
+#: The dependencies that open a write session (the transaction's begins when the route runs
+#: it, after every dependency: listed after the role check all the same).
+_WRITE_OPENERS = {get_write_session, get_write_transaction}
+
 #: Concrete values of the write routes' path parameters.
 _PATH_VALUES = {"demonstration_id": "1", "token_id": "1", "from_grasp": "24", "to_grasp": "14",
                 "object_id": "ball", "start": "24", "goal": "14", "subject": "S1"}
@@ -123,7 +133,7 @@ def _write_routes(app) -> list[tuple[str, str]]:
     """(method, url) of every operation that opens a write session."""
     routes = []
     for route in api_routes(app):
-        if get_write_session in set(dependency_calls(route.dependant)):
+        if _WRITE_OPENERS & set(dependency_calls(route.dependant)):
             url = route.path_format.format(**_PATH_VALUES)
             routes += [(method, url) for method in route.methods]
     return routes
@@ -136,10 +146,11 @@ def test_every_write_route_authorises_before_it_opens_its_session(settings):
     checked = 0
     for route in api_routes(app):
         calls = list(dependency_calls(route.dependant))
-        if get_write_session in calls:
+        opener = next((call for call in calls if call in _WRITE_OPENERS), None)
+        if opener is not None:
             roles = [calls.index(check) for check in (require_operator, require_executor,
                                                       require_admin) if check in calls]
-            assert roles and max(roles) < calls.index(get_write_session), route.path_format
+            assert roles and max(roles) < calls.index(opener), route.path_format
             checked += 1
     assert checked >= 12
 

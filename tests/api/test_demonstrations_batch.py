@@ -131,9 +131,8 @@ def _stored_rows(database_url: str) -> list[tuple]:
 def test_one_request_stores_the_same_rows_as_a_batch_of_one(
     client: TestClient, database_url: str
 ) -> None:
-    """POST /demonstrations writes on the driver (db.demonstration_write), the batch through
-    SQLAlchemy: the same recording of a claimed query leaves the same rows and releases the
-    claim."""
+    """One request and a batch of one recording of a claimed query leave the same rows and
+    release the claim (both write on the driver, `db.demonstration_write`)."""
     stored = []
     for batch in (False, True):
         before = _revision(client)

@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Annotated
 
 from fastapi import APIRouter, Header, Query, Response
+from pydantic import BaseModel
 
 from app.api.contract import error_responses, link
 from app.api.deps import (
@@ -14,6 +15,7 @@ from app.api.deps import (
     ReadSessionDep,
     TokenHolder,
     WriteSessionDep,
+    WriteTransactionDep,
 )
 from app.api.schemas import (
     DemonstrationBatchCreate,
@@ -39,47 +41,51 @@ from app.services.demonstrations import (
 router = APIRouter(prefix="/demonstrations", tags=["demonstrations"], route_class=StrictJsonRoute)
 
 
+def _created(answer: BaseModel, replayed: bool) -> Response:
+    """The 201 of a write as JSON encoded straight from the service's answer (already of the
+    documented response model, so FastAPI's second validation and encoding are skipped)."""
+    return Response(answer.model_dump_json(), status_code=201, media_type="application/json",
+                    headers={"Idempotent-Replay": "true"} if replayed else None)
+
+
 @router.post("", response_model=DemonstrationRecorded, status_code=201, responses={
     201: {"description": "Recorded and committed", "links": {
         "GetDemonstration": link("get_demonstration", demonstration_id="/id"),
         "RetractDemonstration": link("retract_demonstration", demonstration_id="/id")}},
     **error_responses(409)})
-def record(
-    identity: Operator, body: DemonstrationCreate, session: WriteSessionDep, cache: CacheDep,
-    response: Response,
+async def record(
+    identity: Operator, body: DemonstrationCreate, transaction: WriteTransactionDep,
+    cache: CacheDep,
     idempotency_key: Annotated[str | None, Header(
         description="Any unique string per submission: a retry with the same key returns the "
                     "first answer and stores nothing twice")] = None,
-) -> DemonstrationRecorded:
+) -> Response:
     """Store an observed sequence; every transition updates its parent set's counts. A 201
     means the demonstration and its counts are committed."""
-    recorded, replayed = demonstrations.record_once(
+    recorded, replayed = await transaction.run(lambda session: demonstrations.record_once(
         session=session, cache=cache, idempotency_key=idempotency_key, object_id=body.object,
         sequence=body.sequence, subject=body.subject, notes=body.notes, operator=body.operator,
-        stream_id=body.stream_id, identity=identity)
-    if replayed:
-        response.headers["Idempotent-Replay"] = "true"
-    return recorded
+        stream_id=body.stream_id, identity=identity))
+    return _created(recorded, replayed)
 
 
 @router.post("/batch", response_model=DemonstrationBatchRecorded, status_code=201,
              responses=error_responses(409))
-def record_batch(
-    identity: Operator, body: DemonstrationBatchCreate, session: WriteSessionDep,
-    cache: CacheDep, response: Response,
+async def record_batch(
+    identity: Operator, body: DemonstrationBatchCreate, transaction: WriteTransactionDep,
+    cache: CacheDep,
     idempotency_key: Annotated[str | None, Header(
         description="Any unique string per batch: a retry with the same key returns the "
                     "first answer and stores nothing twice")] = None,
-) -> DemonstrationBatchRecorded:
+) -> Response:
     """Store up to 1000 demonstrations in one transaction, all or none (a bad one is named by
     its index in `recordings`). A 201 means every one and its counts are committed."""
-    recorded, replayed = demonstrations.record_batch_once(
+    recordings = [Recording(r.object, r.sequence, r.subject, r.notes, r.operator, r.stream_id)
+                  for r in body.recordings]
+    recorded, replayed = await transaction.run(lambda session: demonstrations.record_batch_once(
         session=session, cache=cache, idempotency_key=idempotency_key, identity=identity,
-        recordings=[Recording(r.object, r.sequence, r.subject, r.notes, r.operator,
-                              r.stream_id) for r in body.recordings])
-    if replayed:
-        response.headers["Idempotent-Replay"] = "true"
-    return recorded
+        recordings=recordings))
+    return _created(recorded, replayed)
 
 
 @router.get("", response_model=DemonstrationPage)
