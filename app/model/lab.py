@@ -115,8 +115,7 @@ class LabModel:
             prior_plans=plan_table(_goal_slices(prior.q), np.repeat(success, n, axis=0), goals,
                                    horizon, "likelihood"),
             observed=observed, learned_slices=learned_slices,
-            learned_plans={key: _slice_plans(success, key, part, horizon)
-                           for key, part in learned_slices.items()},
+            learned_plans=_slices_plans(success, learned_slices, horizon),
             weak_prior=weak_prior, prior_cache={"prior": prior}, prior_tables={},
         )
         self._cache.update(learned=learned, counts=np.asarray(counts, dtype=np.int64))
@@ -436,12 +435,18 @@ def _differing_slices(
     return sorted(set(observed) | weak)
 
 
-def _slice_plans(
-    success: NDArray[np.float64], key: SliceKey, part: Policy, horizon: int
-) -> PlanTable:
-    """The PlanTable of one (object, goal) slice of a policy."""
-    m, f = key
-    return plan_table(part.q[None], success[m][None], np.array([f]), horizon, "likelihood")
+def _slices_plans(
+    success: NDArray[np.float64], parts: Mapping[SliceKey, Policy], horizon: int
+) -> dict[SliceKey, PlanTable]:
+    """The PlanTable of each (object, goal) slice of a policy, built as one stack (one
+    vectorised pass however many slices a batch of demonstrations touched); each a view."""
+    if not parts:
+        return {}
+    keys = list(parts)
+    table = plan_table(np.stack([parts[key].q for key in keys]),
+                       success[[m for m, _ in keys]], np.array([f for _, f in keys]), horizon,
+                       "likelihood")
+    return {key: _one_slice(table, index) for index, key in enumerate(keys)}
 
 
 def _update_learned(
@@ -453,6 +458,7 @@ def _update_learned(
 ) -> None:
     """Recompute the posterior (eq. 17) and the PlanTable of the given slices, in place."""
     n = model.n_grasps
+    parts: dict[SliceKey, Policy] = {}
     for key in keys:
         m, f = key
         if key not in counts and not model.weak_prior[m, f]:
@@ -460,9 +466,10 @@ def _update_learned(
             learned_plans.pop(key, None)
             continue
         observed = counts.get(key, np.zeros((n, n), dtype=np.int64))
-        part = posterior_policy(model._prior_slice(m, f), observed, model.prior_strength[m, :, f])
-        learned_slices[key] = part
-        learned_plans[key] = _slice_plans(model.success, key, part, model.horizon)
+        parts[key] = posterior_policy(model._prior_slice(m, f), observed,
+                                      model.prior_strength[m, :, f])
+    learned_slices.update(parts)
+    learned_plans.update(_slices_plans(model.success, parts, model.horizon))
 
 
 def _prior_plans(
