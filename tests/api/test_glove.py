@@ -8,6 +8,7 @@ import hashlib
 import json
 import math
 from pathlib import Path
+from urllib.parse import quote
 
 import numpy as np
 import pytest
@@ -299,6 +300,18 @@ def test_a_calibration_that_does_not_fit_its_stream_stores_nothing(
     response = client.post(f"{API}/subjects/S3/calibration", json=body)
     assert says in _refused(response, 422, location)
     assert client.get(f"{API}/subjects/S3/calibration").status_code == 404
+
+
+def test_a_subject_whose_name_holds_a_slash_has_its_own_calibration(client: TestClient) -> None:
+    # Subject names are free text; "/" in one, sent percent-encoded, is still that subject
+    # (it was routed past the API to the static pages and answered 405).
+    calibration = f"{API}/subjects/{quote('lab/S9', safe='')}/calibration"
+    assert client.get(calibration).status_code == 404
+    assert client.delete(calibration).status_code == 404
+    assert client.post(calibration, json=_calibration([24, 31])).status_code == 201
+    assert client.get(calibration).json()["subject"] == "lab/S9"
+    assert client.get(f"{API}/subjects/S9/calibration").status_code == 404
+    assert client.delete(calibration).status_code == 200
 
 
 def test_calibrations_need_a_token(anonymous_client: TestClient) -> None:

@@ -143,7 +143,7 @@ def recognise(
                                         subject=subject_id, where=where)
 
 
-@router.post("/subjects/{subject}/calibration", response_model=SubjectCalibrationPublic,
+@router.post("/subjects/{subject:path}/calibration", response_model=SubjectCalibrationPublic,
              status_code=201, responses=error_responses(415),
              openapi_extra=stream_request_body(CalibrationCreate, "grasps=24,14,27 in the query"))
 def calibrate(
@@ -164,7 +164,7 @@ def calibrate(
                                  grasps=held, identity=identity, where=where)
 
 
-@router.get("/subjects/{subject}/calibration", response_model=SubjectCalibrationPublic,
+@router.get("/subjects/{subject:path}/calibration", response_model=SubjectCalibrationPublic,
             responses=error_responses(404))
 def get_calibration(subject: SubjectPath, session: ReadSessionDep,
                     _reader: TokenHolder) -> SubjectCalibrationPublic:
@@ -172,7 +172,7 @@ def get_calibration(subject: SubjectPath, session: ReadSessionDep,
     return recognition.calibration(session, subject)
 
 
-@router.delete("/subjects/{subject}/calibration", response_model=SubjectCalibrationPublic,
+@router.delete("/subjects/{subject:path}/calibration", response_model=SubjectCalibrationPublic,
                responses=error_responses(404))
 def forget_calibration(identity: Operator, subject: SubjectPath,
                        session: WriteSessionDep) -> SubjectCalibrationPublic:
