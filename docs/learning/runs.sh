@@ -53,3 +53,20 @@ run batch-phone random expected-kl-path batch-expected-kl-path joint-expected-kl
 # The whole-lab campaign: the strategy also picks the object.
 run campaign random entropy expected-kl-path expected-plan-change -- --object all \
   --budget 600 --seeds 3 --checkpoint-every 100
+# expected-plan-change-ahead, the queue's default, on the other runs' populations too (so
+# summarize.py merges it as a column): the other seven objects, then the two populations, the
+# campaign and the ball to 2000 (which supersedes ball-ahead-1000).
+for object in key mug_handle mug_body pen ladle book bottle; do
+  run $object-ahead random expected-plan-change-ahead -- --object $object --budget 1000 \
+    --seeds 5 --checkpoint-every 50
+done
+for object in ball phone; do
+  run $object-shared-habit-ahead random expected-plan-change-ahead -- --object $object \
+    --budget 600 --seeds 5 --checkpoint-every 50 --subject-concentration 10000
+  run $object-own-habits-ahead random expected-plan-change-ahead -- --object $object \
+    --budget 600 --seeds 5 --checkpoint-every 50 --subject-concentration 3
+done
+run campaign-ahead random expected-plan-change-ahead -- --object all --budget 600 --seeds 3 \
+  --checkpoint-every 100
+run ball-ahead random expected-plan-change-ahead -- --object ball --budget 2000 --seeds 5 \
+  --checkpoint-every 50
