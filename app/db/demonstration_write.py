@@ -26,6 +26,7 @@ from typing import Any
 from sqlalchemy import Dialect
 from sqlalchemy.orm import Session
 
+from app.db.driver_errors import driver_errors
 from app.db.tables import DemonstrationRow
 
 _BUMP_REVISION = (
@@ -110,11 +111,22 @@ def store_demonstrations(
     for w in writes:
         for (s, g, a), n in w.counts.items():
             counts[w.object_id, s, g, a] += n
-    cursor = connection.connection.driver_connection.cursor()  # type: ignore[union-attr]
+    driver_connection = connection.connection.driver_connection
+    with driver_errors(dialect, connection.invalidate):
+        return _store(driver_connection, dialect.name, writes, counts, stamp, token_id, action)
+
+
+def _store(
+    driver_connection: Any, dialect_name: str, writes: Sequence[DemonstrationWrite],
+    counts: Mapping[tuple[str, int, int, int], int], stamp: object, token_id: int | None,
+    action: str,
+) -> tuple[int, list[int]]:
+    """The revision bump and the rest on the driver's connection; the revision and the ids."""
+    cursor = driver_connection.cursor()
     try:
         cursor.execute(_BUMP_REVISION)
         revision = int(cursor.fetchone()[0])
-        if dialect.name == "sqlite":
+        if dialect_name == "sqlite":
             return revision, _store_on_sqlite(cursor, writes, counts, stamp, token_id, action)
         cursor.execute(_POSTGRES_REST, {
             "created_at": stamp, "token_id": token_id, "action": action,

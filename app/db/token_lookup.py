@@ -8,6 +8,8 @@ from dataclasses import dataclass
 
 from sqlalchemy import Engine
 
+from app.db.driver_errors import driver_errors
+
 
 @dataclass(frozen=True, slots=True)
 class StoredToken:
@@ -28,12 +30,13 @@ def find_token(engine: Engine, token_hash: str) -> StoredToken | None:
     placeholder = "?" if engine.dialect.name == "sqlite" else "%s"
     connection = engine.raw_connection()
     try:
-        cursor = connection.cursor()
-        try:
-            cursor.execute(_SELECT.format(placeholder), (token_hash,))
-            row = cursor.fetchone()
-        finally:
-            cursor.close()
+        with driver_errors(engine.dialect, connection.invalidate):
+            cursor = connection.cursor()
+            try:
+                cursor.execute(_SELECT.format(placeholder), (token_hash,))
+                row = cursor.fetchone()
+            finally:
+                cursor.close()
     finally:
         connection.close()  # back to the pool, which rolls back whatever the driver began
     return None if row is None else StoredToken(int(row[0]), row[1], row[2], bool(row[3]))
