@@ -303,8 +303,8 @@ def test_a_calibration_that_does_not_fit_its_stream_stores_nothing(
 
 
 def test_a_subject_whose_name_holds_a_slash_has_its_own_calibration(client: TestClient) -> None:
-    # Subject names are free text; "/" in one, sent percent-encoded, is still that subject
-    # (it was routed past the API to the static pages and answered 405).
+    # Subject names are free text; "/" or a line break in one, sent percent-encoded, is still
+    # that subject (they were routed past the API to the static pages: 405, 404).
     calibration = f"{API}/subjects/{quote('lab/S9', safe='')}/calibration"
     assert client.get(calibration).status_code == 404
     assert client.delete(calibration).status_code == 404
@@ -312,6 +312,9 @@ def test_a_subject_whose_name_holds_a_slash_has_its_own_calibration(client: Test
     assert client.get(calibration).json()["subject"] == "lab/S9"
     assert client.get(f"{API}/subjects/S9/calibration").status_code == 404
     assert client.delete(calibration).status_code == 200
+    two_lines = f"{API}/subjects/{quote(chr(10).join(['S9', 'S10']), safe='')}/calibration"
+    assert client.post(two_lines, json=_calibration([24, 31])).status_code == 201
+    assert client.get(two_lines).json()["subject"] == "S9\nS10"
 
 
 def test_calibrations_need_a_token(anonymous_client: TestClient) -> None:

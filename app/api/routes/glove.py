@@ -9,6 +9,7 @@ from typing import Annotated, Any, TypeVar
 from fastapi import APIRouter, Depends, Query, Request
 from fastapi.exceptions import RequestValidationError
 from pydantic import BaseModel, ValidationError
+from starlette.convertors import Convertor, register_url_convertor
 
 from app.api.contract import error_responses
 from app.api.deps import (
@@ -35,6 +36,23 @@ from app.services.limits import MAX_NAME_LENGTH
 from app.services.recognition import HandPublic, RecognitionPublic, SubjectCalibrationPublic
 
 router = APIRouter(tags=["glove"], route_class=StrictJsonRoute)
+
+
+class TextConvertor(Convertor[str]):
+    """A path segment of free text, "/" and line breaks included (subject names are free text;
+    Starlette's str stops at "/" and its path at a line break), so that such a subject is
+    routed here and its name checked by the parameter's own rules."""
+
+    regex = "(?s:.+)"
+
+    def convert(self, value: str) -> str:
+        return value
+
+    def to_string(self, value: str) -> str:
+        return value
+
+
+register_url_convertor("text", TextConvertor())
 CSV_TYPES = ("text/csv", "application/csv")
 #: Paths whose bodies are streams, with the larger body limit (settings.max_stream_bytes).
 STREAM_PATHS = ("/recognitions", "/subjects/")
@@ -143,7 +161,7 @@ def recognise(
                                         subject=subject_id, where=where)
 
 
-@router.post("/subjects/{subject:path}/calibration", response_model=SubjectCalibrationPublic,
+@router.post("/subjects/{subject:text}/calibration", response_model=SubjectCalibrationPublic,
              status_code=201, responses=error_responses(415),
              openapi_extra=stream_request_body(CalibrationCreate, "grasps=24,14,27 in the query"))
 def calibrate(
@@ -164,7 +182,7 @@ def calibrate(
                                  grasps=held, identity=identity, where=where)
 
 
-@router.get("/subjects/{subject:path}/calibration", response_model=SubjectCalibrationPublic,
+@router.get("/subjects/{subject:text}/calibration", response_model=SubjectCalibrationPublic,
             responses=error_responses(404))
 def get_calibration(subject: SubjectPath, session: ReadSessionDep,
                     _reader: TokenHolder) -> SubjectCalibrationPublic:
@@ -172,7 +190,7 @@ def get_calibration(subject: SubjectPath, session: ReadSessionDep,
     return recognition.calibration(session, subject)
 
 
-@router.delete("/subjects/{subject:path}/calibration", response_model=SubjectCalibrationPublic,
+@router.delete("/subjects/{subject:text}/calibration", response_model=SubjectCalibrationPublic,
                responses=error_responses(404))
 def forget_calibration(identity: Operator, subject: SubjectPath,
                        session: WriteSessionDep) -> SubjectCalibrationPublic:
