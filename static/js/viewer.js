@@ -195,6 +195,7 @@ export class HandView {
     this.container.dataset.playing = String(Boolean(status?.playing));
     if (status) this.speed.value = String(status.speed);
     this.label.textContent = status ? this.caption(status) : "";
+    this.label.title = this.label.textContent;
     // The stand-in picture: the grasp shown (the first of a sequence) holding the object.
     const command = status?.command;
     if (command?.grasps.length) {
