@@ -29,9 +29,19 @@ async function plan(event) {
     const answer = await api.get("/plan", query);
     render(answer);
     hand.show(answer.start, answer.object); // the scene follows the plan shown
+    if (event) reveal(plans.closest("section"));
   } catch (error) {
     showError(form, error);
   }
+}
+
+/** Scroll the answer into view when its first sequences are below the fold (a laptop screen
+ * after Plan shows only the form): the answer is what the operator asked for. */
+function reveal(section) {
+  const firstRow = section.querySelector("tbody tr") ?? section;
+  if (firstRow.getBoundingClientRect().bottom <= window.innerHeight) return;
+  const still = window.matchMedia("(prefers-reduced-motion: reduce)").matches;
+  section.scrollIntoView({ block: "start", behavior: still ? "auto" : "smooth" });
 }
 
 // Why the first sequence of each order is first, in the operator's words.

@@ -307,7 +307,9 @@ function renderSession() {
     : "Session: none yet";
   summary.append(el("span", { class: "target" }, each));
   const current = form.subject.value.trim();
-  document.querySelector("#session-subjects").replaceChildren(...[...counts].map(
+  // The current subject first: on a narrow header the list is cut at its end.
+  const ordered = [...counts].sort(([a], [b]) => (b === current) - (a === current));
+  document.querySelector("#session-subjects").replaceChildren(...ordered.map(
     ([subject, count]) => el("li", { class: subject === current ? "current" : "",
       dataset: { subject, count } },
     el("span", { class: "who" }, subject),

@@ -81,6 +81,11 @@ def test_the_session_counts_per_subject_and_undoes_its_last_recording(
         assert_no_sideways_scroll(page)
         expect(page.locator("#submit")).to_be_in_viewport()
         expect(page.locator("#undo-recording")).to_be_in_viewport()
+        # The current subject's count is whole, left of the undo button (not cut by it).
+        count = page.locator("#session-subjects li.current .count").bounding_box()
+        undo = page.locator("#undo-recording").bounding_box()
+        assert count is not None and undo is not None
+        assert count["x"] + count["width"] <= undo["x"]
         screenshot(page, f"record-session-{width}x{height}")
 
     # Undo (Alt+Z) asks first, then retracts the last recording as the Data page does.

@@ -160,6 +160,13 @@ def test_plan_page_names_its_order_and_switches_between_orders(page: Page, lab: 
     assert _shown_sequences(page) == [s["grasps"] for s in likeliest]
     assert "order=likelihood" in page.url
     screenshot(page, "plan-orders")
+    # On a laptop screen the answer is below the form: Plan brings its first rows into view.
+    page.set_viewport_size({"width": 1024, "height": 700})
+    page.evaluate("window.scrollTo(0, 0)")
+    page.get_by_label("most likely to succeed").check()
+    page.get_by_role("button", name="Plan", exact=True).click()
+    expect(page.locator("#order-reason")).to_contain_text("By probability of success")
+    expect(page.locator("#plan-table tbody tr").first).to_be_in_viewport(ratio=1)
     # The review's example: the likeliest pen sequence 24 -> 20 is the direct, unsure move.
     assert generated[0]["success_probability"] > likeliest[0]["success_probability"]
 
