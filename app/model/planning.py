@@ -35,9 +35,12 @@ the search its bounds; replanning from an intermediate grasp is a plan from ther
 from __future__ import annotations
 
 import heapq
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from itertools import compress
+from math import prod
+from operator import itemgetter
 from typing import Literal, NamedTuple, get_args
 
 import numpy as np
@@ -394,9 +397,22 @@ def _round_up(values: NDArray[np.float64]) -> NDArray[np.float32]:
 
 _Move = tuple[float, int, float]
 _Factors = tuple[float, float, float]
+#: A listed continuation: its product of R (right to left), its grasps, and the W, P and choice
+#: ratio factors of its steps (to score a chain that ends with it without reading its rows).
+_Continuation = tuple[float, tuple[int, ...], tuple[float, ...], tuple[float, ...],
+                      tuple[float, ...]]
+#: A search's chain: its grasps, its first move and the continuation after that move.
+_Found = tuple[tuple[int, ...], int, _Continuation]
 
 #: The step factor (of `SliceRows.steps`) whose product each order ranks chains by.
 _ORDER_FACTOR: dict[PlanOrder, int] = {"likelihood": 0, "success": 1, "policy": 2}
+#: The PlannedSequence field holding that product.
+_ORDER_COLUMN: dict[PlanOrder, int] = {order: 1 + factor for order, factor in _ORDER_FACTOR.items()}
+
+#: The search's floor under the k-th product: the tie rule's (1 - TIE_TOLERANCE) and a margin
+#: far above the rounding by which products taken right to left and left to right differ (a
+#: few ulps over D factors), so that no chain the rule keeps is missed.
+_SCAN_FLOOR = (1.0 - TIE_TOLERANCE) * (1.0 - 1e-12)
 
 
 class Children(dict[tuple[int, int], list[_Move]]):
@@ -421,6 +437,66 @@ class Children(dict[tuple[int, int], list[_Move]]):
         return found
 
 
+class Continuations:
+    """The simple chains from each grasp to the goal within r < D moves, best first by the
+    product of an order's ranking weights R taken right to left, each listed once a query first
+    needs it: the per-slice top-k programme over moves left that every start's search merges.
+
+    listed[r][g] : the chains from g listed so far (`_Continuation`). The chains from g within
+    r moves are the moves g -> j followed by a chain from j within r - 1 moves that avoids g, so
+    a lazy merge per (g, r) lists them: its heap holds one entry per opened move (its next
+    chain that avoids g, keyed by R[g, j] times that chain's product) and the best unopened
+    move keyed by its bound R[g, j] U_{r-1}(j) (`children`), which no chain through it exceeds.
+    Never r = D: the chains from a start within the whole horizon are a query's answer, which
+    each query merges afresh. The lock serialises the merges of the threads sharing a slice.
+    """
+
+    __slots__ = ("children", "horizon", "listed", "lock", "_frontier", "_steps")
+
+    def __init__(self, rows: SliceRows, order: PlanOrder, bounds: NDArray[np.float32],
+                 goal: int) -> None:
+        self.children = Children(lambda grasp: rows.moves(order, grasp), bounds.tolist())
+        self._steps = rows.steps
+        self.horizon = horizon = bounds.shape[0]
+        n_grasps = bounds.shape[1]
+        self.listed: list[list[list[_Continuation]]] = [
+            [[] for _ in range(n_grasps)] for _ in range(horizon)]
+        self._frontier: list[list[list[tuple[float, int, int]] | None]] = [
+            [None] * n_grasps for _ in range(horizon)]
+        for level in range(horizon):
+            self.listed[level][goal].append((1.0, (goal,), (), (), ()))
+            self._frontier[level][goal] = []  # the goal's one chain is itself
+        self.lock = threading.Lock()
+
+    def extend(self, grasp: int, level: int) -> bool:
+        """List the next chain from `grasp` within `level` moves; False if there is none."""
+        frontier = self._frontier[level][grasp]
+        moves = self.children[grasp, level - 1]
+        if frontier is None:
+            frontier = self._frontier[level][grasp] = [(-moves[0][0], 0, -1)] if moves else []
+        below = self.listed[level - 1]
+        while frontier:
+            _, taken, position = heapq.heappop(frontier)
+            _, j, weight = moves[taken]
+            if position < 0:  # the move's bound: open it, and its sibling becomes the next bound
+                if taken + 1 < len(moves):
+                    heapq.heappush(frontier, (-moves[taken + 1][0], taken + 1, -1))
+            listed = below[j]
+            after = position + 1
+            while after < len(listed) or self.extend(j, level - 1):
+                if grasp not in listed[after][1]:
+                    heapq.heappush(frontier, (-(weight * listed[after][0]), taken, after))
+                    break
+                after += 1
+            if position >= 0:
+                value, chain, ws, ps, cs = listed[position]
+                w, p, c = self._steps(grasp)[j]
+                self.listed[level][grasp].append(
+                    (weight * value, (grasp, *chain), (w, *ws), (p, *ps), (c, *cs)))
+                return True
+        return False
+
+
 class SliceRows:
     """The rows of one slice's W and P as Python floats, each row read on first use.
 
@@ -429,7 +505,7 @@ class SliceRows:
     Every number equals its array counterpart: the same IEEE products and quotients.
     """
 
-    __slots__ = ("_weights", "_success", "_steps", "_moves", "_children")
+    __slots__ = ("_weights", "_success", "_steps", "_moves", "_continuations")
 
     def __init__(self, weights: NDArray[np.floating], success: NDArray[np.floating]) -> None:
         self._weights = np.asarray(weights, dtype=np.float64)
@@ -438,7 +514,7 @@ class SliceRows:
         self._steps: list[dict[int, _Factors] | None] = [None] * n_grasps
         self._moves: dict[PlanOrder, list[dict[int, float] | None]] = {
             order: [None] * n_grasps for order in PLAN_ORDERS}
-        self._children: dict[PlanOrder, Children] = {}
+        self._continuations: dict[PlanOrder, Continuations] = {}
 
     def steps(self, grasp: int) -> dict[int, _Factors]:
         """{j: (W, P, choice ratio)} of the moves j != grasp with W[grasp, j] > 0: the factors
@@ -467,14 +543,14 @@ class SliceRows:
                                      if factors[column] > 0}
         return found
 
-    def children(self, order: PlanOrder, bounds: NDArray[np.float32]) -> Children:
-        """The moves of `order` from each (grasp, moves left), filled on first use; bounds :
-        (D, N) U_r of the order's PlanTable slice (read once per order: a slice's rows serve
-        one table per order)."""
-        found = self._children.get(order)
+    def continuations(self, order: PlanOrder, table: PlanTable, index: int) -> Continuations:
+        """The chains of `order` from each (grasp, moves left) to the goal, listed on first use,
+        bounded by slice `index` of the order's PlanTable (a slice's rows serve one table per
+        order)."""
+        found = self._continuations.get(order)
         if found is None:
-            found = self._children[order] = Children(lambda grasp: self.moves(order, grasp),
-                                                     bounds.tolist())
+            found = self._continuations[order] = Continuations(
+                self, order, table.bounds[index], table.goal.item(index))
         return found
 
     def score(self, chain: tuple[int, ...]) -> PlannedSequence:
@@ -546,11 +622,23 @@ def planned_sequences(
         return []
     if k == 1:
         return [first]
-    bounds = table.bounds[index]
     kept = rows()
-    others = _search(kept.children(order, bounds), start, goal, bounds.shape[0], k - 1,
-                     skip=first.grasps)
-    scored = [(value, kept.score(chain)) for value, chain in others]
+    others = _search(kept.continuations(order, table, index), start, k - 1, skip=first.grasps)
+    # Scored as `SliceRows.score` does (math.prod multiplies left to right from `start`), from
+    # the factors listed with each continuation. The order's own number then decides, by the
+    # k-th's tie floor, which others stay.
+    column = _ORDER_COLUMN[order]
+    first_steps = kept.steps(start)
+    scored = []
+    for grasps, j, (_, _, ws, ps, cs) in others:
+        w, p, c = first_steps[j]
+        sequence = PlannedSequence(grasps, prod(ws, start=w), prod(ps, start=p),
+                                   prod(cs, start=c))
+        scored.append((sequence[column], sequence))
+    scored.sort(key=itemgetter(0), reverse=True)
+    if len(scored) >= k:
+        tied_with = scored[k - 2][0] * (1.0 - TIE_TOLERANCE)
+        scored = [entry for entry in scored if entry[0] >= tied_with]
     return [first, *tie_broken(scored, order)[:k - 1]]
 
 
@@ -603,60 +691,55 @@ def _tie_sorted(entries: list[_Ranked],
 
 
 def _search(
-    children: Children,
+    continuations: Continuations,
     start: int,
-    goal: int,
-    horizon: int,
     k: int,
     skip: tuple[int, ...],
-) -> list[tuple[float, tuple[int, ...]]]:
-    """Best-first search for the k simple chains other than `skip` of highest product of the
-    ranking weights R, with their products; chains tied with the k-th (TIE_TOLERANCE) are
-    returned too, for `tie_broken` to order.
+) -> list[_Found]:
+    """The simple chains from `start` other than `skip` whose product of the ranking weights R
+    (right to left) may be among the k highest or tied with the k-th, with that product.
 
-    children[i, r] : the moves from i as (reach, j, R[i, j]) with reach = R[i, j] U_r(j) > 0,
-    highest first (U_r: the best product from j to the goal within r moves, an admissible bound).
-    A heap entry stands for one move from a prefix, keyed by (prefix's product) * reach, so
-    chains leave the heap best first. Children are taken lazily, best first: popping a move
-    pushes only the prefix's next move (its next sibling) and the new prefix's best move, so a
-    query costs ~2 entries per move of the chains it returns, however many moves each grasp has
-    (profiled: the cost is Python per heap entry).
+    A chain is a move start -> j and a continuation from j that avoids the start, so the search
+    scans the moves best bound first and each move's continuations best first (`Continuations`:
+    per slice, shared by every start), and stops a scan where nothing can reach the k-th product
+    found so far. The floor is a hair below the tie rule's (`_SCAN_FLOOR`), so that chains tied
+    with the k-th by the products taken left to right (`SliceRows.score`, the reported numbers)
+    are all returned; `planned_sequences` applies the exact rule on those.
     """
-    found: list[tuple[float, tuple[int, ...]]] = []
-    tied_with = 0.0  # once k are found: the k-th's product, below which nothing can tie
-    # Heap entries: (-key, prefix length, prefix, prefix product, prefix's moves, move taken).
-    frontier: list[tuple[float, int, tuple[int, ...], float, list[_Move], int]] = []
-    pop, push, pushpop = heapq.heappop, heapq.heappush, heapq.heappushpop
-    moves = children[start, horizon - 1]
-    entry = (-moves[0][0], 1, (start,), 1.0, moves, 0) if moves else None
-    while entry is not None and -entry[0] >= tied_with:
-        _, length, chain, probability, moves, taken = entry
-        entry = None
-        for sibling in range(taken + 1, len(moves)):
-            if moves[sibling][1] not in chain:
-                key = probability * moves[sibling][0]
-                if key >= tied_with:  # else neither it nor its later siblings can enter
-                    push(frontier, (-key, length, chain, probability, moves, sibling))
-                break
-        _, nxt, weight = moves[taken]
-        extended = probability * weight
-        grown = chain + (nxt,)
-        if nxt == goal:  # its key was its product: U_r(goal) = 1
-            if grown != skip:
-                found.append((extended, grown))
-                if len(found) == k:
-                    tied_with = extended * (1.0 - TIE_TOLERANCE)
-        elif length < horizon:  # a move is left
-            onward = children[nxt, horizon - length - 1]
-            for first, (reach, after, _) in enumerate(onward):
-                if after not in grown:
-                    # Often the best entry: heappushpop then hands it back untouched.
-                    entry = pushpop(frontier, (-extended * reach, length + 1, grown, extended,
-                                               onward, first))
+    horizon = continuations.horizon
+    moves = continuations.children[start, horizon - 1]
+    below = continuations.listed[horizon - 1]
+    extend = continuations.extend
+    found: list[tuple[float, _Found]] = []
+    highest: list[float] = []  # the k highest products found: a min-heap
+    floor = 0.0
+    with continuations.lock:
+        for reach, j, weight in moves:
+            if reach < floor:
+                break  # the moves come highest bound first: no later one can reach the floor
+            listed = below[j]
+            position = 0
+            while position < len(listed) or extend(j, horizon - 1):
+                entry = listed[position]
+                position += 1
+                value = weight * entry[0]
+                if value < floor:
                     break
-        if entry is None and frontier:
-            entry = pop(frontier)
-    return found
+                if start in entry[1]:
+                    continue
+                grown = (start, *entry[1])
+                if grown == skip:
+                    continue
+                found.append((value, (grown, j, entry)))
+                if len(highest) < k:
+                    heapq.heappush(highest, value)
+                elif value > highest[0]:
+                    heapq.heapreplace(highest, value)
+                else:
+                    continue
+                if len(highest) == k:
+                    floor = highest[0] * _SCAN_FLOOR
+    return [chain for value, chain in found if value >= floor]
 
 
 @dataclass(frozen=True, slots=True)
