@@ -401,8 +401,8 @@ _Factors = tuple[float, float, float]
 #: ratio factors of its steps (to score a chain that ends with it without reading its rows).
 _Continuation = tuple[float, tuple[int, ...], tuple[float, ...], tuple[float, ...],
                       tuple[float, ...]]
-#: A search's chain: its grasps, its first move and the continuation after that move.
-_Found = tuple[tuple[int, ...], int, _Continuation]
+#: A search's chain: its first move and the continuation after that move.
+_Found = tuple[int, _Continuation]
 
 #: The step factor (of `SliceRows.steps`) whose product each order ranks chains by.
 _ORDER_FACTOR: dict[PlanOrder, int] = {"likelihood": 0, "success": 1, "policy": 2}
@@ -627,65 +627,63 @@ def planned_sequences(
     # Scored as `SliceRows.score` does (math.prod multiplies left to right from `start`), from
     # the factors listed with each continuation. The order's own number then decides, by the
     # k-th's tie floor, which others stay.
-    column = _ORDER_COLUMN[order]
     first_steps = kept.steps(start)
     scored = []
-    for grasps, j, (_, _, ws, ps, cs) in others:
+    for j, (_, chain, ws, ps, cs) in others:
         w, p, c = first_steps[j]
-        sequence = PlannedSequence(grasps, prod(ws, start=w), prod(ps, start=p),
-                                   prod(cs, start=c))
-        scored.append((sequence[column], sequence))
-    scored.sort(key=itemgetter(0), reverse=True)
+        scored.append(PlannedSequence((start, *chain), prod(ws, start=w), prod(ps, start=p),
+                                      prod(cs, start=c)))
     if len(scored) >= k:
-        tied_with = scored[k - 2][0] * (1.0 - TIE_TOLERANCE)
-        scored = [entry for entry in scored if entry[0] >= tied_with]
+        value = itemgetter(_ORDER_COLUMN[order])
+        scored.sort(key=value, reverse=True)
+        tied_with = value(scored[k - 2]) * (1.0 - TIE_TOLERANCE)
+        scored = [sequence for sequence in scored if value(sequence) >= tied_with]
     return [first, *tie_broken(scored, order)[:k - 1]]
 
 
-_Ranked = tuple[float, PlannedSequence]
+#: A sequence's tie-break row: the numbers its order compares, key after key (higher first, each
+#: within TIE_TOLERANCE), then its grasps (lower first), then the sequence itself.
+_TieRow = tuple[float | tuple[int, ...] | PlannedSequence, ...]
 
-#: How ties on an order's own number are broken, key after key (higher first, each within
-#: TIE_TOLERANCE), then lexicographically: policy alternatives surer, likelier, shorter; the
-#: surest or likeliest chains shorter first (fewer transitions), then by the other product.
-_TIE_KEYS: dict[PlanOrder, tuple[Callable[[_Ranked], float], ...]] = {
-    "policy": (lambda e: e[0], lambda e: e[1].success_probability,
-               lambda e: e[1].policy_probability, lambda e: 1.0 / len(e[1].grasps)),
-    "success": (lambda e: e[0], lambda e: 1.0 / len(e[1].grasps),
-                lambda e: e[1].policy_probability),
-    "likelihood": (lambda e: e[0], lambda e: 1.0 / len(e[1].grasps),
-                   lambda e: e[1].success_probability),
+#: How ties on an order's own number are broken, key after key, then lexicographically:
+#: policy alternatives surer, likelier, shorter; the surest or likeliest chains shorter first
+#: (fewer transitions), then by the other product.
+_TIE_ROWS: dict[PlanOrder, Callable[[PlannedSequence], _TieRow]] = {
+    "policy": lambda s: (s.choice_score, s.success_probability, s.policy_probability,
+                         1.0 / len(s.grasps), s.grasps, s),
+    "success": lambda s: (s.success_probability, 1.0 / len(s.grasps), s.policy_probability,
+                          s.grasps, s),
+    "likelihood": lambda s: (s.policy_probability, 1.0 / len(s.grasps),
+                             s.success_probability, s.grasps, s),
 }
 
 
-def tie_broken(ranked: list[_Ranked], order: PlanOrder) -> list[PlannedSequence]:
-    """The sequences best first by their ranking value, ties broken by `_TIE_KEYS[order]`, so
-    that the order never falls to float noise or to the search's order."""
-    return [sequence for _, sequence in _tie_sorted(ranked, _TIE_KEYS[order])]
+def tie_broken(sequences: list[PlannedSequence], order: PlanOrder) -> list[PlannedSequence]:
+    """The sequences best first by their order's number, ties broken by `_TIE_ROWS[order]`,
+    so that the order never falls to float noise or to the search's order."""
+    row = _TIE_ROWS[order]
+    return [ranked[-1] for ranked in _tie_sorted([row(s) for s in sequences], 0)]
 
 
-def _tie_sorted(entries: list[_Ranked],
-                keys: tuple[Callable[[_Ranked], float], ...]) -> list[_Ranked]:
-    """`entries` sorted by each key (higher first) in turn, a key's runs of tied values ordered
-    by the next key, the last runs by their grasps."""
-    if not keys:
-        return sorted(entries, key=lambda e: e[1].grasps)
-    key, rest = keys[0], keys[1:]
-    values = [key(e) for e in entries]
-    if all(later < earlier * (1.0 - TIE_TOLERANCE)
-           for earlier, later in zip(values, values[1:], strict=False)):
-        return entries  # best first already (as the search finds them), and nothing tied
-    valued = sorted(zip(values, entries, strict=True), key=lambda pair: -pair[0])
-    listed: list[_Ranked] = []
-    start = 0
-    while start < len(valued):
-        floor = valued[start][0] * (1.0 - TIE_TOLERANCE)
+def _tie_sorted(rows: list[_TieRow], depth: int) -> list[_TieRow]:
+    """`rows` sorted by their field `depth` (higher first), each run of values tied with the
+    run's first ordered by the next field, the last runs by their grasps (lower first)."""
+    if len(rows) < 2:
+        return rows
+    if depth == len(rows[0]) - 2:
+        return sorted(rows, key=itemgetter(depth))
+    rows = sorted(rows, key=itemgetter(depth), reverse=True)  # stable, as the ascending sort
+    listed: list[_TieRow] = []
+    start, count = 0, len(rows)
+    while start < count:
+        floor = rows[start][depth] * (1.0 - TIE_TOLERANCE)
         end = start + 1
-        while end < len(valued) and valued[end][0] >= floor:
+        while end < count and rows[end][depth] >= floor:
             end += 1
         if end - start > 1:
-            listed += _tie_sorted([e for _, e in valued[start:end]], rest)
+            listed += _tie_sorted(rows[start:end], depth + 1)
         else:
-            listed.append(valued[start][1])
+            listed.append(rows[start])
         start = end
     return listed
 
@@ -710,6 +708,7 @@ def _search(
     moves = continuations.children[start, horizon - 1]
     below = continuations.listed[horizon - 1]
     extend = continuations.extend
+    rest = skip[1:]
     found: list[tuple[float, _Found]] = []
     highest: list[float] = []  # the k highest products found: a min-heap
     floor = 0.0
@@ -725,12 +724,9 @@ def _search(
                 value = weight * entry[0]
                 if value < floor:
                     break
-                if start in entry[1]:
+                if start in entry[1] or entry[1] == rest:
                     continue
-                grown = (start, *entry[1])
-                if grown == skip:
-                    continue
-                found.append((value, (grown, j, entry)))
+                found.append((value, (j, entry)))
                 if len(highest) < k:
                     heapq.heappush(highest, value)
                 elif value > highest[0]:
