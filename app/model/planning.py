@@ -39,7 +39,7 @@ import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from itertools import compress
-from math import prod
+import math
 from operator import itemgetter
 from typing import Literal, NamedTuple, get_args
 
@@ -631,11 +631,11 @@ def planned_sequences(
     scored = []
     for j, (_, chain, ws, ps, cs) in others:
         w, p, c = first_steps[j]
-        scored.append(PlannedSequence((start, *chain), prod(ws, start=w), prod(ps, start=p),
-                                      prod(cs, start=c)))
+        scored.append(PlannedSequence((start, *chain), math.prod(ws, start=w),
+                                      math.prod(ps, start=p), math.prod(cs, start=c)))
+    value = itemgetter(_ORDER_COLUMN[order])
+    scored.sort(key=value, reverse=True)
     if len(scored) >= k:
-        value = itemgetter(_ORDER_COLUMN[order])
-        scored.sort(key=value, reverse=True)
         tied_with = value(scored[k - 2]) * (1.0 - TIE_TOLERANCE)
         scored = [sequence for sequence in scored if value(sequence) >= tied_with]
     return [first, *tie_broken(scored, order)[:k - 1]]
@@ -661,6 +661,13 @@ _TIE_ROWS: dict[PlanOrder, Callable[[PlannedSequence], _TieRow]] = {
 def tie_broken(sequences: list[PlannedSequence], order: PlanOrder) -> list[PlannedSequence]:
     """The sequences best first by their order's number, ties broken by `_TIE_ROWS[order]`,
     so that the order never falls to float noise or to the search's order."""
+    column, earlier = _ORDER_COLUMN[order], math.inf
+    for sequence in sequences:  # most often best first already and nothing tied: kept as is
+        if sequence[column] >= earlier * (1.0 - TIE_TOLERANCE):
+            break
+        earlier = sequence[column]
+    else:
+        return sequences
     row = _TIE_ROWS[order]
     return [ranked[-1] for ranked in _tie_sorted([row(s) for s in sequences], 0)]
 
