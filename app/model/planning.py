@@ -35,11 +35,11 @@ the search its bounds; replanning from an intermediate grasp is a plan from ther
 from __future__ import annotations
 
 import heapq
+import math
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from itertools import compress
-import math
 from operator import itemgetter
 from typing import Literal, NamedTuple, get_args
 
@@ -406,8 +406,10 @@ _Found = tuple[int, _Continuation]
 
 #: The step factor (of `SliceRows.steps`) whose product each order ranks chains by.
 _ORDER_FACTOR: dict[PlanOrder, int] = {"likelihood": 0, "success": 1, "policy": 2}
-#: The PlannedSequence field holding that product.
-_ORDER_COLUMN: dict[PlanOrder, int] = {order: 1 + factor for order, factor in _ORDER_FACTOR.items()}
+#: The PlannedSequence field holding that product, and its getter.
+_ORDER_COLUMN: dict[PlanOrder, int] = {order: 1 + factor
+                                      for order, factor in _ORDER_FACTOR.items()}
+_ORDER_VALUE = {order: itemgetter(column) for order, column in _ORDER_COLUMN.items()}
 
 #: The search's floor under the k-th product: the tie rule's (1 - TIE_TOLERANCE) and a margin
 #: far above the rounding by which products taken right to left and left to right differ (a
@@ -633,7 +635,7 @@ def planned_sequences(
         w, p, c = first_steps[j]
         scored.append(PlannedSequence((start, *chain), math.prod(ws, start=w),
                                       math.prod(ps, start=p), math.prod(cs, start=c)))
-    value = itemgetter(_ORDER_COLUMN[order])
+    value = _ORDER_VALUE[order]
     scored.sort(key=value, reverse=True)
     if len(scored) >= k:
         tied_with = value(scored[k - 2]) * (1.0 - TIE_TOLERANCE)
