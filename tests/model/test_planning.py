@@ -19,6 +19,8 @@ from app.model.planning import (
     best_sequences,
     choice_ratios,
     generated_chains,
+    plan_table,
+    planned_sequences,
     ranking_weights,
     sample_sequences,
 )
@@ -101,6 +103,19 @@ def test_horizon_limits_the_number_of_moves() -> None:
     assert best_sequences(chain, np.ones((6, 6)), 0, 5, horizon=5)[0].grasps == (0, 1, 2, 3, 4, 5)
 
 
+def test_an_alternative_tied_with_the_last_one_kept_is_weighed_by_the_tie_rule() -> None:
+    """0 -> 2 -> 3 falls short of 0 -> 1 -> 3 by a relative 1e-12, within TIE_TOLERANCE: the
+    surer of the two is the one alternative, though the search meets the other first."""
+    weights = np.zeros((4, 4))
+    weights[0, 3], weights[0, 1], weights[1, 3] = 0.9, 0.5, 0.6
+    weights[0, 2], weights[2, 3] = 0.6, 0.5 * (1.0 - 1e-12)
+    success = np.full((4, 4), 0.5)
+    success[2, 3] = 0.9
+    planned = best_sequences(weights, success, 0, 3, horizon=2, k=2, order="likelihood")
+    assert [s.grasps for s in planned] == [(0, 3), (0, 2, 3)]
+    assert_plans_match_enumeration(planned, weights, success, 0, 3, 2, 2, "likelihood")
+
+
 def test_start_equal_to_goal_is_the_one_grasp_sequence() -> None:
     [only] = best_sequences(_TRAP, np.ones((4, 4)), 2, 2, horizon=5, k=3)
     assert only.grasps == (2,) and only.policy_probability == 1.0
@@ -130,6 +145,27 @@ def test_every_order_equals_enumeration_of_all_chains(success, horizon, k, order
         weights = initial_policy(action_values(success, horizon)).q[0, :, goal, :]
     planned = best_sequences(weights, success[0], start, goal, horizon, k, order=order)
     assert_plans_match_enumeration(planned, weights, success[0], start, goal, horizon, k, order)
+
+
+@settings(max_examples=60, deadline=None)
+@given(success_tensors(max_objects=1, max_grasps=6), st.integers(1, 4),
+       st.sampled_from(PLAN_ORDERS), st.data())
+def test_queries_sharing_a_slice_s_rows_each_equal_enumeration(success, horizon, order,
+                                                               data) -> None:
+    """The continuations a slice's queries list are shared by the next ones (any start, any k,
+    in any order): each answer is still the enumeration's, as from fresh rows."""
+    n = success.shape[1]
+    goal = data.draw(st.integers(0, n - 1))
+    weights = data.draw(arrays(np.float64, (n, n), elements=st.sampled_from(
+        [0.0, 0.0, 0.25, 0.5, 1.0]) | st.floats(0.0, 1.0, width=32)))
+    table = plan_table(weights[None], success[:1], np.array([goal]), horizon, order)
+    rows = SliceRows(weights, success[0])
+    queries = data.draw(st.lists(st.tuples(st.integers(0, n - 1), st.integers(1, 8)),
+                                 min_size=1, max_size=12))
+    for start, k in queries:
+        planned = planned_sequences(lambda: rows, table, 0, start, goal, k, order)
+        assert_plans_match_enumeration(planned, weights, success[0], start, goal, horizon, k,
+                                       order)
 
 
 @settings(max_examples=60, deadline=None)
