@@ -704,47 +704,54 @@ def _search(
     skip: tuple[int, ...],
 ) -> list[_Found]:
     """The simple chains from `start` other than `skip` whose product of the ranking weights R
-    (right to left) may be among the k highest or tied with the k-th, with that product.
+    (right to left) is among the k highest or tied with the k-th, best first.
 
-    A chain is a move start -> j and a continuation from j that avoids the start, so the search
-    scans the moves best bound first and each move's continuations best first (`Continuations`:
-    per slice, shared by every start), and stops a scan where nothing can reach the k-th product
-    found so far. The floor is a hair below the tie rule's (`_SCAN_FLOOR`), so that chains tied
-    with the k-th by the products taken left to right (`SliceRows.score`, the reported numbers)
-    are all returned; `planned_sequences` applies the exact rule on those.
+    A chain is a move start -> j and a continuation from j that avoids the start, so the
+    search merges the moves' continuations (`Continuations`: per slice, shared by every start)
+    best first, as each (grasp, moves left) merges its own, afresh: a query's own answer is
+    never kept. A move is opened (its best continuation that avoids the start put on the heap)
+    only once its bound R U beats every opened one. The merge stops a hair below the tie
+    rule's floor under the k-th (`_SCAN_FLOOR`), so that chains tied with the k-th by the
+    products taken left to right (`SliceRows.score`, the reported numbers) are all returned;
+    `planned_sequences` applies the exact rule on those.
     """
-    horizon = continuations.horizon
-    moves = continuations.children[start, horizon - 1]
-    below = continuations.listed[horizon - 1]
+    level = continuations.horizon - 1
+    moves = continuations.children[start, level]
+    below = continuations.listed[level]
     extend = continuations.extend
     rest = skip[1:]
-    found: list[tuple[float, _Found]] = []
-    highest: list[float] = []  # the k highest products found: a min-heap
+    found: list[_Found] = []
     floor = 0.0
+    frontier: list[tuple[float, int, int]] = []  # (-product, move, position in its list)
+    opened, count = 0, len(moves)
     with continuations.lock:
-        for reach, j, weight in moves:
-            if reach < floor:
-                break  # the moves come highest bound first: no later one can reach the floor
-            listed = below[j]
-            position = 0
-            while position < len(listed) or extend(j, horizon - 1):
-                entry = listed[position]
-                position += 1
-                value = weight * entry[0]
-                if value < floor:
+        while True:
+            if opened < count and (not frontier or moves[opened][0] > -frontier[0][0]):
+                taken, position = opened, 0
+                opened += 1
+                if moves[taken][0] < floor:
+                    opened = count  # the moves come highest bound first: none can reach it
+                    continue
+            elif frontier:
+                negative, taken, position = heapq.heappop(frontier)
+                if -negative < floor:
                     break
-                if start in entry[1] or entry[1] == rest:
-                    continue
-                found.append((value, (j, entry)))
-                if len(highest) < k:
-                    heapq.heappush(highest, value)
-                elif value > highest[0]:
-                    heapq.heapreplace(highest, value)
-                else:
-                    continue
-                if len(highest) == k:
-                    floor = highest[0] * _SCAN_FLOOR
-    return [chain for value, chain in found if value >= floor]
+                j = moves[taken][1]
+                found.append((j, below[j][position]))
+                if len(found) == k:
+                    floor = -negative * _SCAN_FLOOR
+                position += 1
+            else:
+                break
+            _, j, weight = moves[taken]
+            listed = below[j]
+            while position < len(listed) or extend(j, level):  # the move's next chain
+                chain = listed[position][1]
+                if start not in chain and chain != rest:
+                    heapq.heappush(frontier, (-(weight * listed[position][0]), taken, position))
+                    break
+                position += 1
+    return found
 
 
 @dataclass(frozen=True, slots=True)
