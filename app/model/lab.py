@@ -42,7 +42,9 @@ PolicyName = Literal["initial", "learned"]
 _BLOCK_ELEMENTS = 1 << 20
 
 #: Slices whose `SliceRows` a model keeps for k-best queries (the rows a query touched, as Python
-#: floats: tens of kB a slice at N = 33; the seed lab has 297 slices); when full, it starts over.
+#: floats, and the continuations its queries listed: measured ~90 kB a slice at N = 33 after
+#: k = 5 queries, ~115 kB with k = 12 too; the seed lab has 297 slices); when full, it starts
+#: over.
 _ROWS_KEPT = 512
 
 SliceKey = tuple[int, int]

@@ -26,10 +26,13 @@ The best chain of an order from every start comes out of one max-product dynamic
 back-pointers, U_r(i) = max(U_{r-1}(i), max_j R[i, j] U_{r-1}(j)) on the order's ranking weights
 R <= 1 (W, P restricted to W > 0, or the choice ratios), run over whole stacks of (goal, object)
 slices at once (`plan_table`); with weights <= 1 its pointers, taken at the fewest moves that
-reach the optimum, always form a simple chain. The k best chains add an exact best-first search
-whose admissible bound is U itself. The paper notes (V) that planning is faster still when "the
-results are precomputed and stored": a `PlanTable` answers the first chain by lookup and gives
-the search its bounds; replanning from an intermediate grasp is a plan from there.
+reach the optimum, always form a simple chain. The k best chains are exact: each slice lists,
+lazily and best first, the simple chains from each grasp to the goal within r < D moves
+(`Continuations`, a top-k programme over moves left whose admissible bound is U itself), and a
+query merges its start's moves over them (`_search`). The paper notes (V) that planning is
+faster still when "the results are precomputed and stored": a `PlanTable` answers the first
+chain by lookup and gives the search its bounds; replanning from an intermediate grasp is a plan
+from there.
 """
 
 from __future__ import annotations
@@ -414,7 +417,7 @@ _ORDER_VALUE = {order: itemgetter(column) for order, column in _ORDER_COLUMN.ite
 #: The search's floor under the k-th product: the tie rule's (1 - TIE_TOLERANCE) and a margin
 #: far above the rounding by which products taken right to left and left to right differ (a
 #: few ulps over D factors), so that no chain the rule keeps is missed.
-_SCAN_FLOOR = (1.0 - TIE_TOLERANCE) * (1.0 - 1e-12)
+_SEARCH_FLOOR = (1.0 - TIE_TOLERANCE) * (1.0 - 1e-12)
 
 
 class Children(dict[tuple[int, int], list[_Move]]):
@@ -500,7 +503,8 @@ class Continuations:
 
 
 class SliceRows:
-    """The rows of one slice's W and P as Python floats, each row read on first use.
+    """The rows of one slice's W and P as Python floats, each row read on first use, and per
+    order the chains its k-best queries share (`Continuations`).
 
     A k-best query touches ~10 of the N rows, and its heap loop works on Python floats: reading
     those rows beats whole N x N numpy passes (`choice_ratios`, `ranking_weights`) per query.
@@ -711,7 +715,7 @@ def _search(
     best first, as each (grasp, moves left) merges its own, afresh: a query's own answer is
     never kept. A move is opened (its best continuation that avoids the start put on the heap)
     only once its bound R U beats every opened one. The merge stops a hair below the tie
-    rule's floor under the k-th (`_SCAN_FLOOR`), so that chains tied with the k-th by the
+    rule's floor under the k-th (`_SEARCH_FLOOR`), so that chains tied with the k-th by the
     products taken left to right (`SliceRows.score`, the reported numbers) are all returned;
     `planned_sequences` applies the exact rule on those.
     """
@@ -739,7 +743,7 @@ def _search(
                 j = moves[taken][1]
                 found.append((j, below[j][position]))
                 if len(found) == k:
-                    floor = -negative * _SCAN_FLOOR
+                    floor = -negative * _SEARCH_FLOOR
                 position += 1
             else:
                 break
