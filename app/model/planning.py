@@ -26,18 +26,24 @@ The best chain of an order from every start comes out of one max-product dynamic
 back-pointers, U_r(i) = max(U_{r-1}(i), max_j R[i, j] U_{r-1}(j)) on the order's ranking weights
 R <= 1 (W, P restricted to W > 0, or the choice ratios), run over whole stacks of (goal, object)
 slices at once (`plan_table`); with weights <= 1 its pointers, taken at the fewest moves that
-reach the optimum, always form a simple chain. The k best chains add an exact best-first search
-whose admissible bound is U itself. The paper notes (V) that planning is faster still when "the
-results are precomputed and stored": a `PlanTable` answers the first chain by lookup and gives
-the search its bounds; replanning from an intermediate grasp is a plan from there.
+reach the optimum, always form a simple chain. The k best chains are exact: each slice lists,
+lazily and best first, the simple chains from each grasp to the goal within r < D moves
+(`Continuations`, a top-k programme over moves left whose admissible bound is U itself), and a
+query merges its start's moves over them (`_search`). The paper notes (V) that planning is
+faster still when "the results are precomputed and stored": a `PlanTable` answers the first
+chain by lookup and gives the search its bounds; replanning from an intermediate grasp is a plan
+from there.
 """
 
 from __future__ import annotations
 
 import heapq
+import math
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from itertools import compress
+from operator import itemgetter
 from typing import Literal, NamedTuple, get_args
 
 import numpy as np
@@ -394,9 +400,24 @@ def _round_up(values: NDArray[np.float64]) -> NDArray[np.float32]:
 
 _Move = tuple[float, int, float]
 _Factors = tuple[float, float, float]
+#: A listed continuation: its product of R (right to left), its grasps, and the W, P and choice
+#: ratio factors of its steps (to score a chain that ends with it without reading its rows).
+_Continuation = tuple[float, tuple[int, ...], tuple[float, ...], tuple[float, ...],
+                      tuple[float, ...]]
+#: A search's chain: its first move and the continuation after that move.
+_Found = tuple[int, _Continuation]
 
 #: The step factor (of `SliceRows.steps`) whose product each order ranks chains by.
 _ORDER_FACTOR: dict[PlanOrder, int] = {"likelihood": 0, "success": 1, "policy": 2}
+#: The PlannedSequence field holding that product, and its getter.
+_ORDER_COLUMN: dict[PlanOrder, int] = {order: 1 + factor
+                                      for order, factor in _ORDER_FACTOR.items()}
+_ORDER_VALUE = {order: itemgetter(column) for order, column in _ORDER_COLUMN.items()}
+
+#: The search's floor under the k-th product: the tie rule's (1 - TIE_TOLERANCE) and a margin
+#: far above the rounding by which products taken right to left and left to right differ (a
+#: few ulps over D factors), so that no chain the rule keeps is missed.
+_SEARCH_FLOOR = (1.0 - TIE_TOLERANCE) * (1.0 - 1e-12)
 
 
 class Children(dict[tuple[int, int], list[_Move]]):
@@ -421,15 +442,76 @@ class Children(dict[tuple[int, int], list[_Move]]):
         return found
 
 
+class Continuations:
+    """The simple chains from each grasp to the goal within r < D moves, best first by the
+    product of an order's ranking weights R taken right to left, each listed once a query first
+    needs it: the per-slice top-k programme over moves left that every start's search merges.
+
+    listed[r][g] : the chains from g listed so far (`_Continuation`). The chains from g within
+    r moves are the moves g -> j followed by a chain from j within r - 1 moves that avoids g, so
+    a lazy merge per (g, r) lists them: its heap holds one entry per opened move (its next
+    chain that avoids g, keyed by R[g, j] times that chain's product) and the best unopened
+    move keyed by its bound R[g, j] U_{r-1}(j) (`children`), which no chain through it exceeds.
+    Never r = D: the chains from a start within the whole horizon are a query's answer, which
+    each query merges afresh. The lock serialises the merges of the threads sharing a slice.
+    """
+
+    __slots__ = ("children", "horizon", "listed", "lock", "_frontier", "_steps")
+
+    def __init__(self, rows: SliceRows, order: PlanOrder, bounds: NDArray[np.float32],
+                 goal: int) -> None:
+        self.children = Children(lambda grasp: rows.moves(order, grasp), bounds.tolist())
+        self._steps = rows.steps
+        self.horizon = horizon = bounds.shape[0]
+        n_grasps = bounds.shape[1]
+        self.listed: list[list[list[_Continuation]]] = [
+            [[] for _ in range(n_grasps)] for _ in range(horizon)]
+        self._frontier: list[list[list[tuple[float, int, int]] | None]] = [
+            [None] * n_grasps for _ in range(horizon)]
+        for level in range(horizon):
+            self.listed[level][goal].append((1.0, (goal,), (), (), ()))
+            self._frontier[level][goal] = []  # the goal's one chain is itself
+        self.lock = threading.Lock()
+
+    def extend(self, grasp: int, level: int) -> bool:
+        """List the next chain from `grasp` within `level` moves; False if there is none."""
+        frontier = self._frontier[level][grasp]
+        moves = self.children[grasp, level - 1]
+        if frontier is None:
+            frontier = self._frontier[level][grasp] = [(-moves[0][0], 0, -1)] if moves else []
+        below = self.listed[level - 1]
+        while frontier:
+            _, taken, position = heapq.heappop(frontier)
+            _, j, weight = moves[taken]
+            if position < 0:  # the move's bound: open it, and its sibling becomes the next bound
+                if taken + 1 < len(moves):
+                    heapq.heappush(frontier, (-moves[taken + 1][0], taken + 1, -1))
+            listed = below[j]
+            after = position + 1
+            while after < len(listed) or self.extend(j, level - 1):
+                if grasp not in listed[after][1]:
+                    heapq.heappush(frontier, (-(weight * listed[after][0]), taken, after))
+                    break
+                after += 1
+            if position >= 0:
+                value, chain, ws, ps, cs = listed[position]
+                w, p, c = self._steps(grasp)[j]
+                self.listed[level][grasp].append(
+                    (weight * value, (grasp, *chain), (w, *ws), (p, *ps), (c, *cs)))
+                return True
+        return False
+
+
 class SliceRows:
-    """The rows of one slice's W and P as Python floats, each row read on first use.
+    """The rows of one slice's W and P as Python floats, each row read on first use, and per
+    order the chains its k-best queries share (`Continuations`).
 
     A k-best query touches ~10 of the N rows, and its heap loop works on Python floats: reading
     those rows beats whole N x N numpy passes (`choice_ratios`, `ranking_weights`) per query.
     Every number equals its array counterpart: the same IEEE products and quotients.
     """
 
-    __slots__ = ("_weights", "_success", "_steps", "_moves", "_children")
+    __slots__ = ("_weights", "_success", "_steps", "_moves", "_continuations")
 
     def __init__(self, weights: NDArray[np.floating], success: NDArray[np.floating]) -> None:
         self._weights = np.asarray(weights, dtype=np.float64)
@@ -438,7 +520,7 @@ class SliceRows:
         self._steps: list[dict[int, _Factors] | None] = [None] * n_grasps
         self._moves: dict[PlanOrder, list[dict[int, float] | None]] = {
             order: [None] * n_grasps for order in PLAN_ORDERS}
-        self._children: dict[PlanOrder, Children] = {}
+        self._continuations: dict[PlanOrder, Continuations] = {}
 
     def steps(self, grasp: int) -> dict[int, _Factors]:
         """{j: (W, P, choice ratio)} of the moves j != grasp with W[grasp, j] > 0: the factors
@@ -467,14 +549,14 @@ class SliceRows:
                                      if factors[column] > 0}
         return found
 
-    def children(self, order: PlanOrder, bounds: NDArray[np.float32]) -> Children:
-        """The moves of `order` from each (grasp, moves left), filled on first use; bounds :
-        (D, N) U_r of the order's PlanTable slice (read once per order: a slice's rows serve
-        one table per order)."""
-        found = self._children.get(order)
+    def continuations(self, order: PlanOrder, table: PlanTable, index: int) -> Continuations:
+        """The chains of `order` from each (grasp, moves left) to the goal, listed on first use,
+        bounded by slice `index` of the order's PlanTable (a slice's rows serve one table per
+        order)."""
+        found = self._continuations.get(order)
         if found is None:
-            found = self._children[order] = Children(lambda grasp: self.moves(order, grasp),
-                                                     bounds.tolist())
+            found = self._continuations[order] = Continuations(
+                self, order, table.bounds[index], table.goal.item(index))
         return found
 
     def score(self, chain: tuple[int, ...]) -> PlannedSequence:
@@ -546,116 +628,133 @@ def planned_sequences(
         return []
     if k == 1:
         return [first]
-    bounds = table.bounds[index]
     kept = rows()
-    others = _search(kept.children(order, bounds), start, goal, bounds.shape[0], k - 1,
-                     skip=first.grasps)
-    scored = [(value, kept.score(chain)) for value, chain in others]
+    others = _search(kept.continuations(order, table, index), start, k - 1, skip=first.grasps)
+    # Scored as `SliceRows.score` does (math.prod multiplies left to right from `start`), from
+    # the factors listed with each continuation. The order's own number then decides, by the
+    # k-th's tie floor, which others stay.
+    first_steps = kept.steps(start)
+    scored = []
+    for j, (_, chain, ws, ps, cs) in others:
+        w, p, c = first_steps[j]
+        scored.append(PlannedSequence((start, *chain), math.prod(ws, start=w),
+                                      math.prod(ps, start=p), math.prod(cs, start=c)))
+    value = _ORDER_VALUE[order]
+    scored.sort(key=value, reverse=True)
+    if len(scored) >= k:
+        tied_with = value(scored[k - 2]) * (1.0 - TIE_TOLERANCE)
+        scored = [sequence for sequence in scored if value(sequence) >= tied_with]
     return [first, *tie_broken(scored, order)[:k - 1]]
 
 
-_Ranked = tuple[float, PlannedSequence]
+#: A sequence's tie-break row: the numbers its order compares, key after key (higher first, each
+#: within TIE_TOLERANCE), then its grasps (lower first), then the sequence itself.
+_TieRow = tuple[float | tuple[int, ...] | PlannedSequence, ...]
 
-#: How ties on an order's own number are broken, key after key (higher first, each within
-#: TIE_TOLERANCE), then lexicographically: policy alternatives surer, likelier, shorter; the
-#: surest or likeliest chains shorter first (fewer transitions), then by the other product.
-_TIE_KEYS: dict[PlanOrder, tuple[Callable[[_Ranked], float], ...]] = {
-    "policy": (lambda e: e[0], lambda e: e[1].success_probability,
-               lambda e: e[1].policy_probability, lambda e: 1.0 / len(e[1].grasps)),
-    "success": (lambda e: e[0], lambda e: 1.0 / len(e[1].grasps),
-                lambda e: e[1].policy_probability),
-    "likelihood": (lambda e: e[0], lambda e: 1.0 / len(e[1].grasps),
-                   lambda e: e[1].success_probability),
+#: How ties on an order's own number are broken, key after key, then lexicographically:
+#: policy alternatives surer, likelier, shorter; the surest or likeliest chains shorter first
+#: (fewer transitions), then by the other product.
+_TIE_ROWS: dict[PlanOrder, Callable[[PlannedSequence], _TieRow]] = {
+    "policy": lambda s: (s.choice_score, s.success_probability, s.policy_probability,
+                         1.0 / len(s.grasps), s.grasps, s),
+    "success": lambda s: (s.success_probability, 1.0 / len(s.grasps), s.policy_probability,
+                          s.grasps, s),
+    "likelihood": lambda s: (s.policy_probability, 1.0 / len(s.grasps),
+                             s.success_probability, s.grasps, s),
 }
 
 
-def tie_broken(ranked: list[_Ranked], order: PlanOrder) -> list[PlannedSequence]:
-    """The sequences best first by their ranking value, ties broken by `_TIE_KEYS[order]`, so
-    that the order never falls to float noise or to the search's order."""
-    return [sequence for _, sequence in _tie_sorted(ranked, _TIE_KEYS[order])]
+def tie_broken(sequences: list[PlannedSequence], order: PlanOrder) -> list[PlannedSequence]:
+    """The sequences best first by their order's number, ties broken by `_TIE_ROWS[order]`,
+    so that the order never falls to float noise or to the search's order."""
+    column, earlier = _ORDER_COLUMN[order], math.inf
+    for sequence in sequences:  # most often best first already and nothing tied: kept as is
+        if sequence[column] >= earlier * (1.0 - TIE_TOLERANCE):
+            break
+        earlier = sequence[column]
+    else:
+        return sequences
+    row = _TIE_ROWS[order]
+    return [ranked[-1] for ranked in _tie_sorted([row(s) for s in sequences], 0)]
 
 
-def _tie_sorted(entries: list[_Ranked],
-                keys: tuple[Callable[[_Ranked], float], ...]) -> list[_Ranked]:
-    """`entries` sorted by each key (higher first) in turn, a key's runs of tied values ordered
-    by the next key, the last runs by their grasps."""
-    if not keys:
-        return sorted(entries, key=lambda e: e[1].grasps)
-    key, rest = keys[0], keys[1:]
-    values = [key(e) for e in entries]
-    if all(later < earlier * (1.0 - TIE_TOLERANCE)
-           for earlier, later in zip(values, values[1:], strict=False)):
-        return entries  # best first already (as the search finds them), and nothing tied
-    valued = sorted(zip(values, entries, strict=True), key=lambda pair: -pair[0])
-    listed: list[_Ranked] = []
-    start = 0
-    while start < len(valued):
-        floor = valued[start][0] * (1.0 - TIE_TOLERANCE)
+def _tie_sorted(rows: list[_TieRow], depth: int) -> list[_TieRow]:
+    """`rows` sorted by their field `depth` (higher first), each run of values tied with the
+    run's first ordered by the next field, the last runs by their grasps (lower first)."""
+    if len(rows) < 2:
+        return rows
+    if depth == len(rows[0]) - 2:
+        return sorted(rows, key=itemgetter(depth))
+    rows = sorted(rows, key=itemgetter(depth), reverse=True)  # stable, as the ascending sort
+    listed: list[_TieRow] = []
+    start, count = 0, len(rows)
+    while start < count:
+        floor = rows[start][depth] * (1.0 - TIE_TOLERANCE)
         end = start + 1
-        while end < len(valued) and valued[end][0] >= floor:
+        while end < count and rows[end][depth] >= floor:
             end += 1
         if end - start > 1:
-            listed += _tie_sorted([e for _, e in valued[start:end]], rest)
+            listed += _tie_sorted(rows[start:end], depth + 1)
         else:
-            listed.append(valued[start][1])
+            listed.append(rows[start])
         start = end
     return listed
 
 
 def _search(
-    children: Children,
+    continuations: Continuations,
     start: int,
-    goal: int,
-    horizon: int,
     k: int,
     skip: tuple[int, ...],
-) -> list[tuple[float, tuple[int, ...]]]:
-    """Best-first search for the k simple chains other than `skip` of highest product of the
-    ranking weights R, with their products; chains tied with the k-th (TIE_TOLERANCE) are
-    returned too, for `tie_broken` to order.
+) -> list[_Found]:
+    """The simple chains from `start` other than `skip` whose product of the ranking weights R
+    (right to left) is among the k highest or tied with the k-th, best first.
 
-    children[i, r] : the moves from i as (reach, j, R[i, j]) with reach = R[i, j] U_r(j) > 0,
-    highest first (U_r: the best product from j to the goal within r moves, an admissible bound).
-    A heap entry stands for one move from a prefix, keyed by (prefix's product) * reach, so
-    chains leave the heap best first. Children are taken lazily, best first: popping a move
-    pushes only the prefix's next move (its next sibling) and the new prefix's best move, so a
-    query costs ~2 entries per move of the chains it returns, however many moves each grasp has
-    (profiled: the cost is Python per heap entry).
+    A chain is a move start -> j and a continuation from j that avoids the start, so the
+    search merges the moves' continuations (`Continuations`: per slice, shared by every start)
+    best first, as each (grasp, moves left) merges its own, afresh: a query's own answer is
+    never kept. A move is opened (its best continuation that avoids the start put on the heap)
+    only once its bound R U beats every opened one. The merge stops a hair below the tie
+    rule's floor under the k-th (`_SEARCH_FLOOR`), so that chains tied with the k-th by the
+    products taken left to right (`SliceRows.score`, the reported numbers) are all returned;
+    `planned_sequences` applies the exact rule on those.
     """
-    found: list[tuple[float, tuple[int, ...]]] = []
-    tied_with = 0.0  # once k are found: the k-th's product, below which nothing can tie
-    # Heap entries: (-key, prefix length, prefix, prefix product, prefix's moves, move taken).
-    frontier: list[tuple[float, int, tuple[int, ...], float, list[_Move], int]] = []
-    pop, push, pushpop = heapq.heappop, heapq.heappush, heapq.heappushpop
-    moves = children[start, horizon - 1]
-    entry = (-moves[0][0], 1, (start,), 1.0, moves, 0) if moves else None
-    while entry is not None and -entry[0] >= tied_with:
-        _, length, chain, probability, moves, taken = entry
-        entry = None
-        for sibling in range(taken + 1, len(moves)):
-            if moves[sibling][1] not in chain:
-                key = probability * moves[sibling][0]
-                if key >= tied_with:  # else neither it nor its later siblings can enter
-                    push(frontier, (-key, length, chain, probability, moves, sibling))
-                break
-        _, nxt, weight = moves[taken]
-        extended = probability * weight
-        grown = chain + (nxt,)
-        if nxt == goal:  # its key was its product: U_r(goal) = 1
-            if grown != skip:
-                found.append((extended, grown))
-                if len(found) == k:
-                    tied_with = extended * (1.0 - TIE_TOLERANCE)
-        elif length < horizon:  # a move is left
-            onward = children[nxt, horizon - length - 1]
-            for first, (reach, after, _) in enumerate(onward):
-                if after not in grown:
-                    # Often the best entry: heappushpop then hands it back untouched.
-                    entry = pushpop(frontier, (-extended * reach, length + 1, grown, extended,
-                                               onward, first))
+    level = continuations.horizon - 1
+    moves = continuations.children[start, level]
+    below = continuations.listed[level]
+    extend = continuations.extend
+    rest = skip[1:]
+    found: list[_Found] = []
+    floor = 0.0
+    frontier: list[tuple[float, int, int]] = []  # (-product, move, position in its list)
+    opened, count = 0, len(moves)
+    with continuations.lock:
+        while True:
+            if opened < count and (not frontier or moves[opened][0] > -frontier[0][0]):
+                taken, position = opened, 0
+                opened += 1
+                if moves[taken][0] < floor:
+                    opened = count  # the moves come highest bound first: none can reach it
+                    continue
+            elif frontier:
+                negative, taken, position = heapq.heappop(frontier)
+                if -negative < floor:
                     break
-        if entry is None and frontier:
-            entry = pop(frontier)
+                j = moves[taken][1]
+                found.append((j, below[j][position]))
+                if len(found) == k:
+                    floor = -negative * _SEARCH_FLOOR
+                position += 1
+            else:
+                break
+            _, j, weight = moves[taken]
+            listed = below[j]
+            while position < len(listed) or extend(j, level):  # the move's next chain
+                chain = listed[position][1]
+                if start not in chain and chain != rest:
+                    heapq.heappush(frontier, (-(weight * listed[position][0]), taken, position))
+                    break
+                position += 1
     return found
 
 
