@@ -57,7 +57,7 @@ def test_the_probe_opens_a_new_connection_when_its_own_was_dropped(database_url:
 
         assert terminate_connections(database_url) >= 1
     else:
-        probe._connection.close()  # noqa: SLF001 - what a dropped connection looks like
+        probe._held._connection.close()  # noqa: SLF001 - what a dropped connection looks like
     _bump(database_url)
     assert probe.revision() == 1
     with session_scope(database_url, snapshot=True) as session:
