@@ -22,9 +22,9 @@ from app.api.deps import (
     get_cache,
     get_identity,
     get_identity_or_none,
+    get_operator_write,
     get_read_session,
     get_write_session,
-    get_write_transaction,
     require_admin,
     require_executor,
     require_operator,
@@ -35,9 +35,11 @@ from app.api.middleware import CONTROL_CHARACTERS
 from app.api.schemas import CATALOG_KEY
 from app.services.catalog import Catalog
 
-_DATABASE = {get_cache, get_read_session, get_write_session, get_write_transaction,
+_DATABASE = {get_cache, get_read_session, get_write_session, get_operator_write,
              get_identity_or_none}
-_ROLE_CHECKS = {require_operator, require_executor, require_admin}
+#: Those that check a token (get_operator_write in its transaction's hop), and its role.
+_TOKEN_CHECKS = {get_identity_or_none, get_operator_write}
+_ROLE_CHECKS = {require_operator, require_executor, require_admin, get_operator_write}
 _ERROR_REF = {"$ref": "#/components/schemas/ErrorBody"}
 
 
@@ -69,7 +71,7 @@ def error_statuses(route: RouteContext) -> set[int]:
     statuses = {422} | {int(status) for status in route.responses if int(status) >= 400}
     if calls & _DATABASE:
         statuses.add(503)
-    if get_identity_or_none in calls:
+    if calls & _TOKEN_CHECKS:
         statuses.add(401)
     if calls & _ROLE_CHECKS:
         statuses.add(403)
@@ -81,7 +83,8 @@ def error_statuses(route: RouteContext) -> set[int]:
 def token_required(route: RouteContext, *, read_access: str) -> bool:
     """Whether the operation refuses a request without a token."""
     calls = set(dependency_calls(route.dependant))
-    return get_identity in calls or (read_access == "token" and require_reader in calls)
+    return bool(calls & {get_identity, get_operator_write}) or (
+        read_access == "token" and require_reader in calls)
 
 
 def api_routes(app: FastAPI) -> list[RouteContext]:

@@ -18,6 +18,8 @@ from app.services.lab_cache import LabCache, lab_cache
 from app.services.lab_state import LabSnapshot
 
 Answer = TypeVar("Answer")
+#: The roles that may record and retract demonstrations and claim queries.
+OPERATOR_ROLES = ("operator", "admin")
 
 
 async def get_settings_dep(request: Request) -> Settings:
@@ -70,33 +72,8 @@ def get_write_session(settings: SettingsDep) -> Iterator[Session]:
         yield session
 
 
-class WriteTransaction:
-    """A write transaction not begun yet: `run(work)` takes the writer lock, runs
-    `work(session)` and commits before it returns, all in one hop to the thread pool (as a
-    sync session dependency and a sync route the same costs three: enter, route, exit)."""
-
-    def __init__(self, database_url: str) -> None:
-        self._database_url = database_url
-
-    async def run(self, work: Callable[[Session], Answer]) -> Answer:
-        """`work(session)`, committed (or rolled back on any error) before this returns."""
-
-        def in_transaction() -> Answer:
-            with session_scope(self._database_url, write=True) as session:
-                return work(session)
-
-        return await run_in_threadpool(in_transaction)
-
-
-async def get_write_transaction(settings: SettingsDep) -> WriteTransaction:
-    """The request's write transaction, begun only when the route runs it (after every
-    dependency, the role checks among them)."""
-    return WriteTransaction(settings.database_url)
-
-
 ReadSessionDep = Annotated[Session, Depends(get_read_session)]
 WriteSessionDep = Annotated[Session, Depends(get_write_session, scope="function")]
-WriteTransactionDep = Annotated[WriteTransaction, Depends(get_write_transaction)]
 
 
 #: Declares the Bearer token in the schema; the header is read as sent (below), so that a
@@ -139,7 +116,7 @@ async def require_reader(
 
 async def require_operator(identity: Annotated[Identity, Depends(get_identity)]) -> Identity:
     """A token that may record and retract demonstrations and claim queries."""
-    return require_role(identity, ("operator", "admin"))
+    return require_role(identity, OPERATOR_ROLES)
 
 
 async def require_executor(identity: Annotated[Identity, Depends(get_identity)]) -> Identity:
@@ -156,3 +133,44 @@ TokenHolder = Annotated[Identity, Depends(get_identity)]
 Operator = Annotated[Identity, Depends(require_operator)]
 Executor = Annotated[Identity, Depends(require_executor)]
 Admin = Annotated[Identity, Depends(require_admin)]
+
+
+class WriteTransaction:
+    """A write transaction not begun yet, for a token not checked yet: `run(work)` checks the
+    token and its role, then takes the writer lock, runs `work(session, identity)` and commits
+    before it returns, all in one hop to the thread pool (a token check of its own costs a
+    second hop, a quarter of a write's time: issue 12). The token is checked before the writer
+    lock and BEGIN: a request with a bad one never queues for either."""
+
+    def __init__(self, database_url: str, authorization: str, roles: tuple[str, ...]) -> None:
+        self._database_url = database_url
+        self._authorization = authorization
+        self._roles = roles
+
+    async def run(self, work: Callable[[Session, Identity], Answer]) -> Answer:
+        """`work(session, identity)`, committed (or rolled back on any error) before this
+        returns; 401 for a bad token and 403 for one of another role, before any of it."""
+
+        def in_transaction() -> Answer:
+            identity = require_role(authenticate(get_engine(self._database_url),
+                                                 self._authorization), self._roles)
+            with session_scope(self._database_url, write=True) as session:
+                return work(session, identity)
+
+        return await run_in_threadpool(in_transaction)
+
+
+async def get_operator_write(
+    settings: SettingsDep, request: Request,
+    _declared: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer_token)],
+) -> WriteTransaction:
+    """An operator's (or admin's) write transaction, neither checked nor begun yet: a request
+    without a token is refused here (401, no database), the token itself is checked when the
+    route runs the transaction."""
+    authorization = request.headers.get("authorization")
+    if authorization is None:
+        missing_token()
+    return WriteTransaction(settings.database_url, authorization, OPERATOR_ROLES)
+
+
+OperatorWrite = Annotated[WriteTransaction, Depends(get_operator_write)]

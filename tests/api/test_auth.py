@@ -10,8 +10,8 @@ from sqlalchemy import select
 
 from app.api.contract import api_routes, dependency_calls
 from app.api.deps import (
+    get_operator_write,
     get_write_session,
-    get_write_transaction,
     require_admin,
     require_executor,
     require_operator,
@@ -21,6 +21,7 @@ from app.db.engine import _writer_lock, session_scope
 from app.db.tables import ApiTokenRow, DemonstrationRow, WriteLogRow
 from app.main import create_app
 from app.services.auth import hash_token
+from tests.conftest import make_token
 
 API = "/api/v1"
 DEMO = {"object": "ball", "sequence": [24, 14], "subject": "S1"}
@@ -122,7 +123,7 @@ def test_request_body_limit(client):
 
 #: The dependencies that open a write session (the transaction's begins when the route runs
 #: it, after every dependency: listed after the role check all the same).
-_WRITE_OPENERS = {get_write_session, get_write_transaction}
+_WRITE_OPENERS = {get_write_session, get_operator_write}
 
 #: Concrete values of the write routes' path parameters.
 _PATH_VALUES = {"demonstration_id": "1", "token_id": "1", "from_grasp": "24", "to_grasp": "14",
@@ -150,16 +151,23 @@ def test_every_write_route_authorises_before_it_opens_its_session(settings):
         if opener is not None:
             roles = [calls.index(check) for check in (require_operator, require_executor,
                                                       require_admin) if check in calls]
-            assert roles and max(roles) < calls.index(opener), route.path_format
+            # get_operator_write checks the token and role itself, before its lock and BEGIN
+            # (the flood below shows that a bad token never queues for the lock).
+            assert opener is get_operator_write or (roles and max(roles) < calls.index(opener)), \
+                route.path_format
             checked += 1
     assert checked >= 12
 
 
 def test_a_flood_of_anonymous_writes_never_queues_for_the_writer_lock(settings, operator_token,
                                                                       database_url):
-    """While another writer holds the lock, 200 anonymous writes (to every write route) and
-    wrong-role writes are all answered; the operator's own write waits for the lock, and is
-    recorded once the lock is free: the flood finished before it, none of it ahead of it."""
+    """While another writer holds the lock, 200 anonymous writes (to every write route),
+    wrong-role writes and valid recordings with a wrong token or a robot's are all answered;
+    the operator's own write waits for the lock, and is recorded once the lock is free: the
+    flood finished before it, none of it ahead of it."""
+    robot_token = make_token(database_url, "robot")
+    recordings = [(f"{API}/demonstrations", DEMO),
+                  (f"{API}/demonstrations/batch", {"recordings": [DEMO]})]
     app = create_app(settings)
     with TestClient(app) as client, ThreadPoolExecutor(max_workers=16) as pool:
         routes = _write_routes(app)
@@ -170,11 +178,18 @@ def test_a_flood_of_anonymous_writes_never_queues_for_the_writer_lock(settings, 
                      for k in range(200)]
             wrong_role = [pool.submit(_call, client, method, url, {}, operator_token)
                           for method, url in routes if "/tokens" in url or "/settings" in url]
+            bad_tokens = {token: [pool.submit(_call, client, "post", url, body, token)
+                                  for url, body in recordings * 5]
+                          for token in ("inh_wrong", robot_token)}
             flood_statuses = {future.result(timeout=60).status_code for future in flood}
             wrong_statuses = {future.result(timeout=60).status_code for future in wrong_role}
+            bad_token_statuses = {token: {future.result(timeout=60).status_code
+                                          for future in futures}
+                                  for token, futures in bad_tokens.items()}
             assert not honest.done()  # it queues for the lock, as it should
         assert honest.result(timeout=60).status_code == 201
     assert flood_statuses == {401} and wrong_statuses == {403}
+    assert bad_token_statuses == {"inh_wrong": {401}, robot_token: {403}}
 
 
 def _token_id(client: TestClient, name: str) -> int:

@@ -12,10 +12,10 @@ from app.api.deps import (
     CacheDep,
     KnownObjectFilter,
     Operator,
+    OperatorWrite,
     ReadSessionDep,
     TokenHolder,
     WriteSessionDep,
-    WriteTransactionDep,
 )
 from app.api.schemas import (
     DemonstrationBatchCreate,
@@ -55,26 +55,25 @@ def _created(answer: BaseModel, replayed: bool) -> Response:
         "RetractDemonstration": link("retract_demonstration", demonstration_id="/id")}},
     **error_responses(409)})
 async def record(
-    identity: Operator, body: DemonstrationCreate, transaction: WriteTransactionDep,
-    cache: CacheDep,
+    transaction: OperatorWrite, body: DemonstrationCreate, cache: CacheDep,
     idempotency_key: Annotated[IdempotencyKey | None, Header(
         description="Any unique string per submission: a retry with the same key returns the "
                     "first answer and stores nothing twice")] = None,
 ) -> Response:
     """Store an observed sequence; every transition updates its parent set's counts. A 201
     means the demonstration and its counts are committed."""
-    recorded, replayed = await transaction.run(lambda session: demonstrations.record_once(
-        session=session, cache=cache, idempotency_key=idempotency_key, object_id=body.object,
-        sequence=body.sequence, subject=body.subject, notes=body.notes, operator=body.operator,
-        stream_id=body.stream_id, identity=identity))
+    recorded, replayed = await transaction.run(
+        lambda session, identity: demonstrations.record_once(
+            session=session, cache=cache, idempotency_key=idempotency_key, object_id=body.object,
+            sequence=body.sequence, subject=body.subject, notes=body.notes,
+            operator=body.operator, stream_id=body.stream_id, identity=identity))
     return _created(recorded, replayed)
 
 
 @router.post("/batch", response_model=DemonstrationBatchRecorded, status_code=201,
              responses=error_responses(409))
 async def record_batch(
-    identity: Operator, body: DemonstrationBatchCreate, transaction: WriteTransactionDep,
-    cache: CacheDep,
+    transaction: OperatorWrite, body: DemonstrationBatchCreate, cache: CacheDep,
     idempotency_key: Annotated[IdempotencyKey | None, Header(
         description="Any unique string per batch: a retry with the same key returns the "
                     "first answer and stores nothing twice")] = None,
@@ -83,9 +82,10 @@ async def record_batch(
     its index in `recordings`). A 201 means every one and its counts are committed."""
     recordings = [Recording(r.object, r.sequence, r.subject, r.notes, r.operator, r.stream_id)
                   for r in body.recordings]
-    recorded, replayed = await transaction.run(lambda session: demonstrations.record_batch_once(
-        session=session, cache=cache, idempotency_key=idempotency_key, identity=identity,
-        recordings=recordings))
+    recorded, replayed = await transaction.run(
+        lambda session, identity: demonstrations.record_batch_once(
+            session=session, cache=cache, idempotency_key=idempotency_key, identity=identity,
+            recordings=recordings))
     return _created(recorded, replayed)
 
 
