@@ -1,9 +1,9 @@
 """The whole model of a lab at one moment: MDP, initial and learned policy (II, III).
 
-`build_lab_model` runs the full pipeline once (eqs. 4-17); `with_observations` applies new or
-retracted demonstrations by recomputing only the (object, goal) slice they touched (eq. 17 is
-local to a parent set, and one demonstration has one object and one goal), so a submission never
-rebuilds the policy.
+`build_lab_model` runs the full pipeline once (eqs. 4-17); `with_observations` (and
+`with_demonstrations`, a batch's) applies new or retracted demonstrations by recomputing only
+the (object, goal) slices they touched (eq. 17 is local to a parent set, and one demonstration
+has one object and one goal), so a submission never rebuilds the policy.
 
 Memory is O(M N^2), not O(M N^3): the prior is stored factorised, q0(j | i, f, m) =
 P[m, i, j] V_{D-1}[m, j, f] / sum_j' (...) (eqs. 13, 16), and computed for one (object, goal)
@@ -337,15 +337,23 @@ class LabModel:
     ) -> LabModel:
         """Return the model after adding (delta=+1) or removing (delta=-1) one demonstration's
         observations; only the touched (object, goal) slices are recomputed (eq. 17)."""
-        if not observed:
+        return self.with_demonstrations({object_index: observed}, delta)
+
+    def with_demonstrations(
+        self, observed: Mapping[int, Sequence[Observation]], delta: int = 1
+    ) -> LabModel:
+        """Return the model after adding (delta=+1) or removing (delta=-1) the observations
+        given per object index (a batch of demonstrations): each touched (object, goal) slice
+        is recomputed once, all of them in one vectorised pass (eq. 17)."""
+        by_slice: defaultdict[SliceKey, list[Observation]] = defaultdict(list)
+        for object_index, observations in observed.items():
+            for o in observations:
+                by_slice[object_index, o.goal].append(o)
+        if not by_slice:
             return self
-        by_goal: defaultdict[int, list[Observation]] = defaultdict(list)
-        for o in observed:
-            by_goal[o.goal].append(o)
         counts = dict(self.observed)
         n = self.n_grasps
-        for goal, group in by_goal.items():
-            key = (object_index, goal)
+        for key, group in by_slice.items():
             part = counts[key].copy() if key in counts else np.zeros((n, n), dtype=np.int64)
             for o in group:
                 part[o.state, o.action] += delta
@@ -357,23 +365,23 @@ class LabModel:
                 counts.pop(key, None)
         learned_slices = dict(self.learned_slices)
         learned_plans = dict(self.learned_plans)
-        keys = [(object_index, goal) for goal in by_goal]
-        touched = set(keys)
-        _update_learned(self, keys, counts, learned_slices, learned_plans)
+        touched = set(by_slice)
+        objects = {m for m, _ in touched}
+        _update_learned(self, list(by_slice), counts, learned_slices, learned_plans)
         return LabModel._from_parts(
             success=self.success, horizon=self.horizon, continuation=self.continuation,
             prior_status=self.prior_status, prior_strength=self.prior_strength,
             prior_plans=self.prior_plans, observed=counts, learned_slices=learned_slices,
             learned_plans=learned_plans, weak_prior=self.weak_prior,
             prior_cache=self._prior_cache, prior_tables=self._prior_tables,
-            # Tables of the slices this demonstration did not touch stay valid.
+            # Tables of the slices these demonstrations did not touch stay valid.
             learned_tables={key: table for key, table in self._learned_tables.items()
                             if (key[1], key[2]) not in touched},
             prior_rows=self._prior_rows,
             learned_rows={key: rows for key, rows in self._learned_rows.items()
                           if key not in touched},
             object_cache={key: value for key, value in self._object_cache.items()
-                          if key[0] != object_index},
+                          if key[0] not in objects},
         )
 
     def _prior_slice(self, object_index: int, goal: int) -> Policy:
@@ -456,18 +464,25 @@ def _update_learned(
     learned_slices: dict[SliceKey, Policy],
     learned_plans: dict[SliceKey, PlanTable],
 ) -> None:
-    """Recompute the posterior (eq. 17) and the PlanTable of the given slices, in place."""
+    """Recompute the posterior (eq. 17) and the PlanTable of the given slices, in place: the
+    posterior of all of them as one stack, as their PlanTables."""
     n = model.n_grasps
-    parts: dict[SliceKey, Policy] = {}
+    live = []
     for key in keys:
-        m, f = key
-        if key not in counts and not model.weak_prior[m, f]:
+        if key in counts or model.weak_prior[key]:
+            live.append(key)
+        else:
             learned_slices.pop(key, None)
             learned_plans.pop(key, None)
-            continue
-        observed = counts.get(key, np.zeros((n, n), dtype=np.int64))
-        parts[key] = posterior_policy(model._prior_slice(m, f), observed,
-                                      model.prior_strength[m, :, f])
+    if not live:
+        return
+    priors = [model._prior_slice(m, f) for m, f in live]
+    posterior = posterior_policy(
+        Policy(np.stack([p.q for p in priors]), np.stack([p.status for p in priors])),
+        np.stack([counts.get(key, np.zeros((n, n), dtype=np.int64)) for key in live]),
+        np.stack([model.prior_strength[m, :, f] for m, f in live]))
+    parts = {key: Policy(posterior.q[index], posterior.status[index])
+             for index, key in enumerate(live)}
     learned_slices.update(parts)
     learned_plans.update(_slices_plans(model.success, parts, model.horizon))
 

@@ -91,16 +91,13 @@ class LabCache:
     ) -> None:
         """Once `session` commits revision `revision`, apply the observations of each
         (object index, observations) demonstration to the cache: each touched (object, goal)
-        slice is recomputed once, however many demonstrations touched it."""
+        slice is recomputed once, however many demonstrations touched it, all in one pass."""
         by_object: defaultdict[int, list[Observation]] = defaultdict(list)
         for object_index, observed in demonstrations:
             by_object[object_index].extend(observed)
 
         def advance(snapshot: LabSnapshot) -> LabSnapshot:
-            model = snapshot.model
-            for object_index, observed in by_object.items():
-                model = model.with_observations(object_index, observed, delta)
-            return replace(snapshot, model=model)
+            return replace(snapshot, model=snapshot.model.with_demonstrations(by_object, delta))
 
         self._advance_after_commit(session, revision, advance)
 

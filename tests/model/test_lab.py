@@ -45,6 +45,35 @@ def test_incremental_updates_equal_full_rebuild(p, demonstrations) -> None:
     assert_allclose(model.learned.q, model.prior.q)
 
 
+@settings(max_examples=30, deadline=None)
+@given(arrays(np.float64, (5, 5), elements=st.sampled_from([0.0, 0.2, 0.8])),
+       st.lists(st.tuples(st.integers(0, 2), _SEQUENCES), min_size=1, max_size=10))
+def test_a_batch_update_equals_a_full_rebuild_and_its_plans(p, demonstrations) -> None:
+    """One `with_demonstrations` over several objects (a batch): the learned policy of the
+    rebuild, and the plans of one demonstration at a time."""
+    feasible = np.ones((3, 5), dtype=bool)
+    model = one_by_one = _model(p, feasible)
+    batch: dict[int, list] = {}
+    for object_index, sequence in demonstrations:
+        try:
+            observed = observations(sequence, horizon=3)
+        except ValueError:
+            continue
+        batch.setdefault(object_index, []).extend(observed)
+        one_by_one = one_by_one.with_observations(object_index, observed)
+    model = model.with_demonstrations(batch)
+    counts = count_tensor(((m, o) for m, obs in batch.items() for o in obs), 3, 5)
+    rebuilt = _model(p, feasible, counts)
+    assert_array_equal(model.counts, counts)
+    assert_allclose(model.learned.q, rebuilt.learned.q)
+    assert_array_equal(model.learned.status, rebuilt.learned.status)
+    assert model.learned_plans.keys() == one_by_one.learned_plans.keys()
+    for key, table in model.learned_plans.items():
+        assert_array_equal(table.chains, one_by_one.learned_plans[key].chains)
+        assert_allclose(table.probabilities, one_by_one.learned_plans[key].probabilities)
+    assert_allclose(model.with_demonstrations(batch, delta=-1).learned.q, model.prior.q)
+
+
 def test_removing_what_was_never_added_is_refused() -> None:
     model = _model(np.full((3, 3), 0.8), np.ones((1, 3), dtype=bool))
     with pytest.raises(ValueError, match="never added"):
