@@ -6,12 +6,13 @@ transaction. Built and run through SQLAlchemy each of those statements costs ten
 driver does with it, so here they are fixed SQL sent on the session's own DB-API connection (the
 drivers keep them prepared), whether one demonstration or a batch of a thousand:
 
-- SQLite: the revision bump, one INSERT per log row, then one executemany per table, each row a
-  few microseconds inside the database;
-- PostgreSQL: two round trips: the revision bump, which takes the writers' row lock first (as
+- the revision bump first (`bump_revision`): on PostgreSQL it takes the writers' row lock (as
   every model-changing write does, so concurrent writers of several processes queue on it and
-  never deadlock on count rows), then one data-modifying CTE doing the rest, the rows arriving
-  as arrays.
+  never deadlock on count rows), and the caller checks the demonstrations against the model at
+  the revision before it, which then nobody can move;
+- then `store_demonstrations`: on SQLite one INSERT per log row, then one executemany per
+  table, each row a few microseconds inside the database; on PostgreSQL one round trip, a
+  data-modifying CTE doing the rest, the rows arriving as arrays.
 """
 
 from __future__ import annotations
@@ -94,13 +95,27 @@ class DemonstrationWrite:
     target: str
 
 
+def bump_revision(session: Session) -> int:
+    """Bump the revision in the session's transaction (not committed) and return the new one:
+    the first statement of every demonstrations' write, which on PostgreSQL takes the writers'
+    row lock (so nothing else changes the model until this transaction ends)."""
+    connection = session.connection()
+    with driver_errors(connection.dialect, connection.invalidate):
+        cursor = connection.connection.driver_connection.cursor()
+        try:
+            cursor.execute(_BUMP_REVISION)
+            return int(cursor.fetchone()[0])
+        finally:
+            cursor.close()
+
+
 def store_demonstrations(
     session: Session, writes: Sequence[DemonstrationWrite], *, created_at: datetime,
     token_id: int | None, action: str,
-) -> tuple[int, list[int]]:
-    """Store demonstrations under one new revision in the session's transaction (not
-    committed), all created at `created_at` by token `token_id`; return the revision and the
-    demonstrations' ids in the order given."""
+) -> list[int]:
+    """Store demonstrations in the session's transaction (not committed), after its
+    `bump_revision`, all created at `created_at` by token `token_id`; return their ids in the
+    order given."""
     if not writes or any(not w.counts or any(n <= 0 for n in w.counts.values())
                          for w in writes):
         raise ValueError("each demonstration adds at least one count, each n > 0")
@@ -112,36 +127,33 @@ def store_demonstrations(
         for (s, g, a), n in w.counts.items():
             counts[w.object_id, s, g, a] += n
     driver_connection = connection.connection.driver_connection
+    store = _store_on_sqlite if dialect.name == "sqlite" else _store_on_postgres
     with driver_errors(dialect, connection.invalidate):
-        return _store(driver_connection, dialect.name, writes, counts, stamp, token_id, action)
+        cursor = driver_connection.cursor()
+        try:
+            return store(cursor, writes, counts, stamp, token_id, action)
+        finally:
+            cursor.close()
 
 
-def _store(
-    driver_connection: Any, dialect_name: str, writes: Sequence[DemonstrationWrite],
+def _store_on_postgres(
+    cursor: Any, writes: Sequence[DemonstrationWrite],
     counts: Mapping[tuple[str, int, int, int], int], stamp: object, token_id: int | None,
     action: str,
-) -> tuple[int, list[int]]:
-    """The revision bump and the rest on the driver's connection; the revision and the ids."""
-    cursor = driver_connection.cursor()
-    try:
-        cursor.execute(_BUMP_REVISION)
-        revision = int(cursor.fetchone()[0])
-        if dialect_name == "sqlite":
-            return revision, _store_on_sqlite(cursor, writes, counts, stamp, token_id, action)
-        cursor.execute(_POSTGRES_REST, {
-            "created_at": stamp, "token_id": token_id, "action": action,
-            "objects": [w.object_id for w in writes], "sequences": [w.sequence for w in writes],
-            "starts": [w.start for w in writes], "goals": [w.goal for w in writes],
-            "subjects": [w.subject for w in writes], "operators": [w.operator for w in writes],
-            "notes": [w.notes for w in writes], "streams": [w.stream_id for w in writes],
-            "count_objects": [m for m, _, _, _ in counts],
-            "count_states": [s for _, s, _, _ in counts],
-            "count_goals": [g for _, _, g, _ in counts],
-            "count_actions": [a for _, _, _, a in counts], "counts": list(counts.values()),
-            "targets": [w.target[:256] for w in writes]})
-        return revision, [int(row[0]) for row in cursor.fetchall()]
-    finally:
-        cursor.close()
+) -> list[int]:
+    """One data-modifying CTE, each table's rows as arrays; the demonstrations' ids."""
+    cursor.execute(_POSTGRES_REST, {
+        "created_at": stamp, "token_id": token_id, "action": action,
+        "objects": [w.object_id for w in writes], "sequences": [w.sequence for w in writes],
+        "starts": [w.start for w in writes], "goals": [w.goal for w in writes],
+        "subjects": [w.subject for w in writes], "operators": [w.operator for w in writes],
+        "notes": [w.notes for w in writes], "streams": [w.stream_id for w in writes],
+        "count_objects": [m for m, _, _, _ in counts],
+        "count_states": [s for _, s, _, _ in counts],
+        "count_goals": [g for _, _, g, _ in counts],
+        "count_actions": [a for _, _, _, a in counts], "counts": list(counts.values()),
+        "targets": [w.target[:256] for w in writes]})
+    return [int(row[0]) for row in cursor.fetchall()]
 
 
 def _store_on_sqlite(
@@ -149,9 +161,10 @@ def _store_on_sqlite(
     counts: Mapping[tuple[str, int, int, int], int], stamp: object, token_id: int | None,
     action: str,
 ) -> list[int]:
-    """The statements after the revision bump; the demonstrations' ids."""
+    """One INSERT per log row (executemany would not report the ids), then one executemany
+    per table; the demonstrations' ids."""
     ids = []
-    for w in writes:  # one execute each: executemany would not report the ids
+    for w in writes:
         cursor.execute(_INSERT_DEMONSTRATION, (
             w.object_id, w.sequence, w.start, w.goal, w.subject, w.operator, w.notes, stamp,
             token_id, w.stream_id))

@@ -12,6 +12,7 @@ from pydantic import BaseModel, Field
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
+from app.db import demonstration_write
 from app.db.demonstration_write import DemonstrationWrite, store_demonstrations
 from app.db.repository import bump_revision, subtract_counts
 from app.db.tables import DemonstrationRow
@@ -181,11 +182,25 @@ def _check(snapshot: LabSnapshot, r: Recording) -> _Checked:
 
 
 def _store(
-    session: Session, cache: LabCache, checked: Sequence[_Checked], identity: Identity | None,
+    session: Session, cache: LabCache, recordings: Sequence[Recording],
+    identity: Identity | None, *, batch: bool,
 ) -> list[DemonstrationRecorded]:
-    """Store validated recordings under one new revision in a few driver calls
-    (`db.demonstration_write`: log rows, counts, claims released, write log); the cache learns
-    of them, in one update, when the session commits."""
+    """Bump the revision, validate the recordings against the model just before it (nothing
+    can move it now: `db.demonstration_write`), then store them in a few driver calls (log
+    rows, counts, claims released, write log); the cache learns of them, in one update, when
+    the session commits. In a batch the first bad recording is named by its index
+    (InvalidInput at ("body", "recordings", index, field...))."""
+    revision = demonstration_write.bump_revision(session)
+    snapshot = cache.as_of(revision - 1)
+    checked = []
+    for index, recording in enumerate(recordings):
+        try:
+            checked.append(_check(snapshot, recording))
+        except InvalidInput as error:
+            if not batch:
+                raise
+            raise InvalidInput(f"recordings[{index}]: {error.message}",
+                               ("body", "recordings", index, *error.location[1:])) from None
     operator = identity.name if identity else ""
     writes, visited = [], []
     for c in checked:
@@ -197,7 +212,7 @@ def _store(
             subject=r.subject, operator=r.operator or operator, notes=r.notes,
             stream_id=r.stream_id, counts=Counter((u.state, u.goal, u.action) for u in c.updated),
             target=f"{r.object_id} {sequence}"))
-    revision, ids = store_demonstrations(
+    ids = store_demonstrations(
         session, writes, created_at=datetime.now(UTC),
         token_id=identity.token_id if identity else None, action="demonstration.record")
     cache.advance_all_after_commit(session, revision,
@@ -221,7 +236,7 @@ def record(
     """Store a demonstration and its counts, release the claim on its query and log the write;
     the cache learns of it when the session commits."""
     recording = Recording(object_id, sequence, subject, notes, operator, stream_id)
-    return _store(session, cache, [_check(cache.current(), recording)], identity)[0]
+    return _store(session, cache, [recording], identity, batch=False)[0]
 
 
 def record_batch(
@@ -229,17 +244,10 @@ def record_batch(
     identity: Identity | None = None,
 ) -> list[DemonstrationRecorded]:
     """Store demonstrations all or none, in the session's one transaction and under one
-    revision. Every recording is checked before anything is written; the first bad one is
-    named by its index (InvalidInput at ("body", "recordings", index, field...))."""
-    snapshot = cache.current()
-    checked = []
-    for index, recording in enumerate(recordings):
-        try:
-            checked.append(_check(snapshot, recording))
-        except InvalidInput as error:
-            raise InvalidInput(f"recordings[{index}]: {error.message}",
-                               ("body", "recordings", index, *error.location[1:])) from None
-    return _store(session, cache, checked, identity) if checked else []
+    revision. Every recording is checked before any is stored (a bad one rolls the whole
+    transaction back); the first bad one is named by its index (InvalidInput at ("body",
+    "recordings", index, field...))."""
+    return _store(session, cache, recordings, identity, batch=True) if recordings else []
 
 
 def retract(

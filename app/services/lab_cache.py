@@ -62,6 +62,16 @@ class LabCache:
                 self._snapshot = snapshot
             return self._snapshot
 
+    def as_of(self, revision: int) -> LabSnapshot:
+        """The snapshot at `revision`, for a writer whose transaction bumped the stored one to
+        `revision + 1` (nothing else can commit a change to the model before it ends): the
+        cached snapshot when it is at `revision`, without reading the stored one; else
+        `current()`."""
+        snapshot = self._snapshot
+        if snapshot is not None and snapshot.revision == revision:
+            return snapshot
+        return self.current()
+
     def _advance_after_commit(
         self, session: Session, revision: int, advance: Callable[[LabSnapshot], LabSnapshot]
     ) -> None:

@@ -162,3 +162,21 @@ def test_unknown_demonstration_is_a_404(client: TestClient) -> None:
     assert response.status_code == 404
     assert response.json()["detail"][0]["loc"] == ["path", "demonstration_id"]
     assert client.get(f"{API}/demonstrations/abc").status_code == 422
+
+
+def test_a_write_checks_against_the_model_another_writer_committed_just_before(
+        client: TestClient, database_url: str) -> None:
+    """The cache is at the stored revision, then another process lowers the horizon (by SQL,
+    past this one's cache): the next demonstration is checked against the new horizon."""
+    from sqlalchemy import update
+
+    from app.db.engine import session_scope
+    from app.db.tables import HyperparametersRow
+
+    assert _post(client, [24, 14, 27]).status_code == 201  # the cache is current
+    with session_scope(database_url, write=True) as session:
+        session.execute(update(HyperparametersRow).values(
+            horizon=2, revision=HyperparametersRow.revision + 1))
+    response = _post(client, [24, 14, 29, 27])
+    assert response.status_code == 422, response.text
+    assert _post(client, [24, 27]).status_code == 201
