@@ -62,6 +62,16 @@ class LabCache:
                 self._snapshot = snapshot
             return self._snapshot
 
+    def as_of(self, revision: int) -> LabSnapshot:
+        """The snapshot at `revision`, for a writer whose transaction bumped the stored one to
+        `revision + 1` (nothing else can commit a change to the model before it ends): the
+        cached snapshot when it is at `revision`, without reading the stored one; else
+        `current()`."""
+        snapshot = self._snapshot
+        if snapshot is not None and snapshot.revision == revision:
+            return snapshot
+        return self.current()
+
     def _advance_after_commit(
         self, session: Session, revision: int, advance: Callable[[LabSnapshot], LabSnapshot]
     ) -> None:
@@ -91,16 +101,13 @@ class LabCache:
     ) -> None:
         """Once `session` commits revision `revision`, apply the observations of each
         (object index, observations) demonstration to the cache: each touched (object, goal)
-        slice is recomputed once, however many demonstrations touched it."""
+        slice is recomputed once, however many demonstrations touched it, all in one pass."""
         by_object: defaultdict[int, list[Observation]] = defaultdict(list)
         for object_index, observed in demonstrations:
             by_object[object_index].extend(observed)
 
         def advance(snapshot: LabSnapshot) -> LabSnapshot:
-            model = snapshot.model
-            for object_index, observed in by_object.items():
-                model = model.with_observations(object_index, observed, delta)
-            return replace(snapshot, model=model)
+            return replace(snapshot, model=snapshot.model.with_demonstrations(by_object, delta))
 
         self._advance_after_commit(session, revision, advance)
 
