@@ -174,13 +174,32 @@ def _paired(
     queries: Sequence[Query], repeat: int,
 ) -> tuple[float, float]:
     """Seconds per query of each side: rounds alternate between them, so that load from
-    elsewhere on the machine falls on both alike, and each keeps its best round."""
+    elsewhere on the machine falls on both alike, and each keeps its best round. A round runs
+    its side's pass over the queries as often as makes it last >= 20 ms (timeit's rule), so
+    that a side answering in a microsecond is not timed by one pass of a fraction of one."""
+    sides = [lambda plan=plan: [plan(query) for query in queries] for plan in (ours, theirs)]
+    passes = [_passes_for(side, ROUND_SECONDS) for side in sides]
     best = [float("inf"), float("inf")]
     for _ in range(repeat):
-        for side, plan in enumerate((ours, theirs)):
-            seconds = best_time(lambda plan=plan: [plan(query) for query in queries], repeat=1)
-            best[side] = min(best[side], seconds / len(queries))
+        for index, side in enumerate(sides):
+            seconds = best_time(side, repeat=1, number=passes[index])
+            best[index] = min(best[index], seconds / len(queries))
     return best[0], best[1]
+
+
+#: The least a timed round lasts (timeit's autorange uses 0.2 s; rounds here alternate).
+ROUND_SECONDS = 0.02
+
+
+def _passes_for(run: Callable[[], object], seconds: float) -> int:
+    """How many calls of `run` take at least `seconds` (1, 2, 5, 10, 20, ... as timeit)."""
+    for passes in (1, 2, 5, 10, 20, 50, 100, 200, 500):
+        began = time.perf_counter()
+        for _ in range(passes):
+            run()
+        if time.perf_counter() - began >= seconds:
+            return passes
+    return passes
 
 
 def _compare_best(
