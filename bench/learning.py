@@ -111,8 +111,9 @@ def run_ingest(report: Report, *, quick: bool) -> None:
 
 def _ingest(report: Report, url: str, database: str, bodies: Sequence[Demonstration],
             seconds: float, *, quick: bool) -> None:
-    """Sustained demonstrations per second against one-row inserts (full run: best of two
-    alternating rounds each)."""
+    """Sustained demonstrations per second against one-row inserts: the best of two rounds
+    each, alternating (one round of 2 s, as --quick ran, moved PostgreSQL's ratio 0.49-0.60x
+    between runs of the same code)."""
     token = operator_token(url)
     headers = {"Authorization": f"Bearer {token}", "Content-Type": "application/json"}
     posts = [Request("POST", "/api/v1/demonstrations", d.body()) for d in bodies]
@@ -124,7 +125,7 @@ def _ingest(report: Report, url: str, database: str, bodies: Sequence[Demonstrat
     with running_server(url) as base_url:
         load(base_url, posts[:50] + rows[:50] + batches[:1], headers=headers, seconds=1.0,
              connections=CONNECTIONS)
-        for _ in range(1 if quick else 2):
+        for _ in range(2):
             rounds["row"].append(load(base_url, rows, headers=headers, seconds=seconds,
                                       connections=CONNECTIONS))
             rounds["demonstrations"].append(load(base_url, posts, headers=headers,
