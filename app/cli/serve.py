@@ -7,8 +7,10 @@ from typing import Annotated
 
 import typer
 import uvicorn
+from uvicorn.config import STARTUP_FAILURE
 
 from app.cli.common import DatabaseOption, resolve_url
+from app.cli.workers import reuse_port_supported, run_workers
 from app.config import get_settings
 from app.db.engine import session_scope
 from app.seed import SeedDataError
@@ -63,6 +65,16 @@ def serve(
     typer.echo(
         f"inhand: REST API at http://{host}:{port}/api/v1, docs at http://{host}:{port}/docs"
     )
+    if workers > 1 and reuse_port_supported():
+        config = uvicorn.Config(
+            "app.main:create_app", factory=True, host=host, port=port, workers=workers,
+            log_level="info", timeout_worker_healthcheck=WORKER_HEALTHCHECK_SECONDS)
+        try:
+            run_workers(config)
+        except OSError as error:
+            typer.echo(f"inhand: cannot listen on {host}:{port}: {error}", err=True)
+            raise typer.Exit(STARTUP_FAILURE) from None
+        return
     uvicorn.run(
         "app.main:create_app", factory=True, host=host, port=port, workers=workers,
         log_level="info", timeout_worker_healthcheck=WORKER_HEALTHCHECK_SECONDS,
