@@ -6,12 +6,12 @@ from __future__ import annotations
 
 import os
 import socket
+import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 
-from tests.cli.runner import run
 from tests.server import running_server
 
 pytestmark = [
@@ -88,8 +88,11 @@ def test_a_burst_of_connections_lands_on_both_workers(database_url: str) -> None
 def test_a_port_held_by_another_lab_is_refused(database_url: str) -> None:
     with running_server(database_url, workers=2, inhand_serve=True, timeout=180) as server:
         port = int(server.base_url.rsplit(":", 1)[1])
-        result = run("serve", "--workers", "2", "--viewer-port", "0", "--port", str(port),
-                     database_url=database_url)
-        assert result.exit_code == 3
-        assert "Address already in use" in result.output
+        second = subprocess.run(
+            [str(Path(sys.executable).parent / "inhand"), "serve", "--workers", "2",
+             "--viewer-port", "0", "--port", str(port), "--database-url", database_url],
+            capture_output=True, text=True, timeout=120, check=False)
+        assert second.returncode == 3
+        assert f"cannot listen on 127.0.0.1:{port}" in second.stderr
+        assert "Address already in use" in second.stderr
         assert len(_sockets(port, "0A")) == 2  # the first lab's workers, alone
