@@ -77,10 +77,10 @@ def test_plan_play_pause_and_step_a_sequence(page: Page, lab: Lab) -> None:
     page.locator("[data-play='0']").click()
     _wait(lab, session, lambda s: s["command"]["grasps"] == api_plan[0]["grasps"]
           and s["command"]["loop"] and s["playing"])
-    expect(toggle).to_have_text("Pause")
+    expect(toggle).to_have_text("Pause", timeout=20_000)  # the page's poll, as above
     toggle.click()
     paused = _wait(lab, session, lambda s: s["paused"] and not s["playing"])
-    expect(toggle).to_have_text("Play")  # the page has the answer: its buttons are current
+    expect(toggle).to_have_text("Play", timeout=20_000)  # the page has the answer: its buttons are current
     # Each grasp is held 0.8 s, so the pause often lands on one; on the last, step back.
     last = len(api_plan[0]["grasps"]) - 1
     button = "Previous grasp" if paused["grasp_position"] == last else "Next grasp"
