@@ -245,6 +245,7 @@ async function record(event) {
   state.idempotencyKey ??= crypto.getRandomValues(new Uint32Array(4)).join("-");
   const sent = { object: currentObject(), sequence: [...state.sequence], subject,
     notes: form.notes.value, stream_id: glove.streamId ?? undefined };
+  const focused = document.activeElement;
   await busy(submit, async () => {
     try {
       const recorded = await api.post("/demonstrations", sent, {
@@ -258,7 +259,10 @@ async function record(event) {
       renderSession();
       loadSubjects();
       await advance();
-      palette.search.focus();
+      // Ready for the next grasps, unless the operator went on to another field meanwhile
+      // (typing the next subject): their keys must not land in the search.
+      const now = document.activeElement;
+      if (now === focused || now === submit || now === document.body) palette.search.focus();
     } catch (error) {
       showError(form, error);
     }

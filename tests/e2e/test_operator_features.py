@@ -10,7 +10,7 @@ import re
 from collections.abc import Iterator
 
 import pytest
-from playwright.sync_api import Browser, Page, expect
+from playwright.sync_api import Browser, Page, Route, expect
 
 from tests.e2e.conftest import (
     Lab,
@@ -109,6 +109,26 @@ def test_the_session_counts_per_subject_and_undoes_its_last_recording(
     expect(page.locator("#undo-dialog")).to_contain_text(f"#{second}")
     page.click("#undo-dialog button[value='cancel']")
     assert lab.api.get(f"/demonstrations/{second}").json()["retracted_at"] is None
+
+
+def test_typing_the_next_subject_while_the_next_query_loads_keeps_the_keys(
+    page: Page, lab: Lab
+) -> None:
+    page.goto(lab.page_url("/"))
+    page.locator("#query[data-start]").wait_for(timeout=90_000)
+    held: list[Route] = []  # the next query's lease, answered when the test says
+    page.route("**/api/v1/queries/claim", held.append)
+    _record_query(page, "K1")
+    page.fill("#subject", "K2")  # the operator goes on while the next query loads
+    page.wait_for_function("() => document.querySelector('#submit').disabled")
+    assert held
+    for route in held:
+        route.continue_()
+    page.unroute("**/api/v1/queries/claim")
+    expect(page.locator("#submit")).to_be_enabled()
+    page.keyboard.type("b")  # the focus stayed in Subject: the keys go on landing there
+    expect(page.locator("#subject")).to_have_value("K2b")
+    expect(page.locator("#grasp-search")).to_have_value("")
 
 
 def test_a_skip_with_a_reason_is_stored_listed_exported_and_shown_as_evidence(

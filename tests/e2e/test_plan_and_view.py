@@ -80,7 +80,7 @@ def test_plan_play_pause_and_step_a_sequence(page: Page, lab: Lab) -> None:
     expect(toggle).to_have_text("Pause", timeout=20_000)  # the page's poll, as above
     toggle.click()
     paused = _wait(lab, session, lambda s: s["paused"] and not s["playing"])
-    expect(toggle).to_have_text("Play", timeout=20_000)  # the page has the answer: its buttons are current
+    expect(toggle).to_have_text("Play", timeout=20_000)  # the page has the answer
     # Each grasp is held 0.8 s, so the pause often lands on one; on the last, step back.
     last = len(api_plan[0]["grasps"]) - 1
     button = "Previous grasp" if paused["grasp_position"] == last else "Next grasp"
