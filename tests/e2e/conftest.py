@@ -219,6 +219,21 @@ def add_grasps(page: Page, grasps: list[int]) -> None:
         page.press("#grasp-search", "Enter")
 
 
+def choose_object(page: Page, object_id: str) -> tuple[int, int]:
+    """Choose the Record page's object and wait until the page shows the query leased for that
+    choice: (start, goal). Waiting for any query of the object is not enough: the page's first
+    query (any object) may be of this object and is then replaced by the choice's own."""
+    page.locator("#query[data-start]").wait_for()
+    with page.expect_response(
+        lambda r: r.url.endswith("/queries/claim") and r.request.method == "POST"
+        and (r.request.post_data_json or {}).get("object") == object_id) as answer:
+        page.select_option("#object-choice", object_id)
+    query = answer.value.json()["query"]
+    page.locator(f"#query[data-object='{object_id}'][data-start='{query['start']}']"
+                 f"[data-goal='{query['goal']}']").wait_for()
+    return int(query["start"]), int(query["goal"])
+
+
 def shown_query(page: Page) -> tuple[str, int, int]:
     """The Record page's query once shown: object, start and goal."""
     query = page.locator("#query[data-start]")

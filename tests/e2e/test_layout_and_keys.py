@@ -14,6 +14,7 @@ from tests.e2e.conftest import (
     Lab,
     PageWatch,
     add_grasps,
+    choose_object,
     open_page,
     ruled_out,
     screenshot,
@@ -75,9 +76,7 @@ def test_query_sequence_and_record_button_stay_on_screen(laptop: Page, lab: Lab)
 
 def test_keys_are_shown_on_the_buttons_and_press_them(page: Page, lab: Lab) -> None:
     page.goto(lab.page_url("/"))
-    page.select_option("#object-choice", "bottle")
-    page.locator("#query[data-object='bottle']").wait_for()
-    _, start, goal = shown_query(page)
+    start, goal = choose_object(page, "bottle")
     keys = {"#undo": "Backspace", "#clear": "Alt+C", "#skip-query": "Alt+N",
             "#show-start": "Alt+S", "#show-goal": "Alt+G", "#submit": "Control+Enter"}
     for selector, chord in keys.items():

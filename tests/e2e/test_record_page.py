@@ -9,6 +9,7 @@ from playwright.sync_api import Page, expect
 from tests.e2e.conftest import (
     Lab,
     assert_no_sideways_scroll,
+    choose_object,
     rendered_view,
     screenshot,
     skin_share,
@@ -73,10 +74,8 @@ def test_a_demonstration_recorded_with_the_keyboard_alone(page: Page, lab: Lab) 
 
 def test_skip_hands_out_the_next_query(page: Page, lab: Lab) -> None:
     page.goto(lab.page_url("/"))
-    page.select_option("#object-choice", "pen")
-    query = page.locator("#query[data-object='pen']")
-    query.wait_for()
-    first = (query.get_attribute("data-start"), query.get_attribute("data-goal"))
+    start, goal = choose_object(page, "pen")
+    first = (str(start), str(goal))
     page.click("#skip-query")
     page.click("#skip-dialog button.primary")  # no reason (the default): nothing stored
     page.wait_for_function(
