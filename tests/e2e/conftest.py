@@ -22,6 +22,7 @@ import numpy as np
 import pytest
 from PIL import Image
 from playwright.sync_api import Browser, Locator, Page, Playwright, sync_playwright
+from playwright.sync_api import Error as PlaywrightError
 
 from app.config import PROJECT_ROOT
 from tests.viewer.clients import free_port
@@ -152,10 +153,18 @@ def page(browser: Browser, watch: PageWatch) -> Iterator[Page]:
 
 
 def screenshot(target: Page | Locator, name: str) -> Path:
-    """Save a screenshot of the page (or an element) under artifacts/e2e/."""
+    """Save a screenshot of the page (or an element) under artifacts/e2e/. Chromium's
+    software compositor now and then answers "Unable to capture screenshot" while the 3D view
+    draws a frame: that is tried once more, a moment later."""
     ARTIFACTS.mkdir(parents=True, exist_ok=True)
     path = ARTIFACTS / f"{name}.png"
-    target.screenshot(path=str(path))
+    try:
+        target.screenshot(path=str(path))
+    except PlaywrightError as error:
+        if "Unable to capture screenshot" not in str(error):
+            raise
+        time.sleep(1.0)
+        target.screenshot(path=str(path))
     return path
 
 
