@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import os
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 import uvicorn
@@ -22,6 +22,9 @@ from app.services.setup import differences_from_shipped, prepare_database
 #: worker migrating, seeding and building the model on a busy 2-core machine takes longer than
 #: uvicorn's default 5 s, and was killed and restarted in a loop.
 WORKER_HEALTHCHECK_SECONDS = 60
+
+#: The ASGI application factory the server runs (a string: workers import it themselves).
+APP = "app.main:create_app"
 
 
 def serve(
@@ -65,20 +68,17 @@ def serve(
     typer.echo(
         f"inhand: REST API at http://{host}:{port}/api/v1, docs at http://{host}:{port}/docs"
     )
+    options: dict[str, Any] = dict(
+        factory=True, host=host, port=port, workers=workers, log_level="info",
+        timeout_worker_healthcheck=WORKER_HEALTHCHECK_SECONDS)
     if workers > 1 and reuse_port_supported():
-        config = uvicorn.Config(
-            "app.main:create_app", factory=True, host=host, port=port, workers=workers,
-            log_level="info", timeout_worker_healthcheck=WORKER_HEALTHCHECK_SECONDS)
         try:
-            run_workers(config)
+            run_workers(uvicorn.Config(APP, **options))
         except OSError as error:
             typer.echo(f"inhand: cannot listen on {host}:{port}: {error}", err=True)
             raise typer.Exit(STARTUP_FAILURE) from None
         return
-    uvicorn.run(
-        "app.main:create_app", factory=True, host=host, port=port, workers=workers,
-        log_level="info", timeout_worker_healthcheck=WORKER_HEALTHCHECK_SECONDS,
-    )
+    uvicorn.run(APP, **options)
 
 
 def _seed_notice(url: str) -> str:

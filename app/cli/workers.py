@@ -36,10 +36,15 @@ class WorkerListener:
         return bind_shared_port, (self.host, self.port)
 
 
+def _tcp_socket(host: str) -> socket.socket:
+    """A TCP socket of the host's address family (IPv6 for an address with a colon)."""
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    return socket.socket(family, socket.SOCK_STREAM, socket.IPPROTO_TCP)
+
+
 def bind_shared_port(host: str, port: int) -> socket.socket:
     """A TCP socket bound to (host, port) with `SO_REUSEPORT`, not yet listening."""
-    family = socket.AF_INET6 if ":" in host else socket.AF_INET
-    sock = socket.socket(family, socket.SOCK_STREAM, socket.IPPROTO_TCP)
+    sock = _tcp_socket(host)
     try:
         sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEPORT, 1)
@@ -54,8 +59,7 @@ def reserve_port(host: str, port: int) -> socket.socket:
     """Hold (host, port) for the workers: refused (EADDRINUSE) when any other socket holds it,
     another lab's workers included (a first bind without `SO_REUSEPORT` checks that), then
     bound with `SO_REUSEPORT` and never listening, so that it takes no connections itself."""
-    family = socket.AF_INET6 if ":" in host else socket.AF_INET
-    with socket.socket(family, socket.SOCK_STREAM, socket.IPPROTO_TCP) as probe:
+    with _tcp_socket(host) as probe:
         probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         probe.bind((host, port))
         port = probe.getsockname()[1]  # port 0: the one the system chose
