@@ -40,7 +40,7 @@ CLASSES_FILE = "transition_classes.csv"
 OVERRIDES_FILE = "transition_overrides.csv"
 
 GRASP_COLUMNS = ("id", "name", "category", "opposition", "thumb", "virtual_fingers",
-                 "object_shape", "aperture", "palm_contact")
+                 "object_shape", "aperture", "palm_contact", "finger_posture", "thumb_contact")
 CLASS_COLUMNS = ("from", "to", "class", "movements", "rule", "intermediates")
 OVERRIDE_COLUMNS = ("from", "to", "class", "reason")
 #: Separates the movements of one transition in transition_classes.csv.
@@ -147,15 +147,16 @@ def read_grasps(path: Path) -> tuple[Grasp, ...]:
                 f"{path}:{number}: grasp id {grasp_id}, expected {len(grasps) + 1} "
                 "(ids run 1..N in order, array index = id - 1)"
             )
-        if row["palm_contact"] not in _YES_NO:
-            raise SeedDataError(
-                f"{path}:{number}: palm_contact {row['palm_contact']!r} is not yes or no")
+        for field in ("palm_contact", "thumb_contact"):
+            if row[field] not in _YES_NO:
+                raise SeedDataError(f"{path}:{number}: {field} {row[field]!r} is not yes or no")
         try:
             grasps.append(Grasp(
                 id=grasp_id, name=row["name"], category=row["category"],
                 opposition=row["opposition"], thumb=row["thumb"],
                 virtual_fingers=row["virtual_fingers"], object_shape=row["object_shape"],
                 aperture=row["aperture"], palm_contact=_YES_NO[row["palm_contact"]],
+                finger_posture=row["finger_posture"], thumb_contact=_YES_NO[row["thumb_contact"]],
             ))
         except ValueError as error:
             raise SeedDataError(f"{path}:{number}: {error}") from None
@@ -168,12 +169,22 @@ Text = Field(min_length=1)
 
 
 class PartEntry(BaseModel):
-    """One [[objects.parts]] table: a part and the grasps that hold it."""
+    """One [[objects.parts]] table: a part, the extents in mm a hand closes on, the grasps that
+    hold it and the parts the hand slides to from it."""
 
     model_config = ConfigDict(extra="forbid", strict=True)
 
     name: str = Text
+    grasped_mm: list[float] = Field(min_length=1)
     grasps: list[int] = Field(min_length=1)
+    adjacent: list[str] = []
+
+    @field_validator("grasped_mm")
+    @classmethod
+    def _positive(cls, extents: list[float]) -> list[float]:
+        if any(extent <= 0 for extent in extents):
+            raise ValueError(f"extents must be positive mm: {extents}")
+        return extents
 
     @field_validator("grasps")
     @classmethod
@@ -201,6 +212,14 @@ class ObjectEntry(BaseModel):
         names = [part.name for part in parts]
         if len(set(names)) != len(names):
             raise ValueError(f"names a part twice: {names}")
+        for part in parts:
+            for other in part.adjacent:
+                if other not in names or other == part.name:
+                    raise ValueError(f"part {part.name!r} is adjacent to {other!r}, not "
+                                     f"another of its parts {names}")
+                if part.name not in next(p for p in parts if p.name == other).adjacent:
+                    raise ValueError(f"part {part.name!r} is adjacent to {other!r} but not "
+                                     f"{other!r} to {part.name!r}")
         return parts
 
 
@@ -257,6 +276,10 @@ def read_objects(path: Path, n_grasps: int) -> tuple[GraspObject, ...]:
         if any(o.id == entry.id for o in objects):
             raise SeedDataError(f"{where}: object id {entry.id!r} appears twice")
         held = {grasp for part in entry.parts for grasp in part.grasps}
+        twice = sorted({g for part in entry.parts for g in part.grasps
+                        if sum(g in p.grasps for p in entry.parts) > 1})
+        if twice:
+            raise SeedDataError(f"{where}: grasps {twice} hold two parts; a grasp holds one")
         outside = sorted(g for g in held if not 1 <= g <= n_grasps)
         if outside:
             raise SeedDataError(f"{where}: parts name grasps {outside}, not in 1..{n_grasps}")
@@ -264,7 +287,8 @@ def read_objects(path: Path, n_grasps: int) -> tuple[GraspObject, ...]:
             id=entry.id, name=entry.name, shape=entry.shape, size=entry.size,
             infeasible_grasps=frozenset(range(1, n_grasps + 1)) - held,
             rationale=entry.rationale,
-            parts=tuple(ObjectPart(p.name, frozenset(p.grasps)) for p in entry.parts),
+            parts=tuple(ObjectPart(p.name, frozenset(p.grasps), frozenset(p.adjacent),
+                                   tuple(p.grasped_mm)) for p in entry.parts),
         ))
     return tuple(objects)
 
@@ -300,7 +324,7 @@ def load_seed(directory: Path = SEED_DIR) -> SeedData:
     grasps = read_grasps(directory / GRASPS_FILE)
     objects = read_objects(directory / OBJECTS_FILE, len(grasps))
     overrides = read_overrides(directory / OVERRIDES_FILE, len(grasps))
-    derived = derive_transition_classes(grasps)
+    derived = derive_transition_classes(grasps, objects)
     tables = object_classes(
         grasp_ids=[g.id for g in grasps], derived=derived, objects=objects,
         overrides={(o.source, o.target): o.transition_class for o in overrides},
@@ -312,14 +336,15 @@ def load_seed(directory: Path = SEED_DIR) -> SeedData:
                     object_classes=tables, classes=classes)
 
 
-def transition_table(grasps: Sequence[Grasp]) -> str:
-    """Given the grasps, return the text of transition_classes.csv: every ordered pair's class,
-    movements, deciding rule and intermediate grasps, derived by the rules (III-A.1)."""
+def transition_table(grasps: Sequence[Grasp], objects: Sequence[GraspObject]) -> str:
+    """Given the grasps and objects, return the text of transition_classes.csv: every ordered
+    pair's object-independent class, movements, deciding rule and the grasps the hand must pass
+    through, derived by the rules (III-A.1)."""
     buffer = io.StringIO()
     buffer.write(_CLASSES_HEADER)
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(CLASS_COLUMNS)
-    for (source, target), rule in sorted(derive_transition_classes(grasps).items()):
+    for (source, target), rule in sorted(derive_transition_classes(grasps, objects).items()):
         writer.writerow((
             source,
             target,
@@ -332,11 +357,12 @@ def transition_table(grasps: Sequence[Grasp]) -> str:
 
 
 def derive(directory: Path = SEED_DIR) -> Path:
-    """Rewrite transition_classes.csv in `directory` from the grasps.csv beside it (III-A.1);
-    return the file written."""
+    """Rewrite transition_classes.csv in `directory` from the grasps.csv and objects.toml beside
+    it (III-A.1); return the file written."""
     path = directory / CLASSES_FILE
-    path.write_text(transition_table(read_grasps(directory / GRASPS_FILE)), encoding="utf-8",
-                    newline="")
+    grasps = read_grasps(directory / GRASPS_FILE)
+    objects = read_objects(directory / OBJECTS_FILE, len(grasps))
+    path.write_text(transition_table(grasps, objects), encoding="utf-8", newline="")
     return path
 
 

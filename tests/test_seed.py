@@ -17,11 +17,12 @@ from app.model.graph import GraspGroups, find_grasp_groups, transition_adjacency
 from app.model.taxonomy import (
     CLASS_OF_CODE,
     INTERMEDIATE_GRASP,
-    NO_SHARED_PART,
     PAPER_CLASS_PROBABILITIES,
     TransitionClass,
+    every_order_passes,
     feasibility_matrix,
-    lies_between,
+    hand_changes,
+    waypoints,
 )
 from app.seed import (
     CLASSES_FILE,
@@ -100,32 +101,78 @@ def test_object_shape_and_aperture_tell_apart_the_grasps_of_one_general_grasp(
     seen: dict[tuple[object, ...], list[int]] = {}
     for g in seed.grasps:
         key = (g.category, g.opposition, g.thumb, g.fingers, g.object_shape, g.aperture,
-               g.palm_contact)
+               g.palm_contact, g.finger_posture, g.thumb_contact)
         seen.setdefault(key, []).append(g.id)
     assert [ids for ids in seen.values() if len(ids) > 1] == [[29, 32]]  # stated in grasps.csv
     wraps = [g for g in seed.grasps if g.id in (1, 2, 3, 10, 11)]
     assert len({(g.object_shape, g.aperture) for g in wraps}) == 5
 
 
+def test_the_three_wraps_split_the_diameters(seed: SeedData) -> None:
+    small, medium, large = (seed.grasps[i].aperture_mm for i in (1, 2, 0))
+    assert small[1] == medium[0] and medium[1] == large[0]
+
+
 def test_only_the_fixed_hook_holds_in_palm_opposition_without_the_palm(seed: SeedData) -> None:
     assert [g.id for g in seed.grasps if g.opposition == "palm" and not g.palm_contact] == [15]
+
+
+def test_only_the_hook_and_the_adduction_grip_hold_without_the_thumb(seed: SeedData) -> None:
+    assert [g.id for g in seed.grasps if not g.thumb_contact] == [15, 23]
+
+
+def test_the_fingers_lie_flat_in_the_extension_grasps_and_palmar(seed: SeedData) -> None:
+    assert [g.id for g in seed.grasps if g.finger_posture == "extended"] == [18, 22, 30]
 
 
 def test_the_nine_objects_of_the_paper_with_parts(seed: SeedData) -> None:
     assert tuple(o.id for o in seed.objects) == PAPER_OBJECTS
     assert all(o.name and o.rationale and o.parts for o in seed.objects)
-    for o in seed.objects:  # a grasp is possible iff it holds a part
-        held = set().union(*(p.grasps for p in o.parts))
-        assert held == set(range(1, N_GRASPS + 1)) - o.infeasible_grasps
-    parts = {o.id: {p.name for p in o.parts} for o in seed.objects}
-    assert parts["bottle"] == {"body", "neck", "cap"} and parts["mug_body"] == {"body", "rim"}
+    for o in seed.objects:  # a grasp is possible iff it holds a part, and holds only one
+        held = [g for p in o.parts for g in p.grasps]
+        assert set(held) == set(range(1, N_GRASPS + 1)) - o.infeasible_grasps
+        assert len(held) == len(set(held))
+    parts = {o.id: {p.name: set(p.adjacent) for p in o.parts} for o in seed.objects}
+    assert parts["bottle"] == {"body": {"neck"}, "neck": {"body", "cap"}, "cap": {"neck"}}
+    assert parts["mug_body"] == {"body": {"rim"}, "rim": {"body", "top"}, "top": {"rim"}}
 
 
 def test_every_object_keeps_choices_and_rules_something_out(seed: SeedData) -> None:
     feasible = feasibility_matrix(seed.objects, N_GRASPS)
     assert feasible.shape == (len(PAPER_OBJECTS), N_GRASPS)
-    assert (feasible.sum(axis=1) >= 9).all()
+    assert (feasible.sum(axis=1) >= 6).all()
     assert (~feasible).any(axis=1).all()
+
+
+def test_every_listed_grasp_opens_to_its_parts_extent(seed: SeedData) -> None:
+    """A part's grasps close on one of its extents (objects.toml's grasped_mm): no tip pinch of
+    a tennis ball, no tripod on a 400 g book's 25 mm edge without the list saying so."""
+    for o in seed.objects:
+        for part in o.parts:
+            assert part.grasped_mm, (o.id, part.name)
+            for g in part.grasps:
+                low, high = seed.grasps[g - 1].aperture_mm
+                assert any(low <= extent <= high for extent in part.grasped_mm), (
+                    o.id, part.name, g, part.grasped_mm, (low, high))
+
+
+def test_one_wrap_size_per_part(seed: SeedData) -> None:
+    for o in seed.objects:
+        for part in o.parts:
+            assert len(part.grasps & {1, 2, 3}) <= 1, (o.id, part.name)
+
+
+def test_the_extents_are_the_sizes_the_3d_view_draws(seed: SeedData) -> None:
+    hand = {o["id"]: o for o in tomllib.loads(
+        (SEED_DIR / "hand" / "objects.toml").read_text())["object"]}
+    first = {o.id: o.parts[0].grasped_mm[0] for o in seed.objects}
+    ball = hand["ball"]["part"][0]
+    assert first["ball"] == round(2000 * ball["radius"]) == 66
+    assert first["pen"] == round(2000 * hand["pen"]["part"][0]["radius"]) == 9
+    assert first["book"] == round(1000 * hand["book"]["part"][0]["size"][0]) == 25
+    assert first["key"] == round(1000 * hand["key"]["part"][0]["size"][0]) == 3
+    rationale = seed.objects[PAPER_OBJECTS.index("ball")].rationale
+    assert "66 mm" in rationale and "tennis ball" in rationale
 
 
 def test_object_lists_follow_the_stated_rules(seed: SeedData) -> None:
@@ -133,31 +180,16 @@ def test_object_lists_follow_the_stated_rules(seed: SeedData) -> None:
     wraps, side_grips, spheres = {1, 2, 3, 10, 11}, {16, 20, 21, 23, 25, 29, 32}, {11, 13, 28}
     assert wraps <= objects["key"]
     assert side_grips <= objects["ball"] and side_grips <= objects["bottle"]
+    assert side_grips <= objects["book"]
     assert not spheres & objects["ball"]
     assert all(spheres <= infeasible for oid, infeasible in objects.items() if oid != "ball")
     assert 16 not in objects["key"] and 20 not in objects["pen"]
+    # Tip pinches only for light, small things: the key and the pen.
+    assert [o for o, infeasible in objects.items() if 24 not in infeasible] == ["key", "pen"]
 
 
-def test_no_prismatic_grasp_on_the_ball(seed: SeedData) -> None:
-    assert not {6, 7, 8} & feasible_ids(seed, "ball")
-    assert {11, 13, 14, 26, 27, 28} <= feasible_ids(seed, "ball")
-
-
-def test_the_ball_is_the_66_mm_ball_the_3d_view_draws(seed: SeedData) -> None:
-    hand = tomllib.loads((SEED_DIR / "hand" / "objects.toml").read_text())
-    ball = next(o for o in hand["object"] if o["id"] == "ball")
-    diameter_mm = round(2000 * ball["part"][0]["radius"])
-    assert diameter_mm == 66
-    rationale = seed.objects[PAPER_OBJECTS.index("ball")].rationale
-    assert f"{diameter_mm} mm" in rationale and "tennis ball" in rationale
-
-
-def test_thumb_index_pinches_and_rim_pinches_go_together(seed: SeedData) -> None:
-    for grasp_object in seed.objects:
-        for part in grasp_object.parts:
-            pinches = part.grasps & {9, 24, 33}
-            assert pinches in (set(), {9, 24, 33}), (grasp_object.id, part.name)
-            assert 7 not in part.grasps or 8 in part.grasps, (grasp_object.id, part.name)
+def test_no_prismatic_grasp_and_no_pinch_on_the_ball(seed: SeedData) -> None:
+    assert feasible_ids(seed, "ball") == {11, 13, 14, 26, 27, 28}
 
 
 def test_every_ordered_pair_is_classified(seed: SeedData) -> None:
@@ -168,31 +200,40 @@ def test_every_ordered_pair_is_classified(seed: SeedData) -> None:
 
 def test_the_stored_table_equals_what_the_rules_derive(seed: SeedData) -> None:
     stored = (SEED_DIR / CLASSES_FILE).read_text(encoding="utf-8")
-    assert stored == transition_table(seed.grasps), "run: inhand seed derive"
+    assert stored == transition_table(seed.grasps, seed.objects), "run: inhand seed derive"
 
 
 def test_the_stored_table_lists_every_pair_once_with_its_intermediates(seed: SeedData) -> None:
     rows = [line for line in (SEED_DIR / CLASSES_FILE).read_text().splitlines()
             if not line.startswith("#")][1:]
     assert len(rows) == N_GRASPS * (N_GRASPS - 1)
-    first = rows[0].split(",")
-    assert first[:3] == ["1", "2", seed.derived[1, 2].transition_class.value]
-    assert first[5] == " ".join(str(g) for g in seed.derived[1, 2].intermediates) == "3"
+    fields = {tuple(row.split(",")[:2]): row.split(",") for row in rows}
+    blocked = [pair for pair, rule in seed.derived.items() if rule.rule == INTERMEDIATE_GRASP]
+    assert blocked
+    source, target = blocked[0]
+    row = fields[str(source), str(target)]
+    assert row[2:5:2] == ["impossible", INTERMEDIATE_GRASP]
+    assert row[5] == " ".join(str(g) for g in seed.derived[source, target].intermediates)
 
 
-def test_intermediates_are_the_grasps_between(seed: SeedData) -> None:
-    between = lies_between(seed.grasps)
+def test_an_intermediate_is_a_stop_on_every_order_held_where_the_pair_is(seed: SeedData) -> None:
     for (i, j), rule in seed.derived.items():
-        listed = tuple(int(k) + 1 for k in np.flatnonzero(between[i - 1, j - 1]))
-        assert rule.intermediates == listed
+        if rule.rule != INTERMEDIATE_GRASP:
+            assert rule.intermediates == ()
+            continue
+        assert len(rule.movements) >= 2
+        on_way = waypoints(seed.grasps[i - 1], seed.grasps[j - 1], seed.grasps)
+        assert set(rule.intermediates) <= set(on_way)
+        assert every_order_passes(frozenset(hand_changes(seed.grasps[i - 1], seed.grasps[j - 1])),
+                                  {on_way[k] for k in rule.intermediates})
+        for o in seed.objects:
+            for part in o.parts:
+                if {i, j} <= part.grasps:
+                    assert set(rule.intermediates) <= part.grasps
 
 
-def test_overrides_win_and_each_changes_the_derived_class(seed: SeedData) -> None:
-    assert seed.overrides
-    for override in seed.overrides:
-        pair = (override.source, override.target)
-        assert seed.classes[pair] is override.transition_class
-        assert seed.derived[pair].transition_class is not override.transition_class
+def test_no_override_is_needed(seed: SeedData) -> None:
+    assert seed.overrides == ()
 
 
 def test_an_added_override_wins(seed_copy: Path) -> None:
@@ -201,38 +242,8 @@ def test_an_added_override_wins(seed_copy: Path) -> None:
     seed = load_seed(seed_copy)
     assert seed.derived[2, 1].transition_class is EASY
     assert seed.classes[2, 1] is IMPOSSIBLE
-    assert object_class(seed, "bottle", 2, 1)[1] == NO_SHARED_PART  # the part rule still wins
-
-
-def test_reviewed_transitions(seed: SeedData) -> None:
-    # The ball rolls from the palm onto the flexed fingers: two movements, not impossible.
-    assert object_class(seed, "ball", 11, 26) == (COMPLEX, "palm_to_finger_translation")
-    assert object_class(seed, "ball", 26, 11) == (COMPLEX, "several_movements")
-    assert object_class(seed, "ball", 11, 28)[0] is COMPLEX
-    # The book slides out of the palm onto the extended fingers (and the thumb abducts).
-    assert object_class(seed, "book", 30, 18)[0] is COMPLEX
-    # From the hook, the thumb comes onto the handle: direct.
-    assert object_class(seed, "mug_handle", 15, 16)[0] is COMPLEX
-    # Finger-to-palm translation is easy, palm-to-finger complex (Exner).
-    assert object_class(seed, "ball", 13, 11) == (EASY, "single_movement")
-    assert object_class(seed, "ball", 11, 13) == (COMPLEX, "palm_to_finger_translation")
-    # The body wrap and the cap or rim do not follow each other in hand.
-    assert object_class(seed, "bottle", 1, 12) == (IMPOSSIBLE, NO_SHARED_PART)
-    assert object_class(seed, "mug_body", 1, 12) == (IMPOSSIBLE, NO_SHARED_PART)
-    # Large to small diameter passes through the medium wrap.
-    assert object_class(seed, "mug_handle", 2, 3)[0] is EASY
-    assert object_class(seed, "bottle", 1, 3)[0] is EASY
-
-
-def test_the_intermediate_rule_decides_only_where_the_object_takes_an_intermediate(
-    seed: SeedData,
-) -> None:
-    tables = seed.object_classes
-    rule = tables.rule_names.index(INTERMEDIATE_GRASP)
-    for m, grasp_object in enumerate(seed.objects):
-        feasible = feasible_ids(seed, grasp_object.id)
-        for i, j in zip(*np.nonzero(tables.rule[m] == rule), strict=True):
-            assert set(seed.derived[i + 1, j + 1].intermediates) & feasible
+    assert object_class(seed, "pen", 2, 1)[0] is IMPOSSIBLE  # 1 is impossible on the pen
+    assert object_class(seed, "mug_body", 1, 4)[0] is EASY
 
 
 def test_every_ball_grasp_has_a_choice_of_next_grasps(seed: SeedData) -> None:
@@ -240,6 +251,17 @@ def test_every_ball_grasp_has_a_choice_of_next_grasps(seed: SeedData) -> None:
     p = seed.object_classes.probabilities(PAPER_CLASS_PROBABILITIES)[ball]
     feasible = feasibility_matrix(seed.objects, N_GRASPS)[ball]
     assert ((p[feasible] > 0).sum(axis=1) >= 2).all()
+
+
+def test_every_object_cell_on_one_part_is_the_object_independent_class(seed: SeedData) -> None:
+    """The object acts in a binary way (III-A.1): where both grasps hold one part, its class is
+    the object-independent one; only the part rules decide the others."""
+    tables = seed.object_classes
+    for m, o in enumerate(seed.objects):
+        for part in o.parts:
+            for i in part.grasps:
+                for j in part.grasps - {i}:
+                    assert tables.codes[m, i - 1, j - 1] == tables.general[i - 1, j - 1]
 
 
 def test_the_object_independent_graph_is_connected(seed: SeedData) -> None:
@@ -251,8 +273,7 @@ def test_the_object_independent_graph_is_connected(seed: SeedData) -> None:
     for _ in range(N_GRASPS):
         reach = reach | (reach.astype(int) @ adjacency.astype(int) > 0)
     assert reach.all()
-    # seed_data/README.md: unlike the first seed's, this graph has no hubs joined to separate
-    # groups (Fig. 6); the finder returns it as one group.
+    # seed_data/README.md reports the groups the finder gives beside the paper's (Fig. 6).
     assert find_grasp_groups(adjacency) == GraspGroups((), (tuple(range(1, N_GRASPS + 1)),))
 
 
@@ -291,20 +312,22 @@ def _line_of(path: Path, text: str) -> int:
     return next(n for n, line in enumerate(path.read_text().splitlines(), 1) if text in line)
 
 
-TRIPOD = "14,Tripod,precision,pad,abducted,2-3,sphere,small,no"
+TRIPOD = "14,Tripod,precision,pad,abducted,2-3,sphere,2-70,no,pads,yes"
 
 
 @pytest.mark.parametrize(
     ("old", "new", "message"),
     [
         (TRIPOD, TRIPOD.replace("precision", "fine"), "category 'fine'"),
-        (TRIPOD, TRIPOD + ",x", "10 fields"),
+        (TRIPOD, TRIPOD + ",x", "12 fields"),
         (TRIPOD, TRIPOD.replace("14,", "15,"), "expected 14"),
         (TRIPOD, TRIPOD.replace("2-3", "1-3"), "VF2 .1-3."),
         (TRIPOD, TRIPOD.replace("sphere", "cube"), "object_shape 'cube'"),
-        (TRIPOD, TRIPOD.replace("small", "huge"), "aperture 'huge'"),
-        (TRIPOD, TRIPOD.replace(",no", ",maybe"), "palm_contact 'maybe'"),
-        (TRIPOD, TRIPOD.replace(",no", ",yes"), "palm_contact needs palm opposition"),
+        (TRIPOD, TRIPOD.replace("2-70", "huge"), "aperture 'huge'"),
+        (TRIPOD, TRIPOD.replace(",no,", ",maybe,"), "palm_contact 'maybe'"),
+        (TRIPOD, TRIPOD.replace(",no,", ",yes,"), "palm_contact needs palm opposition"),
+        (TRIPOD, TRIPOD.replace(",pads,", ",bent,"), "finger_posture 'bent'"),
+        (TRIPOD, TRIPOD.replace(",yes", ",sometimes"), "thumb_contact 'sometimes'"),
     ],
 )
 def test_a_bad_grasp_line_is_named(seed_copy: Path, old: str, new: str, message: str) -> None:
@@ -327,12 +350,18 @@ def test_a_bad_grasp_header_is_named(seed_copy: Path) -> None:
     ("old", "new", "message"),
     [
         ('shape = "rounded"\nsize = "small"', 'shape = "round"\nsize = "small"', "shape"),
-        ('grasps = [9, 11, 13', 'grasps = [9, 34, 13', r"\[34\], not in 1\.\.33"),
+        ('grasps = [11, 13, 14', 'grasps = [11, 34, 14', r"\[34\], not in 1\.\.33"),
         ('id = "bottle"', 'id = "ball"', "appears twice"),
         ('name = "Ball"', 'name = "Ball"\ncolour = "yellow"', "colour: Extra inputs"),
-        ('grasps = [9, 11, 13', 'grasps = [9, 9, 13', "lists a grasp twice"),
+        ('grasps = [11, 13, 14', 'grasps = [11, 11, 14', "lists a grasp twice"),
         ('name = "neck"', 'name = "body"', "names a part twice"),
-        ('grasps = [9, 11, 13', 'grasps = ["9", 11, 13', r"parts\.0\.grasps\.0"),
+        ('grasps = [11, 13, 14', 'grasps = ["11", 13, 14', r"parts\.0\.grasps\.0"),
+        ('grasps = [2, 7, 8, 31]', 'grasps = [2, 7, 8, 31, 9]', r"grasps \[9\] hold two parts"),
+        ('adjacent = ["body", "cap"]', 'adjacent = ["body", "lid"]', "adjacent to 'lid'"),
+        ('  adjacent = ["neck"]\n\n  [[objects.parts]]\n  name = "neck"',
+         '  adjacent = []\n\n  [[objects.parts]]\n  name = "neck"', "but not 'body' to 'neck'"),
+        ('grasped_mm = [66]\n  grasps = [11', 'grasped_mm = [-66]\n  grasps = [11',
+         "extents must be positive"),
     ],
 )
 def test_a_bad_object_is_named_with_its_line(
@@ -369,7 +398,7 @@ def test_invalid_toml_is_named(seed_copy: Path) -> None:
         ("1,34,easy,no such grasp", "distinct"),
         ("1,x,easy,not a number", "to 'x'"),
         ("1,2,easy,", "reason"),
-        ("8,23,easy,again", "already overridden"),
+        ("8,23,easy,first\n8,23,easy,again", "already overridden"),
     ],
 )
 def test_a_bad_override_is_named(seed_copy: Path, row: str, message: str) -> None:

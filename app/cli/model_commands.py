@@ -48,9 +48,10 @@ def taxonomy(database_url: DatabaseOption = None, as_json: JsonOption = False) -
         print_json({"grasps": catalog.grasps, "objects": objects})
         return
     print_table([right("#"), "grasp", "category", "opposition", "thumb", "VF2", "shape",
-                 "aperture", "palm"],
+                 "aperture mm", "palm", "fingers", "thumb on"],
                 ([g.id, g.name, g.category, g.opposition, g.thumb, g.virtual_fingers,
-                  g.object_shape, g.aperture, "yes" if g.palm_contact else "no"]
+                  g.object_shape, g.aperture, "yes" if g.palm_contact else "no",
+                  g.finger_posture, "yes" if g.thumb_contact else "no"]
                  for g in catalog.grasps))
     typer.echo("")
     print_table(["object", "name", "shape", "size", "impossible grasps"],
@@ -58,8 +59,8 @@ def taxonomy(database_url: DatabaseOption = None, as_json: JsonOption = False) -
                  for o in objects))
     typer.echo("")
     # One part: every possible grasp holds it, nothing to show.
-    print_table(["object", "part", "grasps holding it"],
-                ([o.id, part.name, _grasp_list(part.grasps)]
+    print_table(["object", "part", "grasps holding it", "slides to"],
+                ([o.id, part.name, _grasp_list(part.grasps), ", ".join(part.adjacent) or "-"]
                  for o in objects if len(o.parts) > 1 for part in o.parts))
 
 

@@ -50,8 +50,11 @@ class GraspRow(Base):
     thumb: Mapped[str] = mapped_column(String(16))
     virtual_fingers: Mapped[str] = mapped_column(String(32))
     object_shape: Mapped[str] = mapped_column(String(16))
+    #: The part's extent in mm the grasp closes on, "low-high" (taxonomy.aperture_range).
     aperture: Mapped[str] = mapped_column(String(16))
     palm_contact: Mapped[bool] = mapped_column(Boolean)
+    finger_posture: Mapped[str] = mapped_column(String(16))
+    thumb_contact: Mapped[bool] = mapped_column(Boolean)
 
 
 class ObjectRow(Base):
@@ -87,9 +90,20 @@ class ObjectPartRow(Base):
     grasp_id: Mapped[int] = mapped_column(ForeignKey("grasps.id"), primary_key=True)
 
 
+class PartAdjacencyRow(Base):
+    """Two parts of an object the hand slides between without letting go (the bottle's body
+    and neck), stored both ways."""
+
+    __tablename__ = "part_adjacency"
+
+    object_id: Mapped[str] = mapped_column(ForeignKey("objects.id"), primary_key=True)
+    part: Mapped[str] = mapped_column(String(32), primary_key=True)
+    adjacent_part: Mapped[str] = mapped_column(String(32), primary_key=True)
+
+
 class TransitionClassRow(Base):
-    """The class of a direct transition as the rules derive it, and the listed grasps between
-    the two (transition_classes.csv)."""
+    """The class of a direct transition as the rules derive it, and the listed grasps the hand
+    passes through on it (transition_classes.csv)."""
 
     __tablename__ = "transition_classes"
 

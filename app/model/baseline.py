@@ -73,11 +73,12 @@ def generated_chain(
     weights: NDArray[np.floating], success: NDArray[np.floating], start: int, goal: int,
     horizon: int, tie: float = 1e-9,
 ) -> tuple[int, ...] | None:
-    """The paper's generation (II-D) step by step: the most probable next grasp not yet in the
-    chain from which some chain of moves with W > 0 through new grasps reaches the goal in the
-    moves left; ties to the higher P of the move times the best success of such a rest, then to
-    the higher W of the move times the best W-product of such a rest, then to the lower grasp.
-    None when the goal is out of reach."""
+    """The paper's generation (II-D) step by step over the moves with P > 0: the most probable
+    next grasp not yet in the chain from which some chain of moves with W > 0 through new
+    grasps reaches the goal in the moves left; ties to the higher P of the move times the best
+    success of such a rest, then to the higher W of the move times the best W-product of such a
+    rest, then to the lower grasp. None when the goal is out of reach."""
+    weights = np.where(np.asarray(success) > 0, weights, 0.0)
     n_grasps = weights.shape[0]
     chain: tuple[int, ...] = (start,)
     while chain[-1] != goal:
@@ -142,13 +143,14 @@ def ordered_chains(
     weights: NDArray[np.floating], success: NDArray[np.floating], start: int, goal: int,
     horizon: int, order: str,
 ) -> list[tuple[int, ...]]:
-    """Every chain with W > 0 at each step in the order a plan lists them: "policy", the
-    generated chain then by choice score; "success", by the product of P (chains of success 0
-    left out); "likelihood", by the product of W. Chains whose number is within a relative 1e-9
-    of the best of their run are tied: for "policy" surer first, then likelier, then shorter;
-    otherwise shorter, then by the other product; last lexicographically."""
+    """Every chain with W > 0 and P > 0 at each step (no plan takes a move that fails) in the
+    order a plan lists them: "policy", the generated chain then by choice score; "success", by
+    the product of P; "likelihood", by the product of W. Chains whose number is within a
+    relative 1e-9 of the best of their run are tied: for "policy" surer first, then likelier,
+    then shorter; otherwise shorter, then by the other product; last lexicographically."""
     if start == goal:
         return [(start,)]
+    weights = np.where(np.asarray(success) > 0, weights, 0.0)
     found = positive_chains(weights, start, goal, horizon)
     score = {"policy": lambda c: choice_score(weights, c),
              "success": lambda c: chain_product(success, c),

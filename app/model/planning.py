@@ -118,6 +118,14 @@ class PlanTable:
         return PlannedSequence(tuple(chain), policy, success, choice)
 
 
+def plannable(weights: NDArray[np.floating], success: NDArray[np.floating]) -> NDArray[np.float64]:
+    """W (..., N, N) with the moves the model says fail (P = 0) set to 0: no plan takes a step
+    that cannot succeed. A move subjects made that the expert called impossible (a novel
+    transition) stays in the policy, but is no step of a plan until the expert gives it a
+    class (the Expert page's review of novel transitions)."""
+    return np.where(np.asarray(success) > 0, weights, 0.0)
+
+
 def without_holds(weights: NDArray[np.floating]) -> NDArray[np.float64]:
     """A float64 copy of (..., N, N) weights with the diagonal (holds, eq. 8) set to 0."""
     moves = np.array(weights, dtype=np.float64)
@@ -155,7 +163,8 @@ def plan_table(
     order: PlanOrder = "policy",
 ) -> PlanTable:
     """Given a stack of policy slices W (S, N, N), success P (S, N, N) (a broadcast view is
-    fine) and the goal (S,) of each slice, return the PlanTable of `order` (W entries <= 1)."""
+    fine) and the goal (S,) of each slice, return the PlanTable of `order` (W entries <= 1)
+    over the `plannable` moves."""
     if horizon < 1:
         raise ValueError("horizon must be >= 1")
     n_slices, n_grasps, _ = weights.shape
@@ -172,8 +181,8 @@ def plan_table(
     chunk = max(1, _BLOCK_ELEMENTS // per_slice)
     for first in range(0, n_slices, chunk):
         block = slice(first, first + chunk)
-        moves = without_holds(weights[block])
         pays = np.asarray(success[block], dtype=np.float64)
+        moves = without_holds(plannable(weights[block], pays))
         rank = ranking_weights(order, moves, pays)
         levels, pointer, length = _programme(rank, goal[block], horizon)
         table.bounds[block] = _round_up(levels)
@@ -514,8 +523,8 @@ class SliceRows:
     __slots__ = ("_weights", "_success", "_steps", "_moves", "_continuations")
 
     def __init__(self, weights: NDArray[np.floating], success: NDArray[np.floating]) -> None:
-        self._weights = np.asarray(weights, dtype=np.float64)
         self._success = np.asarray(success, dtype=np.float64)
+        self._weights = plannable(np.asarray(weights, dtype=np.float64), self._success)
         n_grasps = len(self._weights)
         self._steps: list[dict[int, _Factors] | None] = [None] * n_grasps
         self._moves: dict[PlanOrder, list[dict[int, float] | None]] = {

@@ -9,15 +9,17 @@ p_ij = 0.8) or complex (two actions or more, or an unstable moment, p_ij = 0.2).
 judgement is written as explicit rules on the grasps' attributes, so that a reviewer can check
 each of them:
 
-1. `movements_between` lists the in-hand movements of Elliott and Connolly (the paper's [15])
-   plus finger gaiting that a transition takes, one per attribute that changes.
+1. `hand_changes` lists what changes between two grasps (the palm, the side opposition, the
+   thumb, the fingers placed, the fingers lifted, the fingers' flexion), each one in-hand
+   movement of Elliott and Connolly (the paper's [15]) or a finger gaiting.
 2. `RULES` turns them into the class of the direct transition; the first rule that decides
    wins (`derive_transition_classes`).
-3. `lies_between` finds the listed grasps between two grasps in every attribute: the hand
-   passes through them, so the direct transition "uses an intermediate grasp".
-4. `object_classes` gives every object its classes: the expert's overrides and the object
-   rules (a grasp impossible on the object, two grasps holding no part in common, an
-   intermediate grasp on a part both hold) over the direct classes.
+3. `on_the_way` finds the listed grasps the hand passes through: those reached by some of the
+   movements of a transition of two movements or more, the rest leading on to its end.
+4. `object_classes` gives the object-independent class (the easiest over the objects) and every
+   object's classes: the object-independent class where both grasps hold the same part, a slide
+   between adjacent parts, impossible where a grasp is impossible on the object or the hand must
+   let go; the expert's overrides on top.
 
 Grasp ids are 1-based as in the taxonomy; arrays use index = id - 1 (`grasp_index`).
 """
@@ -27,8 +29,9 @@ from __future__ import annotations
 import enum
 import re
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from types import MappingProxyType
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -38,10 +41,13 @@ CATEGORIES = ("power", "intermediate", "precision")
 #: Feix's opposition types, ordered: between palm and side the object passes the finger pads.
 OPPOSITIONS = ("palm", "pad", "side")
 THUMB_POSITIONS = ("abducted", "adducted")
+#: How the fingers hold the object: curled round it (wraps, hooks, the power pad spheres), on
+#: their pads or tips, extended flat under it, or by their sides (side opposition).
+FINGER_POSTURES = ("curled", "pads", "extended", "side")
 #: The object shape a grasp is made for (Cutkosky's object-geometry branches, grasps.csv).
 GRASP_SHAPES = ("cylinder", "disk", "sphere", "flat", "loop")
-#: The hand's opening a grasp is made for, ordered (grasps.csv states the widths).
-APERTURES = ("tiny", "small", "medium", "large")
+#: A grasp's aperture: the range of the part's extent, in mm, the hand closes on ("8-35").
+_APERTURE = re.compile(r"^(\d+(?:\.\d+)?)-(\d+(?:\.\d+)?)$")
 #: Object shapes and sizes of the paper's reference [13] (II).
 SHAPES = ("flat", "rounded")
 SIZES = ("small", "long", "large")
@@ -80,6 +86,17 @@ def vf2_digits(virtual_fingers: str) -> frozenset[int]:
     return frozenset(range(first, last + 1))
 
 
+def aperture_range(aperture: str) -> tuple[float, float]:
+    """Given an aperture such as "8-35", return (8.0, 35.0): the extents in mm it holds."""
+    match = _APERTURE.match(aperture)
+    if match is None:
+        raise ValueError(f"aperture {aperture!r} is not a range of mm like '8-35'")
+    low, high = float(match.group(1)), float(match.group(2))
+    if not 0 < low < high:
+        raise ValueError(f"aperture {aperture!r} must rise from a positive width")
+    return low, high
+
+
 def _check_choice(field: str, value: str, allowed: tuple[str, ...]) -> None:
     """Raise ValueError unless value is one of allowed."""
     if value not in allowed:
@@ -89,7 +106,7 @@ def _check_choice(field: str, value: str, allowed: tuple[str, ...]) -> None:
 @dataclass(frozen=True)
 class Grasp:
     """A canonical grasp g_i of the Feix taxonomy (eq. 1) with the object shape and hand
-    opening it is made for and whether the palm touches the object (grasps.csv)."""
+    opening it is made for and whether the palm and the thumb touch the object (grasps.csv)."""
 
     id: int
     name: str
@@ -100,6 +117,8 @@ class Grasp:
     object_shape: str
     aperture: str
     palm_contact: bool
+    finger_posture: str
+    thumb_contact: bool = True
 
     def __post_init__(self) -> None:
         """Reject attribute values outside the taxonomy's vocabulary."""
@@ -109,10 +128,16 @@ class Grasp:
         _check_choice("opposition", self.opposition, OPPOSITIONS)
         _check_choice("thumb", self.thumb, THUMB_POSITIONS)
         _check_choice("object_shape", self.object_shape, GRASP_SHAPES)
-        _check_choice("aperture", self.aperture, APERTURES)
+        aperture_range(self.aperture)
         vf2_digits(self.virtual_fingers)
         if self.palm_contact and self.opposition != "palm":
             raise ValueError(f"palm_contact needs palm opposition, not {self.opposition}")
+        _check_choice("finger_posture", self.finger_posture, FINGER_POSTURES)
+        if (self.finger_posture == "side") != (self.opposition == "side"):
+            raise ValueError("finger_posture is side exactly in side opposition, not "
+                             f"{self.finger_posture} in {self.opposition} opposition")
+        if self.palm_contact and self.finger_posture == "pads":
+            raise ValueError("with the palm on the object the fingers are curled or extended")
 
     @property
     def fingers(self) -> frozenset[int]:
@@ -122,17 +147,27 @@ class Grasp:
         return digits | {_INDEX} if self.opposition == "side" else digits
 
     @property
-    def is_power_pad(self) -> bool:
-        """Whether the object is pressed into flexed fingers without the palm (power, pad)."""
-        return self.category == "power" and self.opposition == "pad"
+    def aperture_mm(self) -> tuple[float, float]:
+        """The extents in mm (low, high) of a part this grasp can close on."""
+        return aperture_range(self.aperture)
+
+    @property
+    def thumb_state(self) -> str:
+        """The thumb's posture on the object: abducted, adducted, or "off" when it does not
+        touch it (15 Fixed Hook, 23 Adduction Grip)."""
+        return self.thumb if self.thumb_contact else "off"
 
 
 @dataclass(frozen=True)
 class ObjectPart:
-    """A part of an object (a bottle's neck, a mug's rim) and the grasp ids that hold it."""
+    """A part of an object (a bottle's neck, a mug's rim), the grasp ids that hold it, the
+    parts the hand reaches from it by sliding along the object, and the extents in mm a hand
+    closes on (seed_data/objects.toml)."""
 
     name: str
     grasps: frozenset[int]
+    adjacent: frozenset[str] = frozenset()
+    grasped_mm: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -149,15 +184,30 @@ class GraspObject:
     parts: tuple[ObjectPart, ...] = ()
 
     def __post_init__(self) -> None:
-        """Reject shapes and sizes outside the classes of [13], and parts held by a grasp
-        impossible on the object."""
+        """Reject shapes and sizes outside the classes of [13], parts held by a grasp
+        impossible on the object, a grasp holding two parts and adjacency to unknown parts."""
         _check_choice("shape", self.shape, SHAPES)
         _check_choice("size", self.size, SIZES)
-        for part in self.parts:
+        names = {part.name for part in self.parts}
+        for k, part in enumerate(self.parts):
             clash = part.grasps & self.infeasible_grasps
             if clash:
                 raise ValueError(f"part {part.name!r} is held by grasps {sorted(clash)}, "
                                  f"which are impossible on {self.id!r}")
+            for other in self.parts[k + 1:]:
+                shared = part.grasps & other.grasps
+                if shared:
+                    raise ValueError(f"grasps {sorted(shared)} hold both {part.name!r} and "
+                                     f"{other.name!r} of {self.id!r}: a grasp holds one part")
+            unknown = part.adjacent - names - {part.name}
+            if unknown or part.name in part.adjacent:
+                raise ValueError(f"part {part.name!r} of {self.id!r} is adjacent to "
+                                 f"{sorted(unknown | (part.adjacent & {part.name}))}, "
+                                 f"not another of its parts {sorted(names)}")
+
+    def part_of(self, grasp_id: int) -> ObjectPart | None:
+        """The part the grasp holds on this object, None if the grasp is impossible on it."""
+        return next((part for part in self.parts if grasp_id in part.grasps), None)
 
 
 class TransitionClass(enum.Enum):
@@ -206,7 +256,7 @@ class Movement(enum.Enum):
     FINGER_GAITING = "finger gaiting"
 
 
-#: The movement that re-forms a grasp without changing any attribute, by opposition.
+#: The movement that re-forms a grasp when nothing else changes, by opposition.
 _ADJUSTMENT = {
     "palm": Movement.SQUEEZE,  # re-wrap to another diameter or shape
     "pad": Movement.PINCH,  # change the fingertips' aperture or contact point
@@ -214,103 +264,122 @@ _ADJUSTMENT = {
 }
 
 
-def movements_between(source: Grasp, target: Grasp) -> tuple[Movement, ...]:
-    """Given two distinct grasps, return the in-hand movements from source to target (III-A.1).
+class HandChange(NamedTuple):
+    """One thing that changes from one grasp to another, and the in-hand movement doing it.
 
-    One movement per attribute that changes, in this order:
-    - the palm starts or stops touching the object: palmar slide (it slides between the palm
-      and the fingers; the Fixed Hook's object hangs on the fingers, so none for it);
-    - side opposition on one side only: radial roll (rolled between the thumb and the radial
-      side of the index);
-    - thumb abducted <-> adducted: finger gaiting of the thumb;
-    - fingers placed on the object: finger gaiting; fingers lifted off it: finger gaiting;
-    - precision pad <-> power pad: squeeze (the flexed fingers press or relax);
-    - nothing of the above: one adjustment (squeeze in the palm, pinch at the pads,
-      interdigital step along the fingers' sides), as between Large and Small Diameter.
+    attribute : palm | side | thumb | place | lift | posture | adjust; before, after : its
+    values (the fingers placed or lifted for place and lift). Two transitions share a change
+    when these are equal, so that a transition can be split into the changes of two others.
     """
-    movements: list[Movement] = []
+
+    attribute: str
+    before: object
+    after: object
+    movement: Movement
+
+
+def hand_changes(source: Grasp, target: Grasp) -> tuple[HandChange, ...]:
+    """Given two distinct grasps, return what changes from source to target, one in-hand
+    movement each (III-A.1), in this order:
+    - palm: the palm starts or stops touching the object: palmar slide (the object slides
+      between the palm and the fingers; the Fixed Hook's object hangs on the fingers, so none
+      for it);
+    - side: side opposition on one side only: radial roll (rolled between the thumb and the
+      radial side of the index);
+    - thumb: placed on the object, lifted off it, or moved between abducted and adducted:
+      finger gaiting of the thumb;
+    - place, lift: fingers placed on the object, fingers lifted off it: one finger gaiting
+      each, several fingers together counting once;
+    - posture: the fingers curl round the object, hold it on their pads or extend flat under
+      it (grasps.csv's finger_posture) besides what the palmar slide and the roll do: squeeze
+      (the fingers flex or extend together);
+    - adjust, when nothing above changes: one adjustment (squeeze in the palm, pinch at the
+      pads, interdigital step along the fingers' sides), as between Large and Small Diameter.
+    """
+    changes: list[HandChange] = []
     if source.palm_contact != target.palm_contact:
-        movements.append(Movement.PALMAR_SLIDE)
-    if (source.opposition == "side") != (target.opposition == "side"):
-        movements.append(Movement.RADIAL_ROLL)
-    if source.thumb != target.thumb:
-        movements.append(Movement.FINGER_GAITING)
-    if target.fingers - source.fingers:
-        movements.append(Movement.FINGER_GAITING)
-    if source.fingers - target.fingers:
-        movements.append(Movement.FINGER_GAITING)
-    if source.opposition == target.opposition == "pad" and (
-            source.is_power_pad != target.is_power_pad):
-        movements.append(Movement.SQUEEZE)
-    if not movements:
-        movements.append(_ADJUSTMENT[target.opposition])
-    return tuple(movements)
+        changes.append(HandChange("palm", source.palm_contact, target.palm_contact,
+                                  Movement.PALMAR_SLIDE))
+    source_side, target_side = source.opposition == "side", target.opposition == "side"
+    if source_side != target_side:
+        changes.append(HandChange("side", source_side, target_side, Movement.RADIAL_ROLL))
+    if source.thumb_state != target.thumb_state:
+        changes.append(HandChange("thumb", source.thumb_state, target.thumb_state,
+                                  Movement.FINGER_GAITING))
+    placed, lifted = target.fingers - source.fingers, source.fingers - target.fingers
+    if placed:
+        changes.append(HandChange("place", None, placed, Movement.FINGER_GAITING))
+    if lifted:
+        changes.append(HandChange("lift", lifted, None, Movement.FINGER_GAITING))
+    if _posture_changes(source, target):
+        changes.append(HandChange("posture", source.finger_posture, target.finger_posture,
+                                  Movement.SQUEEZE))
+    if not changes:
+        changes.append(HandChange("adjust", None, None, _ADJUSTMENT[target.opposition]))
+    return tuple(changes)
 
 
-def _ordered(values: Sequence[str], scale: tuple[str, ...]) -> NDArray[np.bool_]:
-    """between[i, j, k]: value k lies in the closed interval of values i and j on `scale`."""
-    rank = np.array([scale.index(v) for v in values])
-    low = np.minimum(rank[:, None], rank[None, :])
-    high = np.maximum(rank[:, None], rank[None, :])
-    return (low[:, :, None] <= rank[None, None, :]) & (rank[None, None, :] <= high[:, :, None])
+def _posture_changes(source: Grasp, target: Grasp) -> bool:
+    """Whether the fingers' posture changes besides what the palmar slide or the roll does: the
+    roll moves them onto or off their sides, and the palmar slide carries the object between
+    the curled fingers and their pads; curling or extending them otherwise is a squeeze."""
+    postures = {source.finger_posture, target.finger_posture}
+    if len(postures) == 1 or "side" in postures:
+        return False
+    return not (source.palm_contact != target.palm_contact and postures == {"curled", "pads"})
 
 
-def _either_end(values: Sequence[object]) -> NDArray[np.bool_]:
-    """between[i, j, k]: value k equals value i or value j."""
-    same = np.array([[a == b for b in values] for a in values])
-    return same[:, None, :] | same[None, :, :]
+def movements_between(source: Grasp, target: Grasp) -> tuple[Movement, ...]:
+    """Given two distinct grasps, return the in-hand movements from source to target, one per
+    `hand_changes` (III-A.1)."""
+    return tuple(change.movement for change in hand_changes(source, target))
 
 
-def _attributes(grasp: Grasp) -> tuple[object, ...]:
-    """Everything `lies_between` compares."""
-    return (grasp.category, grasp.opposition, grasp.aperture, grasp.thumb, grasp.object_shape,
-            grasp.palm_contact, grasp.fingers)
+def waypoints(
+    source: Grasp, target: Grasp, grasps: Sequence[Grasp]
+) -> dict[int, frozenset[HandChange]]:
+    """Given a transition of two movements or more and the listed grasps, return the grasps the
+    hand may pass through on it, each with the changes that lead there: some of the changes of
+    source -> target lead from source to the grasp and the others from it to target, nothing
+    else changing (no adjustment added). A transition of one movement has none: 9 Palmar Pinch
+    -> 14 Tripod places the middle finger, whatever grasp shares attributes with both; and
+    fingers placed or lifted together are one movement, so 13 Precision Sphere -> 24 Tip Pinch
+    does not pass through a grasp holding with some of those fingers."""
+    whole = frozenset(hand_changes(source, target))
+    if len(whole) < 2:
+        return {}
+    found: dict[int, frozenset[HandChange]] = {}
+    for grasp in grasps:
+        if grasp.id in (source.id, target.id):
+            continue
+        first = frozenset(hand_changes(source, grasp))
+        rest = frozenset(hand_changes(grasp, target))
+        if any(c.attribute == "adjust" for c in first | rest):
+            continue
+        if not first & rest and first | rest == whole:
+            found[grasp.id] = first
+    return found
 
 
-def lies_between(grasps: Sequence[Grasp]) -> NDArray[np.bool_]:
-    """Given the grasps, return between (N, N, N): between[i, j, k] is True when grasp k lies
-    between grasps i and j in every attribute, so that the hand passes through k on its way
-    from i to j (the paper's "intermediate grasp (as defined in the grasps list)", III-A.1):
-    - category (power < intermediate < precision), opposition (palm < pad < side: the object
-      travels from the palm over the finger pads to the fingers' side) and aperture (tiny <
-      small < medium < large: the hand opens and closes continuously): k's value lies in the
-      closed interval of i's and j's;
-    - thumb, object shape and palm contact: k's value is i's or j's;
-    - the fingers holding the object: k holds with i's fingers or with j's. Fingers are placed
-      or lifted together, in one finger gaiting (`movements_between`), so a grasp with a third
-      set of fingers is not on the way;
-    - and k differs from both i and j in some attribute (a grasp with an end's attributes is
-      that end's hand configuration, not a step between).
-    Indices follow `grasps`.
-    """
-    between = (
-        _ordered([g.category for g in grasps], CATEGORIES)
-        & _ordered([g.opposition for g in grasps], OPPOSITIONS)
-        & _ordered([g.aperture for g in grasps], APERTURES)
-        & _either_end([g.thumb for g in grasps])
-        & _either_end([g.object_shape for g in grasps])
-        & _either_end([g.palm_contact for g in grasps])
-        & _either_end([g.fingers for g in grasps])
-    )
-    same = np.array([[_attributes(a) == _attributes(b) for b in grasps] for a in grasps])
-    return between & ~same[:, None, :] & ~same[None, :, :]
+def every_order_passes(whole: frozenset[HandChange], stops: set[frozenset[HandChange]]) -> bool:
+    """Given a transition's changes and the sets of them that lead to a listed grasp, return
+    whether every order of doing the changes one after another stops at a listed grasp: the
+    paper's "any tentative of transition uses an intermediate grasp" (III-A.1)."""
 
+    def avoidable(done: frozenset[HandChange]) -> bool:
+        if done == whole:
+            return True
+        if done and done in stops:
+            return False
+        return any(avoidable(done | {change}) for change in whole - done)
 
-def intermediate_grasps(grasps: Sequence[Grasp]) -> dict[tuple[int, int], tuple[int, ...]]:
-    """Given the grasps, return for every ordered pair of distinct grasp ids the ids of the
-    listed grasps that lie between them (`lies_between`), sorted."""
-    between = lies_between(grasps)
-    ids = [g.id for g in grasps]
-    return {
-        (ids[i], ids[j]): tuple(ids[k] for k in np.flatnonzero(between[i, j]))
-        for i in range(len(ids)) for j in range(len(ids)) if i != j
-    }
+    return not avoidable(frozenset())
 
 
 @dataclass(frozen=True)
 class TransitionRule:
-    """The class of one transition g_i -> g_j, the movements it takes, the listed grasps
-    between them and the deciding rule."""
+    """The class of one transition g_i -> g_j, the movements it takes, the listed grasps the
+    hand passes through on it (`on_the_way`) and the deciding rule."""
 
     transition_class: TransitionClass
     movements: tuple[Movement, ...]
@@ -320,13 +389,17 @@ class TransitionRule:
 
 Rule = Callable[[Grasp, Grasp, tuple[Movement, ...]], TransitionClass | None]
 
+#: The rule of a transition the hand cannot make without passing through listed grasps.
+INTERMEDIATE_GRASP = "intermediate_grasp"
+
 
 def contact_break(
     source: Grasp, target: Grasp, movements: tuple[Movement, ...]
 ) -> TransitionClass | None:
-    """Impossible: no finger holds the object in both grasps, so every finger lets go at once
-    and the palm or thumb alone cannot keep it: hand-object contact is stopped (III-A.1)."""
-    if source.fingers & target.fingers:
+    """Impossible: nothing holds the object in both grasps (no finger, not the thumb, not the
+    palm), so everything lets go at once: hand-object contact is stopped (III-A.1)."""
+    if (source.fingers & target.fingers or source.thumb_contact and target.thumb_contact
+            or source.palm_contact and target.palm_contact):
         return None
     return TransitionClass.IMPOSSIBLE
 
@@ -334,23 +407,52 @@ def contact_break(
 def unstable_thumb(
     source: Grasp, target: Grasp, movements: tuple[Movement, ...]
 ) -> TransitionClass | None:
-    """Complex: the thumb changes posture while it opposes the fingers (no palm in either
-    grasp), so for a moment the object rests on the fingers' surface alone, unstable (III-A.1)."""
-    if source.thumb == target.thumb or source.palm_contact or target.palm_contact:
+    """Complex: the thumb moves between abducted and adducted while it opposes the fingers (it
+    touches the object in both grasps, the palm in neither), so for a moment the object rests
+    on the fingers' surface alone, unstable (III-A.1). Placing a thumb that did not touch the
+    object (from 23 Adduction Grip) only adds a hold."""
+    if (source.thumb == target.thumb or not (source.thumb_contact and target.thumb_contact)
+            or source.palm_contact or target.palm_contact):
         return None
     return TransitionClass.COMPLEX
+
+
+def thumb_lets_go(
+    source: Grasp, target: Grasp, movements: tuple[Movement, ...]
+) -> TransitionClass | None:
+    """Complex: the thumb lets go of the object and no palm holds it (to 23 Adduction Grip, 15
+    Fixed Hook): for a moment only the fingers' sides or hooks hold it, unstable (III-A.1).
+    Placing the thumb (from 23 or 15) only adds a hold, and is not complex on that account."""
+    if source.thumb_contact and not target.thumb_contact and not target.palm_contact:
+        return TransitionClass.COMPLEX
+    return None
 
 
 def palm_to_finger_translation(
     source: Grasp, target: Grasp, movements: tuple[Movement, ...]
 ) -> TransitionClass | None:
-    """Complex: the object leaves the palm for the finger pads. This is Exner's palm-to-finger
-    translation, harder than its reverse (children master it a year later): the fingers push
-    the object out of the palm's hold, and for a moment it lies on the fingers' surface without
-    opposition, unstable (III-A.1). Finger-to-palm translation is not complex on that account."""
-    if source.palm_contact and target.opposition == "pad":
+    """Complex: a cylinder leaves the palm for the finger pads (2 Small Diameter -> 6 Prismatic
+    4 Finger). This is Exner's palm-to-finger translation, harder than its reverse (children
+    master it a year later): the fingers push the object out across their surface, and for a
+    moment it lies there without opposition, unstable (III-A.1). A sphere or disk stays
+    enclosed by the fingers round it (11 Power Sphere -> 13 Precision Sphere); finger-to-palm
+    translation is not complex on that account."""
+    if (source.palm_contact and target.finger_posture == "pads"
+            and source.object_shape == "cylinder"):
         return TransitionClass.COMPLEX
     return None
+
+
+def flat_on_palm(
+    source: Grasp, target: Grasp, movements: tuple[Movement, ...]
+) -> TransitionClass | None:
+    """Complex: a flat object comes onto the flat palm or leaves it (30 Palmar); for a moment
+    it lies on that one plane surface of the hand, unstable (III-A.1's complex clause). A
+    rounded object rolling between the cupped palm and the fingers stays held by them."""
+    if source.palm_contact == target.palm_contact:
+        return None
+    in_palm = source if source.palm_contact else target
+    return TransitionClass.COMPLEX if in_palm.object_shape == "flat" else None
 
 
 def single_movement(
@@ -372,6 +474,8 @@ def several_movements(
 RULES: tuple[Rule, ...] = (
     contact_break,
     unstable_thumb,
+    thumb_lets_go,
+    flat_on_palm,
     palm_to_finger_translation,
     single_movement,
     several_movements,
@@ -391,17 +495,33 @@ def classify_transition(source: Grasp, target: Grasp) -> TransitionRule:
     raise AssertionError("several_movements decides every transition")
 
 
-def derive_transition_classes(grasps: Sequence[Grasp]) -> dict[tuple[int, int], TransitionRule]:
-    """Given the grasps, return for every ordered pair (i, j), i != j, of grasp ids the class
-    of the direct transition by `RULES` and the listed grasps between them (III-A.1)."""
-    between = intermediate_grasps(grasps)
-    return {
-        (source.id, target.id): replace(classify_transition(source, target),
-                                        intermediates=between[source.id, target.id])
-        for source in grasps
-        for target in grasps
-        if source.id != target.id
-    }
+def derive_transition_classes(
+    grasps: Sequence[Grasp], objects: Sequence[GraspObject]
+) -> dict[tuple[int, int], TransitionRule]:
+    """Given the grasps and the objects, return for every ordered pair (i, j), i != j, of grasp
+    ids the object-independent class of the direct transition (III-A.1): by `RULES`, unless
+    the hand passes through listed grasps in every order of its movements
+    (`intermediate_grasp`, impossible; the grasps named). A grasp counts as a stop only if
+    every object part holding both grasps holds it too: the class is the easiest over the
+    objects (III-A.1), and on an object without that grasp the direct move exists (for a pair
+    no part holds together, every listed grasp counts)."""
+    held = [part.grasps for o in objects for part in o.parts]
+    derived: dict[tuple[int, int], TransitionRule] = {}
+    for source in grasps:
+        for target in grasps:
+            if source.id == target.id:
+                continue
+            rule = classify_transition(source, target)
+            if rule.transition_class is not TransitionClass.IMPOSSIBLE:
+                holding = [part for part in held if {source.id, target.id} <= part]
+                stops = {k: changes for k, changes in waypoints(source, target, grasps).items()
+                         if all(k in part for part in holding)}
+                whole = frozenset(hand_changes(source, target))
+                if stops and every_order_passes(whole, set(stops.values())):
+                    rule = TransitionRule(TransitionClass.IMPOSSIBLE, rule.movements,
+                                          INTERMEDIATE_GRASP, tuple(sorted(stops)))
+            derived[source.id, target.id] = rule
+    return derived
 
 
 def probability_of_code(probabilities: Mapping[TransitionClass, float]) -> NDArray[np.float64]:
@@ -442,14 +562,29 @@ def part_holds(objects: Sequence[GraspObject], grasp_ids: Sequence[int]) -> NDAr
     return holds
 
 
+def part_adjacency(objects: Sequence[GraspObject]) -> NDArray[np.bool_]:
+    """Given the objects, return adjacent (M, P, P): adjacent[m, p, q] is True when the hand
+    slides from part p of object m to part q without letting go (symmetric; P as in
+    `part_holds`)."""
+    n_parts = max(max((len(o.parts) for o in objects), default=0), 1)
+    adjacent = np.zeros((len(objects), n_parts, n_parts), dtype=bool)
+    for m, grasp_object in enumerate(objects):
+        position = {part.name: p for p, part in enumerate(grasp_object.parts)}
+        for p, part in enumerate(grasp_object.parts):
+            for name in part.adjacent:
+                adjacent[m, p, position[name]] = adjacent[m, position[name], p] = True
+    return adjacent
+
+
 #: Where a cell's class comes from besides the rules of `RULES`, highest precedence first. The
-#: object's override beats the object rules it can correct; `infeasible_grasp` beats everything,
+#: object's override beats the part rules it can correct; `infeasible_grasp` beats everything,
 #: since no class makes possible a grasp the object rules out (III-A.1, second step).
 INFEASIBLE_GRASP = "infeasible_grasp"
 OBJECT_OVERRIDE = "object_override"
-NO_SHARED_PART = "no_shared_part"
+PARTS_APART = "parts_apart"
+PART_SLIDE = "part_slide"
+SLIDE_AND_REGRASP = "slide_and_regrasp"
 OVERRIDE = "override"
-INTERMEDIATE_GRASP = "intermediate_grasp"
 
 
 @dataclass(frozen=True)
@@ -457,12 +592,14 @@ class ObjectClasses:
     """The class of every transition for every object (M, N, N), axes object, from, to, as
     CLASS_CODES, and the rule that decided each cell (an index into `rule_names`: a rule of
     `RULES`, an override, or an object rule); the diagonal is meaningless. `general` (N, N) is
-    the object-independent table: an object held as one piece by every grasp (III-A.1)."""
+    the object-independent table, the easiest over the objects (III-A.1), and `general_rule`
+    its deciding rules."""
 
     codes: NDArray[np.int8]
     rule: NDArray[np.int16]
     rule_names: tuple[str, ...]
     general: NDArray[np.int8]
+    general_rule: NDArray[np.int16]
 
     @property
     def overridden(self) -> NDArray[np.bool_]:
@@ -485,35 +622,37 @@ def object_classes(
     overrides: Mapping[tuple[int, int], TransitionClass],
     object_overrides: Mapping[tuple[str, int, int], TransitionClass],
 ) -> ObjectClasses:
-    """Given the grasp ids in array order, the direct classes of `derive_transition_classes`
-    (with their intermediate grasps), the objects, the all-object overrides by (from, to) and
-    the per-object ones by (object id, from, to), return every object's classes (III-A.1).
+    """Given the grasp ids in array order, the object-independent classes of
+    `derive_transition_classes`, the objects, the all-object overrides by (from, to) and the
+    per-object ones by (object id, from, to), return the object-independent table (`general`:
+    the derived classes with the all-object overrides) and every object's classes (III-A.1).
 
-    Object rules:
-    - `intermediate_grasp`: impossible when a grasp lying between the two (`lies_between`)
-      holds a part of the object that both hold: the hand passes through it, so the direct
-      transition "uses an intermediate grasp" (III-A.1). A grasp the object cannot take, or
-      that holds another part, is no step the hand passes through with this object;
-    - `no_shared_part`: impossible when no part of the object is held by both grasps: the hand
-      must let go of one part to take another, contact is stopped (III-A.1);
-    - `infeasible_grasp`: impossible when either grasp is impossible on the object.
-    Precedence, highest first: infeasible_grasp, the object's override, no_shared_part, the
-    all-object override, intermediate_grasp, the direct class.
+    An object only rules grasps in or out (binary, III-A.1), and its parts say where the hand
+    is; per object, highest precedence last:
+    - both grasps on one part: the object-independent class;
+    - `part_slide`: on adjacent parts, complex when the grasps differ by one movement: the hand
+      slides along the object (a linear step) with a loosened grip while it changes grasp, two
+      movements, the object unstable in between;
+    - `slide_and_regrasp`: on adjacent parts with two movements or more besides the slide:
+      impossible, the hand slides in one grasp and re-forms the other on the new part, passing
+      through a grasp there;
+    - `parts_apart`: on parts that are not adjacent: impossible, the hand must let go;
+    - the object's override, then `infeasible_grasp` (either grasp impossible on it).
     """
     n_grasps, n_objects = len(grasp_ids), len(objects)
     index = {g: i for i, g in enumerate(grasp_ids)}
-    rule_names = tuple(sorted({rule.rule for rule in derived.values()}))
-    names = (*rule_names, INTERMEDIATE_GRASP, OVERRIDE, NO_SHARED_PART, OBJECT_OVERRIDE,
-             INFEASIBLE_GRASP)
+    rule_names = tuple(sorted({rule.rule for rule in derived.values()} - {INTERMEDIATE_GRASP}))
+    names = (*rule_names, INTERMEDIATE_GRASP, OVERRIDE, PART_SLIDE, SLIDE_AND_REGRASP,
+             PARTS_APART, OBJECT_OVERRIDE, INFEASIBLE_GRASP)
     code = {name: np.int16(k) for k, name in enumerate(names)}
     direct = np.zeros((n_grasps, n_grasps), dtype=np.int8)
     direct_rule = np.zeros((n_grasps, n_grasps), dtype=np.int16)
-    between = np.zeros((n_grasps, n_grasps, n_grasps), dtype=bool)
+    one_movement = np.zeros((n_grasps, n_grasps), dtype=bool)
     for (source, target), rule in derived.items():
         cell = index[source], index[target]
         direct[cell] = CLASS_CODES[rule.transition_class]
         direct_rule[cell] = code[rule.rule]
-        between[(*cell, [index[k] for k in rule.intermediates])] = True
+        one_movement[cell] = len(rule.movements) == 1
     general_override = np.full((n_grasps, n_grasps), -1, dtype=np.int8)
     for (source, target), cls in overrides.items():
         general_override[index[source], index[target]] = CLASS_CODES[cls]
@@ -523,33 +662,24 @@ def object_classes(
         object_override[position[object_id], index[source], index[target]] = CLASS_CODES[cls]
     feasible = np.array([[g not in o.infeasible_grasps for g in grasp_ids] for o in objects],
                         dtype=bool).reshape(n_objects, n_grasps)
-    holds = part_holds(objects, grasp_ids)
     impossible = np.int8(CLASS_CODES[TransitionClass.IMPOSSIBLE])
-    every_grasp = np.ones((1, n_grasps, 1), dtype=bool)
-    general = _decide(direct, direct_rule, [
-        (_passes_through(between, every_grasp)[0], impossible, code[INTERMEDIATE_GRASP]),
+    general, general_rule = _decide(direct, direct_rule, [
         (general_override >= 0, general_override, code[OVERRIDE]),
-    ])[0]
+    ])
+    holds = part_holds(objects, grasp_ids)  # (M, N, P)
+    same_part = np.einsum("mip,mjp->mij", holds, holds)
+    adjacent = np.einsum("mip,mpq,mjq->mij", holds, part_adjacency(objects), holds) & ~same_part
+    slide = adjacent & one_movement & (direct != impossible)
     shape = (n_objects, n_grasps, n_grasps)
-    codes, rules = _decide(np.broadcast_to(direct, shape), np.broadcast_to(direct_rule, shape), [
-        (_passes_through(between, holds), impossible, code[INTERMEDIATE_GRASP]),
-        (np.broadcast_to(general_override >= 0, shape), np.broadcast_to(general_override, shape),
-         code[OVERRIDE]),
-        (~np.einsum("mip,mjp->mij", holds, holds), impossible, code[NO_SHARED_PART]),
+    codes, rules = _decide(np.broadcast_to(general, shape), np.broadcast_to(general_rule, shape), [
+        (slide, np.int8(CLASS_CODES[TransitionClass.COMPLEX]), code[PART_SLIDE]),
+        (adjacent & ~slide, impossible, code[SLIDE_AND_REGRASP]),
+        (~same_part & ~adjacent, impossible, code[PARTS_APART]),
         (object_override >= 0, object_override, code[OBJECT_OVERRIDE]),
         (~(feasible[:, :, None] & feasible[:, None, :]), impossible, code[INFEASIBLE_GRASP]),
     ])
-    return ObjectClasses(codes=codes, rule=rules, rule_names=names, general=general)
-
-
-def _passes_through(between: NDArray[np.bool_], holds: NDArray[np.bool_]) -> NDArray[np.bool_]:
-    """(M, N, N): some grasp k between i and j holds a part of object m that i and j hold."""
-    passes = np.zeros((holds.shape[0], *between.shape[:2]), dtype=bool)
-    for p in range(holds.shape[2]):
-        part = holds[:, :, p]  # (M, N)
-        on_part = np.einsum("ijk,mk->mij", between, part) > 0
-        passes |= on_part & part[:, :, None] & part[:, None, :]
-    return passes
+    return ObjectClasses(codes=codes, rule=rules, rule_names=names, general=general,
+                         general_rule=general_rule)
 
 
 def _decide(
@@ -560,5 +690,5 @@ def _decide(
     codes, rules = codes.copy(), rules.copy()
     for where, cls, rule in layers:
         codes = np.where(where, cls, codes).astype(np.int8)
-        rules[where] = rule
+        rules = np.where(where, rule, rules).astype(np.int16)
     return codes, rules

@@ -8,16 +8,19 @@ from pydantic import BaseModel, Field
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from app.db.tables import GraspRow, InfeasibleGraspRow, ObjectPartRow, ObjectRow
+from app.db.tables import GraspRow, InfeasibleGraspRow, ObjectPartRow, ObjectRow, PartAdjacencyRow
 from app.model.taxonomy import Grasp, GraspObject, ObjectPart
 from app.services.errors import InvalidInput
 
 
 class ObjectPartPublic(BaseModel):
-    """A part of an object and the grasps that hold it, in ascending order."""
+    """A part of an object, the grasps that hold it in ascending order, and the parts the hand
+    slides to from it."""
 
     name: str
     grasps: list[int] = Field(description="the grasps that hold this part")
+    adjacent: list[str] = Field(
+        description="the parts the hand reaches from this one by sliding along the object")
 
 
 class ObjectPublic(BaseModel):
@@ -31,15 +34,16 @@ class ObjectPublic(BaseModel):
     rationale: str
     infeasible_grasps: list[int]
     parts: list[ObjectPartPublic] = Field(
-        description="a transition between grasps that hold no part in common is impossible")
+        description="every possible grasp holds one part; a transition between grasps on "
+                    "parts that are not adjacent is impossible (the hand must let go)")
 
     @classmethod
     def from_object(cls, item: GraspObject) -> ObjectPublic:
         """The public form of a catalog object."""
         return cls(id=item.id, name=item.name, shape=item.shape, size=item.size,
                    rationale=item.rationale, infeasible_grasps=sorted(item.infeasible_grasps),
-                   parts=[ObjectPartPublic(name=p.name, grasps=sorted(p.grasps))
-                          for p in item.parts])
+                   parts=[ObjectPartPublic(name=p.name, grasps=sorted(p.grasps),
+                                           adjacent=sorted(p.adjacent)) for p in item.parts])
 
 
 @dataclass(frozen=True, slots=True)
@@ -79,7 +83,8 @@ def load_catalog(session: Session) -> Catalog:
     grasps = tuple(
         Grasp(id=r.id, name=r.name, category=r.category, opposition=r.opposition, thumb=r.thumb,
               virtual_fingers=r.virtual_fingers, object_shape=r.object_shape,
-              aperture=r.aperture, palm_contact=r.palm_contact)
+              aperture=r.aperture, palm_contact=r.palm_contact,
+              finger_posture=r.finger_posture, thumb_contact=r.thumb_contact)
         for r in session.scalars(select(GraspRow).order_by(GraspRow.id))
     )
     infeasible: dict[str, set[int]] = {}
@@ -88,10 +93,14 @@ def load_catalog(session: Session) -> Catalog:
     parts: dict[str, dict[str, set[int]]] = {}
     for part in session.scalars(select(ObjectPartRow)):
         parts.setdefault(part.object_id, {}).setdefault(part.part, set()).add(part.grasp_id)
+    adjacent: dict[tuple[str, str], set[str]] = {}
+    for link in session.scalars(select(PartAdjacencyRow)):
+        adjacent.setdefault((link.object_id, link.part), set()).add(link.adjacent_part)
     objects = tuple(
         GraspObject(id=r.id, name=r.name, shape=r.shape, size=r.size,
                     infeasible_grasps=frozenset(infeasible.get(r.id, ())), rationale=r.rationale,
-                    parts=tuple(ObjectPart(name, frozenset(held))
+                    parts=tuple(ObjectPart(name, frozenset(held),
+                                           frozenset(adjacent.get((r.id, name), ())))
                                 for name, held in sorted(parts.get(r.id, {}).items())))
         for r in session.scalars(select(ObjectRow).order_by(ObjectRow.position))
     )

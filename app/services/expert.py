@@ -23,10 +23,12 @@ from app.model.taxonomy import (
     CLASS_OF_CODE,
     INFEASIBLE_GRASP,
     INTERMEDIATE_GRASP,
-    NO_SHARED_PART,
     OBJECT_OVERRIDE,
     OVERRIDE,
+    PART_SLIDE,
+    PARTS_APART,
     RULES,
+    SLIDE_AND_REGRASP,
 )
 from app.services.lab_state import LabSnapshot
 from app.services.model_inputs import model_inputs
@@ -39,11 +41,20 @@ IMPACT_LIMIT = 20
 #: What each deciding rule means, in the words of app/model/taxonomy.py.
 RULE_HELP: dict[str, str] = {
     **{rule.__name__: " ".join((inspect.getdoc(rule) or "").split()) for rule in RULES},
-    INTERMEDIATE_GRASP: "Impossible: a listed grasp lies between the two and holds a part of "
-                        "the object both hold, so the hand passes through it (III-A.1).",
+    INTERMEDIATE_GRASP: "Impossible: some of the movements lead to another listed grasp and the "
+                        "rest from it to the goal, so the hand passes through it (III-A.1); on "
+                        "every object that takes both grasps on one part, it takes that grasp "
+                        "too.",
     OVERRIDE: "An expert override for every object.",
-    NO_SHARED_PART: "Impossible: no part of the object is held by both grasps; the hand must "
-                    "let go of one part to take another, contact is stopped (III-A.1).",
+    PART_SLIDE: "Complex: the two grasps hold adjacent parts; the hand slides along the object "
+                "with a loosened grip while it changes grasp by one movement, two movements "
+                "with the object unstable in between (III-A.1).",
+    SLIDE_AND_REGRASP: "Impossible: the two grasps hold adjacent parts and differ by two "
+                       "movements or more besides the slide; the hand slides in one grasp and "
+                       "re-forms the other on the new part, passing through a grasp there.",
+    PARTS_APART: "Impossible: the two grasps hold parts of the object the hand cannot slide "
+                 "between; it must let go of one to take the other, contact is stopped "
+                 "(III-A.1).",
     OBJECT_OVERRIDE: "An expert override for this object.",
     INFEASIBLE_GRASP: "Impossible: one of the two grasps is impossible on this object "
                       "(III-A.1, the object's binary influence).",
@@ -90,7 +101,7 @@ class ExpertMatrixPublic(BaseModel):
         description="the in-hand movements of the direct transition (Elliott and Connolly, "
                     "plus finger gaiting), object independent")
     intermediates: list[list[list[int]]] = Field(
-        description="the listed grasps lying between the two")
+        description="the listed grasps the hand passes through on the direct move")
     rule_help: dict[str, str]
     overrides: list[OverridePublic]
 

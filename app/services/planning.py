@@ -134,12 +134,13 @@ def _why_unplannable(snapshot: LabSnapshot, object_index: int, start: int, goal:
                     f"{item.name.lower()} (seed_data/objects.toml)")
     reason = (f"no chain of at most {snapshot.model.horizon} transitions with non-zero "
               "probability links them under this policy")
-    held = [{part.name for part in item.parts if grasp in part.grasps} for grasp in (start, goal)]
-    if item.parts and not held[0] & held[1]:
-        reason += (f"; the start grasp holds the {item.name.lower()}'s "
-                   f"{' or '.join(sorted(held[0]))}, the goal grasp its "
-                   f"{' or '.join(sorted(held[1]))}, and a move between grasps that share no "
-                   "part would let go of the object (seed_data/objects.toml)")
+    parts = [item.part_of(grasp) for grasp in (start, goal)]
+    if parts[0] is not None and parts[1] is not None and parts[0] != parts[1]:
+        reason += (f"; the start grasp holds the {item.name.lower()}'s {parts[0].name}, the goal "
+                   f"grasp its {parts[1].name}")
+        if parts[1].name not in parts[0].adjacent:
+            reason += (", and the hand cannot slide between them without letting go of the "
+                       "object (seed_data/objects.toml)")
     return reason
 
 

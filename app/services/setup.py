@@ -23,6 +23,7 @@ from app.db.tables import (
     InfeasibleGraspRow,
     ObjectPartRow,
     ObjectRow,
+    PartAdjacencyRow,
     TransitionClassRow,
     TransitionOverrideRow,
     WriteLogRow,
@@ -35,7 +36,7 @@ from app.services.transitions import OVERRIDE_ACTION
 #: The tables that hold the seed's facts, replaced whole by `reseed` (grasps and objects are
 #: updated in place: demonstrations, counts and executions refer to them).
 FACT_TABLES: tuple[type[Base], ...] = (GraspRow, ObjectRow, InfeasibleGraspRow, ObjectPartRow,
-                                       TransitionClassRow)
+                                       PartAdjacencyRow, TransitionClassRow)
 
 
 def fact_rows(data: SeedData) -> dict[type[Base], list[dict[str, Any]]]:
@@ -45,7 +46,8 @@ def fact_rows(data: SeedData) -> dict[type[Base], list[dict[str, Any]]]:
             {"id": g.id, "name": g.name, "category": g.category, "opposition": g.opposition,
              "thumb": g.thumb, "virtual_fingers": g.virtual_fingers,
              "object_shape": g.object_shape, "aperture": g.aperture,
-             "palm_contact": g.palm_contact}
+             "palm_contact": g.palm_contact, "finger_posture": g.finger_posture,
+             "thumb_contact": g.thumb_contact}
             for g in data.grasps],
         ObjectRow: [
             {"id": o.id, "position": k, "name": o.name, "shape": o.shape, "size": o.size,
@@ -57,6 +59,9 @@ def fact_rows(data: SeedData) -> dict[type[Base], list[dict[str, Any]]]:
         ObjectPartRow: [
             {"object_id": o.id, "part": part.name, "grasp_id": g}
             for o in data.objects for part in o.parts for g in sorted(part.grasps)],
+        PartAdjacencyRow: [
+            {"object_id": o.id, "part": part.name, "adjacent_part": other}
+            for o in data.objects for part in o.parts for other in sorted(part.adjacent)],
         TransitionClassRow: [
             {"from_grasp": a, "to_grasp": b, "transition_class": r.transition_class.value,
              "movements": MOVEMENT_SEPARATOR.join(m.value for m in r.movements),

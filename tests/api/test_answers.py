@@ -11,7 +11,7 @@ from app.main import create_app
 from app.services.lab_cache import lab_cache
 
 API = "/api/v1"
-PLAN = {"start": 24, "goal": 27, "object": "ball", "k": 3}
+PLAN = {"start": 11, "goal": 27, "object": "ball", "k": 3}
 READS = [("/plan", PLAN), ("/plan/samples", {**PLAN, "n": 10, "seed": 3}),
          ("/queries/next", {"object": "ball"})]
 

@@ -29,29 +29,31 @@ def test_transitions_of_one_object_have_class_p_and_override_flag(client: TestCl
         assert row["p"] == probabilities[row["class"]]
         assert (row["rule"] == "infeasible_grasp") == blocked
     rules = {(r["from"], r["to"]): r["rule"] for r in rows}
-    assert rules[13, 14] == "single_movement" and rules[24, 14] == "intermediate_grasp"
-    assert rules[11, 13] == "palm_to_finger_translation"
+    assert rules[13, 14] == "single_movement" and rules[14, 26] == "intermediate_grasp"
+    assert rules[11, 13] == "single_movement"
 
 
 def test_objects_list_their_parts_and_the_grasps_that_hold_them(client: TestClient) -> None:
     objects = {o["id"]: o for o in client.get("/api/v1/objects").json()}
-    bottle = {p["name"]: p["grasps"] for p in objects["bottle"]["parts"]}
-    assert bottle == {"body": [1, 3, 4], "cap": [9, 10, 12, 14, 24, 26, 27, 33],
-                      "neck": [2, 6, 7, 8, 14, 27, 31]}
+    bottle = {p["name"]: (p["grasps"], p["adjacent"]) for p in objects["bottle"]["parts"]}
+    assert bottle == {"body": ([3, 4], ["neck"]), "cap": ([9, 14, 27], ["neck"]),
+                      "neck": ([2, 7, 8, 31], ["body", "cap"])}
     for o in objects.values():
         held = {g for p in o["parts"] for g in p["grasps"]}
         assert sorted(set(range(1, 34)) - held) == o["infeasible_grasps"]
     rows = client.get("/api/v1/transitions", params={"object": "bottle"}).json()
-    cell = next(r for r in rows if (r["from"], r["to"]) == (1, 12))
-    assert (cell["class"], cell["p"], cell["rule"]) == ("impossible", 0.0, "no_shared_part")
+    cells = {(r["from"], r["to"]): (r["class"], r["p"], r["rule"]) for r in rows}
+    assert cells[3, 9] == ("impossible", 0.0, "parts_apart")
+    assert cells[3, 2] == ("complex", 0.2, "part_slide")
 
 
 def test_grasps_carry_the_attributes_the_rules_use(client: TestClient) -> None:
     grasps = client.get("/api/v1/grasps").json()
     hook = grasps[14]
-    assert (hook["name"], hook["opposition"], hook["palm_contact"]) == ("Fixed Hook", "palm", False)
+    assert (hook["name"], hook["opposition"], hook["palm_contact"], hook["thumb_contact"],
+            hook["finger_posture"]) == ("Fixed Hook", "palm", False, False, "curled")
     assert {(g["object_shape"], g["aperture"]) for g in grasps[:3]} == {
-        ("cylinder", "large"), ("cylinder", "small"), ("cylinder", "medium")}
+        ("cylinder", "70-120"), ("cylinder", "8-35"), ("cylinder", "35-70")}
 
 
 def test_unknown_object_is_a_422_naming_the_field(client: TestClient) -> None:

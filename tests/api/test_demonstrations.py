@@ -41,13 +41,13 @@ def test_recording_updates_every_parent_set_of_the_chain(client: TestClient) -> 
 
 def test_learned_policy_is_the_dirichlet_posterior_eq17(client: TestClient) -> None:
     before = _q_rows(client)
-    for subject in ["S1", "S2", "S3"]:  # 24 -> 33 -> 14: two easy moves on the ball
-        assert _post(client, [24, 33, 14], subject=subject).status_code == 201
+    for subject in ["S1", "S2", "S3"]:  # 11 -> 13 -> 14: two easy moves on the ball
+        assert _post(client, [11, 13, 14], subject=subject).status_code == 201
     after = _q_rows(client)
-    parent = [(k, r) for k, r in before.items() if k[:3] == ("ball", 24, 14)]
-    assert any(key[3] == 33 for key, _ in parent)
+    parent = [(k, r) for k, r in before.items() if k[:3] == ("ball", 11, 14)]
+    assert any(key[3] == 13 for key, _ in parent)
     for key, row in parent:
-        observed = 3 if key[3] == 33 else 0
+        observed = 3 if key[3] == 13 else 0
         expected = (30 * row["q_initial"] + observed) / (30 + 3)
         assert math.isclose(after[key]["q_learned"], expected, rel_tol=1e-9)
         assert after[key]["count"] == observed

@@ -38,7 +38,7 @@ def test_the_matrix_gives_every_cell_its_class_rule_and_movements(client):
 
 
 def test_an_impact_foretells_what_the_stored_override_does(client):
-    impact = client.get(f"{API}/transitions/9/33/impact",
+    impact = client.get(f"{API}/transitions/13/14/impact",
                         params={"object": "ball", "class": "impossible"}).json()
     assert (impact["class_before"], impact["class_after"]) == ("easy", "impossible")
     assert impact["rule_after"] == "object_override" and impact["p_after"] == 0.0
@@ -48,22 +48,22 @@ def test_an_impact_foretells_what_the_stored_override_does(client):
         now = client.get(f"{API}/plan", params={"start": plan["start"], "goal": plan["goal"],
                                                 "object": "ball"}).json()["sequences"]
         assert now[0]["grasps"] == plan["before"]["grasps"]
-    stored = client.put(f"{API}/transitions/9/33", json={
+    stored = client.put(f"{API}/transitions/13/14", json={
         "class": "impossible", "object": "ball", "reason": "the ball slips"})
     assert stored.status_code == 200, stored.text
     for plan in plans:
         now = client.get(f"{API}/plan", params={"start": plan["start"], "goal": plan["goal"],
                                                 "object": "ball"}).json()["sequences"]
         assert (now[0]["grasps"] if now else None) == (plan["after"] and plan["after"]["grasps"])
-    assert cell(ball_matrix(client), 9, 33, "rules") == "object_override"
+    assert cell(ball_matrix(client), 13, 14, "rules") == "object_override"
     # The undo foretells the way back, and takes it.
-    back = client.get(f"{API}/transitions/9/33/impact", params={"object": "ball"}).json()
+    back = client.get(f"{API}/transitions/13/14/impact", params={"object": "ball"}).json()
     assert (back["class_before"], back["class_after"]) == ("impossible", "easy")
     assert back["plans_changed"] == impact["plans_changed"]
-    undone = client.delete(f"{API}/transitions/9/33", params={"object": "ball",
+    undone = client.delete(f"{API}/transitions/13/14", params={"object": "ball",
                                                               "reason": "checked again"})
     assert undone.status_code == 200 and undone.json()["class"] == "impossible"
-    assert cell(ball_matrix(client), 9, 33, "classes") == "easy"
+    assert cell(ball_matrix(client), 13, 14, "classes") == "easy"
     for plan in plans:
         now = client.get(f"{API}/plan", params={"start": plan["start"], "goal": plan["goal"],
                                                 "object": "ball"}).json()["sequences"]
@@ -71,11 +71,11 @@ def test_an_impact_foretells_what_the_stored_override_does(client):
 
 
 def test_overrides_and_undos_are_audited_with_reason_and_token(client, database_url):
-    client.put(f"{API}/transitions/9/33", json={"class": "complex", "object": "ball",
+    client.put(f"{API}/transitions/13/14", json={"class": "complex", "object": "ball",
                                                 "reason": "first try"})
-    client.put(f"{API}/transitions/9/33", json={"class": "impossible", "object": "ball",
+    client.put(f"{API}/transitions/13/14", json={"class": "impossible", "object": "ball",
                                                 "reason": "second look"})
-    client.delete(f"{API}/transitions/9/33", params={"object": "ball", "reason": "wrong"})
+    client.delete(f"{API}/transitions/13/14", params={"object": "ball", "reason": "wrong"})
     events = client.get(f"{API}/transitions/events", params={"object": "ball"}).json()
     assert [(e["change"], e["class_before"], e["class_after"], e["reason"], e["by"])
             for e in events] == [
@@ -94,10 +94,10 @@ def test_overrides_and_undos_are_audited_with_reason_and_token(client, database_
 
 
 def test_bad_cells_name_the_field_and_change_nothing(client):
-    assert client.delete(f"{API}/transitions/9/33", params={"object": "ball"}).status_code == 404
+    assert client.delete(f"{API}/transitions/13/14", params={"object": "ball"}).status_code == 404
     for path, params, field in [
         ("9/9", {"object": "ball"}, "to_grasp"), ("99/9", {"object": "ball"}, "from_grasp"),
-        ("9/33", {"object": "anvil"}, "object"),
+        ("13/14", {"object": "anvil"}, "object"),
     ]:
         for method in ("get", "delete"):
             url = f"{API}/transitions/{path}" + ("/impact" if method == "get" else "")

@@ -21,7 +21,7 @@ from app.viewer.postures import JOINT_NAMES, default_postures
 from tests.glove_streams import csv_text, json_body, posture_stream
 
 API = "/api/v1"
-THREE = [24, 14, 27]  # tip pinch, tripod, quadpod: a ball sequence
+THREE = [13, 14, 27]  # precision sphere, tripod, quadpod: a ball sequence
 
 
 def _recognise(client: TestClient, body: dict, **query: str):
@@ -81,9 +81,9 @@ def test_csv_gives_the_same_and_the_stream_id_is_the_files_sha256(client: TestCl
 
 def test_a_grasp_the_object_rules_out_is_still_proposed_and_marked(client: TestClient) -> None:
     # 22 Parallel Extension is impossible for the ball; clear evidence still wins.
-    result = _recognise(client, json_body(posture_stream([22, 24], noise_deg=1.0, seed=3),
+    result = _recognise(client, json_body(posture_stream([22, 13], noise_deg=1.0, seed=3),
                                           object="ball")).json()
-    assert result["sequence"] == [22, 24]
+    assert result["sequence"] == [22, 13]
     assert [s["ruled_out"] for s in result["segments"]] == [True, False]
 
 

@@ -21,12 +21,12 @@ _RANKED_BY = {"policy": "choice_score", "success": "success_probability",
 
 @pytest.mark.parametrize("order", [None, *_RANKED_BY])
 def test_plan_lists_sequences_in_the_order_it_names(client: TestClient, order) -> None:
-    params = {"start": 24, "goal": 27, "object": "ball", "k": 4}
+    params = {"start": 11, "goal": 27, "object": "ball", "k": 4}
     if order:
         params["order"] = order
     body = client.get(f"{API}/plan", params=params).json()
     assert (body["start"], body["goal"], body["object"], body["policy"], body["order"]) == (
-        24, 27, "ball", "learned", order or "policy")
+        11, 27, "ball", "learned", order or "policy")
     sequences = body["sequences"]
     ranked = sequences[1:] if body["order"] == "policy" else sequences
     values = [s[_RANKED_BY[body["order"]]] for s in ranked]
@@ -34,14 +34,14 @@ def test_plan_lists_sequences_in_the_order_it_names(client: TestClient, order) -
     assert all(a >= b * (1 - 1e-9) for a, b in zip(values, values[1:]))  # ties within float noise
     assert len({tuple(s["grasps"]) for s in sequences}) == 4
     for s in sequences:
-        assert s["grasps"][0] == 24 and s["grasps"][-1] == 27 and len(s["grasps"]) <= 6
+        assert s["grasps"][0] == 11 and s["grasps"][-1] == 27 and len(s["grasps"]) <= 6
         assert 0 < s["success_probability"] <= 1 and 0 < s["choice_score"] <= 1
 
 
 def test_the_policy_order_starts_with_the_policys_own_choices(client: TestClient) -> None:
     """Under the initial policy the generated sequence takes a most probable move at each step
     (choice score 1) and is at least as sure to succeed as the likeliest sequence."""
-    params = {"start": 11, "goal": 24, "object": "ball", "policy": "initial"}
+    params = {"start": 11, "goal": 14, "object": "ball", "policy": "initial"}
     [generated] = client.get(f"{API}/plan", params={**params, "k": 1}).json()["sequences"]
     [likeliest] = client.get(f"{API}/plan", params={**params, "k": 1, "order": "likelihood"}
                              ).json()["sequences"]
@@ -53,32 +53,35 @@ def test_the_policy_order_starts_with_the_policys_own_choices(client: TestClient
 
 
 def test_plan_from_goal_is_the_one_grasp_sequence(client: TestClient) -> None:
-    body = client.get(f"{API}/plan", params={"start": 24, "goal": 24, "object": "ball"}).json()
-    assert body["sequences"] == [{"grasps": [24], "policy_probability": 1.0,
+    body = client.get(f"{API}/plan", params={"start": 13, "goal": 13, "object": "ball"}).json()
+    assert body["sequences"] == [{"grasps": [13], "policy_probability": 1.0,
                                   "success_probability": 1.0, "choice_score": 1.0}]
 
 
 def test_plan_with_no_feasible_sequence_is_an_empty_list(client: TestClient) -> None:
     ball = {o["id"]: o for o in client.get(f"{API}/objects").json()}["ball"]
     blocked = ball["infeasible_grasps"][0]
-    body = client.get(f"{API}/plan", params={"start": 24, "goal": blocked, "object": "ball"})
+    body = client.get(f"{API}/plan", params={"start": 13, "goal": blocked, "object": "ball"})
     assert body.status_code == 200 and body.json()["sequences"] == []
     assert f"goal grasp {blocked}" in body.json()["reason"]
 
 
 def test_an_empty_plan_between_parts_names_the_parts(client: TestClient) -> None:
-    """A bottle held by its body cannot end at its cap without letting go (object parts)."""
+    """With the slides from the bottle's body to its neck overridden impossible, a bottle held
+    by its body cannot end at its cap: the reason names the parts, and that the hand would let
+    go (body and cap are not adjacent)."""
     bottle = {o["id"]: o for o in client.get(f"{API}/objects").json()}["bottle"]
-    parts = {p["name"]: set(p["grasps"]) for p in bottle["parts"]}
-
-    def only(name: str) -> int:
-        return min(parts[name].difference(*(g for n, g in parts.items() if n != name)))
-
-    start, goal = only("body"), only("cap")
-    answer = client.get(f"{API}/plan", params={"start": start, "goal": goal,
-                                               "object": "bottle"}).json()
+    parts = {p["name"]: p["grasps"] for p in bottle["parts"]}
+    for source in parts["body"]:
+        for target in parts["neck"]:
+            response = client.put(f"{API}/transitions/{source}/{target}", json={
+                "class": "impossible", "object": "bottle", "reason": "test: no slide"})
+            assert response.status_code == 200, response.text
+    answer = client.get(f"{API}/plan", params={"start": parts["body"][0],
+                                               "goal": parts["cap"][0], "object": "bottle"}).json()
     assert answer["sequences"] == []
     assert "the bottle's body" in answer["reason"] and "its cap" in answer["reason"]
+    assert "without letting go" in answer["reason"]
 
 
 @pytest.mark.parametrize(
@@ -101,15 +104,15 @@ def test_plan_bad_input_names_the_field(client: TestClient, params, field) -> No
 
 
 def test_samples_are_seeded_chains_from_start(client: TestClient) -> None:
-    params = {"start": 24, "goal": 27, "object": "ball", "n": 50, "seed": 3}
+    params = {"start": 11, "goal": 27, "object": "ball", "n": 50, "seed": 3}
     first = client.get(f"{API}/plan/samples", params=params).json()
     assert first == client.get(f"{API}/plan/samples", params=params).json()
     assert len(first["sequences"]) == 50 and first["order"] is None
-    assert all(s[0] == 24 and len(s) <= 6 for s in first["sequences"])
+    assert all(s[0] == 11 and len(s) <= 6 for s in first["sequences"])
 
 
 def test_samples_sorted_by_an_order_are_the_same_draws(client: TestClient) -> None:
-    params = {"start": 24, "goal": 27, "object": "ball", "n": 50, "seed": 3}
+    params = {"start": 11, "goal": 27, "object": "ball", "n": 50, "seed": 3}
     drawn = client.get(f"{API}/plan/samples", params=params).json()["sequences"]
     body = client.get(f"{API}/plan/samples", params={**params, "order": "success"}).json()
     assert body["order"] == "success"
@@ -124,12 +127,12 @@ def test_samples_sorted_by_an_order_are_the_same_draws(client: TestClient) -> No
 
 
 def test_queries_are_ranked_by_normalised_entropy(client: TestClient) -> None:
-    entropy = {"object": "ball", "strategy": "entropy"}
+    entropy = {"object": "pen", "strategy": "entropy"}
     ranked = client.get(f"{API}/queries", params={**entropy, "limit": 50}).json()
     assert len(ranked) == 50
     values = [q["normalized_entropy"] for q in ranked]
     assert values == sorted(values, reverse=True)
-    assert all(q["object"] == "ball" and q["start"] != q["goal"] for q in ranked)
+    assert all(q["object"] == "pen" and q["start"] != q["goal"] for q in ranked)
     assert client.get(f"{API}/queries/next", params=entropy).json() == ranked[0]
 
 
@@ -145,11 +148,11 @@ def test_entropy_reports_both_policies(client: TestClient) -> None:
                          for r in fresh)
     for _ in range(3):
         assert client.post(f"{API}/demonstrations", json={
-            "object": "ball", "sequence": [24, 14, 27], "subject": "S"}).status_code == 201
+            "object": "ball", "sequence": [11, 13, 27], "subject": "S"}).status_code == 201
     rows = {(r["start"], r["goal"]): r
             for r in client.get(f"{API}/entropy", params={"object": "ball"}).json()}
     policy = client.get(f"{API}/policy/export").json()["policy"]
-    demonstrated = {(24, 27): 14, (14, 27): 27}  # parent set: the action seen three times
+    demonstrated = {(11, 27): 13, (13, 27): 27}  # parent set: the action seen three times
     for (state, goal), action in demonstrated.items():
         cells = [r for r in policy if (r["object"], r["state"], r["goal"]) == ("ball", state, goal)]
         q0 = {r["action"]: r["q_initial"] for r in cells}
@@ -223,15 +226,15 @@ def test_settings_change_rebuilds_the_policy(client: TestClient) -> None:
 
 
 def test_prior_strength_override_for_one_parent_set(client: TestClient) -> None:
-    client.post(f"{API}/demonstrations", json={"object": "ball", "sequence": [24, 33],
+    client.post(f"{API}/demonstrations", json={"object": "ball", "sequence": [13, 27],
                                                 "subject": "S"})
     response = client.put(f"{API}/settings/prior-strength",
-                          json={"object": "ball", "state": 24, "goal": 33, "prior_strength": 0})
+                          json={"object": "ball", "state": 13, "goal": 27, "prior_strength": 0})
     assert response.status_code == 204
     rows = client.get(f"{API}/policy/export").json()["policy"]
     ball = {(r["state"], r["goal"], r["action"]): r for r in rows if r["object"] == "ball"}
-    assert ball[(24, 33, 33)]["q_learned"] == 1.0
-    assert abs(ball[(24, 14, 33)]["q_learned"] - ball[(24, 14, 33)]["q_initial"]) < 1e-12
+    assert ball[(13, 27, 27)]["q_learned"] == 1.0
+    assert abs(ball[(13, 14, 27)]["q_learned"] - ball[(13, 14, 27)]["q_initial"]) < 1e-12
 
 
 def test_healthz(client: TestClient) -> None:

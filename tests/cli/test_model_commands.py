@@ -99,7 +99,8 @@ def test_taxonomy_lists_grasps_and_objects(database_url: str) -> None:
     bottle = next(o for o in body["objects"] if o["id"] == "bottle")
     assert [p["name"] for p in bottle["parts"]] == ["body", "cap", "neck"]
     text = run("taxonomy", database_url=database_url).output
-    assert re.search(r"^bottle +cap +9,10,12,14,24,26,27,33 *$", text, re.MULTILINE)
+    assert re.search(r"^bottle +cap +9,14,27 +neck *$", text, re.MULTILINE)
+    assert re.search(r"^bottle +neck +2,7,8,31 +body, cap *$", text, re.MULTILINE)
 
 
 def test_graph_prints_the_groups_and_draws_a_png(database_url: str, tmp_path: Path) -> None:

@@ -25,7 +25,8 @@ def assert_plans_match_enumeration(
 ) -> None:
     """The plans are the first k chains of `baseline.ordered_chains` (the first of "success" and
     "likelihood" any chain tied with the best), each simple, within the horizon and carrying
-    its own three products."""
+    its own three products (the choice score among the moves that can succeed)."""
+    weights = np.where(success > 0, weights, 0.0)
     every = baseline.ordered_chains(weights, success, start, goal, horizon, order)
     expected = every[:k]
     assert len(planned) == len(expected)

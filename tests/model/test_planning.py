@@ -20,6 +20,7 @@ from app.model.planning import (
     choice_ratios,
     generated_chains,
     plan_table,
+    plannable,
     planned_sequences,
     ranking_weights,
     sample_sequences,
@@ -178,7 +179,8 @@ def test_generation_of_a_whole_stack_equals_the_step_by_step_reference(n, horizo
     weights = data.draw(arrays(np.float64, (n, n, n), elements=values, fill=st.nothing()))
     success = data.draw(arrays(np.float64, (n, n), elements=values, fill=st.nothing()))
     goals = np.arange(n)
-    chains = generated_chains(weights, np.broadcast_to(success, weights.shape), goals, horizon)
+    pays = np.broadcast_to(success, weights.shape)
+    chains = generated_chains(plannable(weights, pays), pays, goals, horizon)
     for goal in goals:
         for start in range(n):
             expected = baseline.generated_chain(weights[goal], success, start, goal, horizon)
@@ -213,9 +215,11 @@ def test_sampling_stops_where_the_policy_has_no_distribution() -> None:
     arrays(np.float64, (n, n), elements=st.sampled_from([0.0, 0.2, 0.8]) | st.floats(0.0, 1.0)),
 )))
 def test_slice_rows_equal_the_array_functions_exactly(matrices) -> None:
-    weights, success = matrices
-    n = len(weights)
-    rows = SliceRows(weights, success)
+    """The rows are those of the plannable moves: a move that fails (P = 0) is none."""
+    drawn, success = matrices
+    n = len(drawn)
+    rows = SliceRows(drawn, success)
+    weights = plannable(drawn, success)
     ratios = choice_ratios(weights)
     for order in PLAN_ORDERS:
         rank = ranking_weights(order, weights, success)
@@ -228,3 +232,17 @@ def test_slice_rows_equal_the_array_functions_exactly(matrices) -> None:
         assert scored.policy_probability == math.prod([weights[a, b] for a, b in steps])
         assert scored.success_probability == math.prod([success[a, b] for a, b in steps])
         assert scored.choice_score == math.prod([ratios[a, b] for a, b in steps])
+
+
+def test_no_plan_takes_a_move_that_fails() -> None:
+    """A novel move (humans made it, the expert's class says p = 0) may be the policy's most
+    probable: every order plans around it, and lists nothing when only it reaches the goal."""
+    weights = np.array([[0, 0.1, 0.9], [0, 0, 1.0], [0, 0, 0]])  # 0 -> 2 direct is likeliest
+    success = np.array([[1, 0.8, 0.0], [0, 1, 0.8], [0, 0, 1]])  # ... and fails
+    for order in PLAN_ORDERS:
+        planned = best_sequences(weights, success, 0, 2, 2, 3, order=order)
+        assert [s.grasps for s in planned] == [(0, 1, 2)]
+        assert planned[0].success_probability == 0.8 * 0.8
+    only_failing = np.array([[1, 0.0, 0.0], [0, 1, 0.8], [0, 0, 1]])
+    for order in PLAN_ORDERS:
+        assert best_sequences(weights, only_failing, 0, 2, 2, 3, order=order) == []

@@ -1,8 +1,9 @@
-"""The grasp attributes, the in-hand movements, each transition rule, the intermediate grasps
-and every object's classes (III-A.1)."""
+"""The grasp attributes, the hand changes and their movements, each transition rule, the grasps
+the hand passes through, and every object's classes (III-A.1)."""
 
 from __future__ import annotations
 
+import itertools
 from collections import Counter
 
 import numpy as np
@@ -12,19 +13,21 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
 
 from app.model.taxonomy import (
-    APERTURES,
     CATEGORIES,
     CLASS_CODES,
     CLASS_OF_CODE,
+    FINGER_POSTURES,
     GRASP_SHAPES,
     INFEASIBLE_GRASP,
     INTERMEDIATE_GRASP,
-    NO_SHARED_PART,
     OBJECT_OVERRIDE,
     OPPOSITIONS,
     OVERRIDE,
     PAPER_CLASS_PROBABILITIES,
+    PART_SLIDE,
+    PARTS_APART,
     RULES,
+    SLIDE_AND_REGRASP,
     THUMB_POSITIONS,
     Grasp,
     GraspObject,
@@ -32,37 +35,49 @@ from app.model.taxonomy import (
     ObjectPart,
     TransitionClass,
     TransitionRule,
+    aperture_range,
     classify_transition,
     contact_break,
     derive_transition_classes,
+    every_order_passes,
     feasibility_matrix,
+    flat_on_palm,
     grasp_id,
     grasp_index,
-    intermediate_grasps,
-    lies_between,
+    hand_changes,
     movements_between,
     object_classes,
     palm_to_finger_translation,
+    part_adjacency,
     part_holds,
     several_movements,
     single_movement,
+    thumb_lets_go,
     unstable_thumb,
     vf2_digits,
+    waypoints,
 )
 
 EASY, COMPLEX = TransitionClass.EASY, TransitionClass.COMPLEX
 IMPOSSIBLE = TransitionClass.IMPOSSIBLE
 SLIDE, ROLL, GAIT = Movement.PALMAR_SLIDE, Movement.RADIAL_ROLL, Movement.FINGER_GAITING
+SQUEEZE = Movement.SQUEEZE
+
+#: The finger posture each opposition takes unless a grasp says otherwise.
+_POSTURE = {"palm": "curled", "pad": "pads", "side": "side"}
 
 
 def grasp(
     grasp_id: int, category: str, opposition: str, thumb: str, virtual_fingers: str,
-    shape: str = "cylinder", aperture: str = "small", palm_contact: bool | None = None,
+    shape: str = "cylinder", aperture: str = "8-35", palm_contact: bool | None = None,
+    posture: str | None = None, thumb_contact: bool = True,
 ) -> Grasp:
-    """A hand-made grasp named after its id; the palm touches in palm opposition by default."""
+    """A hand-made grasp named after its id; the palm touches in palm opposition by default,
+    the fingers curl in the palm, hold on their pads in pad opposition, by their side in side
+    opposition."""
     palm = opposition == "palm" if palm_contact is None else palm_contact
     return Grasp(grasp_id, f"g{grasp_id}", category, opposition, thumb, virtual_fingers, shape,
-                 aperture, palm)
+                 aperture, palm, posture or _POSTURE[opposition], thumb_contact)
 
 
 def decide(source: Grasp, target: Grasp) -> tuple[TransitionClass, str]:
@@ -77,13 +92,18 @@ WRAP_ADDUCTED = grasp(2, "power", "palm", "adducted", "2-5 (1)")  # like Light T
 PRISMATIC = grasp(3, "precision", "pad", "abducted", "2-5")  # like Prismatic 4 Finger
 TRIPOD = grasp(4, "precision", "pad", "abducted", "2-3")
 PINCH = grasp(5, "precision", "pad", "abducted", "2")  # like Tip Pinch
-PARALLEL = grasp(6, "precision", "pad", "adducted", "2-5")  # like Parallel Extension
-LATERAL = grasp(7, "intermediate", "side", "adducted", "2")
+PARALLEL = grasp(6, "precision", "pad", "adducted", "2-5", "flat", posture="extended")
+LATERAL = grasp(7, "intermediate", "side", "adducted", "2", "flat")
 WRITING = grasp(8, "precision", "side", "abducted", "3")  # like Writing Tripod
-POWER_PAD = grasp(9, "power", "pad", "abducted", "2-5")  # like Extension Type
+SPHERE_FINGERS = grasp(9, "power", "pad", "abducted", "2-5", "sphere", posture="curled")
 RING_MIDDLE = grasp(10, "precision", "pad", "abducted", "3-4")  # no finger shared with PINCH
 EXTENSION = grasp(11, "power", "palm", "adducted", "3-5 (2)")  # like Index Finger Extension
-HOOK = grasp(12, "power", "palm", "adducted", "2-5", palm_contact=False)  # like Fixed Hook
+HOOK = grasp(12, "power", "palm", "adducted", "2-5", palm_contact=False, thumb_contact=False)
+ADDUCTION = grasp(13, "intermediate", "side", "abducted", "3", thumb_contact=False)
+LATERAL_TRIPOD = grasp(14, "intermediate", "side", "adducted", "3")
+PALMAR = grasp(15, "power", "palm", "adducted", "2-5", "flat", posture="extended")
+POWER_SPHERE = grasp(16, "power", "palm", "abducted", "2-5", "sphere")
+PRECISION_SPHERE = grasp(17, "precision", "pad", "abducted", "2-5", "sphere")
 
 
 def test_grasp_ids_and_array_indices_are_one_apart() -> None:
@@ -109,19 +129,30 @@ def test_vf2_digits_rejects_other_text(field: str) -> None:
         vf2_digits(field)
 
 
+@pytest.mark.parametrize(("text", "extents"), [("8-35", (8.0, 35.0)), ("0.5-12", (0.5, 12.0))])
+def test_an_aperture_is_a_range_of_mm(text: str, extents: tuple[float, float]) -> None:
+    assert aperture_range(text) == extents
+
+
+@pytest.mark.parametrize("text", ["small", "35-8", "0-12", "8 - 35", "8-", "-8-35"])
+def test_an_aperture_that_is_no_rising_range_is_refused(text: str) -> None:
+    with pytest.raises(ValueError, match="aperture"):
+        aperture_range(text)
+
+
 @pytest.mark.parametrize(
     ("category", "opposition", "thumb", "shape", "aperture", "message"),
-    [("strong", "pad", "abducted", "disk", "small", "category"),
-     ("power", "tip", "abducted", "disk", "small", "opposition"),
-     ("power", "pad", "up", "disk", "small", "thumb"),
-     ("power", "pad", "abducted", "cube", "small", "object_shape"),
+    [("strong", "pad", "abducted", "disk", "8-35", "category"),
+     ("power", "tip", "abducted", "disk", "8-35", "opposition"),
+     ("power", "pad", "up", "disk", "8-35", "thumb"),
+     ("power", "pad", "abducted", "cube", "8-35", "object_shape"),
      ("power", "pad", "abducted", "disk", "huge", "aperture")],
 )
 def test_grasp_rejects_values_outside_the_vocabulary(
     category: str, opposition: str, thumb: str, shape: str, aperture: str, message: str
 ) -> None:
     with pytest.raises(ValueError, match=message):
-        grasp(1, category, opposition, thumb, "2-5", shape, aperture)
+        grasp(1, category, opposition, thumb, "2-5", shape, aperture, posture="pads")
 
 
 def test_only_a_palm_grasp_can_touch_the_palm() -> None:
@@ -129,7 +160,18 @@ def test_only_a_palm_grasp_can_touch_the_palm() -> None:
         grasp(1, "precision", "pad", "abducted", "2-5", palm_contact=True)
 
 
-def test_grasp_object_rejects_shapes_sizes_and_parts_held_by_impossible_grasps() -> None:
+def test_the_finger_posture_follows_the_opposition() -> None:
+    with pytest.raises(ValueError, match="finger_posture"):
+        grasp(1, "precision", "pad", "abducted", "2", posture="bent")
+    with pytest.raises(ValueError, match="side exactly in side opposition"):
+        grasp(1, "precision", "pad", "abducted", "2", posture="side")
+    with pytest.raises(ValueError, match="side exactly in side opposition"):
+        grasp(1, "intermediate", "side", "adducted", "2", posture="pads")
+    with pytest.raises(ValueError, match="curled or extended"):
+        grasp(1, "power", "palm", "abducted", "2-5", posture="pads")
+
+
+def test_grasp_object_rejects_shapes_sizes_and_badly_joined_parts() -> None:
     with pytest.raises(ValueError, match="shape"):
         GraspObject("x", "X", "square", "small", frozenset(), "")
     with pytest.raises(ValueError, match="size"):
@@ -137,6 +179,17 @@ def test_grasp_object_rejects_shapes_sizes_and_parts_held_by_impossible_grasps()
     with pytest.raises(ValueError, match=r"part 'cap' is held by grasps \[2\]"):
         GraspObject("x", "X", "flat", "small", frozenset({2}), "",
                     (ObjectPart("cap", frozenset({1, 2})),))
+    with pytest.raises(ValueError, match=r"grasps \[2\] hold both 'neck' and 'cap'"):
+        GraspObject("x", "X", "flat", "small", frozenset(), "",
+                    (ObjectPart("neck", frozenset({1, 2})), ObjectPart("cap", frozenset({2}))))
+    with pytest.raises(ValueError, match=r"adjacent to \['lid'\]"):
+        GraspObject("x", "X", "flat", "small", frozenset(), "",
+                    (ObjectPart("neck", frozenset({1}), frozenset({"lid"})),))
+
+
+def test_an_objects_part_of_a_grasp() -> None:
+    assert BOTTLE.part_of(2).name == "neck" and BOTTLE.part_of(3).name == "cap"
+    assert BOTTLE.part_of(9) is None
 
 
 def test_side_opposition_counts_the_index_as_touching() -> None:
@@ -148,6 +201,8 @@ def test_side_opposition_counts_the_index_as_touching() -> None:
 @pytest.mark.parametrize(
     ("source", "target", "movements"),
     [
+        # Fist to fingertips: the slide carries the object between the curled fingers and the
+        # pads, no squeeze on top.
         (WRAP, PRISMATIC, (SLIDE,)),
         (TRIPOD, WRITING, (ROLL,)),
         (WRAP, LATERAL, (SLIDE, ROLL, GAIT, GAIT)),
@@ -155,16 +210,18 @@ def test_side_opposition_counts_the_index_as_touching() -> None:
         (PINCH, TRIPOD, (GAIT,)),
         (TRIPOD, PINCH, (GAIT,)),
         (TRIPOD, RING_MIDDLE, (GAIT, GAIT)),
-        (PRISMATIC, POWER_PAD, (Movement.SQUEEZE,)),
-        # From the palm into the flexed fingers: the slide, no squeeze (they stay flexed).
-        (WRAP, POWER_PAD, (SLIDE,)),
-        # The hooked object already lies on the fingers: no slide to the pads or the side.
-        (HOOK, PARALLEL, (Movement.PINCH,)),
-        (HOOK, LATERAL, (ROLL, GAIT)),
-        (HOOK, WRAP_ADDUCTED, (SLIDE,)),
-        (WRAP, grasp(12, "power", "palm", "abducted", "2-5"), (Movement.SQUEEZE,)),
-        (PINCH, grasp(12, "precision", "pad", "abducted", "2"), (Movement.PINCH,)),
-        (LATERAL, grasp(12, "intermediate", "side", "adducted", "2"),
+        (PRISMATIC, SPHERE_FINGERS, (SQUEEZE,)),
+        (WRAP, SPHERE_FINGERS, (SLIDE,)),
+        # Curled fingers to extended ones, with or without the palm: a squeeze besides.
+        (WRAP_ADDUCTED, PARALLEL, (SLIDE, SQUEEZE)),
+        (HOOK, PARALLEL, (GAIT, SQUEEZE)),
+        # The hook's thumb is off the object: placing it is a gaiting.
+        (HOOK, LATERAL, (ROLL, GAIT, GAIT)),
+        (HOOK, WRAP_ADDUCTED, (SLIDE, GAIT)),
+        (ADDUCTION, LATERAL_TRIPOD, (GAIT,)),
+        (WRAP, grasp(18, "power", "palm", "abducted", "2-5"), (SQUEEZE,)),
+        (PINCH, grasp(18, "precision", "pad", "abducted", "2"), (Movement.PINCH,)),
+        (LATERAL, grasp(18, "intermediate", "side", "adducted", "2"),
          (Movement.INTERDIGITAL_STEP,)),
     ],
 )
@@ -174,33 +231,61 @@ def test_movements_one_per_changed_attribute(
     assert movements_between(source, target) == movements
 
 
-def test_contact_break_needs_disjoint_fingers() -> None:
-    movements = movements_between(PINCH, RING_MIDDLE)
-    assert contact_break(PINCH, RING_MIDDLE, movements) is IMPOSSIBLE
+def test_fingers_placed_or_lifted_together_are_one_change() -> None:
+    assert [c.attribute for c in hand_changes(PRECISION_SPHERE, PINCH)] == ["lift"]
+    assert hand_changes(PRECISION_SPHERE, PINCH)[0].before == {3, 4, 5}
+    assert [c.attribute for c in hand_changes(TRIPOD, RING_MIDDLE)] == ["place", "lift"]
+
+
+def test_contact_break_needs_nothing_to_hold_in_both() -> None:
+    hook_without_index = grasp(18, "power", "palm", "adducted", "3-5", palm_contact=False,
+                               thumb_contact=False)
+    assert decide(PINCH, hook_without_index) == (IMPOSSIBLE, "contact_break")
     assert contact_break(PINCH, TRIPOD, movements_between(PINCH, TRIPOD)) is None
-    assert decide(PINCH, RING_MIDDLE) == (IMPOSSIBLE, "contact_break")
+    # The thumb keeps the object while every finger changes: not a break.
+    assert contact_break(PINCH, RING_MIDDLE, movements_between(PINCH, RING_MIDDLE)) is None
+    assert decide(PINCH, RING_MIDDLE) == (COMPLEX, "several_movements")
 
 
 def test_unstable_thumb_needs_the_thumb_to_oppose() -> None:
-    assert decide(PRISMATIC, PARALLEL) == (COMPLEX, "unstable_thumb")
+    fingertip_adducted = grasp(18, "precision", "pad", "adducted", "2-5")
+    assert decide(PRISMATIC, fingertip_adducted) == (COMPLEX, "unstable_thumb")
     assert decide(PINCH, LATERAL) == (COMPLEX, "unstable_thumb")
     # With the palm holding the object the thumb moves freely: one easy gaiting.
     assert unstable_thumb(WRAP, WRAP_ADDUCTED, (GAIT,)) is None
     assert decide(WRAP, WRAP_ADDUCTED) == (EASY, "single_movement")
-    # The hook's object hangs on the fingers, not in the palm: the thumb's change is unstable.
-    assert decide(HOOK, POWER_PAD) == (COMPLEX, "unstable_thumb")
+    # Placing a thumb that did not touch the object only adds a hold (23 -> 25).
+    assert unstable_thumb(ADDUCTION, LATERAL_TRIPOD, (GAIT,)) is None
+    assert decide(ADDUCTION, LATERAL_TRIPOD) == (EASY, "single_movement")
 
 
-def test_palm_to_finger_translation_is_complex_and_its_reverse_easy() -> None:
+def test_the_thumb_letting_go_is_complex_and_its_placing_easy() -> None:
+    assert thumb_lets_go(LATERAL_TRIPOD, ADDUCTION, (GAIT,)) is COMPLEX
+    assert decide(LATERAL_TRIPOD, ADDUCTION) == (COMPLEX, "thumb_lets_go")
+    assert thumb_lets_go(ADDUCTION, LATERAL_TRIPOD, (GAIT,)) is None
+    # The palm holds the object when the thumb leaves it for a hook: not on that account.
+    assert thumb_lets_go(WRAP_ADDUCTED, grasp(18, "power", "palm", "adducted", "2-5",
+                                               thumb_contact=False), (GAIT,)) is None
+
+
+def test_a_flat_object_on_the_flat_palm_is_complex_both_ways() -> None:
+    flat_fingers = grasp(18, "power", "pad", "adducted", "2-5", "flat", posture="extended")
+    assert flat_on_palm(PALMAR, flat_fingers, (SLIDE,)) is COMPLEX
+    assert flat_on_palm(flat_fingers, PALMAR, (SLIDE,)) is COMPLEX
+    assert decide(PALMAR, flat_fingers) == (COMPLEX, "flat_on_palm")
+    assert flat_on_palm(POWER_SPHERE, PRECISION_SPHERE, (SLIDE,)) is None
+
+
+def test_a_cylinder_leaves_the_palm_for_the_pads_as_a_complex_translation() -> None:
     assert decide(WRAP, PRISMATIC) == (COMPLEX, "palm_to_finger_translation")
     assert decide(PRISMATIC, WRAP) == (EASY, "single_movement")
-    assert palm_to_finger_translation(WRAP, POWER_PAD, (SLIDE,)) is COMPLEX
-    assert palm_to_finger_translation(HOOK, PARALLEL, (Movement.PINCH,)) is None
-    assert palm_to_finger_translation(WRAP, WRAP_ADDUCTED, (GAIT,)) is None
+    # A ball stays enclosed by the fingers round it: one easy slide.
+    assert palm_to_finger_translation(POWER_SPHERE, PRECISION_SPHERE, (SLIDE,)) is None
+    assert decide(POWER_SPHERE, PRECISION_SPHERE) == (EASY, "single_movement")
 
 
 def test_single_and_several_movements() -> None:
-    assert single_movement(WRAP, PRISMATIC, (SLIDE,)) is EASY
+    assert single_movement(PRISMATIC, WRAP, (SLIDE,)) is EASY
     assert single_movement(WRAP, TRIPOD, (SLIDE, GAIT)) is None
     assert several_movements(WRAP, TRIPOD, (SLIDE, GAIT)) is COMPLEX
     assert decide(TRIPOD, WRITING) == (EASY, "single_movement")
@@ -218,88 +303,90 @@ def test_a_grasp_to_itself_is_not_a_transition() -> None:
         classify_transition(WRAP, WRAP)
 
 
-def _between(grasps: list[Grasp], source: Grasp, target: Grasp) -> list[int]:
-    """Ids of the grasps between source and target."""
-    return intermediate_grasps(grasps)[source.id, target.id]
+def test_a_transition_of_one_movement_passes_through_no_grasp() -> None:
+    # 9 Palmar Pinch -> 14 Tripod places the middle finger: nothing is on the way.
+    assert waypoints(PINCH, TRIPOD, [PINCH, TRIPOD, PRECISION_SPHERE, RING_MIDDLE]) == {}
 
 
-def test_the_aperture_is_passed_through() -> None:
-    large = grasp(1, "power", "palm", "abducted", "2-5", aperture="large")
-    medium = grasp(2, "power", "palm", "abducted", "2-5", aperture="medium")
-    small = grasp(3, "power", "palm", "abducted", "2-5", aperture="small")
-    sphere = grasp(4, "power", "palm", "abducted", "2-5", "sphere", "medium")
-    grasps = [large, medium, small, sphere]
-    assert _between(grasps, large, small) == (2,)
-    assert _between(grasps, small, large) == (2,)
-    assert _between(grasps, large, medium) == ()
-    # A sphere grasp is no step between two cylinder grasps, whatever its aperture.
-    assert 4 not in _between(grasps, large, small)
+def test_fingers_lifted_together_do_not_stop_at_a_grasp_with_some_of_them() -> None:
+    # 13 Precision Sphere -> 24 Tip Pinch lifts three fingers at once: not via the tripod.
+    assert waypoints(PRECISION_SPHERE, PINCH, [PRECISION_SPHERE, TRIPOD, PINCH]) == {}
 
 
-def test_the_object_passes_the_pads_between_palm_and_side() -> None:
-    palm = grasp(1, "power", "palm", "adducted", "2", aperture="tiny")
-    pad = grasp(2, "intermediate", "pad", "adducted", "2", aperture="tiny")
-    side = grasp(3, "intermediate", "side", "adducted", "2", aperture="tiny")
-    assert _between([palm, pad, side], palm, side) == (2,)
-    assert _between([palm, pad, side], pad, side) == ()
+def test_a_waypoint_takes_some_of_the_changes_and_the_rest_lead_on() -> None:
+    # Fist to two fingertips: the slide reaches the four fingertips, the lift goes on.
+    found = waypoints(WRAP, TRIPOD, [WRAP, PRISMATIC, TRIPOD, PINCH])
+    assert list(found) == [PRISMATIC.id]
+    assert [c.attribute for c in found[PRISMATIC.id]] == ["palm"]
+    # A grasp that needs an adjustment besides (another aperture, a squeeze) is not on it.
+    other_size = grasp(18, "precision", "pad", "abducted", "2-5", aperture="40-60")
+    assert waypoints(WRAP, TRIPOD, [WRAP, other_size, TRIPOD]) == {other_size.id: frozenset(
+        hand_changes(WRAP, other_size))}
+    assert waypoints(WRAP, other_size, [WRAP, PRISMATIC, other_size]) == {}
 
 
-def test_the_category_must_lie_between() -> None:
-    power = grasp(1, "power", "palm", "abducted", "2-5", aperture="large")
-    precision = grasp(2, "precision", "pad", "abducted", "2-5", aperture="medium")
-    power_pad = grasp(3, "power", "pad", "abducted", "2-5", aperture="medium")
-    # Power to power: a precision grasp is not on the way.
-    assert _between([power, precision, power_pad], power, power_pad) == ()
-    assert _between([power, precision, power_pad], power, precision) == (3,)
+def test_every_order_must_stop_at_a_listed_grasp() -> None:
+    a, b = ("first", None, None, GAIT), ("second", None, None, GAIT)
+    whole = frozenset({a, b})
+    assert every_order_passes(whole, {frozenset({a}), frozenset({b})})
+    assert not every_order_passes(whole, {frozenset({a})})  # b first avoids it
+    assert not every_order_passes(whole, set())
 
 
-def test_fingers_change_together_so_a_third_set_is_not_on_the_way() -> None:
-    five = grasp(1, "precision", "pad", "abducted", "2-5", "sphere", "medium")
-    four = grasp(2, "precision", "pad", "abducted", "2-4", "sphere", "medium")
-    two = grasp(3, "precision", "pad", "abducted", "2-3", "sphere", "small")
-    two_medium = grasp(4, "precision", "pad", "abducted", "2-3", "sphere", "medium")
-    grasps = [five, four, two, two_medium]
-    assert _between(grasps, five, two) == (4,)  # the fingers of `two`, the aperture of `five`
-    assert 2 not in _between(grasps, five, two)
+def _slow_every_order_passes(whole: frozenset, stops: set[frozenset]) -> bool:
+    """`every_order_passes` spelled out: each permutation of the changes, each proper prefix."""
+    return all(any(frozenset(order[:k]) in stops for k in range(1, len(order)))
+               for order in itertools.permutations(whole))
 
 
-def test_unordered_attributes_must_be_one_ends() -> None:
-    abducted = grasp(1, "precision", "pad", "abducted", "2", "flat", "small")
-    adducted = grasp(2, "precision", "pad", "adducted", "2", "flat", "tiny")
-    corner = grasp(3, "precision", "pad", "adducted", "2", "flat", "small")
-    other = grasp(4, "precision", "pad", "adducted", "2", "disk", "small")
-    assert _between([abducted, adducted, corner, other], abducted, adducted) == (3,)
+@settings(deadline=None)
+@given(st.integers(2, 5).flatmap(lambda n: st.tuples(
+    st.just(n), st.sets(st.frozensets(st.integers(0, n - 1), min_size=1, max_size=n - 1)))))
+def test_every_order_passes_agrees_with_the_permutations(drawn: tuple[int, set]) -> None:
+    n, stops = drawn
+    whole = frozenset(range(n))
+    assert every_order_passes(whole, stops) == _slow_every_order_passes(whole, stops)
 
 
-def test_a_grasp_with_an_ends_attributes_is_not_between() -> None:
-    first = grasp(1, "power", "palm", "abducted", "2-5", aperture="large")
-    twin = grasp(2, "power", "palm", "abducted", "2-5", aperture="large")
-    last = grasp(3, "power", "palm", "abducted", "2-5", aperture="small")
-    assert _between([first, twin, last], first, last) == ()
-    assert not lies_between([first, twin, last])[:, :, :].diagonal(axis1=0, axis2=2).any()
-
-
-def test_derive_gives_every_ordered_pair_its_direct_class_and_intermediates() -> None:
-    grasps = [WRAP, PRISMATIC, TRIPOD, WRITING]
-    derived = derive_transition_classes(grasps)
+def test_derive_makes_impossible_only_what_every_order_passes_through() -> None:
+    fingertip_pair = grasp(18, "precision", "pad", "abducted", "2-3")  # like Tripod
+    fist_pair = grasp(19, "power", "palm", "abducted", "2-3")  # a fist of two fingers
+    grasps = [WRAP, PRISMATIC, fingertip_pair, fist_pair]
+    rod = GraspObject("rod", "Rod", "rounded", "long", frozenset(), "",
+                      (ObjectPart("rod", frozenset(g.id for g in grasps)),))
+    derived = derive_transition_classes(grasps, [rod])
+    # WRAP -> fingertip_pair: the slide then the lift stops at PRISMATIC, the lift then the
+    # slide at fist_pair: every order passes a listed grasp the rod takes.
+    assert derived[1, 18] == TransitionRule(IMPOSSIBLE, (SLIDE, GAIT), INTERMEDIATE_GRASP, (3, 19))
+    # Without fist_pair, lifting first avoids every listed grasp: a direct complex move.
+    alone = derive_transition_classes(grasps[:3], [rod])
+    assert alone[1, 18].transition_class is COMPLEX and alone[1, 18].intermediates == ()
     assert set(derived) == {(a.id, b.id) for a in grasps for b in grasps if a.id != b.id}
-    assert derived[3, 1].transition_class is EASY
-    assert derived[1, 3].rule == "palm_to_finger_translation"
-    assert derived[1, 8].intermediates == (3, 4)
-    assert all(rule.intermediates == intermediate_grasps(grasps)[pair]
-               for pair, rule in derived.items())
+
+
+def test_a_grasp_some_object_lacks_is_no_stop_on_the_way() -> None:
+    fingertip_pair = grasp(18, "precision", "pad", "abducted", "2-3")
+    fist_pair = grasp(19, "power", "palm", "abducted", "2-3")
+    grasps = [WRAP, PRISMATIC, fingertip_pair, fist_pair]
+    every = ObjectPart("all", frozenset(g.id for g in grasps))
+    rod = GraspObject("rod", "Rod", "rounded", "long", frozenset(), "", (every,))
+    stick = GraspObject("stick", "Stick", "rounded", "long", frozenset({19}), "",
+                        (ObjectPart("all", frozenset({1, 3, 18})),))
+    # On the stick the hand cannot stop at the fist of two, so the direct move exists there:
+    # the easiest class over the objects wins (III-A.1).
+    derived = derive_transition_classes(grasps, [rod, stick])
+    assert derived[1, 18].transition_class is COMPLEX
+    # For a pair no object holds, every listed grasp counts.
+    assert derive_transition_classes(grasps, [])[1, 18].rule == INTERMEDIATE_GRASP
 
 
 def test_probabilities_follow_the_class_of_each_cell() -> None:
-    tables = object_classes(grasp_ids=[1, 2, 3, 4],
-                            derived=derive_transition_classes([BODY, NECK, CAP, BETWEEN]),
-                            objects=[BOTTLE], overrides={}, object_overrides={})
+    tables = _tables([BOTTLE])
     p = tables.probabilities(PAPER_CLASS_PROBABILITIES)
     expected = np.vectorize(lambda code: PAPER_CLASS_PROBABILITIES[CLASS_OF_CODE[code]])(
         tables.codes)
     np.fill_diagonal(expected[0], 0.0)
     assert_allclose(p, expected)
-    assert p[0, 3, 2] == 0.8 and p[0, 0, 2] == 0.0  # 4 -> 3 easy, 1 -> 3 no shared part
     with pytest.raises(ValueError, match="easy"):
         tables.probabilities({EASY: 1.5, COMPLEX: 0.2, IMPOSSIBLE: 0.0})
 
@@ -325,25 +412,42 @@ def test_part_holds_takes_an_object_without_parts_as_one_piece() -> None:
     assert_array_equal(holds[1], [[True, False], [False, True], [False, True]])
 
 
-# A bottle-like object: a wrap of the body (1), a wrap of the neck (2), a pinch of the cap (3)
-# and a grasp between the neck wrap and the cap pinch (4) that holds the neck only.
-BODY, NECK, CAP, BETWEEN = (grasp(1, "power", "palm", "abducted", "2-5", aperture="large"),
-                            grasp(2, "power", "palm", "abducted", "2-5", aperture="small"),
-                            grasp(3, "precision", "pad", "abducted", "2-5", aperture="tiny"),
-                            grasp(4, "precision", "pad", "abducted", "2-5", aperture="small"))
+def test_part_adjacency_is_symmetric() -> None:
+    adjacent = part_adjacency([BOTTLE, ROD])
+    assert adjacent.shape == (2, 3, 3)
+    assert_array_equal(adjacent[0], [[False, True, False], [True, False, True],
+                                     [False, True, False]])
+    assert not adjacent[1].any()
+
+
+# A bottle-like object: a wrap of the body (1), a wrap of the neck (2), a fingertip grasp of the
+# cap (3) and a fingertip grasp of the neck (4); body, neck and cap in a row.
+BODY, NECK, CAP, NECK_TIPS = (
+    grasp(1, "power", "palm", "abducted", "2-5", aperture="50-70"),
+    grasp(2, "power", "palm", "abducted", "2-5", aperture="8-35"),
+    grasp(3, "precision", "pad", "abducted", "2-3", aperture="20-30"),
+    grasp(4, "precision", "pad", "abducted", "2-3", aperture="10-30"))
 BOTTLE = GraspObject("bottle", "Bottle", "rounded", "large", frozenset(), "", (
-    ObjectPart("body", frozenset({1})), ObjectPart("neck", frozenset({2, 4})),
-    ObjectPart("cap", frozenset({3, 4}))))
+    ObjectPart("body", frozenset({1}), frozenset({"neck"})),
+    ObjectPart("neck", frozenset({2, 4}), frozenset({"body", "cap"})),
+    ObjectPart("cap", frozenset({3}), frozenset({"neck"}))))
 ROD = GraspObject("rod", "Rod", "rounded", "long", frozenset({1}), "")
+
+
+def _tables(objects: list[GraspObject], overrides: dict | None = None,
+            object_overrides: dict | None = None):
+    """object_classes of the four bottle grasps above."""
+    grasps = [BODY, NECK, CAP, NECK_TIPS]
+    return object_classes(grasp_ids=[1, 2, 3, 4],
+                          derived=derive_transition_classes(grasps, objects),
+                          objects=objects, overrides=overrides or {},
+                          object_overrides=object_overrides or {})
 
 
 def _classes(objects: list[GraspObject], overrides: dict | None = None,
              object_overrides: dict | None = None) -> tuple[dict, dict]:
     """Class and rule name by (object id, from, to) for the four grasps above."""
-    grasps = [BODY, NECK, CAP, BETWEEN]
-    tables = object_classes(grasp_ids=[1, 2, 3, 4], derived=derive_transition_classes(grasps),
-                            objects=objects, overrides=overrides or {},
-                            object_overrides=object_overrides or {})
+    tables = _tables(objects, overrides, object_overrides)
     cells = [(m, o.id, i, j) for m, o in enumerate(objects) for i in range(4) for j in range(4)
              if i != j]
     return ({(o, i + 1, j + 1): CLASS_OF_CODE[int(tables.codes[m, i, j])]
@@ -351,41 +455,49 @@ def _classes(objects: list[GraspObject], overrides: dict | None = None,
             {(o, i + 1, j + 1): tables.rule_names[tables.rule[m, i, j]] for m, o, i, j in cells})
 
 
-def test_object_rules_decide_parts_intermediates_and_infeasible_grasps() -> None:
+def test_parts_decide_slides_and_letting_go() -> None:
     classes, rules = _classes([BOTTLE, ROD])
-    assert rules["bottle", 1, 3] == NO_SHARED_PART and classes["bottle", 1, 3] is IMPOSSIBLE
+    # Body to neck: the wrap slides along the bottle (one adjustment besides): complex.
+    assert (classes["bottle", 1, 2], rules["bottle", 1, 2]) == (COMPLEX, PART_SLIDE)
+    # Neck fingertips to the cap: the fingertips walk up: complex.
+    assert (classes["bottle", 4, 3], rules["bottle", 4, 3]) == (COMPLEX, PART_SLIDE)
+    # Neck wrap to the cap: the slide and two movements besides: impossible.
+    assert (classes["bottle", 2, 3], rules["bottle", 2, 3]) == (IMPOSSIBLE, SLIDE_AND_REGRASP)
+    # Body to cap: not adjacent, the hand lets go.
+    assert (classes["bottle", 1, 3], rules["bottle", 1, 3]) == (IMPOSSIBLE, PARTS_APART)
+    # One part: the object-independent class.
     assert rules["bottle", 2, 4] == "palm_to_finger_translation"
-    assert rules["bottle", 4, 3] == "single_movement"  # both hold the cap
-    # 2 -> 3: 4 lies between and holds the cap and the neck, but 2 holds only the neck.
-    assert rules["bottle", 2, 3] == NO_SHARED_PART
-    # On the rod (one piece, grasp 1 impossible) 4 lies between 2 and 3 and holds the rod.
-    assert rules["rod", 2, 3] == INTERMEDIATE_GRASP and classes["rod", 2, 3] is IMPOSSIBLE
     assert rules["rod", 1, 2] == INFEASIBLE_GRASP
 
 
-def test_an_intermediate_grasp_the_object_cannot_take_is_not_passed_through() -> None:
-    lid = GraspObject("lid", "Lid", "flat", "small", frozenset({1, 4}), "")
-    _, rules = _classes([lid])
-    assert rules["lid", 2, 3] == "palm_to_finger_translation"
+def test_the_object_acts_in_a_binary_way() -> None:
+    tables = _tables([BOTTLE, ROD])
+    same_part = np.einsum("mip,mjp->mij", *[part_holds([BOTTLE, ROD], [1, 2, 3, 4])] * 2)
+    both = feasibility_matrix([BOTTLE, ROD], 4)
+    for m in range(2):
+        for i, j in itertools.permutations(range(4), 2):
+            if same_part[m, i, j] and both[m, i] and both[m, j]:
+                assert tables.codes[m, i, j] == tables.general[i, j]
 
 
 def test_overrides_win_by_their_precedence() -> None:
-    overrides = {(2, 3): EASY, (1, 3): EASY, (1, 2): COMPLEX}
+    overrides = {(2, 4): EASY, (1, 3): EASY, (1, 2): EASY}
     object_overrides = {("bottle", 1, 3): COMPLEX, ("rod", 1, 2): EASY}
     classes, rules = _classes([BOTTLE, ROD], overrides, object_overrides)
-    assert (classes["rod", 2, 3], rules["rod", 2, 3]) == (EASY, OVERRIDE)  # beats intermediate
-    assert rules["bottle", 1, 2] == NO_SHARED_PART  # beats the all-object override
+    assert (classes["rod", 2, 4], rules["rod", 2, 4]) == (EASY, OVERRIDE)
+    assert rules["bottle", 1, 2] == PART_SLIDE  # the part rule beats the all-object override
     assert (classes["bottle", 1, 3], rules["bottle", 1, 3]) == (COMPLEX, OBJECT_OVERRIDE)
     assert rules["rod", 1, 2] == INFEASIBLE_GRASP  # nothing makes an impossible grasp possible
 
 
-def test_the_general_table_is_an_object_taking_every_grasp() -> None:
-    grasps = [BODY, NECK, CAP, BETWEEN]
-    tables = object_classes(grasp_ids=[1, 2, 3, 4], derived=derive_transition_classes(grasps),
+def test_the_general_table_is_the_derived_one_with_the_all_object_overrides() -> None:
+    tables = object_classes(grasp_ids=[1, 2, 3, 4],
+                            derived=derive_transition_classes([BODY, NECK, CAP, NECK_TIPS], []),
                             objects=[], overrides={(1, 2): COMPLEX}, object_overrides={})
     assert tables.codes.shape == (0, 4, 4)
-    assert tables.general[1, 2] == CLASS_CODES[IMPOSSIBLE]  # 4 lies between 2 and 3
     assert tables.general[0, 1] == CLASS_CODES[COMPLEX]
+    assert tables.rule_names[tables.general_rule[0, 1]] == OVERRIDE
+    assert tables.general[1, 0] == CLASS_CODES[EASY]
 
 
 @st.composite
@@ -395,10 +507,14 @@ def grasps(draw: st.DrawFn, grasp_id: int) -> Grasp:
     last = draw(st.integers(first, 5))
     fingers = str(first) if first == last else f"{first}-{last}"
     opposition = draw(st.sampled_from(OPPOSITIONS))
+    palm = opposition == "palm" and draw(st.booleans())
+    posture = "side" if opposition == "side" else draw(st.sampled_from(
+        ["curled", "extended"] if palm else [p for p in FINGER_POSTURES if p != "side"]))
+    low = draw(st.integers(1, 60))
     return grasp(grasp_id, draw(st.sampled_from(CATEGORIES)), opposition,
                  draw(st.sampled_from(THUMB_POSITIONS)), fingers,
-                 draw(st.sampled_from(GRASP_SHAPES)), draw(st.sampled_from(APERTURES)),
-                 opposition == "palm" and draw(st.booleans()))
+                 draw(st.sampled_from(GRASP_SHAPES)), f"{low}-{low + draw(st.integers(1, 60))}",
+                 palm, posture, draw(st.booleans()))
 
 
 @st.composite
@@ -409,67 +525,66 @@ def grasp_lists(draw: st.DrawFn) -> list[Grasp]:
 
 
 ADJUSTMENTS = {Movement.SQUEEZE, Movement.PINCH, Movement.INTERDIGITAL_STEP}
+DIRECTED = {"palm_to_finger_translation", "thumb_lets_go"}
 
 
 @settings(deadline=None)
 @given(grasps(1), grasps(2))
-def test_movements_are_symmetric_and_only_the_translation_has_a_direction(
+def test_movements_are_symmetric_and_only_stated_rules_have_a_direction(
     source: Grasp, target: Grasp
 ) -> None:
     forward, backward = classify_transition(source, target), classify_transition(target, source)
     assert len(forward.movements) == len(backward.movements)
     if not {*forward.movements, *backward.movements} <= ADJUSTMENTS:  # named after the target
         assert Counter(forward.movements) == Counter(backward.movements)
-    directed = "palm_to_finger_translation" in (forward.rule, backward.rule)
+    directed = bool(DIRECTED & {forward.rule, backward.rule})
     assert directed or forward.transition_class is backward.transition_class
     if forward.transition_class is EASY:
         assert len(forward.movements) == 1
 
 
-def _slow_between(source: Grasp, target: Grasp, k: Grasp) -> bool:
-    """lies_between, spelled out attribute by attribute."""
-    def inside(scale: tuple[str, ...], a: str, b: str, c: str) -> bool:
-        low, high = sorted((scale.index(a), scale.index(b)))
-        return low <= scale.index(c) <= high
-
-    def attributes(g: Grasp) -> tuple[object, ...]:
-        return (g.category, g.opposition, g.aperture, g.thumb, g.object_shape, g.palm_contact,
-                g.fingers)
-
-    return (inside(CATEGORIES, source.category, target.category, k.category)
-            and inside(OPPOSITIONS, source.opposition, target.opposition, k.opposition)
-            and inside(APERTURES, source.aperture, target.aperture, k.aperture)
-            and all(getattr(k, a) in (getattr(source, a), getattr(target, a))
-                    for a in ("thumb", "object_shape", "palm_contact", "fingers"))
-            and attributes(k) not in (attributes(source), attributes(target)))
+def _slow_waypoints(source: Grasp, target: Grasp, others: list[Grasp]) -> set[int]:
+    """The grasps reached by a proper subset of the changes, the rest leading on, by trying
+    every subset."""
+    whole = set(hand_changes(source, target))
+    found = set()
+    for size in range(1, len(whole)):
+        for first in itertools.combinations(whole, size):
+            for k in others:
+                if k.id in (source.id, target.id):
+                    continue
+                if (set(hand_changes(source, k)) == set(first)
+                        and set(hand_changes(k, target)) == whole - set(first)):
+                    found.add(k.id)
+    return found
 
 
 @settings(deadline=None)
 @given(grasp_lists())
-def test_lies_between_agrees_with_the_attribute_by_attribute_reading(grasps: list[Grasp]) -> None:
-    between = lies_between(grasps)
-    for i, source in enumerate(grasps):
-        for j, target in enumerate(grasps):
-            for k, other in enumerate(grasps):
-                assert between[i, j, k] == _slow_between(source, target, other)
-    assert_array_equal(between, between.transpose(1, 0, 2))
+def test_waypoints_agree_with_trying_every_subset(grasp_list: list[Grasp]) -> None:
+    for source, target in itertools.permutations(grasp_list, 2):
+        assert set(waypoints(source, target, grasp_list)) == _slow_waypoints(
+            source, target, grasp_list)
 
 
 @st.composite
 def labs(draw: st.DrawFn) -> tuple[list[Grasp], list[GraspObject], dict, dict]:
-    """Random grasps, objects with or without parts, and overrides."""
+    """Random grasps, objects whose parts split the grasps they hold (some adjacent), and
+    overrides."""
     grasp_list = draw(grasp_lists())
     ids = [g.id for g in grasp_list]
     classes = st.sampled_from(list(TransitionClass))
     pairs = st.tuples(st.sampled_from(ids), st.sampled_from(ids)).filter(lambda p: p[0] != p[1])
     objects = []
     for m in range(draw(st.integers(1, 3))):
-        parts = tuple(ObjectPart(f"p{p}", frozenset(draw(st.sets(st.sampled_from(ids),
-                                                                  min_size=1))))
-                      for p in range(draw(st.integers(0, 3))))
-        held = frozenset().union(*(p.grasps for p in parts)) if parts else frozenset(
-            draw(st.sets(st.sampled_from(ids))))
-        infeasible = frozenset(ids) - held if parts else held
+        part_of = {g: draw(st.integers(-1, 2)) for g in ids}  # -1: impossible on the object
+        names = sorted({p for p in part_of.values() if p >= 0})
+        links = {frozenset(pair) for pair in itertools.combinations(names, 2)
+                 if draw(st.booleans())}
+        parts = tuple(ObjectPart(f"p{p}", frozenset(g for g in ids if part_of[g] == p),
+                                 frozenset(f"p{q}" for q in names if frozenset({p, q}) in links))
+                      for p in names)
+        infeasible = frozenset(g for g in ids if part_of[g] < 0)
         objects.append(GraspObject(f"o{m}", f"O{m}", "flat", "small", infeasible, "", parts))
     overrides = draw(st.dictionaries(pairs, classes, max_size=4))
     object_overrides = {(draw(st.sampled_from([o.id for o in objects])), *pair): cls
@@ -477,24 +592,24 @@ def labs(draw: st.DrawFn) -> tuple[list[Grasp], list[GraspObject], dict, dict]:
     return grasp_list, objects, overrides, object_overrides
 
 
-def _slow_cell(grasp_list: list[Grasp], derived: dict[tuple[int, int], TransitionRule],
-               grasp_object: GraspObject, overrides: dict, object_overrides: dict,
-               source: int, target: int) -> tuple[TransitionClass, str]:
+def _slow_cell(derived: dict[tuple[int, int], TransitionRule], grasp_object: GraspObject,
+               overrides: dict, object_overrides: dict, source: int,
+               target: int) -> tuple[TransitionClass, str]:
     """The documented precedence, one cell at a time."""
-    pieces = ([set(p.grasps) for p in grasp_object.parts] or
-              [{g.id for g in grasp_list} - grasp_object.infeasible_grasps])
-    shared = [p for p in pieces if source in p and target in p]
     if source in grasp_object.infeasible_grasps or target in grasp_object.infeasible_grasps:
         return IMPOSSIBLE, INFEASIBLE_GRASP
     if (grasp_object.id, source, target) in object_overrides:
         return object_overrides[grasp_object.id, source, target], OBJECT_OVERRIDE
-    if not shared:
-        return IMPOSSIBLE, NO_SHARED_PART
+    here, there = grasp_object.part_of(source), grasp_object.part_of(target)
+    rule = derived[source, target]
+    if grasp_object.parts and here != there:
+        if there.name not in here.adjacent:
+            return IMPOSSIBLE, PARTS_APART
+        if len(rule.movements) == 1 and rule.transition_class is not IMPOSSIBLE:
+            return COMPLEX, PART_SLIDE
+        return IMPOSSIBLE, SLIDE_AND_REGRASP
     if (source, target) in overrides:
         return overrides[source, target], OVERRIDE
-    rule = derived[source, target]
-    if any(k in part for k in rule.intermediates for part in shared):
-        return IMPOSSIBLE, INTERMEDIATE_GRASP
     return rule.transition_class, rule.rule
 
 
@@ -505,7 +620,7 @@ def test_object_classes_follow_the_precedence_cell_by_cell(
 ) -> None:
     grasp_list, objects, overrides, object_overrides = lab
     ids = [g.id for g in grasp_list]
-    derived = derive_transition_classes(grasp_list)
+    derived = derive_transition_classes(grasp_list, objects)
     tables = object_classes(grasp_ids=ids, derived=derived, objects=objects,
                             overrides=overrides, object_overrides=object_overrides)
     for m, grasp_object in enumerate(objects):
@@ -513,11 +628,9 @@ def test_object_classes_follow_the_precedence_cell_by_cell(
             for j, target in enumerate(ids):
                 if i == j:
                     continue
-                cls, rule = _slow_cell(grasp_list, derived, grasp_object, overrides,
-                                       object_overrides, source, target)
+                cls, rule = _slow_cell(derived, grasp_object, overrides, object_overrides,
+                                       source, target)
                 assert CLASS_OF_CODE[int(tables.codes[m, i, j])] is cls
                 assert tables.rule_names[tables.rule[m, i, j]] == rule
-    overridden = tables.overridden
-    assert_array_equal(overridden, np.isin(tables.rule, [tables.rule_names.index(OVERRIDE),
-                                                          tables.rule_names.index(
-                                                              OBJECT_OVERRIDE)]))
+    assert_array_equal(tables.overridden, np.isin(tables.rule, [
+        tables.rule_names.index(OVERRIDE), tables.rule_names.index(OBJECT_OVERRIDE)]))

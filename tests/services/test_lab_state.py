@@ -16,7 +16,7 @@ from app.services.lab_state import load_snapshot
 def test_the_snapshot_holds_every_stored_input(database_url: str) -> None:
     cache = lab_cache(database_url)
     writes = [
-        lambda s: transitions.set_override(session=s, cache=cache, from_grasp=24, to_grasp=14,
+        lambda s: transitions.set_override(session=s, cache=cache, from_grasp=13, to_grasp=14,
                                            transition_class="impossible", object_id="ball"),
         lambda s: hyperparameters.set_prior_strength(session=s, cache=cache, object_id="pen",
                                                      prior_strength=5.0),
@@ -35,9 +35,9 @@ def test_the_snapshot_holds_every_stored_input(database_url: str) -> None:
     ball, pen = (catalog.index_of_object(o, ()) for o in ("ball", "pen"))
     g13, g14, g24, g27 = (catalog.index_of_grasp(g, ()) for g in (13, 14, 24, 27))
     assert snapshot.revision == len(writes)
-    assert snapshot.overridden[ball, g24, g14] and not snapshot.overridden[pen, g24, g14]
-    assert snapshot.class_codes[ball, g24, g14] == CLASS_CODES[TransitionClass.IMPOSSIBLE]
-    assert model.success[ball, g24, g14] == 0.0
+    assert snapshot.overridden[ball, g13, g14] and not snapshot.overridden[pen, g13, g14]
+    assert snapshot.class_codes[ball, g13, g14] == CLASS_CODES[TransitionClass.IMPOSSIBLE]
+    assert model.success[ball, g13, g14] == 0.0
     complex_cells = model.success[snapshot.class_codes == CLASS_CODES[TransitionClass.COMPLEX]]
     assert set(np.unique(complex_cells)) == {0.3}
     # A grasp the object rules out makes its transitions impossible (taxonomy.object_classes).

@@ -38,15 +38,18 @@ def _older_seed(tmp_path: Path) -> Path:
     shutil.copytree(SEED_DIR, copy)
     objects = copy / "objects.toml"
     text = objects.read_text()
-    text = text.replace("grasps = [9, 11, 13, 14, 24, 26, 27, 28, 33]",
-                        "grasps = [6, 7, 8, 9, 11, 13, 14, 24, 26, 27, 28, 33]")
-    text = text.replace('name = "neck"\n  grasps = [2, 6, 7, 8, 14, 27, 31]',
-                        'name = "neck"\n  grasps = [1, 2, 3, 4, 6, 7, 8, 14, 27, 31]')
+    old_lists = [
+        ("grasps = [11, 13, 14, 26, 27, 28]", "grasps = [6, 7, 8, 11, 13, 14, 26, 27, 28]"),
+        ("grasps = [2, 7, 8, 31]", "grasps = [1, 2, 7, 8, 31]"),
+    ]
+    for new, old in old_lists:
+        assert text.count(new) == 1
+        text = text.replace(new, old)
     objects.write_text(text)
     grasps = copy / "grasps.csv"
-    grasps.write_text(grasps.read_text().replace("33,Inferior Pincer,precision,pad,abducted,2,"
-                                                 "sphere,small,no", "33,Inferior Pincer,"
-                                                 "precision,pad,abducted,2,sphere,tiny,no"))
+    line = "33,Inferior Pincer,precision,pad,abducted,2,sphere,1-20,no,pads,yes"
+    assert line in grasps.read_text()
+    grasps.write_text(grasps.read_text().replace(line, line.replace("1-20", "1-15")))
     with (copy / "transition_overrides.csv").open("a") as overrides:
         overrides.write("1,2,complex,an override an older seed shipped\n")
     (copy / "transition_classes.csv").unlink()  # derived, never read
@@ -121,7 +124,7 @@ def test_reseed_adopts_the_facts_and_keeps_the_records(old_lab: str) -> None:
     snapshot = lab_cache(old_lab).current()  # a cache of the old revision rebuilds
     ball = next(o for o in snapshot.catalog.objects if o.id == "ball")
     assert {6, 7, 8} <= ball.infeasible_grasps
-    assert snapshot.classes.rule_names[snapshot.classes.rule[8, 0, 11]] == "no_shared_part"
+    assert snapshot.classes.rule_names[snapshot.classes.rule[8, 2, 8]] == "parts_apart"
 
 
 def test_reseeding_the_shipped_facts_changes_nothing(database_url: str) -> None:
