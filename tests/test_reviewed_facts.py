@@ -95,7 +95,8 @@ AFFORDANCES = [
      "lateral pinch holds thin parts up to 20 mm; the cap is pinched with the pads, 9)"),
     ("phone", {3, 24}, {4}, "the phone lies in the palm with the thumb along its edge; no wrap "
      "of an 8 mm slab"),
-    ("mug_body", {3, 24, 26, 27}, {1, 4, 10, 12}, "80 mm: the large wrap and the disks"),
+    ("mug_body", {3, 24, 26, 27}, {1, 4, 10, 12}, "80 mm: the large wrap, the adducted thumb "
+     "of a beer mug, the disks"),
 ]
 
 

@@ -212,8 +212,9 @@ def test_the_stored_table_lists_every_pair_once_with_its_intermediates(seed: See
     assert blocked
     source, target = blocked[0]
     row = fields[str(source), str(target)]
-    assert row[2:5:2] == ["impossible", INTERMEDIATE_GRASP]
-    assert row[5] == " ".join(str(g) for g in seed.derived[source, target].intermediates)
+    assert (row[2], row[5]) == ("impossible", INTERMEDIATE_GRASP)
+    assert row[4] == "; ".join(seed.derived[source, target].changes)
+    assert row[6] == " ".join(str(g) for g in seed.derived[source, target].intermediates)
 
 
 def test_an_intermediate_is_a_stop_on_every_order_held_where_the_pair_is(seed: SeedData) -> None:

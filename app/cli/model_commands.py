@@ -96,8 +96,10 @@ def plan(
     if not result.sequences:
         typer.echo(f"no feasible sequence: {result.reason}")
         raise typer.Exit(1)
+    several_parts = len({part for s in result.sequences for part in s.parts}) > 1
     for rank, s in enumerate(result.sequences, 1):
-        chain = " -> ".join(f"{g} {names[g]}" for g in s.grasps)
+        chain = " -> ".join(f"{g} {names[g]}" + (f" ({part})" if several_parts else "")
+                            for g, part in zip(s.grasps, s.parts, strict=True))
         typer.echo(f"{rank}. {chain}")
         typer.echo(
             f"   success probability {s.success_probability:.4f}, "

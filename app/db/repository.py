@@ -39,7 +39,7 @@ from app.model.taxonomy import (
     object_classes,
     probability_of_code,
 )
-from app.seed import GRASP_SEPARATOR, MOVEMENT_SEPARATOR
+from app.seed import CHANGE_SEPARATOR, GRASP_SEPARATOR, MOVEMENT_SEPARATOR
 
 
 class CatalogOrder(Protocol):
@@ -137,13 +137,15 @@ def _positions(catalog: CatalogOrder) -> tuple[dict[str, int], dict[int, int]]:
 
 
 def read_derived_rules(session: Session) -> dict[tuple[int, int], TransitionRule]:
-    """The stored direct class of every (from, to), with its movements, deciding rule and the
-    listed grasps between (transition_classes, III-A.1)."""
+    """The stored object-independent class of every (from, to), with its movements and what
+    each does, deciding rule and the grasps it must pass through (transition_classes,
+    III-A.1)."""
     return {
         (row.from_grasp, row.to_grasp): TransitionRule(
             TransitionClass(row.transition_class),
             tuple(Movement(m) for m in row.movements.split(MOVEMENT_SEPARATOR) if m), row.rule,
-            tuple(int(g) for g in row.intermediates.split(GRASP_SEPARATOR) if g))
+            tuple(int(g) for g in row.intermediates.split(GRASP_SEPARATOR) if g),
+            tuple(c for c in row.changes.split(CHANGE_SEPARATOR) if c))
         for row in session.scalars(select(TransitionClassRow))}
 
 

@@ -111,6 +111,8 @@ class TransitionClassRow(Base):
     to_grasp: Mapped[int] = mapped_column(ForeignKey("grasps.id"), primary_key=True)
     transition_class: Mapped[str] = mapped_column(String(16))
     movements: Mapped[str] = mapped_column(Text, default="")
+    #: What each movement does, in words, separated by app.seed.CHANGE_SEPARATOR.
+    changes: Mapped[str] = mapped_column(Text, default="")
     rule: Mapped[str] = mapped_column(Text, default="")
     #: Grasp ids separated by spaces (app.seed.GRASP_SEPARATOR).
     intermediates: Mapped[str] = mapped_column(Text, default="")

@@ -86,3 +86,13 @@ def novel_observations(
     """Return the observations whose transition the expert model gives p = 0 for this object
     (an impossible class, or a grasp ruled out for the object): accepted, but worth flagging."""
     return [o for o in observed if success[object_index, o.state, o.action] <= 0.0]
+
+
+def novel_moves(
+    success: NDArray[np.floating], object_index: int, sequence: Sequence[int]
+) -> list[tuple[int, int]]:
+    """Given a recorded sequence of grasp indices, return its moves (holds collapsed) that the
+    model gives p = 0 for the object, whatever the horizon it was recorded under: the novel
+    transitions it shows."""
+    grasps = collapse_holds(sequence)
+    return [(a, b) for a, b in zip(grasps, grasps[1:]) if success[object_index, a, b] <= 0.0]

@@ -29,7 +29,7 @@ from __future__ import annotations
 import enum
 import re
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from types import MappingProxyType
 from typing import NamedTuple
 
@@ -256,6 +256,14 @@ class Movement(enum.Enum):
     FINGER_GAITING = "finger gaiting"
 
 
+#: Fingers by their digit number (2 = index .. 5 = little), for `HandChange.description`.
+_FINGER_NAMES = {2: "index", 3: "middle", 4: "ring", 5: "little"}
+#: What the thumb does to take a position.
+_THUMB_WORDS = {"abducted": "abducts (opposes)", "adducted": "adducts"}
+#: What the fingers do when they take a posture (grasps.csv's finger_posture).
+_POSTURE_WORDS = {"curled": "the fingers curl round it", "pads": "the fingers go onto their pads",
+                  "extended": "the fingers extend flat"}
+
 #: The movement that re-forms a grasp when nothing else changes, by opposition.
 _ADJUSTMENT = {
     "palm": Movement.SQUEEZE,  # re-wrap to another diameter or shape
@@ -276,6 +284,32 @@ class HandChange(NamedTuple):
     before: object
     after: object
     movement: Movement
+
+    @property
+    def description(self) -> str:
+        """What the hand does, in words ("the ring and little fingers lift")."""
+        if self.attribute == "palm":
+            return "the palm takes the object" if self.after else "the palm lets go"
+        if self.attribute == "side":
+            return ("rolled onto the side of the index" if self.after
+                    else "rolled off the side of the index")
+        if self.attribute == "thumb":
+            if self.before == "off":
+                return f"the thumb is placed ({self.after})"
+            if self.after == "off":
+                return "the thumb lets go"
+            return f"the thumb {_THUMB_WORDS[str(self.after)]}"
+        if self.attribute in ("place", "lift"):
+            fingers = self.after if self.attribute == "place" else self.before
+            named = [_FINGER_NAMES[f] for f in sorted(fingers)]
+            which = named[0] if len(named) == 1 else f"{', '.join(named[:-1])} and {named[-1]}"
+            plural = "finger" if len(named) == 1 else "fingers"
+            verb = ("is placed" if len(named) == 1 else "are placed") if self.attribute == \
+                "place" else ("lifts" if len(named) == 1 else "lift")
+            return f"the {which} {plural} {verb}"
+        if self.attribute == "posture":
+            return _POSTURE_WORDS[self.after]
+        return "the grip adjusts to another size or shape"
 
 
 def hand_changes(source: Grasp, target: Grasp) -> tuple[HandChange, ...]:
@@ -378,13 +412,14 @@ def every_order_passes(whole: frozenset[HandChange], stops: set[frozenset[HandCh
 
 @dataclass(frozen=True)
 class TransitionRule:
-    """The class of one transition g_i -> g_j, the movements it takes, the listed grasps the
-    hand passes through on it (`on_the_way`) and the deciding rule."""
+    """The class of one transition g_i -> g_j, the movements it takes and what each does, the
+    listed grasps the hand must pass through (`intermediate_grasp`) and the deciding rule."""
 
     transition_class: TransitionClass
     movements: tuple[Movement, ...]
     rule: str
     intermediates: tuple[int, ...] = ()
+    changes: tuple[str, ...] = ()
 
 
 Rule = Callable[[Grasp, Grasp, tuple[Movement, ...]], TransitionClass | None]
@@ -487,11 +522,13 @@ def classify_transition(source: Grasp, target: Grasp) -> TransitionRule:
     by `RULES` (III-A.1)."""
     if source.id == target.id:
         raise ValueError(f"grasp {source.id} -> itself is a hold (eq. 8), not a transition")
-    movements = movements_between(source, target)
+    changes = hand_changes(source, target)
+    movements = tuple(change.movement for change in changes)
     for rule in RULES:
         decided = rule(source, target, movements)
         if decided is not None:
-            return TransitionRule(decided, movements, rule.__name__)
+            return TransitionRule(decided, movements, rule.__name__,
+                                  changes=tuple(c.description for c in changes))
     raise AssertionError("several_movements decides every transition")
 
 
@@ -518,8 +555,8 @@ def derive_transition_classes(
                          if all(k in part for part in holding)}
                 whole = frozenset(hand_changes(source, target))
                 if stops and every_order_passes(whole, set(stops.values())):
-                    rule = TransitionRule(TransitionClass.IMPOSSIBLE, rule.movements,
-                                          INTERMEDIATE_GRASP, tuple(sorted(stops)))
+                    rule = replace(rule, transition_class=TransitionClass.IMPOSSIBLE,
+                                   rule=INTERMEDIATE_GRASP, intermediates=tuple(sorted(stops)))
             derived[source.id, target.id] = rule
     return derived
 

@@ -41,10 +41,10 @@ IMPACT_LIMIT = 20
 #: What each deciding rule means, in the words of app/model/taxonomy.py.
 RULE_HELP: dict[str, str] = {
     **{rule.__name__: " ".join((inspect.getdoc(rule) or "").split()) for rule in RULES},
-    INTERMEDIATE_GRASP: "Impossible: some of the movements lead to another listed grasp and the "
-                        "rest from it to the goal, so the hand passes through it (III-A.1); on "
-                        "every object that takes both grasps on one part, it takes that grasp "
-                        "too.",
+    INTERMEDIATE_GRASP: "Impossible: in every order of doing its movements one after another, "
+                        "the hand stops at another listed grasp (the cell's intermediates), and "
+                        "every object holding both grasps on one part holds those too: any "
+                        "tentative of the transition uses an intermediate grasp (III-A.1).",
     OVERRIDE: "An expert override for every object.",
     PART_SLIDE: "Complex: the two grasps hold adjacent parts; the hand slides along the object "
                 "with a loosened grip while it changes grasp by one movement, two movements "
@@ -100,6 +100,8 @@ class ExpertMatrixPublic(BaseModel):
     movements: list[list[list[str]]] = Field(
         description="the in-hand movements of the direct transition (Elliott and Connolly, "
                     "plus finger gaiting), object independent")
+    changes: list[list[list[str]]] = Field(
+        description="what each movement does, in words, in the order of `movements`")
     intermediates: list[list[list[int]]] = Field(
         description="the listed grasps the hand passes through on the direct move")
     rule_help: dict[str, str]
@@ -183,6 +185,7 @@ def matrix(session: Session, snapshot: LabSnapshot, *, object_id: str) -> Expert
         classes=[[c for c, _ in row] for row in cells],
         rules=[[r for _, r in row] for row in cells],
         movements=[[[mv.value for mv in d.movements] if d else [] for d in row] for row in direct],
+        changes=[[list(d.changes) if d else [] for d in row] for row in direct],
         intermediates=[[list(d.intermediates) if d else [] for d in row] for row in direct],
         rule_help={name: RULE_HELP.get(name, name) for name in names},
         overrides=[OverridePublic(
@@ -259,7 +262,7 @@ def override_impact(
         plans_changed=len(plans),
         plans=[PlanDifferencePublic(
             start=ids([p.start])[0], goal=ids([p.goal])[0],
-            before=None if p.initial is None else public_sequence(catalog, p.initial),
-            after=None if p.learned is None else public_sequence(catalog, p.learned))
+            before=None if p.initial is None else public_sequence(catalog, p.initial, m),
+            after=None if p.learned is None else public_sequence(catalog, p.learned, m))
             for p in plans[:IMPACT_LIMIT]],
     )

@@ -33,9 +33,14 @@ ORDER_HELP = ("policy (default): the policy's generation first (II-D), then the 
 
 
 class PlannedSequencePublic(BaseModel):
-    """A sequence in grasp ids with its policy and success probabilities and choice score."""
+    """A sequence in grasp ids, the part of the object each holds, its policy and success
+    probabilities and choice score."""
 
     grasps: list[int]
+    parts: list[str | None] = Field(
+        description="the part of the object each grasp holds (seed_data/objects.toml; null for a "
+                    "grasp the object rules out): each step stays on a part or slides to an "
+                    "adjacent one")
     policy_probability: float = Field(
         description="product of q along the sequence: how probable a human performs it")
     success_probability: float = Field(
@@ -45,9 +50,15 @@ class PlannedSequencePublic(BaseModel):
                     "is the policy's most probable action")
 
 
-def public_sequence(catalog: Catalog, planned: PlannedSequence) -> PlannedSequencePublic:
-    """A planned chain of grasp indices as grasp ids with its three numbers."""
-    return PlannedSequencePublic(grasps=catalog.grasp_ids(planned.grasps),
+def public_sequence(
+    catalog: Catalog, planned: PlannedSequence, object_index: int
+) -> PlannedSequencePublic:
+    """A planned chain of grasp indices as grasp ids, with the part of the object each holds
+    and its three numbers."""
+    grasps = catalog.grasp_ids(planned.grasps)
+    item = catalog.objects[object_index]
+    parts = [None if (part := item.part_of(g)) is None else part.name for g in grasps]
+    return PlannedSequencePublic(grasps=grasps, parts=parts,
                                  policy_probability=planned.policy_probability,
                                  success_probability=planned.success_probability,
                                  choice_score=planned.choice_score)
@@ -118,7 +129,7 @@ def plan(
     found = model.plan(which, m, i, f, k, chosen_order)
     return PlanPublic(
         start=start, goal=goal, object=object_id, policy=name, order=chosen_order,
-        sequences=[public_sequence(catalog, s) for s in found],
+        sequences=[public_sequence(catalog, s, m) for s in found],
         reason=None if found else _why_unplannable(snapshot, m, start, goal),
     )
 

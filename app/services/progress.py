@@ -184,8 +184,8 @@ def plan_changes(
         model.success[m], model.horizon))
     return [PlanChangePublic(
         start=catalog.grasps[c.start].id, goal=catalog.grasps[c.goal].id,
-        initial=None if c.initial is None else public_sequence(catalog, c.initial),
-        learned=None if c.learned is None else public_sequence(catalog, c.learned))
+        initial=None if c.initial is None else public_sequence(catalog, c.initial, m),
+        learned=None if c.learned is None else public_sequence(catalog, c.learned, m))
         for c in changed[:limit]]
 
 

@@ -28,7 +28,7 @@ from app.db.tables import (
     TransitionOverrideRow,
     WriteLogRow,
 )
-from app.seed import GRASP_SEPARATOR, MOVEMENT_SEPARATOR, SeedData, load_seed
+from app.seed import CHANGE_SEPARATOR, GRASP_SEPARATOR, MOVEMENT_SEPARATOR, SeedData, load_seed
 from app.services.auth import log_write
 from app.services.errors import Conflict
 from app.services.transitions import OVERRIDE_ACTION
@@ -65,6 +65,7 @@ def fact_rows(data: SeedData) -> dict[type[Base], list[dict[str, Any]]]:
         TransitionClassRow: [
             {"from_grasp": a, "to_grasp": b, "transition_class": r.transition_class.value,
              "movements": MOVEMENT_SEPARATOR.join(m.value for m in r.movements),
+             "changes": CHANGE_SEPARATOR.join(r.changes),
              "rule": r.rule, "intermediates": GRASP_SEPARATOR.join(str(g) for g in r.intermediates)}
             for (a, b), r in sorted(data.derived.items())],
     }

@@ -9,10 +9,17 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.db.repository import bump_revision
-from app.db.tables import ALL_OBJECTS, TransitionOverrideEventRow, TransitionOverrideRow
+from app.db.tables import (
+    ALL_OBJECTS,
+    DemonstrationRow,
+    TransitionOverrideEventRow,
+    TransitionOverrideRow,
+)
+from app.model.learning import novel_moves
 from app.model.taxonomy import CLASS_OF_CODE, TransitionClass
 from app.services.auth import Identity, log_write
 from app.services.catalog import Catalog
+from app.services.demonstrations import parse_sequence
 from app.services.errors import InvalidInput, NotFound
 from app.services.lab_cache import LabCache
 from app.services.lab_state import LabSnapshot
@@ -186,3 +193,48 @@ def remove_override(
                change="undo", before=removed.transition_class, after=None, reason=reason)
     session.flush()
     return removed
+
+
+class NovelTransitionPublic(BaseModel):
+    """A transition subjects demonstrated that the lab's classes give p = 0 (a novel move):
+    how often, by whom, when last, and the class and rule that make it impossible. Plans never
+    take it; the expert reviews it and may give the cell a class (an override)."""
+
+    object: str
+    from_grasp: int = Field(serialization_alias="from")
+    to_grasp: int = Field(serialization_alias="to")
+    demonstrations: int = Field(description="standing demonstrations that make this move")
+    subjects: list[str]
+    last_seen_at: datetime
+    transition_class: str = Field(serialization_alias="class")
+    rule: str
+
+
+def novel_transitions(
+    session: Session, snapshot: LabSnapshot, *, object_id: str | None = None
+) -> list[NovelTransitionPublic]:
+    """The novel transitions of the standing demonstrations (of one object, or all), most
+    demonstrated first: the Expert page's review queue."""
+    catalog = snapshot.catalog
+    objects = {o.id: m for m, o in enumerate(catalog.objects)}
+    if object_id is not None:
+        catalog.index_of_object(object_id, ("query", "object"))
+    query = select(DemonstrationRow).where(DemonstrationRow.retracted_at.is_(None))
+    if object_id is not None:
+        query = query.where(DemonstrationRow.object_id == object_id)
+    seen: dict[tuple[str, int, int], list[DemonstrationRow]] = {}
+    for row in session.scalars(query.order_by(DemonstrationRow.id)):
+        indices = [catalog.index_of_grasp(g, ()) for g in parse_sequence(row.sequence)]
+        for i, j in novel_moves(snapshot.model.success, objects[row.object_id], indices):
+            seen.setdefault((row.object_id, i, j), []).append(row)
+    names = snapshot.classes.rule_names
+    found = []
+    for (object_key, i, j), rows in seen.items():
+        cell = objects[object_key], i, j
+        found.append(NovelTransitionPublic(
+            object=object_key, from_grasp=catalog.grasps[i].id, to_grasp=catalog.grasps[j].id,
+            demonstrations=len({r.id for r in rows}), subjects=sorted({r.subject for r in rows}),
+            last_seen_at=max(r.created_at for r in rows),
+            transition_class=CLASS_OF_CODE[int(snapshot.class_codes[cell])].value,
+            rule=names[snapshot.classes.rule[cell]]))
+    return sorted(found, key=lambda n: (-n.demonstrations, n.object, n.from_grasp, n.to_grasp))

@@ -1,4 +1,4 @@
-"""thumb contact, finger posture, apertures in mm, part adjacency
+"""thumb contact, finger posture, apertures in mm, part adjacency, transition changes
 
 Revision ID: 9d2e4c6b8a10
 Revises: 3f8b2c71d9e4
@@ -7,7 +7,8 @@ Create Date: 2026-12-24 14:00:00.000000
 The grasps of an existing lab get whether the thumb touches the object, the fingers' posture and
 their apertures as ranges in mm, from seed_data/grasps.csv (copied below, as of this revision); the aperture classes
 (tiny .. large) they had are no longer read. Its objects get no adjacent parts until
-`inhand db reseed` brings the reviewed facts.
+`inhand db reseed` brings the reviewed facts, and its derived classes no words for what each
+movement does.
 """
 
 from __future__ import annotations
@@ -55,6 +56,8 @@ def upgrade() -> None:
     sa.ForeignKeyConstraint(['object_id'], ['objects.id'], name=op.f('fk_part_adjacency_object_id_objects')),
     sa.PrimaryKeyConstraint('object_id', 'part', 'adjacent_part', name=op.f('pk_part_adjacency'))
     )
+    with op.batch_alter_table('transition_classes', schema=None) as batch_op:
+        batch_op.add_column(sa.Column('changes', sa.Text(), nullable=False, server_default=''))
     with op.batch_alter_table('grasps', schema=None) as batch_op:
         batch_op.add_column(sa.Column('finger_posture', sa.String(length=16), nullable=False,
                                       server_default='curled'))
@@ -77,3 +80,5 @@ def downgrade() -> None:
         batch_op.drop_column('thumb_contact')
         batch_op.drop_column('finger_posture')
     op.drop_table('part_adjacency')
+    with op.batch_alter_table('transition_classes', schema=None) as batch_op:
+        batch_op.drop_column('changes')

@@ -32,7 +32,8 @@ function cellOf(from, to) {
   const i = matrix.grasps.indexOf(from);
   const j = matrix.grasps.indexOf(to);
   return { cls: matrix.classes[i][j], rule: matrix.rules[i][j],
-    movements: matrix.movements[i][j], between: matrix.intermediates[i][j],
+    movements: matrix.movements[i][j], changes: matrix.changes[i][j],
+    between: matrix.intermediates[i][j],
     override: matrix.overrides.find((o) => o.from === from && o.to === to
       && (o.scope === matrix.object || (o.scope === "*" && matrix.rules[i][j] === "override"))) };
 }
@@ -110,7 +111,8 @@ function describeRule(rule) {
   return el("span", {}, el("code", {}, rule), " — ", matrix.rule_help[rule] ?? "");
 }
 
-/** Show one cell: class, deciding rule, movements, grasps between, its override if any. */
+/** Show one cell: class, deciding rule, movements, the grasps it must pass through, its
+ * override if any. */
 function select(from, to, { focus = true } = {}) {
   selected = { from, to };
   pending = null;
@@ -135,11 +137,14 @@ function select(from, to, { focus = true } = {}) {
       ` ${cell.cls}`),
     el("dt", {}, "Decided by"), el("dd", { id: "cell-rule" }, describeRule(cell.rule)),
     el("dt", {}, "Movements"),
-    el("dd", { id: "cell-movements" }, cell.movements.length ? cell.movements.join(" + ")
+    el("dd", { id: "cell-movements" }, cell.movements.length
+      ? cell.movements.map((m, k) => (cell.changes[k] ? `${m} (${cell.changes[k]})` : m))
+        .join(" + ")
       : el("span", { class: "muted" }, "none listed")),
-    el("dt", {}, "Grasps between"),
-    el("dd", {}, cell.between.length ? cell.between.map((id) => graspLabel(catalog.grasp(id)))
-      .join(", ") : el("span", { class: "muted" }, "none")),
+    el("dt", {}, "Passes through"),
+    el("dd", { id: "cell-between" }, cell.between.length
+      ? cell.between.map((id) => graspLabel(catalog.grasp(id))).join(" or ")
+      : el("span", { class: "muted" }, "no listed grasp in every order")),
   ];
   if (cell.override) {
     const o = cell.override;
@@ -269,6 +274,29 @@ async function loadHistory() {
       el("td", {}, e.reason))))));
 }
 
+/** The review queue: moves subjects demonstrated that the classes give p = 0 (no plan takes
+ * them); Review opens the cell, where the expert may give it a class with a reason. */
+async function loadNovel() {
+  const novel = await api.get("/transitions/novel", { object: matrix.object });
+  const box = document.querySelector("#novel");
+  if (!novel.length) {
+    box.replaceChildren(el("p", { class: "muted" }, `No standing demonstration of the `
+      + `${objectName()} makes a move its classes call impossible.`));
+    return;
+  }
+  box.replaceChildren(el("table", { id: "novel-table" },
+    el("thead", {}, el("tr", {}, ["Move", "Demonstrations", "Subjects", "Last seen", "Class now",
+      ""].map((h) => el("th", {}, h)))),
+    el("tbody", {}, novel.map((n) => el("tr", {},
+      el("td", {}, sequenceSteps([n.from, n.to], catalog.grasp)),
+      el("td", { class: "number" }, String(n.demonstrations)),
+      el("td", {}, n.subjects.join(", ")),
+      el("td", {}, format.time(n.last_seen_at)),
+      el("td", {}, `${n.class} (${n.rule})`),
+      el("td", {}, el("button", { type: "button", class: "link-button",
+        onclick: () => select(n.from, n.to) }, "Review")))))));
+}
+
 /** Load the chosen object's matrix (keeping a cell selected) and its history. */
 async function load({ keep = null } = {}) {
   clearErrors(form);
@@ -281,7 +309,7 @@ async function load({ keep = null } = {}) {
       overrideForm.hidden = true;
       document.querySelector("#cell-title").textContent = "Choose a cell";
     }
-    await loadHistory();
+    await Promise.all([loadHistory(), loadNovel()]);
     document.body.dataset.loaded = matrix.object;
   } catch (error) {
     showError(form, error);

@@ -54,7 +54,7 @@ def test_the_policy_order_starts_with_the_policys_own_choices(client: TestClient
 
 def test_plan_from_goal_is_the_one_grasp_sequence(client: TestClient) -> None:
     body = client.get(f"{API}/plan", params={"start": 13, "goal": 13, "object": "ball"}).json()
-    assert body["sequences"] == [{"grasps": [13], "policy_probability": 1.0,
+    assert body["sequences"] == [{"grasps": [13], "parts": ["ball"], "policy_probability": 1.0,
                                   "success_probability": 1.0, "choice_score": 1.0}]
 
 

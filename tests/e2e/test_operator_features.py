@@ -207,21 +207,22 @@ def test_the_expert_overrides_a_cell_after_seeing_what_it_changes_and_undoes_it(
     page.locator("body[data-loaded='ball']").wait_for()
     cells = page.locator("#class-matrix button.cell")
     expect(cells).to_have_count(33 * 32)
-    cell = page.locator("button.cell[data-from='9'][data-to='33']")
+    cell = page.locator("button.cell[data-from='13'][data-to='14']")
     expect(cell).to_have_text("E")  # the class in a letter as well as a colour
     # One Tab stop: the arrow keys walk the matrix.
     cell.focus()
     page.keyboard.press("ArrowLeft")
-    assert page.evaluate("document.activeElement.dataset.to") == "32"
+    assert page.evaluate("document.activeElement.dataset.to") == "12"
     page.keyboard.press("ArrowRight")
     page.keyboard.press("Enter")
-    expect(page.locator("#cell-title")).to_contain_text("9 Palmar Pinch → 33 Inferior Pincer")
+    expect(page.locator("#cell-title")).to_contain_text("13 Precision Sphere → 14 Tripod")
     expect(page.locator("#cell-rule")).to_contain_text("single_movement")
     expect(page.locator("#cell-rule")).to_contain_text("single in-hand movement")
-    expect(page.locator("#cell-movements")).to_have_text("pinch")
+    expect(page.locator("#cell-movements")).to_have_text(
+        "finger gaiting (the ring and little fingers lift)")
 
     page.check("#override-form input[value='impossible']")
-    impact = lab.api.get("/transitions/9/33/impact",
+    impact = lab.api.get("/transitions/13/14/impact",
                          params={"object": "ball", "class": "impossible"}).json()
     expect(page.locator("#impact-counts")).to_contain_text(
         f"{impact['parent_sets_changed']} parent sets of the learned policy and "
@@ -229,7 +230,7 @@ def test_the_expert_overrides_a_cell_after_seeing_what_it_changes_and_undoes_it(
     expect(page.locator("#impact-plans tbody tr")).to_have_count(len(impact["plans"]))
     page.click("#apply-override")
     expect(page.locator("#reason-error")).to_contain_text("Say why")
-    page.fill("#reason", "the ball rolls off before the pincer closes")
+    page.fill("#reason", "the ball rolls off the two fingertips")
     expect(page.locator("#reason-error")).to_be_hidden()
     for width, height in SIZES:
         page.set_viewport_size({"width": width, "height": height})
@@ -239,7 +240,7 @@ def test_the_expert_overrides_a_cell_after_seeing_what_it_changes_and_undoes_it(
     page.evaluate("window.scrollTo(0, 0)")
     screenshot(page, "expert-page")  # docs/expert-page.png is a copy of this one
     page.click("#apply-override")
-    expect(page.locator("#override-result")).to_contain_text("Stored: 9 → 33 is impossible")
+    expect(page.locator("#override-result")).to_contain_text("Stored: 13 → 14 is impossible")
     expect(cell).to_have_class("cell impossible overridden selected")
     plan = impact["plans"][0]
     now = lab.api.get("/plan", params={"start": plan["start"], "goal": plan["goal"],
@@ -259,3 +260,28 @@ def test_the_expert_overrides_a_cell_after_seeing_what_it_changes_and_undoes_it(
     now = lab.api.get("/plan", params={"start": plan["start"], "goal": plan["goal"],
                                        "object": "ball"}).json()["sequences"]
     assert now[0]["grasps"] == plan["before"]["grasps"]
+
+
+def test_the_expert_reviews_a_demonstrated_impossible_move_and_gives_it_a_class(
+    page: Page, lab: Lab
+) -> None:
+    for k in range(3):  # 14 -> 26 on the ball: impossible, through 27 or 28 in either order
+        response = lab.api.post("/demonstrations", json={
+            "object": "ball", "sequence": [14, 26], "subject": f"S{k}"})
+        assert response.status_code == 201, response.text
+    page.goto(lab.page_url("/expert.html?object=ball"))
+    page.locator("body[data-loaded='ball']").wait_for()
+    row = page.locator("#novel-table tbody tr")
+    expect(row).to_have_count(1)
+    expect(row).to_contain_text("3")
+    expect(row).to_contain_text("S0, S1, S2")
+    expect(row).to_contain_text("impossible (intermediate_grasp)")
+    row.get_by_role("button", name="Review").click()
+    expect(page.locator("#cell-title")).to_contain_text("14 Tripod → 26 Sphere 4 Finger")
+    page.check("#override-form input[value='complex']")
+    page.fill("#reason", "three subjects roll it into the fingers in one go")
+    expect(page.locator("#impact")).to_contain_text("complex")
+    page.click("#apply-override")
+    expect(page.locator("#override-result")).to_contain_text("Stored: 14 → 26 is complex")
+    expect(page.locator("#novel")).to_contain_text("No standing demonstration")
+    screenshot(page, "expert-novel-reviewed")

@@ -357,7 +357,9 @@ def test_derive_makes_impossible_only_what_every_order_passes_through() -> None:
     derived = derive_transition_classes(grasps, [rod])
     # WRAP -> fingertip_pair: the slide then the lift stops at PRISMATIC, the lift then the
     # slide at fist_pair: every order passes a listed grasp the rod takes.
-    assert derived[1, 18] == TransitionRule(IMPOSSIBLE, (SLIDE, GAIT), INTERMEDIATE_GRASP, (3, 19))
+    assert derived[1, 18] == TransitionRule(
+        IMPOSSIBLE, (SLIDE, GAIT), INTERMEDIATE_GRASP, (3, 19),
+        ("the palm lets go", "the ring and little fingers lift"))
     # Without fist_pair, lifting first avoids every listed grasp: a direct complex move.
     alone = derive_transition_classes(grasps[:3], [rod])
     assert alone[1, 18].transition_class is COMPLEX and alone[1, 18].intermediates == ()
@@ -634,3 +636,22 @@ def test_object_classes_follow_the_precedence_cell_by_cell(
                 assert tables.rule_names[tables.rule[m, i, j]] == rule
     assert_array_equal(tables.overridden, np.isin(tables.rule, [
         tables.rule_names.index(OVERRIDE), tables.rule_names.index(OBJECT_OVERRIDE)]))
+
+
+@pytest.mark.parametrize(
+    ("source", "target", "words"),
+    [
+        (PRECISION_SPHERE, PINCH, ("the middle, ring and little fingers lift",)),
+        (PINCH, TRIPOD, ("the middle finger is placed",)),
+        (TRIPOD, WRITING, ("rolled onto the side of the index",)),
+        (ADDUCTION, LATERAL_TRIPOD, ("the thumb is placed (adducted)",)),
+        (LATERAL_TRIPOD, ADDUCTION, ("the thumb lets go",)),
+        (WRAP, WRAP_ADDUCTED, ("the thumb adducts",)),
+        (WRAP_ADDUCTED, PARALLEL, ("the palm lets go", "the fingers extend flat")),
+        (WRAP, grasp(18, "power", "palm", "abducted", "2-5"),
+         ("the grip adjusts to another size or shape",)),
+    ],
+)
+def test_each_change_says_what_the_hand_does(source: Grasp, target: Grasp,
+                                             words: tuple[str, ...]) -> None:
+    assert classify_transition(source, target).changes == words

@@ -22,7 +22,11 @@ from app.services import expert, transitions
 from app.services.catalog import ObjectPublic
 from app.services.expert import ExpertMatrixPublic, OverrideEventPublic, OverrideImpactPublic
 from app.services.limits import MAX_TEXT_LENGTH
-from app.services.transitions import TransitionOverridePublic, TransitionPublic
+from app.services.transitions import (
+    NovelTransitionPublic,
+    TransitionOverridePublic,
+    TransitionPublic,
+)
 
 router = APIRouter(tags=["catalog"], route_class=StrictJsonRoute)
 
@@ -44,6 +48,15 @@ def list_transitions(snapshot: SnapshotDep, object: ObjectFilter = None) -> list
     """Expert class, success probability p, override flag and deciding rule of every
     transition."""
     return transitions.list_transitions(snapshot, object_id=object)
+
+
+@router.get("/transitions/novel", response_model=list[NovelTransitionPublic])
+def list_novel_transitions(
+    session: ReadSessionDep, snapshot: SnapshotDep, object: ObjectFilter = None,
+) -> list[NovelTransitionPublic]:
+    """The transitions subjects demonstrated that the classes give p = 0, most demonstrated
+    first: the expert's review queue (no plan takes them until the expert gives a class)."""
+    return transitions.novel_transitions(session, snapshot, object_id=object)
 
 
 @router.get("/transitions/matrix", response_model=ExpertMatrixPublic)
