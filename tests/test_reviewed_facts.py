@@ -36,7 +36,7 @@ CELLS = [
     ("key", 9, 14, EASY, "single_movement", "the middle finger is placed: one movement, "
      "whatever grasp (33) shares attributes with both"),
     ("pen", 9, 14, EASY, "single_movement", "as on the key"),
-    ("bottle", 9, 14, EASY, "single_movement", "as on the key, on the cap"),
+    ("bottle", 9, 14, EASY, "single_movement", "as on the key, on the neck and cap"),
     ("pen", 14, 20, EASY, "single_movement", "one radial roll onto the middle finger's side"),
     ("pen", 20, 14, EASY, "single_movement", "the roll back"),
     ("pen", 20, 21, EASY, "single_movement", "the ring finger is placed; 23 is no stop"),
@@ -55,11 +55,14 @@ CELLS = [
     ("bottle", 3, 2, COMPLEX, "part_slide", "body to neck: the hand slides along the bottle "
      "with its grip loosened, a slide every person makes"),
     ("bottle", 2, 3, COMPLEX, "part_slide", "the slide back"),
-    ("bottle", 8, 14, COMPLEX, "part_slide", "the fingertips walk from the neck to the cap"),
-    ("bottle", 3, 9, IMPOSSIBLE, "parts_apart", "body and cap are not adjacent: the hand "
-     "must let go"),
-    ("bottle", 2, 14, IMPOSSIBLE, "slide_and_regrasp", "the slide to the cap and two "
-     "movements besides: the hand passes through a grasp on the neck first"),
+    ("bottle", 8, 14, EASY, "single_movement", "the neck and the cap are one cylinder for the "
+     "hand: the fingertips walk along it"),
+    ("bottle", 3, 9, IMPOSSIBLE, "slide_and_regrasp", "the slide to the neck and two movements "
+     "besides while the grip is loose"),
+    ("mug_body", 1, 12, IMPOSSIBLE, "parts_apart", "the side wrap and the top: not adjacent, "
+     "the hand must let go"),
+    ("pen", 9, 16, EASY, "single_movement", "the key-grip roll: the thumb goes with it"),
+    ("pen", 16, 24, COMPLEX, "several_movements", "the roll and the contact moving to the tips"),
     ("mug_body", 1, 6, COMPLEX, "part_slide", "the hand slides up the wall onto the rim"),
     ("mug_body", 1, 4, EASY, "single_movement", "the thumb adducts: one wrap size per part, "
      "no Medium Wrap on the 80 mm mug"),
@@ -82,7 +85,8 @@ def test_a_reviewed_cell(lab: SeedLab, object_id: str, source: int, target: int,
 
 #: (object, grasps ruled out, grasps allowed, why): the affordances the review named.
 AFFORDANCES = [
-    ("ball", {9, 24, 33}, {11, 13, 14, 26, 27, 28}, "thumb-index pinches cannot open to 66 mm"),
+    ("ball", {24, 33}, {9, 11, 13, 14, 26, 27, 28}, "the tip pinches cannot open to 66 mm; the "
+     "pads hold a light ball"),
     ("key", {27}, {16, 24}, "four fingertips do not fit a 25 mm key"),
     ("book", {9, 14, 16, 24, 27, 33}, {6, 7, 8, 18, 22, 30},
      "25 mm and 400 g: too thick for the tips and side grips, too heavy for a few fingertips"),
@@ -91,8 +95,8 @@ AFFORDANCES = [
     ("ladle", {3, 4, 24}, {2, 22}, "as the mug handle; 22 as on the pen"),
     ("pen", {4}, {2}, "a 9 mm pen takes the small wrap"),
     ("bottle", {1, 10, 12, 16, 24, 26, 33}, {3, 4, 9, 14, 27},
-     "a 66 mm body takes the medium wrap; the 28 mm cap no disk, tip pinch or side grip (a "
-     "lateral pinch holds thin parts up to 20 mm; the cap is pinched with the pads, 9)"),
+     "a 66 mm body takes the medium wrap; the 26-28 mm neck and cap no disk, tip pinch or side "
+     "grip (a lateral pinch holds thin parts up to 20 mm; the cap is pinched with the pads, 9)"),
     ("phone", {3, 24}, {4}, "the phone lies in the palm with the thumb along its edge; no wrap "
      "of an 8 mm slab"),
     ("mug_body", {3, 24, 26, 27}, {1, 4, 10, 12}, "80 mm: the large wrap, the adducted thumb "
@@ -118,6 +122,7 @@ PLANS = [
     ("ball", 13, 14, [13, 14], "two fingers lift, 33 is not on the ball"),
     ("ball", 11, 14, [11, 13, 14], "out to the fingertips, then two fingers lift"),
     ("bottle", 3, 2, [3, 2], "the slide from body to neck has a plan"),
+    ("bottle", 14, 2, [14, 2], "a tripod round the neck closes into a fist there, no detour"),
     ("ladle", 17, 20, [17, 20], "the knife grip to the pen grip in one go, not a detour "
      "through the fist"),
     ("mug_body", 1, 9, [1, 6, 9], "up the wall to the rim, then three fingers lift"),

@@ -3,6 +3,7 @@ the derived transition table, the overrides, and the seed graph the model uses."
 
 from __future__ import annotations
 
+import csv
 import shutil
 import tomllib
 from collections import Counter
@@ -133,7 +134,7 @@ def test_the_nine_objects_of_the_paper_with_parts(seed: SeedData) -> None:
         assert set(held) == set(range(1, N_GRASPS + 1)) - o.infeasible_grasps
         assert len(held) == len(set(held))
     parts = {o.id: {p.name: set(p.adjacent) for p in o.parts} for o in seed.objects}
-    assert parts["bottle"] == {"body": {"neck"}, "neck": {"body", "cap"}, "cap": {"neck"}}
+    assert parts["bottle"] == {"body": {"neck and cap"}, "neck and cap": {"body"}}
     assert parts["mug_body"] == {"body": {"rim"}, "rim": {"body", "top"}, "top": {"rim"}}
 
 
@@ -188,8 +189,8 @@ def test_object_lists_follow_the_stated_rules(seed: SeedData) -> None:
     assert [o for o, infeasible in objects.items() if 24 not in infeasible] == ["key", "pen"]
 
 
-def test_no_prismatic_grasp_and_no_pinch_on_the_ball(seed: SeedData) -> None:
-    assert feasible_ids(seed, "ball") == {11, 13, 14, 26, 27, 28}
+def test_no_prismatic_grasp_and_no_tip_pinch_on_the_ball(seed: SeedData) -> None:
+    assert feasible_ids(seed, "ball") == {9, 11, 13, 14, 26, 27, 28}
 
 
 def test_every_ordered_pair_is_classified(seed: SeedData) -> None:
@@ -203,18 +204,16 @@ def test_the_stored_table_equals_what_the_rules_derive(seed: SeedData) -> None:
     assert stored == transition_table(seed.grasps, seed.objects), "run: inhand seed derive"
 
 
-def test_the_stored_table_lists_every_pair_once_with_its_intermediates(seed: SeedData) -> None:
-    rows = [line for line in (SEED_DIR / CLASSES_FILE).read_text().splitlines()
-            if not line.startswith("#")][1:]
+def test_the_stored_table_lists_every_pair_once_with_its_changes(seed: SeedData) -> None:
+    lines = [line for line in (SEED_DIR / CLASSES_FILE).read_text().splitlines()
+             if not line.startswith("#")]
+    rows = list(csv.reader(lines))[1:]
     assert len(rows) == N_GRASPS * (N_GRASPS - 1)
-    fields = {tuple(row.split(",")[:2]): row.split(",") for row in rows}
-    blocked = [pair for pair, rule in seed.derived.items() if rule.rule == INTERMEDIATE_GRASP]
-    assert blocked
-    source, target = blocked[0]
-    row = fields[str(source), str(target)]
-    assert (row[2], row[5]) == ("impossible", INTERMEDIATE_GRASP)
-    assert row[4] == "; ".join(seed.derived[source, target].changes)
-    assert row[6] == " ".join(str(g) for g in seed.derived[source, target].intermediates)
+    fields = {tuple(row[:2]): row for row in rows}
+    rule = seed.derived[13, 24]
+    assert fields["13", "24"] == ["13", "24", rule.transition_class.value, "finger gaiting+pinch",
+                                  "the middle, ring and little fingers lift; the contact moves "
+                                  "to the fingertips", rule.rule, ""]
 
 
 def test_an_intermediate_is_a_stop_on_every_order_held_where_the_pair_is(seed: SeedData) -> None:
@@ -351,17 +350,17 @@ def test_a_bad_grasp_header_is_named(seed_copy: Path) -> None:
     ("old", "new", "message"),
     [
         ('shape = "rounded"\nsize = "small"', 'shape = "round"\nsize = "small"', "shape"),
-        ('grasps = [11, 13, 14', 'grasps = [11, 34, 14', r"\[34\], not in 1\.\.33"),
+        ('grasps = [9, 11, 13', 'grasps = [9, 34, 13', r"\[34\], not in 1\.\.33"),
         ('id = "bottle"', 'id = "ball"', "appears twice"),
         ('name = "Ball"', 'name = "Ball"\ncolour = "yellow"', "colour: Extra inputs"),
-        ('grasps = [11, 13, 14', 'grasps = [11, 11, 14', "lists a grasp twice"),
-        ('name = "neck"', 'name = "body"', "names a part twice"),
-        ('grasps = [11, 13, 14', 'grasps = ["11", 13, 14', r"parts\.0\.grasps\.0"),
-        ('grasps = [2, 7, 8, 31]', 'grasps = [2, 7, 8, 31, 9]', r"grasps \[9\] hold two parts"),
-        ('adjacent = ["body", "cap"]', 'adjacent = ["body", "lid"]', "adjacent to 'lid'"),
-        ('  adjacent = ["neck"]\n\n  [[objects.parts]]\n  name = "neck"',
-         '  adjacent = []\n\n  [[objects.parts]]\n  name = "neck"', "but not 'body' to 'neck'"),
-        ('grasped_mm = [66]\n  grasps = [11', 'grasped_mm = [-66]\n  grasps = [11',
+        ('grasps = [9, 11, 13', 'grasps = [9, 9, 13', "lists a grasp twice"),
+        ('name = "neck and cap"', 'name = "body"', "names a part twice"),
+        ('grasps = [9, 11, 13', 'grasps = ["9", 11, 13', r"parts\.0\.grasps\.0"),
+        ('grasps = [3, 4]', 'grasps = [3, 4, 9]', r"grasps \[9\] hold two parts"),
+        ('adjacent = ["body"]', 'adjacent = ["body", "lid"]', "adjacent to 'lid'"),
+        ('  adjacent = ["neck and cap"]\n', '  adjacent = []\n',
+         "but not 'body' to 'neck and cap'"),
+        ('grasped_mm = [66]\n  grasps = [9', 'grasped_mm = [-66]\n  grasps = [9',
          "extents must be positive"),
     ],
 )

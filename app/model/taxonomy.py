@@ -42,8 +42,9 @@ CATEGORIES = ("power", "intermediate", "precision")
 OPPOSITIONS = ("palm", "pad", "side")
 THUMB_POSITIONS = ("abducted", "adducted")
 #: How the fingers hold the object: curled round it (wraps, hooks, the power pad spheres), on
-#: their pads or tips, extended flat under it, or by their sides (side opposition).
-FINGER_POSTURES = ("curled", "pads", "extended", "side")
+#: their pads, at their tips (24 Tip Pinch), extended flat under it, or by their sides (side
+#: opposition).
+FINGER_POSTURES = ("curled", "pads", "tips", "extended", "side")
 #: The object shape a grasp is made for (Cutkosky's object-geometry branches, grasps.csv).
 GRASP_SHAPES = ("cylinder", "disk", "sphere", "flat", "loop")
 #: A grasp's aperture: the range of the part's extent, in mm, the hand closes on ("8-35").
@@ -259,9 +260,12 @@ class Movement(enum.Enum):
 #: Fingers by their digit number (2 = index .. 5 = little), for `HandChange.description`.
 _FINGER_NAMES = {2: "index", 3: "middle", 4: "ring", 5: "little"}
 #: What the thumb does to take a position.
-_THUMB_WORDS = {"abducted": "abducts (opposes)", "adducted": "adducts"}
+_THUMB_WORDS = {"abducted": "is repositioned to oppose (abducted)",
+                "adducted": "is repositioned alongside (adducted)"}
 #: What the fingers do when they take a posture (grasps.csv's finger_posture).
 _POSTURE_WORDS = {"curled": "the fingers curl round it", "pads": "the fingers go onto their pads",
+                  "tips": "the contact moves to the fingertips",
+                  "side": "the contact moves off the fingertips",
                   "extended": "the fingers extend flat"}
 
 #: The movement that re-forms a grasp when nothing else changes, by opposition.
@@ -320,13 +324,15 @@ def hand_changes(source: Grasp, target: Grasp) -> tuple[HandChange, ...]:
       for it);
     - side: side opposition on one side only: radial roll (rolled between the thumb and the
       radial side of the index);
-    - thumb: placed on the object, lifted off it, or moved between abducted and adducted:
-      finger gaiting of the thumb;
+    - thumb: placed on the object, lifted off it, or repositioned between abducted and
+      adducted: finger gaiting of the thumb; a thumb on the object in both grasps goes with the
+      slide or the roll, which it drives, so that is no movement of its own;
     - place, lift: fingers placed on the object, fingers lifted off it: one finger gaiting
       each, several fingers together counting once;
-    - posture: the fingers curl round the object, hold it on their pads or extend flat under
-      it (grasps.csv's finger_posture) besides what the palmar slide and the roll do: squeeze
-      (the fingers flex or extend together);
+    - posture: the fingers curl round the object, hold it on their pads or tips or extend flat
+      under it (grasps.csv's finger_posture) besides what the palmar slide and the roll do: a
+      pinch between the tips and the pads or side, otherwise a squeeze (the fingers flex or
+      extend together);
     - adjust, when nothing above changes: one adjustment (squeeze in the palm, pinch at the
       pads, interdigital step along the fingers' sides), as between Large and Small Diameter.
     """
@@ -337,7 +343,11 @@ def hand_changes(source: Grasp, target: Grasp) -> tuple[HandChange, ...]:
     source_side, target_side = source.opposition == "side", target.opposition == "side"
     if source_side != target_side:
         changes.append(HandChange("side", source_side, target_side, Movement.RADIAL_ROLL))
-    if source.thumb_state != target.thumb_state:
+    # The thumb, on the object in both grasps, goes with it when it rolls between the thumb and
+    # the index or slides between the palm and the fingers: the thumb moves the object there.
+    carried = (source_side != target_side or source.palm_contact != target.palm_contact) and (
+        source.thumb_contact and target.thumb_contact)
+    if source.thumb_state != target.thumb_state and not carried:
         changes.append(HandChange("thumb", source.thumb_state, target.thumb_state,
                                   Movement.FINGER_GAITING))
     placed, lifted = target.fingers - source.fingers, source.fingers - target.fingers
@@ -345,22 +355,30 @@ def hand_changes(source: Grasp, target: Grasp) -> tuple[HandChange, ...]:
         changes.append(HandChange("place", None, placed, Movement.FINGER_GAITING))
     if lifted:
         changes.append(HandChange("lift", lifted, None, Movement.FINGER_GAITING))
-    if _posture_changes(source, target):
+    posture = _posture_movement(source, target)
+    if posture is not None:
         changes.append(HandChange("posture", source.finger_posture, target.finger_posture,
-                                  Movement.SQUEEZE))
+                                  posture))
     if not changes:
         changes.append(HandChange("adjust", None, None, _ADJUSTMENT[target.opposition]))
     return tuple(changes)
 
 
-def _posture_changes(source: Grasp, target: Grasp) -> bool:
-    """Whether the fingers' posture changes besides what the palmar slide or the roll does: the
-    roll moves them onto or off their sides, and the palmar slide carries the object between
-    the curled fingers and their pads; curling or extending them otherwise is a squeeze."""
+def _posture_movement(source: Grasp, target: Grasp) -> Movement | None:
+    """The movement that changes the fingers' posture besides what the palmar slide and the roll
+    do, if any: the roll moves them onto or off their sides, and the palmar slide carries the
+    object between the curled fingers and their pads or tips; moving the contact between the
+    tips and the pads or the side is a pinch, curling or extending the fingers a squeeze."""
     postures = {source.finger_posture, target.finger_posture}
-    if len(postures) == 1 or "side" in postures:
-        return False
-    return not (source.palm_contact != target.palm_contact and postures == {"curled", "pads"})
+    if len(postures) == 1:
+        return None
+    if "tips" in postures and postures & {"pads", "side"}:
+        return Movement.PINCH
+    if "side" in postures:
+        return None
+    if source.palm_contact != target.palm_contact and postures <= {"curled", "pads", "tips"}:
+        return None
+    return Movement.SQUEEZE
 
 
 def movements_between(source: Grasp, target: Grasp) -> tuple[Movement, ...]:
@@ -372,13 +390,13 @@ def movements_between(source: Grasp, target: Grasp) -> tuple[Movement, ...]:
 def waypoints(
     source: Grasp, target: Grasp, grasps: Sequence[Grasp]
 ) -> dict[int, frozenset[HandChange]]:
-    """Given a transition of two movements or more and the listed grasps, return the grasps the
-    hand may pass through on it, each with the changes that lead there: some of the changes of
-    source -> target lead from source to the grasp and the others from it to target, nothing
-    else changing (no adjustment added). A transition of one movement has none: 9 Palmar Pinch
-    -> 14 Tripod places the middle finger, whatever grasp shares attributes with both; and
-    fingers placed or lifted together are one movement, so 13 Precision Sphere -> 24 Tip Pinch
-    does not pass through a grasp holding with some of those fingers."""
+    """Given a transition and the listed grasps, return the grasps the hand may pass through on
+    it, each with the changes that lead there: some of the changes of source -> target lead
+    from source to the grasp and the others from it to target, nothing else changing (no
+    adjustment added). A transition of one movement has none: 9 Palmar Pinch -> 14 Tripod
+    places the middle finger, whatever grasp shares attributes with both; and fingers placed or
+    lifted together are one movement, so 13 Precision Sphere -> 9 Palmar Pinch does not pass
+    through a grasp holding with some of those fingers."""
     whole = frozenset(hand_changes(source, target))
     if len(whole) < 2:
         return {}
@@ -426,6 +444,10 @@ Rule = Callable[[Grasp, Grasp, tuple[Movement, ...]], TransitionClass | None]
 
 #: The rule of a transition the hand cannot make without passing through listed grasps.
 INTERMEDIATE_GRASP = "intermediate_grasp"
+#: The fewest movements of a transition the hand must make one after another: two it combines
+#: in one motion (the paper's complex "combination of two actions"); of three or more, where
+#: every order stops at a listed grasp, it passes through that grasp.
+STAGED_MOVEMENTS = 3
 
 
 def contact_break(
@@ -447,7 +469,8 @@ def unstable_thumb(
     on the fingers' surface alone, unstable (III-A.1). Placing a thumb that did not touch the
     object (from 23 Adduction Grip) only adds a hold."""
     if (source.thumb == target.thumb or not (source.thumb_contact and target.thumb_contact)
-            or source.palm_contact or target.palm_contact):
+            or source.palm_contact or target.palm_contact
+            or (source.opposition == "side") != (target.opposition == "side")):
         return None
     return TransitionClass.COMPLEX
 
@@ -549,7 +572,8 @@ def derive_transition_classes(
             if source.id == target.id:
                 continue
             rule = classify_transition(source, target)
-            if rule.transition_class is not TransitionClass.IMPOSSIBLE:
+            if (rule.transition_class is not TransitionClass.IMPOSSIBLE
+                    and len(rule.movements) >= STAGED_MOVEMENTS):
                 holding = [part for part in held if {source.id, target.id} <= part]
                 stops = {k: changes for k, changes in waypoints(source, target, grasps).items()
                          if all(k in part for part in holding)}

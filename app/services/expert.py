@@ -51,7 +51,8 @@ RULE_HELP: dict[str, str] = {
                 "with the object unstable in between (III-A.1).",
     SLIDE_AND_REGRASP: "Impossible: the two grasps hold adjacent parts and differ by two "
                        "movements or more besides the slide; the hand slides in one grasp and "
-                       "re-forms the other on the new part, passing through a grasp there.",
+                       "re-forms the other on the new part: no direct move combines a slide "
+                       "with two more movements while the grip is loose.",
     PARTS_APART: "Impossible: the two grasps hold parts of the object the hand cannot slide "
                  "between; it must let go of one to take the other, contact is stopped "
                  "(III-A.1).",

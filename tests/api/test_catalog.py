@@ -29,22 +29,25 @@ def test_transitions_of_one_object_have_class_p_and_override_flag(client: TestCl
         assert row["p"] == probabilities[row["class"]]
         assert (row["rule"] == "infeasible_grasp") == blocked
     rules = {(r["from"], r["to"]): r["rule"] for r in rows}
-    assert rules[13, 14] == "single_movement" and rules[14, 26] == "intermediate_grasp"
+    assert rules[13, 14] == "single_movement" and rules[14, 26] == "several_movements"
     assert rules[11, 13] == "single_movement"
 
 
 def test_objects_list_their_parts_and_the_grasps_that_hold_them(client: TestClient) -> None:
     objects = {o["id"]: o for o in client.get("/api/v1/objects").json()}
     bottle = {p["name"]: (p["grasps"], p["adjacent"]) for p in objects["bottle"]["parts"]}
-    assert bottle == {"body": ([3, 4], ["neck"]), "cap": ([9, 14, 27], ["neck"]),
-                      "neck": ([2, 7, 8, 31], ["body", "cap"])}
+    assert bottle == {"body": ([3, 4], ["neck and cap"]),
+                      "neck and cap": ([2, 7, 8, 9, 14, 27, 31], ["body"])}
     for o in objects.values():
         held = {g for p in o["parts"] for g in p["grasps"]}
         assert sorted(set(range(1, 34)) - held) == o["infeasible_grasps"]
     rows = client.get("/api/v1/transitions", params={"object": "bottle"}).json()
     cells = {(r["from"], r["to"]): (r["class"], r["p"], r["rule"]) for r in rows}
-    assert cells[3, 9] == ("impossible", 0.0, "parts_apart")
+    assert cells[3, 9] == ("impossible", 0.0, "slide_and_regrasp")
     assert cells[3, 2] == ("complex", 0.2, "part_slide")
+    mug = {(r["from"], r["to"]): r["rule"] for r in client.get(
+        "/api/v1/transitions", params={"object": "mug_body"}).json()}
+    assert mug[1, 12] == "parts_apart"
 
 
 def test_grasps_carry_the_attributes_the_rules_use(client: TestClient) -> None:

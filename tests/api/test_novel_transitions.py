@@ -9,21 +9,22 @@ from fastapi.testclient import TestClient
 from app.model.planning import PLAN_ORDERS
 
 API = "/api/v1"
-#: Precision sphere -> Sphere 4 Finger on the ball is impossible: in either order of its two
-#: movements the hand stops at a listed grasp (27 Quadpod or 28 Sphere 3 Finger).
-NOVEL = (14, 26)
+#: Medium Wrap on the bottle's body -> Palmar Pinch on its neck and cap is impossible: a slide
+#: and two movements besides while the grip is loose (slide_and_regrasp).
+NOVEL = (3, 9)
+OBJECT = "bottle"
 
 
 def _record(client: TestClient, sequence: list[int], subject: str) -> int:
     response = client.post(f"{API}/demonstrations", json={
-        "object": "ball", "sequence": sequence, "subject": subject})
+        "object": OBJECT, "sequence": sequence, "subject": subject})
     assert response.status_code == 201, response.text
     return response.json()["id"]
 
 
 def _plans(client: TestClient, order: str, policy: str = "learned") -> list[list[int]]:
     body = client.get(f"{API}/plan", params={"start": NOVEL[0], "goal": NOVEL[1],
-                                             "object": "ball", "k": 5, "order": order,
+                                             "object": OBJECT, "k": 5, "order": order,
                                              "policy": policy}).json()
     assert all(s["success_probability"] > 0 for s in body["sequences"])
     return [s["grasps"] for s in body["sequences"]]
@@ -31,18 +32,18 @@ def _plans(client: TestClient, order: str, policy: str = "learned") -> list[list
 
 def test_a_novel_move_is_queued_for_review_and_never_planned(client: TestClient) -> None:
     cell = {(t["from"], t["to"]): t for t in client.get(
-        f"{API}/transitions", params={"object": "ball"}).json()}[NOVEL]
+        f"{API}/transitions", params={"object": OBJECT}).json()}[NOVEL]
     assert (cell["class"], cell["p"]) == ("impossible", 0.0)
-    assert client.get(f"{API}/transitions/novel", params={"object": "ball"}).json() == []
+    assert client.get(f"{API}/transitions/novel", params={"object": OBJECT}).json() == []
     ids = [_record(client, list(NOVEL), f"S{k % 2}") for k in range(13)]
-    _record(client, [14, 27, 26], "S2")  # not novel: two possible moves
-    queue = client.get(f"{API}/transitions/novel", params={"object": "ball"}).json()
+    _record(client, [3, 2, 9], "S2")  # not novel: two possible moves
+    queue = client.get(f"{API}/transitions/novel", params={"object": OBJECT}).json()
     assert [(q["from"], q["to"], q["demonstrations"], q["subjects"], q["class"], q["rule"])
-            for q in queue] == [(14, 26, 13, ["S0", "S1"], "impossible", "intermediate_grasp")]
+            for q in queue] == [(3, 9, 13, ["S0", "S1"], "impossible", "slide_and_regrasp")]
     assert client.get(f"{API}/transitions/novel").json() == queue  # every object
     rows = client.get(f"{API}/policy/export").json()["policy"]
     learned = next(r for r in rows if (r["object"], r["state"], r["goal"], r["action"])
-                   == ("ball", 14, 26, 26))
+                   == (OBJECT, 3, 9, 9))
     assert learned["count"] == 13 and learned["q_learned"] > 0.25  # subjects' habit is kept
     for order in PLAN_ORDERS:
         plans = _plans(client, order)
@@ -50,7 +51,7 @@ def test_a_novel_move_is_queued_for_review_and_never_planned(client: TestClient)
     # A retracted demonstration leaves the queue's counts.
     assert client.delete(f"{API}/demonstrations/{ids[0]}",
                          params={"reason": "wrong object"}).status_code in (200, 204)
-    [again] = client.get(f"{API}/transitions/novel", params={"object": "ball"}).json()
+    [again] = client.get(f"{API}/transitions/novel", params={"object": OBJECT}).json()
     assert again["demonstrations"] == 12
 
 
@@ -58,9 +59,9 @@ def test_the_expert_gives_a_reviewed_novel_move_a_class(client: TestClient) -> N
     for k in range(13):
         _record(client, list(NOVEL), f"S{k}")
     response = client.put(f"{API}/transitions/{NOVEL[0]}/{NOVEL[1]}", json={
-        "class": "complex", "object": "ball", "reason": "subjects roll it in one go"})
+        "class": "complex", "object": OBJECT, "reason": "subjects slide and pinch in one go"})
     assert response.status_code == 200, response.text
-    assert client.get(f"{API}/transitions/novel", params={"object": "ball"}).json() == []
+    assert client.get(f"{API}/transitions/novel", params={"object": OBJECT}).json() == []
     assert list(NOVEL) in _plans(client, "likelihood")
 
 

@@ -67,20 +67,20 @@ def test_plan_with_no_feasible_sequence_is_an_empty_list(client: TestClient) -> 
 
 
 def test_an_empty_plan_between_parts_names_the_parts(client: TestClient) -> None:
-    """With the slides from the bottle's body to its neck overridden impossible, a bottle held
-    by its body cannot end at its cap: the reason names the parts, and that the hand would let
-    go (body and cap are not adjacent)."""
-    bottle = {o["id"]: o for o in client.get(f"{API}/objects").json()}["bottle"]
-    parts = {p["name"]: p["grasps"] for p in bottle["parts"]}
+    """With the slides from the mug's body up to its rim overridden impossible, a mug wrapped by
+    its body cannot end spanned from the top: the reason names the parts, and that the hand
+    would let go (body and top are not adjacent)."""
+    mug = {o["id"]: o for o in client.get(f"{API}/objects").json()}["mug_body"]
+    parts = {p["name"]: p["grasps"] for p in mug["parts"]}
     for source in parts["body"]:
-        for target in parts["neck"]:
+        for target in parts["rim"]:
             response = client.put(f"{API}/transitions/{source}/{target}", json={
-                "class": "impossible", "object": "bottle", "reason": "test: no slide"})
+                "class": "impossible", "object": "mug_body", "reason": "test: no slide"})
             assert response.status_code == 200, response.text
-    answer = client.get(f"{API}/plan", params={"start": parts["body"][0],
-                                               "goal": parts["cap"][0], "object": "bottle"}).json()
+    answer = client.get(f"{API}/plan", params={
+        "start": parts["body"][0], "goal": parts["top"][0], "object": "mug_body"}).json()
     assert answer["sequences"] == []
-    assert "the bottle's body" in answer["reason"] and "its cap" in answer["reason"]
+    assert "the mug (by the body)'s body" in answer["reason"] and "its top" in answer["reason"]
     assert "without letting go" in answer["reason"]
 
 

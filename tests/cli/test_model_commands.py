@@ -25,8 +25,9 @@ def test_plan_json_matches_the_documented_shape(database_url: str) -> None:
         22, 29, "pen", "learned", "policy")
     assert len(body["sequences"]) == 3
     assert body["sequences"][0]["grasps"][0] == 22 and body["sequences"][0]["grasps"][-1] == 29
-    assert set(body["sequences"][0]) == {"grasps", "policy_probability", "success_probability",
-                                         "choice_score"}
+    assert set(body["sequences"][0]) == {"grasps", "parts", "policy_probability",
+                                         "success_probability", "choice_score"}
+    assert set(body["sequences"][0]["parts"]) == {"barrel"}
 
 
 def test_plan_order_option_gives_the_apis_answer(database_url: str, client: TestClient) -> None:
@@ -97,10 +98,10 @@ def test_taxonomy_lists_grasps_and_objects(database_url: str) -> None:
     assert len(body["grasps"]) == 33 and len(body["objects"]) == 9
     assert body["grasps"][14]["palm_contact"] is False  # the Fixed Hook
     bottle = next(o for o in body["objects"] if o["id"] == "bottle")
-    assert [p["name"] for p in bottle["parts"]] == ["body", "cap", "neck"]
+    assert [p["name"] for p in bottle["parts"]] == ["body", "neck and cap"]
     text = run("taxonomy", database_url=database_url).output
-    assert re.search(r"^bottle +cap +9,14,27 +neck *$", text, re.MULTILINE)
-    assert re.search(r"^bottle +neck +2,7,8,31 +body, cap *$", text, re.MULTILINE)
+    assert re.search(r"^bottle +neck and cap +2,7,8,9,14,27,31 +body *$", text, re.MULTILINE)
+    assert re.search(r"^mug_body +rim +6,7,8,9,14,33 +body, top *$", text, re.MULTILINE)
 
 
 def test_graph_prints_the_groups_and_draws_a_png(database_url: str, tmp_path: Path) -> None:

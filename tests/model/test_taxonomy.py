@@ -104,6 +104,7 @@ LATERAL_TRIPOD = grasp(14, "intermediate", "side", "adducted", "3")
 PALMAR = grasp(15, "power", "palm", "adducted", "2-5", "flat", posture="extended")
 POWER_SPHERE = grasp(16, "power", "palm", "abducted", "2-5", "sphere")
 PRECISION_SPHERE = grasp(17, "precision", "pad", "abducted", "2-5", "sphere")
+TIP = grasp(19, "precision", "pad", "abducted", "2", posture="tips")  # like Tip Pinch
 
 
 def test_grasp_ids_and_array_indices_are_one_apart() -> None:
@@ -205,7 +206,8 @@ def test_side_opposition_counts_the_index_as_touching() -> None:
         # pads, no squeeze on top.
         (WRAP, PRISMATIC, (SLIDE,)),
         (TRIPOD, WRITING, (ROLL,)),
-        (WRAP, LATERAL, (SLIDE, ROLL, GAIT, GAIT)),
+        # The thumb goes with the slide and the roll it drives: no movement of its own.
+        (WRAP, LATERAL, (SLIDE, ROLL, GAIT)),
         (WRAP, WRAP_ADDUCTED, (GAIT,)),
         (PINCH, TRIPOD, (GAIT,)),
         (TRIPOD, PINCH, (GAIT,)),
@@ -217,7 +219,10 @@ def test_side_opposition_counts_the_index_as_touching() -> None:
         (HOOK, PARALLEL, (GAIT, SQUEEZE)),
         # The hook's thumb is off the object: placing it is a gaiting.
         (HOOK, LATERAL, (ROLL, GAIT, GAIT)),
-        (HOOK, WRAP_ADDUCTED, (SLIDE, GAIT)),
+        (HOOK, WRAP_ADDUCTED, (SLIDE, GAIT)),  # the hook's thumb is placed: it was off
+        (PINCH, LATERAL, (ROLL,)),  # the key-grip roll: the thumb stays on the object
+        (TIP, PINCH, (Movement.PINCH,)),  # the contact moves from the tips to the pads
+        (LATERAL, TIP, (ROLL, Movement.PINCH)),
         (ADDUCTION, LATERAL_TRIPOD, (GAIT,)),
         (WRAP, grasp(18, "power", "palm", "abducted", "2-5"), (SQUEEZE,)),
         (PINCH, grasp(18, "precision", "pad", "abducted", "2"), (Movement.PINCH,)),
@@ -250,7 +255,9 @@ def test_contact_break_needs_nothing_to_hold_in_both() -> None:
 def test_unstable_thumb_needs_the_thumb_to_oppose() -> None:
     fingertip_adducted = grasp(18, "precision", "pad", "adducted", "2-5")
     assert decide(PRISMATIC, fingertip_adducted) == (COMPLEX, "unstable_thumb")
-    assert decide(PINCH, LATERAL) == (COMPLEX, "unstable_thumb")
+    # Rolled onto the index's side, the thumb goes with the roll: one easy movement.
+    assert unstable_thumb(PINCH, LATERAL, (ROLL,)) is None
+    assert decide(PINCH, LATERAL) == (EASY, "single_movement")
     # With the palm holding the object the thumb moves freely: one easy gaiting.
     assert unstable_thumb(WRAP, WRAP_ADDUCTED, (GAIT,)) is None
     assert decide(WRAP, WRAP_ADDUCTED) == (EASY, "single_movement")
@@ -348,38 +355,53 @@ def test_every_order_passes_agrees_with_the_permutations(drawn: tuple[int, set])
     assert every_order_passes(whole, stops) == _slow_every_order_passes(whole, stops)
 
 
+# From a tripod to four fingers curled round the object without the thumb: the ring and little
+# fingers are placed, the fingers curl, the thumb lets go (three movements). Each one alone
+# reaches a listed grasp: PRISMATIC, CURLED_PAIR or THUMBLESS_PAIR.
+CURLED_FOUR = grasp(18, "power", "pad", "abducted", "2-5", posture="curled", thumb_contact=False)
+CURLED_PAIR = grasp(19, "power", "pad", "abducted", "2-3", posture="curled")
+THUMBLESS_PAIR = grasp(20, "precision", "pad", "abducted", "2-3", thumb_contact=False)
+STAGED = [TRIPOD, PRISMATIC, CURLED_PAIR, THUMBLESS_PAIR, CURLED_FOUR]
+
+
+def _rod(grasps: list[Grasp], object_id: str = "rod") -> GraspObject:
+    """A one-part object holding exactly these grasps."""
+    return GraspObject(object_id, object_id.title(), "rounded", "long", frozenset(), "",
+                       (ObjectPart(object_id, frozenset(g.id for g in grasps)),))
+
+
 def test_derive_makes_impossible_only_what_every_order_passes_through() -> None:
-    fingertip_pair = grasp(18, "precision", "pad", "abducted", "2-3")  # like Tripod
-    fist_pair = grasp(19, "power", "palm", "abducted", "2-3")  # a fist of two fingers
-    grasps = [WRAP, PRISMATIC, fingertip_pair, fist_pair]
-    rod = GraspObject("rod", "Rod", "rounded", "long", frozenset(), "",
-                      (ObjectPart("rod", frozenset(g.id for g in grasps)),))
-    derived = derive_transition_classes(grasps, [rod])
-    # WRAP -> fingertip_pair: the slide then the lift stops at PRISMATIC, the lift then the
-    # slide at fist_pair: every order passes a listed grasp the rod takes.
-    assert derived[1, 18] == TransitionRule(
-        IMPOSSIBLE, (SLIDE, GAIT), INTERMEDIATE_GRASP, (3, 19),
-        ("the palm lets go", "the ring and little fingers lift"))
-    # Without fist_pair, lifting first avoids every listed grasp: a direct complex move.
-    alone = derive_transition_classes(grasps[:3], [rod])
-    assert alone[1, 18].transition_class is COMPLEX and alone[1, 18].intermediates == ()
-    assert set(derived) == {(a.id, b.id) for a in grasps for b in grasps if a.id != b.id}
+    derived = derive_transition_classes(STAGED, [_rod(STAGED)])
+    assert derived[4, 18] == TransitionRule(
+        IMPOSSIBLE, (GAIT, GAIT, SQUEEZE), INTERMEDIATE_GRASP, (3, 19, 20),
+        ("the thumb lets go", "the ring and little fingers are placed",
+         "the fingers curl round it"))
+    # Without THUMBLESS_PAIR, letting the thumb go first avoids every listed grasp: direct.
+    fewer = [g for g in STAGED if g is not THUMBLESS_PAIR]
+    alone = derive_transition_classes(fewer, [_rod(fewer)])
+    assert alone[4, 18].transition_class is COMPLEX and alone[4, 18].intermediates == ()
+    assert set(derived) == {(a.id, b.id) for a in STAGED for b in STAGED if a.id != b.id}
+
+
+def test_two_movements_combine_in_one_motion_whatever_grasp_is_on_the_way() -> None:
+    # The tripod to the curled pair without the thumb: letting go first stops at
+    # THUMBLESS_PAIR, curling first at CURLED_PAIR; but the hand combines two movements in one
+    # motion (the paper's complex combination).
+    curled_thumbless = grasp(21, "power", "pad", "abducted", "2-3", posture="curled",
+                             thumb_contact=False)
+    grasps = [*STAGED, curled_thumbless]
+    assert set(waypoints(TRIPOD, curled_thumbless, grasps)) == {19, 20}
+    assert derive_transition_classes(grasps, [_rod(grasps)])[4, 21].transition_class is COMPLEX
 
 
 def test_a_grasp_some_object_lacks_is_no_stop_on_the_way() -> None:
-    fingertip_pair = grasp(18, "precision", "pad", "abducted", "2-3")
-    fist_pair = grasp(19, "power", "palm", "abducted", "2-3")
-    grasps = [WRAP, PRISMATIC, fingertip_pair, fist_pair]
-    every = ObjectPart("all", frozenset(g.id for g in grasps))
-    rod = GraspObject("rod", "Rod", "rounded", "long", frozenset(), "", (every,))
-    stick = GraspObject("stick", "Stick", "rounded", "long", frozenset({19}), "",
-                        (ObjectPart("all", frozenset({1, 3, 18})),))
-    # On the stick the hand cannot stop at the fist of two, so the direct move exists there:
+    # On the stick the hand cannot stop at THUMBLESS_PAIR, so the direct move exists there:
     # the easiest class over the objects wins (III-A.1).
-    derived = derive_transition_classes(grasps, [rod, stick])
-    assert derived[1, 18].transition_class is COMPLEX
+    stick = _rod([g for g in STAGED if g is not THUMBLESS_PAIR], "stick")
+    derived = derive_transition_classes(STAGED, [_rod(STAGED), stick])
+    assert derived[4, 18].transition_class is COMPLEX
     # For a pair no object holds, every listed grasp counts.
-    assert derive_transition_classes(grasps, [])[1, 18].rule == INTERMEDIATE_GRASP
+    assert derive_transition_classes(STAGED, [])[4, 18].rule == INTERMEDIATE_GRASP
 
 
 def test_probabilities_follow_the_class_of_each_cell() -> None:
@@ -646,7 +668,9 @@ def test_object_classes_follow_the_precedence_cell_by_cell(
         (TRIPOD, WRITING, ("rolled onto the side of the index",)),
         (ADDUCTION, LATERAL_TRIPOD, ("the thumb is placed (adducted)",)),
         (LATERAL_TRIPOD, ADDUCTION, ("the thumb lets go",)),
-        (WRAP, WRAP_ADDUCTED, ("the thumb adducts",)),
+        (WRAP, WRAP_ADDUCTED, ("the thumb is repositioned alongside (adducted)",)),
+        (LATERAL, TIP, ("rolled off the side of the index",
+                        "the contact moves to the fingertips")),
         (WRAP_ADDUCTED, PARALLEL, ("the palm lets go", "the fingers extend flat")),
         (WRAP, grasp(18, "power", "palm", "abducted", "2-5"),
          ("the grip adjusts to another size or shape",)),

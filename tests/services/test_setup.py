@@ -32,24 +32,25 @@ from tests.cli.runner import run
 
 def _older_seed(tmp_path: Path) -> Path:
     """A copy of the shipped seed as an older release might have had it: prismatic grasps on
-    the ball, one part for the bottle, another aperture for grasp 33, an override since
-    dropped."""
+    the ball, a wrap on the bottle's neck, another aperture and posture for grasp 24, an
+    override since dropped."""
     copy = tmp_path / "old_seed"
     shutil.copytree(SEED_DIR, copy)
     objects = copy / "objects.toml"
     text = objects.read_text()
     old_lists = [
-        ("grasps = [11, 13, 14, 26, 27, 28]", "grasps = [6, 7, 8, 11, 13, 14, 26, 27, 28]"),
-        ("grasps = [2, 7, 8, 31]", "grasps = [1, 2, 7, 8, 31]"),
+        ("grasps = [9, 11, 13, 14, 26, 27, 28]", "grasps = [6, 7, 8, 9, 11, 13, 14, 26, 27, 28]"),
+        ("grasps = [2, 7, 8, 9, 14, 27, 31]", "grasps = [1, 2, 7, 8, 9, 14, 27, 31]"),
     ]
     for new, old in old_lists:
         assert text.count(new) == 1
         text = text.replace(new, old)
     objects.write_text(text)
     grasps = copy / "grasps.csv"
-    line = "33,Inferior Pincer,precision,pad,abducted,2,sphere,1-20,no,pads,yes"
+    line = "24,Tip Pinch,precision,pad,abducted,2,cylinder,1-12,no,tips,yes"
     assert line in grasps.read_text()
-    grasps.write_text(grasps.read_text().replace(line, line.replace("1-20", "1-15")))
+    older = line.replace("1-12,no,tips", "1-10,no,pads")
+    grasps.write_text(grasps.read_text().replace(line, older))
     with (copy / "transition_overrides.csv").open("a") as overrides:
         overrides.write("1,2,complex,an override an older seed shipped\n")
     (copy / "transition_classes.csv").unlink()  # derived, never read
@@ -124,7 +125,7 @@ def test_reseed_adopts_the_facts_and_keeps_the_records(old_lab: str) -> None:
     snapshot = lab_cache(old_lab).current()  # a cache of the old revision rebuilds
     ball = next(o for o in snapshot.catalog.objects if o.id == "ball")
     assert {6, 7, 8} <= ball.infeasible_grasps
-    assert snapshot.classes.rule_names[snapshot.classes.rule[8, 2, 8]] == "parts_apart"
+    assert snapshot.classes.rule_names[snapshot.classes.rule[2, 0, 11]] == "parts_apart"
 
 
 def test_reseeding_the_shipped_facts_changes_nothing(database_url: str) -> None:
