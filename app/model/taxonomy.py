@@ -264,9 +264,8 @@ _THUMB_WORDS = {"abducted": "is repositioned to oppose (abducted)",
                 "adducted": "is repositioned alongside (adducted)"}
 #: What the fingers do when they take a posture (grasps.csv's finger_posture).
 _POSTURE_WORDS = {"curled": "the fingers curl round it", "pads": "the fingers go onto their pads",
-                  "tips": "the contact moves to the fingertips",
-                  "side": "the contact moves off the fingertips",
-                  "extended": "the fingers extend flat"}
+                  "tips": "the fingers go onto their tips", "extended": "the fingers extend flat",
+                  "side": "the fingers close against its side"}
 
 #: The movement that re-forms a grasp when nothing else changes, by opposition.
 _ADJUSTMENT = {
@@ -312,7 +311,10 @@ class HandChange(NamedTuple):
                 "place" else ("lifts" if len(named) == 1 else "lift")
             return f"the {which} {plural} {verb}"
         if self.attribute == "posture":
-            return _POSTURE_WORDS[self.after]
+            if self.movement is Movement.PINCH:
+                return ("the contact moves to the fingertips" if self.after == "tips"
+                        else "the contact moves off the fingertips")
+            return _POSTURE_WORDS[str(self.after)]
         return "the grip adjusts to another size or shape"
 
 
@@ -366,16 +368,15 @@ def hand_changes(source: Grasp, target: Grasp) -> tuple[HandChange, ...]:
 
 def _posture_movement(source: Grasp, target: Grasp) -> Movement | None:
     """The movement that changes the fingers' posture besides what the palmar slide and the roll
-    do, if any: the roll moves them onto or off their sides, and the palmar slide carries the
-    object between the curled fingers and their pads or tips; moving the contact between the
-    tips and the pads or the side is a pinch, curling or extending the fingers a squeeze."""
+    do, if any: the roll moves the object between the index's side and its pad, and the palmar
+    slide carries it between the curled fingers and their pads or tips; moving the contact
+    between the tips and the pads or the side is a pinch, curling or extending the fingers a
+    squeeze."""
     postures = {source.finger_posture, target.finger_posture}
-    if len(postures) == 1:
+    if len(postures) == 1 or postures == {"side", "pads"}:
         return None
     if "tips" in postures and postures & {"pads", "side"}:
         return Movement.PINCH
-    if "side" in postures:
-        return None
     if source.palm_contact != target.palm_contact and postures <= {"curled", "pads", "tips"}:
         return None
     return Movement.SQUEEZE

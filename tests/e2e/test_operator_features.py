@@ -265,23 +265,23 @@ def test_the_expert_overrides_a_cell_after_seeing_what_it_changes_and_undoes_it(
 def test_the_expert_reviews_a_demonstrated_impossible_move_and_gives_it_a_class(
     page: Page, lab: Lab
 ) -> None:
-    for k in range(3):  # 14 -> 26 on the ball: impossible, through 27 or 28 in either order
+    for k in range(3):  # the bottle's body to a pinch of its cap: a slide and two movements
         response = lab.api.post("/demonstrations", json={
-            "object": "ball", "sequence": [14, 26], "subject": f"S{k}"})
+            "object": "bottle", "sequence": [3, 9], "subject": f"S{k}"})
         assert response.status_code == 201, response.text
-    page.goto(lab.page_url("/expert.html?object=ball"))
-    page.locator("body[data-loaded='ball']").wait_for()
+    page.goto(lab.page_url("/expert.html?object=bottle"))
+    page.locator("body[data-loaded='bottle']").wait_for()
     row = page.locator("#novel-table tbody tr")
     expect(row).to_have_count(1)
     expect(row).to_contain_text("3")
     expect(row).to_contain_text("S0, S1, S2")
-    expect(row).to_contain_text("impossible (intermediate_grasp)")
+    expect(row).to_contain_text("impossible (slide_and_regrasp)")
     row.get_by_role("button", name="Review").click()
-    expect(page.locator("#cell-title")).to_contain_text("14 Tripod → 26 Sphere 4 Finger")
+    expect(page.locator("#cell-title")).to_contain_text("3 Medium Wrap → 9 Palmar Pinch")
     page.check("#override-form input[value='complex']")
-    page.fill("#reason", "three subjects roll it into the fingers in one go")
+    page.fill("#reason", "three subjects slide up and pinch the cap in one go")
     expect(page.locator("#impact")).to_contain_text("complex")
     page.click("#apply-override")
-    expect(page.locator("#override-result")).to_contain_text("Stored: 14 → 26 is complex")
+    expect(page.locator("#override-result")).to_contain_text("Stored: 3 → 9 is complex")
     expect(page.locator("#novel")).to_contain_text("No standing demonstration")
     screenshot(page, "expert-novel-reviewed")

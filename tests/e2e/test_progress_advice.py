@@ -32,12 +32,12 @@ def test_the_record_queue_and_the_progress_advice_name_the_same_query(
     # Issue 14 bug 7: both rank by the lab's query_strategy setting.
     strategy = lab.api.get("/settings").json()["query_strategy"]
     page.goto(lab.page_url("/"))
-    page.select_option("#object-choice", "book")
-    query = page.locator("#query[data-object='book']")
+    page.select_option("#object-choice", "pen")
+    query = page.locator("#query[data-object='pen']")
     query.wait_for()
     queued = f"{query.get_attribute('data-start')} → {query.get_attribute('data-goal')}"
     assert page.locator("#query-strategy").inner_text() == strategy
-    page.goto(lab.page_url("/progress.html?object=book"))
+    page.goto(lab.page_url("/progress.html?object=pen"))
     page.wait_for_selector("body[data-loaded]", timeout=30000)
     advice = page.locator("#advice").inner_text()
     assert f"best next query ({queued}, the queue's, by {strategy})" in advice

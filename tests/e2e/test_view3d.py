@@ -87,13 +87,13 @@ def test_camera_views_frame_the_hand_from_their_side(page: Page, lab: Lab) -> No
 
 
 def test_playback_holds_each_grasp_at_the_speed_chosen(page: Page, lab: Lab) -> None:
-    page.goto(lab.page_url("/plan.html?start=22&goal=29&object=pen&k=1"))
+    page.goto(lab.page_url("/plan.html?start=24&goal=20&object=pen&k=1"))
     session = view_session(page)
     rendered_view(page, "view3d-speed-start")
     page.get_by_label("Playback speed").select_option("0.5")
     expect(page.get_by_label("Playback speed")).to_have_value("0.5")
     assert _status(lab, session)["speed"] == 0.5
-    grasps = lab.api.get("/plan", params={"start": 22, "goal": 29, "object": "pen",
+    grasps = lab.api.get("/plan", params={"start": 24, "goal": 20, "object": "pen",
                                           "k": 1}).json()["sequences"][0]["grasps"]
     assert len(grasps) >= 3
     names = {g["id"]: g["name"] for g in lab.api.get("/grasps").json()}

@@ -206,8 +206,9 @@ def test_side_opposition_counts_the_index_as_touching() -> None:
         # pads, no squeeze on top.
         (WRAP, PRISMATIC, (SLIDE,)),
         (TRIPOD, WRITING, (ROLL,)),
-        # The thumb goes with the slide and the roll it drives: no movement of its own.
-        (WRAP, LATERAL, (SLIDE, ROLL, GAIT)),
+        # The thumb goes with the slide and the roll it drives: no movement of its own; the
+        # curled fingers close against the object's side besides.
+        (WRAP, LATERAL, (SLIDE, ROLL, GAIT, SQUEEZE)),
         (WRAP, WRAP_ADDUCTED, (GAIT,)),
         (PINCH, TRIPOD, (GAIT,)),
         (TRIPOD, PINCH, (GAIT,)),
@@ -218,7 +219,7 @@ def test_side_opposition_counts_the_index_as_touching() -> None:
         (WRAP_ADDUCTED, PARALLEL, (SLIDE, SQUEEZE)),
         (HOOK, PARALLEL, (GAIT, SQUEEZE)),
         # The hook's thumb is off the object: placing it is a gaiting.
-        (HOOK, LATERAL, (ROLL, GAIT, GAIT)),
+        (HOOK, LATERAL, (ROLL, GAIT, GAIT, SQUEEZE)),
         (HOOK, WRAP_ADDUCTED, (SLIDE, GAIT)),  # the hook's thumb is placed: it was off
         (PINCH, LATERAL, (ROLL,)),  # the key-grip roll: the thumb stays on the object
         (TIP, PINCH, (Movement.PINCH,)),  # the contact moves from the tips to the pads

@@ -10,7 +10,7 @@ from tests.conftest import make_token
 from tests.server import running_server
 
 API = "/api/v1"
-PLAN = {"start": 24, "goal": 27, "object": "ball", "k": 3}
+PLAN = {"start": 11, "goal": 27, "object": "ball", "k": 3}
 
 
 def _view(http: httpx.Client) -> dict[str, object]:
@@ -46,8 +46,8 @@ def test_a_write_on_one_server_is_served_by_the_other_on_its_next_request(
         assert recorded.status_code == 201, recorded.text
         after = _view(b)
         assert after["revision"] == before["revision"] + 1
-        assert after["demonstrations"][(24, 27)] == before["demonstrations"][(24, 27)] + 1
-        assert after["counts"][(24, 27, alternative[1])] == 1
+        assert after["demonstrations"][(11, 27)] == before["demonstrations"][(11, 27)] + 1
+        assert after["counts"][(11, 27, alternative[1])] == 1
         assert after["plan"] != before["plan"]
         assert after["export"] == _view(a)["export"]
 
@@ -57,9 +57,9 @@ def test_a_write_on_one_server_is_served_by_the_other_on_its_next_request(
             assert response.status_code == 201, response.text
         seen_by_a = _view(a)
         assert seen_by_a["plan"][0]["grasps"] == alternative
-        assert seen_by_a["counts"][(24, 27, alternative[1])] == 31
+        assert seen_by_a["counts"][(11, 27, alternative[1])] == 31
 
         retracted = b.delete(f"{API}/demonstrations/{recorded.json()['id']}")
         assert retracted.status_code == 200, retracted.text
-        assert _view(a)["counts"][(24, 27, alternative[1])] == 30
+        assert _view(a)["counts"][(11, 27, alternative[1])] == 30
         assert _view(a)["export"] == _view(b)["export"]
