@@ -259,6 +259,8 @@ class Movement(enum.Enum):
 
 #: Fingers by their digit number (2 = index .. 5 = little), for `HandChange.description`.
 _FINGER_NAMES = {2: "index", 3: "middle", 4: "ring", 5: "little"}
+#: The verb of fingers placed or lifted, for one finger and for several.
+_GAITING_VERBS = {"place": ("is placed", "are placed"), "lift": ("lifts", "lift")}
 #: What the thumb does to take a position.
 _THUMB_WORDS = {"abducted": "is repositioned to oppose (abducted)",
                 "adducted": "is repositioned alongside (adducted)"}
@@ -305,11 +307,10 @@ class HandChange(NamedTuple):
         if self.attribute in ("place", "lift"):
             fingers = self.after if self.attribute == "place" else self.before
             named = [_FINGER_NAMES[f] for f in sorted(fingers)]
-            which = named[0] if len(named) == 1 else f"{', '.join(named[:-1])} and {named[-1]}"
-            plural = "finger" if len(named) == 1 else "fingers"
-            verb = ("is placed" if len(named) == 1 else "are placed") if self.attribute == \
-                "place" else ("lifts" if len(named) == 1 else "lift")
-            return f"the {which} {plural} {verb}"
+            one = len(named) == 1
+            which = named[0] if one else f"{', '.join(named[:-1])} and {named[-1]}"
+            verb = _GAITING_VERBS[self.attribute][0 if one else 1]
+            return f"the {which} finger{'' if one else 's'} {verb}"
         if self.attribute == "posture":
             if self.movement is Movement.PINCH:
                 return ("the contact moves to the fingertips" if self.after == "tips"
