@@ -67,14 +67,15 @@ def dirichlet_parameters(
     return alpha + object_counts(model, object_index) if policy == "learned" else alpha
 
 
-#: Below this, 1 / x overflows (a subnormal pseudo-count from a tiny prior strength).
+#: Up to this, 1 / x overflows (a subnormal pseudo-count from a tiny prior strength): 1 / max
+#: rounds to 2^-1024, whose reciprocal 2^1024 is beyond max too.
 _RECIPROCAL_OVERFLOWS = 1.0 / np.finfo(np.float64).max
 
 
 def _log1p_reciprocal(x: NDArray[np.float64], where: NDArray[np.bool_]) -> NDArray[np.float64]:
     """ln(1 + 1/x) where `where` (0 elsewhere): log1p(1/x), or ln(1 + x) - ln(x) where 1/x
     would overflow."""
-    tiny = where & (x < _RECIPROCAL_OVERFLOWS)
+    tiny = where & (x <= _RECIPROCAL_OVERFLOWS)
     normal = where & ~tiny
     result = np.log1p(np.divide(1.0, x, where=normal, out=np.zeros_like(x)), where=normal,
                       out=np.zeros_like(x))

@@ -74,6 +74,27 @@ def test_expected_kl_reduction_is_finite_for_subnormal_pseudo_counts(alpha: list
     assert np.isfinite(reduction) and reduction >= 0.0
 
 
+@pytest.mark.parametrize("boundary", [2.0**-1024, np.nextafter(2.0**-1024, 0.0),
+                                      np.nextafter(2.0**-1024, 1.0)])
+def test_expected_kl_reduction_is_finite_where_the_reciprocal_just_overflows(
+        boundary: float) -> None:
+    """1 / 2^-1024 (= 1 / float max, rounded) overflows: a prior strength of 2^-1023 spread over
+    two equally likely moves scored inf, a null score in GET /queries/next (issue 26). Such
+    tiny pseudo-counts weigh nothing: the reduction is that of no observation yet, ln K."""
+    for alpha in ([boundary, boundary], [boundary, boundary, boundary]):
+        assert_allclose(expected_kl_reduction(np.array(alpha)), math.log(len(alpha)),
+                        rtol=1e-3)
+    assert np.isfinite(expected_kl_reduction(np.array([boundary, 1.0])))
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.floats(min_value=0.0, max_value=2e6, allow_subnormal=True), min_size=2,
+                max_size=33))
+def test_expected_kl_reduction_is_finite_and_non_negative(alpha: list[float]) -> None:
+    reduction = expected_kl_reduction(np.array(alpha))
+    assert np.isfinite(reduction) and reduction >= 0.0
+
+
 @settings(max_examples=60, deadline=None)
 @given(_ALPHAS)
 def test_expected_kl_reduction_equals_expected_kl_of_updated_mean(alpha: np.ndarray) -> None:
