@@ -10,10 +10,10 @@ from fastapi.middleware.cors import CORSMiddleware
 from fastapi.staticfiles import StaticFiles
 
 from app.api.answers import MemoisedReads
-from app.api.contract import serve_contract
+from app.api.contract import operation_id, path_methods, serve_contract
 from app.api.deps import require_reader
 from app.api.errors import add_error_handlers
-from app.api.middleware import BodySizeLimit, QueryTextGuard, SecurityHeaders
+from app.api.middleware import AllowedMethods, BodySizeLimit, QueryTextGuard, SecurityHeaders
 from app.api.routes import (
     agreement,
     catalog,
@@ -65,6 +65,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         summary="Plan and learn in-hand manipulation as sequences of Feix grasp types.",
         version="0.1.0",
         lifespan=lifespan,
+        generate_unique_id_function=operation_id,
     )
     app.state.settings = settings
     app.state.viewer = None  # the ViewerHub while the app runs with a 3D viewer
@@ -83,7 +84,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     serve_contract(app, read_access=settings.read_access,
                    catalog=lambda: lab_cache(settings.database_url).current().catalog)
     app.mount("/", StaticFiles(directory=settings.static_dir, html=True), name="pages")
-    # Innermost of the middleware: memoised answers get the security headers and limits too.
+    app.add_middleware(AllowedMethods, paths=path_methods(app))
+    # Memoised answers (GETs of GET paths) get the security headers and limits too.
     app.add_middleware(MemoisedReads, database_url=settings.database_url,
                        open_reads=settings.read_access == "open")
     app.add_middleware(SecurityHeaders)

@@ -38,14 +38,13 @@ CROSS_FIELD_RULES = (
     "POST /api/v1/demonstrations",  # holds collapse; start != goal; at most D + 1 grasps
     "POST /api/v1/demonstrations/batch",  # the same for each recording
     "PUT /api/v1/settings",  # 1 >= p_easy > p_complex > p_impossible = 0
-    "PUT /api/v1/settings/prior-strength",  # state and goal both or neither
     "POST /api/v1/executions",  # from != to
     "POST /api/v1/recognitions",  # frames: t increasing, one q per joint
-    "POST /api/v1/subjects/{subject}/calibration",  # the same, and each grasp held once
+    "POST /api/v1/subjects/{subject}/calibration",  # the same, and a posture per grasp
     "PUT /api/v1/transitions/{from_grasp}/{to_grasp}",  # from != to
     "DELETE /api/v1/transitions/{from_grasp}/{to_grasp}",  # from != to
     "GET /api/v1/transitions/{from_grasp}/{to_grasp}/impact",  # from != to
-    "POST /api/v1/queries/skips",  # start != goal; notes say why when the reason is other
+    "POST /api/v1/queries/skips",  # start != goal
 )
 _ACCEPTED_WITH_RULES = '["2xx", "401", "403", "404", "409", "422"]'
 #: Seconds schemathesis waits for an answer (its default, 10, fails a run on a loaded machine;

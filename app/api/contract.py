@@ -1,22 +1,29 @@
 """The served OpenAPI document as a contract a generated client can trust.
 
 FastAPI describes the types; this module adds what it cannot know:
+- each operation's id: its endpoint's name (`record_demonstration`), short and stable, the name
+  of a generated client's function;
 - the error statuses each operation really answers, with the one error body (app/api/errors.py),
   derived from the operation's dependencies (a token: 401; a role: 403; the database: 503; a
   body: 413; any input: 422) plus those its route declares with `error_responses` (404, 409...);
-- the lab's grasps and objects, read from the catalog when the schema is first served, as
-  ranges and enums of every field marked with `schemas.catalog_field`;
-- which operations take a token only optionally (open reads), so a client knows which need one.
+- the lab's grasps and objects, read from the catalog when the schema is first served, as the
+  shared components GraspId (a range) and ObjectId (an enum) that every field marked with
+  `schemas.catalog_field` refers to, and one component per enum used in several places
+  (SHARED_ENUMS), so that a generated client has one type for each;
+- which operations take a token only optionally (open reads), so a client knows which need one;
+- which methods each path takes (`path_methods`), for the 405s of `middleware.AllowedMethods`.
 """
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable, Iterator
-from typing import Any
+from typing import Any, get_args
 
 from fastapi import FastAPI
 from fastapi.dependencies.models import Dependant
 from fastapi.routing import APIRoute, RouteContext, iter_route_contexts
+from pydantic import BaseModel
 
 from app.api.deps import (
     get_cache,
@@ -31,16 +38,50 @@ from app.api.deps import (
     require_reader,
 )
 from app.api.errors import STATUS_MEANINGS, ErrorBody
-from app.api.middleware import CONTROL_CHARACTERS
-from app.api.schemas import CATALOG_KEY
+from app.api.middleware import CONTROL_CHARACTERS, PathMethods
+from app.api.schemas import CATALOG_KEY, TransitionClass
+from app.model.planning import PlanOrder
+from app.model.strategies import QueryStrategy
+from app.services.auth import Role
 from app.services.catalog import Catalog
+from app.services.export import ExportFormat
+from app.services.planning import PolicyChoice
+from app.services.skips import SkipReason
+from app.viewer.framing import CameraView
 
 _DATABASE = {get_cache, get_read_session, get_write_session, get_operator_write,
              get_identity_or_none}
 #: Those that check a token (get_operator_write in its transaction's hop), and its role.
 _TOKEN_CHECKS = {get_identity_or_none, get_operator_write}
 _ROLE_CHECKS = {require_operator, require_executor, require_admin, get_operator_write}
-_ERROR_REF = {"$ref": "#/components/schemas/ErrorBody"}
+_COMPONENTS = "#/components/schemas/"
+_ERROR_REF = {"$ref": f"{_COMPONENTS}ErrorBody"}
+#: The components of the catalog's ids, by `schemas.catalog_field` kind.
+CATALOG_TYPES = {"grasp": "GraspId", "object": "ObjectId"}
+#: Enums used by several operations or models: component name -> values.
+SHARED_ENUMS: dict[str, tuple[object, ...]] = {
+    name: get_args(kind) for name, kind in (
+        ("PolicyName", PolicyChoice), ("PlanOrder", PlanOrder), ("QueryStrategy", QueryStrategy),
+        ("SkipReason", SkipReason), ("TransitionClass", TransitionClass), ("Role", Role),
+        ("ExportFormat", ExportFormat), ("CameraView", CameraView))}
+#: What a field's schema may say beside a $ref to its type (the type itself is the component's).
+_ANNOTATIONS = frozenset({"title", "description", "default", "examples", "deprecated"})
+
+
+#: Request bodies the routes read themselves (FastAPI does not see them): name -> model.
+_BODY_MODELS: dict[str, type[BaseModel]] = {}
+
+
+def body_component(model: type[BaseModel]) -> dict[str, str]:
+    """A $ref to the component of `model`, a body FastAPI does not read (the schema then
+    serves the component)."""
+    _BODY_MODELS[model.__name__] = model
+    return {"$ref": f"{_COMPONENTS}{model.__name__}"}
+
+
+def operation_id(route: APIRoute) -> str:
+    """The operation's id (FastAPI's generate_unique_id_function): its endpoint's name."""
+    return route.name
 
 
 def error_responses(*statuses: int) -> dict[int | str, dict[str, Any]]:
@@ -95,28 +136,53 @@ def api_routes(app: FastAPI) -> list[RouteContext]:
             and route.original_route.include_in_schema]
 
 
-def _constrain_catalog_fields(node: Any, catalog: Catalog) -> None:
-    """Replace every catalog marker below `node` by the catalog's ids (in place)."""
+def _refer(node: dict[str, Any], component: str) -> None:
+    """Make the field schema `node` (or its non-null branches) a $ref to `component` (in place),
+    its annotations kept."""
+    targets = [b for b in node.get("anyOf", []) if b.get("type") != "null"] or [node]
+    for target in targets:
+        for key in set(target) - _ANNOTATIONS:
+            del target[key]
+        target["$ref"] = f"{_COMPONENTS}{component}"
+
+
+def _refer_to_shared_types(node: Any) -> None:
+    """Replace every catalog marker and every inline enum of SHARED_ENUMS below `node` by a
+    $ref to its component (in place)."""
     if isinstance(node, list):
         for item in node:
-            _constrain_catalog_fields(item, catalog)
+            _refer_to_shared_types(item)
         return
     if not isinstance(node, dict):
         return
     kind = node.pop(CATALOG_KEY, None)
     if kind is not None:
-        targets = [branch for branch in node.get("anyOf", [node]) if branch.get("type") != "null"]
-        for target in targets:
-            if kind == "object":
-                target["enum"] = [o.id for o in catalog.objects]
-            else:
-                ids = sorted(g.id for g in catalog.grasps)
-                if ids == list(range(ids[0], ids[-1] + 1)):
-                    target["minimum"], target["maximum"] = ids[0], ids[-1]
-                else:
-                    target["enum"] = ids
+        _refer(node, CATALOG_TYPES[kind])
+    elif "enum" in node:
+        shared = next((name for name, values in SHARED_ENUMS.items()
+                       if tuple(node["enum"]) == values), None)
+        if shared is not None:
+            _refer(node, shared)
     for value in node.values():
-        _constrain_catalog_fields(value, catalog)
+        _refer_to_shared_types(value)
+
+
+def shared_components(catalog: Catalog) -> dict[str, dict[str, Any]]:
+    """The schema components of the shared types: the catalog's grasp and object ids and
+    SHARED_ENUMS."""
+    ids = sorted(g.id for g in catalog.grasps)
+    grasp: dict[str, Any] = (
+        {"minimum": ids[0], "maximum": ids[-1]} if ids == list(range(ids[0], ids[-1] + 1))
+        else {"enum": ids})
+    components = {
+        "GraspId": {"type": "integer", **grasp, "description": "a grasp of the lab's taxonomy "
+                    "by its Feix number (GET /grasps)"},
+        "ObjectId": {"type": "string", "enum": [o.id for o in catalog.objects],
+                     "description": "one of the lab's objects (GET /objects)"},
+    }
+    for name, values in SHARED_ENUMS.items():
+        components[name] = {"type": "string", "enum": list(values)}
+    return components
 
 
 def _refuse_control_characters(operation: dict[str, Any]) -> None:
@@ -137,9 +203,14 @@ def document(schema: dict[str, Any], routes: list[RouteContext], *, read_access:
     error_body = ErrorBody.model_json_schema(ref_template="#/components/schemas/{model}")
     components.update(error_body.pop("$defs"))
     components["ErrorBody"] = error_body
+    for name, model in _BODY_MODELS.items():
+        body = model.model_json_schema(ref_template=f"{_COMPONENTS}{{model}}")
+        components.update(body.pop("$defs", {}))
+        components[name] = body
     for name in ("HTTPValidationError", "ValidationError"):
         components.pop(name, None)
-    _constrain_catalog_fields(schema, catalog)
+    _refer_to_shared_types(schema)
+    components.update(shared_components(catalog))
     for route in routes:
         for method in route.methods:
             operation = schema["paths"][route.path_format][method.lower()]
@@ -152,6 +223,19 @@ def document(schema: dict[str, Any], routes: list[RouteContext], *, read_access:
             if operation.get("security") and not token_required(route, read_access=read_access):
                 operation["security"].append({})  # the token is optional here
             _refuse_control_characters(operation)
+
+
+def path_methods(app: FastAPI) -> list[PathMethods]:
+    """Each path of the schema with the methods its operations take, in the order paths match:
+    concrete before templated (OpenAPI's rule; `/demonstrations/export.csv` before
+    `/demonstrations/{demonstration_id}`), then as routed."""
+    methods: dict[str, set[str]] = {}
+    patterns: dict[str, re.Pattern[str]] = {}
+    for route in api_routes(app):
+        methods.setdefault(route.path_format, set()).update(route.methods)
+        patterns.setdefault(route.path_format, route.path_regex)
+    order = sorted(methods, key=lambda path: path.count("{"))
+    return [PathMethods(path, patterns[path], frozenset(methods[path])) for path in order]
 
 
 def serve_contract(app: FastAPI, *, read_access: str, catalog: Callable[[], Catalog]) -> None:

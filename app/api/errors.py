@@ -25,6 +25,7 @@ STATUS_MEANINGS: dict[int, str] = {
     403: "The token is valid but its role may not do this (the message names the roles "
          "that may).",
     404: "No such record (the message names it), or a feature this server runs without.",
+    405: "The path does not take this method (the Allow header lists those it takes).",
     409: "Valid, but it clashes with the stored state (e.g. already retracted, an "
          "Idempotency-Key reused for another request, the last admin token).",
     413: "The request body is larger than the service takes (nothing was read or stored).",
@@ -67,12 +68,14 @@ def error_response(
 
 
 async def send_error(send: Send, status_code: int, location: Location, message: str,
-                     kind: str) -> None:
+                     kind: str, headers: dict[str, str] | None = None) -> None:
     """Send an answer naming one problem from ASGI middleware (before any route runs)."""
     body = json.dumps(error_body([(location, message, kind)])).encode()
     await send({"type": "http.response.start", "status": status_code,
                 "headers": [(b"content-type", b"application/json"),
-                            (b"content-length", str(len(body)).encode())]})
+                            (b"content-length", str(len(body)).encode()),
+                            *((k.lower().encode(), v.encode())
+                              for k, v in (headers or {}).items())]})
     await send({"type": "http.response.body", "body": body})
 
 

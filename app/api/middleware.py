@@ -1,9 +1,11 @@
-"""ASGI middleware: a request body size limit and security headers on every response."""
+"""ASGI middleware: a request body size limit, security headers on every response, 405 for a
+method a path does not have, 422 for control characters in a query."""
 
 from __future__ import annotations
 
 import re
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from urllib.parse import parse_qsl
 
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
@@ -113,3 +115,41 @@ class QueryTextGuard:
                                      "contain control characters", "control_characters")
                     return
         await self.app(scope, receive, send)
+
+
+@dataclass(frozen=True, slots=True)
+class PathMethods:
+    """One path of the API as the schema lists it: what it matches and its methods."""
+
+    path: str
+    pattern: re.Pattern[str]
+    methods: frozenset[str]
+
+
+class AllowedMethods:
+    """Answer 405 with an Allow header listing the schema's methods of the path to any other
+    method (OPTIONS, HEAD, PATCH... and a DELETE of a read-only path), before routing: routing
+    alone would pass `DELETE /demonstrations/export.csv` on to `/demonstrations/{id}` (a 422 for
+    the id) and an unknown method to the pages (a 404 or their own Allow). `paths` are in the
+    order the schema's paths match (concrete ones before templated ones, as in OpenAPI)."""
+
+    def __init__(self, app: ASGIApp, *, paths: Sequence[PathMethods]) -> None:
+        self.app = app
+        self.concrete = {p.path: p for p in paths if "{" not in p.path}
+        self.templated = [p for p in paths if "{" in p.path]
+
+    def _path(self, path: str) -> PathMethods | None:
+        found = self.concrete.get(path)
+        if found is None:
+            found = next((p for p in self.templated if p.pattern.match(path)), None)
+        return found
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        found = self._path(scope["path"]) if scope["type"] == "http" else None
+        if found is None or scope["method"] in found.methods:
+            await self.app(scope, receive, send)
+            return
+        allowed = ", ".join(sorted(found.methods))
+        await send_error(send, 405, ["method"], f"{found.path} does not take "
+                         f"{scope['method']}; allowed: {allowed}", "method_not_allowed",
+                         headers={"Allow": allowed})

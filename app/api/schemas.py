@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import re
 from datetime import UTC, datetime
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal, TypeVar
 
 from fastapi import Path, Query
 from pydantic import (
@@ -94,6 +94,27 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
 
+Value = TypeVar("Value")
+
+
+def _given(value: object) -> object:
+    """An omittable field's value: null is refused (it would read as the field left out)."""
+    if value is None:
+        raise ValueError("allowed: a value, or leave the field out")
+    return value
+
+
+def _not_null(schema: dict[str, Any]) -> None:
+    """The schema of an omittable field: its type without null, and no default."""
+    schema.update(next(b for b in schema.pop("anyOf") if b.get("type") != "null"))
+    schema.pop("default", None)
+
+
+#: A body field that is given a value or left out (None in Python), never null: so that a rule
+#: on which fields are given (`dependentRequired`) is one a schema states.
+Omittable = Annotated[Value | None, BeforeValidator(_given), Field(json_schema_extra=_not_null)]
+
+
 class SamplesPublic(BaseModel):
     start: int
     goal: int
@@ -129,8 +150,12 @@ class DemonstrationBatchCreate(_Strict):
         description=f"1 to {MAX_BATCH_RECORDINGS} demonstrations, stored all or none")
 
 
+#: An expert's class of a transition (III-A.1).
+TransitionClass = Literal["easy", "complex", "impossible"]
+
+
 class TransitionOverrideCreate(_Strict):
-    transition_class: Literal["easy", "complex", "impossible"] = Field(
+    transition_class: TransitionClass = Field(
         validation_alias="class", serialization_alias="class")
     object: ObjectId | None = Field(default=None,
                                     description="one object id, or omitted for every object")
@@ -154,9 +179,14 @@ class HyperparametersUpdate(_Strict):
 
 
 class PriorStrengthCreate(_Strict):
+    """h_i of one object (state and goal left out) or of one parent set (both given)."""
+
+    model_config = ConfigDict(json_schema_extra={
+        "dependentRequired": {"state": ["goal"], "goal": ["state"]}})
+
     object: ObjectId
-    state: GraspId | None = None
-    goal: GraspId | None = None
+    state: Omittable[GraspId] = None
+    goal: Omittable[GraspId] = None
     prior_strength: PriorStrength
 
 
@@ -174,6 +204,16 @@ class ClaimCreate(_Strict):
 
 
 class SkipCreate(_Strict):
+    """Why a query was not recorded: start != goal (422 otherwise); a subject unless the
+    reason is other, and then notes saying what."""
+
+    model_config = ConfigDict(json_schema_extra={
+        "if": {"properties": {"reason": {"const": "other"}}},
+        "then": {"required": ["notes"], "properties": {"notes": {
+            "pattern": REQUIRED_TEXT_PATTERN}}},
+        "else": {"required": ["subject"], "properties": {"subject": {
+            "pattern": REQUIRED_TEXT_PATTERN}}}})
+
     object: ObjectId = Field(examples=["ball"])
     start: GraspId = Field(examples=[24])
     goal: GraspId = Field(examples=[27])
@@ -216,6 +256,9 @@ class SpeedCommand(_Strict):
 
 
 class ExecutionCreate(_Strict):
+    """One attempt of the robot at a transition: from != to (422 otherwise: a hold never
+    fails)."""
+
     object: ObjectId = Field(examples=["ball"])
     from_grasp: GraspId = Field(validation_alias="from", examples=[24])
     to_grasp: GraspId = Field(validation_alias="to", examples=[14])
@@ -233,9 +276,12 @@ class GloveStreamCreate(_Strict):
     """A data-glove stream as JSON (the same as CSV: app/services/glove_streams.py)."""
 
     joints: list[Annotated[str, Field(max_length=MAX_NAME_LENGTH)]] = Field(
-        max_length=MAX_CHANNELS, examples=[["FFJ3", "FFJ2", "THJ5"]],
+        max_length=MAX_CHANNELS, json_schema_extra={"minItems": 1},
+        examples=[["FFJ3", "FFJ2", "THJ5"]],
         description="model joints (GET /hand) or channels of the lab's glove mapping")
-    frames: list[GloveFrame] = Field(description=f"at most {MAX_FRAMES}")
+    frames: list[GloveFrame] = Field(json_schema_extra={"minItems": 2}, description=(
+        f"2 to {MAX_FRAMES} frames (more: 413), t strictly increasing, as many values in q as "
+        "names in joints (422 otherwise)"))
 
 
 class RecognitionCreate(GloveStreamCreate):
@@ -247,6 +293,7 @@ class RecognitionCreate(GloveStreamCreate):
 
 class CalibrationCreate(GloveStreamCreate):
     grasps: list[GraspId] = Field(max_length=33, examples=[[24, 14, 27]],
+                                  json_schema_extra={"minItems": 1, "uniqueItems": True},
                                   description="the grasps held, in the order held, each once")
 
 

@@ -9,18 +9,70 @@ from dataclasses import asdict
 from typing import Literal, get_args
 
 import numpy as np
+from pydantic import BaseModel, Field, create_model
 
 from app.model.lab import LabModel
+from app.model.taxonomy import Grasp
 from app.services.catalog import ObjectPublic
 from app.services.errors import InvalidInput
 from app.services.lab_state import LabSnapshot
-from app.services.planning import check_policy
+from app.services.planning import PolicyChoice, check_policy
 
 ExportFormat = Literal["json", "csv", "npz"]
 FORMATS: tuple[ExportFormat, ...] = get_args(ExportFormat)
 CSV_HEADER = ("object", "state", "goal", "action", "q_initial", "count", "q_learned")
 MEDIA_TYPES = {"json": "application/json", "csv": "text/csv", "npz": "application/octet-stream"}
 SELECTED_COLUMN = {"initial": "q_initial", "learned": "q_learned", "robot": "q_robot"}
+
+
+#: An object as the JSON export lists it: ObjectPublic without its rationale.
+ExportedObjectPublic = create_model(
+    "ExportedObjectPublic", __doc__="One of the lab's objects, without its rationale.",
+    **{name: (field.annotation, field) for name, field in ObjectPublic.model_fields.items()
+       if name != "rationale"})
+
+
+class PolicyRowPublic(BaseModel):
+    """One action of one non-terminal parent set: its probability under each policy and its
+    count of demonstrations."""
+
+    object: str
+    state: int
+    goal: int
+    action: int
+    q_initial: float
+    count: int
+    q_learned: float
+    q_robot: float | None = Field(default=None, description="with policy=robot only")
+    q: float = Field(description="the selected policy's: q_initial, q_learned or q_robot")
+
+
+class TransitionRowPublic(BaseModel):
+    """The success probability p of one possible transition of an object."""
+
+    object: str
+    from_grasp: int = Field(alias="from")
+    to: int
+    p: float = Field(description="the expert's p; with policy=robot the robot's learned p")
+    p_expert: float | None = Field(default=None, description="with policy=robot only")
+    successes: int | None = Field(default=None, description="with policy=robot only")
+    failures: int | None = Field(default=None, description="with policy=robot only")
+
+
+class PolicyExportPublic(BaseModel):
+    """The `inhand-policy` JSON document (`export_json`), version 1."""
+
+    format: Literal["inhand-policy"]
+    version: Literal[1]
+    horizon: int
+    prior_strength: float
+    robot_prior_strength: float
+    selected_policy: PolicyChoice
+    revision: int
+    grasps: list[Grasp]
+    objects: list[ExportedObjectPublic]  # type: ignore[valid-type]
+    transitions: list[TransitionRowPublic]
+    policy: list[PolicyRowPublic]
 
 
 def _policy_columns(snapshot: LabSnapshot, robot: LabModel | None = None) -> dict[str, list]:

@@ -12,10 +12,13 @@ from fastapi.testclient import TestClient
 
 from app.config import Settings
 from app.main import create_app
+from app.services.export import PolicyExportPublic
 from tests.contract_fuzz import CHECKS, format_totals, fuzz_lab
 
 API = "/api/v1"
 ERROR_BODY = {"$ref": "#/components/schemas/ErrorBody"}
+GRASP_REF = "#/components/schemas/GraspId"
+OBJECT_REF = "#/components/schemas/ObjectId"
 OBJECTS = ["key", "mug_handle", "mug_body", "pen", "phone", "ball", "ladle", "book", "bottle"]
 
 
@@ -69,15 +72,130 @@ def test_reads_closed_to_anonymous_require_the_token(database_url: str) -> None:
 
 
 def test_grasp_and_object_ids_come_from_the_catalog(schema: dict[str, Any]) -> None:
+    """As the shared components GraspId and ObjectId, which every grasp and object field
+    refers to: a generated client has one type for each."""
+    components = schema["components"]["schemas"]
+    assert components["GraspId"]["type"] == "integer"
+    assert (components["GraspId"]["minimum"], components["GraspId"]["maximum"]) == (1, 33)
+    assert components["ObjectId"] == {"type": "string", "enum": OBJECTS,
+                                      "description": components["ObjectId"]["description"]}
     plan = {p["name"]: p["schema"] for p in schema["paths"][f"{API}/plan"]["get"]["parameters"]}
-    assert (plan["start"]["minimum"], plan["start"]["maximum"]) == (1, 33)
-    assert plan["object"]["enum"] == OBJECTS
-    body = schema["components"]["schemas"]["DemonstrationCreate"]["properties"]
-    assert body["object"]["enum"] == OBJECTS
-    assert (body["sequence"]["items"]["minimum"], body["sequence"]["items"]["maximum"]) == (1, 33)
-    claim = schema["components"]["schemas"]["ClaimCreate"]["properties"]["object"]
-    assert claim["anyOf"][0]["enum"] == OBJECTS and claim["anyOf"][1] == {"type": "null"}
+    assert plan["start"]["$ref"] == GRASP_REF and plan["object"]["$ref"] == OBJECT_REF
+    assert "minimum" not in plan["start"] and "enum" not in plan["object"]
+    body = components["DemonstrationCreate"]["properties"]
+    assert body["object"]["$ref"] == OBJECT_REF
+    assert body["sequence"]["items"]["$ref"] == GRASP_REF
+    claim = components["ClaimCreate"]["properties"]["object"]
+    assert claim["anyOf"][0]["$ref"] == OBJECT_REF and claim["anyOf"][1] == {"type": "null"}
     assert "x-inhand-catalog" not in str(schema)
+
+
+def test_every_enum_used_twice_is_one_component(schema: dict[str, Any]) -> None:
+    """An enum inlined in two places is two enum types in a generated client."""
+    inline: dict[tuple[object, ...], list[str]] = {}
+
+    def walk(node: object, where: str) -> None:
+        if isinstance(node, dict):
+            if "enum" in node and not re.fullmatch(r"/components/schemas/\w+", where):
+                inline.setdefault(tuple(node["enum"]), []).append(where)
+            for key, value in node.items():
+                walk(value, f"{where}/{key}")
+        elif isinstance(node, list):
+            for index, value in enumerate(node):
+                walk(value, f"{where}/{index}")
+
+    walk(schema, "")
+    assert all(len(places) == 1 for places in inline.values()), inline
+    components = schema["components"]["schemas"]
+    for name in ("PolicyName", "PlanOrder", "QueryStrategy", "SkipReason", "TransitionClass",
+                 "Role", "ExportFormat", "CameraView"):
+        assert components[name]["type"] == "string" and components[name]["enum"], name
+
+
+def test_every_operation_has_a_short_id_a_person_would_type(schema: dict[str, Any]) -> None:
+    ids = [operation["operationId"] for _, _, operation in _operations(schema)]
+    assert len(ids) == len(set(ids)), ids
+    for name in ids:
+        assert re.fullmatch(r"[a-z]+(_[a-z]+){0,2}", name), name
+    assert {"plan", "claim_query", "record_demonstration", "retract_demonstration",
+            "export_policy", "release_claim", "get_demonstration"} <= set(ids)
+
+
+def test_every_link_names_an_operation(schema: dict[str, Any]) -> None:
+    ids = {operation["operationId"] for _, _, operation in _operations(schema)}
+    links = [link for _, _, operation in _operations(schema)
+             for answer in operation["responses"].values()
+             for link in answer.get("links", {}).values()]
+    assert len(links) >= 4 and all(link["operationId"] in ids for link in links), links
+
+
+def test_every_answer_has_a_schema(schema: dict[str, Any]) -> None:
+    """JSON as a model a client parses; CSV as text, PNG and NPZ as bytes."""
+    for method, path, operation in _operations(schema):
+        for status, answer in operation["responses"].items():
+            for media_type, content in answer.get("content", {}).items():
+                assert content.get("schema"), (method, path, status, media_type)
+                if media_type != "application/json":
+                    assert content["schema"]["type"] == "string", (method, path, media_type)
+    export = schema["paths"][f"{API}/policy/export"]["get"]["responses"]["200"]["content"]
+    assert export["application/json"]["schema"] == {
+        "$ref": "#/components/schemas/PolicyExportPublic"}
+
+
+@pytest.mark.parametrize("policy", ["learned", "robot"])
+def test_the_policy_export_is_what_its_schema_says(client: TestClient, policy: str) -> None:
+    response = client.get(f"{API}/policy/export", params={"policy": policy})
+    assert response.status_code == 200, response.text
+    document = PolicyExportPublic.model_validate_json(response.content)
+    assert document.selected_policy == policy and document.policy and document.transitions
+    assert (document.policy[0].q_robot is not None) == (policy == "robot")
+
+
+def test_rules_json_schema_can_state_are_in_the_schema(schema: dict[str, Any]) -> None:
+    components = schema["components"]["schemas"]
+    prior = components["PriorStrengthCreate"]
+    assert prior["dependentRequired"] == {"state": ["goal"], "goal": ["state"]}
+    state = prior["properties"]["state"]  # a grasp, never null
+    assert state["$ref"] == GRASP_REF and set(state) == {"$ref", "title", "description"}
+    skip = components["SkipCreate"]
+    assert skip["if"] == {"properties": {"reason": {"const": "other"}}}
+    assert skip["then"]["required"] == ["notes"] and skip["else"]["required"] == ["subject"]
+    assert components["RecognitionCreate"]["properties"]["frames"]["minItems"] == 2
+    calibration = components["CalibrationCreate"]["properties"]["grasps"]
+    assert calibration["minItems"] == 1 and calibration["uniqueItems"] is True
+    assert components["GloveFrame"]["properties"]["q"]["type"] == "array"
+    for body in ("RecognitionCreate", "CalibrationCreate"):
+        path = f"{API}/recognitions" if body == "RecognitionCreate" else (
+            f"{API}/subjects/{{subject}}/calibration")
+        request = schema["paths"][path]["post"]["requestBody"]["content"]["application/json"]
+        assert request["schema"] == {"$ref": f"#/components/schemas/{body}"}
+
+
+@pytest.mark.parametrize(("method", "path", "rule"), [
+    ("POST", "/demonstrations", "start other than its goal"),
+    ("PUT", "/settings", "p_easy > p_complex"),
+    ("POST", "/executions", "from != to"),
+    ("PUT", "/transitions/{from_grasp}/{to_grasp}", "from != to"),
+    ("POST", "/queries/skips", "start != goal"),
+    ("POST", "/recognitions", "strictly increase"),
+])
+def test_rules_beyond_the_schema_are_named_in_the_operation(
+        schema: dict[str, Any], method: str, path: str, rule: str) -> None:
+    operation = schema["paths"][f"{API}{path}"][method.lower()]
+    assert rule in " ".join(operation["description"].split()), operation["description"]
+    assert "422" in operation["responses"]
+
+
+def test_a_prior_strength_takes_state_and_goal_or_neither_never_null(client: TestClient) -> None:
+    url = f"{API}/settings/prior-strength"
+    for body in ({"object": "ball", "state": None, "goal": None, "prior_strength": 5.0},
+                 {"object": "ball", "state": 24, "prior_strength": 5.0}):
+        response = client.put(url, json=body)
+        assert response.status_code == 422, response.text
+        assert response.json()["detail"][0]["loc"][:2] in (["body", "state"], ["body", "goal"])
+    assert client.put(url, json={"object": "ball", "prior_strength": 5.0}).status_code == 204
+    assert client.put(url, json={"object": "ball", "state": 24, "goal": 27,
+                                 "prior_strength": 5.0}).status_code == 204
 
 
 def test_settings_ranges_are_in_the_schema(schema: dict[str, Any]) -> None:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated
 
 from fastapi import APIRouter, Query
 
@@ -15,7 +15,13 @@ from app.api.deps import (
     SnapshotDep,
     WriteSessionDep,
 )
-from app.api.schemas import GraspPath, ObjectFilter, ObjectParam, TransitionOverrideCreate
+from app.api.schemas import (
+    GraspPath,
+    ObjectFilter,
+    ObjectParam,
+    TransitionClass,
+    TransitionOverrideCreate,
+)
 from app.api.strict_json import StrictJsonRoute
 from app.model.taxonomy import Grasp
 from app.services import expert, transitions
@@ -81,17 +87,17 @@ def override_events(
 def override_impact(
     from_grasp: GraspPath, to_grasp: GraspPath, session: ReadSessionDep, snapshot: SnapshotDep,
     object: ObjectParam,
-    transition_class: Annotated[Literal["easy", "complex", "impossible"] | None, Query(
+    transition_class: Annotated[TransitionClass | None, Query(
         alias="class", description="the class to try; omitted: undo the object's override")] = None,
 ) -> OverrideImpactPublic:
     """What an override of the cell for the object would change in the learned policy and its
-    generated plans, before it is stored."""
+    generated plans, before it is stored. Beyond the schema, 422 unless from != to."""
     return expert.override_impact(session, snapshot, object_id=object, from_grasp=from_grasp,
                                   to_grasp=to_grasp, transition_class=transition_class)
 
 
 @router.put("/transitions/{from_grasp}/{to_grasp}", response_model=TransitionOverridePublic)
-def override_transition(
+def set_override(
     identity: Admin,
     from_grasp: GraspPath,
     to_grasp: GraspPath,
@@ -99,7 +105,8 @@ def override_transition(
     session: WriteSessionDep,
     cache: CacheDep,
 ) -> TransitionOverridePublic:
-    """Set an expert override of one transition's class; the prior is rebuilt, counts stay."""
+    """Set an expert override of one transition's class; the prior is rebuilt, counts stay.
+    Beyond the schema, 422 unless from != to."""
     return transitions.set_override(
         session=session,
         cache=cache,
@@ -124,7 +131,7 @@ def undo_override(
     reason: Annotated[str, Query(max_length=MAX_TEXT_LENGTH)] = "",
 ) -> TransitionOverridePublic:
     """Undo an override (of one object, or omitted the all-object one): the rules decide the
-    cell again; the change is kept in the audit."""
+    cell again; the change is kept in the audit. Beyond the schema, 422 unless from != to."""
     return transitions.remove_override(
         session=session, cache=cache, from_grasp=from_grasp, to_grasp=to_grasp,
         object_id=object, reason=reason, identity=identity)

@@ -38,7 +38,7 @@ def claim_query(
 
 
 @router.delete("/claims/{object_id}/{start}/{goal}", status_code=204,
-               operation_id="release_claim", responses=error_responses(404))
+               responses=error_responses(404))
 def release_claim(
     _operator: Operator,
     object_id: ObjectPath,

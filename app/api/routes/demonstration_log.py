@@ -14,8 +14,8 @@ router = APIRouter(prefix="/demonstrations", tags=["demonstrations"])
 
 
 @router.get("/export.csv", response_class=Response,
-            responses={200: {"content": {"text/csv": {}}}})
-def export_log(
+            responses={200: {"content": {"text/csv": {"schema": {"type": "string"}}}}})
+def export_demonstrations(
     session: ReadSessionDep,
     _reader: TokenHolder,
     object: KnownObjectFilter,

@@ -54,14 +54,16 @@ def _created(answer: BaseModel, replayed: bool) -> Response:
         "GetDemonstration": link("get_demonstration", demonstration_id="/id"),
         "RetractDemonstration": link("retract_demonstration", demonstration_id="/id")}},
     **error_responses(409)})
-async def record(
+async def record_demonstration(
     transaction: OperatorWrite, body: DemonstrationCreate, cache: CacheDep,
     idempotency_key: Annotated[IdempotencyKey | None, Header(
         description="Any unique string per submission: a retry with the same key returns the "
                     "first answer and stores nothing twice")] = None,
 ) -> Response:
     """Store an observed sequence; every transition updates its parent set's counts. A 201
-    means the demonstration and its counts are committed."""
+    means the demonstration and its counts are committed. Beyond the schema, 422 unless the
+    sequence, its consecutive repeats collapsed, has 2 to horizon + 1 grasps, a start other
+    than its goal and the goal only at its end."""
     recorded, replayed = await transaction.run(
         lambda session, identity: demonstrations.record_once(
             session=session, cache=cache, idempotency_key=idempotency_key, object_id=body.object,
@@ -79,7 +81,8 @@ async def record_batch(
                     "first answer and stores nothing twice")] = None,
 ) -> Response:
     """Store up to 1000 demonstrations in one transaction, all or none (a bad one is named by
-    its index in `recordings`). A 201 means every one and its counts are committed."""
+    its index in `recordings`). A 201 means every one and its counts are committed. Beyond the
+    schema, each recording is refused as in POST /demonstrations."""
     recordings = [Recording(r.object, r.sequence, r.subject, r.notes, r.operator, r.stream_id)
                   for r in body.recordings]
     recorded, replayed = await transaction.run(
@@ -113,7 +116,7 @@ def list_demonstrations(
 
 
 @router.get("/{demonstration_id}", response_model=DemonstrationPublic,
-            operation_id="get_demonstration", responses=error_responses(404))
+            responses=error_responses(404))
 def get_demonstration(
     demonstration_id: RecordId, session: ReadSessionDep, _reader: TokenHolder
 ) -> DemonstrationPublic:
@@ -122,8 +125,8 @@ def get_demonstration(
 
 
 @router.delete("/{demonstration_id}", response_model=DemonstrationPublic,
-               operation_id="retract_demonstration", responses=error_responses(404, 409))
-def retract(
+               responses=error_responses(404, 409))
+def retract_demonstration(
     identity: Operator, demonstration_id: RecordId, session: WriteSessionDep, cache: CacheDep
 ) -> DemonstrationPublic:
     """Retract: subtract exactly what it added; the record stays, marked."""

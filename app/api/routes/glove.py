@@ -11,7 +11,7 @@ from fastapi.exceptions import RequestValidationError
 from pydantic import BaseModel, ValidationError
 from starlette.convertors import Convertor, register_url_convertor
 
-from app.api.contract import error_responses
+from app.api.contract import body_component, error_responses
 from app.api.deps import (
     Operator,
     ReadSessionDep,
@@ -84,26 +84,12 @@ MappingDep = Annotated[GloveMapping, Depends(get_mapping)]
 Body = TypeVar("Body", bound=GloveStreamCreate)
 
 
-def _inline(schema: dict[str, Any], definitions: dict[str, Any]) -> Any:
-    """The schema with every local $ref replaced by its definition (the models nest, never
-    recursively)."""
-    if isinstance(schema, dict):
-        if "$ref" in schema:
-            return _inline(definitions[schema["$ref"].rsplit("/", 1)[-1]], definitions)
-        return {key: _inline(value, definitions) for key, value in schema.items()}
-    if isinstance(schema, list):
-        return [_inline(item, definitions) for item in schema]
-    return schema
-
-
 def stream_request_body(model: type[BaseModel], csv_query: str) -> dict[str, Any]:
     """OpenAPI of an operation that reads a stream as JSON (`model`) or as CSV, whose other
     fields then come from the query (`csv_query` says which): the routes read the body
     themselves, so FastAPI cannot describe it."""
-    schema = model.model_json_schema()
-    definitions = schema.pop("$defs", {})
     return {"requestBody": {"required": True, "content": {
-        "application/json": {"schema": _inline(schema, definitions)},
+        "application/json": {"schema": body_component(model)},
         "text/csv": {"schema": {"type": "string", "description":
                                 f"header t,<channel>,... then one line per frame; {csv_query}"},
                      "example": "t,FFJ3,FFJ2\n0.000,0.61,0.70\n0.008,0.61,0.71\n"},
@@ -135,7 +121,7 @@ def _one_of(body_value: str | None, query_value: str | None, name: str) -> tuple
 
 
 @router.get("/hand", response_model=HandPublic, dependencies=[Depends(require_reader)])
-def hand(mapping: MappingDep) -> HandPublic:
+def get_hand(mapping: MappingDep) -> HandPublic:
     """The hand model's joints (radians, in this order) and each grasp's posture: the
     vocabulary a glove stream is given in, and the lab's glove mapping into it."""
     return recognition.hand(mapping)
@@ -145,14 +131,17 @@ def hand(mapping: MappingDep) -> HandPublic:
              dependencies=[Depends(require_reader)], responses=error_responses(415),
              openapi_extra=stream_request_body(RecognitionCreate,
                                                "object and subject in the query"))
-def recognise(
+def recognise_stream(
     upload: UploadDep, session: ReadSessionDep, snapshot: SnapshotDep, mapping: MappingDep,
     object: ObjectFilter = None,
     subject: Annotated[str | None, Query(max_length=MAX_NAME_LENGTH,
                                          description="subject id")] = None,
 ) -> RecognitionPublic:
     """Propose the grasp sequence of a glove stream: its holds, each classified with
-    confidence and alternatives, repeats collapsed. Stores nothing."""
+    confidence and alternatives, repeats collapsed. Stores nothing. Beyond the schema, 422
+    unless the frames' t strictly increase, each q has a value per joint, the joints are the
+    hand's (GET /hand) or the glove mapping's, each joint named once, its angles within +-2 pi
+    rad, and object and subject are given once (body or query)."""
     raw, fields = _parse(upload, RecognitionCreate)
     object_id, where = _one_of(fields.object if fields else None, object, "object")
     subject_id, _ = _one_of(fields.subject if fields else None, subject, "subject")
@@ -164,14 +153,16 @@ def recognise(
 @router.post("/subjects/{subject:text}/calibration", response_model=SubjectCalibrationPublic,
              status_code=201, responses=error_responses(415),
              openapi_extra=stream_request_body(CalibrationCreate, "grasps=24,14,27 in the query"))
-def calibrate(
+def calibrate_subject(
     identity: Operator, subject: SubjectPath, upload: UploadDep, session: WriteSessionDep,
     mapping: MappingDep,
     grasps: Annotated[str | None, Query(max_length=400, description="CSV only: the grasps "
                                         "held, in order, e.g. 24,14,27")] = None,
 ) -> SubjectCalibrationPublic:
     """Store the subject's own postures from a stream in which they held the named grasps in
-    order (open-hand rests between them allowed), replacing any earlier calibration."""
+    order (open-hand rests between them allowed), replacing any earlier calibration. Beyond
+    the schema, 422 unless the stream is as POST /recognitions takes it and holds as many
+    postures as grasps are named."""
     raw, fields = _parse(upload, CalibrationCreate)
     if fields is not None and grasps is not None:
         raise InvalidInput("grasps is given in both the body and the query; give it once",

@@ -39,7 +39,7 @@ async def plan(
 
 
 @router.get("/plan/samples", response_model=SamplesPublic)
-async def samples(
+async def sample_plans(
     snapshot: SnapshotDep,
     cache: CacheDep,
     request: Request,

@@ -10,7 +10,7 @@ from app.api.schemas import HyperparametersUpdate, PriorStrengthCreate
 from app.api.strict_json import StrictJsonRoute
 from app.db.repository import Hyperparameters
 from app.services import export, hyperparameters
-from app.services.export import ExportFormat
+from app.services.export import ExportFormat, PolicyExportPublic
 from app.services.planning import PolicyChoice
 
 router = APIRouter(tags=["policy"], route_class=StrictJsonRoute)
@@ -18,8 +18,10 @@ router = APIRouter(tags=["policy"], route_class=StrictJsonRoute)
 
 @router.get(
     "/policy/export",
-    response_class=Response,
-    responses={200: {"content": {t: {} for t in export.MEDIA_TYPES.values()}}},
+    response_model=PolicyExportPublic,
+    responses={200: {"description": "The tables in the format asked for", "content": {
+        export.MEDIA_TYPES["csv"]: {"schema": {"type": "string"}},
+        export.MEDIA_TYPES["npz"]: {"schema": {"type": "string", "format": "binary"}}}}},
 )
 def export_policy(
     snapshot: SnapshotDep,
@@ -37,7 +39,7 @@ def export_policy(
 
 
 @router.get("/settings", response_model=Hyperparameters)
-def read_settings(snapshot: SnapshotDep) -> Hyperparameters:
+def get_settings(snapshot: SnapshotDep) -> Hyperparameters:
     """Horizon, class probabilities and the default prior strength h_i."""
     return snapshot.hyperparameters
 
@@ -47,7 +49,8 @@ def update_settings(
     identity: Admin, body: HyperparametersUpdate, session: WriteSessionDep
 ) -> Hyperparameters:
     """Change the prior strengths (h_i, the robot's Beta prior), class probabilities, horizon
-    (the policy is rebuilt) or the query strategy of the Record queue and the advice."""
+    (the policy is rebuilt) or the query strategy of the Record queue and the advice. Beyond
+    the schema, 422 unless p_easy > p_complex (the settings left out count as stored)."""
     return hyperparameters.update(
         session=session, identity=identity, **body.model_dump(exclude_none=True)
     )
@@ -57,7 +60,7 @@ def update_settings(
 def set_prior_strength(
     identity: Admin, body: PriorStrengthCreate, session: WriteSessionDep, cache: CacheDep
 ) -> Response:
-    """Override h_i for one object, or for one parent set (state and goal)."""
+    """Override h_i for one object, or for one parent set (state and goal both given)."""
     hyperparameters.set_prior_strength(
         session=session,
         cache=cache,

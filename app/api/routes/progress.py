@@ -61,7 +61,7 @@ def changed_plans(
 
 
 @router.get("/subjects", response_model=list[SubjectCountPublic])
-def subjects(
+def subject_counts(
     session: ReadSessionDep, _reader: TokenHolder, object: KnownObjectFilter,
 ) -> list[SubjectCountPublic]:
     """Demonstrations per subject (standing and retracted), most first."""

@@ -23,7 +23,7 @@ StrategyFilter = Annotated[QueryStrategy | None, Query(
 
 
 @router.get("/queries", response_model=list[QueryPublic])
-def ranked_queries(
+def list_queries(
     snapshot: SnapshotDep,
     object: ObjectFilter = None,
     limit: Annotated[int, Query(ge=1, le=queries.MAX_LIMIT)] = 20,
@@ -48,7 +48,7 @@ async def next_query(
 
 
 @router.get("/entropy", response_model=list[ParentSetEntropyPublic])
-def entropy(
+def entropy_changes(
     snapshot: SnapshotDep, object: ObjectFilter = None,
 ) -> list[ParentSetEntropyPublic]:
     """H' per parent set under the initial and the learned policy (paper Fig. 8)."""

@@ -24,11 +24,12 @@ router = APIRouter(tags=["robot"], route_class=StrictJsonRoute)
 
 
 @router.post("/executions", response_model=ExecutionPublic, status_code=201)
-def record(
+def record_execution(
     identity: Executor, body: ExecutionCreate, session: WriteSessionDep, cache: CacheDep
 ) -> ExecutionPublic:
     """Store one attempt of the robot at from -> to with an object (robot, operator or admin
-    token); `policy=robot` learns p from it. A 201 means it is committed."""
+    token); `policy=robot` learns p from it. A 201 means it is committed. Beyond the schema,
+    422 unless from != to."""
     return robot.record(session=session, cache=cache, object_id=body.object,
                         start=body.from_grasp, end=body.to_grasp, success=body.success,
                         notes=body.notes, identity=identity)

@@ -42,7 +42,7 @@ def skip_query(
     identity: Operator, body: SkipCreate, session: WriteSessionDep, cache: CacheDep,
 ) -> SkipPublic:
     """Store why a query was not recorded for a subject (its lease, if any, stays until the
-    station gives it back)."""
+    station gives it back). Beyond the schema, 422 unless start != goal."""
     return skips.record(session=session, catalog=cache.current().catalog, object_id=body.object,
                         start=body.start, goal=body.goal, subject=body.subject,
                         reason=body.reason, notes=body.notes, identity=identity)
@@ -63,7 +63,7 @@ def list_skips(
 
 
 @router.get("/skips/export.csv", response_class=Response,
-            responses={200: {"content": {"text/csv": {}}}})
+            responses={200: {"content": {"text/csv": {"schema": {"type": "string"}}}}})
 def export_skips(
     session: ReadSessionDep, _reader: TokenHolder, object: KnownObjectFilter,
     subject_prefix: SubjectPrefixFilter = None, reason: ReasonFilter = None,

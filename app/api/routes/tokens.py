@@ -30,7 +30,7 @@ def list_tokens(_admin: Admin, session: ReadSessionDep) -> list[TokenPublic]:
     return auth.list_tokens(session)
 
 
-@router.delete("/{token_id}", response_model=TokenPublic, operation_id="revoke_token",
+@router.delete("/{token_id}", response_model=TokenPublic,
                responses=error_responses(404, 409))
 def revoke_token(
     identity: Admin, token_id: RecordId, session: WriteSessionDep,

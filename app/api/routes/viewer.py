@@ -56,21 +56,21 @@ def viewer_info(hub: HubDep) -> ViewerInfo:
 
 @router.post("/viewer/sessions", response_model=ViewerSessionCreated, status_code=201,
              responses=_NO_VIEWER_OR_SESSION)
-def create_session(hub: HubDep) -> ViewerSessionCreated:
+def create_viewer_session(hub: HubDep) -> ViewerSessionCreated:
     """A new view of the hand; embed /viewer/client/?websocket=ws://HOST:PORT/?sid=SESSION."""
     return viewer.create_session(hub)
 
 
 @router.get("/viewer/sessions/{session}", response_model=ViewStatusPublic,
             responses=_NO_VIEWER_OR_SESSION)
-def session_status(session: SessionId, hub: HubDep) -> ViewStatusPublic:
+def viewer_session(session: SessionId, hub: HubDep) -> ViewStatusPublic:
     """What the session shows, how many views are connected, how far playback is."""
     return viewer.status(hub, session)
 
 
 @router.post("/viewer/sessions/{session}/show", response_model=ViewStatusPublic,
              responses=_NO_VIEWER_OR_SESSION)
-def show(session: SessionId, body: ShowGrasp, hub: HubDep,
+def show_grasp(session: SessionId, body: ShowGrasp, hub: HubDep,
          snapshot: SnapshotDep) -> ViewStatusPublic:
     """Show one grasp, with the object in the hand."""
     return viewer.show(snapshot, hub, session=session, grasp=body.grasp, object_id=body.object)
@@ -78,7 +78,7 @@ def show(session: SessionId, body: ShowGrasp, hub: HubDep,
 
 @router.post("/viewer/sessions/{session}/play", response_model=ViewStatusPublic,
              responses=_NO_VIEWER_OR_SESSION)
-def play(session: SessionId, body: PlaySequence, hub: HubDep,
+def play_sequence(session: SessionId, body: PlaySequence, hub: HubDep,
          snapshot: SnapshotDep) -> ViewStatusPublic:
     """Play a grasp sequence by interpolating joint angles from grasp to grasp."""
     return viewer.play(snapshot, hub, session=session, grasps=body.grasps,
@@ -87,41 +87,42 @@ def play(session: SessionId, body: PlaySequence, hub: HubDep,
 
 @router.post("/viewer/sessions/{session}/pause", response_model=ViewStatusPublic,
              responses=_NO_VIEWER_OR_SESSION)
-def pause(session: SessionId, hub: HubDep) -> ViewStatusPublic:
+def pause_playback(session: SessionId, hub: HubDep) -> ViewStatusPublic:
     """Pause playback."""
     return viewer.pause(hub, session)
 
 
 @router.post("/viewer/sessions/{session}/resume", response_model=ViewStatusPublic,
              responses=_NO_VIEWER_OR_SESSION)
-def resume(session: SessionId, hub: HubDep) -> ViewStatusPublic:
+def resume_playback(session: SessionId, hub: HubDep) -> ViewStatusPublic:
     """Resume playback."""
     return viewer.resume(hub, session)
 
 
 @router.post("/viewer/sessions/{session}/step", response_model=ViewStatusPublic,
              responses=_NO_VIEWER_OR_SESSION)
-def step(session: SessionId, body: StepCommand, hub: HubDep) -> ViewStatusPublic:
+def step_playback(session: SessionId, body: StepCommand, hub: HubDep) -> ViewStatusPublic:
     """Pause and go to the next (1) or previous (-1) grasp of the sequence."""
     return viewer.step(hub, session, body.direction)
 
 
 @router.post("/viewer/sessions/{session}/camera", response_model=ViewStatusPublic,
              responses=_NO_VIEWER_OR_SESSION)
-def camera(session: SessionId, body: CameraCommand, hub: HubDep) -> ViewStatusPublic:
+def frame_camera(session: SessionId, body: CameraCommand, hub: HubDep) -> ViewStatusPublic:
     """Frame the camera on the hand and the object from a view: reset, palm, side or top."""
     return viewer.look(hub, session, body.view)
 
 
 @router.post("/viewer/sessions/{session}/speed", response_model=ViewStatusPublic,
              responses=_NO_VIEWER_OR_SESSION)
-def speed(session: SessionId, body: SpeedCommand, hub: HubDep) -> ViewStatusPublic:
+def set_speed(session: SessionId, body: SpeedCommand, hub: HubDep) -> ViewStatusPublic:
     """Set the playback speed (0.25 to 4; 1 holds each grasp 0.8 s and moves in 1 s)."""
     return viewer.set_speed(hub, session, body.speed)
 
 
 @router.get("/grasps/{grasp_id}/thumbnail.png", response_class=FileResponse,
-            responses={200: {"content": {"image/png": {}}}})
+            responses={200: {"content": {"image/png": {"schema": {
+                "type": "string", "format": "binary"}}}}})
 def grasp_thumbnail(
     grasp_id: GraspPath, snapshot: SnapshotDep, thumbnails: ThumbnailsDep,
     object: ObjectFilter = None,
