@@ -95,13 +95,13 @@ def test_a_generated_client_plans_claims_records_retracts_and_exports(
 
     # One enum per shared type: the object id, the policy, the plan order.
     ball = models.ObjectId.BALL
-    planned = plan.sync(client=client, start=24, goal=27, object_=ball, k=2,
-                        policy=models.PolicyName.LEARNED, order=models.PlanOrder.SUCCESS)
-    assert isinstance(planned, models.PlanPublic) and planned.sequences
-    assert planned.sequences[0].grasps[0] == 24 and planned.sequences[0].grasps[-1] == 27
-
     best = next_query.sync(client=client, object_=ball)
     assert isinstance(best, models.QueryPublic) and isinstance(best.score, float)
+    planned = plan.sync(client=client, start=best.start, goal=best.goal, object_=ball, k=2,
+                        policy=models.PolicyName.LEARNED, order=models.PlanOrder.SUCCESS)
+    assert isinstance(planned, models.PlanPublic) and planned.sequences, planned
+    assert planned.sequences[0].grasps[0] == best.start
+    assert planned.sequences[0].grasps[-1] == best.goal
 
     claimed = claim_query.sync(client=client, body=models.ClaimCreate(object_=ball,
                                                                       station="generated"))
