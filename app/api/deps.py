@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
+from datetime import UTC, datetime
 from typing import Annotated, TypeVar
 
 from fastapi import Depends, Request
@@ -28,6 +29,20 @@ async def get_settings_dep(request: Request) -> Settings:
 
 
 SettingsDep = Annotated[Settings, Depends(get_settings_dep)]
+
+
+def utc_now() -> datetime:
+    """The time now, in UTC."""
+    return datetime.now(UTC)
+
+
+async def get_clock() -> Callable[[], datetime]:
+    """The clock that times leases: the system's (a test overrides this dependency to move
+    time on without waiting for it)."""
+    return utc_now
+
+
+ClockDep = Annotated[Callable[[], datetime], Depends(get_clock)]
 
 
 async def get_cache(settings: SettingsDep) -> LabCache:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Collection
-from datetime import UTC, datetime, timedelta
+from datetime import datetime, timedelta
 
 from pydantic import BaseModel
 from sqlalchemy import delete, select, tuple_
@@ -31,18 +31,18 @@ class ClaimPublic(BaseModel):
 def claim(
     *, session: Session, cache: LabCache, identity: Identity | None, object_id: str | None,
     station: str = "", lease_seconds: int | None = None, default_lease_seconds: int,
+    now: datetime,
 ) -> ClaimPublic:
     """Lease the best query nobody holds for `lease_seconds` (default: the lab's
-    `default_lease_seconds`), by the lab's query strategy with the held ones counted as recorded
-    (`queries.ranked`): k stations get k queries chosen jointly. Expired leases no longer count.
-    The station is named after the token unless given."""
+    `default_lease_seconds`) from `now` on, by the lab's query strategy with the held ones
+    counted as recorded (`queries.ranked`): k stations get k queries chosen jointly. Leases
+    ended by `now` no longer count. The station is named after the token unless given."""
     station = clean_text(station or (identity.name if identity else ""), "station",
                          limit=MAX_NAME_LENGTH)
     lease_seconds = lease_seconds or default_lease_seconds
     if not 1 <= lease_seconds <= MAX_LEASE_SECONDS:
         raise InvalidInput(f"lease_seconds must be between 1 and {MAX_LEASE_SECONDS}",
                            ("body", "lease_seconds"))
-    now = datetime.now(UTC)
     session.execute(delete(QueryClaimRow).where(QueryClaimRow.expires_at <= now))
     held = sorted((o, s, g) for o, s, g in session.execute(
         select(QueryClaimRow.object_id, QueryClaimRow.state, QueryClaimRow.goal)))

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import sqlite3
-import time
 from concurrent.futures import ThreadPoolExecutor
+from datetime import UTC, datetime, timedelta
 
 import pytest
 from fastapi.testclient import TestClient
 from sqlalchemy import select
 
+from app.api.deps import get_clock
 from app.db.engine import session_scope
 from app.db.tables import QueryClaimRow
 from tests.conftest import POSTGRES_URL
@@ -103,11 +104,42 @@ def test_submission_releases_the_claim(client, database_url) -> None:
                                          "msg": f"no claim on ball {start} -> {goal}"}]
 
 
-def test_expired_claims_are_handed_out_again(client) -> None:
-    first = client.post(f"{API}/queries/claim", json={"object": "ball", "lease_seconds": 1})
-    time.sleep(1.1)
-    second = client.post(f"{API}/queries/claim", json={"object": "ball"})
-    assert first.json()["query"] == second.json()["query"]
+class Clock:
+    """A clock the test moves on by hand: leases end without waiting for them."""
+
+    def __init__(self) -> None:
+        self.now = datetime.now(UTC)
+
+    def __call__(self) -> datetime:
+        return self.now
+
+    def advance(self, seconds: float) -> None:
+        self.now += timedelta(seconds=seconds)
+
+
+@pytest.fixture
+def clock(client: TestClient) -> Clock:
+    clock = Clock()
+    client.app.dependency_overrides[get_clock] = lambda: clock
+    return clock
+
+
+def _claim(client: TestClient, **body: object) -> dict:
+    answer = client.post(f"{API}/queries/claim", json={"object": "ball", **body})
+    assert answer.status_code == 201, answer.text
+    return answer.json()
+
+
+def test_a_lease_holds_its_query_until_it_ends(client: TestClient, clock: Clock) -> None:
+    first = _claim(client, lease_seconds=60)
+    assert datetime.fromisoformat(first["expires_at"]) == clock.now + timedelta(seconds=60)
+    clock.advance(59)
+    other = _claim(client)["query"]
+    assert other != first["query"]  # still held, a second before its end
+    assert client.delete(f"{API}/queries/claims/ball/{other['start']}/{other['goal']}"
+                         ).status_code == 204
+    clock.advance(1)
+    assert _claim(client)["query"] == first["query"]  # ended: handed out again
 
 
 def test_manual_release(client) -> None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 from fastapi import APIRouter, Response
 
 from app.api.contract import error_responses, link
-from app.api.deps import CacheDep, Operator, SettingsDep, WriteSessionDep
+from app.api.deps import CacheDep, ClockDep, Operator, SettingsDep, WriteSessionDep
 from app.api.schemas import ClaimCreate, GraspPath, ObjectPath
 from app.api.strict_json import StrictJsonRoute
 from app.services import claims
@@ -24,6 +24,7 @@ def claim_query(
     session: WriteSessionDep,
     cache: CacheDep,
     settings: SettingsDep,
+    clock: ClockDep,
 ) -> ClaimPublic:
     """Lease the highest-ranked unclaimed query; released on submission or expiry."""
     return claims.claim(
@@ -34,6 +35,7 @@ def claim_query(
         station=body.station,
         lease_seconds=body.lease_seconds,
         default_lease_seconds=settings.claim_seconds,
+        now=clock(),
     )
 
 
