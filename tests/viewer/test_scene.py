@@ -9,7 +9,7 @@ import viser
 
 from app.viewer.postures import hand_object, posture
 from app.viewer.scene import OBJECT_OPACITY, HandScene
-from tests.viewer.clients import wait_for
+from tests.viewer.clients import PATIENCE_SECONDS, wait_for
 
 
 @pytest.fixture(scope="module")
@@ -62,7 +62,7 @@ def test_play_holds_each_grasp_and_runs_to_the_last(scene: HandScene) -> None:
     scene.play([22, 9, 29], "pen")
     # Three holds of 4 ms and two moves of 4 ms, a frame per ms: 21 frames.
     assert scene.frame_count == 21
-    assert scene.join(timeout=10)
+    assert scene.join(timeout=PATIENCE_SECONDS)
     assert scene.frame_index == 20 and scene.grasp_position == 2.0
     np.testing.assert_allclose(_cfg(scene), _expected(29, scene))
     assert not scene.playing
@@ -82,7 +82,7 @@ def test_playback_speed_is_bounded(scene: HandScene) -> None:
 def test_pause_step_resume(scene: HandScene) -> None:
     scene.play([1, 24], "ball", loop=True)
     scene.pause()
-    assert not scene.join(timeout=0.05) and not scene.playing
+    assert not scene.join(timeout=0) and not scene.playing  # paused, not ended
     before = scene.grasp_position
     scene.step_grasp()
     assert scene.grasp_position == min(np.floor(before) + 1, 1)
@@ -94,7 +94,7 @@ def test_pause_step_resume(scene: HandScene) -> None:
 
 def test_step_grasp_moves_between_the_grasps_of_the_sequence(scene: HandScene) -> None:
     scene.play([22, 9, 29], "pen")
-    assert scene.join(timeout=10)
+    assert scene.join(timeout=PATIENCE_SECONDS)
     assert scene.grasp_position == 2.0
     scene.step_grasp(-1)
     assert scene.grasp_position == 1.0 and scene.frame_index == 8  # the start of 9's hold
@@ -105,25 +105,34 @@ def test_step_grasp_moves_between_the_grasps_of_the_sequence(scene: HandScene) -
     scene.step_grasp()
     assert scene.grasp_position == 1.0
     scene.resume()  # playback that ended is resumed from where stepping left it
-    assert scene.join(timeout=10) and scene.frame_index == 20
+    assert scene.join(timeout=PATIENCE_SECONDS) and scene.frame_index == 20
 
 
 def test_pause_returns_once_no_frame_is_being_drawn(
     scene: HandScene, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    drawn: list[float] = []
+    drawn: list[int] = []
     update = scene.hand.update_cfg
 
     def slow_update(configuration: np.ndarray) -> None:  # a frame that takes 20 ms to send
         time.sleep(0.02)
         update(configuration)
-        drawn.append(time.monotonic())
+        drawn.append(len(drawn))
+
+    # The worker waits on this event for a resume: once it does, it draws nothing more.
+    held: list[bool] = []
+    wait_to_run = scene._running.wait
+
+    def wait_while_paused(timeout: float | None = None) -> bool:
+        held.append(not scene._running.is_set())
+        return wait_to_run(timeout)
 
     monkeypatch.setattr(scene.hand, "update_cfg", slow_update)
+    monkeypatch.setattr(scene._running, "wait", wait_while_paused)
     scene.play([1, 24, 29, 2], "ball", loop=True)
     wait_for(lambda: len(drawn) >= 3)
     scene.pause()
-    paused_at = time.monotonic()
-    time.sleep(0.1)
+    frames_at_pause = len(drawn)
+    wait_for(lambda: any(held))  # the worker came round to the pause
     assert not scene.playing
-    assert all(at <= paused_at for at in drawn), "a frame was drawn after pause() returned"
+    assert len(drawn) == frames_at_pause, "a frame was drawn after pause() returned"

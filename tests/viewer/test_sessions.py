@@ -21,7 +21,7 @@ from app.viewer.sessions import (
     live_connections,
     viser_client_dir,
 )
-from tests.viewer.clients import free_port, viser_client, wait_for
+from tests.viewer.clients import PATIENCE_SECONDS, free_port, viser_client, wait_for
 
 
 @pytest.fixture
@@ -107,9 +107,9 @@ def test_steps_without_a_sequence_change_nothing(hub: ViewerHub) -> None:
 def test_unknown_sessions_are_errors(hub: ViewerHub, server: viser.ViserServer) -> None:
     with pytest.raises(ViewerError, match="no viewer session"):
         hub.status("nope")
-    with viser_client(server.get_port(), "?sid=unknown"):
-        time.sleep(0.3)  # the stray client gets a notice, and no session appears
-    assert hub.session_count() == 0
+    with viser_client(server.get_port(), "?sid=unknown") as stray:
+        wait_for(lambda: stray.received("LabelMessage", "No session"))  # a notice, and
+    assert hub.session_count() == 0  # no session appears
 
 
 def test_start_refuses_a_busy_port() -> None:
@@ -227,4 +227,4 @@ def test_a_client_leaving_mid_playback_ends_it_quietly(server: viser.ViserServer
         wait_for(lambda: hub.status(session).playing)
     wait_for(lambda: hub.status(session).clients == 0)
     assert not hub.status(session).playing
-    assert scenes[0].join(timeout=10), "the playback thread did not end"
+    assert scenes[0].join(timeout=PATIENCE_SECONDS), "the playback thread did not end"
