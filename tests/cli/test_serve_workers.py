@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from tests.server import running_server
+from tests.viewer.clients import wait_for
 
 pytestmark = [
     pytest.mark.slow,
@@ -65,13 +66,30 @@ def _served(connection: socket.socket) -> bytes:
     return connection.recv(65536).split(b"\r\n", 1)[0]
 
 
+def _listening_workers(supervisor: int, port: int) -> dict[int, set[int]]:
+    """The supervisor's workers that listen on `port` now, with their listening sockets."""
+    listening = _sockets(port, "0A")
+    held = {}
+    for worker in _children(supervisor):
+        try:
+            inodes = _socket_inodes(worker) & listening
+        except OSError:  # ended meanwhile (multiprocessing's helpers come and go)
+            continue
+        if inodes:
+            held[worker] = inodes
+    return held
+
+
 def test_a_burst_of_connections_lands_on_both_workers(database_url: str) -> None:
     with running_server(database_url, workers=2, inhand_serve=True, timeout=180) as server:
         port = int(server.base_url.rsplit(":", 1)[1])
+        # The first worker's answer says nothing of the second: each is asked for its socket.
+        wait_for(lambda: len(_listening_workers(server.process.pid, port)) == 2, timeout=180)
+        held_sockets = _listening_workers(server.process.pid, port)
+        workers = list(held_sockets)
         listening = _sockets(port, "0A")
         assert len(listening) == 2  # one socket each; uvicorn alone shares one
-        workers = [w for w in _children(server.process.pid) if _socket_inodes(w) & listening]
-        assert len(workers) == 2
+        assert set().union(*held_sockets.values()) == listening
         connections = [socket.create_connection(("127.0.0.1", port)) for _ in range(CONNECTIONS)]
         try:
             assert {_served(c) for c in connections} == {b"HTTP/1.1 200 OK"}
@@ -88,6 +106,7 @@ def test_a_burst_of_connections_lands_on_both_workers(database_url: str) -> None
 def test_a_port_held_by_another_lab_is_refused(database_url: str) -> None:
     with running_server(database_url, workers=2, inhand_serve=True, timeout=180) as server:
         port = int(server.base_url.rsplit(":", 1)[1])
+        wait_for(lambda: len(_listening_workers(server.process.pid, port)) == 2, timeout=180)
         second = subprocess.run(
             [str(Path(sys.executable).parent / "inhand"), "serve", "--workers", "2",
              "--viewer-port", "0", "--port", str(port), "--database-url", database_url],
