@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import socket
 import subprocess
 import sys
@@ -25,17 +26,30 @@ def free_port() -> int:
 
 #: How long one readiness probe may take: a loaded machine answers the first requests slowly.
 PROBE_TIMEOUT_SECONDS = 10.0
+#: How long a server may take to be ready before the test fails: only a failing start waits
+#: this long (migrating, seeding and building the model on a machine loaded on every core).
+START_TIMEOUT_SECONDS = 300.0
 #: Fresh ports tried when another process took the free port before the server bound it.
 PORT_ATTEMPTS = 3
 
 
 @dataclass
 class ServerProcess:
-    """A started server: its base URL, process and log (its stdout and stderr)."""
+    """A started server: its base URL, process, log (its stdout and stderr) and the port of
+    its 3D viewer (0: none)."""
 
     base_url: str
     process: subprocess.Popen[bytes]
     log: Path
+    viewer_port: int = 0
+
+    @property
+    def admin_token(self) -> str:
+        """The local admin token in the link `inhand serve` printed."""
+        found = re.search(r"#token=(\S+)", self.log.read_text(errors="replace"))
+        if found is None:
+            raise RuntimeError(f"no token in the server's log:\n{self.log_tail()}")
+        return found.group(1)
 
     def kill(self) -> None:
         """SIGKILL: no shutdown hooks, no flushing, as in a power cut."""
@@ -51,29 +65,35 @@ class _PortTaken(Exception):
     """Another process bound the port between `free_port` and the server's own bind."""
 
 
-def start_server(database_url: str, *, workers: int = 1, timeout: float = 60.0,
-                 inhand_serve: bool = False) -> ServerProcess:
+def start_server(database_url: str, *, workers: int = 1,
+                 timeout: float = START_TIMEOUT_SECONDS, inhand_serve: bool = False,
+                 viewer: bool = False, env: dict[str, str] | None = None) -> ServerProcess:
     """Start the app on a free port and wait until it is ready: with uvicorn, or as the lab
-    does, with `inhand serve` (which also makes its local admin token). A port another process
-    took first is retried on a fresh one."""
+    does, with `inhand serve` (which also makes its local admin token), with the 3D viewer on
+    a free port of its own if `viewer`; `env` is added to the server's environment. A port
+    another process took first is retried on a fresh one."""
     for _ in range(PORT_ATTEMPTS):
         try:
             return _start_on_free_port(database_url, workers=workers, timeout=timeout,
-                                       inhand_serve=inhand_serve)
+                                       inhand_serve=inhand_serve, viewer=viewer, env=env or {})
         except _PortTaken:
             continue
     raise RuntimeError(f"{PORT_ATTEMPTS} free ports were taken before the server bound them")
 
 
 def _start_on_free_port(database_url: str, *, workers: int, timeout: float,
-                        inhand_serve: bool) -> ServerProcess:
+                        inhand_serve: bool, viewer: bool,
+                        env: dict[str, str]) -> ServerProcess:
     """One attempt of `start_server`: ready means uvicorn logged that it listens on the port
     (so the answers come from this process, not from another that holds the port) and
-    /healthz answers 200."""
+    /healthz answers 200 (the viewer, if any, starts before the app answers)."""
     port = free_port()
-    env = dict(os.environ, INHAND_DATABASE_URL=database_url, INHAND_VIEWER_PORT="0")
+    viewer_port = free_port() if viewer else 0
+    env = dict(os.environ, INHAND_DATABASE_URL=database_url,
+               INHAND_VIEWER_PORT=str(viewer_port), PYTHONUNBUFFERED="1", **env)
     command = ([str(Path(sys.executable).parent / "inhand"), "serve", "--port", str(port),
-                "--viewer-port", "0", "--workers", str(workers), "--database-url", database_url]
+                "--viewer-port", str(viewer_port), "--workers", str(workers),
+                "--database-url", database_url]
                if inhand_serve else
                [sys.executable, "-m", "uvicorn", "app.main:create_app", "--factory", "--host",
                 "127.0.0.1", "--port", str(port), "--workers", str(workers), "--log-level",
@@ -81,14 +101,14 @@ def _start_on_free_port(database_url: str, *, workers: int, timeout: float,
     log = Path(tempfile.mkstemp(prefix=f"inhand-server-{port}-", suffix=".log")[1])
     with log.open("wb") as output:
         process = subprocess.Popen(command, env=env, stdout=output, stderr=subprocess.STDOUT)
-    server = ServerProcess(f"http://127.0.0.1:{port}", process, log)
+    server = ServerProcess(f"http://127.0.0.1:{port}", process, log, viewer_port)
     listening = f"running on http://127.0.0.1:{port}"
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         if process.poll() is not None:
             tail = server.log_tail()
             log.unlink()
-            if "address already in use" in tail.lower():
+            if "address already in use" in tail.lower() or "cannot listen on" in tail:
                 raise _PortTaken(port)
             raise RuntimeError(f"server exited with {process.returncode}:\n{tail}")
         if listening in server.log_tail() and _healthy(server.base_url):
@@ -111,17 +131,19 @@ def _healthy(base_url: str) -> bool:
 
 @contextmanager
 def running_server(database_url: str, *, workers: int = 1, inhand_serve: bool = False,
-                   timeout: float = 60.0) -> Iterator[ServerProcess]:
-    """A server for the block; terminated afterwards, its log removed."""
+                   viewer: bool = False, env: dict[str, str] | None = None,
+                   timeout: float = START_TIMEOUT_SECONDS) -> Iterator[ServerProcess]:
+    """A server for the block (arguments as for `start_server`); terminated afterwards, its
+    log removed."""
     server = start_server(database_url, workers=workers, inhand_serve=inhand_serve,
-                          timeout=timeout)
+                          viewer=viewer, env=env, timeout=timeout)
     try:
         yield server
     finally:
         if server.process.poll() is None:
             server.process.terminate()
             try:
-                server.process.wait(timeout=10)
+                server.process.wait(timeout=20)
             except subprocess.TimeoutExpired:
                 server.kill()
         server.log.unlink(missing_ok=True)
