@@ -7,13 +7,10 @@ machine: the browser resolves no host but 127.0.0.1, and a request to any other 
 
 from __future__ import annotations
 
-import os
 import re
 import shutil
-import subprocess
-import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -25,7 +22,7 @@ from playwright.sync_api import Browser, Locator, Page, Playwright, sync_playwri
 from playwright.sync_api import Error as PlaywrightError
 
 from app.config import PROJECT_ROOT
-from tests.viewer.clients import free_port
+from tests.server import running_server
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = [
@@ -35,6 +32,9 @@ CHROMIUM_ARGS = [
     "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE 127.0.0.1",
 ]
 ARTIFACTS = PROJECT_ROOT / "artifacts" / "e2e"
+#: How long a browser test waits for a condition before it fails (only a failing test waits
+#: this long): software WebGL on a machine loaded on every core takes minutes.
+PATIENCE_SECONDS = 240.0
 LOOPBACK = re.compile(r"^(https?|wss?)://127\.0\.0\.1[:/]|^(data|blob|about):")
 
 
@@ -55,61 +55,29 @@ class Lab:
 
 @pytest.fixture(scope="session")
 def lab(sqlite_template: Path, tmp_path_factory: pytest.TempPathFactory) -> Iterator[Lab]:
+    """One `inhand serve` for every browser test of the session (each test makes what it
+    needs, and the lab's state is shared: assert on what a test did, not on totals)."""
     if not Path(CHROMIUM).exists():
         pytest.fail(f"{CHROMIUM} is missing: `make browser` installs Debian's chromium")
     home = tmp_path_factory.mktemp("e2e-lab")
     database = home / "lab.db"
     shutil.copyfile(sqlite_template, database)
-    port, viewer_port = free_port(), free_port()
-    log = home / "serve.log"
-    env = dict(os.environ, INHAND_CACHE_DIR=str(home / "cache"), PYTHONUNBUFFERED="1")
-    with log.open("wb") as out:
-        process = subprocess.Popen(
-            [sys.executable, "-c", "from app.cli import main; main()", "serve",
-             "--port", str(port), "--viewer-port", str(viewer_port),
-             "--database-url", f"sqlite:///{database}"],
-            env=env, stdout=out, stderr=subprocess.STDOUT, cwd=PROJECT_ROOT)
-    base_url = f"http://127.0.0.1:{port}"
-    try:
-        token = _wait_until_up(process, log, base_url)
-        with httpx.Client(base_url=f"{base_url}/api/v1", timeout=30,
-                          headers={"Authorization": f"Bearer {token}"}) as api:
-            yield Lab(base_url, viewer_port, token, api, log)
-    finally:
-        process.terminate()
-        try:
-            process.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait()
+    with running_server(f"sqlite:///{database}", inhand_serve=True, viewer=True,
+                        env={"INHAND_CACHE_DIR": str(home / "cache")}) as server:
+        with httpx.Client(base_url=f"{server.base_url}/api/v1", timeout=30,
+                          headers={"Authorization": f"Bearer {server.admin_token}"}) as api:
+            yield Lab(server.base_url, server.viewer_port, server.admin_token, api, server.log)
 
 
-def _wait_until_up(process: subprocess.Popen[bytes], log: Path, base_url: str) -> str:
-    """The admin token from the printed link, once /healthz answers."""
-    deadline = time.monotonic() + 90
-    while time.monotonic() < deadline:
-        if process.poll() is not None:
-            raise RuntimeError(f"inhand serve exited:\n{log.read_text()}")
-        found = re.search(r"#token=(\S+)", log.read_text())
-        if found:
-            try:
-                if httpx.get(f"{base_url}/api/v1/healthz", timeout=2).status_code == 200:
-                    return found.group(1)
-            except httpx.HTTPError:
-                pass
-        time.sleep(0.2)
-    raise RuntimeError(f"inhand serve did not come up:\n{log.read_text()}")
-
-
-# Per module, not per session: a test module that starts its own sync_playwright() cannot run
-# while another one is open in the same thread.
-@pytest.fixture(scope="module")
+# One driver and one browser for the session (a tab per test): a test module must not start
+# a sync_playwright() of its own, which cannot run while this one is open in the same thread.
+@pytest.fixture(scope="session")
 def playwright() -> Iterator[Playwright]:
     with sync_playwright() as driver:
         yield driver
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")
 def browser(playwright: Playwright) -> Iterator[Browser]:
     browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
     yield browser
@@ -186,32 +154,111 @@ def tab_to(page: Page, selector: str, limit: int = 120) -> None:
 def view_session(page: Page, selector: str = "#hand") -> str:
     """The viewer session of the page's 3D view, once its client has connected."""
     view = page.locator(f"{selector}[data-connected='true']")
-    view.wait_for(timeout=150_000)  # software WebGL on a loaded machine: minutes, at worst
+    view.wait_for(timeout=PATIENCE_SECONDS * 1000)  # software WebGL on a loaded machine
     return str(view.get_attribute("data-session"))
 
 
-def rendered_view(page: Page, name: str, *, timeout: float = 45.0) -> np.ndarray:
-    """Screenshot the 3D view, once its stand-in picture is gone, until the hand shows (WebGL
-    in SwiftShader takes real time)."""
-    page.locator("#hand[data-ready='true']").wait_for(timeout=90_000)
-    deadline = time.monotonic() + timeout
+@dataclass(frozen=True)
+class HandInView:
+    """The hand's skin in a picture of the 3D view: the share of pixels in its tones, the size
+    of their bounding box (its longer side over the picture's shorter one) and the box's
+    centre (x, y, in shares of the picture's width and height). Measured in shares of the
+    picture, so the same at any size and shape of the view."""
+
+    share: float
+    size: float
+    centre: tuple[float, float]
+
+    @property
+    def framed(self) -> bool:
+        """Whether the hand fills a good part of the view, away from its edges: what the
+        viewer's framing (app/viewer/framing.py) gives in a view of any size. A hand still
+        seen from the start-up camera, or cut by an edge, is not framed."""
+        return self.size >= 0.25 and all(0.2 <= c <= 0.8 for c in self.centre)
+
+
+def skin_mask(image: np.ndarray) -> np.ndarray:
+    """Which pixels are in the hand's skin tones: the hue of the URDF's skin and knuckle
+    materials (about 22-25 degrees; 18 lit pale from above) at any shade, saturated enough
+    to be told from the white background and grey parts. The objects' own colours fall
+    outside it: the key's gold (44 degrees), the book's red (3), the ball's yellow-green."""
+    r, g, b = image[..., 0], image[..., 1], image[..., 2]
+    span = r - b
+    hue = 60 * (g - b) / np.maximum(span, 1)  # HSV hue where r >= g >= b
+    return (r > g) & (g >= b) & (span >= 0.08 * r) & (r >= 80) & (hue >= 10) & (hue <= 35)
+
+
+def skin_share(image: np.ndarray) -> float:
+    """The share of pixels in the hand's skin tones."""
+    return float(skin_mask(image).mean())
+
+
+def hand_in_view(image: np.ndarray) -> HandInView:
+    """Where the hand shows in a picture of the 3D view (nothing: share and size 0). The box
+    leaves out the outermost 1% of skin pixels on each side: a stray pixel of skin tone
+    (anti-aliasing on an edge) does not stretch it."""
+    mask = skin_mask(image)
+    rows, columns = np.nonzero(mask)
+    if len(rows) == 0:
+        return HandInView(0.0, 0.0, (0.5, 0.5))
+    height, width = mask.shape
+    top, bottom = np.percentile(rows, [1, 99])
+    left, right = np.percentile(columns, [1, 99])
+    size = max(bottom - top, right - left) / min(height, width)
+    centre = ((left + right) / 2 / width, (top + bottom) / 2 / height)
+    return HandInView(float(mask.mean()), float(size), (float(centre[0]), float(centre[1])))
+
+
+def shows_framed_hand(image: np.ndarray) -> bool:
+    """Whether a picture of the 3D view shows the hand framed (`HandInView.framed`)."""
+    return hand_in_view(image).framed
+
+
+def drawn_share(image: np.ndarray) -> float:
+    """The share of pixels clearly off the view's white background."""
+    return float(((255 - image).max(axis=2) > 30).mean())
+
+
+def changed_share(a: np.ndarray, b: np.ndarray) -> float:
+    """The share of pixels that differ clearly between two pictures of one size."""
+    return float((np.abs(a - b).max(axis=2) > 40).mean())
+
+
+def shows_the_scene(image: np.ndarray) -> bool:
+    """Whether the 3D view drew its scene, whatever the object hides: more of it is off the
+    white background than its buttons make (about 0.5%; a phone and the hand behind it on
+    the Record page's wide strip, about 7%)."""
+    return drawn_share(image) > 0.03
+
+
+def rendered_view(page: Page, name: str, *,
+                  until: Callable[[np.ndarray], bool] = shows_framed_hand,
+                  steady: bool = False) -> np.ndarray:
+    """The picture of the page's 3D view (saved under artifacts/e2e/), once its stand-in
+    picture is gone and `until(picture)` holds: by default, once it shows the hand framed;
+    if `steady`, once it also equals the picture before it (the camera stopped moving).
+    WebGL in SwiftShader draws in its own time, so the view is looked at again until then,
+    and the test fails only if it never does within PATIENCE_SECONDS."""
+    page.locator("#hand[data-ready='true']").wait_for(timeout=PATIENCE_SECONDS * 1000)
+    deadline = time.monotonic() + PATIENCE_SECONDS
     ARTIFACTS.mkdir(parents=True, exist_ok=True)
     path = ARTIFACTS / f"{name}.png"
+    previous = None
     while True:
         # A clip of the page, not an element screenshot: that waits for the element to be
         # "stable" over animation frames, which a page busy with software WebGL rarely gives.
         page.screenshot(path=str(path), clip=page.locator("#hand .viewer-frame").bounding_box())
         image = pixels(path)
-        skin = skin_share(image)
-        if skin > 0.01 or time.monotonic() > deadline:
+        still = previous is not None and previous.shape == image.shape and changed_share(
+            image, previous) < 0.002
+        if until(image) and (still or not steady):
             return image
-        time.sleep(1.0)
-
-
-def skin_share(image: np.ndarray) -> float:
-    """The share of pixels in the hand's skin tones (the URDF's skin material, shaded)."""
-    r, g, b = image[..., 0], image[..., 1], image[..., 2]
-    return float(((r > g + 15) & (g > b + 5) & (r > 120) & (r - b > 35)).mean())
+        if time.monotonic() > deadline:
+            raise AssertionError(f"the 3D view never became what {until.__name__} asks"
+                                 f"{' and steady' if steady else ''} in {PATIENCE_SECONDS} s:"
+                                 f" {hand_in_view(image)} ({path})")
+        previous = image
+        time.sleep(0.5)
 
 
 def assert_no_sideways_scroll(page: Page) -> None:

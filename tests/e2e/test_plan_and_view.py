@@ -5,18 +5,20 @@ from __future__ import annotations
 
 import time
 
-import numpy as np
 import pytest
 from playwright.sync_api import Browser, Page, expect
 
 from tests.e2e.conftest import (
+    PATIENCE_SECONDS,
     Lab,
     PageWatch,
     assert_no_sideways_scroll,
+    changed_share,
     open_page,
     rendered_view,
     screenshot,
-    skin_share,
+    shows_framed_hand,
+    shows_the_scene,
     view_session,
 )
 
@@ -27,8 +29,8 @@ def _status(lab: Lab, session: str) -> dict:
     return lab.api.get(f"/viewer/sessions/{session}").json()
 
 
-def _wait(lab: Lab, session: str, condition, timeout: float = 30.0) -> dict:  # type: ignore[no-untyped-def]
-    deadline = time.monotonic() + timeout
+def _wait(lab: Lab, session: str, condition) -> dict:  # type: ignore[no-untyped-def]
+    deadline = time.monotonic() + PATIENCE_SECONDS
     while True:
         status = _status(lab, session)
         if condition(status):
@@ -36,10 +38,6 @@ def _wait(lab: Lab, session: str, condition, timeout: float = 30.0) -> dict:  # 
         assert time.monotonic() < deadline, f"viewer never reached the state: {status}"
         time.sleep(0.2)
 
-
-def _changed(a: np.ndarray, b: np.ndarray) -> float:
-    """The share of pixels that differ clearly between two screenshots."""
-    return float((np.abs(a - b).max(axis=2) > 40).mean())
 
 
 def test_plan_play_pause_and_step_a_sequence(page: Page, lab: Lab) -> None:
@@ -53,7 +51,7 @@ def test_plan_play_pause_and_step_a_sequence(page: Page, lab: Lab) -> None:
     assert [[int(g) for g in grasps] for grasps in shown] == [s["grasps"] for s in api_plan]
     session = view_session(page)
     # The view's start-up (software WebGL here) runs on the page's thread: wait for its picture.
-    rendered_view(page, "plan-view-start", timeout=20)
+    rendered_view(page, "plan-view-start")
     longest = max(range(3), key=lambda k: len(api_plan[k]["grasps"]))
     grasps = api_plan[longest]["grasps"]
     page.locator(f"[data-play='{longest}']").click()
@@ -95,7 +93,7 @@ def test_plan_play_pause_and_step_a_sequence(page: Page, lab: Lab) -> None:
 def test_errors_of_the_plan_form_appear_next_to_the_field(page: Page, lab: Lab) -> None:
     page.goto(lab.page_url("/plan.html"))
     view_session(page)  # the embedded viewer's start-up shares the page's thread: let it finish
-    rendered_view(page, "plan-errors-view", timeout=20)
+    rendered_view(page, "plan-errors-view", until=shows_the_scene)
     page.fill("#k", "99")
     page.click("button[type='submit']")
     error = page.locator("[data-error-for='k']")
@@ -116,17 +114,20 @@ def test_two_pages_with_two_objects_keep_separate_views(
         _wait(lab, pen_session, lambda s: s["command"]["object"] == "pen")
         _wait(lab, ball_session, lambda s: s["command"]["object"] == "ball")
         ball_before = rendered_view(ball, "two-pages-ball-before")
+        pen_before = rendered_view(pen, "two-pages-pen-before")
         pen.locator("[data-play='0']").click()
         _wait(lab, pen_session, lambda s: s["command"]["kind"] == "sequence")
-        pen_view = rendered_view(pen, "two-pages-pen")
-        time.sleep(1.5)  # were the views shared, the ball page would now move too
+        # The pen's hand drawn moving on its page: were the views shared, the ball page would
+        # have been sent the same frames.
+        pen_view = rendered_view(pen, "two-pages-pen",
+                                 until=lambda image: changed_share(image, pen_before) > 0.01)
         ball_after = rendered_view(ball, "two-pages-ball-after")
         ball_status = _status(lab, ball_session)
         assert ball_status["command"] == {"kind": "grasp", "grasps": [11], "object": "ball",
                                           "loop": False}
         assert ball_status["clients"] == 1 and _status(lab, pen_session)["clients"] == 1
-        assert _changed(ball_before, ball_after) < 0.002  # the ball's hand did not move
-        assert _changed(pen_view, ball_after) > 0.01  # and the two views differ
+        assert changed_share(ball_before, ball_after) < 0.002  # the ball's hand did not move
+        assert changed_share(pen_view, ball_after) > 0.01  # and the two views differ
     finally:
         pen.close()
         ball.close()
@@ -135,9 +136,7 @@ def test_two_pages_with_two_objects_keep_separate_views(
 def test_the_canvas_renders_the_hand(page: Page, lab: Lab) -> None:
     page.goto(lab.page_url("/plan.html?start=13&goal=26&object=ball&k=1"))
     view_session(page)
-    image = rendered_view(page, "plan-view")
-    assert image.std() > 12, "the 3D view is blank"
-    assert skin_share(image) > 0.01, "no hand in the 3D view"
+    rendered_view(page, "plan-view", until=shows_framed_hand)  # fails if it never shows
 
 
 def _shown_sequences(page: Page) -> list[list[int]]:

@@ -12,7 +12,8 @@ from tests.e2e.conftest import (
     choose_object,
     rendered_view,
     screenshot,
-    skin_share,
+    shows_framed_hand,
+    shows_the_scene,
     tab_to,
     view_session,
 )
@@ -30,7 +31,8 @@ def test_a_demonstration_recorded_with_the_keyboard_alone(page: Page, lab: Lab) 
     page.goto(lab.page_url("/"))
     page.locator("#query[data-start]").wait_for()
     view_session(page)
-    rendered_view(page, "record-query-view", timeout=10)
+    rendered_view(page, "record-query-view", until=shows_the_scene)  # any object: it may hide
+    # the hand
     page.evaluate("document.activeElement?.blur()")  # from the top of the page, by Tab alone
     tab_to(page, "#object-choice")
     page.keyboard.type("Ball")  # type-ahead picks the option, the queue follows
@@ -51,7 +53,7 @@ def test_a_demonstration_recorded_with_the_keyboard_alone(page: Page, lab: Lab) 
         page.keyboard.press("Enter")
     expect(page.locator("#sequence li")).to_have_count(len(plan))
     expect(page.locator("#sequence-note")).to_have_text("Ready to record.")
-    rendered_view(page, "record-keyboard-view", timeout=15)  # the grasp typed last, on the hand
+    rendered_view(page, "record-keyboard-view")  # the grasp typed last, on the hand
     screenshot(page, "record-page")  # docs/record-page.png is a copy of this one
     page.keyboard.press("Control+Enter")  # records from the search field
 
@@ -93,11 +95,9 @@ def test_the_page_shows_the_hand_and_errors_beside_their_field(page: Page, lab: 
     page.select_option("#object-choice", "ball")  # a small object: the hand stays in view
     page.locator("#query[data-object='ball']").wait_for()
     view_session(page)
-    image = rendered_view(page, "record-view")
-    assert image.std() > 12, "the 3D view is blank"
-    # The Record page's view is a wide strip (about 3:1, the Plan page's 4:3.4): the hand
-    # covers a smaller share of it.
-    assert skin_share(image) > 0.005, "no hand in the 3D view"
+    # The hand framed in the Record page's wide strip (about 3:1, the Plan page's 4:3.4):
+    # rendered_view waits for it, and fails if it never comes.
+    rendered_view(page, "record-view", until=shows_framed_hand)
     page.fill("#subject", "")
     page.click("#submit")
     expect(page.locator("[data-error-for='subject']")).to_be_visible()

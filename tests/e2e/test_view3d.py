@@ -13,12 +13,16 @@ from playwright.sync_api import Browser, Page, expect
 
 from tests.e2e.conftest import (
     ARTIFACTS,
+    PATIENCE_SECONDS,
     Lab,
     PageWatch,
+    changed_share,
+    drawn_share,
     open_page,
     pixels,
     rendered_view,
     screenshot,
+    shows_framed_hand,
     skin_share,
     view_session,
 )
@@ -32,13 +36,10 @@ def _status(lab: Lab, session: str) -> dict:
     return lab.api.get(f"/viewer/sessions/{session}").json()
 
 
-def _changed(a: np.ndarray, b: np.ndarray) -> float:
-    return float((np.abs(a - b).max(axis=2) > 40).mean())
+def _fingers_show(image: np.ndarray) -> bool:
+    """Whether some of the hand keeps its skin's tone in the picture (a book before it)."""
+    return skin_share(image) > 0.001
 
-
-def _drawn(image: np.ndarray) -> float:
-    """The share of pixels clearly off the view's white background."""
-    return float(((255 - image).max(axis=2) > 30).mean())
 
 
 @pytest.mark.parametrize(("width", "height"), SIZES)
@@ -49,16 +50,16 @@ def test_a_book_leaves_the_fingers_visible_and_viser_adds_nothing(
     try:
         page.goto(lab.page_url("/plan.html?start=3&goal=16&object=book&k=2"))
         view_session(page)
-        image = rendered_view(page, f"view3d-book-{width}x{height}", timeout=5)
+        # The fingers show above and through the translucent book (the palm behind it is
+        # tinted: few pixels keep the skin's own tone).
+        image = rendered_view(page, f"view3d-book-{width}x{height}", until=_fingers_show)
         frame = page.frame_locator("#hand iframe")
         # viser's software-WebGL notice and its "Connected" panel: in the page, never shown.
         expect(frame.locator("[data-testid='floating-panel']")).to_be_hidden()
         notice = frame.locator("#webgl-software-rendering")  # SwiftShader here: it is there
         expect(notice).to_have_count(1)
         expect(notice).to_be_hidden()
-        # The fingers show above and through the translucent book (the palm behind it is
-        # tinted: few pixels keep the skin's own tone).
-        assert skin_share(image) > 0.001, "the book hides the hand"
+        assert _fingers_show(image), "the book hides the hand"
         expect(page.locator("#hand .viewer-caption")).to_have_text("Medium Wrap (3), book.")
         screenshot(page, f"view3d-plan-book-{width}x{height}")
     finally:
@@ -70,19 +71,28 @@ def test_camera_views_frame_the_hand_from_their_side(page: Page, lab: Lab) -> No
     # A pen leaves the skin's own tone on most of the hand (a mug tints the fingers behind it).
     page.goto(lab.page_url("/plan.html?start=24&goal=20&object=pen&k=2"))
     session = view_session(page)
-    pictures = {"reset": rendered_view(page, "view3d-view-reset")}
+    before = rendered_view(page, "view3d-view-first")
+    pictures = {}
     for view in ("palm", "side", "top", "reset"):
         with page.expect_response(lambda r: r.url.endswith("/camera")):
             page.locator(f"#hand [data-view='{view}']").click()
-        time.sleep(1.5)  # the client draws the new camera
-        image = rendered_view(page, f"view3d-view-{view}")
-        # Lit from above the skin turns pale: count what is drawn over the white background.
-        assert _drawn(image) > 0.05, f"nothing drawn from the {view} view"
-        if view != "reset":
-            assert _changed(image, pictures["reset"]) > 0.02, f"the {view} view is the default"
-        pictures[view] = image
-    # Reset comes back to the first framing.
-    assert _changed(pictures["reset"], rendered_view(page, "view3d-view-reset-again")) < 0.02
+
+        def seen_from_its_side(image: np.ndarray, before: np.ndarray = before) -> bool:
+            """The client drew the new camera: something, and not the view before it."""
+            return drawn_share(image) > 0.05 and changed_share(image, before) > 0.02
+
+        pictures[view] = before = rendered_view(page, f"view3d-view-{view}",
+                                                until=seen_from_its_side, steady=True)
+    for view in ("palm", "side", "top"):
+        assert changed_share(pictures[view], pictures["reset"]) > 0.02, f"{view} is the default"
+    # A view is the same from wherever the camera was: the palm's again, from the reset view.
+    with page.expect_response(lambda r: r.url.endswith("/camera")):
+        page.locator("#hand [data-view='palm']").click()
+
+    def the_palm_view_again(image: np.ndarray) -> bool:
+        return changed_share(image, pictures["palm"]) < 0.02
+
+    rendered_view(page, "view3d-view-palm-again", until=the_palm_view_again, steady=True)
     assert _status(lab, session)["clients"] == 1
 
 
@@ -99,7 +109,7 @@ def test_playback_holds_each_grasp_at_the_speed_chosen(page: Page, lab: Lab) -> 
     names = {g["id"]: g["name"] for g in lab.api.get("/grasps").json()}
     page.locator("[data-play='0']").click()
     held, moving, samples = set(), 0, 0
-    deadline = time.monotonic() + 60
+    deadline = time.monotonic() + PATIENCE_SECONDS
     while time.monotonic() < deadline:
         status = _status(lab, session)
         if status["command"]["kind"] == "sequence":
@@ -155,13 +165,13 @@ def test_the_page_shows_its_content_before_the_view_and_time_to_first_hand(
         page.add_init_script(MILESTONES)
         started = time.monotonic()
         page.goto(lab.page_url(path))
-        page.locator("#hand[data-ready='true']").wait_for(timeout=180_000)
+        page.locator("#hand[data-ready='true']").wait_for(timeout=PATIENCE_SECONDS * 1000)
         first_hand = None  # the first screenshot of the 3D view with the hand's skin in it
-        while first_hand is None and time.monotonic() - started < 180:
+        while first_hand is None and time.monotonic() - started < PATIENCE_SECONDS:
             box = page.locator("#hand .viewer-frame").bounding_box()
             shot = ARTIFACTS / "view3d-first-hand.png"
             page.screenshot(path=str(shot), clip=box)
-            if skin_share(pixels(shot)) > 0.005:
+            if shows_framed_hand(pixels(shot)):
                 first_hand = time.monotonic() - started
         seen = {name: at / 1000 for name, at in page.evaluate("window.__seen").items()}
         if first_hand is not None:
