@@ -4,8 +4,12 @@ VENV := .venv
 BIN := $(VENV)/bin
 
 POSTGRES_TEST_URL ?= postgresql+psycopg://postgres@127.0.0.1:5432/test
+#: pytest-xdist workers for the tests without a browser (auto: one per core).
+WORKERS ?= auto
+#: What test-under-load runs beside the CPU hog (e.g. UNDER_LOAD="bash .ci/run").
+UNDER_LOAD ?= $(MAKE) test
 
-.PHONY: serve test test-fast test-postgres lint bench fuzz browser clean
+.PHONY: serve test test-fast test-postgres test-under-load lint bench fuzz browser stress-ng clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -25,14 +29,26 @@ serve: $(VENV)/.runtime  ## set up and run the app on the embedded SQLite defaul
 browser:  ## Debian's chromium for the browser tests (Playwright cannot download one here)
 	@command -v chromium >/dev/null || (apt-get update && apt-get install -y chromium)
 
-test: $(VENV)/.dev browser  ## set up and pass the whole test suite
-	$(BIN)/pytest
+stress-ng:  ## Debian's stress-ng, the CPU hog of test-under-load
+	@command -v stress-ng >/dev/null || (apt-get update && apt-get install -y stress-ng)
+
+# The browser tests share one server and one browser, in one xdist worker of their own
+# (tests/conftest.py groups them); the other tests spread over the remaining workers.
+test: $(VENV)/.dev browser  ## set up and pass the whole test suite (docs/testing.md)
+	$(BIN)/pytest -n $(WORKERS) --dist loadgroup
 
 test-fast: $(VENV)/.dev  ## the suite without browser and slow tests
-	$(BIN)/pytest -m "not e2e and not slow"
+	$(BIN)/pytest -n $(WORKERS) -m "not e2e and not slow"
 
 test-postgres: $(VENV)/.dev  ## the suite (without the browser) against PostgreSQL
-	INHAND_TEST_DATABASE_URL=$(POSTGRES_TEST_URL) $(BIN)/pytest -m "not e2e"
+	INHAND_TEST_DATABASE_URL=$(POSTGRES_TEST_URL) $(BIN)/pytest -n $(WORKERS) -m "not e2e"
+
+# One shell for the recipe: the hog (a worker per core, ended with this recipe whatever the
+# outcome, and after 3 hours at the latest) runs beside the tests, whose exit code is kept.
+test-under-load: $(VENV)/.dev browser stress-ng  ## make test with a CPU hog on every core beside it
+	stress-ng --cpu 0 --timeout 3h --quiet & hog=$$!; \
+	trap 'kill $$hog; wait $$hog' EXIT; \
+	$(UNDER_LOAD)
 
 lint: $(VENV)/.dev
 	$(BIN)/ruff check app tests bench

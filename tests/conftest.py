@@ -20,6 +20,16 @@ from app.services.auth import create_token
 from app.services.setup import prepare_database
 
 POSTGRES_URL = os.environ.get("INHAND_TEST_DATABASE_URL")
+#: The pytest-xdist group of the browser tests (`--dist loadgroup`, as `make test` runs).
+BROWSER_GROUP = "browser"
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """The browser tests share one `inhand serve` and one chromium (tests/e2e/conftest.py):
+    under pytest-xdist they all run in one worker, beside the others."""
+    for item in items:
+        if item.get_closest_marker("e2e") is not None:
+            item.add_marker(pytest.mark.xdist_group(BROWSER_GROUP))
 
 
 @pytest.fixture(scope="session")
