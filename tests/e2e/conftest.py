@@ -224,6 +224,18 @@ def changed_share(a: np.ndarray, b: np.ndarray) -> float:
     return float((np.abs(a - b).max(axis=2) > 40).mean())
 
 
+def silhouette(image: np.ndarray) -> np.ndarray:
+    """Which pixels show anything over the view's white background, however pale: where the
+    scene is, whatever its lighting (the first frames are lit paler than later ones)."""
+    return (255 - image).max(axis=2) > 10
+
+
+def moved_share(a: np.ndarray, b: np.ndarray) -> float:
+    """The share of pixels inside the scene in one picture and outside it in the other: what
+    moved between them, blind to a change of lighting."""
+    return float((silhouette(a) != silhouette(b)).mean())
+
+
 def shows_the_scene(image: np.ndarray) -> bool:
     """Whether the 3D view drew its scene, whatever the object hides: more of it is off the
     white background than its buttons make (about 0.5%; a phone and the hand behind it on

@@ -14,6 +14,7 @@ from tests.e2e.conftest import (
     PageWatch,
     assert_no_sideways_scroll,
     changed_share,
+    moved_share,
     open_page,
     rendered_view,
     screenshot,
@@ -120,13 +121,13 @@ def test_two_pages_with_two_objects_keep_separate_views(
         # The pen's hand drawn moving on its page: were the views shared, the ball page would
         # have been sent the same frames.
         pen_view = rendered_view(pen, "two-pages-pen",
-                                 until=lambda image: changed_share(image, pen_before) > 0.01)
+                                 until=lambda image: moved_share(image, pen_before) > 0.01)
         ball_after = rendered_view(ball, "two-pages-ball-after")
         ball_status = _status(lab, ball_session)
         assert ball_status["command"] == {"kind": "grasp", "grasps": [11], "object": "ball",
                                           "loop": False}
         assert ball_status["clients"] == 1 and _status(lab, pen_session)["clients"] == 1
-        assert changed_share(ball_before, ball_after) < 0.002  # the ball's hand did not move
+        assert moved_share(ball_before, ball_after) < 0.002  # the ball's hand did not move
         assert changed_share(pen_view, ball_after) > 0.01  # and the two views differ
     finally:
         pen.close()

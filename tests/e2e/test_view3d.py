@@ -16,8 +16,8 @@ from tests.e2e.conftest import (
     PATIENCE_SECONDS,
     Lab,
     PageWatch,
-    changed_share,
     drawn_share,
+    moved_share,
     open_page,
     pixels,
     rendered_view,
@@ -79,18 +79,18 @@ def test_camera_views_frame_the_hand_from_their_side(page: Page, lab: Lab) -> No
 
         def seen_from_its_side(image: np.ndarray, before: np.ndarray = before) -> bool:
             """The client drew the new camera: something, and not the view before it."""
-            return drawn_share(image) > 0.05 and changed_share(image, before) > 0.02
+            return drawn_share(image) > 0.05 and moved_share(image, before) > 0.02
 
         pictures[view] = before = rendered_view(page, f"view3d-view-{view}",
                                                 until=seen_from_its_side, steady=True)
     for view in ("palm", "side", "top"):
-        assert changed_share(pictures[view], pictures["reset"]) > 0.02, f"{view} is the default"
+        assert moved_share(pictures[view], pictures["reset"]) > 0.02, f"{view} is the default"
     # A view is the same from wherever the camera was: the palm's again, from the reset view.
     with page.expect_response(lambda r: r.url.endswith("/camera")):
         page.locator("#hand [data-view='palm']").click()
 
     def the_palm_view_again(image: np.ndarray) -> bool:
-        return changed_share(image, pictures["palm"]) < 0.02
+        return moved_share(image, pictures["palm"]) < 0.005
 
     rendered_view(page, "view3d-view-palm-again", until=the_palm_view_again, steady=True)
     assert _status(lab, session)["clients"] == 1
