@@ -24,6 +24,14 @@ POSTGRES_URL = os.environ.get("INHAND_TEST_DATABASE_URL")
 BROWSER_GROUP = "browser"
 
 
+def pytest_sessionfinish(session: pytest.Session) -> None:
+    """Drop the session's PostgreSQL databases before pytest-xdist may end this worker."""
+    if POSTGRES_URL:
+        from tests.postgres import finish
+
+        finish()
+
+
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     """The browser tests share one `inhand serve` and one chromium (tests/e2e/conftest.py):
     under pytest-xdist they all run in one worker, beside the others."""

@@ -2,12 +2,12 @@
 copied with CREATE DATABASE ... TEMPLATE for every test and dropped after it.
 
 The template and the copies carry a random suffix, so several test sessions (a developer's and
-CI's, say) can share one server without touching each other's databases.
+CI's, or pytest-xdist's workers) can share one server without touching each other's databases.
+`finish` drops what is left at the end of a session (tests/conftest.py calls it).
 """
 
 from __future__ import annotations
 
-import atexit
 import os
 import sys
 import uuid
@@ -81,19 +81,34 @@ def drop_database_soon(url: str, name: str) -> None:
     _dropper.submit(_drop, url, name).add_done_callback(_report_failed_drop)
 
 
+#: (server URL, name) of the templates this process made, dropped by `finish`.
+_templates: list[tuple[str, str]] = []
+
+
 @lru_cache(maxsize=4)
 def template_database(url: str) -> str:
     """The name of this session's migrated and seeded template on the server of `url`, built on
-    first use and dropped when the process exits."""
+    first use and dropped by `finish`."""
     name = f"{DATABASE_PREFIX}template_{uuid.uuid4().hex[:12]}"
     try:
         template_url = create_database(url, name)
     except OperationalError as error:
         raise RuntimeError(f"PostgreSQL for the tests is unreachable at {url}") from error
-    atexit.register(drop_database, url, name)
+    _templates.append((url, name))
     prepare_database(template_url)
     get_engine(template_url).dispose()  # a template must have no connections when copied
     return name
+
+
+def finish() -> None:
+    """At the end of a test session: wait for the queued drops, then drop this process's
+    templates. Not left to the interpreter's exit: pytest-xdist kills a worker still busy 10 s
+    after its session ends, and a loaded server's queued drops (a second or two each) left
+    their databases and the templates behind."""
+    _dropper.shutdown(wait=True)
+    while _templates:
+        drop_database(*_templates.pop())
+    template_database.cache_clear()
 
 
 def fresh_postgres_lab(url: str) -> Iterator[str]:
