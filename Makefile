@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 
 POSTGRES_TEST_URL ?= postgresql+psycopg://postgres@127.0.0.1:5432/test
-#: pytest-xdist workers for the tests without a browser (auto: one per core).
+#: pytest-xdist workers (auto: one per core; in make test the browser tests take one).
 WORKERS ?= auto
 #: What test-under-load runs beside the CPU hog (e.g. UNDER_LOAD="bash .ci/run").
 UNDER_LOAD ?= $(MAKE) test
