@@ -1,6 +1,7 @@
-"""`inhand simulate`, `inhand experiment paper-ball` and `inhand experiment plan-orders`: the
-active-learning loop measured against simulated subjects and the paper's ball experiment (IV),
-on the seed model, and how the plan orders compare on a lab (II-D)."""
+"""`inhand simulate`, `inhand experiment paper-ball|inference|plan-orders`: the active-learning
+loop measured against simulated subjects, the paper's ball experiment (IV) and the inference of
+success probabilities from demonstrations (V) on the seed model, and how the plan orders compare
+on a lab (II-D)."""
 
 from __future__ import annotations
 
@@ -23,13 +24,23 @@ from app.cli.common import (
 from app.cli.model_commands import PolicyOption
 from app.figures.experiments import draw_entropy_changes, draw_learning_curves, draw_plan_changes
 from app.model.experiment import PAPER_SUBJECTS
+from app.model.inference import SuccessPrior
+from app.model.inference_simulation import HiddenSuccessSettings
 from app.model.simulation import PopulationSettings
 from app.model.stopping import DEFAULT_STOP_THRESHOLD
 from app.model.strategies import PAPER_BATCH, STRATEGY_NAMES
 from app.services import experiments, planning
-from app.services.experiments import CAMPAIGN, DEFAULT_STRATEGIES, SeedLab, SimulationSettings
+from app.services.experiments import (
+    CAMPAIGN,
+    DEFAULT_STRATEGIES,
+    InferenceSettings,
+    SeedLab,
+    SimulationSettings,
+)
 
 _DEFAULT_POPULATION = PopulationSettings()
+_DEFAULT_HIDDEN = HiddenSuccessSettings()
+_DEFAULT_PRIOR = SuccessPrior()
 
 
 def simulate(
@@ -151,6 +162,78 @@ def paper_ball(
                    f"{_chain(change['after']['grasps'])}")
     typer.echo(f"wrote {output / 'paper_ball.json'}, {output / 'fig8_entropy.png'}, "
                f"{output / 'fig9_plans.png'}")
+
+
+@experiment_app.command("inference")
+def inference(
+    object_id: Annotated[str, typer.Option("--object", help="Object id.")] = "ball",
+    recordings: Annotated[list[int] | None, typer.Option(
+        "--recordings", help="Recordings after which p is inferred, repeatable "
+        "[default: 0, 100, 300, 1000].", show_default=False, min=0)] = None,
+    subjects: Annotated[int, typer.Option(help="Simulated subjects.", min=1)] = 5,
+    seeds: Annotated[int, typer.Option(help="Hidden p_true and populations.", min=1)] = 5,
+    moved: Annotated[float, typer.Option(
+        help="Fraction of possible transitions p_true moves off their class.",
+        min=0.0, max=1.0)] = _DEFAULT_HIDDEN.moved,
+    opened: Annotated[float, typer.Option(
+        help="Fraction of impossible transitions between the object's grasps p_true makes "
+        "possible.", min=0.0, max=1.0)] = _DEFAULT_HIDDEN.opened,
+    prior_strength: Annotated[float, typer.Option(
+        help="Imaginary trials behind the expert's class of each p.",
+        min=1e-6)] = _DEFAULT_PRIOR.strength,
+    expert_doubt: Annotated[float, typer.Option(
+        help="Prior chance that the expert's class of a transition is wrong.",
+        min=0.0, max=0.99)] = _DEFAULT_PRIOR.doubt,
+    concentration: Annotated[float, typer.Option(
+        help="Dirichlet concentration of the shared habits around Q*(p_true).",
+        min=1e-6)] = _DEFAULT_POPULATION.concentration,
+    subject_concentration: Annotated[float, typer.Option(
+        help="Dirichlet concentration of each subject around the shared habits.",
+        min=1e-6)] = _DEFAULT_POPULATION.subject_concentration,
+    random_seed: Annotated[int, typer.Option("--random-seed", help="Seed of everything.")] = 0,
+    json_file: Annotated[Path | None, typer.Option("--json", help="Write the table as JSON.",
+                                                   dir_okay=False)] = None,
+) -> None:
+    """Infer success probabilities from simulated demonstrations of humans choosing by
+    q ~ Q*(p_true) (paper V) and score them, and the expert's, against the hidden p_true."""
+    settings = InferenceSettings(
+        object=object_id, recordings=tuple(recordings or (0, 100, 300, 1000)),
+        subjects=subjects, seeds=seeds,
+        population=PopulationSettings(concentration=concentration,
+                                      subject_concentration=subject_concentration),
+        hidden=HiddenSuccessSettings(moved=moved, opened=opened),
+        prior=SuccessPrior(strength=prior_strength, doubt=expert_doubt),
+        random_seed=random_seed)
+    lab = SeedLab.load()
+    with user_errors():
+        lab.object_index(object_id)
+    with progress_bar() as progress:
+        task = progress.add_task("recordings", total=seeds * max(settings.recordings))
+        curves = experiments.infer_in_simulation(
+            lab, settings, progress=lambda done, _total: progress.update(task, completed=done))
+    rows = experiments.inference_table(curves)
+    typer.echo(f"{object_id}: {seeds} hidden p_true ({moved:.0%} of possible transitions off "
+               f"their class, {opened:.0%} of impossible ones possible), {subjects} subjects; "
+               f"prior strength {prior_strength:g}, expert doubt {expert_doubt:g}; mean over "
+               "seeds, inferred against expert:")
+    print_table(["recordings", right("p error"), right("expert"), right("ratio"),
+                 right("class acc."), right("expert"), right("success regret"), right("expert"),
+                 right("ratio")],
+                ([row["recordings"], f"{row['inferred_error']:.4f}",
+                  f"{row['expert_error']:.4f}", _ratio(row["error_ratio"]),
+                  f"{row['inferred_class_accuracy']:.3f}",
+                  f"{row['expert_class_accuracy']:.3f}",
+                  f"{row['inferred_success_regret']:.4f}",
+                  f"{row['expert_success_regret']:.4f}", _ratio(row["success_regret_ratio"])]
+                 for row in rows))
+    if json_file is not None:
+        json_file.write_text(json.dumps({"settings": settings.document(lab), "table": rows},
+                                        indent=2))
+        typer.echo(f"wrote {json_file}")
+
+
+def _ratio(value: float | None) -> str:
+    return "-" if value is None else f"{value:.2f}"
 
 
 @experiment_app.command("plan-orders")

@@ -19,13 +19,14 @@ and leaves its start once more than it enters it: S_if = sum_j N_ijf - sum_k N_k
 
 Prior. Per free cell, as a density of theta = logit p: with probability 1 - d the expert's class
 is right, p ~ Beta(s P, s (1 - P)) (the robot's prior, `robot.success_posterior`; P the class
-probability, 0.8 easy, 0.2 complex), and with probability d ("doubt") it is wrong and says
-nothing, p ~ Beta(1, 1); a move the expert calls impossible (P = 0) that subjects made has the
-flat Beta(1, 1) alone. Estimate: the maximum a posteriori of theta (at p = P when there is no
-demonstration),
+probability, 0.8 easy, 0.2 complex), and with probability d ("doubt") it may be wrong,
+p ~ Beta(2 P, 2 (1 - P)) (one imaginary success and failure); a move the expert calls impossible
+(P = 0) that subjects made has Beta(1, 1) alone. Both components peak at P, so without
+demonstrations p = P. Estimate: the maximum a posteriori of theta,
 
     theta* = argmax  sum N log q_p - sum S log R_D + sum log pi(theta),
-    pi(theta) = (1 - d) p^(sP) (1 - p)^(s(1-P)) / B(sP, s(1-P)) + d p (1 - p).
+    pi(theta) = (1 - d) Beta_theta(p; sP, s(1-P)) + d Beta_theta(p; 2P, 2(1-P)),
+    Beta_theta(p; a, b) = p^a (1 - p)^b / B(a, b)   (the Beta density carried to theta).
 
 A cell is free when P > 0 or some demonstration made the move; the others stay at p = 0 (their
 MAP: every choice that did not take the move pushes its p down, to 0). Gradient, with
@@ -67,6 +68,9 @@ DEFAULT_INFERENCE_PRIOR_STRENGTH = 30.0
 
 #: The prior chance that the expert's class of a transition is wrong.
 DEFAULT_EXPERT_DOUBT = 0.2
+
+#: Imaginary trials behind a class that may be wrong: one success and one failure.
+WEAK_STRENGTH = 2.0
 
 #: Least curvature of the prior counted in the Laplace information (a mixture's valley has
 #: none).
@@ -161,9 +165,11 @@ def choice_weights(
 @dataclass(frozen=True, slots=True)
 class SuccessPrior:
     """The prior of every free p_ij, as a density of theta = logit p: with probability
-    1 - doubt the expert is right, Beta(s P, s (1 - P)); with probability doubt, or where P = 0
-    (a move the expert calls impossible that subjects made), the class says nothing:
-    Beta(1, 1). doubt = 0 is the robot's prior (`robot.success_posterior`)."""
+    1 - doubt the expert is right, Beta(s P, s (1 - P)); with probability doubt the class may be
+    wrong, Beta(w P, w (1 - P)) with w = WEAK_STRENGTH; where P = 0 (a move the expert calls
+    impossible that subjects made) the class says nothing, Beta(1, 1). Both components peak at
+    P, so without demonstrations the MAP is the expert's P. doubt = 0 is the robot's prior
+    (`robot.success_posterior`)."""
 
     strength: float = DEFAULT_INFERENCE_PRIOR_STRENGTH
     doubt: float = DEFAULT_EXPERT_DOUBT
@@ -179,27 +185,28 @@ class SuccessPrior:
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """Given p (K,) in (0, 1) and the expert's P (K,), return the log prior density of theta,
         its slope and minus its curvature in theta (K,) each."""
-        spread = p * (1.0 - p)
-        flat = np.log(spread), 1.0 - 2.0 * p, -2.0 * spread
-        alpha, beta = self.strength * expert, self.strength * (1.0 - expert)
         classed = expert > 0
-        expert_log = np.full(p.shape, -np.inf)
-        expert_log[classed] = (alpha[classed] * np.log(p[classed])
-                               + beta[classed] * np.log1p(-p[classed])
-                               - _log_beta(alpha[classed], beta[classed]))
-        expert_terms = expert_log, self.strength * (expert - p), -self.strength * spread
+        weak = _beta_terms(p, np.where(classed, expert, 0.5), WEAK_STRENGTH)
+        strong = _beta_terms(p, np.where(classed, expert, 0.5), self.strength)
         with np.errstate(divide="ignore"):
-            weights = np.where(classed, np.log1p(-self.doubt), -np.inf), np.where(
-                classed, np.log(self.doubt), 0.0)
-        first = weights[0] + expert_terms[0]
-        second = weights[1] + flat[0]
+            first = np.where(classed, np.log1p(-self.doubt), -np.inf) + strong[0]
+            second = np.where(classed, np.log(self.doubt), 0.0) + weak[0]
         total = np.logaddexp(first, second)
         r1 = np.exp(first - total)
         r2 = 1.0 - r1
-        slope = r1 * expert_terms[1] + r2 * flat[1]
-        curvature = (r1 * expert_terms[2] + r2 * flat[2]
-                     + r1 * r2 * (expert_terms[1] - flat[1]) ** 2)
-        return total, slope, -curvature
+        slope = r1 * strong[1] + r2 * weak[1]
+        curvature = r1 * strong[2] + r2 * weak[2] - r1 * r2 * (strong[1] - weak[1]) ** 2
+        return total, slope, curvature
+
+
+def _beta_terms(
+    p: NDArray[np.float64], mean: NDArray[np.float64], strength: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """The log density of theta = logit p under p ~ Beta(s m, s (1 - m)), its slope s (m - p)
+    and minus its curvature s p (1 - p), each (K,)."""
+    alpha, beta = strength * mean, strength * (1.0 - mean)
+    log_density = alpha * np.log(p) + beta * np.log1p(-p) - _log_beta(alpha, beta)
+    return log_density, strength * (mean - p), strength * p * (1.0 - p)
 
 
 def _log_beta(alpha: NDArray[np.float64], beta: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -12,6 +12,12 @@ import numpy as np
 
 from app.model.experiment import PAPER_POPULATION, PAPER_SUBJECTS, PaperBallResult
 from app.model.experiment import paper_ball_experiment as run_paper_ball
+from app.model.inference import SuccessPrior
+from app.model.inference_simulation import (
+    HiddenSuccessSettings,
+    InferenceCurves,
+    run_inference_validation,
+)
 from app.model.lab import LabModel
 from app.model.planning import PlannedSequence
 from app.model.policy import DEFAULT_PRIOR_STRENGTH
@@ -225,6 +231,59 @@ def curve_summary(curves: LearningCurves, stop_threshold: float) -> dict[str, An
             "initial_kl": float(curves.kl[:, :, 0].mean()), "initial_plan_regret": initial_regret,
             "initial_plan_agreement": float(curves.plan_agreement[:, :, 0].mean()),
             "strategies": rows}
+
+
+@dataclass(frozen=True, slots=True)
+class InferenceSettings:
+    """One `inhand experiment inference` run: object, checkpoints, subjects, populations, the
+    hidden p_true's distance from the expert and the inference's prior."""
+
+    object: str = "ball"
+    recordings: tuple[int, ...] = (0, 100, 300, 1000)
+    subjects: int = 5
+    seeds: int = 5
+    population: PopulationSettings = field(default_factory=PopulationSettings)
+    hidden: HiddenSuccessSettings = field(default_factory=HiddenSuccessSettings)
+    prior: SuccessPrior = field(default_factory=SuccessPrior)
+    random_seed: int = 0
+
+    def document(self, lab: SeedLab) -> dict[str, Any]:
+        """The settings as written in the JSON report."""
+        return {"object": self.object, "recordings": list(self.recordings),
+                "subjects": self.subjects, "seeds": self.seeds, "random_seed": self.random_seed,
+                "horizon": lab.model.horizon,
+                "concentration": self.population.concentration,
+                "subject_concentration": self.population.subject_concentration,
+                "moved": self.hidden.moved, "opened": self.hidden.opened,
+                "prior_strength": self.prior.strength, "expert_doubt": self.prior.doubt}
+
+
+def infer_in_simulation(
+    lab: SeedLab, settings: InferenceSettings,
+    progress: Callable[[int, int], None] | None = None,
+) -> InferenceCurves:
+    """The inference checked against hidden p_true (`model.inference_simulation`)."""
+    return run_inference_validation(
+        lab.model, object_index=lab.object_index(settings.object),
+        recordings=settings.recordings, subjects=settings.subjects, seeds=settings.seeds,
+        rng=np.random.default_rng(settings.random_seed), population=settings.population,
+        hidden=settings.hidden, prior=settings.prior, progress=progress)
+
+
+def inference_table(curves: InferenceCurves) -> list[dict[str, Any]]:
+    """Per checkpoint: the recordings and each score's mean and standard deviation over seeds,
+    with the ratios of the inferred p's error and success regret to the expert's."""
+    rows = []
+    for c, recordings in enumerate(curves.recordings.tolist()):
+        row: dict[str, Any] = {"recordings": recordings}
+        for name, values in curves.scores.items():
+            row[name] = float(values[:, c].mean())
+            row[f"{name}_std"] = float(values[:, c].std())
+        for measure in ("error", "success_regret"):
+            expert = row[f"expert_{measure}"]
+            row[f"{measure}_ratio"] = row[f"inferred_{measure}"] / expert if expert else None
+        rows.append(row)
+    return rows
 
 
 def paper_ball(lab: SeedLab, object_id: str, random_seed: int) -> PaperBallResult:

@@ -74,16 +74,19 @@ def _reference_reach(q: np.ndarray, start: int, goal: int, horizon: int) -> floa
     return total
 
 
+def _log_beta_theta(p: float, mean: float, strength: float) -> float:
+    """ln of Beta(s m, s (1 - m))'s density carried to theta = logit p."""
+    a, b = strength * mean, strength * (1 - mean)
+    return (a * math.log(p) + b * math.log(1 - p)
+            - (math.lgamma(a) + math.lgamma(b) - math.lgamma(a + b)))
+
+
 def _reference_log_prior(p: float, expert: float, prior: SuccessPrior) -> float:
-    flat = math.log(p * (1 - p))
     if expert == 0:
-        return flat
-    a, b = prior.strength * expert, prior.strength * (1 - expert)
-    log_beta = math.lgamma(a) + math.lgamma(b) - math.lgamma(a + b)
-    classed = a * math.log(p) + b * math.log(1 - p) - log_beta
-    if prior.doubt == 0:
-        return classed
-    return math.log((1 - prior.doubt) * math.exp(classed) + prior.doubt * math.exp(flat))
+        return math.log(p * (1 - p))  # Beta(1, 1)
+    strong = math.exp(_log_beta_theta(p, expert, prior.strength))
+    weak = math.exp(_log_beta_theta(p, expert, 2.0))
+    return math.log((1 - prior.doubt) * strong + prior.doubt * weak)
 
 
 def _reference_log_posterior(
