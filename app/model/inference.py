@@ -63,6 +63,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from app.model.lab import LabModel, build_lab_model
+
 #: Imaginary trials behind the expert's class of each p (chosen in docs/inference.md).
 DEFAULT_INFERENCE_PRIOR_STRENGTH = 30.0
 
@@ -513,3 +515,30 @@ def _count_information(
         mean = np.einsum("bj,bjk->bk", q, jacobian)
         information -= mean.T @ (rows[i, f][:, None] * mean)
     return information
+
+
+def inferred_lab_model(expert: LabModel, prior: SuccessPrior = SuccessPrior()) -> tuple[
+        SuccessInference, LabModel]:
+    """Given the expert's model with its demonstrations, return the inference of p from them
+    and the model whose P is the inferred p: its initial policy is q ~ Q*(p) (eqs. 13-16), its
+    plans use the inferred p (as `robot.robot_lab_model` does with the robot's).
+
+    An object without demonstrations keeps the expert's P (its MAP), and is not ascended."""
+    counts = expert.counts
+    shown = np.flatnonzero(counts.any(axis=(1, 2, 3)))
+    n_objects, n = expert.n_objects, expert.n_grasps
+    p = expert.success.copy()
+    free = expert.success > 0
+    free[:, np.arange(n), np.arange(n)] = False
+    sd = np.zeros(p.shape)
+    if shown.size:
+        part = infer_success(expert.success[shown], counts[shown], expert.horizon, prior)
+        p[shown], free[shown], sd[shown] = part.p, part.free, part.logit_sd
+    for m in np.setdiff1d(np.arange(n_objects), shown):
+        cells = free[m]
+        values = p[m][cells]
+        sd[m][cells] = 1.0 / np.sqrt(np.maximum(prior.terms(values, values)[2], _MIN_CURVATURE))
+    inference = SuccessInference(p=p, free=free, logit_sd=sd, iterations=0, log_posterior=0.0)
+    model = build_lab_model(transition_p=p, feasible=np.ones((n_objects, n), dtype=bool),
+                            horizon=expert.horizon, prior_strength=expert.prior_strength)
+    return inference, model

@@ -22,7 +22,8 @@ ExportFormat = Literal["json", "csv", "npz"]
 FORMATS: tuple[ExportFormat, ...] = get_args(ExportFormat)
 CSV_HEADER = ("object", "state", "goal", "action", "q_initial", "count", "q_learned")
 MEDIA_TYPES = {"json": "application/json", "csv": "text/csv", "npz": "application/octet-stream"}
-SELECTED_COLUMN = {"initial": "q_initial", "learned": "q_learned", "robot": "q_robot"}
+SELECTED_COLUMN = {"initial": "q_initial", "learned": "q_learned", "robot": "q_robot",
+                   "inferred": "q_inferred"}
 
 
 #: An object as the JSON export lists it: ObjectPublic without its rationale.
@@ -44,7 +45,9 @@ class PolicyRowPublic(BaseModel):
     count: int
     q_learned: float
     q_robot: float | None = Field(default=None, description="with policy=robot only")
-    q: float = Field(description="the selected policy's: q_initial, q_learned or q_robot")
+    q_inferred: float | None = Field(default=None, description="with policy=inferred only")
+    q: float = Field(description="the selected policy's: q_initial, q_learned, q_robot or "
+                                 "q_inferred")
 
 
 class TransitionRowPublic(BaseModel):
@@ -53,10 +56,17 @@ class TransitionRowPublic(BaseModel):
     object: str
     from_grasp: int = Field(alias="from")
     to: int
-    p: float = Field(description="the expert's p; with policy=robot the robot's learned p")
-    p_expert: float | None = Field(default=None, description="with policy=robot only")
+    p: float = Field(description="the expert's p; with policy=robot the robot's learned p, "
+                                 "with policy=inferred the p inferred from the demonstrations")
+    p_expert: float | None = Field(default=None, description="with policy=robot or inferred")
     successes: int | None = Field(default=None, description="with policy=robot only")
     failures: int | None = Field(default=None, description="with policy=robot only")
+    p_low: float | None = Field(default=None, description="with policy=inferred only: the "
+                                "lower bound of p's 95 % interval")
+    p_high: float | None = Field(default=None, description="with policy=inferred only: the "
+                                 "upper bound of p's 95 % interval")
+    disagrees: bool | None = Field(default=None, description="with policy=inferred only: the "
+                                   "expert's p lies outside the interval")
 
 
 class PolicyExportPublic(BaseModel):
@@ -75,14 +85,26 @@ class PolicyExportPublic(BaseModel):
     policy: list[PolicyRowPublic]
 
 
-def _policy_columns(snapshot: LabSnapshot, robot: LabModel | None = None) -> dict[str, list]:
-    """CSV_HEADER's columns (and q_robot with the robot's model) over every non-terminal parent
-    set and action with q_initial > 0, an observed count (or q_robot > 0)."""
+def _derived_model(snapshot: LabSnapshot, name: str) -> LabModel | None:
+    """The model whose P replaces the expert's for a policy (robot, inferred), else None."""
+    if name == "robot":
+        return snapshot.robot_model()
+    if name == "inferred":
+        return snapshot.inferred_model()
+    return None
+
+
+def _policy_columns(
+    snapshot: LabSnapshot, derived: LabModel | None = None, column: str = ""
+) -> dict[str, list]:
+    """CSV_HEADER's columns (and `column`, q of a derived model's initial policy, with one)
+    over every non-terminal parent set and action with q_initial > 0, an observed count (or
+    the derived q > 0)."""
     model = snapshot.model
     n_grasps = model.n_grasps
     keep = (model.prior.q > 0) | (model.counts > 0)
-    if robot is not None:
-        keep |= robot.prior.q > 0
+    if derived is not None:
+        keep |= derived.prior.q > 0
     keep[:, np.arange(n_grasps), np.arange(n_grasps), :] = False
     m, i, f, j = np.nonzero(keep)
     grasp_ids = np.array([g.id for g in snapshot.catalog.grasps])
@@ -93,40 +115,50 @@ def _policy_columns(snapshot: LabSnapshot, robot: LabModel | None = None) -> dic
         "q_initial": model.prior.q[m, i, f, j].tolist(), "count": model.counts[m, i, f, j].tolist(),
         "q_learned": model.learned.q[m, i, f, j].tolist(),
     }
-    if robot is not None:
-        columns["q_robot"] = robot.prior.q[m, i, f, j].tolist()
+    if derived is not None:
+        columns[column] = derived.prior.q[m, i, f, j].tolist()
     return columns
 
 
 def _transition_rows(
-    snapshot: LabSnapshot, robot: LabModel | None = None
+    snapshot: LabSnapshot, name: str, derived: LabModel | None = None
 ) -> list[dict[str, object]]:
-    """p of every possible transition; with the robot's model its learned p, beside the
-    expert's and the executions behind it."""
-    model = robot or snapshot.model
+    """p of every possible transition; with a derived model its p, beside the expert's and
+    what it was learned from: the robot's executions, or (inferred) the 95 % interval and
+    whether the demonstrations disagree with the expert."""
+    model = derived or snapshot.model
     success = model.success.copy()
     n_grasps = success.shape[1]
     success[:, np.arange(n_grasps), np.arange(n_grasps)] = 0.0
     grasp_ids = [g.id for g in snapshot.catalog.grasps]
     object_ids = [o.id for o in snapshot.catalog.objects]
+    if name == "inferred":
+        inference = snapshot.success_inference()
+        low, high = inference.interval()
+        disagrees = inference.disagrees(snapshot.model.success)
     rows: list[dict[str, object]] = []
     for m, i, j in zip(*np.nonzero(success > 0)):
         row: dict[str, object] = {"object": object_ids[m], "from": grasp_ids[i],
                                   "to": grasp_ids[j], "p": float(success[m, i, j])}
-        if robot is not None:
-            row.update(p_expert=float(snapshot.model.success[m, i, j]),
-                       successes=int(snapshot.robot.successes[m, i, j]),
+        if derived is not None:
+            row["p_expert"] = float(snapshot.model.success[m, i, j])
+        if name == "robot":
+            row.update(successes=int(snapshot.robot.successes[m, i, j]),
                        failures=int(snapshot.robot.failures[m, i, j]))
+        if name == "inferred":
+            row.update(p_low=float(low[m, i, j]), p_high=float(high[m, i, j]),
+                       disagrees=bool(disagrees[m, i, j]))
         rows.append(row)
     return rows
 
 
 def export_json(snapshot: LabSnapshot, policy: str = "learned") -> bytes:
     """The `inhand-policy` JSON document, version 1; each policy row's `q` is the selected
-    policy's (`q_initial`, `q_learned` or, for `robot`, `q_robot`, then also a column)."""
+    policy's (`q_initial`, `q_learned` or, for `robot` and `inferred`, `q_robot` and
+    `q_inferred`, then also a column)."""
     name = check_policy(policy)
-    robot = snapshot.robot_model() if name == "robot" else None
-    columns = _policy_columns(snapshot, robot)
+    derived = _derived_model(snapshot, name)
+    columns = _policy_columns(snapshot, derived, SELECTED_COLUMN[name])
     rows = [dict(zip(columns, values)) for values in zip(*columns.values())]
     for row in rows:
         row["q"] = row[SELECTED_COLUMN[name]]
@@ -141,25 +173,38 @@ def export_json(snapshot: LabSnapshot, policy: str = "learned") -> bytes:
         "grasps": [asdict(g) for g in snapshot.catalog.grasps],
         "objects": [ObjectPublic.from_object(o).model_dump(exclude={"rationale"})
                     for o in snapshot.catalog.objects],
-        "transitions": _transition_rows(snapshot, robot),
+        "transitions": _transition_rows(snapshot, name, derived),
         "policy": rows,
     }
     return json.dumps(document, separators=(",", ":")).encode()
 
 
-def export_csv(snapshot: LabSnapshot) -> bytes:
-    """The policy rows as CSV with header object,state,goal,action,q_initial,count,q_learned."""
+def export_csv(snapshot: LabSnapshot, policy: str = "learned") -> bytes:
+    """The policy rows as CSV with header object,state,goal,action,q_initial,count,q_learned
+    (and q_robot or q_inferred last for those policies)."""
+    name = check_policy(policy)
+    derived = _derived_model(snapshot, name)
+    header = CSV_HEADER if derived is None else (*CSV_HEADER, SELECTED_COLUMN[name])
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(CSV_HEADER)
-    columns = _policy_columns(snapshot)
-    writer.writerows(zip(*(columns[name] for name in CSV_HEADER)))
+    writer.writerow(header)
+    columns = _policy_columns(snapshot, derived, SELECTED_COLUMN[name])
+    writer.writerows(zip(*(columns[column] for column in header)))
     return buffer.getvalue().encode()
 
 
-def export_npz(snapshot: LabSnapshot) -> bytes:
-    """The dense arrays (axes documented in README), compressed."""
+def export_npz(snapshot: LabSnapshot, policy: str = "learned") -> bytes:
+    """The dense arrays (axes documented in README), compressed; for the robot and inferred
+    policies also success_X and q_X of their model (X the policy), and for inferred the
+    standard deviation of logit p (success_inferred_logit_sd, 0 where p is not inferred)."""
+    name = check_policy(policy)
+    derived = _derived_model(snapshot, name)
     model = snapshot.model
+    extra = {}
+    if derived is not None:
+        extra = {f"success_{name}": derived.success, f"q_{name}": derived.prior.q}
+    if name == "inferred":
+        extra["success_inferred_logit_sd"] = snapshot.success_inference().logit_sd
     buffer = io.BytesIO()
     np.savez_compressed(
         buffer,
@@ -173,6 +218,7 @@ def export_npz(snapshot: LabSnapshot) -> bytes:
         prior_strength=model.prior_strength,
         q_learned=model.learned.q,
         status_learned=model.learned.status,
+        **extra,
     )
     return buffer.getvalue()
 
@@ -185,5 +231,5 @@ def export(snapshot: LabSnapshot, fmt: str, policy: str = "learned") -> bytes:
     if fmt == "json":
         return export_json(snapshot, policy)
     if fmt == "csv":
-        return export_csv(snapshot)
-    return export_npz(snapshot)
+        return export_csv(snapshot, policy)
+    return export_npz(snapshot, policy)

@@ -19,6 +19,7 @@ from app.db.repository import (
     read_prior_strength,
     read_revision,
 )
+from app.model.inference import SuccessInference, inferred_lab_model
 from app.model.lab import LabModel
 from app.model.robot import Execution, robot_lab_model
 from app.model.taxonomy import ObjectClasses
@@ -52,6 +53,22 @@ class RobotExperience:
         return RobotExperience(successes, failures)
 
 
+@dataclass(frozen=True, slots=True, eq=False)
+class InferredSuccess:
+    """The success probabilities inferred from one revision's demonstrations and the model they
+    give (`inference.inferred_lab_model`), built on first use."""
+
+    _built: list[tuple[SuccessInference, LabModel]] = field(default_factory=list, repr=False)
+    _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
+
+    def of(self, expert: LabModel) -> tuple[SuccessInference, LabModel]:
+        """The inference and its model (built once per snapshot)."""
+        with self._lock:
+            if not self._built:
+                self._built.append(inferred_lab_model(expert))
+            return self._built[0]
+
+
 @dataclass(frozen=True, slots=True)
 class LabSnapshot:
     """Everything a request needs to answer from the model, at one revision."""
@@ -62,6 +79,9 @@ class LabSnapshot:
     classes: ObjectClasses  # every object's expert classes and the rule deciding each
     model: LabModel
     robot: RobotExperience
+    # Not an init field: every snapshot, `dataclasses.replace`'s too, infers from its own model.
+    inferred: InferredSuccess = field(default_factory=InferredSuccess, init=False,
+                                      repr=False, compare=False)
 
     @property
     def class_codes(self) -> np.ndarray:
@@ -81,6 +101,14 @@ class LabSnapshot:
     def robot_model(self) -> LabModel:
         """The model of the robot policy (paper V): P learned from the robot's executions."""
         return self.robot.model(self.model, self.hyperparameters.robot_prior_strength)
+
+    def inferred_model(self) -> LabModel:
+        """The model of the inferred policy (paper V): P inferred from the demonstrations."""
+        return self.inferred.of(self.model)[1]
+
+    def success_inference(self) -> SuccessInference:
+        """The success probabilities inferred from the demonstrations, with their spread."""
+        return self.inferred.of(self.model)[0]
 
 
 def load_snapshot(session: Session) -> LabSnapshot:

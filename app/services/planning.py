@@ -23,8 +23,9 @@ from app.services.lab_state import LabSnapshot
 
 MAX_K = 50
 MAX_SAMPLES = 1000
-#: The expert's, the one learned from demonstrations, the one generated from the robot's p.
-PolicyChoice = Literal["initial", "learned", "robot"]
+#: The expert's, the one learned from demonstrations, the one generated from the robot's p, and
+#: the one generated from the p inferred from the demonstrations (paper V).
+PolicyChoice = Literal["initial", "learned", "robot", "inferred"]
 POLICIES: tuple[PolicyChoice, ...] = get_args(PolicyChoice)
 #: What each plan order puts first (II-D), for the API's and the CLI's help.
 ORDER_HELP = ("policy (default): the policy's generation first (II-D), then the sequences that "
@@ -97,10 +98,13 @@ def check_order(order: str) -> PlanOrder:
 
 def policy_model(snapshot: LabSnapshot, policy: str) -> tuple[LabModel, PolicyName]:
     """The model and which of its policies a policy name means: `robot` is the initial policy
-    of the robot's model (P learned from its executions, paper V)."""
+    of the robot's model (P learned from its executions, paper V), `inferred` that of the model
+    whose P is inferred from the demonstrations (q ~ Q*(p), `model.inference`)."""
     name = check_policy(policy)
     if name == "robot":
         return snapshot.robot_model(), "initial"
+    if name == "inferred":
+        return snapshot.inferred_model(), "initial"
     return snapshot.model, name
 
 

@@ -197,8 +197,10 @@ def remove_override(
 
 class NovelTransitionPublic(BaseModel):
     """A transition subjects demonstrated that the lab's classes give p = 0 (a novel move):
-    how often, by whom, when last, and the class and rule that make it impossible. Plans never
-    take it; the expert reviews it and may give the cell a class (an override)."""
+    how often, by whom, when last, the class and rule that make it impossible, and the p the
+    demonstrations give it (`model.inference`). Plans of the expert's and the learned policy
+    never take it, policy=inferred's may; the expert reviews it and may give the cell a class
+    (an override)."""
 
     object: str
     from_grasp: int = Field(serialization_alias="from")
@@ -208,6 +210,10 @@ class NovelTransitionPublic(BaseModel):
     last_seen_at: datetime
     transition_class: str = Field(serialization_alias="class")
     rule: str
+    p_inferred: float = Field(description="p inferred from the demonstrations (q ~ Q*(p), "
+                                          "GET /transitions/inferred)")
+    p_low: float = Field(description="lower bound of p_inferred's 95 % interval")
+    p_high: float = Field(description="upper bound of p_inferred's 95 % interval")
 
 
 def novel_transitions(
@@ -228,6 +234,8 @@ def novel_transitions(
         for i, j in novel_moves(snapshot.model.success, objects[row.object_id], indices):
             seen.setdefault((row.object_id, i, j), []).append(row)
     names = snapshot.classes.rule_names
+    inference = snapshot.success_inference() if seen else None
+    low, high = inference.interval() if inference is not None else (None, None)
     found = []
     for (object_key, i, j), rows in seen.items():
         cell = objects[object_key], i, j
@@ -236,5 +244,7 @@ def novel_transitions(
             demonstrations=len({r.id for r in rows}), subjects=sorted({r.subject for r in rows}),
             last_seen_at=max(r.created_at for r in rows),
             transition_class=CLASS_OF_CODE[int(snapshot.class_codes[cell])].value,
-            rule=names[snapshot.classes.rule[cell]]))
+            rule=names[snapshot.classes.rule[cell]],
+            p_inferred=float(inference.p[cell]), p_low=float(low[cell]),
+            p_high=float(high[cell])))
     return sorted(found, key=lambda n: (-n.demonstrations, n.object, n.from_grasp, n.to_grasp))

@@ -24,9 +24,10 @@ from app.api.schemas import (
 )
 from app.api.strict_json import StrictJsonRoute
 from app.model.taxonomy import Grasp
-from app.services import expert, transitions
+from app.services import expert, inference, transitions
 from app.services.catalog import ObjectPublic
 from app.services.expert import ExpertMatrixPublic, OverrideEventPublic, OverrideImpactPublic
+from app.services.inference import InferredMatrixPublic
 from app.services.limits import MAX_TEXT_LENGTH
 from app.services.transitions import (
     NovelTransitionPublic,
@@ -72,6 +73,14 @@ def transition_matrix(
     """One object's 33 x 33 classes (rows from, columns to) with each cell's deciding rule and
     movements, and the overrides in force (the expert's page, III-A.1)."""
     return expert.matrix(session, snapshot, object_id=object)
+
+
+@router.get("/transitions/inferred", response_model=InferredMatrixPublic)
+def inferred_transitions(snapshot: SnapshotDep, object: ObjectParam) -> InferredMatrixPublic:
+    """One object's success probabilities inferred from its demonstrations (q ~ Q*(p), paper V)
+    beside the expert's, with 95 % intervals and the cells where the demonstrations disagree
+    with the expert's class."""
+    return inference.inferred_matrix(snapshot, object_id=object)
 
 
 @router.get("/transitions/events", response_model=list[OverrideEventPublic])
