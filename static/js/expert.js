@@ -21,6 +21,7 @@ const applyButton = document.querySelector("#apply-override");
 const undoButton = document.querySelector("#undo-override");
 let catalog;
 let matrix = null; // GET /transitions/matrix of the chosen object
+let inferred = null; // GET /transitions/inferred of the chosen object: p from demonstrations
 let selected = null; // {from, to}
 let pending = null; // {kind: "set" | "undo", class}: what the impact shown would store
 let focusCell = { row: 0, column: 1 };
@@ -51,13 +52,14 @@ function renderMatrix() {
       if (!cls) return el("td", { class: "hold", "aria-hidden": "true" }, "");
       const rule = matrix.rules[i][j];
       const overridden = OVERRIDES.has(rule);
+      const disagrees = inferred.disagrees[i][j];
       return el("td", {}, el("button", {
         type: "button", tabindex: "-1",
-        class: `cell ${cls}${overridden ? " overridden" : ""}`,
+        class: `cell ${cls}${overridden ? " overridden" : ""}${disagrees ? " disagrees" : ""}`,
         dataset: { from, to, row: i, column: j, cls, rule },
         "aria-label": `${from} ${name(from)} to ${to} ${name(to)}: ${cls}`
-          + `${overridden ? ", overridden" : ""}`,
-        title: `${from} → ${to}: ${cls} (${rule})`,
+          + `${overridden ? ", overridden" : ""}${disagrees ? ", demonstrations disagree" : ""}`,
+        title: `${from} → ${to}: ${cls} (${rule}); ${inferredText(i, j)}`,
       }, LETTER[cls]));
     })));
   const table = el("table", { class: "class-matrix", id: "class-matrix" },
@@ -66,9 +68,11 @@ function renderMatrix() {
   const counts = { easy: 0, complex: 0, impossible: 0 };
   for (const row of matrix.classes) for (const cls of row) if (cls) counts[cls] += 1;
   const overridden = matrix.rules.flat().filter((rule) => OVERRIDES.has(rule)).length;
+  const disagreeing = inferred.disagrees.flat().filter(Boolean).length;
   document.querySelector("#matrix-summary").textContent = `${counts.easy} easy, `
     + `${counts.complex} complex, ${counts.impossible} impossible transitions for the `
-    + `${objectName()}; ${overridden} decided by an override.`;
+    + `${objectName()}; ${overridden} decided by an override; the demonstrations disagree `
+    + `with ${disagreeing}.`;
   table.addEventListener("click", (event) => {
     const button = event.target.closest("button.cell");
     if (button) select(Number(button.dataset.from), Number(button.dataset.to), { focus: false });
@@ -107,6 +111,14 @@ function moveFocus(event) {
   rovingFocus(row, column);
 }
 
+/** The p inferred from the demonstrations of a cell with its 95 % interval (q ~ Q*(p)). */
+function inferredText(i, j) {
+  if (!inferred.inferred[i][j]) return "inferred p 0 (impossible, never demonstrated)";
+  const p = (x) => x.toFixed(2);
+  return `inferred p ${p(inferred.p[i][j])} (95 % ${p(inferred.p_low[i][j])}–`
+    + `${p(inferred.p_high[i][j])})`;
+}
+
 function describeRule(rule) {
   return el("span", {}, el("code", {}, rule), " — ", matrix.rule_help[rule] ?? "");
 }
@@ -141,6 +153,11 @@ function select(from, to, { focus = true } = {}) {
       ? cell.movements.map((m, k) => (cell.changes[k] ? `${m} (${cell.changes[k]})` : m))
         .join(" + ")
       : el("span", { class: "muted" }, "none listed")),
+    el("dt", {}, "Inferred p"),
+    el("dd", { id: "cell-inferred" }, `${inferredText(i, j).replace("inferred p ", "")} from `
+      + `${inferred.demonstrations} demonstrated transitions of the ${objectName()}; the `
+      + `class gives ${inferred.p_expert[i][j]}`, inferred.disagrees[i][j]
+      ? el("strong", { class: "problem" }, ": the demonstrations disagree with the class") : ""),
     el("dt", {}, "Passes through"),
     el("dd", { id: "cell-between" }, cell.between.length
       ? cell.between.map((id) => graspLabel(catalog.grasp(id))).join(" or ")
@@ -286,13 +303,15 @@ async function loadNovel() {
   }
   box.replaceChildren(el("table", { id: "novel-table" },
     el("thead", {}, el("tr", {}, ["Move", "Demonstrations", "Subjects", "Last seen", "Class now",
-      ""].map((h) => el("th", {}, h)))),
+      "Inferred p", ""].map((h) => el("th", {}, h)))),
     el("tbody", {}, novel.map((n) => el("tr", {},
       el("td", {}, sequenceSteps([n.from, n.to], catalog.grasp)),
       el("td", { class: "number" }, String(n.demonstrations)),
       el("td", {}, n.subjects.join(", ")),
       el("td", {}, format.time(n.last_seen_at)),
       el("td", {}, `${n.class} (${n.rule})`),
+      el("td", { class: "number" }, `${n.p_inferred.toFixed(2)} (${n.p_low.toFixed(2)}–`
+        + `${n.p_high.toFixed(2)})`),
       el("td", {}, el("button", { type: "button", class: "link-button",
         onclick: () => select(n.from, n.to) }, "Review")))))));
 }
@@ -301,7 +320,9 @@ async function loadNovel() {
 async function load({ keep = null } = {}) {
   clearErrors(form);
   try {
-    matrix = await api.get("/transitions/matrix", { object: form.object.value });
+    [matrix, inferred] = await Promise.all([
+      api.get("/transitions/matrix", { object: form.object.value }),
+      api.get("/transitions/inferred", { object: form.object.value })]);
     renderMatrix();
     if (keep) select(keep.from, keep.to, { focus: false });
     else {
