@@ -20,10 +20,12 @@ from app.cli.common import (
 )
 from app.config import get_settings
 from app.db.engine import session_scope
+from app.model.stopping import DEFAULT_MOST_CHANGED, DEFAULT_STOP_WINDOW
 from app.model.strategies import PAPER_BATCH
 from app.services import agreement as agreement_service
 from app.services import progress as progress_service
 from app.services import robot
+from app.services.progress import StoppingPublic
 
 robot_app = typer.Typer(help="Record the robot's executions and see what they taught.",
                         no_args_is_help=True)
@@ -97,18 +99,27 @@ def progress(
     object: ObjectFilterOption = None,
     batch: Annotated[int, typer.Option("--batch", help="Size of the next batch.")] = PAPER_BATCH,
     threshold: Annotated[float | None, typer.Option(
-        "--threshold", help="Stop below this many expected plan changes of the best next "
-        "recording (default: the stop_threshold setting).", show_default=False)] = None,
+        "--threshold", help="The earlier rule: flag when the best next recording is expected "
+        "to change fewer plans (default: the stop_threshold setting).",
+        show_default=False)] = None,
+    window: Annotated[int, typer.Option(
+        "--window", help="Recordings of an object over which its plans are compared.",
+        min=1)] = DEFAULT_STOP_WINDOW,
+    most_changed: Annotated[float, typer.Option(
+        "--most-changed", help="Stop once fewer than this fraction of an object's plans "
+        "changed over the window.", min=0.0, max=1.0)] = DEFAULT_MOST_CHANGED,
     database_url: DatabaseOption = None,
     as_json: JsonOption = False,
 ) -> None:
     """Per object: demonstrations so far, the lab strategy's next query and batch with the plans
-    they are expected to change, whether to stop recording, and how much the subjects agree."""
+    they are expected to change, whether the plans have settled (stop recording), and how much
+    the subjects agree."""
     url, cache = open_lab(database_url)
     with user_errors(), session_scope(url, snapshot=True) as session:
         found = progress_service.progress(session, cache.current(), object_id=object,
                                           batch=batch, threshold=threshold,
-                                          default_threshold=get_settings().stop_threshold)
+                                          default_threshold=get_settings().stop_threshold,
+                                          window=window, most_changed=most_changed)
     if as_json:
         print_json(found)
         return
@@ -117,16 +128,27 @@ def progress(
         verdict = "STOP recording" if s.stop else "keep recording"
         typer.echo(f"{p.object}: {p.demonstrations} demonstration(s) by {p.subjects} "
                    f"subject(s); {verdict}")
+        typer.echo(f"  {_settled(s)}")
         best = f"{s.best_query.start} -> {s.best_query.goal}" if s.best_query else "none"
         typer.echo(f"  best next query ({s.strategy}) {best}: expected to change "
                    f"{s.best_plan_changes:.3f} plan(s); next {len(s.batch)}: "
                    f"{s.batch_plan_changes:.3f}; at most {s.most_plan_changes:.3f} for one "
-                   f"query (stop below {s.threshold:g})")
+                   f"query (the earlier rule: below {s.threshold:g})")
         if a.most_disputed is not None:
             d = a.most_disputed
             typer.echo(f"  subjects compared on {a.compared_parent_sets} parent set(s), mean "
                        f"JSD {a.mean_divergence:.3f}; most disputed {d.start} -> goal {d.goal} "
                        f"({d.subjects} subjects, JSD {d.divergence:.3f})")
+
+
+def _settled(s: StoppingPublic) -> str:
+    """The stopping rule's verdict in its own terms (`app.model.stopping`)."""
+    limit = f"stop once fewer than {s.most_changed:.0%} of its {s.plans} plans change"
+    if s.changed_plans is None:
+        return (f"fewer than {s.window} recordings so far: the plans cannot have settled yet "
+                f"({limit} over {s.window} recordings)")
+    return (f"the last {s.window} recordings changed {s.changed_plans} of its {s.plans} "
+            f"plans ({limit}); expected plan agreement {s.plan_agreement:.3f}")
 
 
 def agreement(

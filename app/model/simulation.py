@@ -35,6 +35,7 @@ from app.model.learning import observations
 from app.model.plan_measures import PlanMeasures, plan_scores, truth_ratios
 from app.model.planning import sample_sequences
 from app.model.policy import ParentSetStatus, Policy, normalize_rows
+from app.model.stopping import changed_plans, object_plan_agreement
 from app.model.strategies import (
     Strategy,
     object_belief,
@@ -53,6 +54,9 @@ _MIN_ACCEPTANCE = 1e-6
 
 #: Walks drawn at once while waiting for one that reaches the goal.
 _MAX_WALKS = 100_000
+
+#: Windows (recordings) over which runs count the plans that changed (the stopping rule's).
+CHANGE_WINDOWS = (100, 200, 300)
 
 #: Where the learned q is 0 but the target's is not, KL is infinite; count it as this q instead
 #: (`missing_mass` reports how much target mass is concerned).
@@ -256,7 +260,10 @@ class LearningCurves:
     (checkpoints,) counts the recordings made before each checkpoint (0: the prior);
     `best_plan_change` is the most expected plan changes any next query offers (the stopping
     advice's measure), `best_plan_change_ahead` the same per recording over the next
-    LOOKAHEAD_RECORDINGS of each parent set. object_index None: a whole-lab campaign."""
+    LOOKAHEAD_RECORDINGS of each parent set, `expected_plan_agreement` the posterior's
+    (`stopping.posterior_plan_agreement`), `changed_plans[w]` the stopping rule's measure: the
+    fraction of plans that changed over the last w recordings (`stopping.changed_plans`; NaN
+    before w). object_index None: a whole-lab campaign."""
 
     object_index: int | None
     strategies: tuple[str, ...]
@@ -268,6 +275,8 @@ class LearningCurves:
     normalized_entropy: NDArray[np.float64]
     best_plan_change: NDArray[np.float64]
     best_plan_change_ahead: NDArray[np.float64]
+    expected_plan_agreement: NDArray[np.float64]
+    changed_plans: dict[int, NDArray[np.float64]]
 
     def demonstrations_to_reach(
         self, level: float, metric: str = "kl"
@@ -323,37 +332,59 @@ def _ground_truth(
                         tuple(truth_ratios(t) for t in targets))
 
 
-def _score(learner: LabModel, truth: _GroundTruth) -> tuple[PolicyScore, float, float]:
+def _score(learner: LabModel, truth: _GroundTruth) -> tuple[PolicyScore, float, float, float]:
     """The learner's score against the truth, pooled over the objects' parent sets and pairs,
-    and the most plan changes any next query offers, after one recording and per recording
-    over the next few (`plan_change_ahead_values`)."""
-    scores, best_change, best_ahead = [], 0.0, 0.0
+    the most plan changes any next query offers, after one recording and per recording over the
+    next few (`plan_change_ahead_values`), and the expected plan agreement (the stopping rule's
+    measure, `stopping.object_plan_agreement`, pooled over the objects' decided pairs)."""
+    scores, best_change, best_ahead, expected, pairs = [], 0.0, 0.0, 0.0, 0
     for m, (starts, goals) in enumerate(truth.pairs):
         chains = object_plans(learner, m)[goals, starts]
         scores.append(plan_scores(chains, goals, truth.ratios[m]))
         belief = object_belief(learner, m)
         best_change = max(best_change, float(plan_change_values(belief).max(initial=0.0)))
         best_ahead = max(best_ahead, float(plan_change_ahead_values(belief).max(initial=0.0)))
+        decided = int(belief.decided.sum())
+        expected += object_plan_agreement(learner, m) * decided
+        pairs += decided
     pooled = np.concatenate(scores)
     plans = PlanMeasures(regret=float(1.0 - pooled.mean()) if pooled.size else 0.0,
                          agreement=float(np.mean(pooled == 1.0)) if pooled.size else 1.0)
     learned = learner.policy("learned")
     target = Policy(np.stack([t.q for t in truth.targets]),
                     np.stack([t.status for t in truth.targets]))
-    return score_policy(learned, target, plans), best_change, best_ahead
+    return (score_policy(learned, target, plans), best_change, best_ahead,
+            expected / pairs if pairs else 1.0)
 
 
 def _learning_run(
     base: LabModel, chosen: Strategy, truth: _GroundTruth, budget: int,
     checkpoints: NDArray[np.int64], rng: np.random.Generator, recorded: Callable[[], None],
-) -> list[tuple[PolicyScore, float, float]]:
+) -> list[tuple[PolicyScore, float, float, float, tuple[float, ...]]]:
     """One strategy against one population: `budget` recordings, subjects in turn, each batch
     chosen from the model as it stands over all its objects (III-B.2); the score at every
-    checkpoint. `recorded()` hears of each recording."""
-    learner, pending, scores = base, [], []
+    checkpoint, with the fraction of plans that changed over each of CHANGE_WINDOWS recordings
+    before it (NaN where there is no checkpoint that far back). `recorded()` hears of each
+    recording."""
+    learner, pending, scores, kept = base, [], [], {}
+
+    def checkpoint(done: int) -> tuple[PolicyScore, float, float, float, tuple[float, ...]]:
+        """The score, and the fraction of plans changed over each of CHANGE_WINDOWS."""
+        kept[done] = learner
+        changed = []
+        for window in CHANGE_WINDOWS:
+            earlier = kept.get(done - window)
+            if earlier is None:
+                changed.append(math.nan)
+                continue
+            counted = [changed_plans(learner, earlier, m) for m in range(base.n_objects)]
+            pairs = sum(n for _, n in counted)
+            changed.append(sum(c for c, _ in counted) / pairs if pairs else 0.0)
+        return (*_score(learner, truth), tuple(changed))
+
     for done in range(budget):
         if done in checkpoints:
-            scores.append(_score(learner, truth))
+            scores.append(checkpoint(done))
         if not pending:
             pending = chosen.select(learner, rng, min(chosen.batch, budget - done))
         m, start, goal = pending.pop(0)
@@ -361,7 +392,7 @@ def _learning_run(
         answer = demonstrate(subject, m, start, goal, base.horizon, rng)
         learner = learner.with_observations(m, observations(answer, base.horizon))
         recorded()
-    scores.append(_score(learner, truth))  # the budget is the last checkpoint
+    scores.append(checkpoint(budget))  # the budget is the last checkpoint
     return scores
 
 
@@ -405,10 +436,15 @@ def run_learning_loop(
         object_index=object_index,
         strategies=tuple(chosen.name for chosen in strategies),
         demonstrations=checkpoints.astype(np.int64),
-        best_plan_change=np.array([[[change for _, change, _ in run] for run in by_seed]
+        best_plan_change=np.array([[[point[1] for point in run] for run in by_seed]
                                    for by_seed in runs]),
-        best_plan_change_ahead=np.array([[[ahead for *_, ahead in run] for run in by_seed]
+        best_plan_change_ahead=np.array([[[point[2] for point in run] for run in by_seed]
                                          for by_seed in runs]),
+        expected_plan_agreement=np.array([[[point[3] for point in run] for run in by_seed]
+                                          for by_seed in runs]),
+        changed_plans={window: np.array([[[point[4][w] for point in run] for run in by_seed]
+                                         for by_seed in runs])
+                       for w, window in enumerate(CHANGE_WINDOWS)},
         **scores,
     )
 
@@ -430,10 +466,11 @@ def _all_runs(
     base: LabModel, strategies: Sequence[Strategy], budget: int, subjects: int, seeds: int,
     rng: np.random.Generator, population: PopulationSettings, checkpoints: NDArray[np.int64],
     recorded: Callable[[], None],
-) -> list[list[list[tuple[PolicyScore, float]]]]:
+) -> list[list[list[tuple[PolicyScore, float, float, float, tuple[float, ...]]]]]:
     """The scores [strategy][seed][checkpoint] of every strategy against every population; each
     seed's population and loop randomness are shared by the strategies (paired comparisons)."""
-    runs: list[list[list[tuple[PolicyScore, float]]]] = [[] for _ in strategies]
+    runs: list[list[list[tuple[PolicyScore, float, float, float, tuple[float, ...]]]]] = [
+        [] for _ in strategies]
     for seed_rng in rng.spawn(seeds):
         truth = _ground_truth(base, subjects, seed_rng, population)
         loop_seed = int(seed_rng.integers(2**63))

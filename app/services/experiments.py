@@ -27,6 +27,7 @@ from app.model.simulation import (
     first_crossing,
     run_learning_loop,
 )
+from app.model.stopping import DEFAULT_MOST_CHANGED, DEFAULT_STOP_WINDOW
 from app.model.strategies import LOOKAHEAD_RECORDINGS, PAPER_BATCH, STRATEGY_NAMES, strategy
 from app.seed import SeedData, load_seed
 from app.services.errors import InvalidInput
@@ -45,6 +46,7 @@ METRICS = {
     "best_plan_change": "most expected plan changes of a next query",
     "best_plan_change_ahead": "the same per recording over the next "
                               f"{LOOKAHEAD_RECORDINGS} of each parent set",
+    "expected_plan_agreement": "the posterior's expected plan agreement",
 }
 
 #: Recordings over which the windowed stopping rule needs the measure to stay below threshold.
@@ -147,6 +149,13 @@ def curve_table(curves: LearningCurves) -> dict[str, Any]:
             }
             for metric in METRICS
         }
+        # Per seed, what the stopping rules read (NaN, no window yet: None).
+        table[name]["by_seed"] = {
+            "plan_agreement": curves.plan_agreement[s].tolist(),
+            "plan_regret": curves.plan_regret[s].tolist(),
+            **{f"changed_plans_{window}": np.where(np.isnan(values[s]), None, values[s]).tolist()
+               for window, values in curves.changed_plans.items()},
+        }
     return table
 
 
@@ -185,6 +194,38 @@ def stopping_rule(
             "recordings_saved": float(budget - np.mean(stops)),
             "plan_agreement_cost": float(-np.mean(agreement)),
             "plan_regret_cost": float(np.mean(regret))}
+
+
+def settled_rule(
+    curves: LearningCurves, strategy_index: int, window: int = DEFAULT_STOP_WINDOW,
+    most_changed: float = DEFAULT_MOST_CHANGED,
+) -> dict[str, float | None]:
+    """Where the stopping rule (`stopping`: fewer than a fraction `most_changed` of the plans
+    changed over the last `window` recordings) first fires, per seed, and what stopping there
+    costs, as `stopping_rule`. Also what stopping after 70 % of the budget would cost whatever
+    the rule (`fixed_70_agreement_cost`): what any rule saving 30 % there costs."""
+    x = curves.demonstrations
+    budget = int(x[-1])
+    changed = curves.changed_plans[window][strategy_index]
+    stops, agreement, regret, fixed = [], [], [], []
+    at_70 = int(np.flatnonzero(x <= 0.7 * budget)[-1])
+    for seed in range(curves.kl.shape[1]):
+        fires = np.flatnonzero(changed[seed] < most_changed)  # NaN (too early) never fires
+        c = int(fires[0]) if fires.size else len(x) - 1
+        stops.append(int(x[c]))
+        agreement.append(curves.plan_agreement[strategy_index, seed, c]
+                         - curves.plan_agreement[strategy_index, seed, -1])
+        regret.append(curves.plan_regret[strategy_index, seed, c]
+                      - curves.plan_regret[strategy_index, seed, -1])
+        fixed.append(curves.plan_agreement[strategy_index, seed, at_70]
+                     - curves.plan_agreement[strategy_index, seed, -1])
+    return {"window": window, "most_changed": most_changed,
+            "recordings_at_stop": float(np.mean(stops)),
+            "recordings_saved": float(budget - np.mean(stops)),
+            "plan_agreement_cost": float(-np.mean(agreement)),
+            "plan_regret_cost": float(np.mean(regret)),
+            "fixed_70_recordings": int(x[at_70]),
+            "fixed_70_agreement_cost": float(-np.mean(fixed))}
 
 
 def curve_summary(curves: LearningCurves, stop_threshold: float) -> dict[str, Any]:
@@ -226,6 +267,8 @@ def curve_summary(curves: LearningCurves, stop_threshold: float) -> dict[str, An
             "stopping_window": stopping_rule(curves, s, stop_threshold, window=STOP_WINDOW),
             "stopping_ahead": stopping_rule(curves, s, stop_threshold,
                                             measure="best_plan_change_ahead"),
+            "stopping_settled": settled_rule(curves, s),
+            "expected_plan_agreement": float(curves.expected_plan_agreement[s, :, -1].mean()),
         }
     return {"reference": reference, "reference_kl": target_kl, "budget": budget,
             "initial_kl": float(curves.kl[:, :, 0].mean()), "initial_plan_regret": initial_regret,

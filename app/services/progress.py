@@ -1,5 +1,5 @@
-"""How the lab's learning is going, per object: recordings so far, when to stop (expected plan
-changes still on offer, with the lab strategy's next queries, `app.model.stopping`), the Fig. 8
+"""How the lab's learning is going, per object: recordings so far, when to stop (whether the
+plans still change, with the lab strategy's next queries, `app.model.stopping`), the Fig. 8
 histograms, the plans learning changed (Fig. 9) and the demonstrations per subject, in ids for
 the API."""
 
@@ -13,8 +13,15 @@ from sqlalchemy.orm import Session
 
 from app.db.tables import DemonstrationRow
 from app.model.active import entropies
+from app.model.lab import LabModel
+from app.model.learning import observations
 from app.model.progress import changed_best_plans, entropy_histograms, ranked_by_shift
-from app.model.stopping import DEFAULT_STOP_THRESHOLD, stopping_advice
+from app.model.stopping import (
+    DEFAULT_MOST_CHANGED,
+    DEFAULT_STOP_THRESHOLD,
+    DEFAULT_STOP_WINDOW,
+    stopping_advice,
+)
 from app.model.strategies import PAPER_BATCH
 from app.services.agreement import (
     AgreementSummaryPublic,
@@ -22,11 +29,13 @@ from app.services.agreement import (
     compared_parent_sets,
     object_agreement,
 )
-from app.services.errors import InvalidInput
+from app.services.demonstrations import parse_sequence
+from app.services.errors import InvalidInput, ServiceError
 from app.services.lab_state import LabSnapshot
 from app.services.planning import PlannedSequencePublic, public_sequence
 
 MAX_BATCH = 1000
+MAX_WINDOW = 100_000
 MAX_BINS = 100
 MAX_PLAN_CHANGES = 10000
 
@@ -40,7 +49,8 @@ class QueryKeyPublic(BaseModel):
 
 class StoppingPublic(BaseModel):
     """The lab strategy's best next query and next batch (what the Record queue gives), the
-    plans they are expected to change, and whether to stop."""
+    plans they are expected to change, the plans the last `window` recordings changed, and
+    whether to stop (`app.model.stopping`)."""
 
     strategy: str = Field(description="the lab's query_strategy, which chose the queries")
     best_query: QueryKeyPublic | None
@@ -51,8 +61,20 @@ class StoppingPublic(BaseModel):
     batch_size: int
     batch_plan_changes: float = Field(description="the same, summed over the next batch")
     most_plan_changes: float = Field(description="the most plan changes any one query offers")
-    threshold: float = Field(description="stop below this many expected plan changes")
-    stop: bool = Field(description="most_plan_changes < threshold, or nothing left to ask")
+    threshold: float = Field(description="the earlier rule's limit of most_plan_changes")
+    plan_changes_below_threshold: bool = Field(
+        description="most_plan_changes < threshold: the earlier rule, which stopped early")
+    plan_agreement: float = Field(
+        description="expected plan agreement: the posterior probability that a generated plan "
+        "is the one the humans would most likely take at every step, over the decided pairs")
+    window: int = Field(description="recordings of the object over which plans are compared")
+    changed_plans: int | None = Field(
+        description="generated plans that changed over the object's last `window` "
+        "demonstrations (null: fewer recordings so far)")
+    plans: int = Field(description="decided (start, goal) pairs of the object: its plans")
+    most_changed: float = Field(description="stop once changed_plans < most_changed * plans")
+    stop: bool = Field(description="changed_plans < most_changed * plans (the plans have "
+                       "settled), or nothing left to ask")
 
 
 class ObjectProgressPublic(BaseModel):
@@ -102,18 +124,47 @@ class SubjectCountPublic(BaseModel):
     retracted: int
 
 
+def _earlier_model(
+    session: Session, snapshot: LabSnapshot, object_index: int, window: int
+) -> LabModel | None:
+    """The model without the object's last `window` standing demonstrations (eq. 17 is a
+    function of the counts: the model as it was then); None when it has fewer."""
+    catalog = snapshot.catalog
+    rows = session.scalars(
+        select(DemonstrationRow.sequence)
+        .where(DemonstrationRow.object_id == catalog.objects[object_index].id,
+               DemonstrationRow.retracted_at.is_(None))
+        .order_by(DemonstrationRow.id.desc()).limit(window)).all()
+    if len(rows) < window:
+        return None
+    horizon = snapshot.model.horizon
+    try:
+        observed = [o for sequence in rows for o in observations(
+            [catalog.index_of_grasp(g, ()) for g in parse_sequence(sequence)], horizon)]
+        return snapshot.model.with_observations(object_index, observed, delta=-1)
+    except (ValueError, ServiceError):  # recorded under another horizon or catalog
+        return None
+
+
 def _stopping(
-    snapshot: LabSnapshot, object_index: int, batch: int, threshold: float
+    session: Session, snapshot: LabSnapshot, object_index: int, batch: int, threshold: float,
+    window: int, most_changed: float,
 ) -> StoppingPublic:
     advice = stopping_advice(snapshot.model, object_index, batch=batch, threshold=threshold,
-                             strategy_name=snapshot.hyperparameters.query_strategy)
+                             strategy_name=snapshot.hyperparameters.query_strategy,
+                             earlier=_earlier_model(session, snapshot, object_index, window),
+                             window=window, most_changed=most_changed)
     grasps = snapshot.catalog.grasps
     queries = [QueryKeyPublic(start=grasps[i].id, goal=grasps[f].id) for i, f in advice.batch]
     return StoppingPublic(
         strategy=advice.strategy, best_query=queries[0] if queries else None,
         best_plan_changes=advice.best_plan_changes, batch=queries, batch_size=batch,
         batch_plan_changes=advice.batch_plan_changes,
-        most_plan_changes=advice.most_plan_changes, threshold=advice.threshold, stop=advice.stop)
+        most_plan_changes=advice.most_plan_changes, threshold=advice.threshold,
+        plan_changes_below_threshold=advice.most_plan_changes < advice.threshold,
+        plan_agreement=advice.plan_agreement, window=advice.window,
+        changed_plans=advice.changed, plans=advice.pairs, most_changed=advice.most_changed,
+        stop=advice.stop)
 
 
 def progress(
@@ -124,14 +175,22 @@ def progress(
     batch: int = PAPER_BATCH,
     threshold: float | None = None,
     default_threshold: float = DEFAULT_STOP_THRESHOLD,
+    window: int = DEFAULT_STOP_WINDOW,
+    most_changed: float = DEFAULT_MOST_CHANGED,
 ) -> list[ObjectProgressPublic]:
     """Per object (or the one given), in catalog order: demonstrations so far, stopping advice
-    below `threshold` (default: the lab's `default_threshold`) and the subjects' agreement."""
+    (stop once fewer than `most_changed` of the plans changed over the last `window`
+    recordings; the earlier measure against `threshold`, default the lab's
+    `default_threshold`) and the subjects' agreement."""
     threshold = default_threshold if threshold is None else threshold
     if not 1 <= batch <= MAX_BATCH:
         raise InvalidInput(f"batch must be between 1 and {MAX_BATCH}", ("query", "batch"))
     if not (math.isfinite(threshold) and threshold >= 0):
         raise InvalidInput("threshold must be a finite number >= 0", ("query", "threshold"))
+    if not 1 <= window <= MAX_WINDOW:
+        raise InvalidInput(f"window must be between 1 and {MAX_WINDOW}", ("query", "window"))
+    if not (math.isfinite(most_changed) and 0 <= most_changed <= 1):
+        raise InvalidInput("most_changed must lie in [0, 1]", ("query", "most_changed"))
     catalog = snapshot.catalog
     objects = (range(len(catalog.objects)) if object_id is None
                else [catalog.index_of_object(object_id, ("query", "object"))])
@@ -145,7 +204,7 @@ def progress(
         item = catalog.objects[m].id
         answers.append(ObjectProgressPublic(
             object=item, demonstrations=standing.get(item, 0), subjects=subjects,
-            stopping=_stopping(snapshot, m, batch, threshold),
+            stopping=_stopping(session, snapshot, m, batch, threshold, window, most_changed),
             agreement=agreement_summary(compared_parent_sets(snapshot, found))))
     return answers
 

@@ -78,16 +78,24 @@ async function changed(object) {
 async function advice(object) {
   const [report] = await api.get("/progress", { object });
   const stop = report.stopping;
+  const limit = `stop once fewer than ${Math.round(stop.most_changed * 100)} % of its `
+    + `${stop.plans} plans change over ${stop.window} recordings`;
+  const settled = stop.changed_plans === null
+    ? `fewer than ${stop.window} recordings of this object so far, so its plans cannot have `
+      + `settled yet (${limit}).`
+    : `the last ${stop.window} recordings changed ${stop.changed_plans} of its ${stop.plans} `
+      + `generated plans (${limit}).`;
+  const next = stop.best_query
+    ? ` The best next query (${stop.best_query.start} → ${stop.best_query.goal}, the queue's, `
+      + `by ${stop.strategy}) is expected to change ${stop.best_plan_changes.toFixed(3)} of the `
+      + `generated plans, the next batch of ${stop.batch_size} `
+      + `${stop.batch_plan_changes.toFixed(2)}.`
+    : " No query is left to ask.";
   document.querySelector("#advice").replaceChildren(
-    el("p", { class: stop.stop ? "ok" : "" }, stop.stop
-      ? `Stop: no next recording is expected to change more than `
-        + `${stop.most_plan_changes.toFixed(3)} of the plans, below the threshold `
-        + `${stop.threshold}.`
-      : `Keep recording: the best next query (${stop.best_query.start} → ${stop.best_query.goal}, `
-        + `the queue's, by ${stop.strategy}) is expected to change `
-        + `${stop.best_plan_changes.toFixed(3)} of the generated plans, the next batch of `
-        + `${stop.batch_size} ${stop.batch_plan_changes.toFixed(2)} `
-        + `(stop when no recording offers ${stop.threshold}).`),
+    el("p", { class: stop.stop ? "ok" : "" }, `${stop.stop ? "Stop" : "Keep recording"}: `
+      + `${settled}${stop.stop ? "" : next}`),
+    el("p", { class: "muted" }, `The posterior expects ${Math.round(stop.plan_agreement * 100)} `
+      + "% of the plans to be the ones the subjects would most likely take at every step."),
     el("p", { class: "muted" }, `${report.demonstrations} demonstrations by ${report.subjects} `
       + "subject(s) so far."));
 }

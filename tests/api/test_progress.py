@@ -8,7 +8,7 @@ from fastapi.testclient import TestClient
 
 from app.config import Settings
 from app.main import create_app
-from app.model.stopping import DEFAULT_STOP_THRESHOLD
+from app.model.stopping import DEFAULT_STOP_THRESHOLD, DEFAULT_STOP_WINDOW
 from tests.api.lab import API, ball_progress, record
 
 
@@ -32,18 +32,44 @@ def test_a_fresh_lab_has_gains_on_offer_and_nothing_to_compare(
     assert len(ball_progress(anonymous_client, batch=5)["stopping"]["batch"]) == 5
 
 
-def test_the_stop_recommendation_flips_with_the_threshold(
+def test_the_earlier_rule_flips_with_the_threshold(
     client: TestClient, database_url: str
 ) -> None:
     best = ball_progress(client)["stopping"]["most_plan_changes"]
-    assert ball_progress(client, threshold=best * 0.99)["stopping"]["stop"] is False
+    assert ball_progress(client, threshold=best * 0.99)["stopping"][
+        "plan_changes_below_threshold"] is False
     high = ball_progress(client, threshold=best * 1.01)["stopping"]
-    assert high["stop"] is True and high["threshold"] == best * 1.01
+    assert high["plan_changes_below_threshold"] is True and high["threshold"] == best * 1.01
+    assert high["stop"] is False  # the rule that decides: fewer recordings than its window
     # The lab's own threshold (a setting), when a request does not ask for one.
     lab = Settings(database_url=database_url, viewer_port=0, stop_threshold=1.0)
     with TestClient(create_app(lab)) as strict:
-        assert ball_progress(strict)["stopping"] | {"threshold": 1.0, "stop": True} == \
+        assert ball_progress(strict)["stopping"] | {
+            "threshold": 1.0, "plan_changes_below_threshold": True} == \
             ball_progress(strict)["stopping"]
+
+
+def test_the_advice_stops_once_the_last_recordings_left_the_plans_alone(
+    client: TestClient,
+) -> None:
+    fresh = ball_progress(client)["stopping"]
+    assert fresh["changed_plans"] is None and fresh["stop"] is False
+    assert fresh["window"] == DEFAULT_STOP_WINDOW and fresh["plans"] == 42
+    assert 0 < fresh["plan_agreement"] < 1
+    plans = client.get(f"{API}/plan", params={"start": 13, "goal": 14, "object": "ball",
+                                              "k": 2}).json()["sequences"]
+    other = plans[1]["grasps"]  # the humans take the second plan
+    record(client, other, "S1", times=20)
+    moved = ball_progress(client, window=20)["stopping"]
+    assert moved["changed_plans"] >= 1 and moved["stop"] is False
+    assert ball_progress(client, window=20, most_changed=1.0)["stopping"]["stop"] is True
+    assert ball_progress(client, window=21)["stopping"]["changed_plans"] is None
+    record(client, other, "S2")
+    settled = ball_progress(client, window=1)["stopping"]
+    assert settled["changed_plans"] == 0 and settled["stop"] is True
+    for bad in ({"window": 0}, {"most_changed": 1.5}, {"most_changed": "nan"}):
+        response = client.get(f"{API}/progress", params={"object": "ball", **bad})
+        assert response.status_code == 422 and next(iter(bad)) in response.text
 
 
 def test_recording_a_query_lowers_the_plan_changes_it_offers(client: TestClient) -> None:

@@ -53,10 +53,16 @@ def test_progress_and_agreement(database_url: str) -> None:
     text = run("progress", "--object", "ball", database_url=database_url)
     assert text.exit_code == 0, text.output
     assert "ball: 2 demonstration(s) by 2 subject(s); keep recording" in text.output
+    assert "fewer than 200 recordings so far: the plans cannot have settled" in text.output
+    settled = run("progress", "--object", "ball", "--window", "1", "--most-changed", "1",
+                  database_url=database_url)
+    assert "STOP recording" in settled.output
+    assert "the last 1 recordings changed" in settled.output
     assert "most disputed 24 -> goal 14 (2 subjects" in text.output
     (ball,) = json.loads(run("progress", "--object", "ball", "--threshold", "1", "--json",
                              database_url=database_url).output)
-    assert ball["stopping"]["stop"] is True and ball["stopping"]["threshold"] == 1.0
+    assert ball["stopping"]["plan_changes_below_threshold"] is True
+    assert ball["stopping"]["threshold"] == 1.0
     every = json.loads(run("progress", "--json", database_url=database_url).output)
     assert len(every) == 9
     bad = run("progress", "--threshold", "-1", database_url=database_url)

@@ -8,6 +8,7 @@ from fastapi import APIRouter, Query
 
 from app.api.deps import KnownObjectFilter, ReadSessionDep, SettingsDep, SnapshotDep, TokenHolder
 from app.api.schemas import ObjectFilter, ObjectParam
+from app.model.stopping import DEFAULT_MOST_CHANGED, DEFAULT_STOP_WINDOW
 from app.model.strategies import PAPER_BATCH
 from app.services import progress
 from app.services.progress import (
@@ -29,15 +30,25 @@ def object_progress(
     batch: Annotated[int, Query(ge=1, le=progress.MAX_BATCH)] = PAPER_BATCH,
     threshold: Annotated[float | None, Query(
         ge=0, allow_inf_nan=False,
-        description="stop below this many expected plan changes of the best next recording; "
-        "default: the stop_threshold setting",
+        description="the earlier rule: plan_changes_below_threshold when the best next "
+        "recording is expected to change fewer plans; default: the stop_threshold setting",
     )] = None,
+    window: Annotated[int, Query(
+        ge=1, le=progress.MAX_WINDOW,
+        description="recordings of an object over which the stopping rule compares its plans",
+    )] = DEFAULT_STOP_WINDOW,
+    most_changed: Annotated[float, Query(
+        ge=0, le=1, allow_inf_nan=False,
+        description="stop once fewer than this fraction of an object's plans changed over the "
+        "window",
+    )] = DEFAULT_MOST_CHANGED,
 ) -> list[ObjectProgressPublic]:
     """Per object: demonstrations so far, the lab strategy's best next query and next batch (the
-    Record queue's) with the plans they are expected to change and a recommended stop, and a
-    summary of the subjects' agreement."""
+    Record queue's) with the plans they are expected to change, the plans the last `window`
+    recordings changed and a recommended stop, and a summary of the subjects' agreement."""
     return progress.progress(session, snapshot, object_id=object, batch=batch,
-                             threshold=threshold, default_threshold=settings.stop_threshold)
+                             threshold=threshold, default_threshold=settings.stop_threshold,
+                             window=window, most_changed=most_changed)
 
 
 @router.get("/entropy", response_model=EntropyReportPublic)
