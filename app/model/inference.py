@@ -66,7 +66,7 @@ from numpy.typing import NDArray
 from app.model.lab import LabModel, build_lab_model
 
 #: Imaginary trials behind the expert's class of each p (chosen in docs/inference.md).
-DEFAULT_INFERENCE_PRIOR_STRENGTH = 30.0
+DEFAULT_INFERENCE_PRIOR_STRENGTH = 60.0
 
 #: The prior chance that the expert's class of a transition is wrong.
 DEFAULT_EXPERT_DOUBT = 0.2
