@@ -39,6 +39,9 @@ from app.services.experiments import (
 )
 
 _DEFAULT_POPULATION = PopulationSettings()
+SubjectConcentrationOption = Annotated[float, typer.Option(
+    help="Dirichlet concentration of each subject around the shared habits.", min=1e-6)]
+RandomSeedOption = Annotated[int, typer.Option("--random-seed", help="Seed of everything.")]
 _DEFAULT_HIDDEN = HiddenSuccessSettings()
 _DEFAULT_PRIOR = SuccessPrior()
 
@@ -60,16 +63,14 @@ def simulate(
     concentration: Annotated[float, typer.Option(
         help="Dirichlet concentration of the shared habits around q0 (lower: further).",
         min=1e-6)] = _DEFAULT_POPULATION.concentration,
-    subject_concentration: Annotated[float, typer.Option(
-        help="Dirichlet concentration of each subject around the shared habits.",
-        min=1e-6)] = _DEFAULT_POPULATION.subject_concentration,
+    subject_concentration: SubjectConcentrationOption = _DEFAULT_POPULATION.subject_concentration,
     novel_fraction: Annotated[float, typer.Option(
         help="Fraction of parent sets where humans use a move the expert called impossible.",
         min=0.0, max=1.0)] = _DEFAULT_POPULATION.novel_fraction,
     stop_threshold: Annotated[float, typer.Option(
         help="Stopping advice: stop when the best next query is expected to change fewer plans.",
         min=0.0)] = DEFAULT_STOP_THRESHOLD,
-    random_seed: Annotated[int, typer.Option("--random-seed", help="Seed of everything.")] = 0,
+    random_seed: RandomSeedOption = 0,
     json_file: Annotated[Path | None, typer.Option("--json", help="Write the curves as JSON.",
                                                    dir_okay=False)] = None,
     png_file: Annotated[Path | None, typer.Option("--png", help="Draw the curves as PNG.",
@@ -187,10 +188,8 @@ def inference(
     concentration: Annotated[float, typer.Option(
         help="Dirichlet concentration of the shared habits around Q*(p_true).",
         min=1e-6)] = _DEFAULT_POPULATION.concentration,
-    subject_concentration: Annotated[float, typer.Option(
-        help="Dirichlet concentration of each subject around the shared habits.",
-        min=1e-6)] = _DEFAULT_POPULATION.subject_concentration,
-    random_seed: Annotated[int, typer.Option("--random-seed", help="Seed of everything.")] = 0,
+    subject_concentration: SubjectConcentrationOption = _DEFAULT_POPULATION.subject_concentration,
+    random_seed: RandomSeedOption = 0,
     json_file: Annotated[Path | None, typer.Option("--json", help="Write the table as JSON.",
                                                    dir_okay=False)] = None,
 ) -> None:
