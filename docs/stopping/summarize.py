@@ -6,8 +6,9 @@ Each NAME.json is one run of the queue's default strategy (`docs/stopping/runs.s
 where each rule first fires (mean over seeds), what that saves against the budget and costs in
 plan agreement (agreement at the budget minus at the stop); the rules are the settled-plans rule
 (`app/model/stopping.py`: fewer than F of the plans changed over the last W recordings) read
-from the per-seed curves, the earlier one-recording rule (plan changes below 0.05), and a fixed
-stop after 70 % of the budget (what any rule saving 30 % costs there).
+from the per-seed curves, the earlier one-recording rule (plan changes below 0.05), a fixed stop
+after 70 % of the budget, and a clairvoyant stop by 70 % (each seed at its best checkpoint with
+hindsight: what no rule saving 30 % can beat).
 """
 
 from __future__ import annotations
@@ -40,10 +41,21 @@ def settled(document: dict[str, Any], window: int, most_changed: float) -> tuple
     return sum(stops) / len(stops), sum(costs) / len(costs)
 
 
+def clairvoyant(document: dict[str, Any]) -> float:
+    """The least mean agreement cost of stopping by 70 % of the budget, each seed stopping at
+    its own best checkpoint with hindsight: what no rule saving 30 % can beat."""
+    x = document["curves"]["demonstrations"]
+    last = max(c for c, value in enumerate(x) if value <= 0.7 * x[-1])
+    costs = [agreement[-1] - max(agreement[:last + 1])
+             for agreement in document["curves"][STRATEGY]["by_seed"]["plan_agreement"]]
+    return sum(costs) / len(costs)
+
+
 def table(window: int, most_changed: float) -> str:
     lines = [f"| run | budget | settled plans ({most_changed:.0%} over {window}): stop at | "
              "saved | agreement cost | one-recording rule: stop at | cost | fixed 70 %: cost | "
-             "agreement at the budget |", "|---|---|---|---|---|---|---|---|---|"]
+             "clairvoyant by 70 %: cost | agreement at the budget |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     met = 0
     for name in RUNS:
         path = HERE / f"{name}.json"
@@ -60,7 +72,8 @@ def table(window: int, most_changed: float) -> str:
         lines.append(f"| {name} | {budget} | {stop:.0f} | {(budget - stop) / budget:.0%} | "
                      f"{cost:+.3f}{' (met)' if target else ''} | "
                      f"{early['recordings_at_stop']:.0f} | {early['plan_agreement_cost']:+.3f} | "
-                     f"{fixed:+.3f} | {row['plan_agreement']:.3f} |")
+                     f"{fixed:+.3f} | {clairvoyant(document):+.3f} | "
+                     f"{row['plan_agreement']:.3f} |")
     lines.append("")
     lines.append(f"Objects (default population) meeting both targets: {met}")
     return "\n".join(lines)
