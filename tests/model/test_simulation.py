@@ -194,7 +194,7 @@ def test_demonstrations_to_reach_interpolates_the_seed_mean() -> None:
     kl = np.array([[[1.0, 0.6, 0.2]], [[1.0, 0.9, 0.8]]])
     zero = np.zeros_like(kl)
     curves = LearningCurves(0, ("a", "b"), np.array([0, 10, 20]), kl, zero, kl[::-1], zero,
-                            zero, zero, zero)
+                            zero, zero, zero, zero, {})
     assert curves.demonstrations_to_reach(0.4) == {"a": 15.0, "b": None}
     assert curves.demonstrations_to_reach(1.0) == {"a": 0.0, "b": 0.0}
     # plan_regret holds the curves swapped: "a" falls 1.0, 0.9, 0.8 and "b" 1.0, 0.6, 0.2.
@@ -225,8 +225,21 @@ def test_learning_curves_have_one_row_per_strategy_seed_and_checkpoint() -> None
                    curves.normalized_entropy, curves.best_plan_change):
         assert_allclose(values[:, :, 0], values[:1, :, 0].repeat(3, axis=0))
     assert seen[-1] == (150, 150) and len(seen) == 150
+    assert np.all((curves.expected_plan_agreement >= 0) & (curves.expected_plan_agreement <= 1))
+    # Plans changed over 100 recordings: no checkpoint that far back yet.
+    assert sorted(curves.changed_plans) == [100, 200, 300]
+    assert np.isnan(curves.changed_plans[100]).all()
     again = _loop(model, ["entropy", "random", "batch-expected-kl"], 25, 2, checkpoint_every=10)
     assert_array_equal(again.kl, curves.kl)
+
+
+def test_the_plans_changed_over_a_window_are_counted_against_the_checkpoint_that_far_back() -> None:
+    curves = _loop(_model(_SMALL), ["random"], 300, 1, checkpoint_every=100)
+    changed = curves.changed_plans[100][0, 0]
+    assert np.isnan(changed[0]) and not np.isnan(changed[1:]).any()
+    assert np.all((changed[1:] >= 0) & (changed[1:] <= 1))
+    assert np.isnan(curves.changed_plans[300][0, 0, :3]).all()
+    assert not np.isnan(curves.changed_plans[300][0, 0, 3])
 
 
 def _converging(name: str) -> LearningCurves:
