@@ -64,6 +64,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from app.model.lab import LabModel, build_lab_model
+from app.model.strategies import object_counts
 
 #: Imaginary trials behind the expert's class of each p (chosen in docs/inference.md).
 DEFAULT_INFERENCE_PRIOR_STRENGTH = 60.0
@@ -523,22 +524,35 @@ def inferred_lab_model(expert: LabModel, prior: SuccessPrior = SuccessPrior()) -
     and the model whose P is the inferred p: its initial policy is q ~ Q*(p) (eqs. 13-16), its
     plans use the inferred p (as `robot.robot_lab_model` does with the robot's).
 
-    An object without demonstrations keeps the expert's P (its MAP), and is not ascended."""
-    counts = expert.counts
-    shown = np.flatnonzero(counts.any(axis=(1, 2, 3)))
-    n_objects, n = expert.n_objects, expert.n_grasps
-    p = expert.success.copy()
-    free = expert.success > 0
-    free[:, np.arange(n), np.arange(n)] = False
-    sd = np.zeros(p.shape)
-    if shown.size:
-        part = infer_success(expert.success[shown], counts[shown], expert.horizon, prior)
-        p[shown], free[shown], sd[shown] = part.p, part.free, part.logit_sd
-    for m in np.setdiff1d(np.arange(n_objects), shown):
-        cells = free[m]
-        values = p[m][cells]
-        sd[m][cells] = 1.0 / np.sqrt(np.maximum(prior.terms(values, values)[2], _MIN_CURVATURE))
-    inference = SuccessInference(p=p, free=free, logit_sd=sd, iterations=0, log_posterior=0.0)
-    model = build_lab_model(transition_p=p, feasible=np.ones((n_objects, n), dtype=bool),
+    Each object's inference is kept with the model (`LabModel.derived`), so a model derived by
+    a demonstration re-infers only its object; an object without demonstrations keeps the
+    expert's P (its MAP) with the prior's spread, and is not ascended."""
+    parts = [expert.derived(m, ("success-inference", prior),
+                            lambda m=m: _object_inference(expert, m, prior))
+             for m in range(expert.n_objects)]
+    inference = SuccessInference(
+        p=np.concatenate([part.p for part in parts]),
+        free=np.concatenate([part.free for part in parts]),
+        logit_sd=np.concatenate([part.logit_sd for part in parts]),
+        iterations=sum(part.iterations for part in parts),
+        log_posterior=sum(part.log_posterior for part in parts))
+    model = build_lab_model(transition_p=inference.p,
+                            feasible=np.ones((expert.n_objects, expert.n_grasps), dtype=bool),
                             horizon=expert.horizon, prior_strength=expert.prior_strength)
     return inference, model
+
+
+def _object_inference(expert: LabModel, object_index: int, prior: SuccessPrior
+                      ) -> SuccessInference:
+    """The inference (arrays (1, N, N)) of one object of the model from its counts."""
+    rows = slice(object_index, object_index + 1)
+    counts = object_counts(expert, object_index)[None]
+    if counts.any():
+        return infer_success(expert.success[rows], counts, expert.horizon, prior)
+    n = expert.n_grasps
+    p = expert.success[rows].copy()
+    free = p > 0
+    free[:, np.arange(n), np.arange(n)] = False
+    sd = np.zeros(p.shape)
+    sd[free] = 1.0 / np.sqrt(np.maximum(prior.terms(p[free], p[free])[2], _MIN_CURVATURE))
+    return SuccessInference(p=p, free=free, logit_sd=sd, iterations=0, log_posterior=0.0)

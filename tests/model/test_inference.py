@@ -20,9 +20,11 @@ from app.model.inference import (
     choice_weights,
     free_cells,
     infer_success,
+    inferred_lab_model,
     log_posterior,
     start_counts,
 )
+from app.model.lab import build_lab_model
 from app.model.learning import count_tensor, observations
 from app.model.mdp import reach_values, success_tensor
 
@@ -298,3 +300,30 @@ def test_a_move_the_expert_calls_impossible_gets_its_p_from_the_demonstrations()
 def test_a_prior_outside_its_range_is_refused(strength, doubt) -> None:
     with pytest.raises(ValueError):
         SuccessPrior(strength=strength, doubt=doubt)
+
+
+def test_the_lab_model_of_the_inferred_p_re_infers_only_the_objects_demonstrated_since() -> None:
+    p = np.array([[0, 0.8, 0.2, 0], [0.8, 0, 0.8, 0.2], [0.2, 0.8, 0, 0.8], [0, 0.2, 0.8, 0]])
+    expert = build_lab_model(transition_p=p, feasible=np.ones((2, 4), dtype=bool), horizon=3,
+                             prior_strength=30.0)
+    first = expert.with_demonstrations({0: observations((0, 3), 3) * 5,
+                                        1: observations((1, 3), 3) * 5})
+    inference, model = inferred_lab_model(first)
+    assert inference.p[0, 0, 3] > 0 and inference.p[1, 1, 3] > 0.2  # shown to be possible
+    assert_allclose(model.success, inference.p)
+    assert_allclose(model.prior.q, infer_then_plan(first), atol=1e-6)  # one ascent or two
+    later = first.with_observations(1, observations((2, 0), 3))
+    again, _ = inferred_lab_model(later)
+    kept = ("success-inference", SuccessPrior())
+    assert later.derived(0, kept, lambda: None) is first.derived(0, kept, lambda: None)
+    assert_array_equal(again.p[0], inference.p[0])
+    assert not np.array_equal(again.p[1], inference.p[1])
+    untouched, _ = inferred_lab_model(expert)
+    assert_allclose(untouched.p, expert.success)
+
+
+def infer_then_plan(model) -> np.ndarray:
+    """q0 of the p inferred from the model's counts, computed directly (eqs. 13-16)."""
+    found = infer_success(model.success, model.counts, model.horizon)
+    return build_lab_model(transition_p=found.p, feasible=np.ones(found.p.shape[:2], dtype=bool),
+                           horizon=model.horizon, prior_strength=30.0).prior.q
