@@ -79,3 +79,21 @@ def test_experiment_plan_orders_counts_the_surest_first_sequences(database_url: 
     assert orders["likelihood"]["surest"] < orders["policy"]["surest"]
     text = run("experiment", "plan-orders", database_url=database_url).output
     assert "likelihood" in text and "with a plan" in text
+
+
+def test_experiment_inference_scores_inferred_and_expert_p(tmp_path: Path) -> None:
+    table = tmp_path / "inference.json"
+    done = runner.invoke(app, ["experiment", "inference", "--object", "book", "--recordings", "0",
+                               "--recordings", "30", "--seeds", "2", "--json", str(table)])
+    assert done.exit_code == 0, done.output
+    assert "book: 2 hidden p_true" in done.output and "success regret" in done.output
+    document = json.loads(table.read_text())
+    assert document["settings"] | {"object": "book", "recordings": [0, 30], "seeds": 2,
+                                   "prior_strength": 60.0} == document["settings"]
+    first, last = document["table"]
+    # Without recordings the inferred p is the expert's.
+    assert first["recordings"] == 0 and first["error_ratio"] == pytest.approx(1.0)
+    assert last["recordings"] == 30
+    assert 0 <= last["inferred_class_accuracy"] <= 1
+    unknown = runner.invoke(app, ["experiment", "inference", "--object", "teapot"])
+    assert unknown.exit_code == 2 and "unknown object 'teapot'" in unknown.output

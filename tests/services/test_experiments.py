@@ -6,17 +6,21 @@ import numpy as np
 import pytest
 
 from app.model.simulation import LearningCurves
-from app.services.experiments import stopping_rule
+from app.services.experiments import settled_rule, stopping_rule
 
 
-def _curves(measure: list[float], agreement: list[float]) -> LearningCurves:
-    """One strategy, one seed, checkpoints every 50 recordings up to 300."""
+def _curves(measure: list[float], agreement: list[float],
+            changed: list[float] | None = None) -> LearningCurves:
+    """One strategy, one seed, checkpoints every 50 recordings up to 300; `changed` the plans
+    changed over 100 recordings (NaN for the first two checkpoints)."""
     shape = (1, 1, len(measure))
     zero = np.zeros(shape)
     values = np.array(measure).reshape(shape)
     agree = np.array(agreement).reshape(shape)
+    fractions = np.array([np.nan, np.nan, *(changed or [0.0] * (len(measure) - 2))])
     return LearningCurves(0, ("s",), np.arange(0, 50 * len(measure), 50), zero, zero,
-                          1.0 - agree, agree, zero, values, values[..., ::-1].copy())
+                          1.0 - agree, agree, zero, values, values[..., ::-1].copy(), agree,
+                          {100: fractions.reshape(shape)})
 
 
 def test_the_rule_fires_where_the_measure_first_drops_below_the_threshold() -> None:
@@ -41,3 +45,17 @@ def test_a_rule_may_read_another_measure() -> None:
     curves = _curves([0.3, 0.01, 0.2, 0.01, 0.01, 0.01, 0.01], [0.5] * 7)
     assert stopping_rule(curves, 0, 0.05, measure="best_plan_change_ahead")[
         "recordings_at_stop"] == 0
+
+
+def test_the_settled_rule_fires_once_few_plans_changed_over_its_window() -> None:
+    agreement = [0.5, 0.6, 0.7, 0.8, 0.8, 0.9, 1.0]
+    curves = _curves([0.0] * 7, agreement, changed=[0.2, 0.05, 0.0, 0.03, 0.0])
+    found = settled_rule(curves, 0, window=100, most_changed=0.01)
+    assert found["recordings_at_stop"] == 200 and found["recordings_saved"] == 100
+    assert found["plan_agreement_cost"] == pytest.approx(0.2)
+    # What stopping after 70 % of the budget (at 200 of 300) costs, whatever the rule.
+    assert found["fixed_70_recordings"] == 200
+    assert found["fixed_70_agreement_cost"] == pytest.approx(0.2)
+    assert settled_rule(curves, 0, window=100, most_changed=0.1)["recordings_at_stop"] == 150
+    never = _curves([0.0] * 7, agreement, changed=[0.2] * 5)
+    assert settled_rule(never, 0, window=100)["recordings_at_stop"] == 300
