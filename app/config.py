@@ -11,9 +11,7 @@ from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from app.model.stopping import DEFAULT_STOP_THRESHOLD
 from app.model.strategies import PAPER_BATCH
-
-#: The repository root: seed_data/, migrations/ and static/ live beside the app package.
-PROJECT_ROOT = Path(__file__).resolve().parent.parent
+from app.resources import MIGRATIONS_DIR, SEED_DIR, STATIC_DIR
 
 
 class Settings(BaseSettings):
@@ -25,9 +23,9 @@ class Settings(BaseSettings):
     host: str = "127.0.0.1"
     port: int = 8000
     viewer_port: int = 8080
-    seed_dir: Path = PROJECT_ROOT / "seed_data"
-    static_dir: Path = PROJECT_ROOT / "static"
-    migrations_dir: Path = PROJECT_ROOT / "migrations"
+    seed_dir: Path = SEED_DIR
+    static_dir: Path = STATIC_DIR
+    migrations_dir: Path = MIGRATIONS_DIR
     #: Rendered grasp thumbnails (rendered again whenever the hand model changes).
     cache_dir: Path = Path.home() / ".cache" / "inhand"
     #: Planning, queries, catalog and policy exports: open to anyone who can reach the service

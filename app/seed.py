@@ -32,8 +32,8 @@ from app.model.taxonomy import (
     derive_transition_classes,
     object_classes,
 )
+from app.resources import SEED_DIR
 
-SEED_DIR = Path(__file__).resolve().parent.parent / "seed_data"
 GRASPS_FILE = "grasps.csv"
 OBJECTS_FILE = "objects.toml"
 CLASSES_FILE = "transition_classes.csv"

@@ -67,15 +67,18 @@ class _PortTaken(Exception):
 
 def start_server(database_url: str, *, workers: int = 1,
                  timeout: float = START_TIMEOUT_SECONDS, inhand_serve: bool = False,
-                 viewer: bool = False, env: dict[str, str] | None = None) -> ServerProcess:
+                 viewer: bool = False, env: dict[str, str] | None = None,
+                 inhand_script: Path | None = None, cwd: Path | None = None) -> ServerProcess:
     """Start the app on a free port and wait until it is ready: with uvicorn, or as the lab
-    does, with `inhand serve` (which also makes its local admin token), with the 3D viewer on
-    a free port of its own if `viewer`; `env` is added to the server's environment. A port
+    does, with `inhand serve` (which also makes its local admin token; `inhand_script` names
+    another install's script than this interpreter's), with the 3D viewer on a free port of its
+    own if `viewer`, in the folder `cwd`; `env` is added to the server's environment. A port
     another process took first is retried on a fresh one."""
     for _ in range(PORT_ATTEMPTS):
         try:
             return _start_on_free_port(database_url, workers=workers, timeout=timeout,
-                                       inhand_serve=inhand_serve, viewer=viewer, env=env or {})
+                                       inhand_serve=inhand_serve, viewer=viewer, env=env or {},
+                                       inhand_script=inhand_script, cwd=cwd)
         except _PortTaken:
             continue
     raise RuntimeError(f"{PORT_ATTEMPTS} free ports were taken before the server bound them")
@@ -83,7 +86,8 @@ def start_server(database_url: str, *, workers: int = 1,
 
 def _start_on_free_port(database_url: str, *, workers: int, timeout: float,
                         inhand_serve: bool, viewer: bool,
-                        env: dict[str, str]) -> ServerProcess:
+                        env: dict[str, str], inhand_script: Path | None,
+                        cwd: Path | None) -> ServerProcess:
     """One attempt of `start_server`: ready means uvicorn logged that it listens on the port
     (so the answers come from this process, not from another that holds the port) and
     /healthz answers 200 (the viewer, if any, starts before the app answers)."""
@@ -91,16 +95,18 @@ def _start_on_free_port(database_url: str, *, workers: int, timeout: float,
     viewer_port = free_port() if viewer else 0
     env = dict(os.environ, INHAND_DATABASE_URL=database_url,
                INHAND_VIEWER_PORT=str(viewer_port), PYTHONUNBUFFERED="1", **env)
-    command = ([str(Path(sys.executable).parent / "inhand"), "serve", "--port", str(port),
+    script = inhand_script or Path(sys.executable).parent / "inhand"
+    command = ([str(script), "serve", "--port", str(port),
                 "--viewer-port", str(viewer_port), "--workers", str(workers),
                 "--database-url", database_url]
-               if inhand_serve else
+               if inhand_serve or inhand_script else
                [sys.executable, "-m", "uvicorn", "app.main:create_app", "--factory", "--host",
                 "127.0.0.1", "--port", str(port), "--workers", str(workers), "--log-level",
                 "info", "--no-access-log"])
     log = Path(tempfile.mkstemp(prefix=f"inhand-server-{port}-", suffix=".log")[1])
     with log.open("wb") as output:
-        process = subprocess.Popen(command, env=env, stdout=output, stderr=subprocess.STDOUT)
+        process = subprocess.Popen(command, env=env, stdout=output, stderr=subprocess.STDOUT,
+                                   cwd=cwd)
     server = ServerProcess(f"http://127.0.0.1:{port}", process, log, viewer_port)
     listening = f"running on http://127.0.0.1:{port}"
     deadline = time.monotonic() + timeout
@@ -132,11 +138,13 @@ def _healthy(base_url: str) -> bool:
 @contextmanager
 def running_server(database_url: str, *, workers: int = 1, inhand_serve: bool = False,
                    viewer: bool = False, env: dict[str, str] | None = None,
-                   timeout: float = START_TIMEOUT_SECONDS) -> Iterator[ServerProcess]:
+                   timeout: float = START_TIMEOUT_SECONDS, inhand_script: Path | None = None,
+                   cwd: Path | None = None) -> Iterator[ServerProcess]:
     """A server for the block (arguments as for `start_server`); terminated afterwards, its
     log removed."""
     server = start_server(database_url, workers=workers, inhand_serve=inhand_serve,
-                          viewer=viewer, env=env, timeout=timeout)
+                          viewer=viewer, env=env, timeout=timeout,
+                          inhand_script=inhand_script, cwd=cwd)
     try:
         yield server
     finally:

@@ -22,9 +22,11 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
+from app.resources import SEED_DIR
+
 Vec3 = tuple[float, float, float]
 
-URDF_PATH = Path(__file__).resolve().parents[2] / "seed_data" / "hand" / "inhand_hand.urdf"
+URDF_PATH = SEED_DIR / "hand" / "inhand_hand.urdf"
 
 MATERIALS: dict[str, tuple[float, float, float, float]] = {
     "forearm": (0.30, 0.33, 0.38, 1.0),

@@ -17,7 +17,9 @@ from itertools import pairwise
 from pathlib import Path
 from typing import Any, Literal
 
-HAND_DIR = Path(__file__).resolve().parents[2] / "seed_data" / "hand"
+from app.resources import SEED_DIR
+
+HAND_DIR = SEED_DIR / "hand"
 POSTURES_PATH = HAND_DIR / "postures.toml"
 OBJECTS_PATH = HAND_DIR / "objects.toml"
 

@@ -21,7 +21,6 @@ from PIL import Image
 from playwright.sync_api import Browser, Locator, Page, Playwright, sync_playwright
 from playwright.sync_api import Error as PlaywrightError
 
-from app.config import PROJECT_ROOT
 from tests.server import running_server
 
 CHROMIUM = "/usr/bin/chromium"
@@ -31,7 +30,7 @@ CHROMIUM_ARGS = [
     "--disable-component-update", "--disable-sync", "--no-first-run",
     "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE 127.0.0.1",
 ]
-ARTIFACTS = PROJECT_ROOT / "artifacts" / "e2e"
+ARTIFACTS = Path(__file__).resolve().parents[2] / "artifacts" / "e2e"
 #: How long a browser test waits for a condition before it fails (only a failing test waits
 #: this long): software WebGL on a machine loaded on every core takes minutes.
 PATIENCE_SECONDS = 240.0
