@@ -201,7 +201,7 @@ def test_every_ordered_pair_is_classified(seed: SeedData) -> None:
 
 def test_the_stored_table_equals_what_the_rules_derive(seed: SeedData) -> None:
     stored = (SEED_DIR / CLASSES_FILE).read_text(encoding="utf-8")
-    assert stored == transition_table(seed.grasps, seed.objects), "run: inhand seed derive"
+    assert stored == transition_table(seed.grasps, seed.objects), "run: inhand db derive-seed"
 
 
 def test_the_stored_table_lists_every_pair_once_with_its_changes(seed: SeedData) -> None:
@@ -291,12 +291,12 @@ def test_derive_rewrites_the_table(seed_copy: Path, capsys: pytest.CaptureFixtur
 def test_inhand_seed_derive_is_the_same_command(seed_copy: Path) -> None:
     table = seed_copy / CLASSES_FILE
     table.write_text("stale\n")
-    result = CliRunner().invoke(cli, ["seed", "derive", "--dir", str(seed_copy)])
+    result = CliRunner().invoke(cli, ["db", "derive-seed", "--dir", str(seed_copy)])
     assert result.exit_code == 0, result.output
     assert table.read_text() == (SEED_DIR / CLASSES_FILE).read_text()
     assert f"wrote {table}" in result.output
     (seed_copy / GRASPS_FILE).write_text("id,name\n")
-    broken = CliRunner().invoke(cli, ["seed", "derive", "--dir", str(seed_copy)])
+    broken = CliRunner().invoke(cli, ["db", "derive-seed", "--dir", str(seed_copy)])
     assert broken.exit_code == 2 and f"{GRASPS_FILE}:1: header" in broken.output
 
 

@@ -23,14 +23,23 @@ from app.services.setup import prepare_database
 
 DatabaseOption = Annotated[
     str | None,
-    typer.Option("--database-url", help="SQLAlchemy URL (default: INHAND_DATABASE_URL or "
-                 "sqlite:///inhand.db)", show_default=False),
+    typer.Option("--database-url", metavar="URL", help="SQLAlchemy URL (default: "
+                 "INHAND_DATABASE_URL or sqlite:///inhand.db)", show_default=False),
 ]
 JsonOption = Annotated[bool, typer.Option("--json", help="Machine-readable JSON output.")]
 ObjectFilterOption = Annotated[str | None, typer.Option(
-    "--object", help="Only this object (default: every object).", show_default=False)]
+    "--object", metavar="OBJECT", help="Only this object (default: every object).",
+    show_default=False)]
 NotesOption = Annotated[str, typer.Option(
-    "--notes", help=f"Free text (at most {MAX_TEXT_LENGTH} characters).")]
+    "--notes", metavar="TEXT", help=f"Free text (at most {MAX_TEXT_LENGTH} characters).")]
+
+
+def command_group(summary: str) -> typer.Typer:
+    """A group of commands with plain help: each option shows the name of its value (`--object
+    OBJECT`), not a type tag (`<str>`) as typer's rich panels do, and the list of commands
+    shows each one's one-line summary."""
+    return typer.Typer(help=summary, no_args_is_help=True, rich_markup_mode=None,
+                       add_completion=False)
 
 
 def resolve_url(database_url: str | None) -> str:
@@ -61,8 +70,7 @@ _ANY: TypeAdapter[Any] = TypeAdapter(Any)
 
 
 def print_json(value: Any) -> None:
-    """Print the services' public models (and lists, dicts, dataclasses of them) as JSON, with
-    the API's field names."""
+    """Print the services' public models (and containers of them) with the API's field names."""
     typer.echo(json.dumps(_ANY.dump_python(value, mode="json", by_alias=True), indent=2))
 
 
@@ -83,8 +91,9 @@ def right(header: str) -> Column:
 def print_table(
     columns: Sequence[str | Column], rows: Iterable[Sequence[object]], *, title: str | None = None
 ) -> None:
-    """Print rows under their column headers, aligned, never wrapped (rich); columns given as
-    plain strings are left-aligned, `right(...)` ones right-aligned."""
+    """Print rows under their column headers, aligned, never wrapped (rich).
+
+    Columns given as plain strings are left-aligned, `right(...)` ones right-aligned."""
     table = Table(*columns, title=title, box=box.SIMPLE_HEAD, show_edge=False, pad_edge=False,
                   title_justify="left", highlight=False)
     for row in rows:

@@ -13,6 +13,7 @@ import typer
 from app.cli.common import (
     DatabaseOption,
     JsonOption,
+    command_group,
     print_json,
     print_table,
     resolve_url,
@@ -30,15 +31,15 @@ from app.services.integrity import count_differences
 from app.services.lab_cache import lab_cache
 from app.services.setup import prepare_database
 
-app = typer.Typer(help="Migrate, check, back up, dump and load the lab database.",
-                  no_args_is_help=True)
+app = command_group("Migrate, check, back up, dump, load and reseed the database.")
 
-DumpFile = Annotated[Path, typer.Argument(help="JSON-lines file, or - for stdout/stdin.")]
+DumpFile = Annotated[Path, typer.Argument(metavar="FILE",
+                                          help="JSON-lines file, or - for stdout/stdin.")]
 
 
 @app.command()
 def upgrade(database_url: DatabaseOption = None) -> None:
-    """Migrate the database to the newest schema and seed it if it is empty."""
+    """Migrate the database to the newest schema, seed it if empty."""
     url = resolve_url(database_url)
     seeded = prepare_database(url)
     typer.echo(f"{url}: at head{', seeded' if seeded else ''}")
@@ -46,7 +47,7 @@ def upgrade(database_url: DatabaseOption = None) -> None:
 
 @app.command()
 def check(database_url: DatabaseOption = None, as_json: JsonOption = False) -> None:
-    """Recount the demonstration log; exit 1 if the stored counts differ."""
+    """Recount the demonstration log; exit 1 if the counts differ."""
     url = resolve_url(database_url)
     migrate_upgrade(url)
     with session_scope(url, snapshot=True) as session:
@@ -67,10 +68,12 @@ def check(database_url: DatabaseOption = None, as_json: JsonOption = False) -> N
 
 @app.command()
 def backup(
-    file: Annotated[Path, typer.Argument(help="New file for the copy.")],
+    file: Annotated[Path, typer.Argument(metavar="FILE", help="New file for the copy.")],
     database_url: DatabaseOption = None,
 ) -> None:
-    """Copy a live SQLite database to FILE: one consistent state, writers keep going."""
+    """Copy a live SQLite database to FILE in one consistent state.
+
+    Writers keep going while it copies."""
     with user_errors():
         result = transfer.backup_sqlite(resolve_url(database_url), file)
     typer.echo(f"backed up {result.source} to {result.target} ({result.bytes} bytes)")
@@ -83,7 +86,9 @@ def _summary(result: transfer.TransferResult) -> str:
 
 @app.command()
 def dump(file: DumpFile, database_url: DatabaseOption = None) -> None:
-    """Write every table of the lab to FILE as JSON lines (loads into SQLite or PostgreSQL)."""
+    """Write every table of the lab to FILE as JSON lines.
+
+    The dump loads into SQLite or PostgreSQL (`inhand db load`)."""
     url = resolve_url(database_url)
     with user_errors():
         if str(file) == "-":
@@ -103,7 +108,9 @@ def dump(file: DumpFile, database_url: DatabaseOption = None) -> None:
 
 @app.command()
 def load(file: DumpFile, database_url: DatabaseOption = None) -> None:
-    """Fill an empty database from a dump (migrating it first); refuse one that holds rows."""
+    """Fill an empty database from a dump (migrating it first).
+
+    A database that holds rows is refused."""
     url = resolve_url(database_url)
     with user_errors():
         if str(file) == "-":
@@ -119,9 +126,11 @@ def load(file: DumpFile, database_url: DatabaseOption = None) -> None:
 
 @app.command()
 def reseed(database_url: DatabaseOption = None, as_json: JsonOption = False) -> None:
-    """Adopt the shipped seed facts (grasps, objects and their parts, infeasible grasps, derived
-    classes, the seed's overrides) in one transaction; demonstrations, counts, executions,
-    settings, tokens and every override an admin set stay. Workers rebuild their models."""
+    """Adopt the shipped seed facts; demonstrations and counts stay.
+
+    The facts are the grasps, the objects and their parts, the infeasible grasps, the derived
+    classes and the seed's overrides, replaced in one transaction; executions, settings and
+    tokens stay too. Workers rebuild their models."""
     url = resolve_url(database_url)
     seed_dir = get_settings().seed_dir
     prepare_database(url, seed_dir)

@@ -1,4 +1,8 @@
-"""`inhand demo`: record, list, retract and import demonstrations."""
+"""`inhand demo`: record, list, retract and import demonstrations (`demo next`: what to record).
+
+A sequence is written as the lab stores and exports it, grasp numbers joined by '-'
+(22-24-29), in `demo add --sequence` as in the CSV of `demo import`: a comma would split a
+CSV row's columns."""
 
 from __future__ import annotations
 
@@ -13,6 +17,7 @@ from app.cli.common import (
     JsonOption,
     NotesOption,
     ObjectFilterOption,
+    command_group,
     open_lab,
     print_json,
     print_table,
@@ -24,19 +29,17 @@ from app.services import demonstrations
 from app.services.errors import InvalidInput
 from app.services.limits import MAX_NAME_LENGTH
 
-app = typer.Typer(help="Record and manage demonstrations.", no_args_is_help=True)
-
-
-def _parse_cli_sequence(text: str) -> list[int]:
-    return demonstrations.parse_sequence(text.replace(",", "-"))
+app = command_group("Record demonstrations and choose what to record next.")
 
 
 @app.command()
 def add(
-    object: Annotated[str, typer.Option("--object", help="Object id.")],
-    sequence: Annotated[str, typer.Option("--sequence", help="Grasps, e.g. 22,24,29.")],
+    object: Annotated[str, typer.Option("--object", metavar="OBJECT", help="Object id.")],
+    sequence: Annotated[str, typer.Option(
+        "--sequence", metavar="GRASPS", help="Grasp numbers joined by '-', e.g. 22-24-29.")],
     subject: Annotated[str, typer.Option(
-        "--subject", help=f"Subject id (at most {MAX_NAME_LENGTH} characters).")],
+        "--subject", metavar="SUBJECT",
+        help=f"Subject id (at most {MAX_NAME_LENGTH} characters).")],
     notes: NotesOption = "",
     database_url: DatabaseOption = None,
     as_json: JsonOption = False,
@@ -46,7 +49,7 @@ def add(
     with user_errors(), session_scope(url, write=True) as session:
         recorded = demonstrations.record(
             session=session, cache=cache, object_id=object,
-            sequence=_parse_cli_sequence(sequence), subject=subject, notes=notes,
+            sequence=demonstrations.parse_sequence(sequence), subject=subject, notes=notes,
             operator="cli")
     if as_json:
         print_json(recorded)
@@ -60,8 +63,9 @@ def add(
 @app.command("list")
 def list_command(
     object: ObjectFilterOption = None,
-    subject: Annotated[str | None, typer.Option("--subject")] = None,
-    limit: Annotated[int, typer.Option("--limit")] = 50,
+    subject: Annotated[str | None, typer.Option("--subject", metavar="SUBJECT",
+                                                help="Only this subject's.")] = None,
+    limit: Annotated[int, typer.Option("--limit", metavar="N", help="How many.")] = 50,
     database_url: DatabaseOption = None,
     as_json: JsonOption = False,
 ) -> None:
@@ -81,10 +85,10 @@ def list_command(
 
 @app.command()
 def retract(
-    demonstration_id: Annotated[int, typer.Argument(help="Demonstration id.")],
+    demonstration_id: Annotated[int, typer.Argument(metavar="ID", help="Demonstration id.")],
     database_url: DatabaseOption = None,
 ) -> None:
-    """Retract a demonstration: its counts are subtracted, the record stays."""
+    """Retract a demonstration: its counts go, its record stays."""
     url, cache = open_lab(database_url)
     with user_errors(), session_scope(url, write=True) as session:
         demonstrations.retract(session=session, cache=cache, demonstration_id=demonstration_id)
@@ -93,11 +97,15 @@ def retract(
 
 @app.command("import")
 def import_command(
-    path: Annotated[Path, typer.Argument(help="CSV with columns object,sequence,subject.",
-                                         exists=True, dir_okay=False)],
+    path: Annotated[Path, typer.Argument(
+        metavar="FILE", help="CSV with columns object, sequence (22-24-29), subject "
+        "and optionally notes.",
+        exists=True, dir_okay=False)],
     database_url: DatabaseOption = None,
 ) -> None:
-    """Import a CSV batch (sequence as 22-24-29): all rows or none, bad rows named by line."""
+    """Import a CSV of demonstrations: all rows or none.
+
+    Bad rows are named by their line."""
     url, cache = open_lab(database_url)
     with path.open(newline="", encoding="utf-8") as handle:
         rows = list(csv.DictReader(handle))

@@ -8,23 +8,27 @@ from typing import Annotated
 
 import typer
 
-from app.cli.common import DatabaseOption, open_lab, user_errors
+from app.cli.common import DatabaseOption, command_group, open_lab, user_errors
 from app.figures.progress import draw_entropy_report, draw_transition_graph
 from app.services import graph, progress
 
-figure_app = typer.Typer(help="Save the Progress page's figures as PNG.", no_args_is_help=True)
+figure_app = command_group("Save the Progress page's figures as PNG.")
 
-ObjectOption = Annotated[str, typer.Option("--object", help="object id, e.g. ball")]
-OutputOption = Annotated[Path, typer.Option("--output", "-o", help="PNG file to write")]
+ObjectOption = Annotated[str, typer.Option("--object", metavar="OBJECT",
+                                           help="object id, e.g. ball")]
+OutputOption = Annotated[Path, typer.Option("--output", "-o", metavar="FILE",
+                                            help="PNG file to write")]
 
 
 @figure_app.command("entropy")
 def entropy_figure(
     object_id: ObjectOption, output: OutputOption,
-    bins: Annotated[int, typer.Option(help="bins of each histogram")] = 20,
+    bins: Annotated[int, typer.Option(metavar="N", help="bins of each histogram")] = 20,
     database_url: DatabaseOption = None,
 ) -> None:
-    """Fig. 8: histograms of H' over parent sets before and after learning, and of Delta."""
+    """Histograms of H' before and after learning (paper figure 8).
+
+    Over the object's parent sets: H' before, after, and their difference."""
     _, cache = open_lab(database_url)
     with user_errors():
         report = progress.entropy_report(cache.current(), object_id=object_id, bins=bins)
@@ -36,10 +40,13 @@ def entropy_figure(
 def graph_figure(
     output: OutputOption,
     object_id: Annotated[str | None, typer.Option(
-        "--object", help="only what this object allows (omit: object independent, Fig. 6)")] = None,
+        "--object", metavar="OBJECT",
+        help="only what this object allows (omit: object independent, figure 6)")] = None,
     database_url: DatabaseOption = None,
 ) -> None:
-    """Fig. 6: the Grasp Transition Graph, its nodes coloured by group (A: the hubs)."""
+    """The Grasp Transition Graph, coloured by group (paper figure 6).
+
+    Group A holds the hubs."""
     _, cache = open_lab(database_url)
     with user_errors():
         found = graph.transition_graph(cache.current(), object_id=object_id)
@@ -47,6 +54,3 @@ def graph_figure(
     typer.echo(f"wrote {output}")
 
 
-def register(app: typer.Typer) -> None:
-    """Add `figure entropy` and `figure graph` to the CLI."""
-    app.add_typer(figure_app, name="figure")

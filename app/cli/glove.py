@@ -1,5 +1,6 @@
-"""`inhand recognise` and `inhand calibrate`: a data-glove recording (CSV `t,<channel>,...`)
-read by the same services as POST /api/v1/recognitions and /subjects/{id}/calibration."""
+"""`inhand glove recognise|calibrate`: a data-glove recording (CSV `t,<channel>,...`).
+
+Read by the same services as POST /api/v1/recognitions and /subjects/{id}/calibration."""
 
 from __future__ import annotations
 
@@ -24,10 +25,12 @@ from app.services.errors import InvalidInput
 from app.services.glove_mapping import GloveMapping, MappingError, load_mapping
 from app.services.recognition import RecognitionPublic
 
-StreamFile = Annotated[Path, typer.Argument(help="CSV: a header t,<channel>,... then one line "
-                                            "per frame (t in seconds).", show_default=False)]
+StreamFile = Annotated[Path, typer.Argument(
+    metavar="FILE", help="CSV: a header t,<channel>,... then one line per frame (t in seconds).",
+    show_default=False)]
 MappingOption = Annotated[Path | None, typer.Option(
-    "--mapping", help="Glove mapping TOML (default: INHAND_GLOVE_MAPPING; without one the "
+    "--mapping", metavar="FILE",
+    help="Glove mapping TOML (default: INHAND_GLOVE_MAPPING; without one the "
     "channels are the model's joints, in radians).", show_default=False)]
 
 
@@ -75,14 +78,18 @@ def _print_recognition(result: RecognitionPublic, names: dict[int, str]) -> None
 
 def recognise(
     file: StreamFile,
-    object: Annotated[str | None, typer.Option("--object", help="Object id, e.g. ball.")] = None,
+    object: Annotated[str | None, typer.Option("--object", metavar="OBJECT",
+                                               help="Object id, e.g. ball.")] = None,
     subject: Annotated[str | None, typer.Option(
-        "--subject", help="Use this subject's calibrated postures, if any.")] = None,
+        "--subject", metavar="SUBJECT",
+        help="Use this subject's calibrated postures, if any.")] = None,
     mapping: MappingOption = None,
     database_url: DatabaseOption = None,
     as_json: JsonOption = False,
 ) -> None:
-    """Propose the grasp sequence of a glove recording (stores nothing)."""
+    """Propose the grasp sequence of a glove recording.
+
+    Nothing is stored: `inhand demo add` records the sequence once checked."""
     url, cache = open_lab(database_url)
     with user_errors(), session_scope(url, snapshot=True) as session:
         raw, glove_mapping = _inputs(file, mapping)
@@ -98,14 +105,15 @@ def recognise(
 
 def calibrate(
     file: StreamFile,
-    subject: Annotated[str, typer.Option("--subject", help="Subject id.")],
+    subject: Annotated[str, typer.Option("--subject", metavar="SUBJECT", help="Subject id.")],
     grasps: Annotated[str, typer.Option(
-        "--grasps", help="The grasps held, in the order held, e.g. 24,14,27.")],
+        "--grasps", metavar="GRASPS",
+        help="The distinct grasps held, in the order held, joined by ',' e.g. 24,14,27.")],
     mapping: MappingOption = None,
     database_url: DatabaseOption = None,
     as_json: JsonOption = False,
 ) -> None:
-    """Store a subject's own postures from a recording of them holding the named grasps."""
+    """Store a subject's postures from a recording of named grasps."""
     url, _ = open_lab(database_url)
     with user_errors(), session_scope(url, write=True) as session:
         held = recognition.parse_grasps(grasps, ("grasps",))
@@ -120,8 +128,3 @@ def calibrate(
                 ([p.grasp, f"{p.start_s:.2f}", f"{p.end_s:.2f}", p.frames]
                  for p in result.postures))
 
-
-def register(app: typer.Typer) -> None:
-    """Add the glove commands to the CLI."""
-    app.command()(recognise)
-    app.command()(calibrate)

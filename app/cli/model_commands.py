@@ -1,4 +1,4 @@
-"""Commands over the model: taxonomy, plan, queries, export."""
+"""Commands over the model: `plan`, `lab taxonomy|graph|export` and `demo next`."""
 
 from __future__ import annotations
 
@@ -28,8 +28,9 @@ from app.services.catalog import ObjectPublic
 from app.services.export import ExportFormat
 from app.services.planning import ORDER_HELP, PolicyChoice
 
-PolicyOption = Annotated[PolicyChoice, typer.Option("--policy", help="Which policy to use.")]
-OrderOption = Annotated[PlanOrder, typer.Option("--order", help=f"{ORDER_HELP}.")]
+PolicyOption = Annotated[PolicyChoice, typer.Option(
+    "--policy", metavar="POLICY", help="Which policy: initial, learned, robot or inferred.")]
+OrderOption = Annotated[PlanOrder, typer.Option("--order", metavar="ORDER", help=f"{ORDER_HELP}.")]
 
 #: How each plan order's listing is introduced.
 ORDER_HEADINGS: dict[PlanOrder, str] = {
@@ -70,16 +71,17 @@ def _grasp_list(grasps: list[int]) -> str:
 
 
 def plan(
-    start: Annotated[int, typer.Option(help="Start grasp number (1-33).")],
-    goal: Annotated[int, typer.Option(help="Goal grasp number (1-33).")],
-    object: Annotated[str, typer.Option("--object", help="Object id, e.g. ball.")],
-    k: Annotated[int, typer.Option("--k", help="How many sequences.")] = 3,
+    start: Annotated[int, typer.Option(metavar="GRASP", help="Start grasp number (1-33).")],
+    goal: Annotated[int, typer.Option(metavar="GRASP", help="Goal grasp number (1-33).")],
+    object: Annotated[str, typer.Option("--object", metavar="OBJECT",
+                                        help="Object id, e.g. ball.")],
+    k: Annotated[int, typer.Option("-k", metavar="N", help="How many sequences.")] = 3,
     policy: PolicyOption = "learned",
     order: OrderOption = "policy",
     database_url: DatabaseOption = None,
     as_json: JsonOption = False,
 ) -> None:
-    """Print the first k grasp sequences from start to goal in an order."""
+    """Print the first k grasp sequences from start to goal."""
     _, cache = open_lab(database_url)
     snapshot = cache.current()
     with user_errors():
@@ -108,18 +110,20 @@ def plan(
         )
 
 
-def query_list(
+def next_queries(
     object: ObjectFilterOption = None,
-    top: Annotated[int, typer.Option("--top", help="How many.")] = 20,
+    top: Annotated[int, typer.Option("--top", metavar="N", help="How many.")] = 20,
     policy: PolicyOption = "learned",
     strategy: Annotated[str | None, typer.Option(
+        "--strategy", metavar="STRATEGY",
         help=f"Ranking strategy: {', '.join(QUEUE_STRATEGIES)} [default: the lab's "
         "query_strategy setting]", show_default=False)] = None,
     database_url: DatabaseOption = None,
     as_json: JsonOption = False,
 ) -> None:
-    """Print the parent sets to demonstrate next, by the lab's query strategy (or the one
-    given; entropy is the paper's, eq. 19)."""
+    """Print the parent sets to demonstrate next (the lab's strategy).
+
+    Or by the strategy given; entropy is the paper's (eq. 19)."""
     _, cache = open_lab(database_url)
     with user_errors():
         found = queries.ranked(cache.current(), object_id=object, limit=top, policy=policy,
@@ -134,14 +138,16 @@ def query_list(
 
 
 def export(
-    format: Annotated[ExportFormat, typer.Option("--format", help="File format.")] = "json",
+    format: Annotated[ExportFormat, typer.Option(
+        "--format", metavar="FORMAT", help="File format: json, csv or npz.")] = "json",
     policy: PolicyOption = "learned",
     output: Annotated[
-        Path | None, typer.Option("-o", "--output", help="File (default: stdout).")
+        Path | None, typer.Option("-o", "--output", metavar="FILE",
+                                  help="File (default: stdout).")
     ] = None,
     database_url: DatabaseOption = None,
 ) -> None:
-    """Write the policy tables (JSON, CSV or NPZ; formats in the README)."""
+    """Write the policy tables as JSON, CSV or NPZ (docs/api.md)."""
     _, cache = open_lab(database_url)
     with user_errors():
         body = export_service.export(cache.current(), format, policy)
@@ -153,23 +159,15 @@ def export(
         typer.echo(f"wrote {output} ({len(body)} bytes)", err=True)
 
 
-def register(app: typer.Typer) -> None:
-    """Add the model commands to the CLI."""
-    app.command()(taxonomy)
-    app.command()(plan)
-    app.command("queries")(query_list)
-    app.command()(export)
-    app.command()(graph)
-
-
 def graph(
-    png: Annotated[Path | None, typer.Option("--png", help="Also draw the graph to this PNG.")] = (
-        None
-    ),
+    png: Annotated[Path | None, typer.Option("--png", metavar="FILE",
+                                             help="Also draw the graph to this PNG.")] = None,
     database_url: DatabaseOption = None,
     as_json: JsonOption = False,
 ) -> None:
-    """Print the groups of the Grasp Transition Graph (paper Fig. 6) and optionally draw it."""
+    """Print the Grasp Transition Graph's groups, optionally draw it.
+
+    The graph of the paper's figure 6."""
     _, cache = open_lab(database_url)
     snapshot = cache.current()
     result = graph_service.transition_graph(snapshot)

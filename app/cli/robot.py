@@ -1,5 +1,6 @@
-"""`inhand robot add|list|estimates`, `inhand progress` and `inhand agreement`: the robot's
-executions, when to stop recording, and where subjects disagree."""
+"""`inhand robot add|list|estimates`, `inhand lab progress` and `inhand lab agreement`.
+
+The robot's executions, when to stop recording, and where subjects disagree."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ from app.cli.common import (
     JsonOption,
     NotesOption,
     ObjectFilterOption,
+    command_group,
     open_lab,
     print_json,
     print_table,
@@ -27,16 +29,18 @@ from app.services import progress as progress_service
 from app.services import robot
 from app.services.progress import StoppingPublic
 
-robot_app = typer.Typer(help="Record the robot's executions and see what they taught.",
-                        no_args_is_help=True)
-ObjectOption = Annotated[str, typer.Option("--object", help="Object id, e.g. ball.")]
+robot_app = command_group("Record the robot's executions and see what they taught.")
+ObjectOption = Annotated[str, typer.Option("--object", metavar="OBJECT",
+                                           help="Object id, e.g. ball.")]
 
 
 @robot_app.command()
 def add(
     object: ObjectOption,
-    start: Annotated[int, typer.Option("--from", help="Grasp the robot started in (1-33).")],
-    end: Annotated[int, typer.Option("--to", help="Grasp it tried to reach (1-33).")],
+    start: Annotated[int, typer.Option("--from", metavar="GRASP",
+                                       help="Grasp the robot started in (1-33).")],
+    end: Annotated[int, typer.Option("--to", metavar="GRASP",
+                                     help="Grasp it tried to reach (1-33).")],
     success: Annotated[bool, typer.Option("--success/--failure",
                                           help="Whether the transition worked.")],
     notes: NotesOption = "",
@@ -58,7 +62,7 @@ def add(
 @robot_app.command("list")
 def list_command(
     object: ObjectFilterOption = None,
-    limit: Annotated[int, typer.Option("--limit")] = 50,
+    limit: Annotated[int, typer.Option("--limit", metavar="N", help="How many.")] = 50,
     database_url: DatabaseOption = None,
     as_json: JsonOption = False,
 ) -> None:
@@ -81,7 +85,7 @@ def estimates(
     database_url: DatabaseOption = None,
     as_json: JsonOption = False,
 ) -> None:
-    """Per transition the robot tried: the expert's p and the p learned from its executions."""
+    """Per transition tried: the robot's learned p, the expert's p."""
     _, cache = open_lab(database_url)
     with user_errors():
         found = robot.estimates(cache.current(), object_id=object)
@@ -97,21 +101,26 @@ def estimates(
 
 def progress(
     object: ObjectFilterOption = None,
-    batch: Annotated[int, typer.Option("--batch", help="Size of the next batch.")] = PAPER_BATCH,
+    batch: Annotated[int, typer.Option("--batch", metavar="N",
+                                       help="Size of the next batch.")] = PAPER_BATCH,
     threshold: Annotated[float | None, typer.Option(
-        "--threshold", help="The earlier rule: flag when the best next recording is expected "
+        "--threshold", metavar="PLANS",
+        help="The earlier rule: flag when the best next recording is expected "
         "to change fewer plans (default: the stop_threshold setting).",
         show_default=False)] = None,
     window: Annotated[int, typer.Option(
-        "--window", help="Recordings of an object over which its plans are compared.",
+        "--window", metavar="N", help="Recordings of an object over which its plans are compared.",
         min=1)] = DEFAULT_STOP_WINDOW,
     most_changed: Annotated[float, typer.Option(
-        "--most-changed", help="Stop once fewer than this fraction of an object's plans "
-        "changed over the window.", min=0.0, max=1.0)] = DEFAULT_MOST_CHANGED,
+        "--most-changed", metavar="FRACTION",
+        help="Stop once fewer than this fraction of an object's plans changed over the window.",
+        min=0.0, max=1.0)] = DEFAULT_MOST_CHANGED,
     database_url: DatabaseOption = None,
     as_json: JsonOption = False,
 ) -> None:
-    """Per object: demonstrations so far, the lab strategy's next query and batch with the plans
+    """Per object: whether to stop recording and what to record next.
+
+    Per object: demonstrations so far, the lab strategy's next query and batch with the plans
     they are expected to change, whether the plans have settled (stop recording), and how much
     the subjects agree."""
     url, cache = open_lab(database_url)
@@ -153,12 +162,15 @@ def _settled(s: StoppingPublic) -> str:
 
 def agreement(
     object: ObjectOption,
-    limit: Annotated[int, typer.Option("--limit", help="Most disputed first.")] = 20,
+    limit: Annotated[int, typer.Option("--limit", metavar="N",
+                                       help="How many, most disputed first.")] = 20,
     database_url: DatabaseOption = None,
     as_json: JsonOption = False,
 ) -> None:
-    """Per parent set demonstrated by two or more subjects: the Jensen-Shannon divergence of
-    their posteriors (0 = they agree)."""
+    """Where subjects disagree (Jensen-Shannon divergence).
+
+    Per parent set demonstrated by two or more subjects, the divergence of their posteriors
+    (0 = they agree)."""
     url, cache = open_lab(database_url)
     with user_errors(), session_scope(url, snapshot=True) as session:
         report = agreement_service.agreement(session, cache.current(), object_id=object,
@@ -173,9 +185,3 @@ def agreement(
                 ([c.start, c.goal, c.subjects, c.observations, f"{c.divergence:.4f}"]
                  for c in report.parent_sets))
 
-
-def register(app: typer.Typer) -> None:
-    """Add `robot`, `progress` and `agreement` to the command line."""
-    app.add_typer(robot_app, name="robot")
-    app.command()(progress)
-    app.command()(agreement)

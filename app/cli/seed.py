@@ -1,4 +1,4 @@
-"""`inhand seed`: the reviewed facts in seed_data/ and their derived transition table."""
+"""`inhand db derive-seed`: the derived transition table of the reviewed facts in seed_data/."""
 
 from __future__ import annotations
 
@@ -10,16 +10,16 @@ import typer
 from app import seed as seed_data
 from app.config import get_settings
 
-app = typer.Typer(help="The reviewed seed facts in seed_data/.", no_args_is_help=True)
 
-
-@app.command()
 def derive(
     directory: Annotated[Path | None, typer.Option(
-        "--dir", help="The seed_data directory (default: INHAND_SEED_DIR, else the shipped one).",
+        "--dir", metavar="DIR",
+        help="The seed_data directory (default: INHAND_SEED_DIR, else the shipped one).",
         show_default=False)] = None,
 ) -> None:
-    """Rewrite transition_classes.csv from grasps.csv by the rules of app/model/taxonomy.py."""
+    """Rewrite transition_classes.csv from grasps.csv by the rules.
+
+    The rules are those of app/model/taxonomy.py (seed_data/README.md)."""
     try:
         written = seed_data.derive(directory or get_settings().seed_dir)
     except seed_data.SeedDataError as error:

@@ -28,14 +28,18 @@ APP = "app.main:create_app"
 
 
 def serve(
-    host: Annotated[str, typer.Option(help="Address to bind (127.0.0.1: this machine only).")] = (
+    host: Annotated[str, typer.Option(metavar="ADDRESS",
+                                      help="Address to bind (127.0.0.1: this machine only).")] = (
         "127.0.0.1"
     ),
-    port: Annotated[int, typer.Option(help="HTTP port of the API and pages.")] = 8000,
-    viewer_port: Annotated[int, typer.Option(help="Port of the 3D viewer; 0 runs without it.")] = (
+    port: Annotated[int, typer.Option("--port", metavar="PORT",
+                                      help="HTTP port of the API and pages.")] = 8000,
+    viewer_port: Annotated[int, typer.Option(metavar="PORT",
+                                             help="Port of the 3D viewer; 0 runs without it.")] = (
         8080
     ),
-    workers: Annotated[int, typer.Option(help="Worker processes (use PostgreSQL for > 1).")] = 1,
+    workers: Annotated[int, typer.Option(metavar="N",
+                                         help="Worker processes (use PostgreSQL for > 1).")] = 1,
     database_url: DatabaseOption = None,
 ) -> None:
     """Migrate and seed the database, then serve the lab."""
@@ -94,7 +98,3 @@ def _seed_notice(url: str) -> str:
             "`inhand db reseed` adopts the shipped facts (demonstrations, counts and your "
             "overrides stay)")
 
-
-def register(app: typer.Typer) -> None:
-    """Add `serve` to the CLI."""
-    app.command()(serve)

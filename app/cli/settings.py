@@ -1,4 +1,4 @@
-"""`inhand settings`: show or change the lab settings, as PUT /settings does."""
+"""`inhand lab settings`: show or change the lab settings, as PUT /settings does."""
 
 from __future__ import annotations
 
@@ -15,16 +15,19 @@ from app.services import hyperparameters
 
 def settings(
     query_strategy: Annotated[str | None, typer.Option(
-        help=f"Strategy ranking the Record queue and the Progress advice: "
+        metavar="STRATEGY", help=f"Strategy ranking the Record queue and the Progress advice: "
         f"{', '.join(QUEUE_STRATEGIES)}.", show_default=False)] = None,
-    horizon: Annotated[int | None, typer.Option(help="Horizon D (transitions per plan).",
+    horizon: Annotated[int | None, typer.Option(metavar="D",
+                                                help="Horizon D (transitions per plan).",
                                                 show_default=False)] = None,
     prior_strength: Annotated[float | None, typer.Option(
-        help="Default prior strength h_i (eq. 17).", show_default=False)] = None,
+        metavar="H", help="Default prior strength h_i (eq. 17).", show_default=False)] = None,
     database_url: DatabaseOption = None,
     as_json: JsonOption = False,
 ) -> None:
-    """Show the lab settings, or change those given (the model is rebuilt on the next read)."""
+    """Show the lab settings, or change those given.
+
+    The model is rebuilt on the next read."""
     url, _ = open_lab(database_url)
     changes = {"query_strategy": query_strategy, "horizon": horizon,
                "prior_strength": prior_strength}
@@ -39,7 +42,3 @@ def settings(
     for name, value in found.model_dump().items():
         typer.echo(f"{name}: {value}")
 
-
-def register(app: typer.Typer) -> None:
-    """Add `settings` to the `inhand` command line."""
-    app.command("settings")(settings)

@@ -1,7 +1,8 @@
-"""`inhand simulate`, `inhand experiment paper-ball|inference|plan-orders`: the active-learning
-loop measured against simulated subjects, the paper's ball experiment (IV) and the inference of
-success probabilities from demonstrations (V) on the seed model, and how the plan orders compare
-on a lab (II-D)."""
+"""`inhand experiment simulate|paper-ball|inference|plan-orders`: measuring the method.
+
+The active-learning loop measured against simulated subjects, the paper's ball experiment (IV)
+and the inference of success probabilities from demonstrations (V) on the seed model, and how
+the plan orders compare on a lab (II-D)."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ import typer
 from app.cli.common import (
     DatabaseOption,
     JsonOption,
+    command_group,
     open_lab,
     print_json,
     print_table,
@@ -40,44 +42,57 @@ from app.services.experiments import (
 
 _DEFAULT_POPULATION = PopulationSettings()
 SubjectConcentrationOption = Annotated[float, typer.Option(
-    help="Dirichlet concentration of each subject around the shared habits.", min=1e-6)]
-RandomSeedOption = Annotated[int, typer.Option("--random-seed", help="Seed of everything.")]
+    metavar="C", help="Dirichlet concentration of each subject around the shared habits.",
+    min=1e-6)]
+RandomSeedOption = Annotated[int, typer.Option("--random-seed", metavar="SEED",
+                                               help="Seed of everything.")]
+ObjectOrCampaignOption = Annotated[str, typer.Option(
+    "--object", metavar="OBJECT", help=f"Object id, or {CAMPAIGN!r}: a whole-lab campaign where "
+    "the strategy also picks the object.")]
+JsonFileOption = Annotated[Path | None, typer.Option(
+    "-o", "--output", metavar="FILE", help="Also write the results as JSON to FILE.",
+    dir_okay=False)]
 _DEFAULT_HIDDEN = HiddenSuccessSettings()
 _DEFAULT_PRIOR = SuccessPrior()
 
 
 def simulate(
-    object_id: Annotated[str, typer.Option(
-        "--object", help=f"Object id, or {CAMPAIGN!r}: a whole-lab campaign where the strategy "
-        "also picks the object.")] = "ball",
+    object_id: ObjectOrCampaignOption = "ball",
     strategies: Annotated[list[str] | None, typer.Option(
-        "--strategy", help=f"Query strategy, repeatable: {', '.join(STRATEGY_NAMES)} "
+        "--strategy", metavar="STRATEGY",
+        help=f"Query strategy, repeatable: {', '.join(STRATEGY_NAMES)} "
         f"[default: {', '.join(DEFAULT_STRATEGIES)}]", show_default=False)] = None,
-    budget: Annotated[int, typer.Option(help="Recordings per run.", min=1)] = 200,
-    subjects: Annotated[int, typer.Option(help="Simulated subjects.", min=1)] = 5,
-    seeds: Annotated[int, typer.Option(help="Simulated populations (spread).", min=1)] = 10,
-    batch: Annotated[int, typer.Option(help="Queries per batch of batch-* strategies.",
-                                       min=1)] = PAPER_BATCH,
-    checkpoint_every: Annotated[int, typer.Option(help="Recordings between scores.",
+    budget: Annotated[int, typer.Option(metavar="N", help="Recordings per run.", min=1)] = 200,
+    subjects: Annotated[int, typer.Option(metavar="N", help="Simulated subjects.", min=1)] = 5,
+    seeds: Annotated[int, typer.Option(metavar="N", help="Simulated populations (spread).",
+                                       min=1)] = 10,
+    batch: Annotated[int, typer.Option(metavar="N", help="Queries per batch of batch-* "
+                                       "strategies.", min=1)] = PAPER_BATCH,
+    checkpoint_every: Annotated[int, typer.Option(metavar="N", help="Recordings between scores.",
                                                   min=1)] = 10,
     concentration: Annotated[float, typer.Option(
-        help="Dirichlet concentration of the shared habits around q0 (lower: further).",
+        metavar="C", help="Dirichlet concentration of the shared habits around q0 (lower: "
+        "further).",
         min=1e-6)] = _DEFAULT_POPULATION.concentration,
     subject_concentration: SubjectConcentrationOption = _DEFAULT_POPULATION.subject_concentration,
     novel_fraction: Annotated[float, typer.Option(
+        metavar="FRACTION",
         help="Fraction of parent sets where humans use a move the expert called impossible.",
         min=0.0, max=1.0)] = _DEFAULT_POPULATION.novel_fraction,
     stop_threshold: Annotated[float, typer.Option(
+        metavar="PLANS",
         help="Stopping advice: stop when the best next query is expected to change fewer plans.",
         min=0.0)] = DEFAULT_STOP_THRESHOLD,
     random_seed: RandomSeedOption = 0,
-    json_file: Annotated[Path | None, typer.Option("--json", help="Write the curves as JSON.",
-                                                   dir_okay=False)] = None,
-    png_file: Annotated[Path | None, typer.Option("--png", help="Draw the curves as PNG.",
+    json_file: JsonFileOption = None,
+    png_file: Annotated[Path | None, typer.Option("--png", metavar="FILE",
+                                                  help="Also draw the curves to this PNG.",
                                                   dir_okay=False)] = None,
 ) -> None:
-    """Run the active-learning loop against simulated subjects and compare query strategies by
-    plan regret and agreement (and KL), paired against random."""
+    """Compare query strategies on simulated subjects.
+
+    Runs the active-learning loop against simulated subjects and scores each strategy by plan
+    regret, plan agreement and KL, paired against random."""
     settings = SimulationSettings(
         object=object_id, strategies=tuple(strategies or DEFAULT_STRATEGIES), budget=budget,
         subjects=subjects, seeds=seeds, batch=batch, checkpoint_every=checkpoint_every,
@@ -129,20 +144,23 @@ def _count(value: float | None, style: str) -> str:
     return "-" if value is None else style.format(value)
 
 
-experiment_app = typer.Typer(help="Reproduce the paper's experiments.", no_args_is_help=True)
+experiment_app = command_group("Simulate active learning, reproduce the paper's experiments.")
 
 
 @experiment_app.command("paper-ball")
 def paper_ball(
-    output: Annotated[Path, typer.Option("-o", "--output", help="Directory for PNG and JSON.",
+    output: Annotated[Path, typer.Option("-o", "--output", metavar="DIR",
+                                         help="Directory for PNG and JSON.",
                                          file_okay=False)] = Path("paper-ball"),
-    object_id: Annotated[str, typer.Option(
-        "--object", help=f"Object id, or {CAMPAIGN!r}: a whole-lab campaign where the strategy "
-        "also picks the object.")] = "ball",
-    random_seed: Annotated[int, typer.Option("--random-seed", help="Seed of the subjects.")] = 0,
+    object_id: ObjectOrCampaignOption = "ball",
+    random_seed: Annotated[int, typer.Option("--random-seed", metavar="SEED",
+                                             help="Seed of the subjects.")] = 0,
 ) -> None:
-    """The paper's experiment (IV): h_i = 30, the 20 highest-entropy parent sets, 5 simulated
-    subjects; Fig. 8 (entropy before/after) and Fig. 9 (plans that changed)."""
+    """The paper's ball experiment (IV) and its figures 8 and 9.
+
+    Figure 8: entropy before and after; figure 9: the plans that changed.
+
+    h_i = 30, the 20 highest-entropy parent sets, 5 simulated subjects."""
     lab = SeedLab.load()
     with user_errors():
         result = experiments.paper_ball(lab, object_id, random_seed)
@@ -167,34 +185,38 @@ def paper_ball(
 
 @experiment_app.command("inference")
 def inference(
-    object_id: Annotated[str, typer.Option("--object", help="Object id.")] = "ball",
+    object_id: Annotated[str, typer.Option("--object", metavar="OBJECT",
+                                           help="Object id.")] = "ball",
     recordings: Annotated[list[int] | None, typer.Option(
-        "--recordings", help="Recordings after which p is inferred, repeatable "
+        "--recordings", metavar="N", help="Recordings after which p is inferred, repeatable "
         "[default: 0, 100, 300, 1000].", show_default=False, min=0)] = None,
-    subjects: Annotated[int, typer.Option(help="Simulated subjects.", min=1)] = 5,
-    seeds: Annotated[int, typer.Option(help="Hidden p_true and populations.", min=1)] = 5,
+    subjects: Annotated[int, typer.Option(metavar="N", help="Simulated subjects.", min=1)] = 5,
+    seeds: Annotated[int, typer.Option(metavar="N", help="Hidden p_true and populations.",
+                                       min=1)] = 5,
     moved: Annotated[float, typer.Option(
-        help="Fraction of possible transitions p_true moves off their class.",
+        metavar="FRACTION", help="Fraction of possible transitions p_true moves off their class.",
         min=0.0, max=1.0)] = _DEFAULT_HIDDEN.moved,
     opened: Annotated[float, typer.Option(
+        metavar="FRACTION",
         help="Fraction of impossible transitions between the object's grasps p_true makes "
         "possible.", min=0.0, max=1.0)] = _DEFAULT_HIDDEN.opened,
     prior_strength: Annotated[float, typer.Option(
-        help="Imaginary trials behind the expert's class of each p.",
+        metavar="H", help="Imaginary trials behind the expert's class of each p.",
         min=1e-6)] = _DEFAULT_PRIOR.strength,
     expert_doubt: Annotated[float, typer.Option(
-        help="Prior chance that the expert's class of a transition is wrong.",
+        metavar="P", help="Prior chance that the expert's class of a transition is wrong.",
         min=0.0, max=0.99)] = _DEFAULT_PRIOR.doubt,
     concentration: Annotated[float, typer.Option(
-        help="Dirichlet concentration of the shared habits around Q*(p_true).",
+        metavar="C", help="Dirichlet concentration of the shared habits around Q*(p_true).",
         min=1e-6)] = _DEFAULT_POPULATION.concentration,
     subject_concentration: SubjectConcentrationOption = _DEFAULT_POPULATION.subject_concentration,
     random_seed: RandomSeedOption = 0,
-    json_file: Annotated[Path | None, typer.Option("--json", help="Write the table as JSON.",
-                                                   dir_okay=False)] = None,
+    json_file: JsonFileOption = None,
 ) -> None:
-    """Infer success probabilities from simulated demonstrations of humans choosing by
-    q ~ Q*(p_true) (paper V) and score them, and the expert's, against the hidden p_true."""
+    """Infer success probabilities from simulated demonstrations.
+
+    Simulated humans choose by q ~ Q*(p_true) (paper V); the inferred p and the expert's are
+    both scored against the hidden p_true."""
     settings = InferenceSettings(
         object=object_id, recordings=tuple(recordings or (0, 100, 300, 1000)),
         subjects=subjects, seeds=seeds,
@@ -241,8 +263,9 @@ def plan_orders(
     database_url: DatabaseOption = None,
     as_json: JsonOption = False,
 ) -> None:
-    """How often each plan order's first sequence is the surest one (II-D), over every (object,
-    start, goal) with a plan in the lab."""
+    """How often each plan order's first sequence is the surest.
+
+    The plan orders of II-D, over every (object, start, goal) with a plan in the lab."""
     _, cache = open_lab(database_url)
     with user_errors():
         comparisons = planning.compare_orders(cache.current(), policy=policy)
@@ -260,8 +283,3 @@ def plan_orders(
 def _chain(grasps: list[int]) -> str:
     return "-".join(str(grasp) for grasp in grasps)
 
-
-def register(app: typer.Typer) -> None:
-    """Add `simulate` and `experiment paper-ball|plan-orders` to the `inhand` command line."""
-    app.command("simulate")(simulate)
-    app.add_typer(experiment_app, name="experiment")

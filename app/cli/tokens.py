@@ -9,6 +9,7 @@ import typer
 from app.cli.common import (
     DatabaseOption,
     JsonOption,
+    command_group,
     open_lab,
     print_json,
     print_table,
@@ -18,13 +19,14 @@ from app.cli.common import (
 from app.db.engine import session_scope
 from app.services import auth
 
-app = typer.Typer(help="Create, list and revoke API tokens.", no_args_is_help=True)
+app = command_group("Create, list and revoke API tokens.")
 
 
 @app.command()
 def create(
-    role: Annotated[str, typer.Option("--role", help="operator, admin or robot.")],
-    name: Annotated[str, typer.Option("--name", help="Who holds it, e.g. station-1.")],
+    role: Annotated[str, typer.Option("--role", metavar="ROLE", help="operator, admin or robot.")],
+    name: Annotated[str, typer.Option("--name", metavar="NAME",
+                                      help="Who holds it, e.g. station-1.")],
     database_url: DatabaseOption = None,
 ) -> None:
     """Make a token and print it once (only its hash is stored)."""
@@ -53,7 +55,8 @@ def list_command(database_url: DatabaseOption = None, as_json: JsonOption = Fals
 
 @app.command()
 def revoke(
-    token_id: Annotated[int, typer.Argument(help="Token id from `inhand token list`.")],
+    token_id: Annotated[int, typer.Argument(metavar="ID",
+                                            help="Token id from `inhand token list`.")],
     database_url: DatabaseOption = None,
 ) -> None:
     """Revoke a token: refused from the next request on."""

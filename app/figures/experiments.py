@@ -1,4 +1,4 @@
-"""The experiments' figures: learning curves of `inhand simulate`, and the ball experiment's
+"""The experiments' figures: learning curves of `inhand experiment simulate`, the ball experiment's
 entropy changes (paper Fig. 8) and changed plans (Fig. 9) drawn from its JSON document."""
 
 from __future__ import annotations

@@ -88,7 +88,7 @@ class SeedLab:
 
 @dataclass(frozen=True, slots=True)
 class SimulationSettings:
-    """One `inhand simulate` run: object, strategies, recordings, subjects and populations."""
+    """One `inhand experiment simulate` run: object, strategies, budget, subjects, populations."""
 
     object: str = "ball"
     strategies: tuple[str, ...] = DEFAULT_STRATEGIES

@@ -5,7 +5,7 @@ set -e
 cd "$(dirname "$0")/../.."
 run() {  # NAME -- inhand experiment inference options
   name=$1; shift
-  nice -n 19 .venv/bin/inhand experiment inference "$@" --json docs/inference/$name.json \
+  nice -n 19 .venv/bin/inhand experiment inference "$@" --output docs/inference/$name.json \
     > docs/inference/$name.txt
 }
 CHECKPOINTS="--recordings 0 --recordings 50 --recordings 100 --recordings 200 --recordings 300 \

@@ -1,4 +1,4 @@
-"""The tables of docs/inference.md, from the `inhand experiment inference --json` files here.
+"""The tables of docs/inference.md, from the `inhand experiment inference --output` files here.
 
     python docs/inference/summarize.py
 

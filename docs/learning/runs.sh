@@ -5,13 +5,13 @@
 # The expected-plan-change-ahead reruns at the end: 1-13 min each (random and it, at load 2-8).
 set -e
 cd "$(dirname "$0")/../.."
-run() {  # NAME STRATEGIES... -- inhand simulate options
+run() {  # NAME STRATEGIES... -- inhand experiment simulate options
   name=$1; shift
   strategies=()
   while [ "$1" != "--" ]; do strategies+=(--strategy "$1"); shift; done
   shift
-  nice -n 19 .venv/bin/inhand simulate "$@" "${strategies[@]}" \
-    --json docs/learning/$name.json --png docs/learning/$name.png > docs/learning/$name.txt
+  nice -n 19 .venv/bin/inhand experiment simulate "$@" "${strategies[@]}" \
+    --output docs/learning/$name.json --png docs/learning/$name.png > docs/learning/$name.txt
 }
 ALL="random entropy margin expected-kl expected-kl-path expected-plan-change"
 # The issue's target objects: the ball and the median object by parent sets (phone, 156 of

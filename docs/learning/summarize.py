@@ -1,4 +1,5 @@
-"""The README's learning-science tables (issue 15), from the `inhand simulate --json` files here.
+"""The learning-science tables of docs/learning.md, from the `inhand experiment simulate --output`
+files here.
 
     python docs/learning/summarize.py
 

@@ -4,10 +4,10 @@
 # `python docs/stopping/summarize.py` prints the table. Under an hour of CPU (nice'd).
 set -e
 cd "$(dirname "$0")/../.."
-run() {  # NAME -- inhand simulate options
+run() {  # NAME -- inhand experiment simulate options
   name=$1; shift
-  nice -n 19 .venv/bin/inhand simulate --strategy expected-plan-change-ahead --seeds 3 \
-    --checkpoint-every 50 "$@" --json docs/stopping/$name.json > docs/stopping/$name.txt
+  nice -n 19 .venv/bin/inhand experiment simulate --strategy expected-plan-change-ahead --seeds 3 \
+    --checkpoint-every 50 "$@" --output docs/stopping/$name.json > docs/stopping/$name.txt
 }
 for object in book ball key bottle mug_body mug_handle phone pen ladle; do
   run $object --object $object --budget 1000

@@ -1,4 +1,5 @@
-"""The stopping table of docs/stopping.md, from the `inhand simulate --json` files here.
+"""The stopping table of docs/stopping.md, from the `inhand experiment simulate --output` files
+here.
 
     python docs/stopping/summarize.py [--window W] [--most-changed F]
 

@@ -6,7 +6,7 @@
 set -e
 cd "$(dirname "$0")/../.."
 for object in ball mug_body; do
-  nice -n 19 .venv/bin/inhand simulate --object $object --strategy expected-plan-change-ahead \
-    --budget 1000 --seeds 5 --checkpoint-every 50 --json docs/strategy/$object-ahead.json \
+  nice -n 19 .venv/bin/inhand experiment simulate --object $object --strategy expected-plan-change-ahead \
+    --budget 1000 --seeds 5 --checkpoint-every 50 --output docs/strategy/$object-ahead.json \
     > docs/strategy/$object-ahead.txt
 done

@@ -9,26 +9,26 @@ from tests.cli.runner import run
 
 
 def test_json_output_is_the_api_answer(database_url: str, client) -> None:
-    assert run("demo", "add", "--object", "ball", "--sequence", "24,14,27", "--subject", "S1",
+    assert run("demo", "add", "--object", "ball", "--sequence", "24-14-27", "--subject", "S1",
                database_url=database_url).exit_code == 0
     assert run("robot", "add", "--object", "ball", "--from", "24", "--to", "14", "--success",
                database_url=database_url).exit_code == 0
     same = [
-        ("plan --start 22 --goal 29 --object pen --k 3", "plan?start=22&goal=29&object=pen&k=3"),
-        ("queries --object ball --top 5", "queries?object=ball&limit=5"),
-        ("graph", "graph"),
+        ("plan --start 22 --goal 29 --object pen -k 3", "plan?start=22&goal=29&object=pen&k=3"),
+        ("demo next --object ball --top 5", "queries?object=ball&limit=5"),
+        ("lab graph", "graph"),
         ("demo list --limit 50", "demonstrations?limit=50"),
         ("robot list", "executions"),
         ("robot estimates", "robot/estimates"),
-        ("progress --object ball", "progress?object=ball"),
-        ("agreement --object ball --limit 20", "agreement?object=ball&limit=20"),
+        ("lab progress --object ball", "progress?object=ball"),
+        ("lab agreement --object ball --limit 20", "agreement?object=ball&limit=20"),
         ("token list", "tokens"),
     ]
     for command, path in same:
         printed = run(*command.split(), "--json", database_url=database_url)
         assert printed.exit_code == 0, (command, printed.output)
         assert json.loads(printed.output) == client.get(f"/api/v1/{path}").json(), command
-    taxonomy = json.loads(run("taxonomy", "--json", database_url=database_url).output)
+    taxonomy = json.loads(run("lab", "taxonomy", "--json", database_url=database_url).output)
     assert taxonomy == {"grasps": client.get("/api/v1/grasps").json(),
                         "objects": client.get("/api/v1/objects").json()}
 

@@ -12,7 +12,7 @@ from tests.cli.runner import run
 
 
 def test_db_check_reports_tampered_counts(database_url: str) -> None:
-    run("demo", "add", "--object", "ball", "--sequence", "24,14", "--subject", "S1",
+    run("demo", "add", "--object", "ball", "--sequence", "24-14", "--subject", "S1",
         database_url=database_url)
     with session_scope(database_url, write=True) as session:
         session.execute(update(CountRow).values(count=5))

@@ -9,7 +9,7 @@ from tests.cli.runner import run
 
 
 def test_demo_add_list_retract_and_check(database_url: str) -> None:
-    added = run("demo", "add", "--object", "ball", "--sequence", "24,14,27", "--subject", "S1",
+    added = run("demo", "add", "--object", "ball", "--sequence", "24-14-27", "--subject", "S1",
                 "--json", database_url=database_url)
     assert added.exit_code == 0, added.output
     demo_id = json.loads(added.output)["id"]
@@ -34,3 +34,14 @@ def test_demo_import_is_all_or_nothing_with_the_bad_line(database_url: str,
     assert "bad.csv:3" in result.output and "1-33" in result.output
     listing = json.loads(run("demo", "list", "--json", database_url=database_url).output)
     assert listing["total"] == 2
+
+
+def test_a_sequence_is_written_the_same_way_in_demo_add_as_in_demo_import(
+        database_url: str) -> None:
+    commas = run("demo", "add", "--object", "ball", "--sequence", "24,14,27", "--subject", "S1",
+                 database_url=database_url)
+    assert commas.exit_code == 2
+    assert "error: sequence: sequence '24,14,27' is not grasp numbers joined by '-'" in \
+        commas.output
+    listing = json.loads(run("demo", "list", "--json", database_url=database_url).output)
+    assert listing["total"] == 0

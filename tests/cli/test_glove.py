@@ -1,4 +1,4 @@
-"""`inhand recognise` and `inhand calibrate`: the same answers as the API, from a CSV file."""
+"""`inhand glove recognise` and `inhand glove calibrate`: the API's answers, from a CSV file."""
 
 from __future__ import annotations
 
@@ -20,13 +20,13 @@ def _recording(tmp_path: Path, grasps: list[int], name: str = "take.csv", **stre
 
 def test_recognise_finds_the_three_grasps_of_a_recording(database_url: str, tmp_path: Path):
     path = _recording(tmp_path, [24, 14, 27], noise_deg=3.0, seed=1)
-    result = run("recognise", str(path), "--object", "ball", "--json",
+    result = run("glove", "recognise", str(path), "--object", "ball", "--json",
                  database_url=database_url)
     assert result.exit_code == 0, result.output
     answer = json.loads(result.output)
     assert answer["sequence"] == [24, 14, 27]
     assert answer["stream_id"] == "sha256:" + hashlib.sha256(path.read_bytes()).hexdigest()
-    text = run("recognise", str(path), "--object", "ball", database_url=database_url)
+    text = run("glove", "recognise", str(path), "--object", "ball", database_url=database_url)
     assert text.exit_code == 0
     assert "sequence: 24 -> 14 -> 27" in text.output and "Tripod" in text.output
     assert "not used: WRJ2, WRJ1" in text.output
@@ -35,7 +35,7 @@ def test_recognise_finds_the_three_grasps_of_a_recording(database_url: str, tmp_
 def test_recognise_json_is_the_apis_answer(database_url: str, client: TestClient,
                                            tmp_path: Path) -> None:
     path = _recording(tmp_path, [24, 14, 27], noise_deg=3.0, seed=4)
-    result = run("recognise", str(path), "--object", "ball", "--json",
+    result = run("glove", "recognise", str(path), "--object", "ball", "--json",
                  database_url=database_url)
     answer = client.post("/api/v1/recognitions", params={"object": "ball"},
                          content=path.read_bytes(), headers={"Content-Type": "text/csv"})
@@ -47,7 +47,7 @@ def test_calibrate_json_is_the_apis_answer(database_url: str, client: TestClient
                                            tmp_path: Path) -> None:
     path = _recording(tmp_path, [24, 14], "calibration.csv", noise_deg=1.0, seed=2,
                       open_between=True)
-    stored = json.loads(run("calibrate", str(path), "--subject", "S1", "--grasps", "24,14",
+    stored = json.loads(run("glove", "calibrate", str(path), "--subject", "S1", "--grasps", "24,14",
                             "--json", database_url=database_url).output)
     answer = client.post("/api/v1/subjects/S2/calibration", params={"grasps": "24,14"},
                          content=path.read_bytes(), headers={"Content-Type": "text/csv"})
@@ -62,30 +62,31 @@ def test_a_calibration_then_recognition_uses_the_subjects_postures(
 ) -> None:
     calibration = _recording(tmp_path, [24, 14], "calibration.csv", noise_deg=1.0, seed=2,
                              open_between=True)
-    stored = run("calibrate", str(calibration), "--subject", "S1", "--grasps", "24,14",
+    stored = run("glove", "calibrate", str(calibration), "--subject", "S1", "--grasps", "24,14",
                  "--json", database_url=database_url)
     assert stored.exit_code == 0, stored.output
     assert [p["grasp"] for p in json.loads(stored.output)["postures"]] == [24, 14]
     take = _recording(tmp_path, [14, 24], noise_deg=1.0, seed=3)
-    result = run("recognise", str(take), "--subject", "S1", database_url=database_url)
+    result = run("glove", "recognise", str(take), "--subject", "S1", database_url=database_url)
     assert result.exit_code == 0, result.output
     assert "the subject's calibrated postures" in result.output
 
 
 def test_mistakes_are_named_with_exit_status_2(database_url: str, tmp_path: Path) -> None:
     path = _recording(tmp_path, [24], noise_deg=1.0)
-    unknown = run("recognise", str(path), "--object", "spoon", database_url=database_url)
+    unknown = run("glove", "recognise", str(path), "--object", "spoon", database_url=database_url)
     assert unknown.exit_code == 2 and "unknown object 'spoon'" in unknown.output
-    missing = run("recognise", str(tmp_path / "none.csv"), database_url=database_url)
+    missing = run("glove", "recognise", str(tmp_path / "none.csv"), database_url=database_url)
     assert missing.exit_code == 2 and "cannot read" in missing.output
     bad = tmp_path / "bad.csv"
     bad.write_text("t,FFJ3\n0,0.1\n0.1,x\n")
-    refused = run("recognise", str(bad), database_url=database_url)
+    refused = run("glove", "recognise", str(bad), database_url=database_url)
     assert refused.exit_code == 2 and "'x' is not a number" in refused.output
     mapping = tmp_path / "glove.toml"
     mapping.write_text('[channels]\nindex = "FFJ9"\n')
-    wrong = run("recognise", str(path), "--mapping", str(mapping), database_url=database_url)
+    wrong = run("glove", "recognise", str(path), "--mapping", str(mapping),
+                database_url=database_url)
     assert wrong.exit_code == 2 and "FFJ9" in wrong.output
-    grasps = run("calibrate", str(path), "--subject", "S1", "--grasps", "24,x",
+    grasps = run("glove", "calibrate", str(path), "--subject", "S1", "--grasps", "24,x",
                  database_url=database_url)
     assert grasps.exit_code == 2 and "grasp numbers" in grasps.output

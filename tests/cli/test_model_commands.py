@@ -1,4 +1,4 @@
-"""`inhand plan`, `queries`, `export`, `taxonomy` and `graph`."""
+"""`inhand plan`, `demo next`, `lab export`, `lab taxonomy` and `lab graph`."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ from tests.cli.runner import run
 
 
 def test_plan_json_matches_the_documented_shape(database_url: str) -> None:
-    result = run("plan", "--start", "22", "--goal", "29", "--object", "pen", "--k", "3",
+    result = run("plan", "--start", "22", "--goal", "29", "--object", "pen", "-k", "3",
                  "--json", database_url=database_url)
     assert result.exit_code == 0, result.output
     body = json.loads(result.output)
@@ -64,12 +64,12 @@ def test_unknown_grasp_or_object_exits_nonzero_listing_what_is_allowed(database_
     bad_object = run("plan", "--start", "22", "--goal", "29", "--object", "spoon",
                      database_url=database_url)
     assert bad_object.exit_code == 2 and "mug_handle" in bad_object.output
-    queries = run("queries", "--object", "spoon", database_url=database_url)
+    queries = run("demo", "next", "--object", "spoon", database_url=database_url)
     assert queries.exit_code == 2
 
 
 def test_queries_json_is_ranked(database_url: str) -> None:
-    result = run("queries", "--object", "ball", "--top", "5", "--json",
+    result = run("demo", "next", "--object", "ball", "--top", "5", "--json",
                  database_url=database_url)
     rows = json.loads(result.output)
     assert len(rows) == 5
@@ -82,7 +82,7 @@ def test_queries_json_is_ranked(database_url: str) -> None:
 def test_export_formats(database_url: str, tmp_path: Path) -> None:
     for fmt in ("json", "csv", "npz"):
         target = tmp_path / f"policy.{fmt}"
-        result = run("export", "--format", fmt, "-o", str(target), database_url=database_url)
+        result = run("lab", "export", "--format", fmt, "-o", str(target), database_url=database_url)
         assert result.exit_code == 0, result.output
     document = json.loads((tmp_path / "policy.json").read_text())
     assert document["format"] == "inhand-policy"
@@ -93,36 +93,37 @@ def test_export_formats(database_url: str, tmp_path: Path) -> None:
 
 
 def test_taxonomy_lists_grasps_and_objects(database_url: str) -> None:
-    result = run("taxonomy", "--json", database_url=database_url)
+    result = run("lab", "taxonomy", "--json", database_url=database_url)
     body = json.loads(result.output)
     assert len(body["grasps"]) == 33 and len(body["objects"]) == 9
     assert body["grasps"][14]["palm_contact"] is False  # the Fixed Hook
     bottle = next(o for o in body["objects"] if o["id"] == "bottle")
     assert [p["name"] for p in bottle["parts"]] == ["body", "neck and cap"]
-    text = run("taxonomy", database_url=database_url).output
+    text = run("lab", "taxonomy", database_url=database_url).output
     assert re.search(r"^bottle +neck and cap +2,7,8,9,14,27,31 +body *$", text, re.MULTILINE)
     assert re.search(r"^mug_body +rim +6,7,8,9,14,33 +body, top *$", text, re.MULTILINE)
 
 
 def test_graph_prints_the_groups_and_draws_a_png(database_url: str, tmp_path: Path) -> None:
     target = tmp_path / "graph.png"
-    result = run("graph", "--png", str(target), "--json", database_url=database_url)
+    result = run("lab", "graph", "--png", str(target), "--json", database_url=database_url)
     assert result.exit_code == 0, result.output
     found = graph_service.transition_graph(lab_cache(database_url).current())
     assert json.loads(result.output) == found.model_dump(mode="json", by_alias=True)
     assert target.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    text = run("graph", database_url=database_url).output
+    text = run("lab", "graph", database_url=database_url).output
     assert "no hubs" in text and "group A: 1 Large Diameter" in text  # seed_data/README.md
 
 
 def test_settings_show_and_change_the_query_strategy(database_url: str) -> None:
-    shown = run("settings", database_url=database_url)
+    shown = run("lab", "settings", database_url=database_url)
     assert shown.exit_code == 0 and "query_strategy: expected-plan-change-ahead" in shown.output
-    changed = run("settings", "--query-strategy", "entropy", "--json", database_url=database_url)
+    changed = run("lab", "settings", "--query-strategy", "entropy", "--json",
+                  database_url=database_url)
     assert changed.exit_code == 0 and json.loads(changed.output)["query_strategy"] == "entropy"
-    ranked = json.loads(run("queries", "--object", "ball", "--top", "3", "--json",
+    ranked = json.loads(run("demo", "next", "--object", "ball", "--top", "3", "--json",
                             database_url=database_url).output)
     assert [q["strategy"] for q in ranked] == ["entropy"] * 3
-    refused = run("settings", "--query-strategy", "random", database_url=database_url)
+    refused = run("lab", "settings", "--query-strategy", "random", database_url=database_url)
     assert refused.exit_code == 2 and "must be one of entropy" in refused.output
-    assert "query_strategy: entropy" in run("settings", database_url=database_url).output
+    assert "query_strategy: entropy" in run("lab", "settings", database_url=database_url).output

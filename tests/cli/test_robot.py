@@ -46,32 +46,32 @@ def test_robot_add_refuses_a_hold_and_unknown_grasps(database_url: str) -> None:
 
 
 def test_progress_and_agreement(database_url: str) -> None:
-    for sequence, subject in (("24,14", "S1"), ("24,13,14", "S2")):
+    for sequence, subject in (("24-14", "S1"), ("24-13-14", "S2")):
         done = run("demo", "add", "--object", "ball", "--sequence", sequence, "--subject",
                    subject, database_url=database_url)
         assert done.exit_code == 0, done.output
-    text = run("progress", "--object", "ball", database_url=database_url)
+    text = run("lab", "progress", "--object", "ball", database_url=database_url)
     assert text.exit_code == 0, text.output
     assert "ball: 2 demonstration(s) by 2 subject(s); keep recording" in text.output
     assert "fewer than 200 recordings so far: the plans cannot have settled" in text.output
-    settled = run("progress", "--object", "ball", "--window", "1", "--most-changed", "1",
+    settled = run("lab", "progress", "--object", "ball", "--window", "1", "--most-changed", "1",
                   database_url=database_url)
     assert "STOP recording" in settled.output
     assert "the last 1 recordings changed" in settled.output
     assert "most disputed 24 -> goal 14 (2 subjects" in text.output
-    (ball,) = json.loads(run("progress", "--object", "ball", "--threshold", "1", "--json",
+    (ball,) = json.loads(run("lab", "progress", "--object", "ball", "--threshold", "1", "--json",
                              database_url=database_url).output)
     assert ball["stopping"]["plan_changes_below_threshold"] is True
     assert ball["stopping"]["threshold"] == 1.0
-    every = json.loads(run("progress", "--json", database_url=database_url).output)
+    every = json.loads(run("lab", "progress", "--json", database_url=database_url).output)
     assert len(every) == 9
-    bad = run("progress", "--threshold", "-1", database_url=database_url)
+    bad = run("lab", "progress", "--threshold", "-1", database_url=database_url)
     assert bad.exit_code == 2 and "threshold" in bad.output
-    table = run("agreement", "--object", "ball", database_url=database_url)
+    table = run("lab", "agreement", "--object", "ball", database_url=database_url)
     assert table.exit_code == 0
     assert "2 subject(s), 1 parent set(s) demonstrated by two or more" in table.output
-    report = json.loads(run("agreement", "--object", "ball", "--json",
+    report = json.loads(run("lab", "agreement", "--object", "ball", "--json",
                             database_url=database_url).output)
     assert [(p["start"], p["goal"], p["subjects"]) for p in report["parent_sets"]] == [
         (24, 14, 2)]
-    assert run("agreement", "--object", "cat", database_url=database_url).exit_code == 2
+    assert run("lab", "agreement", "--object", "cat", database_url=database_url).exit_code == 2

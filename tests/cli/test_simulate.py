@@ -1,4 +1,4 @@
-"""`inhand simulate`, `inhand experiment paper-ball` and `inhand experiment plan-orders`."""
+"""`inhand experiment simulate`, `paper-ball` and `plan-orders`."""
 
 from __future__ import annotations
 
@@ -13,8 +13,8 @@ from tests.cli.runner import run, runner
 
 def test_simulate_a_small_run(tmp_path: Path) -> None:
     curves, figure = tmp_path / "curves.json", tmp_path / "curves.png"
-    done = runner.invoke(app, ["simulate", "--budget", "5", "--seeds", "1", "--subjects", "2",
-                               "--json", str(curves), "--png", str(figure)])
+    done = runner.invoke(app, ["experiment", "simulate", "--budget", "5", "--seeds", "1",
+                               "--subjects", "2", "--output", str(curves), "--png", str(figure)])
     assert done.exit_code == 0, done.output
     assert "ball: plan regret" in done.output and "expected-plan-change" in done.output
     document = json.loads(curves.read_text())
@@ -32,7 +32,7 @@ def test_experiment_paper_ball(tmp_path: Path, database_url: str) -> None:
         assert (output / figure).read_bytes().startswith(b"\x89PNG")
     document = json.loads((output / "paper_ball.json").read_text())
     # The 20 queried parent sets are the lab's 20 best queries under the initial policy.
-    top = json.loads(run("queries", "--object", "ball", "--top", "20", "--policy", "initial",
+    top = json.loads(run("demo", "next", "--object", "ball", "--top", "20", "--policy", "initial",
                          "--strategy", "entropy", "--json", database_url=database_url).output)
     queried = [(q["start"], q["goal"]) for q in document["queried"]]
     assert queried == [(q["start"], q["goal"]) for q in top]
@@ -58,7 +58,7 @@ def test_experiment_paper_ball(tmp_path: Path, database_url: str) -> None:
     assert sum(summary["increased_by_reason"].values()) == summary["increased"]
     # Each changed plan keeps its start and goal and names its grasps.
     names = {g["id"]: g["name"] for g in json.loads(run(
-        "taxonomy", "--json", database_url=database_url).output)["grasps"]}
+        "lab", "taxonomy", "--json", database_url=database_url).output)["grasps"]}
     assert summary["plans_changed"] == len(document["plan_changes"]) > 0
     for change in document["plan_changes"]:
         before, after = change["before"], change["after"]
@@ -84,7 +84,7 @@ def test_experiment_plan_orders_counts_the_surest_first_sequences(database_url: 
 def test_experiment_inference_scores_inferred_and_expert_p(tmp_path: Path) -> None:
     table = tmp_path / "inference.json"
     done = runner.invoke(app, ["experiment", "inference", "--object", "book", "--recordings", "0",
-                               "--recordings", "30", "--seeds", "2", "--json", str(table)])
+                               "--recordings", "30", "--seeds", "2", "--output", str(table)])
     assert done.exit_code == 0, done.output
     assert "book: 2 hidden p_true" in done.output and "success regret" in done.output
     document = json.loads(table.read_text())
