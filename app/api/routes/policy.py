@@ -28,7 +28,7 @@ def export_policy(
     format: ExportFormat = "json",
     policy: PolicyChoice = "learned",
 ) -> Response:
-    """The policy tables as JSON, CSV or NPZ (same files as `inhand export`)."""
+    """The policy tables as JSON, CSV or NPZ (same files as `inhand lab export`)."""
     body = export.export(snapshot, format, policy)
     filename = f"inhand-policy-{policy}-r{snapshot.revision}.{format}"
     return Response(
