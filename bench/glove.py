@@ -275,7 +275,7 @@ def _table(levels: list[Level], swept: str) -> list[str]:
 
 
 def markdown(found: Findings) -> str:
-    """The tables for the README."""
+    """The tables of docs/glove.md."""
     streams = found.noise_levels[0].streams
     lines = [f"Against the noise, subject offset {OFFSET_DEG:g} deg per joint:", "",
              *_table(found.noise_levels, "noise_deg"), "",
@@ -349,7 +349,7 @@ def measure(quick: bool) -> Findings:
 
 
 def run(report: Report, *, quick: bool) -> None:
-    """Measure, print the README tables, add the figures and series to the report."""
+    """Measure, print the tables of docs/glove.md, add the figures and series to the report."""
     found = measure(quick)
     model, whole, frames = found.speed
     table = markdown(found)

@@ -19,7 +19,7 @@ from app.services.errors import ServiceError
 
 Location = Sequence[str | int]
 
-#: What each error status means, as the schema and the README say.
+#: What each error status means, as the schema and docs/api.md say.
 STATUS_MEANINGS: dict[int, str] = {
     401: "No token, a malformed Authorization header, or an unknown or revoked token.",
     403: "The token is valid but its role may not do this (the message names the roles "

@@ -73,7 +73,7 @@ class Hyperparameters(BaseModel):
     def paper_defaults(cls) -> Hyperparameters:
         """The paper's: D = 5 (II-A), easy 0.8 / complex 0.2 / impossible 0 (III-A.1),
         h_i = 30 (IV), the default strength of the robot's Beta prior (V) and the default query
-        strategy (not the paper's entropy: README, "Learning science")."""
+        strategy (not the paper's entropy: docs/learning.md)."""
         p = PAPER_CLASS_PROBABILITIES
         return cls(horizon=DEFAULT_HORIZON, p_easy=p[TransitionClass.EASY],
                    p_complex=p[TransitionClass.COMPLEX], p_impossible=p[TransitionClass.IMPOSSIBLE],

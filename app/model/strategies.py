@@ -582,8 +582,8 @@ QueryStrategy = Literal["entropy", "margin", "expected-kl", "expected-kl-path",
                         "expected-plan-change", "expected-plan-change-ahead"]
 QUEUE_STRATEGIES: tuple[QueryStrategy, ...] = get_args(QueryStrategy)
 
-#: The queue's strategy when the lab has not chosen one (from the simulations: README,
-#: "Learning science").
+#: The queue's strategy when the lab has not chosen one (from the simulations:
+#: docs/learning.md).
 DEFAULT_QUEUE_STRATEGY: QueryStrategy = "expected-plan-change-ahead"
 
 

@@ -1,4 +1,4 @@
-"""Exports of the policy tables: JSON and CSV rows, NPZ dense arrays (formats in README)."""
+"""Exports of the policy tables: JSON and CSV rows, NPZ dense arrays (formats in docs/api.md)."""
 
 from __future__ import annotations
 
@@ -194,7 +194,7 @@ def export_csv(snapshot: LabSnapshot, policy: str = "learned") -> bytes:
 
 
 def export_npz(snapshot: LabSnapshot, policy: str = "learned") -> bytes:
-    """The dense arrays (axes documented in README), compressed; for the robot and inferred
+    """The dense arrays (axes documented in docs/api.md), compressed; for the robot and inferred
     policies also success_X and q_X of their model (X the policy), and for inferred the
     standard deviation of logit p (success_inferred_logit_sd, 0 where p is not inferred)."""
     name = check_policy(policy)

@@ -20,7 +20,7 @@ from app.services.lab_cache import LabCache
 MIN_HORIZON, MAX_HORIZON = 1, 8
 #: The largest prior strength h_i: a million imaginary demonstrations already outweighs any lab.
 MAX_PRIOR_STRENGTH = 1e6
-#: Which settings are valid, as the schema and the README state them.
+#: Which settings are valid, as the schema and docs/api.md state them.
 VALIDITY_RULE = (f"{MIN_HORIZON} <= horizon <= {MAX_HORIZON}; 1 >= p_easy > p_complex > "
                  f"p_impossible = 0 (III-A.1: impossible means p = 0); 0 <= prior_strength, "
                  f"robot_prior_strength <= {MAX_PRIOR_STRENGTH:g} (0: the counts alone where "

@@ -1,5 +1,5 @@
 #!/bin/bash
-# The runs behind README's "Learning science" tables (issue 15): each writes NAME.json, NAME.png
+# The runs behind the tables of docs/learning.md: each writes NAME.json, NAME.png
 # and NAME.txt here; `python docs/learning/summarize.py` prints the tables. About 1.5 h of CPU
 # in all on this project's 2-core machine (ran as three nice'd streams beside other jobs).
 # The expected-plan-change-ahead reruns at the end: 1-13 min each (random and it, at load 2-8).
