@@ -15,7 +15,7 @@ from sqlalchemy.exc import InterfaceError, OperationalError
 from starlette.exceptions import HTTPException
 from starlette.types import Send
 
-from app.services.errors import ServiceError
+from app.errors import ServiceError
 
 Location = Sequence[str | int]
 

@@ -23,9 +23,9 @@ from app.config import get_settings
 from app.db import transfer
 from app.db.engine import session_scope
 from app.db.migrate import upgrade as migrate_upgrade
+from app.errors import InvalidInput
 from app.seed import load_seed
 from app.services import setup
-from app.services.errors import InvalidInput
 from app.services.integrity import count_differences
 from app.services.lab_cache import lab_cache
 from app.services.setup import prepare_database

@@ -20,8 +20,8 @@ from app.cli.common import (
     user_errors,
 )
 from app.db.engine import session_scope
+from app.errors import InvalidInput
 from app.services import demonstrations
-from app.services.errors import InvalidInput
 from app.services.limits import MAX_NAME_LENGTH
 
 app = typer.Typer(help="Record and manage demonstrations.", no_args_is_help=True)

@@ -19,8 +19,8 @@ from app.cli.common import (
 )
 from app.config import get_settings
 from app.db.engine import session_scope
+from app.errors import InvalidInput
 from app.services import glove_streams, recognition
-from app.services.errors import InvalidInput
 from app.services.glove_mapping import GloveMapping, MappingError, load_mapping
 from app.services.recognition import RecognitionPublic
 

@@ -28,7 +28,7 @@ from sqlalchemy.orm import Session
 from app.db.engine import normalize_url, session_scope
 from app.db.migrate import alembic_config, upgrade
 from app.db.tables import Base
-from app.services.errors import Conflict, InvalidInput
+from app.errors import Conflict, InvalidInput
 
 DUMP_FORMAT = "inhand-dump"
 DUMP_VERSION = 1

@@ -8,8 +8,8 @@ from numpy.typing import NDArray
 from pydantic import BaseModel, Field
 from sqlalchemy.orm import Session
 
+from app.errors import InvalidInput
 from app.model.agreement import SubjectAgreement, subject_agreement
-from app.services.errors import InvalidInput
 from app.services.integrity import standing_observations
 from app.services.lab_state import LabSnapshot
 

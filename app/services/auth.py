@@ -15,7 +15,7 @@ from sqlalchemy.orm import Session
 
 from app.db.tables import ApiTokenRow, WriteLogRow
 from app.db.token_lookup import find_token
-from app.services.errors import Conflict, Forbidden, InvalidInput, NotFound, Unauthorized
+from app.errors import Conflict, Forbidden, InvalidInput, NotFound, Unauthorized
 from app.services.limits import MAX_NAME_LENGTH, clean_text
 
 #: operator: record demonstrations and claim queries; admin: also overrides, settings and

@@ -9,8 +9,8 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.db.tables import GraspRow, InfeasibleGraspRow, ObjectPartRow, ObjectRow, PartAdjacencyRow
+from app.errors import InvalidInput
 from app.model.taxonomy import Grasp, GraspObject, ObjectPart
-from app.services.errors import InvalidInput
 
 
 class ObjectPartPublic(BaseModel):

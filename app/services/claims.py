@@ -11,8 +11,8 @@ from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
 from app.db.tables import QueryClaimRow
+from app.errors import InvalidInput, NotFound
 from app.services.auth import Identity
-from app.services.errors import InvalidInput, NotFound
 from app.services.lab_cache import LabCache
 from app.services.limits import MAX_NAME_LENGTH, clean_text
 from app.services.queries import MAX_LIMIT, QueryPublic, ranked

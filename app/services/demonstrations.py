@@ -16,10 +16,10 @@ from app.db import demonstration_write
 from app.db.demonstration_write import DemonstrationWrite, store_demonstrations
 from app.db.repository import bump_revision, subtract_counts
 from app.db.tables import DemonstrationRow
+from app.errors import Conflict, InvalidInput, NotFound
 from app.model.learning import DemonstrationError, Observation, novel_observations, observations
 from app.services import idempotency
 from app.services.auth import Identity, log_write
-from app.services.errors import Conflict, InvalidInput, NotFound
 from app.services.lab_cache import LabCache
 from app.services.lab_state import LabSnapshot
 from app.services.limits import MAX_NAME_LENGTH, MAX_TEXT_LENGTH, clean_text

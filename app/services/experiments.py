@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from app.errors import InvalidInput
 from app.model.experiment import PAPER_POPULATION, PAPER_SUBJECTS, PaperBallResult
 from app.model.experiment import paper_ball_experiment as run_paper_ball
 from app.model.inference import SuccessPrior
@@ -30,7 +31,6 @@ from app.model.simulation import (
 from app.model.stopping import DEFAULT_MOST_CHANGED, DEFAULT_STOP_WINDOW
 from app.model.strategies import LOOKAHEAD_RECORDINGS, PAPER_BATCH, STRATEGY_NAMES, strategy
 from app.seed import SeedData, load_seed
-from app.services.errors import InvalidInput
 from app.services.model_inputs import seed_inputs
 
 #: Strategies compared when none is named.

@@ -11,10 +11,10 @@ from typing import Literal, get_args
 import numpy as np
 from pydantic import BaseModel, Field, create_model
 
+from app.errors import InvalidInput
 from app.model.lab import LabModel
 from app.model.taxonomy import Grasp
 from app.services.catalog import ObjectPublic
-from app.services.errors import InvalidInput
 from app.services.lab_state import LabSnapshot
 from app.services.planning import PolicyChoice, check_policy
 

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from app.services.errors import InvalidInput, TooLarge
+from app.errors import InvalidInput, TooLarge
 from app.services.glove_mapping import GloveMapping
 from app.viewer.postures import JOINT_NAMES
 

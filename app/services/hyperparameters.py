@@ -11,9 +11,9 @@ from sqlalchemy.orm import Session
 
 from app.db.repository import Hyperparameters, bump_revision, read_hyperparameters
 from app.db.tables import DemonstrationRow, HyperparametersRow, PriorStrengthOverrideRow
+from app.errors import Conflict, InvalidInput
 from app.model.strategies import QUEUE_STRATEGIES
 from app.services.auth import Identity, log_write
-from app.services.errors import Conflict, InvalidInput
 from app.services.lab_cache import LabCache
 
 #: The horizons D the service plans with (the paper's is 5; each step costs an (N, N, N) table).

@@ -11,7 +11,7 @@ from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
 from app.db.tables import IdempotencyKeyRow
-from app.services.errors import Conflict, InvalidInput
+from app.errors import Conflict, InvalidInput
 
 MAX_KEY_LENGTH = 128
 #: Printable Latin-1 (what an HTTP header carries) without spaces at either end, as the schema

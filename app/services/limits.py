@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import re
 
-from app.services.errors import InvalidInput
+from app.errors import InvalidInput
 
 #: Object ids in a request. Stored ids have at most 32 characters; a longer id within this limit
 #: is answered "unknown object" with the allowed ids.

@@ -8,6 +8,7 @@ from typing import Literal, get_args
 import numpy as np
 from pydantic import BaseModel, Field
 
+from app.errors import InvalidInput
 from app.model.lab import LabModel, PolicyName
 from app.model.plan_orders import OrderComparison, compare_plan_orders
 from app.model.planning import (
@@ -18,7 +19,6 @@ from app.model.planning import (
     sample_sequences,
 )
 from app.services.catalog import Catalog
-from app.services.errors import InvalidInput
 from app.services.lab_state import LabSnapshot
 
 MAX_K = 50

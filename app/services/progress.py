@@ -12,6 +12,7 @@ from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from app.db.tables import DemonstrationRow
+from app.errors import InvalidInput, ServiceError
 from app.model.active import entropies
 from app.model.lab import LabModel
 from app.model.learning import observations
@@ -30,7 +31,6 @@ from app.services.agreement import (
     object_agreement,
 )
 from app.services.demonstrations import parse_sequence
-from app.services.errors import InvalidInput, ServiceError
 from app.services.lab_state import LabSnapshot
 from app.services.planning import PlannedSequencePublic, public_sequence
 

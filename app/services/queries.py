@@ -9,9 +9,9 @@ from collections.abc import Sequence
 import numpy as np
 from pydantic import BaseModel, Field
 
+from app.errors import InvalidInput, NotFound
 from app.model.active import entropies
 from app.model.strategies import QUEUE_STRATEGIES, rank_queries
-from app.services.errors import InvalidInput, NotFound
 from app.services.lab_state import LabSnapshot
 from app.services.planning import policy_model
 

@@ -16,6 +16,7 @@ from sqlalchemy import delete, select
 from sqlalchemy.orm import Session
 
 from app.db.tables import SubjectPostureRow
+from app.errors import InvalidInput, NotFound
 from app.model.calibration import calibration_holds, subject_templates
 from app.model.recognition import (
     CALIBRATED_SPREAD,
@@ -27,7 +28,6 @@ from app.model.recognition import (
 )
 from app.model.segmentation import SegmentationSettings
 from app.services.auth import Identity, log_write
-from app.services.errors import InvalidInput, NotFound
 from app.services.glove_mapping import GloveMapping
 from app.services.glove_streams import JointStream, RawStream, to_joints
 from app.services.lab_state import LabSnapshot

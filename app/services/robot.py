@@ -16,9 +16,9 @@ from sqlalchemy.orm import Session
 
 from app.db.repository import bump_revision
 from app.db.tables import ExecutionRow
+from app.errors import InvalidInput
 from app.model.robot import Execution, success_posterior
 from app.services.auth import Identity, log_write
-from app.services.errors import InvalidInput
 from app.services.lab_cache import LabCache
 from app.services.lab_state import LabSnapshot
 from app.services.limits import MAX_TEXT_LENGTH, clean_text

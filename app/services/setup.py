@@ -28,9 +28,9 @@ from app.db.tables import (
     TransitionOverrideRow,
     WriteLogRow,
 )
+from app.errors import Conflict
 from app.seed import CHANGE_SEPARATOR, GRASP_SEPARATOR, MOVEMENT_SEPARATOR, SeedData, load_seed
 from app.services.auth import log_write
-from app.services.errors import Conflict
 from app.services.transitions import OVERRIDE_ACTION
 
 #: The tables that hold the seed's facts, replaced whole by `reseed` (grasps and objects are

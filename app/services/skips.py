@@ -13,9 +13,9 @@ from sqlalchemy import Select, func, select
 from sqlalchemy.orm import Session
 
 from app.db.tables import QuerySkipRow
+from app.errors import InvalidInput
 from app.services.auth import Identity, log_write
 from app.services.catalog import Catalog
-from app.services.errors import InvalidInput
 from app.services.limits import MAX_NAME_LENGTH, MAX_PAGE_SIZE, MAX_TEXT_LENGTH, clean_text
 
 SkipReason = Literal["could_not_do_it", "dropped_object", "other"]

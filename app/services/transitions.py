@@ -15,12 +15,12 @@ from app.db.tables import (
     TransitionOverrideEventRow,
     TransitionOverrideRow,
 )
+from app.errors import InvalidInput, NotFound
 from app.model.learning import novel_moves
 from app.model.taxonomy import CLASS_OF_CODE, TransitionClass
 from app.services.auth import Identity, log_write
 from app.services.catalog import Catalog
 from app.services.demonstrations import parse_sequence
-from app.services.errors import InvalidInput, NotFound
 from app.services.lab_cache import LabCache
 from app.services.lab_state import LabSnapshot
 from app.services.limits import MAX_TEXT_LENGTH, clean_text

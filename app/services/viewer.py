@@ -8,7 +8,7 @@ from typing import Literal
 
 from pydantic import BaseModel, Field
 
-from app.services.errors import InvalidInput, NotFound
+from app.errors import InvalidInput, NotFound
 from app.services.lab_state import LabSnapshot
 from app.services.limits import MAX_SEQUENCE_LENGTH
 from app.viewer.framing import CameraView

@@ -17,8 +17,8 @@ from fastapi.testclient import TestClient
 import app.api.routes
 from app.api.strict_json import StrictJsonRoute
 from app.db.engine import session_scope
+from app.errors import InvalidInput
 from app.services import demonstrations
-from app.services.errors import InvalidInput
 from app.services.lab_cache import lab_cache
 from app.services.limits import MAX_NAME_LENGTH, MAX_TEXT_LENGTH
 

@@ -16,10 +16,10 @@ from app.db.engine import get_engine, session_scope
 from app.db.migrate import upgrade
 from app.db.tables import Base, DemonstrationRow
 from app.db.transfer import backup_sqlite, dump, load
+from app.errors import Conflict, InvalidInput
 from app.seed import load_seed
 from app.services import demonstrations, hyperparameters, transitions
 from app.services.auth import create_token
-from app.services.errors import Conflict, InvalidInput
 from app.services.export import export_json
 from app.services.integrity import count_differences
 from app.services.lab_cache import lab_cache

@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 
 from app.db.engine import session_scope
+from app.errors import InvalidInput
 from app.services.catalog import Catalog, ObjectPublic, load_catalog
-from app.services.errors import InvalidInput
 
 
 @pytest.fixture

@@ -10,8 +10,8 @@ import pytest
 
 from app.db.engine import session_scope
 from app.db.repository import read_hyperparameters
+from app.errors import Conflict, InvalidInput
 from app.services import demonstrations, hyperparameters
-from app.services.errors import Conflict, InvalidInput
 from app.services.lab_cache import lab_cache
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from app.services.errors import InvalidInput
+from app.errors import InvalidInput
 from app.services.limits import clean_text
 
 

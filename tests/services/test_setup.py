@@ -21,10 +21,10 @@ from app.db.tables import (
     TransitionOverrideRow,
     WriteLogRow,
 )
+from app.errors import Conflict
 from app.seed import SEED_DIR, load_seed
 from app.services import demonstrations, hyperparameters, transitions
 from app.services.auth import create_token
-from app.services.errors import Conflict
 from app.services.lab_cache import lab_cache
 from app.services.setup import fact_differences, prepare_database, reseed
 from tests.cli.runner import run

@@ -28,8 +28,8 @@ from app.api.schemas import (
     SubjectPath,
 )
 from app.api.strict_json import StrictJsonRoute
+from app.errors import InvalidInput, UnsupportedMediaType
 from app.services import glove_streams, recognition
-from app.services.errors import InvalidInput, UnsupportedMediaType
 from app.services.glove_mapping import GloveMapping
 from app.services.glove_streams import RawStream
 from app.services.limits import MAX_NAME_LENGTH
