@@ -1,4 +1,4 @@
-"""Errors the services raise; the API turns them into 4xx answers naming the field."""
+"""Errors a caller can fix, raised below the API, which answers each with a 4xx naming the field."""
 
 from __future__ import annotations
 
