@@ -6,10 +6,10 @@ transaction. Built and run through SQLAlchemy each of those statements costs ten
 driver does with it, so here they are fixed SQL sent on the session's own DB-API connection (the
 drivers keep them prepared), whether one demonstration or a batch of a thousand:
 
-- the revision bump first (`bump_revision`): on PostgreSQL it takes the writers' row lock (as
-  every model-changing write does, so concurrent writers of several processes queue on it and
-  never deadlock on count rows), and the caller checks the demonstrations against the model at
-  the revision before it, which then nobody can move;
+- the revision bump first (`db.repository.bump_revision`): on PostgreSQL it takes the
+  writers' row lock (as every model-changing write does, so concurrent writers of several
+  processes queue on it and never deadlock on count rows), and the caller checks the
+  demonstrations against the model at the revision before it, which then nobody can move;
 - then `store_demonstrations`: on SQLite one INSERT per log row, then one executemany per
   table, each row a few microseconds inside the database; on PostgreSQL one round trip, a
   data-modifying CTE doing the rest, the rows arriving as arrays.
@@ -30,8 +30,6 @@ from sqlalchemy.orm import Session
 from app.db.driver_errors import driver_errors
 from app.db.tables import DemonstrationRow
 
-_BUMP_REVISION = (
-    "UPDATE hyperparameters SET revision = revision + 1 WHERE id = 1 RETURNING revision")
 _INSERT_DEMONSTRATION = (
     "INSERT INTO demonstrations (object_id, sequence, start, goal, subject, operator, notes, "
     "created_at, token_id, stream_id) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)")
@@ -93,20 +91,6 @@ class DemonstrationWrite:
     #: n added to N[object, state, goal, action] for each (state, goal, action), n > 0.
     counts: Mapping[tuple[int, int, int], int]
     target: str
-
-
-def bump_revision(session: Session) -> int:
-    """Bump the revision in the session's transaction (not committed) and return the new one:
-    the first statement of every demonstrations' write, which on PostgreSQL takes the writers'
-    row lock (so nothing else changes the model until this transaction ends)."""
-    connection = session.connection()
-    with driver_errors(connection.dialect, connection.invalidate):
-        cursor = connection.connection.driver_connection.cursor()
-        try:
-            cursor.execute(_BUMP_REVISION)
-            return int(cursor.fetchone()[0])
-        finally:
-            cursor.close()
 
 
 def store_demonstrations(

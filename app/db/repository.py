@@ -15,6 +15,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from sqlalchemy import Connection, func, select, update
 from sqlalchemy.orm import Session
 
+from app.db.driver_errors import driver_errors
 from app.db.tables import (
     ALL_OBJECTS,
     CountRow,
@@ -87,6 +88,9 @@ class Hyperparameters(BaseModel):
                                     TransitionClass.IMPOSSIBLE: self.p_impossible})
 
 
+_BUMP_REVISION = (
+    "UPDATE hyperparameters SET revision = revision + 1 WHERE id = 1 RETURNING revision")
+
 #: The stored model revision (also read raw by `db.revision_probe`).
 REVISION_QUERY = select(HyperparametersRow.revision).where(HyperparametersRow.id == 1)
 
@@ -99,13 +103,20 @@ def read_revision(connection: Connection | Session) -> int:
 def bump_revision(session: Session) -> int:
     """Start a model-changing write: take the writers' lock and return the new revision.
 
-    The write statements here run on the session's connection, past the ORM: its bulk-DML
-    layer costs ten times the statement itself, and no loaded object needs refreshing."""
-    return int(session.connection().execute(
-        update(HyperparametersRow).where(HyperparametersRow.id == 1)
-        .values(revision=HyperparametersRow.revision + 1)
-        .returning(HyperparametersRow.revision)
-    ).scalar_one())
+    The first statement of every model-changing write, in the session's transaction (not
+    committed): on PostgreSQL it takes the writers' row lock, so nothing else changes the model
+    until this transaction ends. It goes straight to the DB-API cursor, as the demonstrations'
+    writes do (`db.demonstration_write`): built through SQLAlchemy it costs ten times the
+    statement itself.
+    """
+    connection = session.connection()
+    with driver_errors(connection.dialect, connection.invalidate):
+        cursor = connection.connection.driver_connection.cursor()
+        try:
+            cursor.execute(_BUMP_REVISION)
+            return int(cursor.fetchone()[0])
+        finally:
+            cursor.close()
 
 
 def subtract_counts(session: Session, decrements: Mapping[tuple[str, int, int, int], int]) -> bool:

@@ -12,7 +12,6 @@ from pydantic import BaseModel, Field
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
-from app.db import demonstration_write
 from app.db.demonstration_write import DemonstrationWrite, store_demonstrations
 from app.db.repository import bump_revision, subtract_counts
 from app.db.tables import DemonstrationRow
@@ -190,7 +189,7 @@ def _store(
     rows, counts, claims released, write log); the cache learns of them, in one update, when
     the session commits. In a batch the first bad recording is named by its index
     (InvalidInput at ("body", "recordings", index, field...))."""
-    revision = demonstration_write.bump_revision(session)
+    revision = bump_revision(session)
     snapshot = cache.as_of(revision - 1)
     checked = []
     for index, recording in enumerate(recordings):
