@@ -6,15 +6,16 @@ from collections.abc import Callable, Iterator
 from datetime import UTC, datetime
 from typing import Annotated, TypeVar
 
-from fastapi import Depends, Request
+from fastapi import Depends, Query, Request
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from sqlalchemy.orm import Session
 from starlette.concurrency import run_in_threadpool
 
-from app.api.schemas import ObjectFilter
+from app.api.schemas import Moment, ObjectFilter, QueryBool, SubjectFilter, SubjectPrefixFilter
 from app.config import Settings
 from app.db.engine import get_engine, session_scope
 from app.services.auth import Identity, authenticate, missing_token, require_role
+from app.services.demonstrations import DemonstrationFilter
 from app.services.lab_cache import LabCache, lab_cache
 from app.services.lab_state import LabSnapshot
 
@@ -72,6 +73,26 @@ def known_object_filter(snapshot: SnapshotDep, object: ObjectFilter = None) -> s
 
 
 KnownObjectFilter = Annotated[str | None, Depends(known_object_filter)]
+
+
+def demonstration_filter(
+    object: KnownObjectFilter,
+    subject: SubjectFilter = None,
+    subject_prefix: SubjectPrefixFilter = None,
+    include_retracted: QueryBool = True,
+    created_from: Annotated[Moment | None, Query(
+        description="only those created at or after this time (ISO 8601; naive = UTC)")] = None,
+    created_before: Annotated[Moment | None, Query(
+        description="only those created before this time (ISO 8601; naive = UTC)")] = None,
+) -> DemonstrationFilter:
+    """The query filters of the demonstration log, shared by its listing and its CSV export."""
+    return DemonstrationFilter(
+        object_id=object, subject=subject, subject_prefix=subject_prefix,
+        include_retracted=include_retracted, created_from=created_from,
+        created_before=created_before)
+
+
+DemonstrationFilterDep = Annotated[DemonstrationFilter, Depends(demonstration_filter)]
 
 
 def get_read_session(settings: SettingsDep) -> Iterator[Session]:

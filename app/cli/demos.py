@@ -44,10 +44,9 @@ def add(
     """Record one demonstration."""
     url, cache = open_lab(database_url)
     with user_errors(), session_scope(url, write=True) as session:
-        recorded = demonstrations.record(
-            session=session, cache=cache, object_id=object,
-            sequence=_parse_cli_sequence(sequence), subject=subject, notes=notes,
-            operator="cli")
+        recording = demonstrations.Recording(
+            object, _parse_cli_sequence(sequence), subject, notes=notes, operator="cli")
+        recorded = demonstrations.record(session=session, cache=cache, recording=recording)
     if as_json:
         print_json(recorded)
         return
@@ -68,7 +67,9 @@ def list_command(
     """List demonstrations, newest first."""
     url, _ = open_lab(database_url)
     with session_scope(url, snapshot=True) as session:
-        page = demonstrations.list_page(session, object_id=object, subject=subject, limit=limit)
+        page = demonstrations.list_page(
+            session, demonstrations.DemonstrationFilter(object_id=object, subject=subject),
+            limit=limit)
     if as_json:
         print_json(page)
         return

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import csv
 import io
-from datetime import datetime
 
 from sqlalchemy.orm import Session
 
@@ -20,19 +19,14 @@ CSV_HEADER = ("id", "created_at", "object", "sequence", "start", "goal", "subjec
 _PAGE = MAX_PAGE_SIZE
 
 
-def export_csv(
-    session: Session, *, object_id: str | None = None, subject: str | None = None,
-    include_retracted: bool = True, created_from: datetime | None = None,
-    created_before: datetime | None = None, subject_prefix: str | None = None,
-) -> bytes:
-    """Given the log's filters, return the matching demonstrations as CSV (UTF-8, header
-    CSV_HEADER, times in ISO 8601)."""
+def export_csv(session: Session, filters: demonstrations.DemonstrationFilter) -> bytes:
+    """Given the log's filters, return the matching demonstrations as CSV.
+
+    UTF-8, header CSV_HEADER, times in ISO 8601.
+    """
     rows: list[demonstrations.DemonstrationPublic] = []
     while True:
-        page = demonstrations.list_page(
-            session, object_id=object_id, subject=subject, include_retracted=include_retracted,
-            offset=len(rows), limit=_PAGE, created_from=created_from,
-            created_before=created_before, subject_prefix=subject_prefix)
+        page = demonstrations.list_page(session, filters, offset=len(rows), limit=_PAGE)
         rows.extend(page.items)
         if not page.items or len(rows) >= page.total:
             break

@@ -9,7 +9,7 @@ from datetime import UTC, datetime
 from typing import TypeVar
 
 from pydantic import BaseModel, Field
-from sqlalchemy import func, select
+from sqlalchemy import Select, func, select
 from sqlalchemy.orm import Session
 
 from app.db.demonstration_write import DemonstrationWrite, store_demonstrations
@@ -221,20 +221,12 @@ def _store(
 
 
 def record(
-    *,
-    session: Session,
-    cache: LabCache,
-    object_id: str,
-    sequence: Sequence[int],
-    subject: str,
-    notes: str = "",
-    operator: str = "",
-    stream_id: str | None = None,
-    identity: Identity | None = None,
+    *, session: Session, cache: LabCache, recording: Recording, identity: Identity | None = None,
 ) -> DemonstrationRecorded:
-    """Store a demonstration and its counts, release the claim on its query and log the write;
-    the cache learns of it when the session commits."""
-    recording = Recording(object_id, sequence, subject, notes, operator, stream_id)
+    """Store a demonstration and its counts, release its query's claim and log the write.
+
+    The cache learns of it when the session commits.
+    """
     return _store(session, cache, [recording], identity, batch=False)[0]
 
 
@@ -284,34 +276,43 @@ def _utc(moment: datetime) -> datetime:
     return moment.replace(tzinfo=UTC) if moment.tzinfo is None else moment.astimezone(UTC)
 
 
+@dataclass(frozen=True, slots=True)
+class DemonstrationFilter:
+    """Which demonstrations of the log a listing or an export covers (None: any)."""
+
+    object_id: str | None = None
+    subject: str | None = None
+    #: Matches the start of the subject in any case, as an operator types it.
+    subject_prefix: str | None = None
+    include_retracted: bool = True
+    #: Created in [created_from, created_before) when given.
+    created_from: datetime | None = None
+    created_before: datetime | None = None
+
+    def where(self, query: Select[tuple[DemonstrationRow]]) -> Select[tuple[DemonstrationRow]]:
+        """The query narrowed to the demonstrations this filter covers."""
+        if self.object_id is not None:
+            query = query.where(DemonstrationRow.object_id == self.object_id)
+        if self.subject is not None:
+            query = query.where(DemonstrationRow.subject == self.subject)
+        if self.subject_prefix:
+            query = query.where(
+                DemonstrationRow.subject.istartswith(self.subject_prefix, autoescape=True))
+        if self.created_from is not None:
+            query = query.where(DemonstrationRow.created_at >= _utc(self.created_from))
+        if self.created_before is not None:
+            query = query.where(DemonstrationRow.created_at < _utc(self.created_before))
+        if not self.include_retracted:
+            query = query.where(DemonstrationRow.retracted_at.is_(None))
+        return query
+
+
 def list_page(
-    session: Session,
-    *,
-    object_id: str | None = None,
-    subject: str | None = None,
-    include_retracted: bool = True,
-    offset: int = 0,
+    session: Session, filters: DemonstrationFilter = DemonstrationFilter(), *, offset: int = 0,
     limit: int = 50,
-    created_from: datetime | None = None,
-    created_before: datetime | None = None,
-    subject_prefix: str | None = None,
 ) -> DemonstrationPage:
-    """A page of demonstrations, newest first, and how many match in all (created in
-    [created_from, created_before) when given; `subject_prefix` matches the start of the
-    subject in any case, as an operator types it)."""
-    query = select(DemonstrationRow)
-    if object_id is not None:
-        query = query.where(DemonstrationRow.object_id == object_id)
-    if subject is not None:
-        query = query.where(DemonstrationRow.subject == subject)
-    if subject_prefix:
-        query = query.where(DemonstrationRow.subject.istartswith(subject_prefix, autoescape=True))
-    if created_from is not None:
-        query = query.where(DemonstrationRow.created_at >= _utc(created_from))
-    if created_before is not None:
-        query = query.where(DemonstrationRow.created_at < _utc(created_before))
-    if not include_retracted:
-        query = query.where(DemonstrationRow.retracted_at.is_(None))
+    """A page of the demonstrations `filters` covers, newest first, and how many in all."""
+    query = filters.where(select(DemonstrationRow))
     total = session.scalar(select(func.count()).select_from(query.subquery())) or 0
     rows = session.scalars(
         query.order_by(DemonstrationRow.id.desc()).offset(offset).limit(limit)
@@ -321,25 +322,16 @@ def list_page(
 
 
 def record_once(
-    *,
-    session: Session,
-    cache: LabCache,
-    idempotency_key: str | None,
-    object_id: str,
-    sequence: Sequence[int],
-    subject: str,
-    notes: str = "",
-    operator: str = "",
-    stream_id: str | None = None,
+    *, session: Session, cache: LabCache, idempotency_key: str | None, recording: Recording,
     identity: Identity | None = None,
 ) -> tuple[DemonstrationRecorded, bool]:
-    """Record, or with an Idempotency-Key already answered, replay the first answer; returns
-    the answer and whether it is a replay."""
-    recording = Recording(object_id, sequence, subject, notes, operator, stream_id)
+    """Record, or with an Idempotency-Key already answered, replay the first answer.
+
+    Returns the answer and whether it is a replay.
+    """
     return _once(session, idempotency_key, recording.request, DemonstrationRecorded,
-                 lambda: record(session=session, cache=cache, object_id=object_id,
-                                sequence=sequence, subject=subject, notes=notes,
-                                operator=operator, stream_id=stream_id, identity=identity))
+                 lambda: record(session=session, cache=cache, recording=recording,
+                                identity=identity))
 
 
 Answer = TypeVar("Answer", bound=BaseModel)

@@ -489,5 +489,6 @@ def test_the_schema_and_the_service_share_one_limit(
                  field: "x" * (limit + 1)}
     with pytest.raises(InvalidInput, match=f"longer than {limit}") as refused, \
             session_scope(database_url, write=True) as session:  # what the CLI calls
-        demonstrations.record(session=session, cache=lab_cache(database_url), **arguments)
+        demonstrations.record(session=session, cache=lab_cache(database_url),
+                              recording=demonstrations.Recording(**arguments))
     assert refused.value.location == ("body", field)

@@ -40,8 +40,9 @@ def _record(url: str, sequence: list[int], obj: str = "ball", subject: str = "S1
             notes: str = "") -> int:
     cache = lab_cache(url)
     with session_scope(url, write=True) as session:
-        return demonstrations.record(session=session, cache=cache, object_id=obj,
-                                     sequence=sequence, subject=subject, notes=notes).id
+        return demonstrations.record(session=session, cache=cache,
+                                     recording=demonstrations.Recording(object_id=obj,
+                                     sequence=sequence, subject=subject, notes=notes)).id
 
 
 def _lab_with_history(path: Path) -> str:
@@ -194,8 +195,9 @@ def test_backup_skips_an_uncommitted_write(tmp_path: Path) -> None:
     source = _lab_with_history(tmp_path / "source.db")
     cache = lab_cache(source)
     with session_scope(source, write=True) as session:  # holds the write lock meanwhile
-        demonstrations.record(session=session, cache=cache, object_id="ball",
-                              sequence=[24, 14, 27], subject="S9")
+        demonstrations.record(session=session, cache=cache,
+                              recording=demonstrations.Recording(object_id="ball",
+                              sequence=[24, 14, 27], subject="S9"))
         session.flush()
         result = runner.invoke(cli, ["db", "backup", str(tmp_path / "copy.db"),
                                      "--database-url", source])

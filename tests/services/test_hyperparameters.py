@@ -73,8 +73,9 @@ def test_the_horizon_stays_long_enough_for_every_standing_demonstration(
         database_url: str) -> None:
     cache = lab_cache(database_url)
     with session_scope(database_url, write=True) as session:
-        recorded = demonstrations.record(session=session, cache=cache, object_id="ball",
-                                         sequence=[24, 24, 14, 33, 27], subject="S1")
+        recorded = demonstrations.record(session=session, cache=cache,
+                                         recording=demonstrations.Recording(object_id="ball",
+                                         sequence=[24, 24, 14, 33, 27], subject="S1"))
     with pytest.raises(Conflict, match="3 transitions") as refused, \
             session_scope(database_url, write=True) as session:
         hyperparameters.update(session=session, horizon=2)

@@ -15,8 +15,8 @@ from app.services.lab_cache import LabCache
 
 def _record(database_url: str, cache: LabCache, sequence: list[int]) -> None:
     with session_scope(database_url, write=True) as session:
-        demonstrations.record(session=session, cache=cache, object_id="ball", sequence=sequence,
-                              subject="S1")
+        demonstrations.record(session=session, cache=cache,
+                              recording=demonstrations.Recording("ball", sequence, "S1"))
 
 
 @pytest.fixture
@@ -61,8 +61,9 @@ def test_a_rolled_back_write_leaves_the_cache_alone(database_url: str, loads: li
     cache = LabCache(database_url)
     before = cache.current()
     with pytest.raises(RuntimeError), session_scope(database_url, write=True) as session:
-        demonstrations.record(session=session, cache=cache, object_id="ball",
-                              sequence=[24, 14, 27], subject="S1")
+        demonstrations.record(session=session, cache=cache,
+                              recording=demonstrations.Recording(object_id="ball",
+                              sequence=[24, 14, 27], subject="S1"))
         raise RuntimeError("the request failed after the write")
     assert cache.current() is before and loads == [0]
 

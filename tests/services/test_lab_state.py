@@ -21,8 +21,9 @@ def test_the_snapshot_holds_every_stored_input(database_url: str) -> None:
         lambda s: hyperparameters.set_prior_strength(session=s, cache=cache, object_id="pen",
                                                      prior_strength=5.0),
         lambda s: hyperparameters.update(session=s, p_complex=0.3),
-        lambda s: demonstrations.record(session=s, cache=cache, object_id="ball",
-                                        sequence=[24, 13, 27], subject="S1"),
+        lambda s: demonstrations.record(session=s, cache=cache,
+                                        recording=demonstrations.Recording(object_id="ball",
+                                        sequence=[24, 13, 27], subject="S1")),
         lambda s: robot.record(session=s, cache=cache, object_id="ball", start=24, end=13,
                                success=True),
     ]

@@ -31,8 +31,9 @@ def test_replaying_the_ball_experiment_changes_entropy_as_eq17_says(database_url
             chain = next(c for c in chains if c[-1] == query.goal)
             demonstrated.append(chain)
             with session_scope(database_url, write=True) as session:
-                demonstrations.record(session=session, cache=cache, object_id="ball",
-                                      sequence=chain, subject=f"S{subject + 1}")
+                demonstrations.record(session=session, cache=cache,
+                                      recording=demonstrations.Recording(object_id="ball",
+                                      sequence=chain, subject=f"S{subject + 1}"))
     after = cache.current()
     ball = [o.id for o in after.catalog.objects].index("ball")
     # Counts: one per transition of every demonstrated chain.

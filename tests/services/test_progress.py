@@ -20,8 +20,9 @@ def snapshot(database_url: str) -> LabSnapshot:
     cache = lab_cache(database_url)
     for _ in range(10):
         with session_scope(database_url, write=True) as session:
-            demonstrations.record(session=session, cache=cache, object_id="ball",
-                                  sequence=[13, 27, 14], subject="S1")
+            demonstrations.record(session=session, cache=cache,
+                                  recording=demonstrations.Recording(object_id="ball",
+                                  sequence=[13, 27, 14], subject="S1"))
     return cache.current()
 
 

@@ -22,8 +22,9 @@ def snapshot(database_url: str) -> LabSnapshot:
     cache = lab_cache(database_url)
     for object_id, sequence in DEMONSTRATIONS:
         with session_scope(database_url, write=True) as session:
-            demonstrations.record(session=session, cache=cache, object_id=object_id,
-                                  sequence=sequence, subject="S1")
+            demonstrations.record(session=session, cache=cache,
+                                  recording=demonstrations.Recording(object_id=object_id,
+                                  sequence=sequence, subject="S1"))
     return cache.current()
 
 

@@ -65,8 +65,9 @@ def old_lab(tmp_path: Path) -> str:
     prepare_database(url, _older_seed(tmp_path))
     cache = lab_cache(url)
     with session_scope(url, write=True) as session:
-        demonstrations.record(session=session, cache=cache, object_id="ball",
-                              sequence=[6, 13, 27], subject="S1")
+        demonstrations.record(session=session, cache=cache,
+                              recording=demonstrations.Recording(object_id="ball",
+                              sequence=[6, 13, 27], subject="S1"))
     with session_scope(url, write=True) as session:
         transitions.set_override(session=session, cache=cache, from_grasp=2, to_grasp=1,
                                  transition_class="impossible", reason="an admin's")

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Header, Query, Response
+from fastapi import APIRouter, Header, Response
 from pydantic import BaseModel
 
 from app.api.contract import error_responses, link
 from app.api.deps import (
     CacheDep,
-    KnownObjectFilter,
+    DemonstrationFilterDep,
     Operator,
     OperatorWrite,
     ReadSessionDep,
@@ -21,13 +21,9 @@ from app.api.schemas import (
     DemonstrationBatchCreate,
     DemonstrationCreate,
     IdempotencyKey,
-    Moment,
     Offset,
     PageSize,
-    QueryBool,
     RecordId,
-    SubjectFilter,
-    SubjectPrefixFilter,
 )
 from app.api.strict_json import StrictJsonRoute
 from app.services import demonstrations
@@ -49,6 +45,12 @@ def _created(answer: BaseModel, replayed: bool) -> Response:
                     headers={"Idempotent-Replay": "true"} if replayed else None)
 
 
+def _recording(body: DemonstrationCreate) -> Recording:
+    """The service's form of one submitted demonstration."""
+    return Recording(body.object, body.sequence, body.subject, body.notes, body.operator,
+                     body.stream_id)
+
+
 @router.post("", response_model=DemonstrationRecorded, status_code=201, responses={
     201: {"description": "Recorded and committed", "links": {
         "GetDemonstration": link("get_demonstration", demonstration_id="/id"),
@@ -66,9 +68,8 @@ async def record_demonstration(
     than its goal and the goal only at its end."""
     recorded, replayed = await transaction.run(
         lambda session, identity: demonstrations.record_once(
-            session=session, cache=cache, idempotency_key=idempotency_key, object_id=body.object,
-            sequence=body.sequence, subject=body.subject, notes=body.notes,
-            operator=body.operator, stream_id=body.stream_id, identity=identity))
+            session=session, cache=cache, idempotency_key=idempotency_key,
+            recording=_recording(body), identity=identity))
     return _created(recorded, replayed)
 
 
@@ -83,8 +84,7 @@ async def record_batch(
     """Store up to 1000 demonstrations in one transaction, all or none (a bad one is named by
     its index in `recordings`). A 201 means every one and its counts are committed. Beyond the
     schema, each recording is refused as in POST /demonstrations."""
-    recordings = [Recording(r.object, r.sequence, r.subject, r.notes, r.operator, r.stream_id)
-                  for r in body.recordings]
+    recordings = [_recording(r) for r in body.recordings]
     recorded, replayed = await transaction.run(
         lambda session, identity: demonstrations.record_batch_once(
             session=session, cache=cache, idempotency_key=idempotency_key, identity=identity,
@@ -96,23 +96,15 @@ async def record_batch(
 def list_demonstrations(
     session: ReadSessionDep,
     _reader: TokenHolder,
-    object: KnownObjectFilter,
-    subject: SubjectFilter = None,
-    subject_prefix: SubjectPrefixFilter = None,
-    include_retracted: QueryBool = True,
+    filters: DemonstrationFilterDep,
     offset: Offset = 0,
     limit: PageSize = 50,
-    created_from: Annotated[Moment | None, Query(
-        description="only those created at or after this time (ISO 8601; naive = UTC)")] = None,
-    created_before: Annotated[Moment | None, Query(
-        description="only those created before this time (ISO 8601; naive = UTC)")] = None,
 ) -> DemonstrationPage:
-    """Demonstrations, newest first, filtered by object, subject (exact, or its start in any
-    case) and creation time."""
-    return demonstrations.list_page(
-        session, object_id=object, subject=subject, include_retracted=include_retracted,
-        offset=offset, limit=limit, created_from=created_from, created_before=created_before,
-        subject_prefix=subject_prefix)
+    """Demonstrations, newest first, filtered by object, subject and creation time.
+
+    The subject matches exactly, or `subject_prefix` its start in any case.
+    """
+    return demonstrations.list_page(session, filters, offset=offset, limit=limit)
 
 
 @router.get("/{demonstration_id}", response_model=DemonstrationPublic,
