@@ -70,7 +70,7 @@ def main() -> None:
     parser.add_argument("--port", type=int, required=True)
     args = parser.parse_args()
     uvicorn.run(bench_app(args.database_url), host="127.0.0.1", port=args.port,
-                log_level="warning", access_log=False)
+                log_level="info", access_log=False)  # info: its start line says it is ready
 
 
 if __name__ == "__main__":

@@ -9,7 +9,6 @@ import multiprocessing
 import os
 import re
 import shutil
-import socket
 import subprocess
 import sys
 import tempfile
@@ -28,6 +27,7 @@ from sqlalchemy.pool import NullPool
 from app.db.engine import get_engine, session_scope
 from app.services.auth import create_token
 from app.services.setup import prepare_database
+from tests.server import running_server as server_process
 
 #: The PostgreSQL server the benchmarks use (a database of their own is made there and dropped).
 POSTGRES_URL = os.environ.get("INHAND_BENCH_POSTGRES_URL",
@@ -108,63 +108,24 @@ def operator_token(database_url: str) -> str:
     return token
 
 
-def _free_port() -> int:
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        return int(probe.getsockname()[1])
-
-
 @contextmanager
 def running_server(database_url: str, *, timeout: float = 300.0) -> Iterator[str]:
     """Start `python -m bench.server` on a free loopback port; yield its base URL; stop it."""
-    port = _free_port()
-    with _serving([sys.executable, "-m", "bench.server", "--database-url", database_url,
-                   "--port", str(port)], port, timeout) as base_url:
-        yield base_url
+    with server_process(database_url, timeout=timeout, command=lambda port: [
+            sys.executable, "-m", "bench.server", "--database-url", database_url,
+            "--port", str(port)]) as server:
+        yield server.base_url
 
 
 @contextmanager
 def running_inhand(database_url: str, *, workers: int, timeout: float = 300.0) -> Iterator[str]:
-    """Start `inhand serve --workers N --viewer-port 0` on a free loopback port; yield its base
-    URL; stop it (the app as users run it, without the baselines' routes)."""
-    port = _free_port()
-    inhand = str(Path(sys.executable).with_name("inhand"))
-    with _serving([inhand, "serve", "--workers", str(workers), "--viewer-port", "0", "--port",
-                   str(port), "--database-url", database_url], port, timeout) as base_url:
-        yield base_url
+    """Start `inhand serve --workers N` on a free loopback port; yield its base URL; stop it.
 
-
-@contextmanager
-def _serving(command: list[str], port: int, timeout: float) -> Iterator[str]:
-    """Run a server command until its health check answers; yield its base URL; stop it. Its
-    log goes to a temporary file (a pipe nobody reads would fill and stall the server)."""
-    log = tempfile.TemporaryFile()
-    process = subprocess.Popen(command, cwd=REPOSITORY, stdout=log, stderr=subprocess.STDOUT)
-    base_url = f"http://127.0.0.1:{port}"
-    try:
-        deadline = time.monotonic() + timeout
-        while True:
-            if process.poll() is not None:
-                log.seek(0)
-                error = log.read().decode(errors="replace")[-2000:]
-                raise RuntimeError(f"{command[0]} exited with {process.returncode}: {error}")
-            try:
-                if httpx.get(f"{base_url}/api/v1/healthz", timeout=5.0).status_code == 200:
-                    break
-            except httpx.HTTPError:
-                pass
-            if time.monotonic() > deadline:
-                raise RuntimeError("bench server did not become healthy in time")
-            time.sleep(0.2)
-        yield base_url
-    finally:
-        process.terminate()
-        try:
-            process.wait(timeout=15)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait(timeout=15)
-        log.close()
+    The app as users run it, without the baselines' routes.
+    """
+    with server_process(database_url, workers=workers, inhand_serve=True,
+                        timeout=timeout) as server:
+        yield server.base_url
 
 
 def warm(base_url: str, requests: Sequence[Request]) -> None:

@@ -9,7 +9,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,6 +31,10 @@ PROBE_TIMEOUT_SECONDS = 10.0
 START_TIMEOUT_SECONDS = 300.0
 #: Fresh ports tried when another process took the free port before the server bound it.
 PORT_ATTEMPTS = 3
+#: Where servers start, so that `python -m bench.server` finds its package.
+REPOSITORY = Path(__file__).resolve().parent.parent
+#: Given the port, the command of a server other than the app's own (e.g. `bench.server`).
+Command = Callable[[int], list[str]]
 
 
 @dataclass
@@ -67,23 +71,28 @@ class _PortTaken(Exception):
 
 def start_server(database_url: str, *, workers: int = 1,
                  timeout: float = START_TIMEOUT_SECONDS, inhand_serve: bool = False,
-                 viewer: bool = False, env: dict[str, str] | None = None) -> ServerProcess:
-    """Start the app on a free port and wait until it is ready: with uvicorn, or as the lab
-    does, with `inhand serve` (which also makes its local admin token), with the 3D viewer on
-    a free port of its own if `viewer`; `env` is added to the server's environment. A port
-    another process took first is retried on a fresh one."""
+                 viewer: bool = False, env: dict[str, str] | None = None,
+                 command: Command | None = None) -> ServerProcess:
+    """Start the app on a free port and wait until it is ready.
+
+    With uvicorn, or as the lab does, with `inhand serve` (which also makes its local admin
+    token), or with `command(port)` when given (a uvicorn server too); with the 3D viewer on a
+    free port of its own if `viewer`; `env` is added to the server's environment. A port
+    another process took first is retried on a fresh one.
+    """
     for _ in range(PORT_ATTEMPTS):
         try:
             return _start_on_free_port(database_url, workers=workers, timeout=timeout,
-                                       inhand_serve=inhand_serve, viewer=viewer, env=env or {})
+                                       inhand_serve=inhand_serve, viewer=viewer, env=env or {},
+                                       command=command)
         except _PortTaken:
             continue
     raise RuntimeError(f"{PORT_ATTEMPTS} free ports were taken before the server bound them")
 
 
 def _start_on_free_port(database_url: str, *, workers: int, timeout: float,
-                        inhand_serve: bool, viewer: bool,
-                        env: dict[str, str]) -> ServerProcess:
+                        inhand_serve: bool, viewer: bool, env: dict[str, str],
+                        command: Command | None) -> ServerProcess:
     """One attempt of `start_server`: ready means uvicorn logged that it listens on the port
     (so the answers come from this process, not from another that holds the port) and
     /healthz answers 200 (the viewer, if any, starts before the app answers)."""
@@ -91,16 +100,18 @@ def _start_on_free_port(database_url: str, *, workers: int, timeout: float,
     viewer_port = free_port() if viewer else 0
     env = dict(os.environ, INHAND_DATABASE_URL=database_url,
                INHAND_VIEWER_PORT=str(viewer_port), PYTHONUNBUFFERED="1", **env)
-    command = ([str(Path(sys.executable).parent / "inhand"), "serve", "--port", str(port),
-                "--viewer-port", str(viewer_port), "--workers", str(workers),
-                "--database-url", database_url]
-               if inhand_serve else
-               [sys.executable, "-m", "uvicorn", "app.main:create_app", "--factory", "--host",
-                "127.0.0.1", "--port", str(port), "--workers", str(workers), "--log-level",
-                "info", "--no-access-log"])
+    argv = (command(port) if command is not None else
+            [str(Path(sys.executable).parent / "inhand"), "serve", "--port", str(port),
+             "--viewer-port", str(viewer_port), "--workers", str(workers),
+             "--database-url", database_url]
+            if inhand_serve else
+            [sys.executable, "-m", "uvicorn", "app.main:create_app", "--factory", "--host",
+             "127.0.0.1", "--port", str(port), "--workers", str(workers), "--log-level",
+             "info", "--no-access-log"])
     log = Path(tempfile.mkstemp(prefix=f"inhand-server-{port}-", suffix=".log")[1])
     with log.open("wb") as output:
-        process = subprocess.Popen(command, env=env, stdout=output, stderr=subprocess.STDOUT)
+        process = subprocess.Popen(argv, env=env, cwd=REPOSITORY, stdout=output,
+                                   stderr=subprocess.STDOUT)
     server = ServerProcess(f"http://127.0.0.1:{port}", process, log, viewer_port)
     listening = f"running on http://127.0.0.1:{port}"
     deadline = time.monotonic() + timeout
@@ -132,11 +143,11 @@ def _healthy(base_url: str) -> bool:
 @contextmanager
 def running_server(database_url: str, *, workers: int = 1, inhand_serve: bool = False,
                    viewer: bool = False, env: dict[str, str] | None = None,
-                   timeout: float = START_TIMEOUT_SECONDS) -> Iterator[ServerProcess]:
-    """A server for the block (arguments as for `start_server`); terminated afterwards, its
-    log removed."""
+                   timeout: float = START_TIMEOUT_SECONDS,
+                   command: Command | None = None) -> Iterator[ServerProcess]:
+    """A server for the block (arguments as for `start_server`), terminated afterwards."""
     server = start_server(database_url, workers=workers, inhand_serve=inhand_serve,
-                          viewer=viewer, env=env, timeout=timeout)
+                          viewer=viewer, env=env, timeout=timeout, command=command)
     try:
         yield server
     finally:
