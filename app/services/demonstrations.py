@@ -22,6 +22,7 @@ from app.services.auth import Identity, log_write
 from app.services.lab_cache import LabCache
 from app.services.lab_state import LabSnapshot
 from app.services.limits import MAX_NAME_LENGTH, MAX_TEXT_LENGTH, clean_text
+from app.services.public import Page
 
 
 class ParentSetUpdate(BaseModel):
@@ -73,13 +74,8 @@ class DemonstrationPublic(BaseModel):
                    stream_id=row.stream_id)
 
 
-class DemonstrationPage(BaseModel):
+class DemonstrationPage(Page[DemonstrationPublic]):
     """A page of the log, newest first, and how many demonstrations match in all."""
-
-    items: list[DemonstrationPublic]
-    total: int
-    offset: int
-    limit: int
 
 
 def format_sequence(grasp_ids: Sequence[int]) -> str:

@@ -33,6 +33,7 @@ from app.model.taxonomy import (
 from app.services.lab_state import LabSnapshot
 from app.services.model_inputs import model_inputs
 from app.services.planning import PlannedSequencePublic, public_sequence
+from app.services.public import FromGrasp, ToGrasp
 from app.services.transitions import checked_cell, checked_class
 
 #: Changed parent sets and plans listed in an impact (all are counted).
@@ -66,8 +67,8 @@ class OverridePublic(BaseModel):
     """An override in force: its cell and scope, class, reason, when and by whom."""
 
     scope: str
-    from_grasp: int = Field(serialization_alias="from")
-    to_grasp: int = Field(serialization_alias="to")
+    from_grasp: FromGrasp
+    to_grasp: ToGrasp
     transition_class: str = Field(serialization_alias="class")
     reason: str
     created_at: datetime
@@ -81,8 +82,8 @@ class OverrideEventPublic(BaseModel):
     created_at: datetime
     by: str
     scope: str
-    from_grasp: int = Field(serialization_alias="from")
-    to_grasp: int = Field(serialization_alias="to")
+    from_grasp: FromGrasp
+    to_grasp: ToGrasp
     change: str
     class_before: str | None
     class_after: str | None
@@ -135,8 +136,8 @@ class OverrideImpactPublic(BaseModel):
     generated plans that change (the first IMPACT_LIMIT of each, largest change first)."""
 
     object: str
-    from_grasp: int = Field(serialization_alias="from")
-    to_grasp: int = Field(serialization_alias="to")
+    from_grasp: FromGrasp
+    to_grasp: ToGrasp
     class_before: str
     class_after: str
     rule_before: str

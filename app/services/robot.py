@@ -22,6 +22,7 @@ from app.services.auth import Identity, log_write
 from app.services.lab_cache import LabCache
 from app.services.lab_state import LabSnapshot
 from app.services.limits import MAX_TEXT_LENGTH, clean_text
+from app.services.public import FromGrasp, Page, ToGrasp
 
 
 class ExecutionPublic(BaseModel):
@@ -29,8 +30,8 @@ class ExecutionPublic(BaseModel):
 
     id: int
     object: str
-    from_grasp: int = Field(serialization_alias="from")
-    to_grasp: int = Field(serialization_alias="to")
+    from_grasp: FromGrasp
+    to_grasp: ToGrasp
     success: bool
     notes: str
     created_at: datetime
@@ -43,13 +44,8 @@ class ExecutionPublic(BaseModel):
                    created_at=row.created_at)
 
 
-class ExecutionPage(BaseModel):
+class ExecutionPage(Page[ExecutionPublic]):
     """A page of executions, newest first, and how many match in all."""
-
-    items: list[ExecutionPublic]
-    total: int
-    offset: int
-    limit: int
 
 
 class TransitionEstimatePublic(BaseModel):
@@ -57,8 +53,8 @@ class TransitionEstimatePublic(BaseModel):
     expert's p, the Beta(alpha, beta) posterior, its mean p and standard deviation."""
 
     object: str
-    from_grasp: int = Field(serialization_alias="from")
-    to_grasp: int = Field(serialization_alias="to")
+    from_grasp: FromGrasp
+    to_grasp: ToGrasp
     successes: int
     failures: int
     p_expert: float = Field(description="the expert class's p (0 if ruled out for the object)")

@@ -17,6 +17,7 @@ from app.errors import InvalidInput
 from app.services.auth import Identity, log_write
 from app.services.catalog import Catalog
 from app.services.limits import MAX_NAME_LENGTH, MAX_PAGE_SIZE, MAX_TEXT_LENGTH, clean_text
+from app.services.public import Page
 
 SkipReason = Literal["could_not_do_it", "dropped_object", "other"]
 SKIP_REASONS: tuple[str, ...] = get_args(SkipReason)
@@ -50,13 +51,8 @@ class SkipPublic(BaseModel):
                    operator=row.operator, created_at=row.created_at)
 
 
-class SkipPage(BaseModel):
+class SkipPage(Page[SkipPublic]):
     """A page of skips, newest first, and how many match in all."""
-
-    items: list[SkipPublic]
-    total: int
-    offset: int
-    limit: int
 
 
 class HardQueryPublic(BaseModel):
