@@ -9,8 +9,8 @@ from typing import Literal
 from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
-from app.model.stopping import DEFAULT_STOP_THRESHOLD
-from app.model.strategies import PAPER_BATCH
+from app.model.active.stopping import DEFAULT_STOP_THRESHOLD
+from app.model.active.strategies import PAPER_BATCH
 
 #: The repository root: seed_data/, migrations/ and static/ live beside the app package.
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
@@ -47,7 +47,7 @@ class Settings(BaseSettings):
     #: Default lease of a claimed query (seconds).
     claim_seconds: int = 600
     #: Expected plan changes of the most promising next recording below which GET /progress
-    #: advises to stop recording an object (app.model.stopping). Advice only (the model does
+    #: advises to stop recording an object (app.model.active.stopping). Advice only (the model does
     #: not depend on it), so a setting per process; a request may ask with its own ?threshold=.
     stop_threshold: float = DEFAULT_STOP_THRESHOLD
     #: Recordings a subject should give in one session, shown on the Record page against what

@@ -31,9 +31,9 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from app.model.calibration import calibration_holds
-from app.model.glove_synthesis import StreamSpec, SyntheticStream, synthetic_stream
-from app.model.recognition import recognise
+from app.model.glove.calibration import calibration_holds
+from app.model.glove.recognition import recognise
+from app.model.glove.synthesis import StreamSpec, SyntheticStream, synthetic_stream
 from app.services import glove_streams
 from app.services.glove_mapping import GloveMapping
 from app.services.recognition import (

@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from app.model.lab import LabModel
-from app.model.planning import (
+from app.model.planning.table import (
     PlannedSequence,
     PlanTable,
     best_sequences,

@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 from app.model import baseline
 from app.model.lab import LabModel, build_lab_model
 from app.model.mdp import action_values, success_tensor
-from app.model.planning import PlanTable
+from app.model.planning.table import PlanTable
 from app.model.policy import DEFAULT_PRIOR_STRENGTH, ParentSetStatus, Policy, initial_policy
 from bench.harness import Figure, Report, best_time, megabytes, peak_memory, speedup
 from bench.models import LabInput, benchmark_lab, synthetic_lab

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from app.model.plan_orders import first_plans
+from app.model.planning.orders import first_plans
 from app.model.taxonomy import CLASS_OF_CODE, TransitionClass
 from app.services.experiments import SeedLab
 

@@ -40,8 +40,8 @@ from app.api.deps import (
 from app.api.errors import STATUS_MEANINGS, ErrorBody
 from app.api.middleware import CONTROL_CHARACTERS, PathMethods
 from app.api.schemas import CATALOG_KEY, TransitionClass
-from app.model.planning import PlanOrder
-from app.model.strategies import QueryStrategy
+from app.model.active.strategies import QueryStrategy
+from app.model.planning.table import PlanOrder
 from app.services.auth import Role
 from app.services.catalog import Catalog
 from app.services.export import ExportFormat

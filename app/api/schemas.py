@@ -20,8 +20,8 @@ from pydantic import (
     StrictFloat,
 )
 
-from app.model.planning import PlanOrder
-from app.model.strategies import QueryStrategy
+from app.model.active.strategies import QueryStrategy
+from app.model.planning.table import PlanOrder
 from app.services.auth import Role
 from app.services.claims import MAX_LEASE_SECONDS
 from app.services.glove_streams import MAX_CHANNELS, MAX_FRAMES

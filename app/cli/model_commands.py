@@ -19,8 +19,8 @@ from app.cli.common import (
     user_errors,
 )
 from app.figures.progress import draw_transition_graph
-from app.model.planning import PlanOrder
-from app.model.strategies import QUEUE_STRATEGIES
+from app.model.active.strategies import QUEUE_STRATEGIES
+from app.model.planning.table import PlanOrder
 from app.services import export as export_service
 from app.services import graph as graph_service
 from app.services import planning, queries

@@ -20,8 +20,8 @@ from app.cli.common import (
 )
 from app.config import get_settings
 from app.db.engine import session_scope
-from app.model.stopping import DEFAULT_MOST_CHANGED, DEFAULT_STOP_WINDOW
-from app.model.strategies import PAPER_BATCH
+from app.model.active.stopping import DEFAULT_MOST_CHANGED, DEFAULT_STOP_WINDOW
+from app.model.active.strategies import PAPER_BATCH
 from app.services import agreement as agreement_service
 from app.services import progress as progress_service
 from app.services import robot
@@ -142,7 +142,7 @@ def progress(
 
 
 def _settled(s: StoppingPublic) -> str:
-    """The stopping rule's verdict in its own terms (`app.model.stopping`)."""
+    """The stopping rule's verdict in its own terms (`app.model.active.stopping`)."""
     limit = f"stop once fewer than {s.most_changed:.0%} of its {s.plans} plans change"
     if s.changed_plans is None:
         return (f"fewer than {s.window} recordings so far: the plans cannot have settled yet "

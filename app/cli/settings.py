@@ -9,7 +9,7 @@ import typer
 from app.cli.common import DatabaseOption, JsonOption, open_lab, print_json, user_errors
 from app.db.engine import session_scope
 from app.db.repository import read_hyperparameters
-from app.model.strategies import QUEUE_STRATEGIES
+from app.model.active.strategies import QUEUE_STRATEGIES
 from app.services import hyperparameters
 
 

@@ -23,12 +23,12 @@ from app.cli.common import (
 )
 from app.cli.model_commands import PolicyOption
 from app.figures.experiments import draw_entropy_changes, draw_learning_curves, draw_plan_changes
-from app.model.experiment import PAPER_SUBJECTS
+from app.model.active.stopping import DEFAULT_STOP_THRESHOLD
+from app.model.active.strategies import PAPER_BATCH, STRATEGY_NAMES
+from app.model.experiments.inference_simulation import HiddenSuccessSettings
+from app.model.experiments.paper import PAPER_SUBJECTS
+from app.model.experiments.simulation import PopulationSettings
 from app.model.inference import SuccessPrior
-from app.model.inference_simulation import HiddenSuccessSettings
-from app.model.simulation import PopulationSettings
-from app.model.stopping import DEFAULT_STOP_THRESHOLD
-from app.model.strategies import PAPER_BATCH, STRATEGY_NAMES
 from app.services import experiments, planning
 from app.services.experiments import (
     CAMPAIGN,

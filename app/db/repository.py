@@ -25,10 +25,10 @@ from app.db.tables import (
     TransitionClassRow,
     TransitionOverrideRow,
 )
+from app.model.active.strategies import DEFAULT_QUEUE_STRATEGY, QueryStrategy
 from app.model.mdp import DEFAULT_HORIZON
 from app.model.policy import DEFAULT_PRIOR_STRENGTH
 from app.model.robot import DEFAULT_EXECUTION_PRIOR_STRENGTH
-from app.model.strategies import DEFAULT_QUEUE_STRATEGY, QueryStrategy
 from app.model.taxonomy import (
     PAPER_CLASS_PROBABILITIES,
     Grasp,

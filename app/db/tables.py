@@ -20,8 +20,8 @@ from sqlalchemy import (
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 
 from app.db.types import UtcDateTime
+from app.model.active.strategies import DEFAULT_QUEUE_STRATEGY
 from app.model.robot import DEFAULT_EXECUTION_PRIOR_STRENGTH
-from app.model.strategies import DEFAULT_QUEUE_STRATEGY
 
 NAMING_CONVENTION = {
     "ix": "ix_%(column_0_label)s",
@@ -172,7 +172,8 @@ class HyperparametersRow(Base):
     #: Imaginary trials behind the expert's guess of each p_ijm (the Beta prior of paper V).
     robot_prior_strength: Mapped[float] = mapped_column(
         Float, default=DEFAULT_EXECUTION_PRIOR_STRENGTH)
-    #: Which strategy ranks the Record queue's queries (app.model.strategies.QUEUE_STRATEGIES).
+    #: Which strategy ranks the Record queue's queries
+    #: (app.model.active.strategies.QUEUE_STRATEGIES).
     query_strategy: Mapped[str] = mapped_column(String(32), default=DEFAULT_QUEUE_STRATEGY)
     #: Bumped by every write that changes the model; caches compare it (one row, so writers
     #: serialise on it and counts can never be lost between concurrent submissions).

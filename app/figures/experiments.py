@@ -10,7 +10,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from app.figures import save_png
-from app.model.simulation import LearningCurves
+from app.model.experiments.simulation import LearningCurves
 from app.services.experiments import METRICS
 
 _DPI = 110

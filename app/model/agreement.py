@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from app.model.active import entropies
+from app.model.active.entropy import entropies
 from app.model.policy import DEFAULT_PRIOR_STRENGTH, Policy, posterior_policy
 
 

@@ -63,8 +63,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from app.model.active.strategies import object_counts
 from app.model.lab import LabModel, build_lab_model
-from app.model.strategies import object_counts
 
 #: Imaginary trials behind the expert's class of each p (chosen in docs/inference.md).
 DEFAULT_INFERENCE_PRIOR_STRENGTH = 60.0

@@ -23,10 +23,10 @@ from typing import Literal, TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
-from app.model.active import RankedParentSets, rank_parent_sets
+from app.model.active.entropy import RankedParentSets, rank_parent_sets
 from app.model.learning import Observation
 from app.model.mdp import action_values_from, reach_values, success_tensor
-from app.model.planning import (
+from app.model.planning.table import (
     PlannedSequence,
     PlanOrder,
     PlanTable,

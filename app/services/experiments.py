@@ -1,6 +1,6 @@
 """The learning-science experiments on the seed lab, with grasp ids: the active-learning loop
-against simulated subjects (`model.simulation`) and the paper's ball experiment (IV,
-`model.experiment`), each with the JSON document the CLI writes."""
+against simulated subjects (`model.experiments.simulation`) and the paper's ball experiment (IV,
+`model.experiments.paper`), each with the JSON document the CLI writes."""
 
 from __future__ import annotations
 
@@ -11,25 +11,25 @@ from typing import Any
 import numpy as np
 
 from app.errors import InvalidInput
-from app.model.experiment import PAPER_POPULATION, PAPER_SUBJECTS, PaperBallResult
-from app.model.experiment import paper_ball_experiment as run_paper_ball
-from app.model.inference import SuccessPrior
-from app.model.inference_simulation import (
+from app.model.active.stopping import DEFAULT_MOST_CHANGED, DEFAULT_STOP_WINDOW
+from app.model.active.strategies import LOOKAHEAD_RECORDINGS, PAPER_BATCH, STRATEGY_NAMES, strategy
+from app.model.experiments.inference_simulation import (
     HiddenSuccessSettings,
     InferenceCurves,
     run_inference_validation,
 )
-from app.model.lab import LabModel
-from app.model.planning import PlannedSequence
-from app.model.policy import DEFAULT_PRIOR_STRENGTH
-from app.model.simulation import (
+from app.model.experiments.paper import PAPER_POPULATION, PAPER_SUBJECTS, PaperBallResult
+from app.model.experiments.paper import paper_ball_experiment as run_paper_ball
+from app.model.experiments.simulation import (
     LearningCurves,
     PopulationSettings,
     first_crossing,
     run_learning_loop,
 )
-from app.model.stopping import DEFAULT_MOST_CHANGED, DEFAULT_STOP_WINDOW
-from app.model.strategies import LOOKAHEAD_RECORDINGS, PAPER_BATCH, STRATEGY_NAMES, strategy
+from app.model.inference import SuccessPrior
+from app.model.lab import LabModel
+from app.model.planning.table import PlannedSequence
+from app.model.policy import DEFAULT_PRIOR_STRENGTH
 from app.seed import SeedData, load_seed
 from app.services.model_inputs import seed_inputs
 
@@ -126,7 +126,7 @@ def simulate(
     lab: SeedLab, settings: SimulationSettings,
     progress: Callable[[int, int], None] | None = None,
 ) -> LearningCurves:
-    """Run the learning loop of every strategy (`model.simulation.run_learning_loop`);
+    """Run the learning loop of every strategy (`model.experiments.simulation.run_learning_loop`);
     `progress(done, total)` hears of each recording."""
     return run_learning_loop(
         lab.model, object_index=check_simulation(lab, settings),
@@ -305,7 +305,7 @@ def infer_in_simulation(
     lab: SeedLab, settings: InferenceSettings,
     progress: Callable[[int, int], None] | None = None,
 ) -> InferenceCurves:
-    """The inference checked against hidden p_true (`model.inference_simulation`)."""
+    """The inference checked against hidden p_true (`model.experiments.inference_simulation`)."""
     return run_inference_validation(
         lab.model, object_index=lab.object_index(settings.object),
         recordings=settings.recordings, subjects=settings.subjects, seeds=settings.seeds,

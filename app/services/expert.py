@@ -18,7 +18,7 @@ from app.db.tables import (
     TransitionOverrideEventRow,
     TransitionOverrideRow,
 )
-from app.model.progress import changed_best_plans, changed_parent_sets, ranked_by_shift
+from app.model.active.progress import changed_best_plans, changed_parent_sets, ranked_by_shift
 from app.model.taxonomy import (
     CLASS_OF_CODE,
     INFEASIBLE_GRASP,

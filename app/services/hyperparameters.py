@@ -12,7 +12,7 @@ from sqlalchemy.orm import Session
 from app.db.repository import Hyperparameters, bump_revision, read_hyperparameters
 from app.db.tables import DemonstrationRow, HyperparametersRow, PriorStrengthOverrideRow
 from app.errors import Conflict, InvalidInput
-from app.model.strategies import QUEUE_STRATEGIES
+from app.model.active.strategies import QUEUE_STRATEGIES
 from app.services.auth import Identity, log_write
 from app.services.lab_cache import LabCache
 

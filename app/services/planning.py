@@ -10,8 +10,8 @@ from pydantic import BaseModel, Field
 
 from app.errors import InvalidInput
 from app.model.lab import LabModel, PolicyName
-from app.model.plan_orders import OrderComparison, compare_plan_orders
-from app.model.planning import (
+from app.model.planning.orders import OrderComparison, compare_plan_orders
+from app.model.planning.table import (
     PLAN_ORDERS,
     PlannedSequence,
     PlanOrder,

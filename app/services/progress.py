@@ -1,5 +1,5 @@
 """How the lab's learning is going, per object: recordings so far, when to stop (whether the
-plans still change, with the lab strategy's next queries, `app.model.stopping`), the Fig. 8
+plans still change, with the lab strategy's next queries, `app.model.active.stopping`), the Fig. 8
 histograms, the plans learning changed (Fig. 9) and the demonstrations per subject, in ids for
 the API."""
 
@@ -13,17 +13,17 @@ from sqlalchemy.orm import Session
 
 from app.db.tables import DemonstrationRow
 from app.errors import InvalidInput, ServiceError
-from app.model.active import entropies
-from app.model.lab import LabModel
-from app.model.learning import observations
-from app.model.progress import changed_best_plans, entropy_histograms, ranked_by_shift
-from app.model.stopping import (
+from app.model.active.entropy import entropies
+from app.model.active.progress import changed_best_plans, entropy_histograms, ranked_by_shift
+from app.model.active.stopping import (
     DEFAULT_MOST_CHANGED,
     DEFAULT_STOP_THRESHOLD,
     DEFAULT_STOP_WINDOW,
     stopping_advice,
 )
-from app.model.strategies import PAPER_BATCH
+from app.model.active.strategies import PAPER_BATCH
+from app.model.lab import LabModel
+from app.model.learning import observations
 from app.services.agreement import (
     AgreementSummaryPublic,
     agreement_summary,
@@ -50,7 +50,7 @@ class QueryKeyPublic(BaseModel):
 class StoppingPublic(BaseModel):
     """The lab strategy's best next query and next batch (what the Record queue gives), the
     plans they are expected to change, the plans the last `window` recordings changed, and
-    whether to stop (`app.model.stopping`)."""
+    whether to stop (`app.model.active.stopping`)."""
 
     strategy: str = Field(description="the lab's query_strategy, which chose the queries")
     best_query: QueryKeyPublic | None

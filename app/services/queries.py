@@ -1,5 +1,5 @@
 """Active-learning queries: parent sets ranked by the lab's query strategy (III-B.2; the paper's
-normalised entropy, eqs. 18-19, is one of them: `app.model.strategies`)."""
+normalised entropy, eqs. 18-19, is one of them: `app.model.active.strategies`)."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ import numpy as np
 from pydantic import BaseModel, Field
 
 from app.errors import InvalidInput, NotFound
-from app.model.active import entropies
-from app.model.strategies import QUEUE_STRATEGIES, rank_queries
+from app.model.active.entropy import entropies
+from app.model.active.strategies import QUEUE_STRATEGIES, rank_queries
 from app.services.lab_state import LabSnapshot
 from app.services.planning import policy_model
 

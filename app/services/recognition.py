@@ -1,5 +1,5 @@
 """Proposing a demonstration's grasp sequence from a data-glove stream, and per-subject glove
-calibration: app.model.recognition on the stored postures (seed_data/hand/postures.toml, read
+calibration: app.model.glove.recognition on the stored postures (seed_data/hand/postures.toml, read
 through the viewer's loader) or on the subject's own, with the object's ruled-out grasps
 weighed down. Recognition stores nothing; a calibration replaces the subject's postures."""
 
@@ -17,8 +17,8 @@ from sqlalchemy.orm import Session
 
 from app.db.tables import SubjectPostureRow
 from app.errors import InvalidInput, NotFound
-from app.model.calibration import calibration_holds, subject_templates
-from app.model.recognition import (
+from app.model.glove.calibration import calibration_holds, subject_templates
+from app.model.glove.recognition import (
     CALIBRATED_SPREAD,
     POSTURE_SPREAD,
     Candidates,
@@ -26,7 +26,7 @@ from app.model.recognition import (
     log_prior,
     recognise,
 )
-from app.model.segmentation import SegmentationSettings
+from app.model.glove.segmentation import SegmentationSettings
 from app.services.auth import Identity, log_write
 from app.services.glove_mapping import GloveMapping
 from app.services.glove_streams import JointStream, RawStream, to_joints

@@ -20,7 +20,7 @@ from pathlib import Path
 from statistics import median
 from typing import Any
 
-from app.model.strategies import DEFAULT_QUEUE_STRATEGY
+from app.model.active.strategies import DEFAULT_QUEUE_STRATEGY
 
 HERE = Path(__file__).parent
 

@@ -5,7 +5,7 @@
 Each NAME.json is one run of the queue's default strategy (`docs/stopping/runs.sh`). Per run:
 where each rule first fires (mean over seeds), what that saves against the budget and costs in
 plan agreement (agreement at the budget minus at the stop); the rules are the settled-plans rule
-(`app/model/stopping.py`: fewer than F of the plans changed over the last W recordings) read
+(`app/model/active/stopping.py`: fewer than F of the plans changed over the last W recordings) read
 from the per-seed curves, the earlier one-recording rule (plan changes below 0.05), a fixed stop
 after 70 % of the budget, and a clairvoyant stop by 70 % (each seed at its best checkpoint with
 hindsight: what no rule saving 30 % can beat).

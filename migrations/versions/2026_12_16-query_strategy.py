@@ -17,7 +17,7 @@ depends_on = None
 
 
 def upgrade() -> None:
-    # The lab's existing row gets the default strategy (app.model.strategies).
+    # The lab's existing row gets the default strategy (app.model.active.strategies).
     with op.batch_alter_table('hyperparameters', schema=None) as batch_op:
         batch_op.add_column(sa.Column('query_strategy', sa.String(length=32), nullable=False,
                                       server_default='expected-kl-path'))

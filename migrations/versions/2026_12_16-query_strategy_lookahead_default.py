@@ -17,7 +17,7 @@ depends_on = None
 
 
 def upgrade() -> None:
-    # Only the default a new row gets (app.model.strategies.DEFAULT_QUEUE_STRATEGY): a stored
+    # Only the default a new row gets (app.model.active.strategies.DEFAULT_QUEUE_STRATEGY): a stored
     # strategy may be the lab's own choice, so it stays.
     with op.batch_alter_table('hyperparameters', schema=None) as batch_op:
         batch_op.alter_column('query_strategy', existing_type=sa.String(length=32),

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from fastapi.testclient import TestClient
 
-from app.model.planning import PLAN_ORDERS
+from app.model.planning.table import PLAN_ORDERS
 
 API = "/api/v1"
 #: Medium Wrap on the bottle's body -> Palmar Pinch on its neck and cap is impossible: a slide

@@ -8,7 +8,7 @@ from fastapi.testclient import TestClient
 
 from app.config import Settings
 from app.main import create_app
-from app.model.stopping import DEFAULT_STOP_THRESHOLD, DEFAULT_STOP_WINDOW
+from app.model.active.stopping import DEFAULT_STOP_THRESHOLD, DEFAULT_STOP_WINDOW
 from tests.api.lab import API, ball_progress, record
 
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 from fastapi.testclient import TestClient
 
-from app.model.strategies import DEFAULT_QUEUE_STRATEGY, QUEUE_STRATEGIES
+from app.model.active.strategies import DEFAULT_QUEUE_STRATEGY, QUEUE_STRATEGIES
 from tests.api.lab import API, ball_progress
 
 

@@ -8,7 +8,7 @@ import numpy as np
 from numpy.testing import assert_allclose
 
 from app.model import baseline
-from app.model.planning import PlannedSequence
+from app.model.planning.table import PlannedSequence
 
 
 def order_score(order: str, weights: np.ndarray, success: np.ndarray,

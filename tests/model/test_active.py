@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
 
-from app.model.active import entropies, rank_parent_sets
+from app.model.active.entropy import entropies, rank_parent_sets
 from app.model.mdp import action_values
 from app.model.policy import ParentSetStatus, Policy, initial_policy
 from tests.model.strategies import success_tensors

@@ -10,10 +10,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
-from app.model.calibration import calibration_holds, subject_templates
-from app.model.glove_synthesis import StreamSpec, synthetic_stream
-from app.model.recognition import Candidates
-from app.model.segmentation import SegmentationSettings
+from app.model.glove.calibration import calibration_holds, subject_templates
+from app.model.glove.recognition import Candidates
+from app.model.glove.segmentation import SegmentationSettings
+from app.model.glove.synthesis import StreamSpec, synthetic_stream
 
 
 @settings(max_examples=60, deadline=None)

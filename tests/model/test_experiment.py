@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from app.model.active import entropies, rank_parent_sets
-from app.model.experiment import PAPER_POPULATION, paper_ball_experiment
+from app.model.active.entropy import entropies, rank_parent_sets
+from app.model.experiments.paper import PAPER_POPULATION, paper_ball_experiment
+from app.model.experiments.simulation import PopulationSettings
 from app.model.lab import build_lab_model
 from app.model.learning import count_tensor, observations
-from app.model.planning import best_sequences
-from app.model.simulation import PopulationSettings
+from app.model.planning.table import best_sequences
 from app.model.taxonomy import (
     PAPER_CLASS_PROBABILITIES,
     feasibility_matrix,

@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
-from app.model.glove_synthesis import StreamSpec, minimum_jerk, synthetic_stream
+from app.model.glove.synthesis import StreamSpec, minimum_jerk, synthetic_stream
 
 
 def test_minimum_jerk_starts_and_ends_at_rest() -> None:

@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from numpy.testing import assert_allclose
 
-from app.model.plan_measures import plan_measures, plan_scores, truth_ratios
+from app.model.planning.measures import plan_measures, plan_scores, truth_ratios
 from app.model.policy import Policy
 
 _N = 4

@@ -10,8 +10,8 @@ from numpy.testing import assert_allclose
 
 from app.model import baseline
 from app.model.lab import build_lab_model
-from app.model.plan_orders import compare_plan_orders, first_plans
-from app.model.planning import PLAN_ORDERS
+from app.model.planning.orders import compare_plan_orders, first_plans
+from app.model.planning.table import PLAN_ORDERS
 from tests.model.plans import order_score
 
 _P = arrays(np.float64, (5, 5), elements=st.sampled_from([0.0, 0.2, 0.8, 1.0]))

@@ -13,7 +13,7 @@ from numpy.testing import assert_allclose
 
 from app.model import baseline
 from app.model.mdp import action_values
-from app.model.planning import (
+from app.model.planning.table import (
     PLAN_ORDERS,
     SliceRows,
     best_sequences,

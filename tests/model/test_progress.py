@@ -9,14 +9,14 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from numpy.testing import assert_allclose, assert_array_equal
 
-from app.model.planning import PlannedSequence
-from app.model.progress import (
+from app.model.active.progress import (
     ChangedPlan,
     changed_best_plans,
     changed_parent_sets,
     entropy_histograms,
     ranked_by_shift,
 )
+from app.model.planning.table import PlannedSequence
 
 
 def test_histograms_count_parent_sets_and_changes() -> None:

@@ -12,8 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
-from app.model.glove_synthesis import StreamSpec, synthetic_stream
-from app.model.recognition import (
+from app.model.glove.recognition import (
     RULED_OUT_WEIGHT,
     Candidates,
     HoldClassifier,
@@ -21,7 +20,7 @@ from app.model.recognition import (
     log_prior,
     recognise,
 )
-from app.model.segmentation import (
+from app.model.glove.segmentation import (
     SegmentationSettings,
     best_segment,
     change_threshold,
@@ -30,6 +29,7 @@ from app.model.segmentation import (
     noise_scale,
     still_stretches,
 )
+from app.model.glove.synthesis import StreamSpec, synthetic_stream
 
 SETTINGS = SegmentationSettings()
 #: Four postures of three joints far apart (about 0.6 rad) and an open hand.

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.model.planning import PLAN_ORDERS
+from app.model.planning.table import PLAN_ORDERS
 from app.services.experiments import SeedLab
 from tests.model.plans import assert_plans_match_enumeration
 

@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
-from app.model.segmentation import (
+from app.model.glove.segmentation import (
     SegmentationSettings,
     best_segment,
     change_threshold,

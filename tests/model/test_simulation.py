@@ -11,11 +11,8 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from numpy.testing import assert_allclose, assert_array_equal
 
-from app.model.lab import build_lab_model
-from app.model.learning import observations
-from app.model.plan_measures import plan_measures, truth_ratios
-from app.model.policy import ParentSetStatus, Policy
-from app.model.simulation import (
+from app.model.active.strategies import object_plans, strategy
+from app.model.experiments.simulation import (
     KL_FLOOR,
     LearningCurves,
     PopulationSettings,
@@ -31,7 +28,10 @@ from app.model.simulation import (
     run_learning_loop,
     score_policy,
 )
-from app.model.strategies import object_plans, strategy
+from app.model.lab import build_lab_model
+from app.model.learning import observations
+from app.model.planning.measures import plan_measures, truth_ratios
+from app.model.policy import ParentSetStatus, Policy
 
 _P = arrays(np.float64, (4, 4), elements=st.sampled_from([0.0, 0.2, 0.8, 1.0]))
 

@@ -10,16 +10,14 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from app.model.lab import build_lab_model
-from app.model.learning import Observation
-from app.model.stopping import (
+from app.model.active.stopping import (
     DEFAULT_STOP_THRESHOLD,
     changed_plans,
     leading_probabilities,
     posterior_plan_agreement,
     stopping_advice,
 )
-from app.model.strategies import (
+from app.model.active.strategies import (
     QUEUE_STRATEGIES,
     ObjectBelief,
     object_belief,
@@ -27,6 +25,8 @@ from app.model.strategies import (
     queue_strategy,
     rank_queries,
 )
+from app.model.lab import build_lab_model
+from app.model.learning import Observation
 
 # Three grasps, D = 2, moves 0 -> 1, 1 -> 2 (p = 0.8) and 0 -> 2 (p = 0.64), nothing back. Only
 # the parent set (0, goal 2) has a choice, and an even one: q0 = (0, 0.8 * 0.8, 0.64) / 1.28 =

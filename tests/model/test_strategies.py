@@ -12,9 +12,8 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from numpy.testing import assert_allclose, assert_array_equal
 
-from app.model.active import rank_parent_sets
-from app.model.lab import build_lab_model
-from app.model.strategies import (
+from app.model.active.entropy import rank_parent_sets
+from app.model.active.strategies import (
     BASE_STRATEGIES,
     DEFAULT_QUEUE_STRATEGY,
     QUEUE_STRATEGIES,
@@ -39,6 +38,7 @@ from app.model.strategies import (
     rank_queries,
     strategy,
 )
+from app.model.lab import build_lab_model
 
 _ALPHAS = arrays(np.float64, st.integers(1, 6),
                  elements=st.sampled_from([0.0, 0.5, 1.0, 3.0]) | st.floats(0.01, 50.0))
@@ -428,5 +428,5 @@ def test_looking_ahead_sees_plans_one_recording_cannot_change(monkeypatch) -> No
     counts[:, np.arange(4), :, np.arange(4)] = 0
     belief = object_belief(_model(p, 3, counts), 0)
     assert plan_change_ahead_values(belief).max() > 0
-    monkeypatch.setattr("app.model.strategies.LOOKAHEAD_RECORDINGS", 1)
+    monkeypatch.setattr("app.model.active.strategies.LOOKAHEAD_RECORDINGS", 1)
     assert_allclose(plan_change_ahead_values(belief), plan_change_values(belief), atol=1e-12)

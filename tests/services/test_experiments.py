@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.model.simulation import LearningCurves
+from app.model.experiments.simulation import LearningCurves
 from app.services.experiments import settled_rule, stopping_rule
 
 

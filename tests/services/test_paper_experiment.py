@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from app.db.engine import session_scope
-from app.model.active import entropies
+from app.model.active.entropy import entropies
 from app.model.policy import posterior_policy
 from app.services import demonstrations, planning, queries
 from app.services.lab_cache import lab_cache

@@ -6,8 +6,8 @@ from __future__ import annotations
 import pytest
 
 from app.db.engine import session_scope
-from app.model.active import entropies
-from app.model.progress import changed_best_plans, entropy_histograms, ranked_by_shift
+from app.model.active.entropy import entropies
+from app.model.active.progress import changed_best_plans, entropy_histograms, ranked_by_shift
 from app.services import demonstrations, progress
 from app.services.lab_cache import lab_cache
 from app.services.lab_state import LabSnapshot

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from app.db.engine import session_scope
-from app.model.active import entropies, rank_parent_sets
+from app.model.active.entropy import entropies, rank_parent_sets
 from app.services import demonstrations, queries
 from app.services.lab_cache import lab_cache
 from app.services.lab_state import LabSnapshot

@@ -11,7 +11,7 @@ from starlette.responses import Response
 from app.api.answers import memoised_json
 from app.api.deps import CacheDep, SnapshotDep
 from app.api.schemas import GraspParam, ObjectParam, OrderParam, SamplesPublic
-from app.model.planning import PlanOrder
+from app.model.planning.table import PlanOrder
 from app.services import planning
 from app.services.planning import PlanPublic, PolicyChoice
 

@@ -8,8 +8,8 @@ from fastapi import APIRouter, Query
 
 from app.api.deps import KnownObjectFilter, ReadSessionDep, SettingsDep, SnapshotDep, TokenHolder
 from app.api.schemas import ObjectFilter, ObjectParam
-from app.model.stopping import DEFAULT_MOST_CHANGED, DEFAULT_STOP_WINDOW
-from app.model.strategies import PAPER_BATCH
+from app.model.active.stopping import DEFAULT_MOST_CHANGED, DEFAULT_STOP_WINDOW
+from app.model.active.strategies import PAPER_BATCH
 from app.services import progress
 from app.services.progress import (
     EntropyReportPublic,

@@ -11,7 +11,7 @@ from app.api.answers import memoised_json
 from app.api.contract import error_responses
 from app.api.deps import CacheDep, SnapshotDep
 from app.api.schemas import ObjectFilter
-from app.model.strategies import QueryStrategy
+from app.model.active.strategies import QueryStrategy
 from app.services import queries
 from app.services.planning import PolicyChoice
 from app.services.queries import ParentSetEntropyPublic, QueryPublic

@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from app.model.lab import LabModel, PolicyName
-from app.model.planning import PLAN_ORDERS, TIE_TOLERANCE, PlanOrder, plan_table
+from app.model.planning.table import PLAN_ORDERS, TIE_TOLERANCE, PlanOrder, plan_table
 from app.model.policy import ParentSetStatus
 
 

@@ -14,17 +14,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.model.active import entropies
-from app.model.lab import LabModel
-from app.model.learning import observations
-from app.model.planning import PlannedSequence
-from app.model.simulation import (
+from app.model.active.entropy import entropies
+from app.model.active.strategies import PAPER_BATCH, object_counts
+from app.model.experiments.simulation import (
     PopulationSettings,
     demonstrate,
     human_population,
     object_model,
 )
-from app.model.strategies import PAPER_BATCH, object_counts
+from app.model.lab import LabModel
+from app.model.learning import observations
+from app.model.planning.table import PlannedSequence
 
 #: Subjects recorded in the paper (IV).
 PAPER_SUBJECTS = 5

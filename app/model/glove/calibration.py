@@ -13,8 +13,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from app.model.recognition import Candidates, held_pieces, piece_sums, rest_mask
-from app.model.segmentation import SegmentationSettings
+from app.model.glove.recognition import Candidates, held_pieces, piece_sums, rest_mask
+from app.model.glove.segmentation import SegmentationSettings
 
 
 def calibration_holds(

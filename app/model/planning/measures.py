@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from app.model.planning import TIE_TOLERANCE, choice_ratios
+from app.model.planning.table import TIE_TOLERANCE, choice_ratios
 from app.model.policy import Policy
 
 

@@ -23,12 +23,12 @@ from dataclasses import dataclass, fields
 import numpy as np
 from numpy.typing import NDArray
 
+from app.model.experiments.simulation import PopulationSettings, demonstrate, human_population
 from app.model.inference import SuccessPrior, best_chains, infer_success
 from app.model.lab import LabModel, build_lab_model
 from app.model.learning import count_tensor, observations
 from app.model.mdp import reach_values
 from app.model.policy import ParentSetStatus
-from app.model.simulation import PopulationSettings, demonstrate, human_population
 
 #: Class boundaries of p: the midpoints of impossible (0), complex (0.2) and easy (0.8).
 CLASS_BOUNDS = (0.1, 0.5)

@@ -10,7 +10,7 @@ with w_g = 1, or RULED_OUT_WEIGHT for a grasp the object rules out. The paper's 
 is binary (III-A.1); here it weighs the evidence instead of vetoing it, because a grasp the
 expert thought impossible is exactly what a demonstration can teach.
 
-Holds come from app.model.segmentation: each still stretch is cut around its most different
+Holds come from app.model.glove.segmentation: each still stretch is cut around its most different
 piece while that difference is significant and the pieces classify differently; consecutive
 holds of one grasp are pooled, as a demonstration collapses repeats.
 """
@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from app.model.segmentation import (
+from app.model.glove.segmentation import (
     SegmentationSettings,
     best_segment,
     change_threshold,

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from app.model.planning import PlannedSequence, plan_table
+from app.model.planning.table import PlannedSequence, plan_table
 
 #: |Delta| at or below this counts as unchanged (float noise of eq. 17's update).
 UNCHANGED_TOLERANCE = 1e-9

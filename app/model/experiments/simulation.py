@@ -29,14 +29,9 @@ from dataclasses import dataclass, fields
 import numpy as np
 from numpy.typing import NDArray
 
-from app.model.active import entropies
-from app.model.lab import LabModel, build_lab_model
-from app.model.learning import observations
-from app.model.plan_measures import PlanMeasures, plan_scores, truth_ratios
-from app.model.planning import sample_sequences
-from app.model.policy import ParentSetStatus, Policy, normalize_rows
-from app.model.stopping import changed_plans, object_plan_agreement
-from app.model.strategies import (
+from app.model.active.entropy import entropies
+from app.model.active.stopping import changed_plans, object_plan_agreement
+from app.model.active.strategies import (
     Strategy,
     object_belief,
     object_counts,
@@ -44,6 +39,11 @@ from app.model.strategies import (
     plan_change_ahead_values,
     plan_change_values,
 )
+from app.model.lab import LabModel, build_lab_model
+from app.model.learning import observations
+from app.model.planning.measures import PlanMeasures, plan_scores, truth_ratios
+from app.model.planning.table import sample_sequences
+from app.model.policy import ParentSetStatus, Policy, normalize_rows
 
 #: Mixing weight of the base policy in a Dirichlet draw: gamma variates of tiny shape underflow
 #: to 0, which would cut moves (and so answers) the base allows.

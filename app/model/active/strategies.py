@@ -37,9 +37,9 @@ from typing import Literal, get_args
 import numpy as np
 from numpy.typing import NDArray
 
-from app.model.active import entropies
+from app.model.active.entropy import entropies
 from app.model.lab import LabModel, PolicyName
-from app.model.planning import TIE_TOLERANCE, without_holds
+from app.model.planning.table import TIE_TOLERANCE, without_holds
 
 #: Values (N, N), axes start, goal, of every query of one object's belief (0 where not decided).
 BeliefScorer = Callable[["ObjectBelief"], NDArray[np.float64]]

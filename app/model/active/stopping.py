@@ -35,8 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from app.model.lab import LabModel
-from app.model.strategies import (
+from app.model.active.strategies import (
     PAPER_BATCH,
     ObjectBelief,
     object_belief,
@@ -44,6 +43,7 @@ from app.model.strategies import (
     plan_change_values,
     queue_strategy,
 )
+from app.model.lab import LabModel
 
 #: Expected plan changes of the most promising next recording below which recording should stop.
 DEFAULT_STOP_THRESHOLD = 0.05
