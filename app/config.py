@@ -41,7 +41,7 @@ class Settings(BaseSettings):
     #: The same for data-glove streams (recognitions, calibrations): 8 MB is about 2 minutes
     #: of a 22-channel glove at 120 Hz written at full float precision.
     max_stream_bytes: int = 8_000_000
-    #: The lab's glove mapping (TOML, see app/services/glove_mapping.py); None: streams name
+    #: The lab's glove mapping (TOML, see app/services/glove/mapping.py); None: streams name
     #: the hand model's joints, in radians.
     glove_mapping: Path | None = None
     #: Default lease of a claimed query (seconds).

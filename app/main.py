@@ -34,8 +34,8 @@ from app.api.routes import (
     viewer,
 )
 from app.config import Settings, get_settings
-from app.services.glove_mapping import load_mapping
-from app.services.lab_cache import lab_cache
+from app.services.glove.mapping import load_mapping
+from app.services.lab.cache import lab_cache
 from app.services.setup import prepare_database
 from app.viewer.sessions import ViewerHub
 from app.viewer.thumbnail_cache import ThumbnailCache

@@ -34,9 +34,9 @@ from numpy.typing import NDArray
 from app.model.glove.calibration import calibration_holds
 from app.model.glove.recognition import recognise
 from app.model.glove.synthesis import StreamSpec, SyntheticStream, synthetic_stream
-from app.services import glove_streams
-from app.services.glove_mapping import GloveMapping
-from app.services.recognition import (
+from app.services.glove import streams as glove_streams
+from app.services.glove.mapping import GloveMapping
+from app.services.glove.recognition import (
     OPEN_HAND,
     RECOGNISED_JOINTS,
     SEGMENTATION,

@@ -31,7 +31,7 @@ from app.db.tables import CountRow, DemonstrationRow, HyperparametersRow
 from app.model.learning import observations
 from app.model.planning.table import sample_sequences
 from app.seed import load_seed
-from app.services.lab_state import load_snapshot
+from app.services.lab.state import load_snapshot
 from bench.harness import Figure, Report, best_time
 from bench.models import seed_lab
 from bench.planning import decided_queries

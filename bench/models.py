@@ -44,7 +44,7 @@ def seed_lab() -> LabInput | None:
     """The reviewed seed lab (33 Feix grasps, the paper's 9 objects) as the lab builds it, or
     None if app.seed or its data are not there."""
     try:
-        from app.services.model_inputs import seed_inputs
+        from app.services.lab.inputs import seed_inputs
     except ImportError:
         return None
     inputs = seed_inputs()

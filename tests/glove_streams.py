@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from app.model.glove.synthesis import StreamSpec, SyntheticStream, synthetic_stream
-from app.services.recognition import OPEN_HAND, stored_templates
+from app.services.glove.recognition import OPEN_HAND, stored_templates
 from app.viewer.postures import GRASP_IDS, JOINT_NAMES
 
 

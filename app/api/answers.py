@@ -19,8 +19,8 @@ from starlette.requests import Request
 from starlette.responses import Response
 from starlette.types import ASGIApp, Receive, Scope, Send
 
-from app.services.lab_cache import LabCache, lab_cache
-from app.services.lab_state import LabSnapshot
+from app.services.lab.cache import LabCache, lab_cache
+from app.services.lab.state import LabSnapshot
 
 _JSON = b"application/json"
 

@@ -43,10 +43,10 @@ from app.api.schemas import CATALOG_KEY, TransitionClass
 from app.model.active.strategies import QueryStrategy
 from app.model.planning.table import PlanOrder
 from app.services.auth import Role
-from app.services.catalog import Catalog
 from app.services.export import ExportFormat
+from app.services.lab.catalog import Catalog
 from app.services.planning import PolicyChoice
-from app.services.skips import SkipReason
+from app.services.recording.skips import SkipReason
 from app.viewer.framing import CameraView
 
 _DATABASE = {get_cache, get_read_session, get_write_session, get_operator_write,

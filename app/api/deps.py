@@ -15,9 +15,9 @@ from app.api.schemas import Moment, ObjectFilter, QueryBool, SubjectFilter, Subj
 from app.config import Settings
 from app.db.engine import get_engine, session_scope
 from app.services.auth import Identity, authenticate, missing_token, require_role
-from app.services.demonstrations import DemonstrationFilter
-from app.services.lab_cache import LabCache, lab_cache
-from app.services.lab_state import LabSnapshot
+from app.services.lab.cache import LabCache, lab_cache
+from app.services.lab.state import LabSnapshot
+from app.services.recording.demonstrations import DemonstrationFilter
 
 Answer = TypeVar("Answer")
 #: The roles that may record and retract demonstrations and claim queries.

@@ -22,16 +22,16 @@ from pydantic import (
 
 from app.model.active.strategies import QueryStrategy
 from app.model.planning.table import PlanOrder
+from app.services.active.claims import MAX_LEASE_SECONDS
 from app.services.auth import Role
-from app.services.claims import MAX_LEASE_SECONDS
-from app.services.glove_streams import MAX_CHANNELS, MAX_FRAMES
-from app.services.hyperparameters import (
+from app.services.glove.streams import MAX_CHANNELS, MAX_FRAMES
+from app.services.idempotency import KEY_PATTERN, MAX_KEY_LENGTH
+from app.services.lab.hyperparameters import (
     MAX_HORIZON,
     MAX_PRIOR_STRENGTH,
     MIN_HORIZON,
     VALIDITY_RULE,
 )
-from app.services.idempotency import KEY_PATTERN, MAX_KEY_LENGTH
 from app.services.limits import (
     MAX_NAME_LENGTH,
     MAX_OBJECT_ID_LENGTH,
@@ -42,7 +42,7 @@ from app.services.limits import (
     TEXT_PATTERN,
 )
 from app.services.planning import ORDER_HELP
-from app.services.skips import SkipReason
+from app.services.recording.skips import SkipReason
 from app.viewer.framing import CameraView
 from app.viewer.playback import SPEEDS
 
@@ -273,7 +273,7 @@ class GloveFrame(_Strict):
 
 
 class GloveStreamCreate(_Strict):
-    """A data-glove stream as JSON (the same as CSV: app/services/glove_streams.py)."""
+    """A data-glove stream as JSON (the same as CSV: app/services/glove/streams.py)."""
 
     joints: list[Annotated[str, Field(max_length=MAX_NAME_LENGTH)]] = Field(
         max_length=MAX_CHANNELS, json_schema_extra={"minItems": 1},

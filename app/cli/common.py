@@ -17,7 +17,7 @@ from rich.table import Column, Table
 
 from app.config import get_settings
 from app.errors import ServiceError
-from app.services.lab_cache import LabCache, lab_cache
+from app.services.lab.cache import LabCache, lab_cache
 from app.services.limits import MAX_TEXT_LENGTH
 from app.services.setup import prepare_database
 

@@ -26,8 +26,8 @@ from app.db.migrate import upgrade as migrate_upgrade
 from app.errors import InvalidInput
 from app.seed import load_seed
 from app.services import setup
-from app.services.integrity import count_differences
-from app.services.lab_cache import lab_cache
+from app.services.lab.cache import lab_cache
+from app.services.recording.integrity import count_differences
 from app.services.setup import prepare_database
 
 app = typer.Typer(help="Migrate, check, back up, dump and load the lab database.",

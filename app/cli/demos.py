@@ -21,8 +21,8 @@ from app.cli.common import (
 )
 from app.db.engine import session_scope
 from app.errors import InvalidInput
-from app.services import demonstrations
 from app.services.limits import MAX_NAME_LENGTH
+from app.services.recording import demonstrations
 
 app = typer.Typer(help="Record and manage demonstrations.", no_args_is_help=True)
 

@@ -10,7 +10,8 @@ import typer
 
 from app.cli.common import DatabaseOption, open_lab, user_errors
 from app.figures.progress import draw_entropy_report, draw_transition_graph
-from app.services import graph, progress
+from app.services import graph
+from app.services.active import progress
 
 figure_app = typer.Typer(help="Save the Progress page's figures as PNG.", no_args_is_help=True)
 

@@ -20,9 +20,10 @@ from app.cli.common import (
 from app.config import get_settings
 from app.db.engine import session_scope
 from app.errors import InvalidInput
-from app.services import glove_streams, recognition
-from app.services.glove_mapping import GloveMapping, MappingError, load_mapping
-from app.services.recognition import RecognitionPublic
+from app.services.glove import recognition
+from app.services.glove import streams as glove_streams
+from app.services.glove.mapping import GloveMapping, MappingError, load_mapping
+from app.services.glove.recognition import RecognitionPublic
 
 StreamFile = Annotated[Path, typer.Argument(help="CSV: a header t,<channel>,... then one line "
                                             "per frame (t in seconds).", show_default=False)]

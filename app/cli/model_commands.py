@@ -23,9 +23,10 @@ from app.model.active.strategies import QUEUE_STRATEGIES
 from app.model.planning.table import PlanOrder
 from app.services import export as export_service
 from app.services import graph as graph_service
-from app.services import planning, queries
-from app.services.catalog import ObjectPublic
+from app.services import planning
+from app.services.active import queries
 from app.services.export import ExportFormat
+from app.services.lab.catalog import ObjectPublic
 from app.services.planning import ORDER_HELP, PolicyChoice
 
 PolicyOption = Annotated[PolicyChoice, typer.Option("--policy", help="Which policy to use.")]

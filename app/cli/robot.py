@@ -22,10 +22,10 @@ from app.config import get_settings
 from app.db.engine import session_scope
 from app.model.active.stopping import DEFAULT_MOST_CHANGED, DEFAULT_STOP_WINDOW
 from app.model.active.strategies import PAPER_BATCH
-from app.services import agreement as agreement_service
-from app.services import progress as progress_service
-from app.services import robot
-from app.services.progress import StoppingPublic
+from app.services.active import agreement as agreement_service
+from app.services.active import progress as progress_service
+from app.services.active.progress import StoppingPublic
+from app.services.recording import robot
 
 robot_app = typer.Typer(help="Record the robot's executions and see what they taught.",
                         no_args_is_help=True)

@@ -15,7 +15,7 @@ from app.config import get_settings
 from app.db.engine import session_scope
 from app.seed import SeedDataError
 from app.services.auth import renew_local_admin
-from app.services.glove_mapping import MappingError, load_mapping
+from app.services.glove.mapping import MappingError, load_mapping
 from app.services.setup import differences_from_shipped, prepare_database
 
 #: How long uvicorn's supervisor waits for a worker to answer its ping before replacing it: a

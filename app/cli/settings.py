@@ -10,7 +10,7 @@ from app.cli.common import DatabaseOption, JsonOption, open_lab, print_json, use
 from app.db.engine import session_scope
 from app.db.repository import read_hyperparameters
 from app.model.active.strategies import QUEUE_STRATEGIES
-from app.services import hyperparameters
+from app.services.lab import hyperparameters
 
 
 def settings(

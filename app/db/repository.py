@@ -1,7 +1,7 @@
 """The stored lab read into arrays, and the revision every model-changing write bumps.
 
 Arrays are indexed by position in a catalog: grasps ordered by id, objects by their stored
-position (`services.catalog.Catalog`). Each reader makes one query.
+position (`services.lab.catalog.Catalog`). Each reader makes one query.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """The stored model revision, read on every request at the cost of microseconds.
 
 Every request must see every write acknowledged before it started, by any process, so each one
-compares the stored revision with its cached model's (`services.lab_cache`). Doing that with a
+compares the stored revision with its cached model's (`services.lab.cache`). Doing that with a
 pooled session costs a checkout, BEGIN, SELECT and ROLLBACK. Here one connection is held per
 process for this alone (`db.held_connection`), outside any transaction:
 

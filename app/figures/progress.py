@@ -9,8 +9,8 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from app.figures import save_png
+from app.services.active.progress import EntropyReportPublic
 from app.services.graph import TransitionGraphPublic
-from app.services.progress import EntropyReportPublic
 
 BEFORE, AFTER, DELTA = "#3f6fd8", "#e0a526", "#c8362d"
 GROUP_COLOURS = {"A": "#c8362d", "B": "#3f6fd8", "C": "#2e9d5b", "D": "#8e5cc2", "E": "#d28a1e",

@@ -31,7 +31,7 @@ from app.model.lab import LabModel
 from app.model.planning.table import PlannedSequence
 from app.model.policy import DEFAULT_PRIOR_STRENGTH
 from app.seed import SeedData, load_seed
-from app.services.model_inputs import seed_inputs
+from app.services.lab.inputs import seed_inputs
 
 #: Strategies compared when none is named.
 DEFAULT_STRATEGIES = ("entropy", "random", "margin", "expected-kl", "expected-kl-path",

@@ -30,8 +30,8 @@ from app.model.taxonomy import (
     RULES,
     SLIDE_AND_REGRASP,
 )
-from app.services.lab_state import LabSnapshot
-from app.services.model_inputs import model_inputs
+from app.services.lab.inputs import model_inputs
+from app.services.lab.state import LabSnapshot
 from app.services.planning import PlannedSequencePublic, public_sequence
 from app.services.public import FromGrasp, ToGrasp
 from app.services.transitions import checked_cell, checked_class

@@ -14,8 +14,8 @@ from pydantic import BaseModel, Field, create_model
 from app.errors import InvalidInput
 from app.model.lab import LabModel
 from app.model.taxonomy import Grasp
-from app.services.catalog import ObjectPublic
-from app.services.lab_state import LabSnapshot
+from app.services.lab.catalog import ObjectPublic
+from app.services.lab.state import LabSnapshot
 from app.services.planning import PolicyChoice, check_policy
 
 ExportFormat = Literal["json", "csv", "npz"]

@@ -9,8 +9,8 @@ from pydantic import BaseModel, Field
 from app.model.graph import GraspGroups, find_grasp_groups, transition_adjacency
 from app.model.graph_layout import group_layout
 from app.model.taxonomy import CLASS_OF_CODE
-from app.services.catalog import Catalog
-from app.services.lab_state import LabSnapshot
+from app.services.lab.catalog import Catalog
+from app.services.lab.state import LabSnapshot
 
 
 class GraphNodePublic(BaseModel):

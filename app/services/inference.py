@@ -8,7 +8,7 @@ import numpy as np
 from pydantic import BaseModel, Field
 
 from app.model.inference import DEFAULT_EXPERT_DOUBT, DEFAULT_INFERENCE_PRIOR_STRENGTH
-from app.services.lab_state import LabSnapshot
+from app.services.lab.state import LabSnapshot
 
 
 class InferredMatrixPublic(BaseModel):

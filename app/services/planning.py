@@ -18,8 +18,8 @@ from app.model.planning.table import (
     ranked_samples,
     sample_sequences,
 )
-from app.services.catalog import Catalog
-from app.services.lab_state import LabSnapshot
+from app.services.lab.catalog import Catalog
+from app.services.lab.state import LabSnapshot
 
 MAX_K = 50
 MAX_SAMPLES = 1000

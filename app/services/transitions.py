@@ -19,11 +19,11 @@ from app.errors import InvalidInput, NotFound
 from app.model.learning import novel_moves
 from app.model.taxonomy import CLASS_OF_CODE, TransitionClass
 from app.services.auth import Identity, log_write
-from app.services.catalog import Catalog
-from app.services.demonstrations import parse_sequence
-from app.services.lab_cache import LabCache
-from app.services.lab_state import LabSnapshot
+from app.services.lab.cache import LabCache
+from app.services.lab.catalog import Catalog
+from app.services.lab.state import LabSnapshot
 from app.services.limits import MAX_TEXT_LENGTH, clean_text
+from app.services.recording.demonstrations import parse_sequence
 
 #: The write-log action of an override (services/setup.py tells an admin's overrides from the
 #: seed's by it).

@@ -9,7 +9,7 @@ from typing import Literal
 from pydantic import BaseModel, Field
 
 from app.errors import InvalidInput, NotFound
-from app.services.lab_state import LabSnapshot
+from app.services.lab.state import LabSnapshot
 from app.services.limits import MAX_SEQUENCE_LENGTH
 from app.viewer.framing import CameraView
 from app.viewer.sessions import ViewerError, ViewerHub, ViewStatus

@@ -8,7 +8,7 @@ from fastapi.testclient import TestClient
 
 from app.config import Settings
 from app.main import create_app
-from app.services.lab_cache import lab_cache
+from app.services.lab.cache import lab_cache
 
 API = "/api/v1"
 PLAN = {"start": 11, "goal": 27, "object": "ball", "k": 3}

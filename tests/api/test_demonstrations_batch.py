@@ -9,7 +9,7 @@ from fastapi.testclient import TestClient
 
 from app.api.schemas import MAX_BATCH_RECORDINGS
 from app.db.engine import get_engine
-from app.services.lab_cache import lab_cache
+from app.services.lab.cache import lab_cache
 
 API = "/api/v1"
 BATCH = [

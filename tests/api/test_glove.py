@@ -16,7 +16,7 @@ from fastapi.testclient import TestClient
 
 from app.config import Settings
 from app.main import create_app
-from app.services.glove_streams import MAX_FRAMES
+from app.services.glove.streams import MAX_FRAMES
 from app.viewer.postures import JOINT_NAMES, default_postures
 from tests.glove_streams import csv_text, json_body, posture_stream
 

@@ -18,9 +18,9 @@ import app.api.routes
 from app.api.strict_json import StrictJsonRoute
 from app.db.engine import session_scope
 from app.errors import InvalidInput
-from app.services import demonstrations
-from app.services.lab_cache import lab_cache
+from app.services.lab.cache import lab_cache
 from app.services.limits import MAX_NAME_LENGTH, MAX_TEXT_LENGTH
+from app.services.recording import demonstrations
 
 API = "/api/v1"
 DEMOS = f"{API}/demonstrations"

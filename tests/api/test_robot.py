@@ -10,7 +10,7 @@ from sqlalchemy import select
 
 from app.db.engine import session_scope
 from app.db.tables import WriteLogRow
-from app.services.lab_cache import LabCache, lab_cache
+from app.services.lab.cache import LabCache, lab_cache
 from tests.conftest import make_token
 
 API = "/api/v1"

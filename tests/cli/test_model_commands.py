@@ -12,7 +12,7 @@ import numpy as np
 from fastapi.testclient import TestClient
 
 from app.services import graph as graph_service
-from app.services.lab_cache import lab_cache
+from app.services.lab.cache import lab_cache
 from tests.cli.runner import run
 
 

@@ -15,7 +15,7 @@ from app.db.repository import (
     read_revision,
 )
 from app.db.tables import CountRow, ExecutionRow, PriorStrengthOverrideRow
-from app.services.catalog import load_catalog
+from app.services.lab.catalog import load_catalog
 
 
 def test_readers_put_each_row_at_its_catalog_position(database_url: str) -> None:

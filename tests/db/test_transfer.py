@@ -18,11 +18,13 @@ from app.db.tables import Base, DemonstrationRow
 from app.db.transfer import backup_sqlite, dump, load
 from app.errors import Conflict, InvalidInput
 from app.seed import load_seed
-from app.services import demonstrations, hyperparameters, transitions
+from app.services import transitions
 from app.services.auth import create_token
 from app.services.export import export_json
-from app.services.integrity import count_differences
-from app.services.lab_cache import lab_cache
+from app.services.lab import hyperparameters
+from app.services.lab.cache import lab_cache
+from app.services.recording import demonstrations
+from app.services.recording.integrity import count_differences
 from app.services.setup import prepare_database
 from tests.cli.runner import runner
 from tests.postgres import TEST_DATABASE_URL, empty_postgres_database

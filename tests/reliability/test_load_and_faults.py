@@ -12,7 +12,7 @@ from sqlalchemy import func, select
 
 from app.db.engine import session_scope
 from app.db.tables import DemonstrationRow
-from app.services.integrity import count_differences
+from app.services.recording.integrity import count_differences
 from tests.conftest import make_token
 from tests.server import running_server, start_server
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from hypothesis import given
 from hypothesis import strategies as st
 
-from app.services.answer_memo import AnswerMemo
+from app.services.lab.answer_memo import AnswerMemo
 
 
 def test_an_answer_is_found_only_under_its_own_key() -> None:

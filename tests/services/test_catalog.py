@@ -6,7 +6,7 @@ import pytest
 
 from app.db.engine import session_scope
 from app.errors import InvalidInput
-from app.services.catalog import Catalog, ObjectPublic, load_catalog
+from app.services.lab.catalog import Catalog, ObjectPublic, load_catalog
 
 
 @pytest.fixture

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from app.services.glove_mapping import Channel, MappingError, load_mapping, parse_mapping
+from app.services.glove.mapping import Channel, MappingError, load_mapping, parse_mapping
 
 
 def test_a_mapping_names_channels_scales_them_and_ignores_some() -> None:

@@ -11,8 +11,9 @@ import pytest
 from app.db.engine import session_scope
 from app.db.repository import read_hyperparameters
 from app.errors import Conflict, InvalidInput
-from app.services import demonstrations, hyperparameters
-from app.services.lab_cache import lab_cache
+from app.services.lab import hyperparameters
+from app.services.lab.cache import lab_cache
+from app.services.recording import demonstrations
 
 
 @pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf, -1.0])

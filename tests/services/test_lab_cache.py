@@ -5,12 +5,12 @@ from __future__ import annotations
 
 import pytest
 
-import app.services.lab_cache as lab_cache_module
+import app.services.lab.cache as lab_cache_module
 from app.db.engine import session_scope
 from app.db.repository import bump_revision
 from app.model.learning import Observation
-from app.services import demonstrations
-from app.services.lab_cache import LabCache
+from app.services.lab.cache import LabCache
+from app.services.recording import demonstrations
 
 
 def _record(database_url: str, cache: LabCache, sequence: list[int]) -> None:

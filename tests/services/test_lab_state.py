@@ -8,9 +8,11 @@ import pytest
 from app.db.engine import session_scope
 from app.model.robot import Execution
 from app.model.taxonomy import CLASS_CODES, TransitionClass
-from app.services import demonstrations, hyperparameters, robot, transitions
-from app.services.lab_cache import lab_cache
-from app.services.lab_state import load_snapshot
+from app.services import transitions
+from app.services.lab import hyperparameters
+from app.services.lab.cache import lab_cache
+from app.services.lab.state import load_snapshot
+from app.services.recording import demonstrations, robot
 
 
 def test_the_snapshot_holds_every_stored_input(database_url: str) -> None:

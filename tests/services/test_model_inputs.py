@@ -9,8 +9,8 @@ from app.db.engine import session_scope
 from app.db.repository import read_hyperparameters, read_object_classes
 from app.model.taxonomy import PAPER_CLASS_PROBABILITIES, feasibility_matrix
 from app.seed import load_seed
-from app.services.catalog import load_catalog
-from app.services.model_inputs import model_inputs, seed_inputs
+from app.services.lab.catalog import load_catalog
+from app.services.lab.inputs import model_inputs, seed_inputs
 
 
 def _off_diagonal(p: np.ndarray) -> np.ndarray:

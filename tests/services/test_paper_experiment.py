@@ -13,8 +13,10 @@ import numpy as np
 from app.db.engine import session_scope
 from app.model.active.entropy import entropies
 from app.model.policy import posterior_policy
-from app.services import demonstrations, planning, queries
-from app.services.lab_cache import lab_cache
+from app.services import planning
+from app.services.active import queries
+from app.services.lab.cache import lab_cache
+from app.services.recording import demonstrations
 
 
 def test_replaying_the_ball_experiment_changes_entropy_as_eq17_says(database_url: str) -> None:

@@ -8,9 +8,10 @@ import pytest
 from app.db.engine import session_scope
 from app.model.active.entropy import entropies
 from app.model.active.progress import changed_best_plans, entropy_histograms, ranked_by_shift
-from app.services import demonstrations, progress
-from app.services.lab_cache import lab_cache
-from app.services.lab_state import LabSnapshot
+from app.services.active import progress
+from app.services.lab.cache import lab_cache
+from app.services.lab.state import LabSnapshot
+from app.services.recording import demonstrations
 
 
 @pytest.fixture

@@ -8,9 +8,10 @@ import pytest
 
 from app.db.engine import session_scope
 from app.model.active.entropy import entropies, rank_parent_sets
-from app.services import demonstrations, queries
-from app.services.lab_cache import lab_cache
-from app.services.lab_state import LabSnapshot
+from app.services.active import queries
+from app.services.lab.cache import lab_cache
+from app.services.lab.state import LabSnapshot
+from app.services.recording import demonstrations
 
 DEMONSTRATIONS = [("ball", [24, 14, 27]), ("ball", [24, 13, 27]), ("ball", [24, 27]),
                   ("pen", [22, 24, 29]), ("pen", [22, 29])]

@@ -23,9 +23,11 @@ from app.db.tables import (
 )
 from app.errors import Conflict
 from app.seed import SEED_DIR, load_seed
-from app.services import demonstrations, hyperparameters, transitions
+from app.services import transitions
 from app.services.auth import create_token
-from app.services.lab_cache import lab_cache
+from app.services.lab import hyperparameters
+from app.services.lab.cache import lab_cache
+from app.services.recording import demonstrations
 from app.services.setup import fact_differences, prepare_database, reseed
 from tests.cli.runner import run
 

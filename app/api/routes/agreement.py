@@ -8,8 +8,8 @@ from fastapi import APIRouter, Query
 
 from app.api.deps import ReadSessionDep, SnapshotDep
 from app.api.schemas import ObjectParam
-from app.services import agreement
-from app.services.agreement import AgreementPublic
+from app.services.active import agreement
+from app.services.active.agreement import AgreementPublic
 
 router = APIRouter(tags=["progress"])
 

@@ -25,9 +25,9 @@ from app.api.schemas import (
 from app.api.strict_json import StrictJsonRoute
 from app.model.taxonomy import Grasp
 from app.services import expert, inference, transitions
-from app.services.catalog import ObjectPublic
 from app.services.expert import ExpertMatrixPublic, OverrideEventPublic, OverrideImpactPublic
 from app.services.inference import InferredMatrixPublic
+from app.services.lab.catalog import ObjectPublic
 from app.services.limits import MAX_TEXT_LENGTH
 from app.services.transitions import (
     NovelTransitionPublic,

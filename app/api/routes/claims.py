@@ -8,8 +8,8 @@ from app.api.contract import error_responses, link
 from app.api.deps import CacheDep, ClockDep, Operator, SettingsDep, WriteSessionDep
 from app.api.schemas import ClaimCreate, GraspPath, ObjectPath
 from app.api.strict_json import StrictJsonRoute
-from app.services import claims
-from app.services.claims import ClaimPublic
+from app.services.active import claims
+from app.services.active.claims import ClaimPublic
 
 router = APIRouter(prefix="/queries", tags=["active learning"], route_class=StrictJsonRoute)
 

@@ -7,7 +7,7 @@ from datetime import UTC, datetime
 from fastapi import APIRouter, Response
 
 from app.api.deps import DemonstrationFilterDep, ReadSessionDep, TokenHolder
-from app.services import demonstration_log
+from app.services.recording import demonstration_log
 
 router = APIRouter(prefix="/demonstrations", tags=["demonstrations"])
 

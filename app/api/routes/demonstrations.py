@@ -26,8 +26,8 @@ from app.api.schemas import (
     RecordId,
 )
 from app.api.strict_json import StrictJsonRoute
-from app.services import demonstrations
-from app.services.demonstrations import (
+from app.services.recording import demonstrations
+from app.services.recording.demonstrations import (
     DemonstrationBatchRecorded,
     DemonstrationPage,
     DemonstrationPublic,

@@ -29,11 +29,12 @@ from app.api.schemas import (
 )
 from app.api.strict_json import StrictJsonRoute
 from app.errors import InvalidInput, UnsupportedMediaType
-from app.services import glove_streams, recognition
-from app.services.glove_mapping import GloveMapping
-from app.services.glove_streams import RawStream
+from app.services.glove import recognition
+from app.services.glove import streams as glove_streams
+from app.services.glove.mapping import GloveMapping
+from app.services.glove.recognition import HandPublic, RecognitionPublic, SubjectCalibrationPublic
+from app.services.glove.streams import RawStream
 from app.services.limits import MAX_NAME_LENGTH
-from app.services.recognition import HandPublic, RecognitionPublic, SubjectCalibrationPublic
 
 router = APIRouter(tags=["glove"], route_class=StrictJsonRoute)
 

@@ -9,8 +9,9 @@ from app.api.deps import Admin, CacheDep, SnapshotDep, WriteSessionDep
 from app.api.schemas import HyperparametersUpdate, PriorStrengthCreate
 from app.api.strict_json import StrictJsonRoute
 from app.db.repository import Hyperparameters
-from app.services import export, hyperparameters
+from app.services import export
 from app.services.export import ExportFormat, PolicyExportPublic
+from app.services.lab import hyperparameters
 from app.services.planning import PolicyChoice
 
 router = APIRouter(tags=["policy"], route_class=StrictJsonRoute)

@@ -10,8 +10,8 @@ from app.api.deps import KnownObjectFilter, ReadSessionDep, SettingsDep, Snapsho
 from app.api.schemas import ObjectFilter, ObjectParam
 from app.model.active.stopping import DEFAULT_MOST_CHANGED, DEFAULT_STOP_WINDOW
 from app.model.active.strategies import PAPER_BATCH
-from app.services import progress
-from app.services.progress import (
+from app.services.active import progress
+from app.services.active.progress import (
     EntropyReportPublic,
     ObjectProgressPublic,
     PlanChangePublic,

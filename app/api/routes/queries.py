@@ -12,9 +12,9 @@ from app.api.contract import error_responses
 from app.api.deps import CacheDep, SnapshotDep
 from app.api.schemas import ObjectFilter
 from app.model.active.strategies import QueryStrategy
-from app.services import queries
+from app.services.active import queries
+from app.services.active.queries import ParentSetEntropyPublic, QueryPublic
 from app.services.planning import PolicyChoice
-from app.services.queries import ParentSetEntropyPublic, QueryPublic
 
 router = APIRouter(tags=["active learning"])
 

@@ -17,8 +17,8 @@ from app.api.deps import (
 )
 from app.api.schemas import ExecutionCreate, ObjectFilter, Offset, PageSize
 from app.api.strict_json import StrictJsonRoute
-from app.services import robot
-from app.services.robot import ExecutionPage, ExecutionPublic, TransitionEstimatePublic
+from app.services.recording import robot
+from app.services.recording.robot import ExecutionPage, ExecutionPublic, TransitionEstimatePublic
 
 router = APIRouter(tags=["robot"], route_class=StrictJsonRoute)
 

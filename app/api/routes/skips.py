@@ -25,8 +25,8 @@ from app.api.schemas import (
     SubjectPrefixFilter,
 )
 from app.api.strict_json import StrictJsonRoute
-from app.services import skips
-from app.services.skips import HardQueryPublic, SkipPage, SkipPublic, SkipReason
+from app.services.recording import skips
+from app.services.recording.skips import HardQueryPublic, SkipPage, SkipPublic, SkipReason
 
 router = APIRouter(prefix="/queries", tags=["active learning"], route_class=StrictJsonRoute)
 

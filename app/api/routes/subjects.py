@@ -7,8 +7,8 @@ from typing import Annotated
 from fastapi import APIRouter, Query
 
 from app.api.deps import ReadSessionDep, SettingsDep, TokenHolder
-from app.services import subjects
-from app.services.subjects import SubjectsPublic
+from app.services.recording import subjects
+from app.services.recording.subjects import SubjectsPublic
 
 router = APIRouter(tags=["demonstrations"])
 

@@ -15,7 +15,7 @@ from sqlalchemy.orm import Session
 from app.db.tables import QuerySkipRow
 from app.errors import InvalidInput
 from app.services.auth import Identity, log_write
-from app.services.catalog import Catalog
+from app.services.lab.catalog import Catalog
 from app.services.limits import MAX_NAME_LENGTH, MAX_PAGE_SIZE, MAX_TEXT_LENGTH, clean_text
 from app.services.public import Page
 

@@ -24,15 +24,15 @@ from app.model.active.stopping import (
 from app.model.active.strategies import PAPER_BATCH
 from app.model.lab import LabModel
 from app.model.learning import observations
-from app.services.agreement import (
+from app.services.active.agreement import (
     AgreementSummaryPublic,
     agreement_summary,
     compared_parent_sets,
     object_agreement,
 )
-from app.services.demonstrations import parse_sequence
-from app.services.lab_state import LabSnapshot
+from app.services.lab.state import LabSnapshot
 from app.services.planning import PlannedSequencePublic, public_sequence
+from app.services.recording.demonstrations import parse_sequence
 
 MAX_BATCH = 1000
 MAX_WINDOW = 100_000

@@ -19,8 +19,8 @@ from app.db.tables import ExecutionRow
 from app.errors import InvalidInput
 from app.model.robot import Execution, success_posterior
 from app.services.auth import Identity, log_write
-from app.services.lab_cache import LabCache
-from app.services.lab_state import LabSnapshot
+from app.services.lab.cache import LabCache
+from app.services.lab.state import LabSnapshot
 from app.services.limits import MAX_TEXT_LENGTH, clean_text
 from app.services.public import FromGrasp, Page, ToGrasp
 

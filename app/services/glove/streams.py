@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from app.errors import InvalidInput, TooLarge
-from app.services.glove_mapping import GloveMapping
+from app.services.glove.mapping import GloveMapping
 from app.viewer.postures import JOINT_NAMES
 
 #: At most this many frames per stream: 13 minutes at 120 Hz, far beyond one demonstration of

@@ -14,7 +14,7 @@ from app.db.tables import DemonstrationRow, HyperparametersRow, PriorStrengthOve
 from app.errors import Conflict, InvalidInput
 from app.model.active.strategies import QUEUE_STRATEGIES
 from app.services.auth import Identity, log_write
-from app.services.lab_cache import LabCache
+from app.services.lab.cache import LabCache
 
 #: The horizons D the service plans with (the paper's is 5; each step costs an (N, N, N) table).
 MIN_HORIZON, MAX_HORIZON = 1, 8

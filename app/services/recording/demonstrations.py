@@ -19,8 +19,8 @@ from app.errors import Conflict, InvalidInput, NotFound
 from app.model.learning import DemonstrationError, Observation, novel_observations, observations
 from app.services import idempotency
 from app.services.auth import Identity, log_write
-from app.services.lab_cache import LabCache
-from app.services.lab_state import LabSnapshot
+from app.services.lab.cache import LabCache
+from app.services.lab.state import LabSnapshot
 from app.services.limits import MAX_NAME_LENGTH, MAX_TEXT_LENGTH, clean_text
 from app.services.public import Page
 

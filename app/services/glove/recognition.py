@@ -28,9 +28,9 @@ from app.model.glove.recognition import (
 )
 from app.model.glove.segmentation import SegmentationSettings
 from app.services.auth import Identity, log_write
-from app.services.glove_mapping import GloveMapping
-from app.services.glove_streams import JointStream, RawStream, to_joints
-from app.services.lab_state import LabSnapshot
+from app.services.glove.mapping import GloveMapping
+from app.services.glove.streams import JointStream, RawStream, to_joints
+from app.services.lab.state import LabSnapshot
 from app.services.limits import MAX_NAME_LENGTH, clean_text
 from app.viewer.postures import GRASP_IDS, JOINT_NAMES, default_postures
 

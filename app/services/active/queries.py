@@ -12,7 +12,7 @@ from pydantic import BaseModel, Field
 from app.errors import InvalidInput, NotFound
 from app.model.active.entropy import entropies
 from app.model.active.strategies import QUEUE_STRATEGIES, rank_queries
-from app.services.lab_state import LabSnapshot
+from app.services.lab.state import LabSnapshot
 from app.services.planning import policy_model
 
 MAX_LIMIT = 10000

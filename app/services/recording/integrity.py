@@ -11,7 +11,7 @@ from sqlalchemy.orm import Session
 
 from app.db.tables import CountRow, DemonstrationRow
 from app.model.learning import collapse_holds
-from app.services.demonstrations import parse_sequence
+from app.services.recording.demonstrations import parse_sequence
 
 CountKey = tuple[str, int, int, int]
 

@@ -10,8 +10,8 @@ from sqlalchemy.orm import Session
 
 from app.errors import InvalidInput
 from app.model.agreement import SubjectAgreement, subject_agreement
-from app.services.integrity import standing_observations
-from app.services.lab_state import LabSnapshot
+from app.services.lab.state import LabSnapshot
+from app.services.recording.integrity import standing_observations
 
 MAX_LIMIT = 10000
 

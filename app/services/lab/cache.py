@@ -25,8 +25,8 @@ from app.db.engine import get_engine, on_commit, session_scope
 from app.db.revision_probe import RevisionProbe
 from app.model.learning import Observation
 from app.model.robot import Execution
-from app.services.answer_memo import AnswerMemo
-from app.services.lab_state import LabSnapshot, load_snapshot
+from app.services.lab.answer_memo import AnswerMemo
+from app.services.lab.state import LabSnapshot, load_snapshot
 
 
 class LabCache:

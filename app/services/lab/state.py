@@ -23,8 +23,8 @@ from app.model.inference import SuccessInference, inferred_lab_model
 from app.model.lab import LabModel
 from app.model.robot import Execution, robot_lab_model
 from app.model.taxonomy import ObjectClasses
-from app.services.catalog import Catalog, load_catalog
-from app.services.model_inputs import model_inputs
+from app.services.lab.catalog import Catalog, load_catalog
+from app.services.lab.inputs import model_inputs
 
 
 @dataclass(frozen=True, slots=True, eq=False)

@@ -11,8 +11,8 @@ import io
 
 from sqlalchemy.orm import Session
 
-from app.services import demonstrations
 from app.services.limits import MAX_PAGE_SIZE
+from app.services.recording import demonstrations
 
 CSV_HEADER = ("id", "created_at", "object", "sequence", "start", "goal", "subject", "operator",
               "notes", "retracted_at")

@@ -12,10 +12,10 @@ from sqlalchemy.orm import Session
 
 from app.db.tables import QueryClaimRow
 from app.errors import InvalidInput, NotFound
+from app.services.active.queries import MAX_LIMIT, QueryPublic, ranked
 from app.services.auth import Identity
-from app.services.lab_cache import LabCache
+from app.services.lab.cache import LabCache
 from app.services.limits import MAX_NAME_LENGTH, clean_text
-from app.services.queries import MAX_LIMIT, QueryPublic, ranked
 
 MAX_LEASE_SECONDS = 24 * 3600
 
