@@ -1,4 +1,4 @@
-"""Part 5: recognising grasp sequences from data-glove streams (issue 16).
+"""Part 5: recognising grasp sequences from data-glove streams.
 
 Synthetic streams made from the stored postures, read at run time (seed_data/hand/postures.toml
 through the viewer's loader, so a rerun after the postures change measures the new ones): the
@@ -59,7 +59,7 @@ DROP_RATE = 0.05
 RATES_HZ = (30.0, 120.0)
 #: Streams each simulated subject records with one glove fit (and one calibration).
 STREAMS_PER_SUBJECT = 5
-#: Exact match must stay at or above this for 3-grasp sequences (issue 16).
+#: Exact match must stay at or above this for 3-grasp sequences.
 TARGET = 0.95
 
 

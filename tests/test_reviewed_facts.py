@@ -1,4 +1,4 @@
-"""The cells, affordances and plans a blind review named (issue 21), each with the reason the
+"""The cells, affordances and plans a blind review named, each with the reason the
 shipped facts give; seed_data/README.md and seed_data/review/ hold the reviews themselves."""
 
 from __future__ import annotations

@@ -175,7 +175,7 @@ class WriteTransaction:
     """A write transaction not begun yet, for a token not checked yet: `run(work)` checks the
     token and its role, then takes the writer lock, runs `work(session, identity)` and commits
     before it returns, all in one hop to the thread pool (a token check of its own costs a
-    second hop, a quarter of a write's time: issue 12). The token is checked before the writer
+    second hop, a quarter of a write's time). The token is checked before the writer
     lock and BEGIN: a request with a bad one never queues for either."""
 
     def __init__(self, database_url: str, authorization: str, roles: tuple[str, ...]) -> None:

@@ -1,7 +1,7 @@
 """One DB-API connection per purpose held outside the pool and outside any transaction, for the
 one-statement reads every request makes (the revision check, the token lookup): a pooled
 connection costs a checkout with its pre-ping, and on PostgreSQL a BEGIN and a ROLLBACK, each a
-round trip, around a statement that is consistent by itself (issue 12).
+round trip, around a statement that is consistent by itself.
 
 A connection the server dropped (a restart, a network cut) is replaced once, at once.
 """

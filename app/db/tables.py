@@ -213,7 +213,7 @@ class DemonstrationRow(Base):
 
 class QuerySkipRow(Base):
     """A query (parent set) the operator skipped for a subject, and why: a skip "could not do
-    it" by several subjects is evidence that the transition is hard (issue 14)."""
+    it" by several subjects is evidence that the transition is hard."""
 
     __tablename__ = "query_skips"
 

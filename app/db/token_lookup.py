@@ -1,7 +1,7 @@
 """An API token's row by its hash. Every authenticated request makes this one SELECT, so it
 runs on a connection held for it (`db.held_connection`), outside any transaction: one round
 trip, where a pooled connection cost a checkout and its pre-ping, and on PostgreSQL a BEGIN
-and a ROLLBACK too (issue 12)."""
+and a ROLLBACK too."""
 
 from __future__ import annotations
 

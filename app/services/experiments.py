@@ -55,7 +55,8 @@ STOP_WINDOW = 200
 #: Object id of a whole-lab campaign (the strategy also picks the object).
 CAMPAIGN = "all"
 
-#: Recordings random may use to halve the initial plan regret (issue 15's target).
+#: Recordings random may use to halve the initial plan regret: the budget the strategies are
+#: measured against.
 TARGET_BUDGET = 2000
 
 

@@ -1,4 +1,4 @@
-"""Novel transitions (issue 21): a move subjects make that the classes call impossible stays
+"""Novel transitions: a move subjects make that the classes call impossible stays
 in the learned policy, is never a step of a plan in any order, and waits in the expert's review
 queue (GET /transitions/novel) until the expert gives the cell a class."""
 

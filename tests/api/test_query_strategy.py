@@ -1,4 +1,4 @@
-"""The query_strategy setting (issue 15, issue 14 bug 7): /queries, /queries/next,
+"""The query_strategy setting: /queries, /queries/next,
 /queries/claim and the Progress advice rank by the same strategy, so they agree."""
 
 from __future__ import annotations

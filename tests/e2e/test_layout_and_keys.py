@@ -1,4 +1,4 @@
-"""The Record page's layout and keys in a real browser (issue 14): the query, the sequence and
+"""The Record page's layout and keys in a real browser: the query, the sequence and
 the Record button on screen at laptop sizes while grasps are picked, keys shown on the buttons
 and working, the palette one Tab stop with arrow keys, ruled-out grasps marked readably."""
 
@@ -70,7 +70,8 @@ def test_query_sequence_and_record_button_stay_on_screen(laptop: Page, lab: Lab)
     assert moved == {}
     shown = sum(_on_screen(page, f"#palette .grasp[data-grasp='{g}']") for g in range(1, 34))
     if size["width"] >= 1366:
-        assert shown >= 18, f"only {shown} of 33 grasps on screen"  # 12 before issue 14
+        # Over half the palette without scrolling.
+        assert shown >= 18, f"only {shown} of 33 grasps on screen"
     screenshot(page, f"record-{size['width']}x{size['height']}")
 
 

@@ -1,4 +1,4 @@
-"""What an operator still wanted (issue 14), in a real browser: undo the last submission, the
+"""What an operator asked for, in a real browser: undo the last submission, the
 session's progress per subject against the lab's target, recent subjects and a warning when
 one carries over, skipping with a reason (Data, export, Progress), and the expert's page."""
 

@@ -1,4 +1,4 @@
-"""The Progress page shows when to stop recording and where subjects disagree (issue 7)."""
+"""The Progress page shows when to stop recording and where subjects disagree."""
 
 from __future__ import annotations
 
@@ -29,7 +29,7 @@ def test_progress_page_shows_stopping_advice_and_disagreement(lab: Lab, page: Pa
 def test_the_record_queue_and_the_progress_advice_name_the_same_query(
     lab: Lab, page: Page
 ) -> None:
-    # Issue 14 bug 7: both rank by the lab's query_strategy setting.
+    # The Progress page and the queue both rank by the lab's query_strategy setting.
     strategy = lab.api.get("/settings").json()["query_strategy"]
     page.goto(lab.page_url("/"))
     page.select_option("#object-choice", "pen")

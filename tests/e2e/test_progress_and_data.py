@@ -159,7 +159,7 @@ def test_the_browser_reaches_nothing_outside_the_machine(
         page.close()
 
 
-# Eight demonstrations of the ladle as an operator following the queue recorded them (issue 14):
+# Eight demonstrations of the ladle as an operator following the queue recorded them:
 # under the plan comparison before the tie tolerance, Fig. 9 listed float ties such as
 # 16 -> 7: 16, 9, 7 (0.08465608465608464) vs 16, 24, 7 (...65) on parent sets none of them touched.
 LADLE_WALK = [[25, 20], [25, 29, 9], [25, 32, 24], [25, 16, 33], [25, 14, 31], [16, 9, 8],

@@ -1,4 +1,4 @@
-"""The Record page's own checks in a real browser (issue 14, bugs 2-4): the palette marks the
+"""The Record page's own checks in a real browser: the palette marks the
 object of the query on screen, the sequence is judged as the server judges it while it is
 built, and Enter in a text field never submits."""
 

@@ -1,4 +1,4 @@
-"""Tokens in a real browser (issue 14, bug 6): a page asks for a token once, in an operator's
+"""Tokens in a real browser: a page asks for a token once, in an operator's
 words, only where one is needed; a refused token is said to be refused; the Record page leases
 its query as soon as it has a token."""
 

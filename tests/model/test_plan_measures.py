@@ -1,4 +1,4 @@
-"""Plan regret and plan agreement against a slow reference (issue 15)."""
+"""Plan regret and plan agreement against a slow reference."""
 
 from __future__ import annotations
 

@@ -79,7 +79,7 @@ def test_expected_kl_reduction_is_finite_for_subnormal_pseudo_counts(alpha: list
 def test_expected_kl_reduction_is_finite_where_the_reciprocal_just_overflows(
         boundary: float) -> None:
     """1 / 2^-1024 (= 1 / float max, rounded) overflows: a prior strength of 2^-1023 spread over
-    two equally likely moves scored inf, a null score in GET /queries/next (issue 26). Such
+    two equally likely moves scored inf, a null score in GET /queries/next. Such
     tiny pseudo-counts weigh nothing: the reduction is that of no observation yet, ln K."""
     for alpha in ([boundary, boundary], [boundary, boundary, boundary]):
         assert_allclose(expected_kl_reduction(np.array(alpha)), math.log(len(alpha)),

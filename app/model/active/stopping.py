@@ -24,8 +24,8 @@ generated plans whose choice flips after one more recording of a query
 strategy's best next query and next batch, as the Record queue would lease them, so that the
 Progress page and the queue agree, with their expected plan changes. It stopped early: once a
 parent set's two leading moves are more than one pseudo-count apart, one recording cannot swap
-them, so it falls to 0 long before the leading moves are the right ones (issue 27: at a cost of
-0.06-0.09 of plan agreement).
+them, so it falls to 0 long before the leading moves are the right ones, and stopping on it cost
+plan agreement (docs/stopping.md).
 """
 
 from __future__ import annotations

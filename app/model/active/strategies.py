@@ -14,7 +14,7 @@ H' measures how spread the humans' choice is, which more recordings do not shrin
 KL reduction measures how much one more recording is expected to move the estimate, which falls
 like (K - 1) / (2 (h_i + N_i)^2) as a parent set is recorded.
 
-Aimed at plans (issue 15; the generated plan takes each parent set's most probable move):
+Aimed at plans (the generated plan takes each parent set's most probable move):
 - ``margin``: minus the gap q1 - q2 between a parent set's two most probable moves under the
   learned policy (`margins`): where the generated plan's choice is least sure.
 - ``expected-plan-change``: the expected number of the object's generated plans whose choice
