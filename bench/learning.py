@@ -29,7 +29,7 @@ from sqlalchemy import insert, text, update
 from app.db.engine import session_scope
 from app.db.tables import CountRow, DemonstrationRow, HyperparametersRow
 from app.model.learning import observations
-from app.model.planning.table import sample_sequences
+from app.model.planning.sampling import sample_sequences
 from app.seed import load_seed
 from app.services.lab.state import load_snapshot
 from bench.harness import Figure, Report, best_time

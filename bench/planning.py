@@ -29,13 +29,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from app.model.lab import LabModel
-from app.model.planning.table import (
-    PlannedSequence,
-    PlanTable,
-    best_sequences,
-    plan_table,
-    score_chain,
-)
+from app.model.planning.kbest import best_sequences, score_chain
+from app.model.planning.table import PlannedSequence, PlanTable, plan_table
 from app.model.policy import ParentSetStatus
 from bench.harness import Figure, Report, best_time, speedup
 from bench.models import benchmark_lab

@@ -13,7 +13,8 @@ from app.model.active.entropy import entropies, rank_parent_sets
 from app.model.lab import LabModel
 from app.model.learning import observations
 from app.model.mdp import action_values, reach_values, success_tensor
-from app.model.planning.table import best_sequences, sample_sequences
+from app.model.planning.kbest import best_sequences
+from app.model.planning.sampling import sample_sequences
 from app.model.policy import Policy, initial_policy, posterior_policy
 from bench.models import LabInput, benchmark_lab
 from bench.planning import decided_queries

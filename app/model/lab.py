@@ -26,14 +26,8 @@ from numpy.typing import NDArray
 from app.model.active.entropy import RankedParentSets, rank_parent_sets
 from app.model.learning import Observation
 from app.model.mdp import action_values_from, reach_values, success_tensor
-from app.model.planning.table import (
-    PlannedSequence,
-    PlanOrder,
-    PlanTable,
-    SliceRows,
-    plan_table,
-    planned_sequences,
-)
+from app.model.planning.kbest import SliceRows, planned_sequences
+from app.model.planning.table import PlannedSequence, PlanOrder, PlanTable, plan_table
 from app.model.policy import ParentSetStatus, Policy, initial_policy, posterior_policy
 
 PolicyName = Literal["initial", "learned"]

@@ -11,13 +11,8 @@ from pydantic import BaseModel, Field
 from app.errors import InvalidInput
 from app.model.lab import LabModel, PolicyName
 from app.model.planning.orders import OrderComparison, compare_plan_orders
-from app.model.planning.table import (
-    PLAN_ORDERS,
-    PlannedSequence,
-    PlanOrder,
-    ranked_samples,
-    sample_sequences,
-)
+from app.model.planning.sampling import ranked_samples, sample_sequences
+from app.model.planning.table import PLAN_ORDERS, PlannedSequence, PlanOrder
 from app.services.lab.catalog import Catalog
 from app.services.lab.state import LabSnapshot
 

@@ -14,7 +14,8 @@ from app.model.active.entropy import rank_parent_sets
 from app.model.lab import LabModel, build_lab_model
 from app.model.learning import observations
 from app.model.mdp import action_values
-from app.model.planning.table import PLAN_ORDERS, best_sequences, plan_table
+from app.model.planning.kbest import best_sequences
+from app.model.planning.table import PLAN_ORDERS, plan_table
 from app.model.policy import initial_policy
 from tests.model.plans import assert_plans_match_enumeration
 

@@ -13,17 +13,15 @@ from numpy.testing import assert_allclose
 
 from app.model import baseline
 from app.model.mdp import action_values
+from app.model.planning.kbest import SliceRows, best_sequences, planned_sequences
+from app.model.planning.sampling import sample_sequences
 from app.model.planning.table import (
     PLAN_ORDERS,
-    SliceRows,
-    best_sequences,
     choice_ratios,
     generated_chains,
     plan_table,
     plannable,
-    planned_sequences,
     ranking_weights,
-    sample_sequences,
 )
 from app.model.policy import initial_policy
 from tests.model.plans import assert_plans_match_enumeration

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
 
 from app.model.lab import build_lab_model
-from app.model.planning.table import best_sequences
+from app.model.planning.kbest import best_sequences
 from app.model.robot import (
     Execution,
     execution_counts,

@@ -42,7 +42,7 @@ from app.model.active.strategies import (
 from app.model.lab import LabModel, build_lab_model
 from app.model.learning import observations
 from app.model.planning.measures import PlanMeasures, plan_scores, truth_ratios
-from app.model.planning.table import sample_sequences
+from app.model.planning.sampling import sample_sequences
 from app.model.policy import ParentSetStatus, Policy, normalize_rows
 
 #: Mixing weight of the base policy in a Dirichlet draw: gamma variates of tiny shape underflow
