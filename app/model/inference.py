@@ -63,7 +63,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from app.model.active.strategies import object_counts
+from app.model.active.scores import object_counts
 from app.model.lab import LabModel, build_lab_model
 
 #: Imaginary trials behind the expert's class of each p (chosen in docs/inference.md).

@@ -11,7 +11,8 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from numpy.testing import assert_allclose, assert_array_equal
 
-from app.model.active.strategies import object_plans, strategy
+from app.model.active.scores import object_plans
+from app.model.active.strategies import strategy
 from app.model.experiments.simulation import (
     KL_FLOOR,
     LearningCurves,

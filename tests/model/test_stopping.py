@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from app.model.active.scores import object_plans
 from app.model.active.stopping import (
     DEFAULT_STOP_THRESHOLD,
     changed_plans,
@@ -21,7 +22,6 @@ from app.model.active.strategies import (
     QUEUE_STRATEGIES,
     ObjectBelief,
     object_belief,
-    object_plans,
     queue_strategy,
     rank_queries,
 )

@@ -13,27 +13,29 @@ from hypothesis.extra.numpy import arrays
 from numpy.testing import assert_allclose, assert_array_equal
 
 from app.model.active.entropy import rank_parent_sets
-from app.model.active.strategies import (
-    BASE_STRATEGIES,
-    DEFAULT_QUEUE_STRATEGY,
-    QUEUE_STRATEGIES,
-    STRATEGY_NAMES,
+from app.model.active.scores import (
     dirichlet_parameters,
     expected_kl_reduction,
     expected_plan_changes,
     expected_visits,
     flip_probabilities,
-    joint_queries,
-    kl_path_values,
-    kl_values,
     margins,
-    object_belief,
     object_plans,
     overtaking_moves,
     path_gain,
+    plan_traffic,
+)
+from app.model.active.strategies import (
+    BASE_STRATEGIES,
+    DEFAULT_QUEUE_STRATEGY,
+    QUEUE_STRATEGIES,
+    STRATEGY_NAMES,
+    joint_queries,
+    kl_path_values,
+    kl_values,
+    object_belief,
     plan_change_ahead_values,
     plan_change_values,
-    plan_traffic,
     queue_strategy,
     rank_queries,
     strategy,

@@ -20,7 +20,7 @@ on rising with the counts after the plans have settled.
 The earlier measure, kept beside it (it no longer decides): the expected number of the object's
 generated plans whose choice flips after one more recording of a query
 (`strategies.plan_change_values`: a flip at a parent set is another move overtaking the plan's,
-`strategies.flip_probabilities`). The advice names the lab
+`scores.flip_probabilities`). The advice names the lab
 strategy's best next query and next batch, as the Record queue would lease them, so that the
 Progress page and the queue agree, with their expected plan changes. It stopped early: once a
 parent set's two leading moves are more than one pseudo-count apart, one recording cannot swap
@@ -35,11 +35,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from app.model.active.scores import object_plans
 from app.model.active.strategies import (
     PAPER_BATCH,
     ObjectBelief,
     object_belief,
-    object_plans,
     plan_change_values,
     queue_strategy,
 )
@@ -87,7 +87,7 @@ def posterior_plan_agreement(
     belief: ObjectBelief, chains: NDArray[np.integer], draws: int = AGREEMENT_DRAWS,
 ) -> float:
     """Given one object's belief (`strategies.object_belief`) and its plans (N, N, D + 1), axes
-    goal, start, step (`strategies.object_plans`), return the expected plan agreement A (module
+    goal, start, step (`scores.object_plans`), return the expected plan agreement A (module
     docstring); 1 when no pair is decided."""
     starts, goals = np.nonzero(belief.decided)
     if not starts.size:
@@ -116,7 +116,7 @@ def object_plan_agreement(model: LabModel, object_index: int) -> float:
 
 def changed_plans(model: LabModel, earlier: LabModel, object_index: int) -> tuple[int, int]:
     """How many of the object's decided (start, goal) pairs have a generated plan (the policy
-    order, `strategies.object_plans`) that differs between `earlier` and `model`, and how many
+    order, `scores.object_plans`) that differs between `earlier` and `model`, and how many
     pairs there are."""
     starts, goals = np.nonzero(model.object_policy("learned", object_index).decided)
     now = object_plans(model, object_index)[goals, starts]

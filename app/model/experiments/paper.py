@@ -15,7 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.model.active.entropy import entropies
-from app.model.active.strategies import PAPER_BATCH, object_counts
+from app.model.active.scores import object_counts
+from app.model.active.strategies import PAPER_BATCH
 from app.model.experiments.simulation import (
     PopulationSettings,
     demonstrate,

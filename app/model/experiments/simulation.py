@@ -30,12 +30,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from app.model.active.entropy import entropies
+from app.model.active.scores import object_counts, object_plans
 from app.model.active.stopping import changed_plans, object_plan_agreement
 from app.model.active.strategies import (
     Strategy,
     object_belief,
-    object_counts,
-    object_plans,
     plan_change_ahead_values,
     plan_change_values,
 )
