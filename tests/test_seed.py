@@ -17,11 +17,13 @@ from app.cli import app as cli
 from app.model.graph import GraspGroups, find_grasp_groups, transition_adjacency
 from app.model.taxonomy import (
     CLASS_OF_CODE,
-    INTERMEDIATE_GRASP,
     PAPER_CLASS_PROBABILITIES,
     TransitionClass,
-    every_order_passes,
     feasibility_matrix,
+)
+from app.model.transition_rules import (
+    INTERMEDIATE_GRASP,
+    every_order_passes,
     hand_changes,
     waypoints,
 )

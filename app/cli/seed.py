@@ -19,7 +19,7 @@ def derive(
         "--dir", help="The seed_data directory (default: INHAND_SEED_DIR, else the shipped one).",
         show_default=False)] = None,
 ) -> None:
-    """Rewrite transition_classes.csv from grasps.csv by the rules of app/model/taxonomy.py."""
+    """Rewrite transition_classes.csv from grasps.csv by the rules in model/transition_rules.py."""
     try:
         written = seed_data.derive(directory or get_settings().seed_dir)
     except seed_data.SeedDataError as error:

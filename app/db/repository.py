@@ -34,12 +34,10 @@ from app.model.taxonomy import (
     Grasp,
     GraspObject,
     Movement,
-    ObjectClasses,
     TransitionClass,
-    TransitionRule,
-    object_classes,
     probability_of_code,
 )
+from app.model.transition_rules import ObjectClasses, TransitionRule, object_classes
 from app.seed import CHANGE_SEPARATOR, GRASP_SEPARATOR, MOVEMENT_SEPARATOR
 
 
@@ -169,7 +167,7 @@ def read_object_classes(
     session: Session, catalog: CatalogOrder, *, change: OverrideChange | None = None
 ) -> ObjectClasses:
     """Every object's classes from the derived rows and the overrides, decided by
-    taxonomy.object_classes (per object beats the object rules beats all objects beats
+    transition_rules.object_classes (per object beats the object rules beats all objects beats
     derived); with `change`, as they would be after it (the expert page's preview)."""
     overrides = {(r.scope, r.from_grasp, r.to_grasp): TransitionClass(r.transition_class)
                  for r in session.scalars(select(TransitionOverrideRow))}

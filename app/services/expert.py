@@ -19,8 +19,8 @@ from app.db.tables import (
     TransitionOverrideRow,
 )
 from app.model.active.progress import changed_best_plans, changed_parent_sets, ranked_by_shift
-from app.model.taxonomy import (
-    CLASS_OF_CODE,
+from app.model.taxonomy import CLASS_OF_CODE
+from app.model.transition_rules import (
     INFEASIBLE_GRASP,
     INTERMEDIATE_GRASP,
     OBJECT_OVERRIDE,
@@ -39,7 +39,7 @@ from app.services.transitions import checked_cell, checked_class
 #: Changed parent sets and plans listed in an impact (all are counted).
 IMPACT_LIMIT = 20
 
-#: What each deciding rule means, in the words of app/model/taxonomy.py.
+#: What each deciding rule means, in the words of app/model/transition_rules.py.
 RULE_HELP: dict[str, str] = {
     **{rule.__name__: " ".join((inspect.getdoc(rule) or "").split()) for rule in RULES},
     INTERMEDIATE_GRASP: "Impossible: in every order of doing its movements one after another, "

@@ -34,7 +34,7 @@ UNDO_ACTION = "transition.override.undo"
 
 class TransitionPublic(BaseModel):
     """One ordered pair of distinct grasps for one object: class, p, whether overridden and
-    the rule that decided the class (taxonomy.object_classes)."""
+    the rule that decided the class (transition_rules.object_classes)."""
 
     object: str
     from_grasp: int = Field(serialization_alias="from")
@@ -43,7 +43,7 @@ class TransitionPublic(BaseModel):
     p: float
     overridden: bool
     rule: str = Field(description="the rule or override that decided the class "
-                                  "(app/model/taxonomy.py)")
+                                  "(app/model/transition_rules.py)")
 
 
 class TransitionOverridePublic(BaseModel):

@@ -12,10 +12,7 @@ from app.model.experiments.simulation import PopulationSettings
 from app.model.lab import build_lab_model
 from app.model.learning import count_tensor, observations
 from app.model.planning.kbest import best_sequences
-from app.model.taxonomy import (
-    PAPER_CLASS_PROBABILITIES,
-    feasibility_matrix,
-)
+from app.model.taxonomy import PAPER_CLASS_PROBABILITIES, feasibility_matrix
 from app.seed import load_seed
 
 

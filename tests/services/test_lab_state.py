@@ -43,7 +43,8 @@ def test_the_snapshot_holds_every_stored_input(database_url: str) -> None:
     assert model.success[ball, g13, g14] == 0.0
     complex_cells = model.success[snapshot.class_codes == CLASS_CODES[TransitionClass.COMPLEX]]
     assert set(np.unique(complex_cells)) == {0.3}
-    # A grasp the object rules out makes its transitions impossible (taxonomy.object_classes).
+    # A grasp the object rules out makes its transitions impossible
+    # (transition_rules.object_classes).
     g11 = catalog.index_of_grasp(11, ())
     assert 11 in catalog.objects[pen].infeasible_grasps
     assert snapshot.class_codes[pen, g11, g24] == CLASS_CODES[TransitionClass.IMPOSSIBLE]

@@ -45,7 +45,7 @@ def model_inputs(
     counts: NDArray[np.int64] | None = None,
 ) -> ModelInputs:
     """Given the grasps and objects in array order, the taxonomy.CLASS_CODES (N, N) or
-    (M, N, N) of every transition (`taxonomy.ObjectClasses.codes`) and the hyperparameters,
+    (M, N, N) of every transition (`transition_rules.ObjectClasses.codes`) and the hyperparameters,
     return the model's inputs; h_i is the default prior strength unless given per parent set."""
     feasible = np.array([[g.id not in o.infeasible_grasps for g in grasps] for o in objects],
                         dtype=bool).reshape(len(objects), len(grasps))

@@ -22,7 +22,7 @@ from app.db.repository import (
 from app.model.inference import SuccessInference, inferred_lab_model
 from app.model.lab import LabModel
 from app.model.robot import Execution, robot_lab_model
-from app.model.taxonomy import ObjectClasses
+from app.model.transition_rules import ObjectClasses
 from app.services.lab.catalog import Catalog, load_catalog
 from app.services.lab.inputs import model_inputs
 
