@@ -44,8 +44,10 @@ API_PREFIX = "/api/v1"
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
-    """Build the app for `settings` (default: the environment's); the database is migrated and
-    seeded at start-up."""
+    """Build the app for `settings` (default: the environment's).
+
+    The database is migrated and seeded at start-up.
+    """
     settings = settings or get_settings()
 
     @asynccontextmanager

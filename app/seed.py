@@ -255,8 +255,10 @@ def _validation_message(path: Path, text: str, document: dict[str, object],
 
 
 def read_objects(path: Path, n_grasps: int) -> tuple[GraspObject, ...]:
-    """Given objects.toml, return its [[objects]] in file order (eq. 3); a grasp is impossible
-    on an object when it holds none of its parts (III-A.1, second step)."""
+    """Given objects.toml, return its [[objects]] in file order (eq. 3).
+
+    A grasp is impossible on an object when it holds none of its parts (III-A.1, second step).
+    """
     try:
         text = path.read_text(encoding="utf-8")
         document = tomllib.loads(text)
@@ -335,9 +337,11 @@ def load_seed(directory: Path = SEED_DIR) -> SeedData:
 
 
 def transition_table(grasps: Sequence[Grasp], objects: Sequence[GraspObject]) -> str:
-    """Given the grasps and objects, return the text of transition_classes.csv: every ordered
-    pair's object-independent class, movements, deciding rule and the grasps the hand must pass
-    through, derived by the rules (III-A.1)."""
+    """Given the grasps and objects, return the text of transition_classes.csv.
+
+    Every ordered pair's object-independent class, movements, deciding rule and the grasps the
+    hand must pass through, derived by the rules (III-A.1).
+    """
     buffer = io.StringIO()
     buffer.write(_CLASSES_HEADER)
     writer = csv.writer(buffer, lineterminator="\n")

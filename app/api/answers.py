@@ -32,9 +32,11 @@ def _key(snapshot: LabSnapshot, scope: Scope) -> tuple[int, str, bytes]:
 async def memoised_json(
     cache: LabCache, snapshot: LabSnapshot, request: Request, answer: Callable[[], BaseModel],
 ) -> Response:
-    """The JSON of `answer()` at the snapshot's revision for this request's path and query:
-    the bytes sent before if there are any, else computed in the thread pool (a first answer
-    may build the robot's model) and kept. A failing answer (4xx) is not kept."""
+    """The JSON of `answer()` at the snapshot's revision for this request's path and query.
+
+    The bytes sent before if there are any, else computed in the thread pool (a first answer may
+    build the robot's model) and kept. A failing answer (4xx) is not kept.
+    """
     key = _key(snapshot, request.scope)
     body = cache.answers.get(key)
     if body is None:

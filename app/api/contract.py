@@ -73,8 +73,10 @@ _BODY_MODELS: dict[str, type[BaseModel]] = {}
 
 
 def body_component(model: type[BaseModel]) -> dict[str, str]:
-    """A $ref to the component of `model`, a body FastAPI does not read (the schema then
-    serves the component)."""
+    """A $ref to the component of `model`, a body FastAPI does not read.
+
+    The schema then serves the component.
+    """
     _BODY_MODELS[model.__name__] = model
     return {"$ref": f"{_COMPONENTS}{model.__name__}"}
 
@@ -168,8 +170,10 @@ def _refer_to_shared_types(node: Any) -> None:
 
 
 def shared_components(catalog: Catalog) -> dict[str, dict[str, Any]]:
-    """The schema components of the shared types: the catalog's grasp and object ids and
-    SHARED_ENUMS."""
+    """The schema components of the shared types.
+
+    The catalog's grasp and object ids and SHARED_ENUMS.
+    """
     ids = sorted(g.id for g in catalog.grasps)
     grasp: dict[str, Any] = (
         {"minimum": ids[0], "maximum": ids[-1]} if ids == list(range(ids[0], ids[-1] + 1))
@@ -226,9 +230,11 @@ def document(schema: dict[str, Any], routes: list[RouteContext], *, read_access:
 
 
 def path_methods(app: FastAPI) -> list[PathMethods]:
-    """Each path of the schema with the methods its operations take, in the order paths match:
-    concrete before templated (OpenAPI's rule; `/demonstrations/export.csv` before
-    `/demonstrations/{demonstration_id}`), then as routed."""
+    """Each path of the schema with the methods its operations take, in the order paths match.
+
+    Concrete before templated (OpenAPI's rule; `/demonstrations/export.csv` before
+    `/demonstrations/{demonstration_id}`), then as routed.
+    """
     methods: dict[str, set[str]] = {}
     patterns: dict[str, re.Pattern[str]] = {}
     for route in api_routes(app):
@@ -239,8 +245,10 @@ def path_methods(app: FastAPI) -> list[PathMethods]:
 
 
 def serve_contract(app: FastAPI, *, read_access: str, catalog: Callable[[], Catalog]) -> None:
-    """Make `app` serve its schema with `document`'s additions (built on first request, when
-    the database is migrated and seeded)."""
+    """Make `app` serve its schema with `document`'s additions.
+
+    Built on first request, when the database is migrated and seeded.
+    """
     generate = app.openapi
 
     def openapi() -> dict[str, Any]:

@@ -55,8 +55,11 @@ CacheDep = Annotated[LabCache, Depends(get_cache)]
 
 
 async def get_snapshot(cache: CacheDep) -> LabSnapshot:
-    """The model as of the last committed write: checked on the event loop (microseconds),
-    rebuilt in the thread pool when another writer moved it."""
+    """The model as of the last committed write.
+
+    Checked on the event loop (microseconds), rebuilt in the thread pool when another writer
+    moved it.
+    """
     snapshot = cache.fresh()
     return snapshot if snapshot is not None else await run_in_threadpool(cache.current)
 
@@ -65,8 +68,10 @@ SnapshotDep = Annotated[LabSnapshot, Depends(get_snapshot)]
 
 
 def known_object_filter(snapshot: SnapshotDep, object: ObjectFilter = None) -> str | None:
-    """The `object` query filter of a listing, checked against the catalog: an unknown id is a
-    422 naming the allowed ones, not an empty list."""
+    """The `object` query filter of a listing, checked against the catalog.
+
+    An unknown id is a 422 naming the allowed ones, not an empty list.
+    """
     if object is not None:
         snapshot.catalog.index_of_object(object, ("query", "object"))
     return object
@@ -123,8 +128,10 @@ async def get_identity_or_none(
     settings: SettingsDep, request: Request,
     _declared: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer_token)],
 ) -> Identity | None:
-    """The token's identity if the request carries one (401 if it is bad), else None; only
-    a token needs the database (in the thread pool)."""
+    """The token's identity if the request carries one (401 if it is bad), else None.
+
+    Only a token needs the database (in the thread pool).
+    """
     authorization = request.headers.get("authorization")
     if authorization is None:
         return None
@@ -135,8 +142,11 @@ async def get_identity_or_none(
 async def get_identity(
     identity: Annotated[Identity | None, Depends(get_identity_or_none)],
 ) -> Identity:
-    """Any valid token (401 without one). This and the role checks are async: they never
-    block, and a sync dependency costs a hop to the thread pool and back."""
+    """Any valid token (401 without one).
+
+    This and the role checks are async: they never block, and a sync dependency costs a hop to
+    the thread pool and back.
+    """
     if identity is None:
         missing_token()
     return identity
@@ -200,9 +210,11 @@ async def get_operator_write(
     settings: SettingsDep, request: Request,
     _declared: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer_token)],
 ) -> WriteTransaction:
-    """An operator's (or admin's) write transaction, neither checked nor begun yet: a request
-    without a token is refused here (401, no database), the token itself is checked when the
-    route runs the transaction."""
+    """An operator's (or admin's) write transaction, neither checked nor begun yet.
+
+    A request without a token is refused here (401, no database), the token itself is checked
+    when the route runs the transaction.
+    """
     authorization = request.headers.get("authorization")
     if authorization is None:
         missing_token()

@@ -87,8 +87,11 @@ def _service_error(_request: Request, error: Exception) -> JSONResponse:
 
 
 def _invalid_request(_request: Request, error: Exception) -> JSONResponse:
-    """FastAPI's 422 without echoing the input back (it may not even be encodable, e.g. a lone
-    surrogate, and it may be large): where the problem is and what is allowed."""
+    """FastAPI's 422 without echoing the input back.
+
+    It may not even be encodable, e.g. a lone surrogate, and it may be large. where the problem
+    is and what is allowed.
+    """
     assert isinstance(error, RequestValidationError)
     return JSONResponse(status_code=422, content=error_body(
         (e.get("loc", ()), str(e.get("msg", "")), str(e.get("type", "")))

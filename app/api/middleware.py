@@ -30,8 +30,10 @@ class _TooLarge(Exception):
 
 
 class BodySizeLimit:
-    """Answer 413 to a request whose body is larger than `max_bytes`, declared or streamed;
-    paths starting with a prefix of `larger` have that prefix's limit instead."""
+    """Answer 413 to a request whose body is larger than `max_bytes`, declared or streamed.
+
+    Paths starting with a prefix of `larger` have that prefix's limit instead.
+    """
 
     def __init__(self, app: ASGIApp, *, max_bytes: int,
                  larger: Mapping[str, int] | None = None) -> None:

@@ -204,8 +204,10 @@ class ClaimCreate(_Strict):
 
 
 class SkipCreate(_Strict):
-    """Why a query was not recorded: start != goal (422 otherwise); a subject unless the
-    reason is other, and then notes saying what."""
+    """Why a query was not recorded: start != goal (422 otherwise).
+
+    A subject unless the reason is other, and then notes saying what.
+    """
 
     model_config = ConfigDict(json_schema_extra={
         "if": {"properties": {"reason": {"const": "other"}}},
@@ -256,8 +258,10 @@ class SpeedCommand(_Strict):
 
 
 class ExecutionCreate(_Strict):
-    """One attempt of the robot at a transition: from != to (422 otherwise: a hold never
-    fails)."""
+    """One attempt of the robot at a transition.
+
+    From != to (422 otherwise: a hold never fails).
+    """
 
     object: ObjectId = Field(examples=["ball"])
     from_grasp: GraspId = Field(validation_alias="from", examples=[24])

@@ -1,5 +1,8 @@
-"""JSON bodies with a key given twice are refused: which value was meant is ambiguous; bodies
-that are not UTF-8 are a 422 like any other malformed JSON."""
+"""JSON bodies with a key given twice are refused.
+
+Which value was meant is ambiguous; bodies that are not UTF-8 are a 422 like any other malformed
+JSON.
+"""
 
 from __future__ import annotations
 

@@ -15,9 +15,12 @@ SQLITE_BUSY_TIMEOUT_MS = 15000
 
 
 def _configure_sqlite(dbapi_connection, _record) -> None:  # type: ignore[no-untyped-def]
-    """WAL lets readers run beside the single writer; foreign keys are off by default.
-    pysqlite's own transaction handling is switched off so that `_begin_sqlite` makes every
-    SQLAlchemy transaction a real one: reads included, hence a consistent snapshot."""
+    """WAL lets readers run beside the single writer.
+
+    Foreign keys are off by default. pysqlite's own transaction handling is switched off so that
+    `_begin_sqlite` makes every SQLAlchemy transaction a real one: reads included, hence a
+    consistent snapshot.
+    """
     dbapi_connection.isolation_level = None
     cursor = dbapi_connection.cursor()
     cursor.execute("PRAGMA journal_mode=WAL")
@@ -28,8 +31,11 @@ def _configure_sqlite(dbapi_connection, _record) -> None:  # type: ignore[no-unt
 
 
 def _begin_sqlite(connection) -> None:  # type: ignore[no-untyped-def]
-    """BEGIN, or BEGIN IMMEDIATE for writers: they take the write lock (waiting up to the busy
-    timeout) before reading, so a read-then-write never fails on a stale snapshot."""
+    """BEGIN, or BEGIN IMMEDIATE for writers.
+
+    They take the write lock (waiting up to the busy timeout) before reading, so a
+    read-then-write never fails on a stale snapshot.
+    """
     mode = connection.get_execution_options().get("sqlite_begin", "")
     connection.exec_driver_sql(f"BEGIN {mode}".strip())
 
@@ -60,10 +66,13 @@ def _session_factory(url: str) -> sessionmaker[Session]:
 
 @lru_cache(maxsize=8)
 def _writer_lock(url: str) -> threading.Lock:
-    """Orders this process's writers to one database: commits, and the cache updates that
-    follow them, then happen in revision order, and threads queue here rather than on the
-    database's own lock (where SQLite would give up after its busy timeout). A plain Lock:
-    FastAPI may finish a request's session in another thread than the one that opened it."""
+    """Orders this process's writers to one database.
+
+    Commits, and the cache updates that follow them, then happen in revision order, and threads
+    queue here rather than on the database's own lock (where SQLite would give up after its busy
+    timeout). A plain Lock: FastAPI may finish a request's session in another thread than the
+    one that opened it.
+    """
     return threading.Lock()
 
 
@@ -105,8 +114,10 @@ def _session(url: str, options: dict[str, str]) -> Iterator[Session]:
 
 
 def on_commit(session: Session, callback: Callable[[], None]) -> None:
-    """Run `callback` once the session's transaction has committed (never on rollback): how
-    in-process caches learn about a write without ever seeing uncommitted state."""
+    """Run `callback` once the session's transaction has committed (never on rollback).
+
+    How in-process caches learn about a write without ever seeing uncommitted state.
+    """
     session.info.setdefault("after_commit", []).append(callback)
 
 

@@ -19,8 +19,10 @@ Result = TypeVar("Result")
 
 
 class HeldConnection:
-    """A DB-API connection of one engine in autocommit mode, opened on first use; one
-    statement at a time (a lock: its users' statements take microseconds)."""
+    """A DB-API connection of one engine in autocommit mode, opened on first use.
+
+    One statement at a time (a lock: its users' statements take microseconds).
+    """
 
     def __init__(self, engine: Engine) -> None:
         self._engine = engine
@@ -33,8 +35,11 @@ class HeldConnection:
         self.opened = 0
 
     def run(self, read: Callable[[Any], Result]) -> Result:
-        """`read(cursor)` on the held connection; on a driver error the connection is replaced
-        and `read` runs once more (a second failure is the caller's)."""
+        """`read(cursor)` on the held connection.
+
+        On a driver error the connection is replaced and `read` runs once more (a second
+        failure is the caller's).
+        """
         with self._lock:
             try:
                 return self._run(read)

@@ -80,8 +80,10 @@ class InfeasibleGraspRow(Base):
 
 
 class ObjectPartRow(Base):
-    """A grasp that holds a part of an object (seed_data/objects.toml); a transition between
-    grasps that hold no part in common is impossible for the object."""
+    """A grasp that holds a part of an object (seed_data/objects.toml).
+
+    A transition between grasps that hold no part in common is impossible for the object.
+    """
 
     __tablename__ = "object_parts"
 
@@ -212,8 +214,10 @@ class DemonstrationRow(Base):
 
 
 class QuerySkipRow(Base):
-    """A query (parent set) the operator skipped for a subject, and why: a skip "could not do
-    it" by several subjects is evidence that the transition is hard."""
+    """A query (parent set) the operator skipped for a subject, and why.
+
+    A skip "could not do it" by several subjects is evidence that the transition is hard.
+    """
 
     __tablename__ = "query_skips"
 

@@ -1,7 +1,9 @@
-"""An API token's row by its hash. Every authenticated request makes this one SELECT, so it
-runs on a connection held for it (`db.held_connection`), outside any transaction: one round
-trip, where a pooled connection cost a checkout and its pre-ping, and on PostgreSQL a BEGIN
-and a ROLLBACK too."""
+"""An API token's row by its hash.
+
+Every authenticated request makes this one SELECT, so it runs on a connection held for it
+(`db.held_connection`), outside any transaction: one round trip, where a pooled connection cost a
+checkout and its pre-ping, and on PostgreSQL a BEGIN and a ROLLBACK too.
+"""
 
 from __future__ import annotations
 
@@ -34,9 +36,11 @@ def _held(engine: Engine) -> HeldConnection:
 
 
 def find_token(engine: Engine, token_hash: str) -> StoredToken | None:
-    """The token stored with this hash, revoked or not; None if there is none. One statement
-    in autocommit mode, consistent by itself: it sees every revocation committed before it
-    began."""
+    """The token stored with this hash, revoked or not; None if there is none.
+
+    One statement in autocommit mode, consistent by itself: it sees every revocation committed
+    before it began.
+    """
     query = _SELECT.format("?" if engine.dialect.name == "sqlite" else "%s")
     held = _held(engine)
     with driver_errors(engine.dialect, lambda _error: held.close()):

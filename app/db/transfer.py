@@ -1,5 +1,7 @@
-"""Moving a lab between databases: a consistent SQLite file backup, and a dump of every table
-as JSON lines that loads into any empty migrated database (SQLite or PostgreSQL).
+"""Moving a lab between databases.
+
+A consistent SQLite file backup, and a dump of every table as JSON lines that loads into any empty
+migrated database (SQLite or PostgreSQL).
 
 Dump format `inhand-dump`, version 1, one JSON object per line:
   {"format": "inhand-dump", "version": 1, "alembic_revision": ..., "tables": [...]}
@@ -75,8 +77,11 @@ def check_new_file(target: Path) -> None:
 
 
 def backup_sqlite(database_url: str, target: Path) -> BackupResult:
-    """Copy a live SQLite database to `target` with SQLite's online backup API: one consistent
-    state, however many writers are at work; the copy is a single self-contained file."""
+    """Copy a live SQLite database to `target` with SQLite's online backup API.
+
+    One consistent state, however many writers are at work; the copy is a single self-contained
+    file.
+    """
     source = sqlite_path(database_url)
     if not source.is_file():
         raise InvalidInput(f"no SQLite database at {source}", ("database_url",))
@@ -159,8 +164,11 @@ def _head(database_url: str) -> str:
 
 
 def dump(database_url: str, out: IO[str]) -> TransferResult:
-    """Write the lab at `database_url` to `out` as JSON lines; return what was written. The
-    database must be at this version's schema (its tables are the ones dumped)."""
+    """Write the lab at `database_url` to `out` as JSON lines.
+
+    Return what was written. The database must be at this version's schema (its tables are the
+    ones dumped).
+    """
     first = last = ""
     with session_scope(database_url, snapshot=True) as session:
         revision, head = _revision(session.connection()), _head(database_url)

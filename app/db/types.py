@@ -9,9 +9,12 @@ from sqlalchemy.types import TypeDecorator
 
 
 class UtcDateTime(TypeDecorator[datetime]):
-    """An aware datetime stored in UTC. PostgreSQL keeps the offset itself; SQLite stores the
-    UTC wall time and hands it back naive, so a value read there is marked UTC again (else the
-    API would return timestamps without an offset, which are not RFC 3339 date-times)."""
+    """An aware datetime stored in UTC.
+
+    PostgreSQL keeps the offset itself; SQLite stores the UTC wall time and hands it back naive,
+    so a value read there is marked UTC again (else the API would return timestamps without an
+    offset, which are not RFC 3339 date-times).
+    """
 
     impl = DateTime(timezone=True)
     cache_ok = True

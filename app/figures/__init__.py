@@ -1,6 +1,8 @@
-"""PNG figures drawn with matplotlib's object API (no pyplot state, safe in any thread): the
-Progress page's figures (paper Figs. 6 and 8) and the experiments' (learning curves, the ball
-experiment's Figs. 8 and 9)."""
+"""PNG figures drawn with matplotlib's object API (no pyplot state, safe in any thread).
+
+The Progress page's figures (paper Figs. 6 and 8) and the experiments' (learning curves, the ball
+experiment's Figs. 8 and 9).
+"""
 
 from __future__ import annotations
 

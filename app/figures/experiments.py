@@ -73,8 +73,10 @@ def draw_entropy_changes(document: dict[str, Any], path: Path) -> None:
 
 
 def draw_plan_changes(document: dict[str, Any], path: Path, limit: int = 8) -> None:
-    """Fig. 9: best sequences before and after learning, for the plans that changed (largest
-    change of probability first)."""
+    """Fig. 9: best sequences before and after learning, for the plans that changed.
+
+    Largest change of probability first.
+    """
     changes = document["plan_changes"]
     shown = sorted(changes, key=lambda c: -abs(c["after"]["policy_probability"]
                                               - c["before"]["policy_probability"]))[:limit]

@@ -1,5 +1,8 @@
-"""The Progress page's figures from the API's answers: the entropy histograms of Fig. 8
-(GET /progress/entropy) and the Grasp Transition Graph of Fig. 6 (GET /graph)."""
+"""The Progress page's figures from the API's answers.
+
+The entropy histograms of Fig. 8 (GET /progress/entropy) and the Grasp Transition Graph of Fig. 6
+(GET /graph).
+"""
 
 from __future__ import annotations
 

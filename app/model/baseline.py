@@ -73,11 +73,13 @@ def generated_chain(
     weights: NDArray[np.floating], success: NDArray[np.floating], start: int, goal: int,
     horizon: int, tie: float = 1e-9,
 ) -> tuple[int, ...] | None:
-    """The paper's generation (II-D) step by step over the moves with P > 0: the most probable
-    next grasp not yet in the chain from which some chain of moves with W > 0 through new
-    grasps reaches the goal in the moves left; ties to the higher P of the move times the best
-    success of such a rest, then to the higher W of the move times the best W-product of such a
-    rest, then to the lower grasp. None when the goal is out of reach."""
+    """The paper's generation (II-D) step by step over the moves with P > 0.
+
+    The most probable next grasp not yet in the chain from which some chain of moves with W > 0
+    through new grasps reaches the goal in the moves left; ties to the higher P of the move
+    times the best success of such a rest, then to the higher W of the move times the best
+    W-product of such a rest, then to the lower grasp. None when the goal is out of reach.
+    """
     weights = np.where(np.asarray(success) > 0, weights, 0.0)
     n_grasps = weights.shape[0]
     chain: tuple[int, ...] = (start,)
@@ -119,8 +121,11 @@ def choice_score(weights: NDArray[np.floating], chain: tuple[int, ...]) -> float
 def positive_chains(
     weights: NDArray[np.floating], start: int, goal: int, max_moves: int
 ) -> list[tuple[int, ...]]:
-    """Every simple chain start -> ... -> goal of 1..max_moves moves with W > 0 at each step
-    (depth-first: the same set as filtering `chains`, affordable at N = 33)."""
+    """Every simple chain start -> ...
+
+    -> goal of 1..max_moves moves with W > 0 at each step (depth-first: the same set as
+    filtering `chains`, affordable at N = 33).
+    """
     found: list[tuple[int, ...]] = []
     moves = [np.flatnonzero(row > 0).tolist() for row in np.asarray(weights)]
 
@@ -167,8 +172,11 @@ def ordered_chains(
 
 
 def _ranked(found: list[tuple[int, ...]], keys: list) -> list[tuple[int, ...]]:
-    """Chains by the first key, higher first; values within a relative 1e-9 of the first of
-    their run are tied and ordered by the next key; the last ties lexicographically."""
+    """Chains by the first key, higher first.
+
+    Values within a relative 1e-9 of the first of their run are tied and ordered by the next
+    key; the last ties lexicographically.
+    """
     if not keys:
         return sorted(found)
     ordered = sorted(found, key=keys[0], reverse=True)

@@ -27,8 +27,10 @@ from app.model.taxonomy import TransitionClass, grasp_id, grasp_index
 
 @dataclass(frozen=True)
 class GraspGroups:
-    """Hub grasp ids (groupA) and the other groups of grasp ids (Fig. 6), each sorted; groups
-    ordered by size, largest first, then by lowest id."""
+    """Hub grasp ids (groupA) and the other groups of grasp ids (Fig. 6), each sorted.
+
+    Groups ordered by size, largest first, then by lowest id.
+    """
 
     hubs: tuple[int, ...]
     groups: tuple[tuple[int, ...], ...]

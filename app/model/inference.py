@@ -1,5 +1,7 @@
-"""Success probabilities inferred from demonstrations: the p for which q ~ Q*(p) explains them
-(paper V: "indirect techniques to infer state transition probabilities from the human policy").
+"""Success probabilities inferred from demonstrations.
+
+The p for which q ~ Q*(p) explains them (paper V: "indirect techniques to infer state transition
+probabilities from the human policy").
 
 Model. Humans choose by the policy the optimal action values give (eqs. 13-16):
 
@@ -96,9 +98,12 @@ _BLOCK_ELEMENTS = 1 << 20
 
 @dataclass(frozen=True, slots=True)
 class BestChains:
-    """V_r and its argmax for r = 1..steps: value (M, N, N), axes object, state, goal, and moves
-    (steps, M, N, N): moves[r - 1, m, i, f] is the first grasp of a best chain of at most r moves
-    from i to f (i itself when a shorter chain is as good: the hold)."""
+    """V_r and its argmax for r = 1..steps.
+
+    Value (M, N, N), axes object, state, goal, and moves (steps, M, N, N): moves[r - 1, m, i, f]
+    is the first grasp of a best chain of at most r moves from i to f (i itself when a shorter
+    chain is as good: the hold).
+    """
 
     value: NDArray[np.float64]
     moves: NDArray[np.int64]
@@ -167,12 +172,14 @@ def choice_weights(
 
 @dataclass(frozen=True, slots=True)
 class SuccessPrior:
-    """The prior of every free p_ij, as a density of theta = logit p: with probability
-    1 - doubt the expert is right, Beta(s P, s (1 - P)); with probability doubt the class may be
-    wrong, Beta(w P, w (1 - P)) with w = WEAK_STRENGTH; where P = 0 (a move the expert calls
-    impossible that subjects made) the class says nothing, Beta(1, 1). Both components peak at
-    P, so without demonstrations the MAP is the expert's P. doubt = 0 is the robot's prior
-    (`robot.success_posterior`)."""
+    """The prior of every free p_ij, as a density of theta = logit p.
+
+    With probability 1 - doubt the expert is right, Beta(s P, s (1 - P)); with probability doubt
+    the class may be wrong, Beta(w P, w (1 - P)) with w = WEAK_STRENGTH; where P = 0 (a move the
+    expert calls impossible that subjects made) the class says nothing, Beta(1, 1). Both
+    components peak at P, so without demonstrations the MAP is the expert's P. doubt = 0 is the
+    robot's prior (`robot.success_posterior`).
+    """
 
     strength: float = DEFAULT_INFERENCE_PRIOR_STRENGTH
     doubt: float = DEFAULT_EXPERT_DOUBT
@@ -220,8 +227,10 @@ def _log_beta(alpha: NDArray[np.float64], beta: NDArray[np.float64]) -> NDArray[
 
 @dataclass(frozen=True, slots=True)
 class DemonstrationData:
-    """What the inference reads of the demonstrations of every object: counts N (M, N, N, N)
-    and starts S (M, N, N) (`start_counts`)."""
+    """What the inference reads of the demonstrations of every object.
+
+    Counts N (M, N, N, N) and starts S (M, N, N) (`start_counts`).
+    """
 
     counts: NDArray[np.float64]
     starts: NDArray[np.float64]
@@ -345,8 +354,10 @@ def _sigmoid(theta: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 def free_cells(expert: NDArray[np.floating], counts: NDArray[np.integer]) -> NDArray[np.bool_]:
-    """(M, N, N) bool: the transitions the inference estimates: the expert's P > 0 or a move some
-    demonstration made (never a hold)."""
+    """(M, N, N) bool: the transitions the inference estimates.
+
+    The expert's P > 0 or a move some demonstration made (never a hold).
+    """
     made = np.asarray(counts).sum(axis=2) > 0
     free = (np.asarray(expert) > 0) | made
     n = free.shape[1]
@@ -455,9 +466,11 @@ def _laplace_sd(
     found: _Evaluation, free: NDArray[np.bool_], expert: NDArray[np.float64],
     data: DemonstrationData, prior: SuccessPrior,
 ) -> NDArray[np.float64]:
-    """The Laplace standard deviation of logit p (M, N, N): the root of the diagonal of the
-    inverse of (Gauss-Newton information of the counts + s p (1 - p)) per object (module
-    docstring)."""
+    """The Laplace standard deviation of logit p (M, N, N).
+
+    The root of the diagonal of the inverse of (Gauss-Newton information of the counts + s p (1
+    - p)) per object (module docstring).
+    """
     n_objects, n, _ = free.shape
     sd = np.zeros(free.shape)
     for m in range(n_objects):

@@ -136,11 +136,13 @@ class LabModel:
         learned_rows: dict[SliceKey, SliceRows] | None = None,
         object_cache: dict[tuple[int, Hashable], object] | None = None,
     ) -> None:
-        """Set every attribute (the one place that does). prior_cache, prior_tables and
-        prior_rows are shared with the models derived from this one (the prior does not change);
-        learned_tables and learned_rows are those of learned slices this model shares with the
-        one it was derived from, and object_cache its `derived` values of objects the derivation
-        did not touch."""
+        """Set every attribute (the one place that does).
+
+        prior_cache, prior_tables and prior_rows are shared with the models derived from
+        this one (the prior does not change); learned_tables and learned_rows are those of
+        learned slices this model shares with the one it was derived from, and object_cache
+        its `derived` values of objects the derivation did not touch.
+        """
         self.success, self.horizon, self.continuation = success, horizon, continuation
         self.prior_status, self.prior_strength, self.prior_plans = (
             prior_status, prior_strength, prior_plans)
@@ -245,9 +247,11 @@ class LabModel:
         self, name: PolicyName, object_index: int, start: int, goal: int, k: int = 1,
         order: PlanOrder = "policy",
     ) -> list[PlannedSequence]:
-        """The first k chains start -> goal under the policy in `order`
-        (`planning.best_sequences`): the first looked up in the PlanTable, the others found by
-        its bounded search on the slice's kept rows."""
+        """The first k chains start -> goal under the policy in `order` (`planning.best_sequences`).
+
+        The first looked up in the PlanTable, the others found by its bounded search on the
+        slice's kept rows.
+        """
         table, index = self.plan_table(name, order, object_index, goal)
         if k == 1 and start != goal:
             found = table.best(index, start)
@@ -460,8 +464,10 @@ def _update_learned(
     learned_slices: dict[SliceKey, Policy],
     learned_plans: dict[SliceKey, PlanTable],
 ) -> None:
-    """Recompute the posterior (eq. 17) and the PlanTable of the given slices, in place: the
-    posterior of all of them as one stack, as their PlanTables."""
+    """Recompute the posterior (eq. 17) and the PlanTable of the given slices, in place.
+
+    The posterior of all of them as one stack, as their PlanTables.
+    """
     n = model.n_grasps
     live = []
     for key in keys:

@@ -83,8 +83,10 @@ def count_tensor(
 def novel_observations(
     success: NDArray[np.floating], object_index: int, observed: Iterable[Observation]
 ) -> list[Observation]:
-    """Return the observations whose transition the expert model gives p = 0 for this object
-    (an impossible class, or a grasp ruled out for the object): accepted, but worth flagging."""
+    """Return the observations whose transition the expert model gives p = 0 for this object.
+
+    An impossible class, or a grasp ruled out for the object. accepted, but worth flagging.
+    """
     return [o for o in observed if success[object_index, o.state, o.action] <= 0.0]
 
 

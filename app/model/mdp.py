@@ -43,8 +43,10 @@ def success_tensor(
 
 
 def reach_values(success: NDArray[np.floating], steps: int) -> NDArray[np.float64]:
-    """Given P, return V_steps[m, j, f]: the best probability of holding goal f after `steps`
-    transitions from grasp j (eqs. 12-13 maximised over chains; holds fill shorter chains).
+    """Given P, return V_steps[m, j, f].
+
+    The best probability of holding goal f after `steps` transitions from grasp j (eqs. 12-13
+    maximised over chains; holds fill shorter chains).
 
     success : (M, N, N) float, axes object, from, to, with P[m, i, i] = 1.
     Returns (M, N, N) float64, axes object, state, goal.

@@ -143,8 +143,11 @@ class Grasp:
 
     @property
     def thumb_state(self) -> str:
-        """The thumb's posture on the object: abducted, adducted, or "off" when it does not
-        touch it (15 Fixed Hook, 23 Adduction Grip)."""
+        """The thumb's posture on the object.
+
+        Abducted, adducted, or "off" when it does not touch it (15 Fixed Hook, 23 Adduction
+        Grip).
+        """
         return self.thumb if self.thumb_contact else "off"
 
 
@@ -162,8 +165,10 @@ class ObjectPart:
 
 @dataclass(frozen=True)
 class GraspObject:
-    """A prototype object o_m (eq. 3) with the grasps impossible on it (III-A.1) and its
-    parts; an object without parts is held as one piece."""
+    """A prototype object o_m (eq. 3) with the grasps impossible on it (III-A.1) and its parts.
+
+    An object without parts is held as one piece.
+    """
 
     id: str
     name: str

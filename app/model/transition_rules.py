@@ -268,9 +268,12 @@ def unstable_thumb(
 def thumb_lets_go(
     source: Grasp, target: Grasp, movements: tuple[Movement, ...]
 ) -> TransitionClass | None:
-    """Complex: the thumb lets go of the object and no palm holds it (to 23 Adduction Grip, 15
-    Fixed Hook): for a moment only the fingers' sides or hooks hold it, unstable (III-A.1).
-    Placing the thumb (from 23 or 15) only adds a hold, and is not complex on that account."""
+    """Complex: the thumb lets go of the object and no palm holds it.
+
+    To 23 Adduction Grip, 15 Fixed Hook. for a moment only the fingers' sides or hooks hold it,
+    unstable (III-A.1). Placing the thumb (from 23 or 15) only adds a hold, and is not complex
+    on that account.
+    """
     if source.thumb_contact and not target.thumb_contact and not target.palm_contact:
         return TransitionClass.COMPLEX
     return None
@@ -294,9 +297,12 @@ def palm_to_finger_translation(
 def flat_on_palm(
     source: Grasp, target: Grasp, movements: tuple[Movement, ...]
 ) -> TransitionClass | None:
-    """Complex: a flat object comes onto the flat palm or leaves it (30 Palmar); for a moment
-    it lies on that one plane surface of the hand, unstable (III-A.1's complex clause). A
-    rounded object rolling between the cupped palm and the fingers stays held by them."""
+    """Complex: a flat object comes onto the flat palm or leaves it (30 Palmar).
+
+    For a moment it lies on that one plane surface of the hand, unstable (III-A.1's complex
+    clause). A rounded object rolling between the cupped palm and the fingers stays held by
+    them.
+    """
     if source.palm_contact == target.palm_contact:
         return None
     in_palm = source if source.palm_contact else target

@@ -62,8 +62,10 @@ def hash_token(token: str) -> str:
 def create_token(
     session: Session, *, name: str, role: str, identity: Identity | None = None
 ) -> TokenCreated:
-    """Make a token and log the write (made by `identity`, None outside the API); the answer
-    holds the token itself, shown this once and never stored."""
+    """Make a token and log the write (made by `identity`, None outside the API).
+
+    The answer holds the token itself, shown this once and never stored.
+    """
     if role not in ROLES:
         raise InvalidInput(f"unknown role {role!r}; allowed: {', '.join(ROLES)}", ("body", "role"))
     name = clean_text(name, "name", limit=MAX_NAME_LENGTH, required=True)

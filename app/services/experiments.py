@@ -1,6 +1,8 @@
-"""The learning-science experiments on the seed lab, with grasp ids: the active-learning loop
-against simulated subjects (`model.experiments.simulation`) and the paper's ball experiment (IV,
-`model.experiments.paper`), each with the JSON document the CLI writes."""
+"""The learning-science experiments on the seed lab, with grasp ids.
+
+The active-learning loop against simulated subjects (`model.experiments.simulation`) and the paper's
+ball experiment (IV, `model.experiments.paper`), each with the JSON document the CLI writes.
+"""
 
 from __future__ import annotations
 
@@ -161,8 +163,10 @@ def curve_table(curves: LearningCurves) -> dict[str, Any]:
 
 
 def _paired(values: np.ndarray, reference: np.ndarray) -> tuple[float, float]:
-    """Mean and standard error of per-seed differences (the same populations face every
-    strategy)."""
+    """Mean and standard error of per-seed differences.
+
+    The same populations face every strategy.
+    """
     difference = values - reference
     se = float(difference.std(ddof=1) / np.sqrt(len(difference))) if len(difference) > 1 else 0.0
     return float(difference.mean()), se
@@ -172,10 +176,12 @@ def stopping_rule(
     curves: LearningCurves, strategy_index: int, threshold: float,
     measure: str = "best_plan_change", window: int = 0,
 ) -> dict[str, float | None]:
-    """Where a stopping rule first fires, per seed, and what stopping there costs: mean
-    recordings at the stop, recordings saved against the budget, and plan agreement / regret at
-    the stop minus at the budget. The rule: the measure (a curve of `curves`) is below the
-    threshold at every checkpoint of the last `window` recordings (0: at this one)."""
+    """Where a stopping rule first fires, per seed, and what stopping there costs.
+
+    Mean recordings at the stop, recordings saved against the budget, and plan agreement /
+    regret at the stop minus at the budget. The rule: the measure (a curve of `curves`) is below
+    the threshold at every checkpoint of the last `window` recordings (0: at this one).
+    """
     budget = int(curves.demonstrations[-1])
     x = curves.demonstrations
     stops, agreement, regret = [], [], []
@@ -279,8 +285,11 @@ def curve_summary(curves: LearningCurves, stop_threshold: float) -> dict[str, An
 
 @dataclass(frozen=True, slots=True)
 class InferenceSettings:
-    """One `inhand experiment inference` run: object, checkpoints, subjects, populations, the
-    hidden p_true's distance from the expert and the inference's prior."""
+    """One `inhand experiment inference` run.
+
+    Object, checkpoints, subjects, populations, the hidden p_true's distance from the expert and
+    the inference's prior.
+    """
 
     object: str = "ball"
     recordings: tuple[int, ...] = (0, 100, 300, 1000)

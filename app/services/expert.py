@@ -111,8 +111,10 @@ class ExpertMatrixPublic(BaseModel):
 
 
 class PolicyChangePublic(BaseModel):
-    """A parent set whose distribution over moves would change: the largest change of any q
-    and the most probable move before and after (None: no move)."""
+    """A parent set whose distribution over moves would change.
+
+    The largest change of any q and the most probable move before and after (None: no move).
+    """
 
     state: int
     goal: int
@@ -131,9 +133,11 @@ class PlanDifferencePublic(BaseModel):
 
 
 class OverrideImpactPublic(BaseModel):
-    """What setting (or undoing) an override would do to one object, before it is stored: the
-    cell's class, rule and p before and after, and the learned policy's parent sets and
-    generated plans that change (the first IMPACT_LIMIT of each, largest change first)."""
+    """What setting (or undoing) an override would do to one object, before it is stored.
+
+    The cell's class, rule and p before and after, and the learned policy's parent sets and
+    generated plans that change (the first IMPACT_LIMIT of each, largest change first).
+    """
 
     object: str
     from_grasp: FromGrasp

@@ -34,8 +34,10 @@ ExportedObjectPublic = create_model(
 
 
 class PolicyRowPublic(BaseModel):
-    """One action of one non-terminal parent set: its probability under each policy and its
-    count of demonstrations."""
+    """One action of one non-terminal parent set.
+
+    Its probability under each policy and its count of demonstrations.
+    """
 
     object: str
     state: int
@@ -123,9 +125,12 @@ def _policy_columns(
 def _transition_rows(
     snapshot: LabSnapshot, name: str, derived: LabModel | None = None
 ) -> list[dict[str, object]]:
-    """p of every possible transition; with a derived model its p, beside the expert's and
-    what it was learned from: the robot's executions, or (inferred) the 95 % interval and
-    whether the demonstrations disagree with the expert."""
+    """p of every possible transition.
+
+    With a derived model its p, beside the expert's and what it was learned from: the robot's
+    executions, or (inferred) the 95 % interval and whether the demonstrations disagree with the
+    expert.
+    """
     model = derived or snapshot.model
     success = model.success.copy()
     n_grasps = success.shape[1]
@@ -153,9 +158,11 @@ def _transition_rows(
 
 
 def export_json(snapshot: LabSnapshot, policy: str = "learned") -> bytes:
-    """The `inhand-policy` JSON document, version 1; each policy row's `q` is the selected
-    policy's (`q_initial`, `q_learned` or, for `robot` and `inferred`, `q_robot` and
-    `q_inferred`, then also a column)."""
+    """The `inhand-policy` JSON document, version 1.
+
+    Each policy row's `q` is the selected policy's (`q_initial`, `q_learned` or, for `robot` and
+    `inferred`, `q_robot` and `q_inferred`, then also a column).
+    """
     name = check_policy(policy)
     derived = _derived_model(snapshot, name)
     columns = _policy_columns(snapshot, derived, SELECTED_COLUMN[name])
@@ -180,8 +187,10 @@ def export_json(snapshot: LabSnapshot, policy: str = "learned") -> bytes:
 
 
 def export_csv(snapshot: LabSnapshot, policy: str = "learned") -> bytes:
-    """The policy rows as CSV with header object,state,goal,action,q_initial,count,q_learned
-    (and q_robot or q_inferred last for those policies)."""
+    """The policy rows as CSV with header object,state,goal,action,q_initial,count,q_learned.
+
+    And q_robot or q_inferred last for those policies.
+    """
     name = check_policy(policy)
     derived = _derived_model(snapshot, name)
     header = CSV_HEADER if derived is None else (*CSV_HEADER, SELECTED_COLUMN[name])
@@ -194,9 +203,12 @@ def export_csv(snapshot: LabSnapshot, policy: str = "learned") -> bytes:
 
 
 def export_npz(snapshot: LabSnapshot, policy: str = "learned") -> bytes:
-    """The dense arrays (axes documented in README), compressed; for the robot and inferred
-    policies also success_X and q_X of their model (X the policy), and for inferred the
-    standard deviation of logit p (success_inferred_logit_sd, 0 where p is not inferred)."""
+    """The dense arrays (axes documented in README), compressed.
+
+    For the robot and inferred policies also success_X and q_X of their model (X the policy),
+    and for inferred the standard deviation of logit p (success_inferred_logit_sd, 0 where p is
+    not inferred).
+    """
     name = check_policy(policy)
     derived = _derived_model(snapshot, name)
     model = snapshot.model

@@ -35,8 +35,10 @@ class GraphEdgePublic(BaseModel):
 
 
 class TransitionGraphPublic(BaseModel):
-    """The Grasp Transition Graph of Fig. 6 (object independent) or of one object; the hubs
-    (groupA) are group 'A' when there are any, the other groups follow as 'B', 'C', ..."""
+    """The Grasp Transition Graph of Fig. 6 (object independent) or of one object.
+
+    The hubs (groupA) are group 'A' when there are any, the other groups follow as 'B', 'C', ...
+    """
 
     object: str | None
     hubs: list[int] = Field(description="groupA of the paper: grasps linked to every group")
@@ -86,9 +88,11 @@ def transition_graph(
 
 
 def _grasp_groups(catalog: Catalog, adjacency: np.ndarray) -> GraspGroups:
-    """The hubs and groups in grasp ids. Grasps without any transition (ruled out for the
-    object) belong to none: the finder runs on the others (its ids are 1-based positions among
-    them)."""
+    """The hubs and groups in grasp ids.
+
+    Grasps without any transition (ruled out for the object) belong to none: the finder runs on
+    the others (its ids are 1-based positions among them).
+    """
     kept = np.flatnonzero(adjacency.any(axis=1))
     found = find_grasp_groups(adjacency[np.ix_(kept, kept)])
     ids = [catalog.grasps[i].id for i in kept]

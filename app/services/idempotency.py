@@ -26,8 +26,11 @@ def request_hash(body: object) -> str:
 
 
 def reserve(session: Session, key: str, digest: str) -> IdempotencyKeyRow | None:
-    """Return the stored answer for `key` if there is one; else reserve the key in this
-    transaction (a concurrent request with the same key waits for it, then replays)."""
+    """Return the stored answer for `key` if there is one.
+
+    Else reserve the key in this transaction (a concurrent request with the same key waits for
+    it, then replays).
+    """
     if len(key) > MAX_KEY_LENGTH or not re.match(KEY_PATTERN, key):
         raise InvalidInput(f"Idempotency-Key must be 1 to {MAX_KEY_LENGTH} printable characters",
                            ("header", "idempotency-key"))

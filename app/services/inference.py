@@ -1,6 +1,8 @@
-"""Success probabilities inferred from the demonstrations (paper V, `model.inference`): one
-object's matrix of inferred p beside the expert's, with their 95 % intervals and the cells where
-the demonstrations disagree with the expert's class (the Expert page)."""
+"""Success probabilities inferred from the demonstrations (paper V, `model.inference`).
+
+One object's matrix of inferred p beside the expert's, with their 95 % intervals and the cells where
+the demonstrations disagree with the expert's class (the Expert page).
+"""
 
 from __future__ import annotations
 

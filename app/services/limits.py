@@ -1,6 +1,9 @@
-"""What the lab accepts, stated once: the API's schemas refuse longer input (422 naming the
-field), the services, which the CLI calls too, apply the same numbers with `clean_text`, and the
-database columns hold them (String(128) for names, Text for notes)."""
+"""What the lab accepts, stated once.
+
+The API's schemas refuse longer input (422 naming the field), the services, which the CLI calls too,
+apply the same numbers with `clean_text`, and the database columns hold them (String(128) for names,
+Text for notes).
+"""
 
 from __future__ import annotations
 

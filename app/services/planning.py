@@ -115,9 +115,11 @@ def plan(
     snapshot: LabSnapshot, *, start: int, goal: int, object_id: str, k: int = 3,
     policy: str = "learned", order: str = "policy",
 ) -> PlanPublic:
-    """The first k sequences from start to goal within the horizon in `order` (II-D): the
-    policy's own generation then the alternatives closest to its choices, or the k best by
-    success or by policy probability (exact)."""
+    """The first k sequences from start to goal within the horizon in `order` (II-D).
+
+    The policy's own generation then the alternatives closest to its choices, or the k best by
+    success or by policy probability (exact).
+    """
     name = check_policy(policy)
     chosen_order = check_order(order)
     model, which = policy_model(snapshot, name)
@@ -134,8 +136,10 @@ def plan(
 
 
 def _why_unplannable(snapshot: LabSnapshot, object_index: int, start: int, goal: int) -> str:
-    """A sentence for an empty plan: a grasp ruled out for the object, or no chain within D
-    (saying so when start and goal hold different parts of the object)."""
+    """A sentence for an empty plan: a grasp ruled out for the object, or no chain within D.
+
+    Saying so when start and goal hold different parts of the object.
+    """
     item = snapshot.catalog.objects[object_index]
     names = {g.id: g.name for g in snapshot.catalog.grasps}
     for role, grasp in (("start", start), ("goal", goal)):
@@ -158,9 +162,11 @@ def sample(
     snapshot: LabSnapshot, *, start: int, goal: int, object_id: str, n: int, seed: int,
     policy: str = "learned", order: str | None = None,
 ) -> list[list[int]]:
-    """n human-like sequences sampled from the stochastic policy (grasp ids), seeded; in the
-    order drawn, or sorted by an order's score (those that reach the goal first; equal scores
-    keep the order drawn)."""
+    """n human-like sequences sampled from the stochastic policy (grasp ids), seeded.
+
+    In the order drawn, or sorted by an order's score (those that reach the goal first; equal
+    scores keep the order drawn).
+    """
     model, which = policy_model(snapshot, policy)
     chosen_order = None if order is None else check_order(order)
     if not 1 <= n <= MAX_SAMPLES:

@@ -1,5 +1,8 @@
-"""Bringing a database to a usable state: migrations to head, then the seed data once; and
-adopting a newer seed's facts in a lab that was seeded with older ones (`reseed`)."""
+"""Bringing a database to a usable state.
+
+Migrations to head, then the seed data once; and adopting a newer seed's facts in a lab that was
+seeded with older ones (`reseed`).
+"""
 
 from __future__ import annotations
 
@@ -118,8 +121,10 @@ def _stored_rows(session: Session, table: type[Base]) -> set[tuple[tuple[str, An
 
 
 def _lab_overrides(session: Session) -> set[tuple[int, int]]:
-    """The (from, to) of every all-object override an admin set (it has a write-log entry);
-    the other all-object overrides came with the seed."""
+    """The (from, to) of every all-object override an admin set (it has a write-log entry).
+
+    The other all-object overrides came with the seed.
+    """
     targets = session.scalars(select(WriteLogRow.target).where(
         WriteLogRow.action == OVERRIDE_ACTION, WriteLogRow.target.startswith(f"{ALL_OBJECTS} ")))
     pairs = set()

@@ -33,8 +33,11 @@ UNDO_ACTION = "transition.override.undo"
 
 
 class TransitionPublic(BaseModel):
-    """One ordered pair of distinct grasps for one object: class, p, whether overridden and
-    the rule that decided the class (transition_rules.object_classes)."""
+    """One ordered pair of distinct grasps for one object.
+
+    Class, p, whether overridden and the rule that decided the class
+    (transition_rules.object_classes).
+    """
 
     object: str
     from_grasp: int = Field(serialization_alias="from")
@@ -144,8 +147,10 @@ def set_override(
     reason: str = "",
     identity: Identity | None = None,
 ) -> TransitionOverridePublic:
-    """Set the expert class of one transition (for one object, or all); counts stay, the prior
-    is rebuilt on the next read."""
+    """Set the expert class of one transition (for one object, or all).
+
+    Counts stay, the prior is rebuilt on the next read.
+    """
     scope = checked_cell(cache.current().catalog, from_grasp, to_grasp, object_id)
     cls = checked_class(transition_class, ("body", "transition_class"))
     reason = clean_text(reason, "reason", limit=MAX_TEXT_LENGTH)
@@ -175,8 +180,10 @@ def remove_override(
     reason: str = "",
     identity: Identity | None = None,
 ) -> TransitionOverridePublic:
-    """Undo the override of one transition (for one object, or the all-object one): the rules
-    decide the cell again; the removed override is returned and kept in the audit."""
+    """Undo the override of one transition (for one object, or the all-object one).
+
+    The rules decide the cell again; the removed override is returned and kept in the audit.
+    """
     scope = checked_cell(cache.current().catalog, from_grasp, to_grasp, object_id,
                          ("query", "object"))
     reason = clean_text(reason, "reason", limit=MAX_TEXT_LENGTH)
@@ -196,11 +203,13 @@ def remove_override(
 
 
 class NovelTransitionPublic(BaseModel):
-    """A transition subjects demonstrated that the lab's classes give p = 0 (a novel move):
-    how often, by whom, when last, the class and rule that make it impossible, and the p the
+    """A transition subjects demonstrated that the lab's classes give p = 0 (a novel move).
+
+    How often, by whom, when last, the class and rule that make it impossible, and the p the
     demonstrations give it (`model.inference`). Plans of the expert's and the learned policy
     never take it, policy=inferred's may; the expert reviews it and may give the cell a class
-    (an override)."""
+    (an override).
+    """
 
     object: str
     from_grasp: int = Field(serialization_alias="from")

@@ -67,8 +67,10 @@ class ViewStatusPublic(BaseModel):
 
 
 def require_viewer(hub: ViewerHub | None) -> ViewerHub:
-    """The viewer, or NotFound when the lab runs without one (`--viewer-port 0`): a permanent
-    configuration, not a failure worth retrying."""
+    """The viewer, or NotFound when the lab runs without one (`--viewer-port 0`).
+
+    A permanent configuration, not a failure worth retrying.
+    """
     if hub is None:
         raise NotFound("the 3D viewer is not running on this server (it was started with "
                        "--viewer-port 0; GET /viewer says whether it runs)")

@@ -21,6 +21,9 @@ def subject_agreement(
     object: ObjectParam,
     limit: Annotated[int, Query(ge=1, le=agreement.MAX_LIMIT)] = agreement.MAX_LIMIT,
 ) -> AgreementPublic:
-    """Per parent set demonstrated by two or more subjects: the Jensen-Shannon divergence of
-    their posteriors, most disputed first (a matter of habit rather than of the object)."""
+    """Per parent set demonstrated by two or more subjects.
+
+    The Jensen-Shannon divergence of their posteriors, most disputed first (a matter of habit
+    rather than of the object).
+    """
     return agreement.agreement(session, snapshot, object_id=object, limit=limit)

@@ -61,8 +61,10 @@ def list_transitions(snapshot: SnapshotDep, object: ObjectFilter = None) -> list
 def list_novel_transitions(
     session: ReadSessionDep, snapshot: SnapshotDep, object: ObjectFilter = None,
 ) -> list[NovelTransitionPublic]:
-    """The transitions subjects demonstrated that the classes give p = 0, most demonstrated
-    first: the expert's review queue (no plan takes them until the expert gives a class)."""
+    """The transitions subjects demonstrated that the classes give p = 0, most demonstrated first.
+
+    The expert's review queue (no plan takes them until the expert gives a class).
+    """
     return transitions.novel_transitions(session, snapshot, object_id=object)
 
 
@@ -114,8 +116,10 @@ def set_override(
     session: WriteSessionDep,
     cache: CacheDep,
 ) -> TransitionOverridePublic:
-    """Set an expert override of one transition's class; the prior is rebuilt, counts stay.
-    Beyond the schema, 422 unless from != to."""
+    """Set an expert override of one transition's class.
+
+    The prior is rebuilt, counts stay. Beyond the schema, 422 unless from != to.
+    """
     return transitions.set_override(
         session=session,
         cache=cache,
@@ -139,8 +143,11 @@ def undo_override(
     object: ObjectFilter = None,
     reason: Annotated[str, Query(max_length=MAX_TEXT_LENGTH)] = "",
 ) -> TransitionOverridePublic:
-    """Undo an override (of one object, or omitted the all-object one): the rules decide the
-    cell again; the change is kept in the audit. Beyond the schema, 422 unless from != to."""
+    """Undo an override (of one object, or omitted the all-object one).
+
+    The rules decide the cell again; the change is kept in the audit. Beyond the schema, 422
+    unless from != to.
+    """
     return transitions.remove_override(
         session=session, cache=cache, from_grasp=from_grasp, to_grasp=to_grasp,
         object_id=object, reason=reason, identity=identity)

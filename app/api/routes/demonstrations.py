@@ -39,8 +39,11 @@ router = APIRouter(prefix="/demonstrations", tags=["demonstrations"], route_clas
 
 
 def _created(answer: BaseModel, replayed: bool) -> Response:
-    """The 201 of a write as JSON encoded straight from the service's answer (already of the
-    documented response model, so FastAPI's second validation and encoding are skipped)."""
+    """The 201 of a write as JSON encoded straight from the service's answer.
+
+    Already of the documented response model, so FastAPI's second validation and encoding are
+    skipped.
+    """
     return Response(answer.model_dump_json(), status_code=201, media_type="application/json",
                     headers={"Idempotent-Replay": "true"} if replayed else None)
 
@@ -62,10 +65,12 @@ async def record_demonstration(
         description="Any unique string per submission: a retry with the same key returns the "
                     "first answer and stores nothing twice")] = None,
 ) -> Response:
-    """Store an observed sequence; every transition updates its parent set's counts. A 201
-    means the demonstration and its counts are committed. Beyond the schema, 422 unless the
-    sequence, its consecutive repeats collapsed, has 2 to horizon + 1 grasps, a start other
-    than its goal and the goal only at its end."""
+    """Store an observed sequence; every transition updates its parent set's counts.
+
+    A 201 means the demonstration and its counts are committed. Beyond the schema, 422 unless
+    the sequence, its consecutive repeats collapsed, has 2 to horizon + 1 grasps, a start other
+    than its goal and the goal only at its end.
+    """
     recorded, replayed = await transaction.run(
         lambda session, identity: demonstrations.record_once(
             session=session, cache=cache, idempotency_key=idempotency_key,

@@ -123,8 +123,10 @@ def _one_of(body_value: str | None, query_value: str | None, name: str) -> tuple
 
 @router.get("/hand", response_model=HandPublic, dependencies=[Depends(require_reader)])
 def get_hand(mapping: MappingDep) -> HandPublic:
-    """The hand model's joints (radians, in this order) and each grasp's posture: the
-    vocabulary a glove stream is given in, and the lab's glove mapping into it."""
+    """The hand model's joints (radians, in this order) and each grasp's posture.
+
+    The vocabulary a glove stream is given in, and the lab's glove mapping into it.
+    """
     return recognition.hand(mapping)
 
 
@@ -138,11 +140,13 @@ def recognise_stream(
     subject: Annotated[str | None, Query(max_length=MAX_NAME_LENGTH,
                                          description="subject id")] = None,
 ) -> RecognitionPublic:
-    """Propose the grasp sequence of a glove stream: its holds, each classified with
-    confidence and alternatives, repeats collapsed. Stores nothing. Beyond the schema, 422
-    unless the frames' t strictly increase, each q has a value per joint, the joints are the
-    hand's (GET /hand) or the glove mapping's, each joint named once, its angles within +-2 pi
-    rad, and object and subject are given once (body or query)."""
+    """Propose the grasp sequence of a glove stream.
+
+    Its holds, each classified with confidence and alternatives, repeats collapsed. Stores
+    nothing. Beyond the schema, 422 unless the frames' t strictly increase, each q has a value
+    per joint, the joints are the hand's (GET /hand) or the glove mapping's, each joint named
+    once, its angles within +-2 pi rad, and object and subject are given once (body or query).
+    """
     raw, fields = _parse(upload, RecognitionCreate)
     object_id, where = _one_of(fields.object if fields else None, object, "object")
     subject_id, _ = _one_of(fields.subject if fields else None, subject, "subject")

@@ -30,8 +30,10 @@ async def plan(
     policy: PolicyChoice = "learned",
     order: OrderParam = "policy",
 ) -> Response:
-    """The first k grasp sequences from start to goal in `order`; [] if none (then `reason`
-    says why)."""
+    """The first k grasp sequences from start to goal in `order`; [] if none.
+
+    Then `reason` says why.
+    """
     return await memoised_json(
         cache, snapshot, request,
         lambda: planning.plan(snapshot, start=start, goal=goal, object_id=object, k=k,

@@ -56,8 +56,10 @@ def entropy_histograms(
     snapshot: SnapshotDep, object: ObjectParam,
     bins: Annotated[int, Query(ge=1, le=progress.MAX_BINS)] = 10,
 ) -> EntropyReportPublic:
-    """Histograms of H' over parent sets before and after learning, and of their difference
-    (the paper's Fig. 8)."""
+    """Histograms of H' over parent sets before and after learning, and of their difference.
+
+    The paper's Fig. 8.
+    """
     return progress.entropy_report(snapshot, object_id=object, bins=bins)
 
 

@@ -1,5 +1,7 @@
-"""The robot's experience (paper V): record and list its attempts at transitions, and what
-they taught about each p_ijm."""
+"""The robot's experience (paper V).
+
+Record and list its attempts at transitions, and what they taught about each p_ijm.
+"""
 
 from __future__ import annotations
 
@@ -52,6 +54,9 @@ def list_executions(
 def robot_estimates(
     snapshot: SnapshotDep, object: ObjectFilter = None,
 ) -> list[TransitionEstimatePublic]:
-    """Per transition the robot has tried: successes, failures, the expert's p and the Beta
-    posterior of p_ijm that `policy=robot` plans with."""
+    """Per transition the robot has tried.
+
+    Successes, failures, the expert's p and the Beta posterior of p_ijm that `policy=robot`
+    plans with.
+    """
     return robot.estimates(snapshot, object_id=object)

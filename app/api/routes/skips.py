@@ -41,8 +41,11 @@ CreatedBefore = Annotated[Moment | None, Query(
 def skip_query(
     identity: Operator, body: SkipCreate, session: WriteSessionDep, cache: CacheDep,
 ) -> SkipPublic:
-    """Store why a query was not recorded for a subject (its lease, if any, stays until the
-    station gives it back). Beyond the schema, 422 unless start != goal."""
+    """Store why a query was not recorded for a subject.
+
+    Its lease, if any, stays until the station gives it back. Beyond the schema, 422 unless
+    start != goal.
+    """
     return skips.record(session=session, catalog=cache.current().catalog, object_id=body.object,
                         start=body.start, goal=body.goal, subject=body.subject,
                         reason=body.reason, notes=body.notes, identity=identity)
@@ -84,6 +87,8 @@ def hard_queries(
     min_subjects: Annotated[int, Query(ge=1, le=1000, description=(
         "shown from this many different subjects"))] = skips.HARD_EVIDENCE_SUBJECTS,
 ) -> list[HardQueryPublic]:
-    """Queries that several subjects could not do (skips "could_not_do_it"), most subjects
-    first: evidence that the transition is hard."""
+    """Queries that several subjects could not do (skips "could_not_do_it"), most subjects first.
+
+    Evidence that the transition is hard.
+    """
     return skips.hard_queries(session, object_id=object, min_subjects=min_subjects)

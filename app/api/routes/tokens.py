@@ -38,6 +38,9 @@ def revoke_token(
         "true to revoke the token this request is made with (which signs you out); without "
         "it that is refused with 409"))] = False,
 ) -> TokenPublic:
-    """Revoke a token. Refused with 409: the last admin token, and the token in use unless
-    own_token=true. Revoking a revoked token answers it unchanged."""
+    """Revoke a token.
+
+    Refused with 409: the last admin token, and the token in use unless own_token=true. Revoking
+    a revoked token answers it unchanged.
+    """
     return auth.revoke_token(session, token_id, identity, own_token=own_token)

@@ -1,5 +1,6 @@
-"""How learning changed the policy: the entropy histograms of Fig. 8 and the changed plans of
-Fig. 9 (paper IV).
+"""How learning changed the policy.
+
+The entropy histograms of Fig. 8 and the changed plans of Fig. 9 (paper IV).
 
 Fig. 8 shows, for one object, the histogram of H' (eq. 19) over parent sets before and after
 learning, and of their difference Delta = H'_initial - H'_learned (negative where learning
@@ -121,8 +122,11 @@ def changed_best_plans(
 
 @dataclass(frozen=True, slots=True)
 class ChangedParentSets:
-    """The parent sets (K,) whose distribution over moves changed, as indices: state, goal,
-    the largest change of any q, and the most probable move before and after (-1: none)."""
+    """The parent sets (K,) whose distribution over moves changed, as indices.
+
+    State, goal, the largest change of any q, and the most probable move before and after (-1:
+    none).
+    """
 
     state: NDArray[np.int64]
     goal: NDArray[np.int64]

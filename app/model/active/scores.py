@@ -33,9 +33,11 @@ def object_counts(model: LabModel, object_index: int) -> NDArray[np.int64]:
 def dirichlet_parameters(
     model: LabModel, object_index: int, policy: PolicyName = "learned"
 ) -> NDArray[np.float64]:
-    """Return alpha = h_i q0 + N (N, N, N) of one object, axes state, goal, action: the
-    Dirichlet posterior behind eq. 17 (h_i = 0 where the prior has no distribution); the prior
-    alone, h_i q0, for the initial policy."""
+    """Return alpha = h_i q0 + N (N, N, N) of one object, axes state, goal, action.
+
+    The Dirichlet posterior behind eq. 17 (h_i = 0 where the prior has no distribution); the
+    prior alone, h_i q0, for the initial policy.
+    """
     prior = model.object_policy("initial", object_index)
     strength = np.where(prior.decided, model.prior_strength[object_index], 0.0)
     alpha = strength[..., None] * prior.q
@@ -97,8 +99,10 @@ def expected_kl_reduction(alpha: NDArray[np.floating]) -> NDArray[np.float64]:
 def path_gain(
     q: NDArray[np.floating], gain: NDArray[np.floating], horizon: int
 ) -> NDArray[np.float64]:
-    """Return G (..., N, N), axes [object,] state, goal: the expected sum of `gain` over the parent
-    sets a sequence sampled from q passes through within `horizon` moves (paper IV).
+    """Return G (..., N, N), axes [object,] state, goal.
+
+    The expected sum of `gain` over the parent sets a sequence sampled from q passes through
+    within `horizon` moves (paper IV).
 
     q : (..., N, N, N) axes [object,] state, goal, action. gain : (..., N, N). First order: the
     gains are those of the current posterior, as if the sequence's own updates came later.
@@ -121,9 +125,11 @@ def margins(q: NDArray[np.floating]) -> NDArray[np.float64]:
 
 
 def flip_probabilities(alpha: NDArray[np.floating]) -> NDArray[np.float64]:
-    """Given Dirichlet parameters alpha (..., K), return F (..., K): for each action c, the
-    probability that one more observation puts an action strictly above c that was not above it
-    (a plan taking c, the most probable move it may take, would then take another).
+    """Given Dirichlet parameters alpha (..., K), return F (..., K).
+
+    For each action c, the probability that one more observation puts an action strictly above c
+    that was not above it (a plan taking c, the most probable move it may take, would then take
+    another).
 
     The next observation is k with the posterior predictive probability m_k = alpha_k / a, and
     turns alpha into alpha + e_k; the posterior mean's order is alpha's. So
@@ -229,9 +235,12 @@ def plan_traffic(chains: NDArray[np.integer], pairs: NDArray[np.bool_]) -> NDArr
 def expected_visits(
     q: NDArray[np.floating], start: int, goal: int, horizon: int
 ) -> NDArray[np.float64]:
-    """Given one goal's q (N, N), axes state, action, return v (N): the expected number of times
-    a walk of q from start visits each grasp other than the goal before reaching it or using
-    up the horizon (the parent sets a recording of (start, goal) passes through)."""
+    """Given one goal's q (N, N), axes state, action, return v (N).
+
+    The expected number of times a walk of q from start visits each grasp other than the goal
+    before reaching it or using up the horizon (the parent sets a recording of (start, goal)
+    passes through).
+    """
     current = np.eye(q.shape[0])[start]
     visits = np.zeros(q.shape[0])
     for _ in range(horizon):

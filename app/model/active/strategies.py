@@ -59,9 +59,12 @@ BeliefScorer = Callable[["ObjectBelief"], NDArray[np.float64]]
 
 @dataclass(frozen=True, slots=True)
 class ObjectBelief:
-    """What the strategies aimed at plans know of one object: the Dirichlet parameters alpha
-    (N, N, N), axes state, goal, action (eq. 17), the decided parent sets (N, N), the horizon D
-    and the moves of the generated plans (`plan_traffic`, (N, N, N); None when not needed)."""
+    """What the strategies aimed at plans know of one object.
+
+    The Dirichlet parameters alpha (N, N, N), axes state, goal, action (eq. 17), the decided
+    parent sets (N, N), the horizon D and the moves of the generated plans (`plan_traffic`, (N,
+    N, N); None when not needed).
+    """
 
     alpha: NDArray[np.float64]
     decided: NDArray[np.bool_]
@@ -82,10 +85,12 @@ class ObjectBelief:
                        traffic=None if self.traffic is None else self.traffic[:, part])
 
     def after(self, start: int, goal: int) -> ObjectBelief:
-        """The belief as if (start, goal) had been recorded with its expected transitions: the
-        expected visits v(i) (`expected_visits`) times q(j | i, goal) added to alpha[:, goal]
-        (holds excluded: a demonstration never records one). The plans stay: they change only
-        with real recordings."""
+        """The belief as if (start, goal) had been recorded with its expected transitions.
+
+        The expected visits v(i) (`expected_visits`) times q(j | i, goal) added to alpha[:,
+        goal] (holds excluded: a demonstration never records one). The plans stay: they
+        change only with real recordings.
+        """
         q = without_holds(self.q[:, goal, :])
         alpha = self.alpha.copy()
         alpha[:, goal, :] += expected_visits(q, start, goal, self.horizon)[:, None] * q
@@ -95,8 +100,11 @@ class ObjectBelief:
 def object_belief(
     model: LabModel, object_index: int, *, plans: bool = True, policy: PolicyName = "learned"
 ) -> ObjectBelief:
-    """The belief of one object of the model under a policy: its Dirichlet parameters, decided
-    sets and (unless `plans` is False) its plans' traffic (kept with the model)."""
+    """The belief of one object of the model under a policy.
+
+    Its Dirichlet parameters, decided sets and (unless `plans` is False) its plans' traffic
+    (kept with the model).
+    """
     return model.derived(object_index, ("belief", plans, policy),
                          lambda: _object_belief(model, object_index, plans, policy))
 
@@ -289,9 +297,12 @@ def belief_values(
 def joint_queries(
     beliefs: Mapping[int, ObjectBelief], name: str, k: int, pending: Pending | None = None,
 ) -> list[tuple[int, int, int]]:
-    """Return up to k distinct (object, state, goal) chosen jointly: greedily, each the best by
-    the belief strategy `name` (`belief_values`) of the beliefs after the `pending` queries and
-    the ones already chosen (`ObjectBelief.after`); ties by object, state, goal ascending."""
+    """Return up to k distinct (object, state, goal) chosen jointly.
+
+    Greedily, each the best by the belief strategy `name` (`belief_values`) of the beliefs after
+    the `pending` queries and the ones already chosen (`ObjectBelief.after`); ties by object,
+    state, goal ascending.
+    """
     if k < 1:
         raise ValueError("batch size must be >= 1")
     pending = pending or {}
@@ -379,8 +390,10 @@ DEFAULT_QUEUE_STRATEGY: QueryStrategy = "expected-plan-change-ahead"
 
 
 def queue_strategy(name: str, batch: int = 1) -> Strategy:
-    """The queue's strategy `name` choosing `batch` queries, as k stations are given them:
-    jointly where the strategy scores a belief (``joint-``), else its top k."""
+    """The queue's strategy `name` choosing `batch` queries, as k stations are given them.
+
+    Jointly where the strategy scores a belief (``joint-``), else its top k.
+    """
     if name not in QUEUE_STRATEGIES:
         raise ValueError(f"unknown query strategy {name!r}; choose one of "
                          f"{', '.join(QUEUE_STRATEGIES)}")

@@ -1,5 +1,7 @@
-"""The inference of success probabilities checked in simulation: a hidden p_true, subjects who
-choose by q ~ Q*(p_true) with their habits, and how close the inferred p comes (`inference`).
+"""The inference of success probabilities checked in simulation.
+
+A hidden p_true, subjects who choose by q ~ Q*(p_true) with their habits, and how close the inferred
+p comes (`inference`).
 
 Hidden truth. Per object, p_true starts from the expert's P; a fraction `moved` of the possible
 transitions between the object's grasps is moved off its class (easy to U(0.1, 0.5), complex to

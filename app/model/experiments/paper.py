@@ -175,8 +175,11 @@ def _entropy_changes(
 
 
 def _plan_changes(lab: LabModel, learned: LabModel) -> tuple[PlanChange, ...]:
-    """Return the (start, goal) of a one-object lab whose best plan changed; only goals some
-    recording ended at can change, since a plan for goal f reads only the slice (., f)."""
+    """Return the (start, goal) of a one-object lab whose best plan changed.
+
+    Only goals some recording ended at can change, since a plan for goal f reads only the slice
+    (., f).
+    """
     decided = lab.object_policy("initial", 0).decided
     found = []
     for goal in sorted({f for _, f in learned.observed}):

@@ -145,8 +145,11 @@ def human_population(
 
 
 def reach_probability(q: NDArray[np.floating], moves: int) -> NDArray[np.float64]:
-    """Return R (..., N, N), axes [object,] state, goal: the probability that a walk of q
-    (..., N, N, N) from the state reaches the goal within `moves` moves (1 at the goal)."""
+    """Return R (..., N, N), axes [object,] state, goal.
+
+    The probability that a walk of q (..., N, N, N) from the state reaches the goal within
+    `moves` moves (1 at the goal).
+    """
     q = np.asarray(q, dtype=np.float64)
     at_goal = np.broadcast_to(np.eye(q.shape[-1]), q.shape[:-1])
     reach = at_goal.copy()
@@ -172,9 +175,12 @@ def demonstrate(
     horizon: int,
     rng: np.random.Generator,
 ) -> tuple[int, ...]:
-    """Return a subject's recorded answer to (start, goal, object): a walk of its policy that
-    reaches the goal within the horizon (walks are drawn with `planning.sample_sequences` until
-    one does). Raises UnanswerableQuery when that practically never happens."""
+    """Return a subject's recorded answer to (start, goal, object).
+
+    A walk of its policy that reaches the goal within the horizon (walks are drawn with
+    `planning.sample_sequences` until one does). Raises UnanswerableQuery when that practically
+    never happens.
+    """
     weights = policy.q[object_index, :, goal, :]
     reach = np.eye(weights.shape[0])[goal]
     for _ in range(horizon):
@@ -306,9 +312,11 @@ def first_crossing(
 
 @dataclass(frozen=True, slots=True)
 class _GroundTruth:
-    """One simulated population of the objects of a model: its subjects (M, N, N, N), the
-    learning target per object (N, N, N), its decided (start, goal) pairs and its choice ratios
-    (`plan_measures.truth_ratios`)."""
+    """One simulated population of the objects of a model.
+
+    Its subjects (M, N, N, N), the learning target per object (N, N, N), its decided (start,
+    goal) pairs and its choice ratios (`plan_measures.truth_ratios`).
+    """
 
     subjects: tuple[Policy, ...]
     targets: tuple[Policy, ...]
@@ -466,8 +474,11 @@ def _all_runs(
     rng: np.random.Generator, population: PopulationSettings, checkpoints: NDArray[np.int64],
     recorded: Callable[[], None],
 ) -> list[list[list[tuple[PolicyScore, float, float, float, tuple[float, ...]]]]]:
-    """The scores [strategy][seed][checkpoint] of every strategy against every population; each
-    seed's population and loop randomness are shared by the strategies (paired comparisons)."""
+    """The scores [strategy][seed][checkpoint] of every strategy against every population.
+
+    Each seed's population and loop randomness are shared by the strategies (paired
+    comparisons).
+    """
     runs: list[list[list[tuple[PolicyScore, float, float, float, tuple[float, ...]]]]] = [
         [] for _ in strategies]
     for seed_rng in rng.spawn(seeds):

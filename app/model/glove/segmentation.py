@@ -144,8 +144,11 @@ def still_stretches(
 
 
 def _boundaries(n: int, most: int) -> NDArray[np.int64]:
-    """Candidate piece boundaries of a stretch of n frames: every frame index 0..n, or `most`
-    of them evenly spaced (always 0 and n) when there are more."""
+    """Candidate piece boundaries of a stretch of n frames.
+
+    Every frame index 0..n, or `most` of them evenly spaced (always 0 and n) when there are
+    more.
+    """
     if n + 1 <= most:
         return np.arange(n + 1)
     return np.unique(np.linspace(0, n, most).round().astype(np.int64))

@@ -1,5 +1,6 @@
-"""Synthetic data-glove streams made from postures: the ground truth of the recognition
-benchmark (bench/glove.py) and tests.
+"""Synthetic data-glove streams made from postures.
+
+The ground truth of the recognition benchmark (bench/glove.py) and tests.
 
 A subject holds each posture of a sequence for a dwell, then moves to the next one in joint
 space along a minimum-jerk path (the paper's robot interpolates joint angles from grasp to grasp,

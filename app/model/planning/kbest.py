@@ -156,9 +156,11 @@ class SliceRows:
         self._continuations: dict[PlanOrder, Continuations] = {}
 
     def steps(self, grasp: int) -> dict[int, _Factors]:
-        """{j: (W, P, choice ratio)} of the moves j != grasp with W[grasp, j] > 0: the factors
-        each of a chain's three numbers takes from the step (the ratio: W over the row's
-        largest move, as `choice_ratios`)."""
+        """{j: (W, P, choice ratio)} of the moves j != grasp with W[grasp, j] > 0.
+
+        The factors each of a chain's three numbers takes from the step (the ratio: W over
+        the row's largest move, as `choice_ratios`).
+        """
         found = self._steps[grasp]
         if found is None:
             row = self._weights[grasp].tolist()

@@ -56,8 +56,10 @@ def plan_scores(
 def plan_measures(
     chains: NDArray[np.integer], goals: NDArray[np.integer], ratios: NDArray[np.floating]
 ) -> PlanMeasures:
-    """Plan regret and agreement of the chains (`plan_scores`) over the pairs; perfect (0, 1)
-    when there is no pair."""
+    """Plan regret and agreement of the chains (`plan_scores`) over the pairs.
+
+    Perfect (0, 1) when there is no pair.
+    """
     scores = plan_scores(chains, goals, ratios)
     if not scores.size:
         return PlanMeasures(regret=0.0, agreement=1.0)

@@ -40,8 +40,10 @@ class OrderComparison:
 def first_plans(
     model: LabModel, name: PolicyName, order: PlanOrder, object_index: int
 ) -> tuple[NDArray[np.integer], NDArray[np.float64]]:
-    """An object's first sequence from every start to every goal in an order: chains
-    (goal, start, D + 1) padded with -1 and their probabilities (goal, start, 3)."""
+    """An object's first sequence from every start to every goal in an order.
+
+    Chains (goal, start, D + 1) padded with -1 and their probabilities (goal, start, 3).
+    """
     policy = model.object_policy(name, object_index)
     n = model.n_grasps
     goals = np.arange(n)

@@ -52,8 +52,10 @@ PLAN_ORDERS: tuple[PlanOrder, ...] = get_args(PlanOrder)
 
 
 class PlannedSequence(NamedTuple):
-    """A chain of grasp indices from start to goal: its policy probability (product of q), its
-    success probability (product of p, eq. 13) and its choice score (product of q / max q).
+    """A chain of grasp indices from start to goal.
+
+    Its policy probability (product of q), its success probability (product of p, eq. 13) and
+    its choice score (product of q / max q).
 
     A NamedTuple, immutable like a frozen dataclass at a third of its construction cost
     (measured: 1.1 us against 3.3 us, the k-best queries build one per chain).
@@ -108,10 +110,12 @@ class PlanTable:
 
 
 def plannable(weights: NDArray[np.floating], success: NDArray[np.floating]) -> NDArray[np.float64]:
-    """W (..., N, N) with the moves the model says fail (P = 0) set to 0: no plan takes a step
-    that cannot succeed. A move subjects made that the expert called impossible (a novel
-    transition) stays in the policy, but is no step of a plan until the expert gives it a
-    class (the Expert page's review of novel transitions)."""
+    """W (..., N, N) with the moves the model says fail (P = 0) set to 0.
+
+    No plan takes a step that cannot succeed. A move subjects made that the expert called
+    impossible (a novel transition) stays in the policy, but is no step of a plan until the
+    expert gives it a class (the Expert page's review of novel transitions).
+    """
     return np.where(np.asarray(success) > 0, weights, 0.0)
 
 
@@ -124,8 +128,10 @@ def without_holds(weights: NDArray[np.floating]) -> NDArray[np.float64]:
 
 
 def choice_ratios(weights: NDArray[np.floating]) -> NDArray[np.float64]:
-    """Given W (..., N, N), return W[i, j] / max_j W[i, j] (rows without a move stay 0): the
-    factor by which a step strays from the policy's most probable action."""
+    """Given W (..., N, N), return W[i, j] / max_j W[i, j] (rows without a move stay 0).
+
+    The factor by which a step strays from the policy's most probable action.
+    """
     moves = without_holds(weights)
     peak = moves.max(axis=-1, keepdims=True)
     return np.divide(moves, peak, out=np.zeros_like(moves), where=peak > 0)
@@ -224,8 +230,10 @@ def _programme(
 
 
 def _follow(pointer: NDArray[np.int64], length: NDArray[np.int64]) -> NDArray[np.int64]:
-    """The best chain (S, N, D + 1), padded with -1, from every start at once; each step uses
-    the pointer of the level it was set at."""
+    """The best chain (S, N, D + 1), padded with -1, from every start at once.
+
+    Each step uses the pointer of the level it was set at.
+    """
     horizon = pointer.shape[0] - 1
     n_slices, n_grasps = length.shape
     chains = np.full((n_slices, n_grasps, horizon + 1), -1, dtype=np.int64)
@@ -338,10 +346,12 @@ def _completions(
     free: NDArray[np.bool_],
     count: int,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Per row r (moves and paying (R, N, N), free (R, N)): the best product of `moves` and the
-    best product of `paying` over the completions from each grasp to target[r] within `count`
-    moves through free grasps only (max-product programmes; with entries <= 1 the best walk is
-    simple). A grasp can complete iff its first value is > 0."""
+    """Per row r (moves and paying (R, N, N), free (R, N)).
+
+    The best product of `moves` and the best product of `paying` over the completions from each
+    grasp to target[r] within `count` moves through free grasps only (max-product programmes;
+    with entries <= 1 the best walk is simple). A grasp can complete iff its first value is > 0.
+    """
     n_rows, _ = free.shape
     likely = np.zeros(free.shape)
     likely[np.arange(n_rows), target] = 1.0
@@ -353,8 +363,10 @@ def _completions(
 
 
 def _most_probable(allowed: NDArray[np.bool_], *keys: NDArray[np.float64]) -> NDArray[np.int64]:
-    """Per row, the allowed column of the highest first key; ties (TIE_TOLERANCE) to the higher
-    next key, and so on, then to the lower column."""
+    """Per row, the allowed column of the highest first key.
+
+    Ties (TIE_TOLERANCE) to the higher next key, and so on, then to the lower column.
+    """
     tied = allowed
     for key in keys:
         best = np.where(tied, key, -1.0).max(axis=1, keepdims=True)

@@ -1,5 +1,8 @@
-"""Where subjects disagree, per object: the Jensen-Shannon divergence of the posteriors of the
-subjects who demonstrated each parent set (`app.model.agreement`), in ids for the API."""
+"""Where subjects disagree, per object.
+
+The Jensen-Shannon divergence of the posteriors of the subjects who demonstrated each parent set
+(`app.model.agreement`), in ids for the API.
+"""
 
 from __future__ import annotations
 
@@ -17,8 +20,10 @@ MAX_LIMIT = 10000
 
 
 class ParentSetAgreementPublic(BaseModel):
-    """How far apart the subjects who demonstrated a parent set are: the weighted JSD of their
-    posteriors, how many they are and how often they recorded it."""
+    """How far apart the subjects who demonstrated a parent set are.
+
+    The weighted JSD of their posteriors, how many they are and how often they recorded it.
+    """
 
     start: int
     goal: int

@@ -66,8 +66,10 @@ def release(session: Session, object_id: str, start: int, goal: int) -> bool:
 
 
 def release_all(session: Session, queries: Collection[tuple[str, int, int]]) -> int:
-    """End the leases on these (object, start, goal) queries in one statement; how many
-    there were."""
+    """End the leases on these (object, start, goal) queries in one statement.
+
+    How many there were.
+    """
     if not queries:
         return 0
     result = session.connection().execute(delete(QueryClaimRow).where(  # past the ORM

@@ -1,7 +1,9 @@
-"""How the lab's learning is going, per object: recordings so far, when to stop (whether the
-plans still change, with the lab strategy's next queries, `app.model.active.stopping`), the Fig. 8
-histograms, the plans learning changed (Fig. 9) and the demonstrations per subject, in ids for
-the API."""
+"""How the lab's learning is going, per object.
+
+Recordings so far, when to stop (whether the plans still change, with the lab strategy's next
+queries, `app.model.active.stopping`), the Fig. 8 histograms, the plans learning changed (Fig. 9)
+and the demonstrations per subject, in ids for the API.
+"""
 
 from __future__ import annotations
 
@@ -178,10 +180,12 @@ def progress(
     window: int = DEFAULT_STOP_WINDOW,
     most_changed: float = DEFAULT_MOST_CHANGED,
 ) -> list[ObjectProgressPublic]:
-    """Per object (or the one given), in catalog order: demonstrations so far, stopping advice
-    (stop once fewer than `most_changed` of the plans changed over the last `window`
-    recordings; the earlier measure against `threshold`, default the lab's
-    `default_threshold`) and the subjects' agreement."""
+    """Per object (or the one given), in catalog order.
+
+    Demonstrations so far, stopping advice (stop once fewer than `most_changed` of the plans
+    changed over the last `window` recordings; the earlier measure against `threshold`, default
+    the lab's `default_threshold`) and the subjects' agreement.
+    """
     threshold = default_threshold if threshold is None else threshold
     if not 1 <= batch <= MAX_BATCH:
         raise InvalidInput(f"batch must be between 1 and {MAX_BATCH}", ("query", "batch"))

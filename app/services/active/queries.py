@@ -19,8 +19,11 @@ MAX_LIMIT = 10000
 
 
 class QueryPublic(BaseModel):
-    """A parent set worth demonstrating: start (state), goal and object, in ids, with its value
-    under the ranking strategy and its entropies."""
+    """A parent set worth demonstrating.
+
+    Start (state), goal and object, in ids, with its value under the ranking strategy and its
+    entropies.
+    """
 
     object: str
     start: int

@@ -62,8 +62,11 @@ class GloveChannelPublic(BaseModel):
 
 
 class HandPublic(BaseModel):
-    """The vocabulary a glove stream is given in: the model's joints, their units, the joints
-    recognition uses, each grasp's posture, and the lab's glove mapping."""
+    """The vocabulary a glove stream is given in.
+
+    The model's joints, their units, the joints recognition uses, each grasp's posture, and the
+    lab's glove mapping.
+    """
 
     joints: list[str]
     units: str
@@ -131,8 +134,11 @@ class RecognitionPublic(BaseModel):
 
 
 class CalibratedPosturePublic(BaseModel):
-    """A grasp as the subject held it: angles (rad) by model joint, and the hold it came from
-    (None for a stored calibration, which keeps only the frames averaged)."""
+    """A grasp as the subject held it.
+
+    Angles (rad) by model joint, and the hold it came from (None for a stored calibration, which
+    keeps only the frames averaged).
+    """
 
     grasp: int
     angles: dict[str, float]
@@ -177,8 +183,11 @@ def candidates(
     joints: Sequence[str], ruled_out: frozenset[int] = frozenset(),
     measured: NDArray[np.float64] | None = None,
 ) -> Candidates:
-    """The 33 grasps and the open hand on `joints`: the stored postures, or the subject's
-    templates from their measured angles (34, J), with the object's ruled-out grasps."""
+    """The 33 grasps and the open hand on `joints`.
+
+    The stored postures, or the subject's templates from their measured angles (34, J), with the
+    object's ruled-out grasps.
+    """
     stored = stored_templates(joints)
     mask = np.array([g in ruled_out for g in GRASP_IDS] + [False])
     if measured is None:
@@ -235,8 +244,10 @@ def recognise_stream(
     *, session: Session, snapshot: LabSnapshot, raw: RawStream, mapping: GloveMapping,
     object_id: str | None, subject: str | None, where: str = "body",
 ) -> RecognitionPublic:
-    """Propose the grasp sequence of a stream; object and subject are optional (their errors
-    are located in `where`: "body" or "query")."""
+    """Propose the grasp sequence of a stream.
+
+    Object and subject are optional (their errors are located in `where`: "body" or "query").
+    """
     ruled_out: frozenset[int] = frozenset()
     if object_id is not None:
         index = snapshot.catalog.index_of_object(object_id, (where, "object"))

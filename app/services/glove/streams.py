@@ -63,8 +63,11 @@ class RawStream:
 
 @dataclass(frozen=True, slots=True)
 class JointStream:
-    """A stream in the hand model's joints: times (F,) s, angles (F, J) rad over `joints` (in
-    the model's order), the channels the mapping ignores, and the stream's id."""
+    """A stream in the hand model's joints.
+
+    Times (F,) s, angles (F, J) rad over `joints` (in the model's order), the channels the
+    mapping ignores, and the stream's id.
+    """
 
     times: NDArray[np.float64]
     angles: NDArray[np.float64]

@@ -41,8 +41,10 @@ class AnswerMemo:
             return answer
 
     def put(self, key: tuple[Hashable, ...], answer: bytes) -> None:
-        """Keep answer under key, dropping the least recently used beyond the capacity (an
-        answer larger than the whole capacity is not kept)."""
+        """Keep answer under key, dropping the least recently used beyond the capacity.
+
+        An answer larger than the whole capacity is not kept.
+        """
         if len(answer) > self._capacity:
             return
         with self._lock:

@@ -41,8 +41,11 @@ class LabCache:
         self.answers = AnswerMemo()
 
     def fresh(self) -> LabSnapshot | None:
-        """The cached snapshot if it is as new as the last committed revision, else None (then
-        `current` rebuilds it). Costs microseconds: run on every request, without a thread."""
+        """The cached snapshot if it is as new as the last committed revision, else None.
+
+        Then `current` rebuilds it. Costs microseconds: run on every request, without a
+        thread.
+        """
         revision = self._probe.revision()
         snapshot = self._snapshot
         # Newer than the probe read: this process committed (and advanced the cache) meanwhile.

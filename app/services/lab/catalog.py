@@ -24,8 +24,10 @@ class ObjectPartPublic(BaseModel):
 
 
 class ObjectPublic(BaseModel):
-    """One of the lab's objects, the grasps impossible on it and its parts (grasps in
-    ascending order)."""
+    """One of the lab's objects, the grasps impossible on it and its parts.
+
+    Grasps in ascending order.
+    """
 
     id: str
     name: str

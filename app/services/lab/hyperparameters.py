@@ -71,10 +71,13 @@ def update(
     prior_strength: float | None = None, robot_prior_strength: float | None = None,
     query_strategy: str | None = None, identity: Identity | None = None,
 ) -> Hyperparameters:
-    """Change any of the settings; the model is rebuilt on the next read. The settings that
-    result must satisfy VALIDITY_RULE and name a queue strategy (else InvalidInput naming the
-    field), and the horizon must leave every standing demonstration valid (else Conflict: they
-    would be refused, and could not be retracted). Nothing changes on a refusal."""
+    """Change any of the settings; the model is rebuilt on the next read.
+
+    The settings that result must satisfy VALIDITY_RULE and name a queue strategy (else
+    InvalidInput naming the field), and the horizon must leave every standing demonstration
+    valid (else Conflict: they would be refused, and could not be retracted). Nothing changes on
+    a refusal.
+    """
     given = {name: value for name, value in (
         ("horizon", horizon), ("p_easy", p_easy), ("p_complex", p_complex),
         ("p_impossible", p_impossible), ("prior_strength", prior_strength),

@@ -1,6 +1,8 @@
-"""What a lab's model is built from (II-A, III-A): the expert's p per object from the class of
-each transition and the class probabilities, the grasps each object allows, D, h_i and the
-counts. One builder for the lab's database, the seed files (simulations) and the benchmarks.
+"""What a lab's model is built from (II-A, III-A).
+
+The expert's p per object from the class of each transition and the class probabilities, the grasps
+each object allows, D, h_i and the counts. One builder for the lab's database, the seed files
+(simulations) and the benchmarks.
 """
 
 from __future__ import annotations
@@ -19,8 +21,11 @@ from app.seed import SeedData, load_seed
 
 @dataclass(frozen=True, slots=True)
 class ModelInputs:
-    """The arguments of `build_lab_model`: expert p (N, N) or (M, N, N), feasible (M, N), the
-    horizon D, h_i (a number or (M, N, N)) and the counts (M, N, N, N), if any."""
+    """The arguments of `build_lab_model`.
+
+    Expert p (N, N) or (M, N, N), feasible (M, N), the horizon D, h_i (a number or (M, N, N))
+    and the counts (M, N, N, N), if any.
+    """
 
     transition_p: NDArray[np.float64]
     feasible: NDArray[np.bool_]

@@ -1,5 +1,7 @@
-"""The lab's model at one revision: everything behind it read from the database and built
-(eqs. 4-17), with the robot's experience beside it. `lab_cache` keeps the newest per process.
+"""The lab's model at one revision.
+
+Everything behind it read from the database and built (eqs. 4-17), with the robot's experience
+beside it. `lab_cache` keeps the newest per process.
 """
 
 from __future__ import annotations

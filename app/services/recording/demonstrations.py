@@ -34,8 +34,11 @@ class ParentSetUpdate(BaseModel):
 
 
 class DemonstrationRecorded(BaseModel):
-    """What a stored demonstration contributed: the parent sets it updated, and those whose
-    observed action the expert called impossible (novel)."""
+    """What a stored demonstration contributed.
+
+    The parent sets it updated, and those whose observed action the expert called impossible
+    (novel).
+    """
 
     id: int
     start: int
@@ -96,8 +99,10 @@ def parse_sequence(text: str) -> list[int]:
 def checked_observations(
     snapshot: LabSnapshot, object_id: str, sequence: Sequence[int]
 ) -> tuple[int, list[Observation]]:
-    """Validate a demonstration against the catalog and the horizon; return object index and
-    observations (grasp indices)."""
+    """Validate a demonstration against the catalog and the horizon.
+
+    Return object index and observations (grasp indices).
+    """
     catalog = snapshot.catalog
     object_index = catalog.index_of_object(object_id, ("body", "object"))
     indices = [catalog.index_of_grasp(g, ("body", "sequence", k)) for k, g in enumerate(sequence)]
@@ -109,8 +114,10 @@ def checked_observations(
 
 
 def _visited(updates: Sequence[ParentSetUpdate]) -> list[int]:
-    """The grasps a demonstration went through (holds collapsed): the first state, then each
-    observed action."""
+    """The grasps a demonstration went through (holds collapsed).
+
+    The first state, then each observed action.
+    """
     return [updates[0].state, *(u.action for u in updates)]
 
 
@@ -230,10 +237,12 @@ def record_batch(
     *, session: Session, cache: LabCache, recordings: Sequence[Recording],
     identity: Identity | None = None,
 ) -> list[DemonstrationRecorded]:
-    """Store demonstrations all or none, in the session's one transaction and under one
-    revision. Every recording is checked before any is stored (a bad one rolls the whole
-    transaction back); the first bad one is named by its index (InvalidInput at ("body",
-    "recordings", index, field...))."""
+    """Store demonstrations all or none, in the session's one transaction and under one revision.
+
+    Every recording is checked before any is stored (a bad one rolls the whole transaction
+    back); the first bad one is named by its index (InvalidInput at ("body", "recordings",
+    index, field...)).
+    """
     return _store(session, cache, recordings, identity, batch=True) if recordings else []
 
 
@@ -343,8 +352,10 @@ def record_batch_once(
     *, session: Session, cache: LabCache, idempotency_key: str | None,
     recordings: Sequence[Recording], identity: Identity | None = None,
 ) -> tuple[DemonstrationBatchRecorded, bool]:
-    """Record a batch, or with an Idempotency-Key already answered, replay the first answer;
-    returns the answer and whether it is a replay."""
+    """Record a batch, or with an Idempotency-Key already answered, replay the first answer.
+
+    Returns the answer and whether it is a replay.
+    """
     return _once(session, idempotency_key,
                  lambda: {"recordings": [r.request() for r in recordings]},
                  DemonstrationBatchRecorded,
@@ -356,8 +367,11 @@ def _once(
     session: Session, idempotency_key: str | None, request: Callable[[], dict[str, object]],
     answer_type: type[Answer], run: Callable[[], Answer],
 ) -> tuple[Answer, bool]:
-    """`run()`, unless the key was answered already: then that answer (and True). The
-    submission as the key's hash covers it, `request()`, is built only when there is a key."""
+    """`run()`, unless the key was answered already.
+
+    Then that answer (and True). The submission as the key's hash covers it, `request()`, is
+    built only when there is a key.
+    """
     if idempotency_key is not None:
         stored = idempotency.reserve(session, idempotency_key,
                                      idempotency.request_hash(request()))

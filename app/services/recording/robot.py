@@ -49,8 +49,10 @@ class ExecutionPage(Page[ExecutionPublic]):
 
 
 class TransitionEstimatePublic(BaseModel):
-    """What the robot's executions say about one transition of an object (grasp ids): the
-    expert's p, the Beta(alpha, beta) posterior, its mean p and standard deviation."""
+    """What the robot's executions say about one transition of an object (grasp ids).
+
+    The expert's p, the Beta(alpha, beta) posterior, its mean p and standard deviation.
+    """
 
     object: str
     from_grasp: FromGrasp

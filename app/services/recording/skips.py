@@ -70,9 +70,12 @@ def record(
     *, session: Session, catalog: Catalog, object_id: str, start: int, goal: int, subject: str,
     reason: str, notes: str = "", identity: Identity | None = None,
 ) -> SkipPublic:
-    """Store why a query was skipped. "could not do it" and "dropped the object" happen to a
-    subject, so they need one; "other" needs notes saying what. A lease on the query stays:
-    the station gives it back as it moves on (so its next claim is another query)."""
+    """Store why a query was skipped.
+
+    "could not do it" and "dropped the object" happen to a subject, so they need one; "other"
+    needs notes saying what. A lease on the query stays: the station gives it back as it moves
+    on (so its next claim is another query).
+    """
     catalog.index_of_object(object_id, ("body", "object"))
     catalog.index_of_grasp(start, ("body", "start"))
     catalog.index_of_grasp(goal, ("body", "goal"))
