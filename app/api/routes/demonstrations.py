@@ -35,6 +35,11 @@ from app.services.recording.demonstrations import (
     Recording,
 )
 
+#: The Idempotency-Key of a write (one demonstration or one batch).
+IdempotencyHeader = Annotated[IdempotencyKey | None, Header(
+    description="Any unique string per submission: a retry with the same key returns the first "
+                "answer and stores nothing twice")]
+
 router = APIRouter(prefix="/demonstrations", tags=["demonstrations"], route_class=StrictJsonRoute)
 
 
@@ -61,9 +66,7 @@ def _recording(body: DemonstrationCreate) -> Recording:
     **error_responses(409)})
 async def record_demonstration(
     transaction: OperatorWrite, body: DemonstrationCreate, cache: CacheDep,
-    idempotency_key: Annotated[IdempotencyKey | None, Header(
-        description="Any unique string per submission: a retry with the same key returns the "
-                    "first answer and stores nothing twice")] = None,
+    idempotency_key: IdempotencyHeader = None,
 ) -> Response:
     """Store an observed sequence; every transition updates its parent set's counts.
 
@@ -82,9 +85,7 @@ async def record_demonstration(
              responses=error_responses(409))
 async def record_batch(
     transaction: OperatorWrite, body: DemonstrationBatchCreate, cache: CacheDep,
-    idempotency_key: Annotated[IdempotencyKey | None, Header(
-        description="Any unique string per batch: a retry with the same key returns the "
-                    "first answer and stores nothing twice")] = None,
+    idempotency_key: IdempotencyHeader = None,
 ) -> Response:
     """Store up to 1000 demonstrations in one transaction, all or none (a bad one is named by
     its index in `recordings`). A 201 means every one and its counts are committed. Beyond the
