@@ -52,8 +52,7 @@ def list_objects(snapshot: SnapshotDep) -> list[ObjectPublic]:
 
 @router.get("/transitions", response_model=list[TransitionPublic])
 def list_transitions(snapshot: SnapshotDep, object: ObjectFilter = None) -> list[TransitionPublic]:
-    """Expert class, success probability p, override flag and deciding rule of every
-    transition."""
+    """Every transition's expert class, success probability p, override flag and deciding rule."""
     return transitions.list_transitions(snapshot, object_id=object)
 
 
@@ -72,16 +71,21 @@ def list_novel_transitions(
 def transition_matrix(
     session: ReadSessionDep, snapshot: SnapshotDep, object: ObjectParam,
 ) -> ExpertMatrixPublic:
-    """One object's 33 x 33 classes (rows from, columns to) with each cell's deciding rule and
-    movements, and the overrides in force (the expert's page, III-A.1)."""
+    """One object's 33 x 33 classes with their rules and movements, for the Expert page (III-A.1).
+
+    Rows are from, columns to; each cell has its deciding rule and movements, and the overrides
+    in force come with them.
+    """
     return expert.matrix(session, snapshot, object_id=object)
 
 
 @router.get("/transitions/inferred", response_model=InferredMatrixPublic)
 def inferred_transitions(snapshot: SnapshotDep, object: ObjectParam) -> InferredMatrixPublic:
-    """One object's success probabilities inferred from its demonstrations (q ~ Q*(p), paper V)
-    beside the expert's, with 95 % intervals and the cells where the demonstrations disagree
-    with the expert's class."""
+    """One object's success probabilities inferred from its demonstrations (paper V).
+
+    The p for which q ~ Q*(p) explains them, beside the expert's, with 95 % intervals and the
+    cells where the demonstrations disagree with the expert's class.
+    """
     return inference.inferred_matrix(snapshot, object_id=object)
 
 
@@ -101,8 +105,11 @@ def override_impact(
     transition_class: Annotated[TransitionClass | None, Query(
         alias="class", description="the class to try; omitted: undo the object's override")] = None,
 ) -> OverrideImpactPublic:
-    """What an override of the cell for the object would change in the learned policy and its
-    generated plans, before it is stored. Beyond the schema, 422 unless from != to."""
+    """What an override of the cell would change in the policy and plans, before it is stored.
+
+    For the object: the learned policy's parent sets and generated plans that change. Beyond
+    the schema, 422 unless from != to.
+    """
     return expert.override_impact(session, snapshot, object_id=object, from_grasp=from_grasp,
                                   to_grasp=to_grasp, transition_class=transition_class)
 

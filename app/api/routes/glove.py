@@ -1,5 +1,8 @@
-"""Data-glove recording: the hand's joint vocabulary, proposing a demonstration's grasp
-sequence from a stream, and per-subject calibration."""
+"""Data-glove recording: joint vocabulary, grasp sequences proposed from streams, calibration.
+
+The hand's joint vocabulary, a demonstration's grasp sequence proposed from a stream, and each
+subject's own calibration.
+"""
 
 from __future__ import annotations
 

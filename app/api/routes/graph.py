@@ -17,6 +17,5 @@ def transition_graph(
     snapshot: SnapshotDep,
     object: ObjectFilter = None,
 ) -> TransitionGraphPublic:
-    """The Grasp Transition Graph with its groups and a layout (Fig. 6 without an object; per
-    object if given)."""
+    """The Grasp Transition Graph with its groups and a layout (Fig. 6), of one object if given."""
     return graph.transition_graph(snapshot, object_id=object)

@@ -1,5 +1,4 @@
-"""Planning for robots: the first k grasp sequences in a plan order, and samples of
-human-like ones."""
+"""Planning for robots: the first k grasp sequences in a plan order, and human-like samples."""
 
 from __future__ import annotations
 

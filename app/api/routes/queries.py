@@ -30,8 +30,10 @@ def list_queries(
     policy: PolicyChoice = "learned",
     strategy: StrategyFilter = None,
 ) -> list[QueryPublic]:
-    """Parent sets (start, goal, object) by the query strategy (default: the lab's
-    query_strategy setting), best query first."""
+    """Parent sets (start, goal, object) ranked by the query strategy, best query first.
+
+    The strategy defaults to the lab's query_strategy setting.
+    """
     return queries.ranked(snapshot, object_id=object, limit=limit, policy=policy,
                           strategy=strategy)
 

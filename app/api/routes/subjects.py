@@ -18,6 +18,5 @@ def recent_subjects(
     session: ReadSessionDep, settings: SettingsDep, _reader: TokenHolder,
     limit: Annotated[int, Query(ge=1, le=subjects.MAX_RECENT)] = 10,
 ) -> SubjectsPublic:
-    """The subjects who recorded last, most recent first, and the lab's target of recordings
-    per subject in one session."""
+    """The subjects who recorded last, most recent first, and the recordings target per session."""
     return subjects.recent_subjects(session, session_target=settings.session_target, limit=limit)

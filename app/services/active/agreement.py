@@ -34,8 +34,10 @@ class ParentSetAgreementPublic(BaseModel):
 
 
 class AgreementSummaryPublic(BaseModel):
-    """Parent sets demonstrated by two or more subjects, their mean and largest JSD, and the
-    most disputed one (None when no parent set was compared)."""
+    """How many parent sets several subjects demonstrated, their mean and largest JSD.
+
+    Also the most disputed parent set (None when no parent set was compared).
+    """
 
     compared_parent_sets: int = Field(description="parent sets demonstrated by >= 2 subjects")
     mean_divergence: float
@@ -54,8 +56,10 @@ class AgreementPublic(BaseModel):
 def _subject_counts(
     session: Session, snapshot: LabSnapshot, object_id: str
 ) -> NDArray[np.int64]:
-    """Each subject's counts (S, N, N, N), axes subject, state, goal, action, recounted from
-    the object's standing demonstrations."""
+    """Each subject's counts (S, N, N, N), recounted from the object's standing demonstrations.
+
+    Axes subject, state, goal, action.
+    """
     index = {g.id: i for i, g in enumerate(snapshot.catalog.grasps)}
     n = len(index)
     per_subject: dict[str, NDArray[np.int64]] = {}

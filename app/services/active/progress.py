@@ -236,8 +236,10 @@ def entropy_report(
 def plan_changes(
     snapshot: LabSnapshot, *, object_id: str, limit: int = 50
 ) -> list[PlanChangePublic]:
-    """The (start, goal) pairs whose generated plan differs between the initial and the
-    learned policy, largest change first."""
+    """The (start, goal) pairs whose plan differs between initial and learned policy.
+
+    Largest change first.
+    """
     if not 1 <= limit <= MAX_PLAN_CHANGES:
         raise InvalidInput(f"limit must be between 1 and {MAX_PLAN_CHANGES}", ("query", "limit"))
     m = snapshot.catalog.index_of_object(object_id, ("query", "object"))

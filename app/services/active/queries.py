@@ -1,5 +1,8 @@
-"""Active-learning queries: parent sets ranked by the lab's query strategy (III-B.2; the paper's
-normalised entropy, eqs. 18-19, is one of them: `app.model.active.strategies`)."""
+"""Active-learning queries: parent sets ranked by the lab's query strategy (III-B.2).
+
+The paper's normalised entropy (eqs. 18-19) is one of the strategies
+(`app.model.active.strategies`).
+"""
 
 from __future__ import annotations
 
@@ -124,8 +127,10 @@ def next_query(
 def entropy_changes(
     snapshot: LabSnapshot, *, object_id: str | None = None
 ) -> list[ParentSetEntropyPublic]:
-    """H' before and after learning for every parent set decided by either policy, by object,
-    state and goal."""
+    """H' before and after learning of every parent set either policy decides.
+
+    By object, state and goal.
+    """
     model = snapshot.model
     only = _object_filter(snapshot, object_id)
     grasps, objects = snapshot.catalog.grasps, snapshot.catalog.objects

@@ -130,8 +130,10 @@ def _updates(snapshot: LabSnapshot, observed: Sequence[Observation]) -> list[Par
 def _subtract_counts(
     session: Session, object_id: str, updates: Sequence[ParentSetUpdate]
 ) -> None:
-    """Take away what a demonstration's updates added to N[object, state, goal, action]
-    (eq. 17); Conflict if a count would fall below zero."""
+    """Take away what a demonstration's updates added to the counts N (eq. 17).
+
+    N[object, state, goal, action]; Conflict if a count would fall below zero.
+    """
     if not subtract_counts(session, Counter((object_id, u.state, u.goal, u.action)
                                             for u in updates)):
         raise Conflict("stored counts disagree with the log; run `inhand db check`")

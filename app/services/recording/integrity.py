@@ -31,8 +31,10 @@ class CountDifference:
 def standing_observations(
     session: Session, object_id: str | None = None
 ) -> Iterator[tuple[str, CountKey]]:
-    """(subject, (object, state, goal, action)) of every observation of every non-retracted
-    demonstration (of one object if given), in grasp ids."""
+    """Every observation of the standing demonstrations: (subject, (object, state, goal, action)).
+
+    Of one object if given; in grasp ids.
+    """
     query = (select(DemonstrationRow.object_id, DemonstrationRow.subject,
                     DemonstrationRow.sequence)
              .where(DemonstrationRow.retracted_at.is_(None)))

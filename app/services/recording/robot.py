@@ -115,8 +115,10 @@ def list_page(
 def estimates(
     snapshot: LabSnapshot, *, object_id: str | None = None
 ) -> list[TransitionEstimatePublic]:
-    """The posterior of every transition the robot has tried (of one object if given), by
-    object, from and to."""
+    """The posterior of every transition the robot has tried, of one object if given.
+
+    By object, from and to.
+    """
     catalog, hyper = snapshot.catalog, snapshot.hyperparameters
     tried = snapshot.robot.successes + snapshot.robot.failures > 0
     if object_id is not None:

@@ -1,5 +1,7 @@
-"""Skipped queries and why: stored as data beside the demonstrations, listed and exported like
-them, and read as evidence that a transition is hard when several subjects could not do it."""
+"""Skipped queries and why, stored beside the demonstrations and listed and exported like them.
+
+When several subjects could not do a query, their skips are evidence that the transition is hard.
+"""
 
 from __future__ import annotations
 
@@ -108,8 +110,10 @@ def _filtered(
     object_id: str | None, subject_prefix: str | None, reason: str | None,
     created_from: datetime | None = None, created_before: datetime | None = None,
 ) -> Select[tuple[QuerySkipRow]]:
-    """The skips matching the filters (an unknown reason is a 422 naming it), created in
-    [created_from, created_before) when given."""
+    """The skips matching the filters, created in [created_from, created_before) when given.
+
+    An unknown reason is a 422 naming it.
+    """
     if reason is not None and reason not in SKIP_REASONS:
         raise InvalidInput(f"unknown reason {reason!r}; allowed: {', '.join(SKIP_REASONS)}",
                            ("query", "reason"))
@@ -161,8 +165,10 @@ def hard_queries(
     session: Session, *, object_id: str | None = None,
     min_subjects: int = HARD_EVIDENCE_SUBJECTS,
 ) -> list[HardQueryPublic]:
-    """The queries that at least `min_subjects` different subjects could not do, most subjects
-    first: evidence that the transition is hard for a human (and a candidate expert override)."""
+    """The queries at least `min_subjects` subjects could not do, most subjects first.
+
+    Evidence that the transition is hard for a human, and a candidate expert override.
+    """
     if min_subjects < 1:
         raise InvalidInput("min_subjects must be at least 1", ("query", "min_subjects"))
     subjects = func.count(QuerySkipRow.subject.distinct())

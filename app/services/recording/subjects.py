@@ -30,8 +30,10 @@ class SubjectsPublic(BaseModel):
 
 
 def recent_subjects(session: Session, *, session_target: int, limit: int = 10) -> SubjectsPublic:
-    """Given the target, return the `limit` subjects who recorded last (retracted recordings
-    count as recorded then, not as demonstrations), most recent first."""
+    """Given the target, return the `limit` subjects who recorded last, most recent first.
+
+    Retracted recordings count as recorded then, not as demonstrations.
+    """
     standing = func.count().filter(DemonstrationRow.retracted_at.is_(None))
     last = func.max(DemonstrationRow.created_at)
     rows = session.execute(select(DemonstrationRow.subject, standing, last)
