@@ -9,8 +9,8 @@ from typing import Literal
 from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
-from app.model.stopping import DEFAULT_STOP_THRESHOLD
-from app.model.strategies import PAPER_BATCH
+from app.model.active.stopping import DEFAULT_STOP_THRESHOLD
+from app.model.active.strategies import PAPER_BATCH
 from app.resources import MIGRATIONS_DIR, SEED_DIR, STATIC_DIR
 
 
@@ -39,13 +39,13 @@ class Settings(BaseSettings):
     #: The same for data-glove streams (recognitions, calibrations): 8 MB is about 2 minutes
     #: of a 22-channel glove at 120 Hz written at full float precision.
     max_stream_bytes: int = 8_000_000
-    #: The lab's glove mapping (TOML, see app/services/glove_mapping.py); None: streams name
+    #: The lab's glove mapping (TOML, see app/services/glove/mapping.py); None: streams name
     #: the hand model's joints, in radians.
     glove_mapping: Path | None = None
     #: Default lease of a claimed query (seconds).
     claim_seconds: int = 600
     #: Expected plan changes of the most promising next recording below which GET /progress
-    #: advises to stop recording an object (app.model.stopping). Advice only (the model does
+    #: advises to stop recording an object (app.model.active.stopping). Advice only (the model does
     #: not depend on it), so a setting per process; a request may ask with its own ?threshold=.
     stop_threshold: float = DEFAULT_STOP_THRESHOLD
     #: Recordings a subject should give in one session, shown on the Record page against what

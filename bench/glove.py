@@ -1,4 +1,4 @@
-"""Part 5: recognising grasp sequences from data-glove streams (issue 16).
+"""Part 5: recognising grasp sequences from data-glove streams.
 
 Synthetic streams made from the stored postures, read at run time (seed_data/hand/postures.toml
 through the viewer's loader, so a rerun after the postures change measures the new ones): the
@@ -31,12 +31,12 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from app.model.calibration import calibration_holds
-from app.model.glove_synthesis import StreamSpec, SyntheticStream, synthetic_stream
-from app.model.recognition import recognise
-from app.services import glove_streams
-from app.services.glove_mapping import GloveMapping
-from app.services.recognition import (
+from app.model.glove.calibration import calibration_holds
+from app.model.glove.recognition import recognise
+from app.model.glove.synthesis import StreamSpec, SyntheticStream, synthetic_stream
+from app.services.glove import streams as glove_streams
+from app.services.glove.mapping import GloveMapping
+from app.services.glove.recognition import (
     OPEN_HAND,
     RECOGNISED_JOINTS,
     SEGMENTATION,
@@ -59,7 +59,7 @@ DROP_RATE = 0.05
 RATES_HZ = (30.0, 120.0)
 #: Streams each simulated subject records with one glove fit (and one calibration).
 STREAMS_PER_SUBJECT = 5
-#: Exact match must stay at or above this for 3-grasp sequences (issue 16).
+#: Exact match must stay at or above this for 3-grasp sequences.
 TARGET = 0.95
 
 

@@ -1,11 +1,11 @@
-"""The cells, affordances and plans a blind review named (issue 21), each with the reason the
+"""The cells, affordances and plans a blind review named, each with the reason the
 shipped facts give; seed_data/README.md and seed_data/review/ hold the reviews themselves."""
 
 from __future__ import annotations
 
 import pytest
 
-from app.model.plan_orders import first_plans
+from app.model.planning.orders import first_plans
 from app.model.taxonomy import CLASS_OF_CODE, TransitionClass
 from app.services.experiments import SeedLab
 

@@ -6,17 +6,18 @@ from collections.abc import Callable, Iterator
 from datetime import UTC, datetime
 from typing import Annotated, TypeVar
 
-from fastapi import Depends, Request
+from fastapi import Depends, Query, Request
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from sqlalchemy.orm import Session
 from starlette.concurrency import run_in_threadpool
 
-from app.api.schemas import ObjectFilter
+from app.api.schemas import Moment, ObjectFilter, QueryBool, SubjectFilter, SubjectPrefixFilter
 from app.config import Settings
 from app.db.engine import get_engine, session_scope
 from app.services.auth import Identity, authenticate, missing_token, require_role
-from app.services.lab_cache import LabCache, lab_cache
-from app.services.lab_state import LabSnapshot
+from app.services.lab.cache import LabCache, lab_cache
+from app.services.lab.state import LabSnapshot
+from app.services.recording.demonstrations import DemonstrationFilter
 
 Answer = TypeVar("Answer")
 #: The roles that may record and retract demonstrations and claim queries.
@@ -54,8 +55,11 @@ CacheDep = Annotated[LabCache, Depends(get_cache)]
 
 
 async def get_snapshot(cache: CacheDep) -> LabSnapshot:
-    """The model as of the last committed write: checked on the event loop (microseconds),
-    rebuilt in the thread pool when another writer moved it."""
+    """The model as of the last committed write.
+
+    Checked on the event loop (microseconds), rebuilt in the thread pool when another writer
+    moved it.
+    """
     snapshot = cache.fresh()
     return snapshot if snapshot is not None else await run_in_threadpool(cache.current)
 
@@ -64,14 +68,36 @@ SnapshotDep = Annotated[LabSnapshot, Depends(get_snapshot)]
 
 
 def known_object_filter(snapshot: SnapshotDep, object: ObjectFilter = None) -> str | None:
-    """The `object` query filter of a listing, checked against the catalog: an unknown id is a
-    422 naming the allowed ones, not an empty list."""
+    """The `object` query filter of a listing, checked against the catalog.
+
+    An unknown id is a 422 naming the allowed ones, not an empty list.
+    """
     if object is not None:
         snapshot.catalog.index_of_object(object, ("query", "object"))
     return object
 
 
 KnownObjectFilter = Annotated[str | None, Depends(known_object_filter)]
+
+
+def demonstration_filter(
+    object: KnownObjectFilter,
+    subject: SubjectFilter = None,
+    subject_prefix: SubjectPrefixFilter = None,
+    include_retracted: QueryBool = True,
+    created_from: Annotated[Moment | None, Query(
+        description="only those created at or after this time (ISO 8601; naive = UTC)")] = None,
+    created_before: Annotated[Moment | None, Query(
+        description="only those created before this time (ISO 8601; naive = UTC)")] = None,
+) -> DemonstrationFilter:
+    """The query filters of the demonstration log, shared by its listing and its CSV export."""
+    return DemonstrationFilter(
+        object_id=object, subject=subject, subject_prefix=subject_prefix,
+        include_retracted=include_retracted, created_from=created_from,
+        created_before=created_before)
+
+
+DemonstrationFilterDep = Annotated[DemonstrationFilter, Depends(demonstration_filter)]
 
 
 def get_read_session(settings: SettingsDep) -> Iterator[Session]:
@@ -102,8 +128,10 @@ async def get_identity_or_none(
     settings: SettingsDep, request: Request,
     _declared: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer_token)],
 ) -> Identity | None:
-    """The token's identity if the request carries one (401 if it is bad), else None; only
-    a token needs the database (in the thread pool)."""
+    """The token's identity if the request carries one (401 if it is bad), else None.
+
+    Only a token needs the database (in the thread pool).
+    """
     authorization = request.headers.get("authorization")
     if authorization is None:
         return None
@@ -114,8 +142,11 @@ async def get_identity_or_none(
 async def get_identity(
     identity: Annotated[Identity | None, Depends(get_identity_or_none)],
 ) -> Identity:
-    """Any valid token (401 without one). This and the role checks are async: they never
-    block, and a sync dependency costs a hop to the thread pool and back."""
+    """Any valid token (401 without one).
+
+    This and the role checks are async: they never block, and a sync dependency costs a hop to
+    the thread pool and back.
+    """
     if identity is None:
         missing_token()
     return identity
@@ -154,7 +185,7 @@ class WriteTransaction:
     """A write transaction not begun yet, for a token not checked yet: `run(work)` checks the
     token and its role, then takes the writer lock, runs `work(session, identity)` and commits
     before it returns, all in one hop to the thread pool (a token check of its own costs a
-    second hop, a quarter of a write's time: issue 12). The token is checked before the writer
+    second hop, a quarter of a write's time). The token is checked before the writer
     lock and BEGIN: a request with a bad one never queues for either."""
 
     def __init__(self, database_url: str, authorization: str, roles: tuple[str, ...]) -> None:
@@ -179,9 +210,11 @@ async def get_operator_write(
     settings: SettingsDep, request: Request,
     _declared: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer_token)],
 ) -> WriteTransaction:
-    """An operator's (or admin's) write transaction, neither checked nor begun yet: a request
-    without a token is refused here (401, no database), the token itself is checked when the
-    route runs the transaction."""
+    """An operator's (or admin's) write transaction, neither checked nor begun yet.
+
+    A request without a token is refused here (401, no database), the token itself is checked
+    when the route runs the transaction.
+    """
     authorization = request.headers.get("authorization")
     if authorization is None:
         missing_token()

@@ -15,7 +15,7 @@ from sqlalchemy.exc import InterfaceError, OperationalError
 from starlette.exceptions import HTTPException
 from starlette.types import Send
 
-from app.services.errors import ServiceError
+from app.errors import ServiceError
 
 Location = Sequence[str | int]
 
@@ -87,8 +87,11 @@ def _service_error(_request: Request, error: Exception) -> JSONResponse:
 
 
 def _invalid_request(_request: Request, error: Exception) -> JSONResponse:
-    """FastAPI's 422 without echoing the input back (it may not even be encodable, e.g. a lone
-    surrogate, and it may be large): where the problem is and what is allowed."""
+    """FastAPI's 422 without echoing the input back.
+
+    It may not even be encodable, e.g. a lone surrogate, and it may be large. where the problem
+    is and what is allowed.
+    """
     assert isinstance(error, RequestValidationError)
     return JSONResponse(status_code=422, content=error_body(
         (e.get("loc", ()), str(e.get("msg", "")), str(e.get("type", "")))

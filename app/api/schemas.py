@@ -20,18 +20,18 @@ from pydantic import (
     StrictFloat,
 )
 
-from app.model.planning import PlanOrder
-from app.model.strategies import QueryStrategy
+from app.model.active.strategies import QueryStrategy
+from app.model.planning.table import PlanOrder
+from app.services.active.claims import MAX_LEASE_SECONDS
 from app.services.auth import Role
-from app.services.claims import MAX_LEASE_SECONDS
-from app.services.glove_streams import MAX_CHANNELS, MAX_FRAMES
-from app.services.hyperparameters import (
+from app.services.glove.streams import MAX_CHANNELS, MAX_FRAMES
+from app.services.idempotency import KEY_PATTERN, MAX_KEY_LENGTH
+from app.services.lab.hyperparameters import (
     MAX_HORIZON,
     MAX_PRIOR_STRENGTH,
     MIN_HORIZON,
     VALIDITY_RULE,
 )
-from app.services.idempotency import KEY_PATTERN, MAX_KEY_LENGTH
 from app.services.limits import (
     MAX_NAME_LENGTH,
     MAX_OBJECT_ID_LENGTH,
@@ -42,7 +42,7 @@ from app.services.limits import (
     TEXT_PATTERN,
 )
 from app.services.planning import ORDER_HELP
-from app.services.skips import SkipReason
+from app.services.recording.skips import SkipReason
 from app.viewer.framing import CameraView
 from app.viewer.playback import SPEEDS
 
@@ -204,8 +204,10 @@ class ClaimCreate(_Strict):
 
 
 class SkipCreate(_Strict):
-    """Why a query was not recorded: start != goal (422 otherwise); a subject unless the
-    reason is other, and then notes saying what."""
+    """Why a query was not recorded: start != goal (422 otherwise).
+
+    A subject unless the reason is other, and then notes saying what.
+    """
 
     model_config = ConfigDict(json_schema_extra={
         "if": {"properties": {"reason": {"const": "other"}}},
@@ -256,8 +258,10 @@ class SpeedCommand(_Strict):
 
 
 class ExecutionCreate(_Strict):
-    """One attempt of the robot at a transition: from != to (422 otherwise: a hold never
-    fails)."""
+    """One attempt of the robot at a transition.
+
+    From != to (422 otherwise: a hold never fails).
+    """
 
     object: ObjectId = Field(examples=["ball"])
     from_grasp: GraspId = Field(validation_alias="from", examples=[24])
@@ -273,7 +277,7 @@ class GloveFrame(_Strict):
 
 
 class GloveStreamCreate(_Strict):
-    """A data-glove stream as JSON (the same as CSV: app/services/glove_streams.py)."""
+    """A data-glove stream as JSON (the same as CSV: app/services/glove/streams.py)."""
 
     joints: list[Annotated[str, Field(max_length=MAX_NAME_LENGTH)]] = Field(
         max_length=MAX_CHANNELS, json_schema_extra={"minItems": 1},

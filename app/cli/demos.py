@@ -25,9 +25,9 @@ from app.cli.common import (
     user_errors,
 )
 from app.db.engine import session_scope
-from app.services import demonstrations
-from app.services.errors import InvalidInput
+from app.errors import InvalidInput
 from app.services.limits import MAX_NAME_LENGTH
+from app.services.recording import demonstrations
 
 app = command_group("Record demonstrations and choose what to record next.")
 
@@ -47,10 +47,10 @@ def add(
     """Record one demonstration."""
     url, cache = open_lab(database_url)
     with user_errors(), session_scope(url, write=True) as session:
-        recorded = demonstrations.record(
-            session=session, cache=cache, object_id=object,
-            sequence=demonstrations.parse_sequence(sequence), subject=subject, notes=notes,
+        recording = demonstrations.Recording(
+            object, demonstrations.parse_sequence(sequence), subject, notes=notes,
             operator="cli")
+        recorded = demonstrations.record(session=session, cache=cache, recording=recording)
     if as_json:
         print_json(recorded)
         return
@@ -72,7 +72,9 @@ def list_command(
     """List demonstrations, newest first."""
     url, _ = open_lab(database_url)
     with session_scope(url, snapshot=True) as session:
-        page = demonstrations.list_page(session, object_id=object, subject=subject, limit=limit)
+        page = demonstrations.list_page(
+            session, demonstrations.DemonstrationFilter(object_id=object, subject=subject),
+            limit=limit)
     if as_json:
         print_json(page)
         return

@@ -20,10 +20,11 @@ from app.cli.common import (
 )
 from app.config import get_settings
 from app.db.engine import session_scope
-from app.services import glove_streams, recognition
-from app.services.errors import InvalidInput
-from app.services.glove_mapping import GloveMapping, MappingError, load_mapping
-from app.services.recognition import RecognitionPublic
+from app.errors import InvalidInput
+from app.services.glove import recognition
+from app.services.glove import streams as glove_streams
+from app.services.glove.mapping import GloveMapping, MappingError, load_mapping
+from app.services.glove.recognition import RecognitionPublic
 
 StreamFile = Annotated[Path, typer.Argument(
     metavar="FILE", help="CSV: a header t,<channel>,... then one line per frame (t in seconds).",

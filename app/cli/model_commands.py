@@ -19,13 +19,14 @@ from app.cli.common import (
     user_errors,
 )
 from app.figures.progress import draw_transition_graph
-from app.model.planning import PlanOrder
-from app.model.strategies import QUEUE_STRATEGIES
+from app.model.active.strategies import QUEUE_STRATEGIES
+from app.model.planning.table import PlanOrder
 from app.services import export as export_service
 from app.services import graph as graph_service
-from app.services import planning, queries
-from app.services.catalog import ObjectPublic
+from app.services import planning
+from app.services.active import queries
 from app.services.export import ExportFormat
+from app.services.lab.catalog import ObjectPublic
 from app.services.planning import ORDER_HELP, PolicyChoice
 
 PolicyOption = Annotated[PolicyChoice, typer.Option(

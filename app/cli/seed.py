@@ -17,9 +17,7 @@ def derive(
         help="The seed_data directory (default: INHAND_SEED_DIR, else the shipped one).",
         show_default=False)] = None,
 ) -> None:
-    """Rewrite transition_classes.csv from grasps.csv by the rules.
-
-    The rules are those of app/model/taxonomy.py (seed_data/README.md)."""
+    """Rewrite transition_classes.csv from grasps.csv by the rules in model/transition_rules.py."""
     try:
         written = seed_data.derive(directory or get_settings().seed_dir)
     except seed_data.SeedDataError as error:

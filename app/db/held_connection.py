@@ -1,7 +1,7 @@
 """One DB-API connection per purpose held outside the pool and outside any transaction, for the
 one-statement reads every request makes (the revision check, the token lookup): a pooled
 connection costs a checkout with its pre-ping, and on PostgreSQL a BEGIN and a ROLLBACK, each a
-round trip, around a statement that is consistent by itself (issue 12).
+round trip, around a statement that is consistent by itself.
 
 A connection the server dropped (a restart, a network cut) is replaced once, at once.
 """
@@ -19,8 +19,10 @@ Result = TypeVar("Result")
 
 
 class HeldConnection:
-    """A DB-API connection of one engine in autocommit mode, opened on first use; one
-    statement at a time (a lock: its users' statements take microseconds)."""
+    """A DB-API connection of one engine in autocommit mode, opened on first use.
+
+    One statement at a time (a lock: its users' statements take microseconds).
+    """
 
     def __init__(self, engine: Engine) -> None:
         self._engine = engine
@@ -33,8 +35,11 @@ class HeldConnection:
         self.opened = 0
 
     def run(self, read: Callable[[Any], Result]) -> Result:
-        """`read(cursor)` on the held connection; on a driver error the connection is replaced
-        and `read` runs once more (a second failure is the caller's)."""
+        """`read(cursor)` on the held connection.
+
+        On a driver error the connection is replaced and `read` runs once more (a second
+        failure is the caller's).
+        """
         with self._lock:
             try:
                 return self._run(read)

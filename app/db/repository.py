@@ -1,7 +1,7 @@
 """The stored lab read into arrays, and the revision every model-changing write bumps.
 
 Arrays are indexed by position in a catalog: grasps ordered by id, objects by their stored
-position (`services.catalog.Catalog`). Each reader makes one query.
+position (`services.lab.catalog.Catalog`). Each reader makes one query.
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from sqlalchemy import Connection, func, select, update
 from sqlalchemy.orm import Session
 
+from app.db.driver_errors import driver_errors
 from app.db.tables import (
     ALL_OBJECTS,
     CountRow,
@@ -24,21 +25,19 @@ from app.db.tables import (
     TransitionClassRow,
     TransitionOverrideRow,
 )
+from app.model.active.strategies import DEFAULT_QUEUE_STRATEGY, QueryStrategy
 from app.model.mdp import DEFAULT_HORIZON
 from app.model.policy import DEFAULT_PRIOR_STRENGTH
 from app.model.robot import DEFAULT_EXECUTION_PRIOR_STRENGTH
-from app.model.strategies import DEFAULT_QUEUE_STRATEGY, QueryStrategy
 from app.model.taxonomy import (
     PAPER_CLASS_PROBABILITIES,
     Grasp,
     GraspObject,
     Movement,
-    ObjectClasses,
     TransitionClass,
-    TransitionRule,
-    object_classes,
     probability_of_code,
 )
+from app.model.transition_rules import ObjectClasses, TransitionRule, object_classes
 from app.seed import CHANGE_SEPARATOR, GRASP_SEPARATOR, MOVEMENT_SEPARATOR
 
 
@@ -87,6 +86,9 @@ class Hyperparameters(BaseModel):
                                     TransitionClass.IMPOSSIBLE: self.p_impossible})
 
 
+_BUMP_REVISION = (
+    "UPDATE hyperparameters SET revision = revision + 1 WHERE id = 1 RETURNING revision")
+
 #: The stored model revision (also read raw by `db.revision_probe`).
 REVISION_QUERY = select(HyperparametersRow.revision).where(HyperparametersRow.id == 1)
 
@@ -99,13 +101,20 @@ def read_revision(connection: Connection | Session) -> int:
 def bump_revision(session: Session) -> int:
     """Start a model-changing write: take the writers' lock and return the new revision.
 
-    The write statements here run on the session's connection, past the ORM: its bulk-DML
-    layer costs ten times the statement itself, and no loaded object needs refreshing."""
-    return int(session.connection().execute(
-        update(HyperparametersRow).where(HyperparametersRow.id == 1)
-        .values(revision=HyperparametersRow.revision + 1)
-        .returning(HyperparametersRow.revision)
-    ).scalar_one())
+    The first statement of every model-changing write, in the session's transaction (not
+    committed): on PostgreSQL it takes the writers' row lock, so nothing else changes the model
+    until this transaction ends. It goes straight to the DB-API cursor, as the demonstrations'
+    writes do (`db.demonstration_write`): built through SQLAlchemy it costs ten times the
+    statement itself.
+    """
+    connection = session.connection()
+    with driver_errors(connection.dialect, connection.invalidate):
+        cursor = connection.connection.driver_connection.cursor()
+        try:
+            cursor.execute(_BUMP_REVISION)
+            return int(cursor.fetchone()[0])
+        finally:
+            cursor.close()
 
 
 def subtract_counts(session: Session, decrements: Mapping[tuple[str, int, int, int], int]) -> bool:
@@ -158,7 +167,7 @@ def read_object_classes(
     session: Session, catalog: CatalogOrder, *, change: OverrideChange | None = None
 ) -> ObjectClasses:
     """Every object's classes from the derived rows and the overrides, decided by
-    taxonomy.object_classes (per object beats the object rules beats all objects beats
+    transition_rules.object_classes (per object beats the object rules beats all objects beats
     derived); with `change`, as they would be after it (the expert page's preview)."""
     overrides = {(r.scope, r.from_grasp, r.to_grasp): TransitionClass(r.transition_class)
                  for r in session.scalars(select(TransitionOverrideRow))}

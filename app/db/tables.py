@@ -20,8 +20,8 @@ from sqlalchemy import (
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 
 from app.db.types import UtcDateTime
+from app.model.active.strategies import DEFAULT_QUEUE_STRATEGY
 from app.model.robot import DEFAULT_EXECUTION_PRIOR_STRENGTH
-from app.model.strategies import DEFAULT_QUEUE_STRATEGY
 
 NAMING_CONVENTION = {
     "ix": "ix_%(column_0_label)s",
@@ -80,8 +80,10 @@ class InfeasibleGraspRow(Base):
 
 
 class ObjectPartRow(Base):
-    """A grasp that holds a part of an object (seed_data/objects.toml); a transition between
-    grasps that hold no part in common is impossible for the object."""
+    """A grasp that holds a part of an object (seed_data/objects.toml).
+
+    A transition between grasps that hold no part in common is impossible for the object.
+    """
 
     __tablename__ = "object_parts"
 
@@ -172,7 +174,8 @@ class HyperparametersRow(Base):
     #: Imaginary trials behind the expert's guess of each p_ijm (the Beta prior of paper V).
     robot_prior_strength: Mapped[float] = mapped_column(
         Float, default=DEFAULT_EXECUTION_PRIOR_STRENGTH)
-    #: Which strategy ranks the Record queue's queries (app.model.strategies.QUEUE_STRATEGIES).
+    #: Which strategy ranks the Record queue's queries
+    #: (app.model.active.strategies.QUEUE_STRATEGIES).
     query_strategy: Mapped[str] = mapped_column(String(32), default=DEFAULT_QUEUE_STRATEGY)
     #: Bumped by every write that changes the model; caches compare it (one row, so writers
     #: serialise on it and counts can never be lost between concurrent submissions).
@@ -211,8 +214,10 @@ class DemonstrationRow(Base):
 
 
 class QuerySkipRow(Base):
-    """A query (parent set) the operator skipped for a subject, and why: a skip "could not do
-    it" by several subjects is evidence that the transition is hard (issue 14)."""
+    """A query (parent set) the operator skipped for a subject, and why.
+
+    A skip "could not do it" by several subjects is evidence that the transition is hard.
+    """
 
     __tablename__ = "query_skips"
 

@@ -1,6 +1,8 @@
-"""The learning-science experiments on the seed lab, with grasp ids: the active-learning loop
-against simulated subjects (`model.simulation`) and the paper's ball experiment (IV,
-`model.experiment`), each with the JSON document the CLI writes."""
+"""The learning-science experiments on the seed lab, with grasp ids.
+
+The active-learning loop against simulated subjects (`model.experiments.simulation`) and the paper's
+ball experiment (IV, `model.experiments.paper`), each with the JSON document the CLI writes.
+"""
 
 from __future__ import annotations
 
@@ -10,28 +12,28 @@ from typing import Any
 
 import numpy as np
 
-from app.model.experiment import PAPER_POPULATION, PAPER_SUBJECTS, PaperBallResult
-from app.model.experiment import paper_ball_experiment as run_paper_ball
-from app.model.inference import SuccessPrior
-from app.model.inference_simulation import (
+from app.errors import InvalidInput
+from app.model.active.stopping import DEFAULT_MOST_CHANGED, DEFAULT_STOP_WINDOW
+from app.model.active.strategies import LOOKAHEAD_RECORDINGS, PAPER_BATCH, STRATEGY_NAMES, strategy
+from app.model.experiments.inference_simulation import (
     HiddenSuccessSettings,
     InferenceCurves,
     run_inference_validation,
 )
-from app.model.lab import LabModel
-from app.model.planning import PlannedSequence
-from app.model.policy import DEFAULT_PRIOR_STRENGTH
-from app.model.simulation import (
+from app.model.experiments.paper import PAPER_POPULATION, PAPER_SUBJECTS, PaperBallResult
+from app.model.experiments.paper import paper_ball_experiment as run_paper_ball
+from app.model.experiments.simulation import (
     LearningCurves,
     PopulationSettings,
     first_crossing,
     run_learning_loop,
 )
-from app.model.stopping import DEFAULT_MOST_CHANGED, DEFAULT_STOP_WINDOW
-from app.model.strategies import LOOKAHEAD_RECORDINGS, PAPER_BATCH, STRATEGY_NAMES, strategy
+from app.model.inference import SuccessPrior
+from app.model.lab import LabModel
+from app.model.planning.table import PlannedSequence
+from app.model.policy import DEFAULT_PRIOR_STRENGTH
 from app.seed import SeedData, load_seed
-from app.services.errors import InvalidInput
-from app.services.model_inputs import seed_inputs
+from app.services.lab.inputs import seed_inputs
 
 #: Strategies compared when none is named.
 DEFAULT_STRATEGIES = ("entropy", "random", "margin", "expected-kl", "expected-kl-path",
@@ -55,7 +57,8 @@ STOP_WINDOW = 200
 #: Object id of a whole-lab campaign (the strategy also picks the object).
 CAMPAIGN = "all"
 
-#: Recordings random may use to halve the initial plan regret (issue 15's target).
+#: Recordings random may use to halve the initial plan regret: the budget the strategies are
+#: measured against.
 TARGET_BUDGET = 2000
 
 
@@ -126,7 +129,7 @@ def simulate(
     lab: SeedLab, settings: SimulationSettings,
     progress: Callable[[int, int], None] | None = None,
 ) -> LearningCurves:
-    """Run the learning loop of every strategy (`model.simulation.run_learning_loop`);
+    """Run the learning loop of every strategy (`model.experiments.simulation.run_learning_loop`);
     `progress(done, total)` hears of each recording."""
     return run_learning_loop(
         lab.model, object_index=check_simulation(lab, settings),
@@ -160,8 +163,10 @@ def curve_table(curves: LearningCurves) -> dict[str, Any]:
 
 
 def _paired(values: np.ndarray, reference: np.ndarray) -> tuple[float, float]:
-    """Mean and standard error of per-seed differences (the same populations face every
-    strategy)."""
+    """Mean and standard error of per-seed differences.
+
+    The same populations face every strategy.
+    """
     difference = values - reference
     se = float(difference.std(ddof=1) / np.sqrt(len(difference))) if len(difference) > 1 else 0.0
     return float(difference.mean()), se
@@ -171,10 +176,12 @@ def stopping_rule(
     curves: LearningCurves, strategy_index: int, threshold: float,
     measure: str = "best_plan_change", window: int = 0,
 ) -> dict[str, float | None]:
-    """Where a stopping rule first fires, per seed, and what stopping there costs: mean
-    recordings at the stop, recordings saved against the budget, and plan agreement / regret at
-    the stop minus at the budget. The rule: the measure (a curve of `curves`) is below the
-    threshold at every checkpoint of the last `window` recordings (0: at this one)."""
+    """Where a stopping rule first fires, per seed, and what stopping there costs.
+
+    Mean recordings at the stop, recordings saved against the budget, and plan agreement /
+    regret at the stop minus at the budget. The rule: the measure (a curve of `curves`) is below
+    the threshold at every checkpoint of the last `window` recordings (0: at this one).
+    """
     budget = int(curves.demonstrations[-1])
     x = curves.demonstrations
     stops, agreement, regret = [], [], []
@@ -278,8 +285,11 @@ def curve_summary(curves: LearningCurves, stop_threshold: float) -> dict[str, An
 
 @dataclass(frozen=True, slots=True)
 class InferenceSettings:
-    """One `inhand experiment inference` run: object, checkpoints, subjects, populations, the
-    hidden p_true's distance from the expert and the inference's prior."""
+    """One `inhand experiment inference` run.
+
+    Object, checkpoints, subjects, populations, the hidden p_true's distance from the expert and
+    the inference's prior.
+    """
 
     object: str = "ball"
     recordings: tuple[int, ...] = (0, 100, 300, 1000)
@@ -305,7 +315,7 @@ def infer_in_simulation(
     lab: SeedLab, settings: InferenceSettings,
     progress: Callable[[int, int], None] | None = None,
 ) -> InferenceCurves:
-    """The inference checked against hidden p_true (`model.inference_simulation`)."""
+    """The inference checked against hidden p_true (`model.experiments.inference_simulation`)."""
     return run_inference_validation(
         lab.model, object_index=lab.object_index(settings.object),
         recordings=settings.recordings, subjects=settings.subjects, seeds=settings.seeds,

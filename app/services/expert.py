@@ -18,9 +18,9 @@ from app.db.tables import (
     TransitionOverrideEventRow,
     TransitionOverrideRow,
 )
-from app.model.progress import changed_best_plans, changed_parent_sets, ranked_by_shift
-from app.model.taxonomy import (
-    CLASS_OF_CODE,
+from app.model.active.progress import changed_best_plans, changed_parent_sets, ranked_by_shift
+from app.model.taxonomy import CLASS_OF_CODE
+from app.model.transition_rules import (
     INFEASIBLE_GRASP,
     INTERMEDIATE_GRASP,
     OBJECT_OVERRIDE,
@@ -30,15 +30,16 @@ from app.model.taxonomy import (
     RULES,
     SLIDE_AND_REGRASP,
 )
-from app.services.lab_state import LabSnapshot
-from app.services.model_inputs import model_inputs
+from app.services.lab.inputs import model_inputs
+from app.services.lab.state import LabSnapshot
 from app.services.planning import PlannedSequencePublic, public_sequence
+from app.services.public import FromGrasp, ToGrasp
 from app.services.transitions import checked_cell, checked_class
 
 #: Changed parent sets and plans listed in an impact (all are counted).
 IMPACT_LIMIT = 20
 
-#: What each deciding rule means, in the words of app/model/taxonomy.py.
+#: What each deciding rule means, in the words of app/model/transition_rules.py.
 RULE_HELP: dict[str, str] = {
     **{rule.__name__: " ".join((inspect.getdoc(rule) or "").split()) for rule in RULES},
     INTERMEDIATE_GRASP: "Impossible: in every order of doing its movements one after another, "
@@ -66,8 +67,8 @@ class OverridePublic(BaseModel):
     """An override in force: its cell and scope, class, reason, when and by whom."""
 
     scope: str
-    from_grasp: int = Field(serialization_alias="from")
-    to_grasp: int = Field(serialization_alias="to")
+    from_grasp: FromGrasp
+    to_grasp: ToGrasp
     transition_class: str = Field(serialization_alias="class")
     reason: str
     created_at: datetime
@@ -81,8 +82,8 @@ class OverrideEventPublic(BaseModel):
     created_at: datetime
     by: str
     scope: str
-    from_grasp: int = Field(serialization_alias="from")
-    to_grasp: int = Field(serialization_alias="to")
+    from_grasp: FromGrasp
+    to_grasp: ToGrasp
     change: str
     class_before: str | None
     class_after: str | None
@@ -110,8 +111,10 @@ class ExpertMatrixPublic(BaseModel):
 
 
 class PolicyChangePublic(BaseModel):
-    """A parent set whose distribution over moves would change: the largest change of any q
-    and the most probable move before and after (None: no move)."""
+    """A parent set whose distribution over moves would change.
+
+    The largest change of any q and the most probable move before and after (None: no move).
+    """
 
     state: int
     goal: int
@@ -130,13 +133,15 @@ class PlanDifferencePublic(BaseModel):
 
 
 class OverrideImpactPublic(BaseModel):
-    """What setting (or undoing) an override would do to one object, before it is stored: the
-    cell's class, rule and p before and after, and the learned policy's parent sets and
-    generated plans that change (the first IMPACT_LIMIT of each, largest change first)."""
+    """What setting (or undoing) an override would do to one object, before it is stored.
+
+    The cell's class, rule and p before and after, and the learned policy's parent sets and
+    generated plans that change (the first IMPACT_LIMIT of each, largest change first).
+    """
 
     object: str
-    from_grasp: int = Field(serialization_alias="from")
-    to_grasp: int = Field(serialization_alias="to")
+    from_grasp: FromGrasp
+    to_grasp: ToGrasp
     class_before: str
     class_after: str
     rule_before: str

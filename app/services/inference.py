@@ -1,6 +1,8 @@
-"""Success probabilities inferred from the demonstrations (paper V, `model.inference`): one
-object's matrix of inferred p beside the expert's, with their 95 % intervals and the cells where
-the demonstrations disagree with the expert's class (the Expert page)."""
+"""Success probabilities inferred from the demonstrations (paper V, `model.inference`).
+
+One object's matrix of inferred p beside the expert's, with their 95 % intervals and the cells where
+the demonstrations disagree with the expert's class (the Expert page).
+"""
 
 from __future__ import annotations
 
@@ -8,7 +10,7 @@ import numpy as np
 from pydantic import BaseModel, Field
 
 from app.model.inference import DEFAULT_EXPERT_DOUBT, DEFAULT_INFERENCE_PRIOR_STRENGTH
-from app.services.lab_state import LabSnapshot
+from app.services.lab.state import LabSnapshot
 
 
 class InferredMatrixPublic(BaseModel):

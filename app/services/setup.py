@@ -1,5 +1,8 @@
-"""Bringing a database to a usable state: migrations to head, then the seed data once; and
-adopting a newer seed's facts in a lab that was seeded with older ones (`reseed`)."""
+"""Bringing a database to a usable state.
+
+Migrations to head, then the seed data once; and adopting a newer seed's facts in a lab that was
+seeded with older ones (`reseed`).
+"""
 
 from __future__ import annotations
 
@@ -28,9 +31,9 @@ from app.db.tables import (
     TransitionOverrideRow,
     WriteLogRow,
 )
+from app.errors import Conflict
 from app.seed import CHANGE_SEPARATOR, GRASP_SEPARATOR, MOVEMENT_SEPARATOR, SeedData, load_seed
 from app.services.auth import log_write
-from app.services.errors import Conflict
 from app.services.transitions import OVERRIDE_ACTION
 
 #: The tables that hold the seed's facts, replaced whole by `reseed` (grasps and objects are
@@ -118,8 +121,10 @@ def _stored_rows(session: Session, table: type[Base]) -> set[tuple[tuple[str, An
 
 
 def _lab_overrides(session: Session) -> set[tuple[int, int]]:
-    """The (from, to) of every all-object override an admin set (it has a write-log entry);
-    the other all-object overrides came with the seed."""
+    """The (from, to) of every all-object override an admin set (it has a write-log entry).
+
+    The other all-object overrides came with the seed.
+    """
     targets = session.scalars(select(WriteLogRow.target).where(
         WriteLogRow.action == OVERRIDE_ACTION, WriteLogRow.target.startswith(f"{ALL_OBJECTS} ")))
     pairs = set()

@@ -15,15 +15,15 @@ from app.db.tables import (
     TransitionOverrideEventRow,
     TransitionOverrideRow,
 )
+from app.errors import InvalidInput, NotFound
 from app.model.learning import novel_moves
 from app.model.taxonomy import CLASS_OF_CODE, TransitionClass
 from app.services.auth import Identity, log_write
-from app.services.catalog import Catalog
-from app.services.demonstrations import parse_sequence
-from app.services.errors import InvalidInput, NotFound
-from app.services.lab_cache import LabCache
-from app.services.lab_state import LabSnapshot
+from app.services.lab.cache import LabCache
+from app.services.lab.catalog import Catalog
+from app.services.lab.state import LabSnapshot
 from app.services.limits import MAX_TEXT_LENGTH, clean_text
+from app.services.recording.demonstrations import parse_sequence
 
 #: The write-log action of an override (services/setup.py tells an admin's overrides from the
 #: seed's by it).
@@ -33,8 +33,11 @@ UNDO_ACTION = "transition.override.undo"
 
 
 class TransitionPublic(BaseModel):
-    """One ordered pair of distinct grasps for one object: class, p, whether overridden and
-    the rule that decided the class (taxonomy.object_classes)."""
+    """One ordered pair of distinct grasps for one object.
+
+    Class, p, whether overridden and the rule that decided the class
+    (transition_rules.object_classes).
+    """
 
     object: str
     from_grasp: int = Field(serialization_alias="from")
@@ -43,7 +46,7 @@ class TransitionPublic(BaseModel):
     p: float
     overridden: bool
     rule: str = Field(description="the rule or override that decided the class "
-                                  "(app/model/taxonomy.py)")
+                                  "(app/model/transition_rules.py)")
 
 
 class TransitionOverridePublic(BaseModel):
@@ -144,8 +147,10 @@ def set_override(
     reason: str = "",
     identity: Identity | None = None,
 ) -> TransitionOverridePublic:
-    """Set the expert class of one transition (for one object, or all); counts stay, the prior
-    is rebuilt on the next read."""
+    """Set the expert class of one transition (for one object, or all).
+
+    Counts stay, the prior is rebuilt on the next read.
+    """
     scope = checked_cell(cache.current().catalog, from_grasp, to_grasp, object_id)
     cls = checked_class(transition_class, ("body", "transition_class"))
     reason = clean_text(reason, "reason", limit=MAX_TEXT_LENGTH)
@@ -175,8 +180,10 @@ def remove_override(
     reason: str = "",
     identity: Identity | None = None,
 ) -> TransitionOverridePublic:
-    """Undo the override of one transition (for one object, or the all-object one): the rules
-    decide the cell again; the removed override is returned and kept in the audit."""
+    """Undo the override of one transition (for one object, or the all-object one).
+
+    The rules decide the cell again; the removed override is returned and kept in the audit.
+    """
     scope = checked_cell(cache.current().catalog, from_grasp, to_grasp, object_id,
                          ("query", "object"))
     reason = clean_text(reason, "reason", limit=MAX_TEXT_LENGTH)
@@ -196,11 +203,13 @@ def remove_override(
 
 
 class NovelTransitionPublic(BaseModel):
-    """A transition subjects demonstrated that the lab's classes give p = 0 (a novel move):
-    how often, by whom, when last, the class and rule that make it impossible, and the p the
+    """A transition subjects demonstrated that the lab's classes give p = 0 (a novel move).
+
+    How often, by whom, when last, the class and rule that make it impossible, and the p the
     demonstrations give it (`model.inference`). Plans of the expert's and the learned policy
     never take it, policy=inferred's may; the expert reviews it and may give the cell a class
-    (an override)."""
+    (an override).
+    """
 
     object: str
     from_grasp: int = Field(serialization_alias="from")

@@ -8,8 +8,8 @@ from typing import Literal
 
 from pydantic import BaseModel, Field
 
-from app.services.errors import InvalidInput, NotFound
-from app.services.lab_state import LabSnapshot
+from app.errors import InvalidInput, NotFound
+from app.services.lab.state import LabSnapshot
 from app.services.limits import MAX_SEQUENCE_LENGTH
 from app.viewer.framing import CameraView
 from app.viewer.sessions import ViewerError, ViewerHub, ViewStatus
@@ -67,8 +67,10 @@ class ViewStatusPublic(BaseModel):
 
 
 def require_viewer(hub: ViewerHub | None) -> ViewerHub:
-    """The viewer, or NotFound when the lab runs without one (`--viewer-port 0`): a permanent
-    configuration, not a failure worth retrying."""
+    """The viewer, or NotFound when the lab runs without one (`--viewer-port 0`).
+
+    A permanent configuration, not a failure worth retrying.
+    """
     if hub is None:
         raise NotFound("the 3D viewer is not running on this server (it was started with "
                        "--viewer-port 0; GET /viewer says whether it runs)")

@@ -17,10 +17,10 @@ from fastapi.testclient import TestClient
 import app.api.routes
 from app.api.strict_json import StrictJsonRoute
 from app.db.engine import session_scope
-from app.services import demonstrations
-from app.services.errors import InvalidInput
-from app.services.lab_cache import lab_cache
+from app.errors import InvalidInput
+from app.services.lab.cache import lab_cache
 from app.services.limits import MAX_NAME_LENGTH, MAX_TEXT_LENGTH
+from app.services.recording import demonstrations
 
 API = "/api/v1"
 DEMOS = f"{API}/demonstrations"
@@ -489,5 +489,6 @@ def test_the_schema_and_the_service_share_one_limit(
                  field: "x" * (limit + 1)}
     with pytest.raises(InvalidInput, match=f"longer than {limit}") as refused, \
             session_scope(database_url, write=True) as session:  # what the CLI calls
-        demonstrations.record(session=session, cache=lab_cache(database_url), **arguments)
+        demonstrations.record(session=session, cache=lab_cache(database_url),
+                              recording=demonstrations.Recording(**arguments))
     assert refused.value.location == ("body", field)

@@ -1,4 +1,4 @@
-"""Novel transitions (issue 21): a move subjects make that the classes call impossible stays
+"""Novel transitions: a move subjects make that the classes call impossible stays
 in the learned policy, is never a step of a plan in any order, and waits in the expert's review
 queue (GET /transitions/novel) until the expert gives the cell a class."""
 
@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from fastapi.testclient import TestClient
 
-from app.model.planning import PLAN_ORDERS
+from app.model.planning.table import PLAN_ORDERS
 
 API = "/api/v1"
 #: Medium Wrap on the bottle's body -> Palmar Pinch on its neck and cap is impossible: a slide

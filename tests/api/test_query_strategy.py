@@ -1,4 +1,4 @@
-"""The query_strategy setting (issue 15, issue 14 bug 7): /queries, /queries/next,
+"""The query_strategy setting: /queries, /queries/next,
 /queries/claim and the Progress advice rank by the same strategy, so they agree."""
 
 from __future__ import annotations
@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 from fastapi.testclient import TestClient
 
-from app.model.strategies import DEFAULT_QUEUE_STRATEGY, QUEUE_STRATEGIES
+from app.model.active.strategies import DEFAULT_QUEUE_STRATEGY, QUEUE_STRATEGIES
 from tests.api.lab import API, ball_progress
 
 

@@ -16,13 +16,15 @@ from app.db.engine import get_engine, session_scope
 from app.db.migrate import upgrade
 from app.db.tables import Base, DemonstrationRow
 from app.db.transfer import backup_sqlite, dump, load
+from app.errors import Conflict, InvalidInput
 from app.seed import load_seed
-from app.services import demonstrations, hyperparameters, transitions
+from app.services import transitions
 from app.services.auth import create_token
-from app.services.errors import Conflict, InvalidInput
 from app.services.export import export_json
-from app.services.integrity import count_differences
-from app.services.lab_cache import lab_cache
+from app.services.lab import hyperparameters
+from app.services.lab.cache import lab_cache
+from app.services.recording import demonstrations
+from app.services.recording.integrity import count_differences
 from app.services.setup import prepare_database
 from tests.cli.runner import runner
 from tests.postgres import TEST_DATABASE_URL, empty_postgres_database
@@ -40,8 +42,9 @@ def _record(url: str, sequence: list[int], obj: str = "ball", subject: str = "S1
             notes: str = "") -> int:
     cache = lab_cache(url)
     with session_scope(url, write=True) as session:
-        return demonstrations.record(session=session, cache=cache, object_id=obj,
-                                     sequence=sequence, subject=subject, notes=notes).id
+        return demonstrations.record(session=session, cache=cache,
+                                     recording=demonstrations.Recording(object_id=obj,
+                                     sequence=sequence, subject=subject, notes=notes)).id
 
 
 def _lab_with_history(path: Path) -> str:
@@ -194,8 +197,9 @@ def test_backup_skips_an_uncommitted_write(tmp_path: Path) -> None:
     source = _lab_with_history(tmp_path / "source.db")
     cache = lab_cache(source)
     with session_scope(source, write=True) as session:  # holds the write lock meanwhile
-        demonstrations.record(session=session, cache=cache, object_id="ball",
-                              sequence=[24, 14, 27], subject="S9")
+        demonstrations.record(session=session, cache=cache,
+                              recording=demonstrations.Recording(object_id="ball",
+                              sequence=[24, 14, 27], subject="S9"))
         session.flush()
         result = runner.invoke(cli, ["db", "backup", str(tmp_path / "copy.db"),
                                      "--database-url", source])

@@ -12,33 +12,35 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from numpy.testing import assert_allclose, assert_array_equal
 
-from app.model.active import rank_parent_sets
-from app.model.lab import build_lab_model
-from app.model.strategies import (
-    BASE_STRATEGIES,
-    DEFAULT_QUEUE_STRATEGY,
-    QUEUE_STRATEGIES,
-    STRATEGY_NAMES,
+from app.model.active.entropy import rank_parent_sets
+from app.model.active.scores import (
     dirichlet_parameters,
     expected_kl_reduction,
     expected_plan_changes,
     expected_visits,
     flip_probabilities,
-    joint_queries,
-    kl_path_values,
-    kl_values,
     margins,
-    object_belief,
     object_plans,
     overtaking_moves,
     path_gain,
+    plan_traffic,
+)
+from app.model.active.strategies import (
+    BASE_STRATEGIES,
+    DEFAULT_QUEUE_STRATEGY,
+    QUEUE_STRATEGIES,
+    STRATEGY_NAMES,
+    joint_queries,
+    kl_path_values,
+    kl_values,
+    object_belief,
     plan_change_ahead_values,
     plan_change_values,
-    plan_traffic,
     queue_strategy,
     rank_queries,
     strategy,
 )
+from app.model.lab import build_lab_model
 
 _ALPHAS = arrays(np.float64, st.integers(1, 6),
                  elements=st.sampled_from([0.0, 0.5, 1.0, 3.0]) | st.floats(0.01, 50.0))
@@ -79,7 +81,7 @@ def test_expected_kl_reduction_is_finite_for_subnormal_pseudo_counts(alpha: list
 def test_expected_kl_reduction_is_finite_where_the_reciprocal_just_overflows(
         boundary: float) -> None:
     """1 / 2^-1024 (= 1 / float max, rounded) overflows: a prior strength of 2^-1023 spread over
-    two equally likely moves scored inf, a null score in GET /queries/next (issue 26). Such
+    two equally likely moves scored inf, a null score in GET /queries/next. Such
     tiny pseudo-counts weigh nothing: the reduction is that of no observation yet, ln K."""
     for alpha in ([boundary, boundary], [boundary, boundary, boundary]):
         assert_allclose(expected_kl_reduction(np.array(alpha)), math.log(len(alpha)),
@@ -428,5 +430,5 @@ def test_looking_ahead_sees_plans_one_recording_cannot_change(monkeypatch) -> No
     counts[:, np.arange(4), :, np.arange(4)] = 0
     belief = object_belief(_model(p, 3, counts), 0)
     assert plan_change_ahead_values(belief).max() > 0
-    monkeypatch.setattr("app.model.strategies.LOOKAHEAD_RECORDINGS", 1)
+    monkeypatch.setattr("app.model.active.strategies.LOOKAHEAD_RECORDINGS", 1)
     assert_allclose(plan_change_ahead_values(belief), plan_change_values(belief), atol=1e-12)

@@ -8,9 +8,11 @@ import pytest
 from app.db.engine import session_scope
 from app.model.robot import Execution
 from app.model.taxonomy import CLASS_CODES, TransitionClass
-from app.services import demonstrations, hyperparameters, robot, transitions
-from app.services.lab_cache import lab_cache
-from app.services.lab_state import load_snapshot
+from app.services import transitions
+from app.services.lab import hyperparameters
+from app.services.lab.cache import lab_cache
+from app.services.lab.state import load_snapshot
+from app.services.recording import demonstrations, robot
 
 
 def test_the_snapshot_holds_every_stored_input(database_url: str) -> None:
@@ -21,8 +23,9 @@ def test_the_snapshot_holds_every_stored_input(database_url: str) -> None:
         lambda s: hyperparameters.set_prior_strength(session=s, cache=cache, object_id="pen",
                                                      prior_strength=5.0),
         lambda s: hyperparameters.update(session=s, p_complex=0.3),
-        lambda s: demonstrations.record(session=s, cache=cache, object_id="ball",
-                                        sequence=[24, 13, 27], subject="S1"),
+        lambda s: demonstrations.record(session=s, cache=cache,
+                                        recording=demonstrations.Recording(object_id="ball",
+                                        sequence=[24, 13, 27], subject="S1")),
         lambda s: robot.record(session=s, cache=cache, object_id="ball", start=24, end=13,
                                success=True),
     ]
@@ -40,7 +43,8 @@ def test_the_snapshot_holds_every_stored_input(database_url: str) -> None:
     assert model.success[ball, g13, g14] == 0.0
     complex_cells = model.success[snapshot.class_codes == CLASS_CODES[TransitionClass.COMPLEX]]
     assert set(np.unique(complex_cells)) == {0.3}
-    # A grasp the object rules out makes its transitions impossible (taxonomy.object_classes).
+    # A grasp the object rules out makes its transitions impossible
+    # (transition_rules.object_classes).
     g11 = catalog.index_of_grasp(11, ())
     assert 11 in catalog.objects[pen].infeasible_grasps
     assert snapshot.class_codes[pen, g11, g24] == CLASS_CODES[TransitionClass.IMPOSSIBLE]

@@ -11,10 +11,12 @@ import math
 import numpy as np
 
 from app.db.engine import session_scope
-from app.model.active import entropies
+from app.model.active.entropy import entropies
 from app.model.policy import posterior_policy
-from app.services import demonstrations, planning, queries
-from app.services.lab_cache import lab_cache
+from app.services import planning
+from app.services.active import queries
+from app.services.lab.cache import lab_cache
+from app.services.recording import demonstrations
 
 
 def test_replaying_the_ball_experiment_changes_entropy_as_eq17_says(database_url: str) -> None:
@@ -31,8 +33,9 @@ def test_replaying_the_ball_experiment_changes_entropy_as_eq17_says(database_url
             chain = next(c for c in chains if c[-1] == query.goal)
             demonstrated.append(chain)
             with session_scope(database_url, write=True) as session:
-                demonstrations.record(session=session, cache=cache, object_id="ball",
-                                      sequence=chain, subject=f"S{subject + 1}")
+                demonstrations.record(session=session, cache=cache,
+                                      recording=demonstrations.Recording(object_id="ball",
+                                      sequence=chain, subject=f"S{subject + 1}"))
     after = cache.current()
     ball = [o.id for o in after.catalog.objects].index("ball")
     # Counts: one per transition of every demonstrated chain.

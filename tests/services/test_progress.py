@@ -6,11 +6,12 @@ from __future__ import annotations
 import pytest
 
 from app.db.engine import session_scope
-from app.model.active import entropies
-from app.model.progress import changed_best_plans, entropy_histograms, ranked_by_shift
-from app.services import demonstrations, progress
-from app.services.lab_cache import lab_cache
-from app.services.lab_state import LabSnapshot
+from app.model.active.entropy import entropies
+from app.model.active.progress import changed_best_plans, entropy_histograms, ranked_by_shift
+from app.services.active import progress
+from app.services.lab.cache import lab_cache
+from app.services.lab.state import LabSnapshot
+from app.services.recording import demonstrations
 
 
 @pytest.fixture
@@ -20,8 +21,9 @@ def snapshot(database_url: str) -> LabSnapshot:
     cache = lab_cache(database_url)
     for _ in range(10):
         with session_scope(database_url, write=True) as session:
-            demonstrations.record(session=session, cache=cache, object_id="ball",
-                                  sequence=[13, 27, 14], subject="S1")
+            demonstrations.record(session=session, cache=cache,
+                                  recording=demonstrations.Recording(object_id="ball",
+                                  sequence=[13, 27, 14], subject="S1"))
     return cache.current()
 
 

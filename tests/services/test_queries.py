@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 
 from app.db.engine import session_scope
-from app.model.active import entropies, rank_parent_sets
-from app.services import demonstrations, queries
-from app.services.lab_cache import lab_cache
-from app.services.lab_state import LabSnapshot
+from app.model.active.entropy import entropies, rank_parent_sets
+from app.services.active import queries
+from app.services.lab.cache import lab_cache
+from app.services.lab.state import LabSnapshot
+from app.services.recording import demonstrations
 
 DEMONSTRATIONS = [("ball", [24, 14, 27]), ("ball", [24, 13, 27]), ("ball", [24, 27]),
                   ("pen", [22, 24, 29]), ("pen", [22, 29])]
@@ -22,8 +23,9 @@ def snapshot(database_url: str) -> LabSnapshot:
     cache = lab_cache(database_url)
     for object_id, sequence in DEMONSTRATIONS:
         with session_scope(database_url, write=True) as session:
-            demonstrations.record(session=session, cache=cache, object_id=object_id,
-                                  sequence=sequence, subject="S1")
+            demonstrations.record(session=session, cache=cache,
+                                  recording=demonstrations.Recording(object_id=object_id,
+                                  sequence=sequence, subject="S1"))
     return cache.current()
 
 

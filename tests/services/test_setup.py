@@ -21,11 +21,13 @@ from app.db.tables import (
     TransitionOverrideRow,
     WriteLogRow,
 )
+from app.errors import Conflict
 from app.seed import SEED_DIR, load_seed
-from app.services import demonstrations, hyperparameters, transitions
+from app.services import transitions
 from app.services.auth import create_token
-from app.services.errors import Conflict
-from app.services.lab_cache import lab_cache
+from app.services.lab import hyperparameters
+from app.services.lab.cache import lab_cache
+from app.services.recording import demonstrations
 from app.services.setup import fact_differences, prepare_database, reseed
 from tests.cli.runner import run
 
@@ -65,8 +67,9 @@ def old_lab(tmp_path: Path) -> str:
     prepare_database(url, _older_seed(tmp_path))
     cache = lab_cache(url)
     with session_scope(url, write=True) as session:
-        demonstrations.record(session=session, cache=cache, object_id="ball",
-                              sequence=[6, 13, 27], subject="S1")
+        demonstrations.record(session=session, cache=cache,
+                              recording=demonstrations.Recording(object_id="ball",
+                              sequence=[6, 13, 27], subject="S1"))
     with session_scope(url, write=True) as session:
         transitions.set_override(session=session, cache=cache, from_grasp=2, to_grasp=1,
                                  transition_class="impossible", reason="an admin's")

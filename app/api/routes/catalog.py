@@ -25,9 +25,9 @@ from app.api.schemas import (
 from app.api.strict_json import StrictJsonRoute
 from app.model.taxonomy import Grasp
 from app.services import expert, inference, transitions
-from app.services.catalog import ObjectPublic
 from app.services.expert import ExpertMatrixPublic, OverrideEventPublic, OverrideImpactPublic
 from app.services.inference import InferredMatrixPublic
+from app.services.lab.catalog import ObjectPublic
 from app.services.limits import MAX_TEXT_LENGTH
 from app.services.transitions import (
     NovelTransitionPublic,
@@ -52,8 +52,7 @@ def list_objects(snapshot: SnapshotDep) -> list[ObjectPublic]:
 
 @router.get("/transitions", response_model=list[TransitionPublic])
 def list_transitions(snapshot: SnapshotDep, object: ObjectFilter = None) -> list[TransitionPublic]:
-    """Expert class, success probability p, override flag and deciding rule of every
-    transition."""
+    """Every transition's expert class, success probability p, override flag and deciding rule."""
     return transitions.list_transitions(snapshot, object_id=object)
 
 
@@ -61,8 +60,10 @@ def list_transitions(snapshot: SnapshotDep, object: ObjectFilter = None) -> list
 def list_novel_transitions(
     session: ReadSessionDep, snapshot: SnapshotDep, object: ObjectFilter = None,
 ) -> list[NovelTransitionPublic]:
-    """The transitions subjects demonstrated that the classes give p = 0, most demonstrated
-    first: the expert's review queue (no plan takes them until the expert gives a class)."""
+    """The transitions subjects demonstrated that the classes give p = 0, most demonstrated first.
+
+    The expert's review queue (no plan takes them until the expert gives a class).
+    """
     return transitions.novel_transitions(session, snapshot, object_id=object)
 
 
@@ -70,16 +71,21 @@ def list_novel_transitions(
 def transition_matrix(
     session: ReadSessionDep, snapshot: SnapshotDep, object: ObjectParam,
 ) -> ExpertMatrixPublic:
-    """One object's 33 x 33 classes (rows from, columns to) with each cell's deciding rule and
-    movements, and the overrides in force (the expert's page, III-A.1)."""
+    """One object's 33 x 33 classes with their rules and movements, for the Expert page (III-A.1).
+
+    Rows are from, columns to; each cell has its deciding rule and movements, and the overrides
+    in force come with them.
+    """
     return expert.matrix(session, snapshot, object_id=object)
 
 
 @router.get("/transitions/inferred", response_model=InferredMatrixPublic)
 def inferred_transitions(snapshot: SnapshotDep, object: ObjectParam) -> InferredMatrixPublic:
-    """One object's success probabilities inferred from its demonstrations (q ~ Q*(p), paper V)
-    beside the expert's, with 95 % intervals and the cells where the demonstrations disagree
-    with the expert's class."""
+    """One object's success probabilities inferred from its demonstrations (paper V).
+
+    The p for which q ~ Q*(p) explains them, beside the expert's, with 95 % intervals and the
+    cells where the demonstrations disagree with the expert's class.
+    """
     return inference.inferred_matrix(snapshot, object_id=object)
 
 
@@ -99,8 +105,11 @@ def override_impact(
     transition_class: Annotated[TransitionClass | None, Query(
         alias="class", description="the class to try; omitted: undo the object's override")] = None,
 ) -> OverrideImpactPublic:
-    """What an override of the cell for the object would change in the learned policy and its
-    generated plans, before it is stored. Beyond the schema, 422 unless from != to."""
+    """What an override of the cell would change in the policy and plans, before it is stored.
+
+    For the object: the learned policy's parent sets and generated plans that change. Beyond
+    the schema, 422 unless from != to.
+    """
     return expert.override_impact(session, snapshot, object_id=object, from_grasp=from_grasp,
                                   to_grasp=to_grasp, transition_class=transition_class)
 
@@ -114,8 +123,10 @@ def set_override(
     session: WriteSessionDep,
     cache: CacheDep,
 ) -> TransitionOverridePublic:
-    """Set an expert override of one transition's class; the prior is rebuilt, counts stay.
-    Beyond the schema, 422 unless from != to."""
+    """Set an expert override of one transition's class.
+
+    The prior is rebuilt, counts stay. Beyond the schema, 422 unless from != to.
+    """
     return transitions.set_override(
         session=session,
         cache=cache,
@@ -139,8 +150,11 @@ def undo_override(
     object: ObjectFilter = None,
     reason: Annotated[str, Query(max_length=MAX_TEXT_LENGTH)] = "",
 ) -> TransitionOverridePublic:
-    """Undo an override (of one object, or omitted the all-object one): the rules decide the
-    cell again; the change is kept in the audit. Beyond the schema, 422 unless from != to."""
+    """Undo an override (of one object, or omitted the all-object one).
+
+    The rules decide the cell again; the change is kept in the audit. Beyond the schema, 422
+    unless from != to.
+    """
     return transitions.remove_override(
         session=session, cache=cache, from_grasp=from_grasp, to_grasp=to_grasp,
         object_id=object, reason=reason, identity=identity)

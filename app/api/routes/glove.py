@@ -1,5 +1,8 @@
-"""Data-glove recording: the hand's joint vocabulary, proposing a demonstration's grasp
-sequence from a stream, and per-subject calibration."""
+"""Data-glove recording: joint vocabulary, grasp sequences proposed from streams, calibration.
+
+The hand's joint vocabulary, a demonstration's grasp sequence proposed from a stream, and each
+subject's own calibration.
+"""
 
 from __future__ import annotations
 
@@ -28,12 +31,13 @@ from app.api.schemas import (
     SubjectPath,
 )
 from app.api.strict_json import StrictJsonRoute
-from app.services import glove_streams, recognition
-from app.services.errors import InvalidInput, UnsupportedMediaType
-from app.services.glove_mapping import GloveMapping
-from app.services.glove_streams import RawStream
+from app.errors import InvalidInput, UnsupportedMediaType
+from app.services.glove import recognition
+from app.services.glove import streams as glove_streams
+from app.services.glove.mapping import GloveMapping
+from app.services.glove.recognition import HandPublic, RecognitionPublic, SubjectCalibrationPublic
+from app.services.glove.streams import RawStream
 from app.services.limits import MAX_NAME_LENGTH
-from app.services.recognition import HandPublic, RecognitionPublic, SubjectCalibrationPublic
 
 router = APIRouter(tags=["glove"], route_class=StrictJsonRoute)
 
@@ -122,8 +126,10 @@ def _one_of(body_value: str | None, query_value: str | None, name: str) -> tuple
 
 @router.get("/hand", response_model=HandPublic, dependencies=[Depends(require_reader)])
 def get_hand(mapping: MappingDep) -> HandPublic:
-    """The hand model's joints (radians, in this order) and each grasp's posture: the
-    vocabulary a glove stream is given in, and the lab's glove mapping into it."""
+    """The hand model's joints (radians, in this order) and each grasp's posture.
+
+    The vocabulary a glove stream is given in, and the lab's glove mapping into it.
+    """
     return recognition.hand(mapping)
 
 
@@ -137,11 +143,13 @@ def recognise_stream(
     subject: Annotated[str | None, Query(max_length=MAX_NAME_LENGTH,
                                          description="subject id")] = None,
 ) -> RecognitionPublic:
-    """Propose the grasp sequence of a glove stream: its holds, each classified with
-    confidence and alternatives, repeats collapsed. Stores nothing. Beyond the schema, 422
-    unless the frames' t strictly increase, each q has a value per joint, the joints are the
-    hand's (GET /hand) or the glove mapping's, each joint named once, its angles within +-2 pi
-    rad, and object and subject are given once (body or query)."""
+    """Propose the grasp sequence of a glove stream.
+
+    Its holds, each classified with confidence and alternatives, repeats collapsed. Stores
+    nothing. Beyond the schema, 422 unless the frames' t strictly increase, each q has a value
+    per joint, the joints are the hand's (GET /hand) or the glove mapping's, each joint named
+    once, its angles within +-2 pi rad, and object and subject are given once (body or query).
+    """
     raw, fields = _parse(upload, RecognitionCreate)
     object_id, where = _one_of(fields.object if fields else None, object, "object")
     subject_id, _ = _one_of(fields.subject if fields else None, subject, "subject")

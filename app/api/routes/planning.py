@@ -1,5 +1,4 @@
-"""Planning for robots: the first k grasp sequences in a plan order, and samples of
-human-like ones."""
+"""Planning for robots: the first k grasp sequences in a plan order, and human-like samples."""
 
 from __future__ import annotations
 
@@ -11,7 +10,7 @@ from starlette.responses import Response
 from app.api.answers import memoised_json
 from app.api.deps import CacheDep, SnapshotDep
 from app.api.schemas import GraspParam, ObjectParam, OrderParam, SamplesPublic
-from app.model.planning import PlanOrder
+from app.model.planning.table import PlanOrder
 from app.services import planning
 from app.services.planning import PlanPublic, PolicyChoice
 
@@ -30,8 +29,10 @@ async def plan(
     policy: PolicyChoice = "learned",
     order: OrderParam = "policy",
 ) -> Response:
-    """The first k grasp sequences from start to goal in `order`; [] if none (then `reason`
-    says why)."""
+    """The first k grasp sequences from start to goal in `order`; [] if none.
+
+    Then `reason` says why.
+    """
     return await memoised_json(
         cache, snapshot, request,
         lambda: planning.plan(snapshot, start=start, goal=goal, object_id=object, k=k,

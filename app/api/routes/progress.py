@@ -8,10 +8,10 @@ from fastapi import APIRouter, Query
 
 from app.api.deps import KnownObjectFilter, ReadSessionDep, SettingsDep, SnapshotDep, TokenHolder
 from app.api.schemas import ObjectFilter, ObjectParam
-from app.model.stopping import DEFAULT_MOST_CHANGED, DEFAULT_STOP_WINDOW
-from app.model.strategies import PAPER_BATCH
-from app.services import progress
-from app.services.progress import (
+from app.model.active.stopping import DEFAULT_MOST_CHANGED, DEFAULT_STOP_WINDOW
+from app.model.active.strategies import PAPER_BATCH
+from app.services.active import progress
+from app.services.active.progress import (
     EntropyReportPublic,
     ObjectProgressPublic,
     PlanChangePublic,
@@ -56,8 +56,10 @@ def entropy_histograms(
     snapshot: SnapshotDep, object: ObjectParam,
     bins: Annotated[int, Query(ge=1, le=progress.MAX_BINS)] = 10,
 ) -> EntropyReportPublic:
-    """Histograms of H' over parent sets before and after learning, and of their difference
-    (the paper's Fig. 8)."""
+    """Histograms of H' over parent sets before and after learning, and of their difference.
+
+    The paper's Fig. 8.
+    """
     return progress.entropy_report(snapshot, object_id=object, bins=bins)
 
 

@@ -11,10 +11,10 @@ from app.api.answers import memoised_json
 from app.api.contract import error_responses
 from app.api.deps import CacheDep, SnapshotDep
 from app.api.schemas import ObjectFilter
-from app.model.strategies import QueryStrategy
-from app.services import queries
+from app.model.active.strategies import QueryStrategy
+from app.services.active import queries
+from app.services.active.queries import ParentSetEntropyPublic, QueryPublic
 from app.services.planning import PolicyChoice
-from app.services.queries import ParentSetEntropyPublic, QueryPublic
 
 router = APIRouter(tags=["active learning"])
 
@@ -30,8 +30,10 @@ def list_queries(
     policy: PolicyChoice = "learned",
     strategy: StrategyFilter = None,
 ) -> list[QueryPublic]:
-    """Parent sets (start, goal, object) by the query strategy (default: the lab's
-    query_strategy setting), best query first."""
+    """Parent sets (start, goal, object) ranked by the query strategy, best query first.
+
+    The strategy defaults to the lab's query_strategy setting.
+    """
     return queries.ranked(snapshot, object_id=object, limit=limit, policy=policy,
                           strategy=strategy)
 
