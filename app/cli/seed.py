@@ -17,7 +17,7 @@ def derive(
         help="The seed_data directory (default: INHAND_SEED_DIR, else the shipped one).",
         show_default=False)] = None,
 ) -> None:
-    """Rewrite transition_classes.csv from grasps.csv by the rules in model/transition_rules.py."""
+    """Rewrite transition_classes.csv from grasps.csv by the rules."""
     try:
         written = seed_data.derive(directory or get_settings().seed_dir)
     except seed_data.SeedDataError as error:
