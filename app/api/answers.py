@@ -46,8 +46,7 @@ async def memoised_json(
 
 
 class MemoisedReads:
-    """Answer an anonymous GET from the memo when the route already answered it at the stored
-    revision; pass everything else on."""
+    """Answer an anonymous GET from the memo if answered at the stored revision, else pass it on."""
 
     def __init__(self, app: ASGIApp, *, database_url: str, open_reads: bool) -> None:
         self.app = app

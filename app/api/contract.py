@@ -87,21 +87,25 @@ def operation_id(route: APIRoute) -> str:
 
 
 def error_responses(*statuses: int) -> dict[int | str, dict[str, Any]]:
-    """`responses=` of a route that answers these error statuses beyond those its
-    dependencies imply (e.g. 404 for an unknown id, 409 for a clash with the stored state)."""
+    """`responses=` of a route that answers these error statuses beyond its dependencies' ones.
+
+    E.g. 404 for an unknown id, 409 for a clash with the stored state.
+    """
     return {status: {"description": STATUS_MEANINGS[status]} for status in statuses}
 
 
 def link(operation_id: str, **parameters: str) -> dict[str, Any]:
-    """An OpenAPI link to the operation `operation_id`, each parameter taken from the answer's
-    body by JSON pointer (how a client, and schemathesis' stateful phase, chains calls)."""
+    """An OpenAPI link to the operation `operation_id`, its parameters read from the answer.
+
+    Each parameter is taken from the answer's body by JSON pointer: how a client, and
+    schemathesis' stateful phase, chains calls.
+    """
     return {"operationId": operation_id, "parameters": {
         name: f"$response.body#{pointer}" for name, pointer in parameters.items()}}
 
 
 def dependency_calls(dependant: Dependant) -> Iterator[Callable[..., Any]]:
-    """Every dependency the operation resolves, in the order FastAPI resolves them
-    (sub-dependencies first)."""
+    """Every dependency the operation resolves, in FastAPI's order (sub-dependencies first)."""
     for sub in dependant.dependencies:
         yield from dependency_calls(sub)
         if sub.call is not None:
@@ -131,16 +135,17 @@ def token_required(route: RouteContext, *, read_access: str) -> bool:
 
 
 def api_routes(app: FastAPI) -> list[RouteContext]:
-    """The app's operations as served (prefixes and router dependencies included), those in
-    the schema."""
+    """The app's operations in the schema, as served (prefixes and router dependencies included)."""
     return [route for route in iter_route_contexts(app.routes)
             if isinstance(route.original_route, APIRoute)
             and route.original_route.include_in_schema]
 
 
 def _refer(node: dict[str, Any], component: str) -> None:
-    """Make the field schema `node` (or its non-null branches) a $ref to `component` (in place),
-    its annotations kept."""
+    """Make the field schema `node` (or its non-null branches) a $ref to `component`, in place.
+
+    Its annotations are kept.
+    """
     targets = [b for b in node.get("anyOf", []) if b.get("type") != "null"] or [node]
     for target in targets:
         for key in set(target) - _ANNOTATIONS:
@@ -149,8 +154,10 @@ def _refer(node: dict[str, Any], component: str) -> None:
 
 
 def _refer_to_shared_types(node: Any) -> None:
-    """Replace every catalog marker and every inline enum of SHARED_ENUMS below `node` by a
-    $ref to its component (in place)."""
+    """Replace the catalog markers and SHARED_ENUMS enums below `node` by $refs, in place.
+
+    Each becomes a $ref to its component.
+    """
     if isinstance(node, list):
         for item in node:
             _refer_to_shared_types(item)

@@ -38,8 +38,10 @@ def utc_now() -> datetime:
 
 
 async def get_clock() -> Callable[[], datetime]:
-    """The clock that times leases: the system's (a test overrides this dependency to move
-    time on without waiting for it)."""
+    """The clock that times leases: the system's.
+
+    A test overrides this dependency to move time on without waiting for it.
+    """
     return utc_now
 
 
@@ -107,8 +109,11 @@ def get_read_session(settings: SettingsDep) -> Iterator[Session]:
 
 
 def get_write_session(settings: SettingsDep) -> Iterator[Session]:
-    """One transaction per request, committed before the response is sent (so an answer
-    always means the write is durable) or rolled back on any error."""
+    """One transaction per request, committed before the response is sent, or rolled back.
+
+    Committed first so that an answer always means the write is durable; rolled back on any
+    error.
+    """
     with session_scope(settings.database_url, write=True) as session:
         yield session
 
@@ -194,8 +199,10 @@ class WriteTransaction:
         self._roles = roles
 
     async def run(self, work: Callable[[Session, Identity], Answer]) -> Answer:
-        """`work(session, identity)`, committed (or rolled back on any error) before this
-        returns; 401 for a bad token and 403 for one of another role, before any of it."""
+        """Run `work(session, identity)` and commit it (or roll back on any error) before returning.
+
+        401 for a bad token and 403 for one of another role, before any of it.
+        """
 
         def in_transaction() -> Answer:
             identity = require_role(authenticate(get_engine(self._database_url),

@@ -1,6 +1,8 @@
-"""How errors become answers: every 4xx and 5xx body has FastAPI's 422 shape,
-{"detail": [{"loc": [...], "msg": "...", "type": "..."}]}, naming the field and what is
-allowed, built here and nowhere else."""
+"""How errors become answers: every 4xx and 5xx body in FastAPI's 422 shape, built only here.
+
+The shape is {"detail": [{"loc": [...], "msg": "...", "type": "..."}]}, naming the field and
+what is allowed.
+"""
 
 from __future__ import annotations
 

@@ -1,5 +1,8 @@
-"""ASGI middleware: a request body size limit, security headers on every response, 405 for a
-method a path does not have, 422 for control characters in a query."""
+"""ASGI middleware: body size limit, security headers, 405 for unknown methods, 422 for controls.
+
+A request body size limit, security headers on every response, 405 for a method a path does
+not have, 422 for control characters in a query.
+"""
 
 from __future__ import annotations
 
@@ -101,8 +104,10 @@ class SecurityHeaders:
 
 
 class QueryTextGuard:
-    """Answer 422 to a query parameter holding control characters (a NUL byte cannot even be
-    stored in PostgreSQL text): no route has to remember to check."""
+    """Answer 422 to a query parameter holding control characters: no route has to check.
+
+    A NUL byte cannot even be stored in PostgreSQL text.
+    """
 
     def __init__(self, app: ASGIApp) -> None:
         self.app = app

@@ -87,9 +87,11 @@ async def record_batch(
     transaction: OperatorWrite, body: DemonstrationBatchCreate, cache: CacheDep,
     idempotency_key: IdempotencyHeader = None,
 ) -> Response:
-    """Store up to 1000 demonstrations in one transaction, all or none (a bad one is named by
-    its index in `recordings`). A 201 means every one and its counts are committed. Beyond the
-    schema, each recording is refused as in POST /demonstrations."""
+    """Store up to 1000 demonstrations in one transaction, all or none.
+
+    A bad one is named by its index in `recordings`. A 201 means every one and its counts are
+    committed. Beyond the schema, each recording is refused as in POST /demonstrations.
+    """
     recordings = [_recording(r) for r in body.recordings]
     recorded, replayed = await transaction.run(
         lambda session, identity: demonstrations.record_batch_once(

@@ -54,8 +54,10 @@ async def sample_plans(
         description="sort the samples by this order's score (those reaching the goal first); "
                     "omitted: the order drawn")] = None,
 ) -> Response:
-    """n sequences sampled from the stochastic policy with a seed (human-like variety: the
-    same seed gives the same samples at one revision)."""
+    """n sequences sampled from the stochastic policy with a seed: human-like variety.
+
+    The same seed gives the same samples at one revision.
+    """
 
     def answer() -> SamplesPublic:
         sequences = planning.sample(snapshot, start=start, goal=goal, object_id=object, n=n,

@@ -49,9 +49,12 @@ def get_settings(snapshot: SnapshotDep) -> Hyperparameters:
 def update_settings(
     identity: Admin, body: HyperparametersUpdate, session: WriteSessionDep
 ) -> Hyperparameters:
-    """Change the prior strengths (h_i, the robot's Beta prior), class probabilities, horizon
-    (the policy is rebuilt) or the query strategy of the Record queue and the advice. Beyond
-    the schema, 422 unless p_easy > p_complex (the settings left out count as stored)."""
+    """Change the lab settings: prior strengths, class probabilities, horizon or query strategy.
+
+    The prior strengths are h_i and the robot's Beta prior; a change of the first three rebuilds
+    the policy; the query strategy ranks the Record queue and the advice. Beyond the schema, 422
+    unless p_easy > p_complex (the settings left out count as stored).
+    """
     return hyperparameters.update(
         session=session, identity=identity, **body.model_dump(exclude_none=True)
     )

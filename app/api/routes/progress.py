@@ -68,8 +68,10 @@ def changed_plans(
     snapshot: SnapshotDep, object: ObjectParam,
     limit: Annotated[int, Query(ge=1, le=progress.MAX_PLAN_CHANGES)] = 50,
 ) -> list[PlanChangePublic]:
-    """(start, goal) pairs whose best sequence changed through learning (Fig. 9), largest
-    change of probability first."""
+    """(start, goal) pairs whose best sequence changed through learning (Fig. 9).
+
+    Largest change of probability first.
+    """
     return progress.plan_changes(snapshot, object_id=object, limit=limit)
 
 

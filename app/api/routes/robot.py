@@ -29,9 +29,11 @@ router = APIRouter(tags=["robot"], route_class=StrictJsonRoute)
 def record_execution(
     identity: Executor, body: ExecutionCreate, session: WriteSessionDep, cache: CacheDep
 ) -> ExecutionPublic:
-    """Store one attempt of the robot at from -> to with an object (robot, operator or admin
-    token); `policy=robot` learns p from it. A 201 means it is committed. Beyond the schema,
-    422 unless from != to."""
+    """Store one attempt of the robot at from -> to with an object; `policy=robot` learns p from it.
+
+    Takes a robot, operator or admin token. A 201 means it is committed. Beyond the schema, 422
+    unless from != to.
+    """
     return robot.record(session=session, cache=cache, object_id=body.object,
                         start=body.from_grasp, end=body.to_grasp, success=body.success,
                         notes=body.notes, identity=identity)
