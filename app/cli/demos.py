@@ -21,6 +21,7 @@ from app.cli.common import (
 )
 from app.db.engine import session_scope
 from app.services import demonstrations
+from app.services.csv_cells import restore
 from app.services.errors import InvalidInput
 from app.services.limits import MAX_NAME_LENGTH
 
@@ -113,8 +114,8 @@ def import_command(
             except InvalidInput as error:
                 raise InvalidInput(f"{path}:{line}: {error.message}", error.location) from None
             recordings.append(demonstrations.Recording(
-                row["object"].strip(), sequence, row["subject"] or "", row.get("notes") or "",
-                "import"))
+                row["object"].strip(), sequence, restore(row["subject"] or ""),
+                restore(row.get("notes") or ""), "import"))
         try:
             with session_scope(url, write=True) as session:
                 demonstrations.record_batch(session=session, cache=cache, recordings=recordings)

@@ -6,13 +6,12 @@ back by `inhand demo import`.
 
 from __future__ import annotations
 
-import csv
-import io
 from datetime import datetime
 
 from sqlalchemy.orm import Session
 
 from app.services import demonstrations
+from app.services.csv_cells import csv_bytes
 from app.services.limits import MAX_PAGE_SIZE
 
 CSV_HEADER = ("id", "created_at", "object", "sequence", "start", "goal", "subject", "operator",
@@ -36,12 +35,8 @@ def export_csv(
         rows.extend(page.items)
         if not page.items or len(rows) >= page.total:
             break
-    buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(CSV_HEADER)
-    for row in reversed(rows):
-        writer.writerow((
-            row.id, row.created_at.isoformat(), row.object,
-            demonstrations.format_sequence(row.sequence), row.start, row.goal, row.subject,
-            row.operator, row.notes, row.retracted_at.isoformat() if row.retracted_at else ""))
-    return buffer.getvalue().encode()
+    return csv_bytes(CSV_HEADER, (
+        (row.id, row.created_at.isoformat(), row.object,
+         demonstrations.format_sequence(row.sequence), row.start, row.goal, row.subject,
+         row.operator, row.notes, row.retracted_at.isoformat() if row.retracted_at else "")
+        for row in reversed(rows)))

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import csv
 import io
 import json
 from dataclasses import asdict
@@ -14,6 +13,7 @@ from pydantic import BaseModel, Field, create_model
 from app.model.lab import LabModel
 from app.model.taxonomy import Grasp
 from app.services.catalog import ObjectPublic
+from app.services.csv_cells import csv_bytes
 from app.services.errors import InvalidInput
 from app.services.lab_state import LabSnapshot
 from app.services.planning import PolicyChoice, check_policy
@@ -185,12 +185,8 @@ def export_csv(snapshot: LabSnapshot, policy: str = "learned") -> bytes:
     name = check_policy(policy)
     derived = _derived_model(snapshot, name)
     header = CSV_HEADER if derived is None else (*CSV_HEADER, SELECTED_COLUMN[name])
-    buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(header)
     columns = _policy_columns(snapshot, derived, SELECTED_COLUMN[name])
-    writer.writerows(zip(*(columns[column] for column in header)))
-    return buffer.getvalue().encode()
+    return csv_bytes(header, zip(*(columns[column] for column in header)))
 
 
 def export_npz(snapshot: LabSnapshot, policy: str = "learned") -> bytes:

@@ -3,8 +3,6 @@ them, and read as evidence that a transition is hard when several subjects could
 
 from __future__ import annotations
 
-import csv
-import io
 from datetime import UTC, datetime
 from typing import Literal, get_args
 
@@ -15,6 +13,7 @@ from sqlalchemy.orm import Session
 from app.db.tables import QuerySkipRow
 from app.services.auth import Identity, log_write
 from app.services.catalog import Catalog
+from app.services.csv_cells import csv_bytes
 from app.services.errors import InvalidInput
 from app.services.limits import MAX_NAME_LENGTH, MAX_PAGE_SIZE, MAX_TEXT_LENGTH, clean_text
 
@@ -149,13 +148,10 @@ def export_csv(
     """The skips matching the filters as CSV (UTF-8, header CSV_HEADER), oldest first."""
     query = _filtered(object_id, subject_prefix, reason, created_from,
                       created_before).order_by(QuerySkipRow.id)
-    buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(CSV_HEADER)
-    for row in session.scalars(query.execution_options(yield_per=MAX_PAGE_SIZE)):
-        writer.writerow((row.id, row.created_at.isoformat(), row.object_id, row.start, row.goal,
-                         row.subject, row.reason, row.notes, row.operator))
-    return buffer.getvalue().encode()
+    return csv_bytes(CSV_HEADER, (
+        (row.id, row.created_at.isoformat(), row.object_id, row.start, row.goal, row.subject,
+         row.reason, row.notes, row.operator)
+        for row in session.scalars(query.execution_options(yield_per=MAX_PAGE_SIZE))))
 
 
 def hard_queries(

@@ -33,11 +33,20 @@ def test_the_log_downloads_oldest_first_with_filters(client: TestClient) -> None
     rows = _rows(client)
     assert [int(r["id"]) for r in rows] == [first, second]
     assert rows[0]["sequence"] == "24-14-27" and rows[0]["object"] == "ball"
-    assert rows[0]["notes"] == '=cmd, "quoted"\nsecond line' and rows[0]["retracted_at"]
+    assert rows[0]["notes"] == "'=cmd, \"quoted\"\nsecond line" and rows[0]["retracted_at"]
     assert rows[1]["retracted_at"] == ""
     assert [r["id"] for r in _rows(client, include_retracted=False)] == [str(second)]
     assert [r["subject"] for r in _rows(client, object="pen")] == ["S2"]
     assert [r["subject"] for r in _rows(client, subject="S1")] == ["S1"]
+
+
+def test_text_a_spreadsheet_would_run_is_quoted_in_the_download(client: TestClient) -> None:
+    _record(client, '=HYPERLINK("http://x","y")', notes="+cmd|calc")
+    _record(client, "@S2", notes="-slipped")
+    rows = _rows(client)
+    assert [(r["subject"], r["notes"]) for r in rows] == [
+        ("'=HYPERLINK(\"http://x\",\"y\")", "'+cmd|calc"), ("'@S2", "'-slipped")]
+    assert rows[0]["sequence"] == "24-14-27"
 
 
 def test_date_filters_on_the_list_and_the_download(client: TestClient) -> None:

@@ -94,6 +94,13 @@ def test_the_export_lists_every_skip_oldest_first(client):
     assert rows[0]["start"] == "24" and rows[0]["goal"] == "27" and rows[0]["object"] == "ball"
 
 
+def test_skip_text_a_spreadsheet_would_run_is_quoted_in_the_export(client):
+    skip(client, "=S1", "other", notes="@SUM(1)")
+    response = client.get(f"{API}/queries/skips/export.csv")
+    rows = list(csv.DictReader(io.StringIO(response.text)))
+    assert [(r["subject"], r["notes"]) for r in rows] == [("'=S1", "'@SUM(1)")]
+
+
 def test_a_query_several_subjects_could_not_do_is_hard(client, anonymous_client):
     skip(client, "S1")
     skip(client, "S1")  # the same subject again is not more evidence

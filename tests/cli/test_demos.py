@@ -34,3 +34,12 @@ def test_demo_import_is_all_or_nothing_with_the_bad_line(database_url: str,
     assert "bad.csv:3" in result.output and "1-33" in result.output
     listing = json.loads(run("demo", "list", "--json", database_url=database_url).output)
     assert listing["total"] == 2
+
+
+def test_demo_import_reads_back_the_quoted_cells_of_the_lab_download(database_url: str,
+                                                                      tmp_path: Path) -> None:
+    exported = tmp_path / "download.csv"
+    exported.write_text("object,sequence,subject,notes\nball,24-14-27,'=S1,'-slipped\n")
+    assert run("demo", "import", str(exported), database_url=database_url).exit_code == 0
+    listing = json.loads(run("demo", "list", "--json", database_url=database_url).output)
+    assert [(d["subject"], d["notes"]) for d in listing["items"]] == [("=S1", "-slipped")]
