@@ -250,7 +250,11 @@ async function record(event) {
     try {
       const recorded = await api.post("/demonstrations", sent, {
         headers: { "Idempotency-Key": state.idempotencyKey }, askReason: RECORD_REASON });
-      state.claimed = false; // the lease ends with the submission
+      // The submission ends the lease of the pair it recorded; a recording of another pair
+      // gives the query back here, or it would stay held until its lease ran out.
+      const leased = state.claimed ? state.query : null;
+      state.claimed = false;
+      if (leased && !same(leased, { ...recorded, object: sent.object })) await release(leased);
       rememberRecording({ id: recorded.id, object: sent.object, sequence: sent.sequence,
         subject });
       showResult(recorded, sent);

@@ -1,0 +1,37 @@
+"""What an operator's walk-through found hidden or silently wrong on the pages, in a real
+browser: a lease kept after a recording of another pair, the planner's reason not shown, an
+undo offered where there is nothing to undo, messages under the action bar, views cut."""
+
+from __future__ import annotations
+
+import pytest
+from playwright.sync_api import Page, expect
+
+from tests.e2e.conftest import Lab, add_grasps, choose_object, ruled_out
+
+pytestmark = pytest.mark.e2e
+
+
+def _release(lab: Lab, object_id: str, start: int, goal: int) -> int:
+    """Give back a lease through the API: 204 if it was held, 404 if not."""
+    return lab.api.delete(f"/queries/claims/{object_id}/{start}/{goal}").status_code
+
+
+def test_a_recording_of_another_pair_gives_the_leased_query_back(page: Page, lab: Lab) -> None:
+    page.goto(lab.page_url("/"))
+    start, goal = choose_object(page, "phone")
+    other = next(g for g in range(1, 34)
+                 if g not in {start, goal} | ruled_out(lab, "phone"))
+    page.fill("#subject", "E2E-lease")
+    add_grasps(page, [other])
+    with page.expect_response(lambda r: r.url.endswith("/queries/claim")) as claimed:
+        page.click("#submit")
+        confirm = page.locator("#mismatch-dialog button[value='record']")
+        if confirm.is_visible():  # the page asks before storing another pair than the query
+            confirm.click()
+    expect(page.locator("#result")).to_contain_text("Recorded demonstration #")
+    query = claimed.value.json()["query"]
+    if (query["object"], query["start"], query["goal"]) != ("phone", start, goal):
+        # The page holds its next query; the one it recorded beside must be free again.
+        assert _release(lab, "phone", start, goal) == 404, (
+            f"phone {start} -> {goal} is still leased after recording {start} -> {other}")
