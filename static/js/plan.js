@@ -58,12 +58,8 @@ const ORDER_REASONS = {
 function render(answer) {
   if (!answer.sequences.length) {
     const object = catalog.object(answer.object);
-    const ruledOut = [answer.start, answer.goal].filter((id) => object.infeasible_grasps.includes(id));
-    plans.replaceChildren(el("p", {}, ruledOut.length
-      ? `Grasp ${ruledOut.join(" and ")} is not possible with the ${object.name.toLowerCase()}, `
-        + "so no sequence reaches the goal."
-      : `No sequence within the horizon reaches ${answer.goal} from ${answer.start} with the `
-        + `${object.name.toLowerCase()}.`));
+    plans.replaceChildren(el("p", { class: "no-plan" }, `No sequence reaches ${answer.goal} from `
+      + `${answer.start} with the ${object.name.toLowerCase()}: ${answer.reason}.`));
     return;
   }
   const rows = answer.sequences.map((sequence, index) => el("tr", {},

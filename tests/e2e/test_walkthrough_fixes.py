@@ -35,3 +35,13 @@ def test_a_recording_of_another_pair_gives_the_leased_query_back(page: Page, lab
         # The page holds its next query; the one it recorded beside must be free again.
         assert _release(lab, "phone", start, goal) == 404, (
             f"phone {start} -> {goal} is still leased after recording {start} -> {other}")
+
+
+def test_an_empty_plan_shows_the_planners_reason(page: Page, lab: Lab) -> None:
+    answer = lab.api.get("/plan", params={"start": 1, "goal": 2, "object": "bottle"}).json()
+    assert answer["sequences"] == [] and answer["reason"], answer
+    for order in ("policy", "success", "likelihood"):
+        page.goto(lab.page_url(f"/plan.html?start=1&goal=2&object=bottle&order={order}"))
+        shown = page.locator("#plans .no-plan")
+        expect(shown).to_contain_text("No sequence reaches 2 from 1 with the bottle")
+        expect(shown).to_contain_text(answer["reason"])
