@@ -45,3 +45,12 @@ def test_an_empty_plan_shows_the_planners_reason(page: Page, lab: Lab) -> None:
         shown = page.locator("#plans .no-plan")
         expect(shown).to_contain_text("No sequence reaches 2 from 1 with the bottle")
         expect(shown).to_contain_text(answer["reason"])
+
+
+def test_undo_override_is_offered_only_on_a_cell_with_an_override(page: Page, lab: Lab) -> None:
+    page.goto(lab.page_url("/expert.html?object=ball"))
+    page.locator("body[data-loaded='ball']").wait_for()
+    page.click("button.cell[data-from='13'][data-to='14']")
+    expect(page.locator("#cell-rule")).to_contain_text("single_movement")
+    expect(page.locator("#override-form")).to_be_visible()
+    expect(page.locator("#undo-override")).to_be_hidden()
