@@ -174,6 +174,7 @@ function renderSequence() {
   form.querySelector(".form-error").hidden = true;
   const problem = sequenceProblem(sequence, state.horizon);
   sequenceNote.textContent = problem ?? sequenceAdvice();
+  if (problem) revealMessage(sequenceNote);
   sequenceNote.classList.toggle("problem", Boolean(problem));
   sequenceNote.dataset.ready = String(!problem && sequenceNote.textContent === READY);
   document.querySelector("#undo").disabled = !sequence.length;
@@ -195,6 +196,17 @@ function sequenceAdvice() {
   if (sequence.length === 1) return `Add the grasps the subject goes through, up to the goal ${query.goal}.`;
   if (last !== query.goal) return `The last grasp is taken as the goal; the query's goal is ${query.goal}.`;
   return READY;
+}
+
+/** Scroll the form column so a message shows whole above the sticky Record bar: the column's
+ * scroll padding is the bar's height, however many rows its buttons wrap to. */
+function revealMessage(message) {
+  requestAnimationFrame(() => {
+    const column = message.closest(".record-column");
+    const bar = form.querySelector(".sequence-card .actions");
+    if (column && bar) column.style.scrollPaddingBottom = `${bar.offsetHeight + 8}px`;
+    message.scrollIntoView({ block: "nearest" });
+  });
 }
 
 function sequenceChanged() {
@@ -240,6 +252,7 @@ async function record(event) {
   const problems = formProblems(subject);
   if (problems.length) {
     showError(form, new ApiError(422, problems));
+    revealErrors();
     return;
   }
   state.idempotencyKey ??= crypto.getRandomValues(new Uint32Array(4)).join("-");
@@ -269,8 +282,17 @@ async function record(event) {
       if (now === focused || now === submit || now === document.body) palette.search.focus();
     } catch (error) {
       showError(form, error);
+      revealErrors();
     }
   });
+}
+
+/** Bring the form's first shown error into view above the Record bar; the sequence's error
+ * replaces the note that said the same. */
+function revealErrors() {
+  if (!form.querySelector("[data-error-for='sequence']").hidden) sequenceNote.textContent = "";
+  const shown = [...form.querySelectorAll(".field-error, .form-error")].find((e) => !e.hidden);
+  if (shown) revealMessage(shown);
 }
 
 function showResult(recorded, sent) {
@@ -285,6 +307,7 @@ function showResult(recorded, sent) {
   }
   result.replaceChildren(...items);
   result.dataset.id = recorded.id;
+  revealMessage(result);
 }
 
 /** The warning beside Subject while it holds a subject carried over from a recording. */

@@ -4,12 +4,66 @@ undo offered where there is nothing to undo, messages under the action bar, view
 
 from __future__ import annotations
 
-import pytest
-from playwright.sync_api import Page, expect
+from collections.abc import Iterator
 
-from tests.e2e.conftest import Lab, add_grasps, choose_object, ruled_out
+import pytest
+from playwright.sync_api import Browser, Locator, Page, expect
+
+from tests.e2e.conftest import (
+    Lab, PageWatch, add_grasps, choose_object, open_page, ruled_out, screenshot, shown_query,
+)
 
 pytestmark = pytest.mark.e2e
+
+
+@pytest.fixture(params=[(1366, 768), (1024, 700)], ids=lambda size: f"{size[0]}x{size[1]}")
+def laptop(request: pytest.FixtureRequest, browser: Browser, watch: PageWatch) -> Iterator[Page]:
+    width, height = request.param
+    page = open_page(browser, watch, width=width, height=height)
+    yield page
+    page.close()
+
+
+def _seen_whole(page: Page, target: Locator) -> bool:
+    """Whether the element is on screen and nothing (a sticky bar) covers its corners."""
+    target.wait_for()
+    return bool(target.evaluate("""(element) => {
+      const box = element.getBoundingClientRect();
+      if (box.top < 0 || box.bottom > innerHeight || box.height === 0) return false;
+      const inset = 2;
+      return [[box.left + inset, box.top + inset], [box.right - inset, box.bottom - inset],
+              [box.left + inset, box.bottom - inset]].every(([x, y]) => {
+        const hit = document.elementFromPoint(x, y);
+        return hit !== null && (element.contains(hit) || hit.contains(element));
+      });
+    }"""))
+
+
+def test_messages_stay_visible_above_the_record_bar(laptop: Page, lab: Lab) -> None:
+    page = laptop
+    size = page.viewport_size or {}
+    page.goto(lab.page_url("/"))
+    _, start, goal = shown_query(page)
+    page.fill("#subject", "E2E-bar")
+    too_many = [g for g in range(1, 34) if g not in {start, goal}][:5] + [goal]
+    add_grasps(page, too_many)
+    page.click("#submit")
+    error = page.locator("[data-error-for='sequence']")
+    expect(error).to_contain_text("too many")
+    assert _seen_whole(page, error), "the sequence's error is covered or off screen"
+    screenshot(page, f"record-too-many-{size.get('width')}")
+    for _ in too_many:
+        page.click("#undo")
+    add_grasps(page, [goal])
+    page.click("#submit")
+    confirm = page.locator("#mismatch-dialog button[value='record']")
+    result = page.locator("#result .ok")
+    expect(result.or_(confirm)).to_be_visible()
+    if confirm.is_visible():
+        confirm.click()
+    expect(result).to_contain_text("Recorded demonstration #")
+    assert _seen_whole(page, result), "the recording's message is covered or off screen"
+    assert _seen_whole(page, page.locator("#show-goal")), "the goal is cut"
 
 
 def _release(lab: Lab, object_id: str, start: int, goal: int) -> int:
