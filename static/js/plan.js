@@ -62,33 +62,32 @@ function render(answer) {
       + `${answer.start} with the ${object.name.toLowerCase()}: ${answer.reason}.`));
     return;
   }
+  // Play first and short headings (their long form in the title): the table fits the form's
+  // column beside the 3D view on a 1024px screen.
   const rows = answer.sequences.map((sequence, index) => el("tr", {},
-    el("td", { class: "number" }, String(index + 1)),
+    el("td", { class: "play-cell" }, el("button", {
+      type: "button", dataset: { play: index },
+      "aria-label": `Play sequence ${index + 1} on the hand`,
+      onclick: () => hand.play(sequence.grasps, answer.object),
+    }, `▶ ${index + 1}`)),
     el("td", {}, sequenceSteps(sequence.grasps, catalog.grasp),
       el("div", { class: "muted" }, sequence.grasps.map((id) => catalog.grasp(id).name).join(" → "))),
     el("td", { class: "number" }, format.probability(sequence.success_probability)),
     el("td", { class: "number" }, format.probability(sequence.policy_probability)),
-    el("td", { class: "number" }, format.probability(sequence.choice_score)),
-    el("td", {}, el("button", {
-      type: "button", dataset: { play: index },
-      "aria-label": `Play sequence ${index + 1} on the hand`,
-      onclick: () => hand.play(sequence.grasps, answer.object),
-    }, "Play"))));
+    el("td", { class: "number" }, format.probability(sequence.choice_score))));
   plans.replaceChildren(
     el("p", { class: "hint" }, `${answer.policy} policy, ${catalog.object(answer.object).name}, `
       + `${graspLabel(catalog.grasp(answer.start))} → ${graspLabel(catalog.grasp(answer.goal))}`),
     el("p", { id: "order-reason" }, ORDER_REASONS[answer.order]),
-    el("table", { id: "plan-table" },
-      el("thead", {}, el("tr", {}, el("th", { class: "number" }, "#"), el("th", {}, "Grasps"),
-        el("th", { class: "number", title: "product of p along the sequence (eq. 13)" },
-          "Success probability"),
-        el("th", { class: "number", title: "product of the policy's q along the sequence" },
-          "Policy probability"),
-        el("th", { class: "number",
-          title: "product over the steps of q(step) / max q: 1 when every step is the policy's first choice" },
-          "Choice score"),
-        el("th", {}, el("span", { class: "visually-hidden" }, "Play")))),
-      el("tbody", {}, rows)));
+    el("div", { class: "table-wrap" }, el("table", { id: "plan-table" },
+      el("thead", {}, el("tr", {}, el("th", {}, "#"), el("th", {}, "Grasps"),
+        el("th", { class: "number", title: "success probability: the product of p along the "
+          + "sequence (eq. 13)" }, "Success"),
+        el("th", { class: "number", title: "policy probability: the product of the policy's q "
+          + "along the sequence" }, "Policy"),
+        el("th", { class: "number", title: "choice score: the product over the steps of "
+          + "q(step) / max q, 1 when every step is the policy's first choice" }, "Choice"))),
+      el("tbody", {}, rows))));
 }
 
 async function main() {

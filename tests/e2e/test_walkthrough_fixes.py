@@ -108,3 +108,25 @@ def test_undo_override_is_offered_only_on_a_cell_with_an_override(page: Page, la
     expect(page.locator("#cell-rule")).to_contain_text("single_movement")
     expect(page.locator("#override-form")).to_be_visible()
     expect(page.locator("#undo-override")).to_be_hidden()
+
+
+def test_the_plan_table_fits_its_column_at_1024x700(browser: Browser, watch: PageWatch,
+                                                    lab: Lab) -> None:
+    page = open_page(browser, watch, width=1024, height=700)
+    try:
+        page.goto(lab.page_url("/plan.html?start=24&goal=20&object=pen&k=5"))
+        rows = page.locator("#plan-table tbody tr")
+        expect(rows).to_have_count(5)
+        section = page.locator("#plans").bounding_box()
+        view = page.locator("#hand").bounding_box()
+        assert section and view
+        table = page.locator("#plan-table").bounding_box()
+        assert table and table["x"] + table["width"] <= section["x"] + section["width"] + 1
+        assert table["x"] + table["width"] <= view["x"], "the table runs under the 3D view"
+        for index in range(5):
+            play = page.locator(f"#plan-table button[data-play='{index}']")
+            play.scroll_into_view_if_needed()
+            assert _seen_whole(page, play), f"the Play button of row {index + 1} is covered"
+        screenshot(page, "plan-1024x700")
+    finally:
+        page.close()
