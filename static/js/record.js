@@ -124,7 +124,7 @@ function leaseText() {
 function renderQuery() {
   const query = state.query;
   // The palette marks the grasps ruled out for the object of this query (it may have moved).
-  palette.markInfeasible(state.catalog.object(currentObject())?.infeasible_grasps ?? []);
+  palette.markInfeasible(ruledOut());
   document.querySelector("#query-grasps").hidden = !query;
   if (!query) {
     queryBox.replaceChildren(el("p", {}, "Nothing to record: every parent set is decided."));
@@ -154,6 +154,11 @@ function renderQuery() {
   queryBox.dataset.object = query.object;
 }
 
+/** The grasps the expert ruled out for the object being recorded. */
+function ruledOut() {
+  return state.catalog.object(currentObject())?.infeasible_grasps ?? [];
+}
+
 function renderSequence() {
   const { sequence, query } = state;
   sequenceList.replaceChildren(...sequence.map((id, index) => {
@@ -161,7 +166,10 @@ function renderSequence() {
     const marks = [];
     if (index === 0 && query && id === query.start) marks.push("start");
     if (index === sequence.length - 1 && query && id === query.goal && index > 0) marks.push("goal");
-    const chip = el("li", { class: `chip ${marks.join(" ")}`, dataset: { grasp: id } },
+    if (ruledOut().includes(id)) marks.push("ruled out");
+    const chip = el("li", { class: `chip ${marks.join(" ").replace("ruled out", "ruled-out")}`,
+      dataset: { grasp: id }, title: ruledOut().includes(id)
+        ? `${graspLabel(grasp)} is not expected with this object: recorded as novel` : null },
       el("img", { src: thumbnailUrl(id), alt: "", width: 32, height: 32 }),
       el("span", {}, graspLabel(grasp)),
       marks.length ? el("span", { class: "mark" }, marks.join(", ")) : null);
@@ -178,7 +186,7 @@ function renderSequence() {
   sequenceNote.classList.toggle("problem", Boolean(problem));
   sequenceNote.dataset.ready = String(!problem && sequenceNote.textContent === READY);
   document.querySelector("#undo").disabled = !sequence.length;
-  document.querySelector("#clear").disabled = !sequence.length;
+  document.querySelector("#clear").disabled = sequence.length <= (query ? 1 : 0);
   document.querySelector("#play-sequence").disabled = sequence.length < 2;
 }
 
@@ -190,11 +198,19 @@ function sequenceAdvice() {
   if (!sequence.length) return `Begin with the start grasp ${query.start}.`;
   const last = sequence[sequence.length - 1];
   if (sequence[0] !== query.start) {
-    return `This sequence starts at ${sequence[0]}, not at the query's ${query.start}: it will be `
-      + "stored, and teach the parent sets it passes through.";
+    return `This sequence starts at ${sequence[0]}, not at the query's ${query.start}: Record `
+      + "asks before storing it.";
   }
   if (sequence.length === 1) return `Add the grasps the subject goes through, up to the goal ${query.goal}.`;
-  if (last !== query.goal) return `The last grasp is taken as the goal; the query's goal is ${query.goal}.`;
+  if (last !== query.goal) {
+    return `It ends at ${last}, not at the query's goal ${query.goal}: Record asks before `
+      + "storing it.";
+  }
+  const novel = sequence.filter((id) => ruledOut().includes(id));
+  if (novel.length) {
+    return `${novel.join(", ")} ${novel.length === 1 ? "is" : "are"} ruled out for this object: `
+      + "Record asks before storing it as novel.";
+  }
   return READY;
 }
 
@@ -255,6 +271,7 @@ async function record(event) {
     revealErrors();
     return;
   }
+  if (!(await confirmOtherPair())) return;
   state.idempotencyKey ??= crypto.getRandomValues(new Uint32Array(4)).join("-");
   const sent = { object: currentObject(), sequence: [...state.sequence], subject,
     notes: form.notes.value, stream_id: glove.streamId ?? undefined };
@@ -293,6 +310,42 @@ function revealErrors() {
   if (!form.querySelector("[data-error-for='sequence']").hidden) sequenceNote.textContent = "";
   const shown = [...form.querySelectorAll(".field-error, .form-error")].find((e) => !e.hidden);
   if (shown) revealMessage(shown);
+}
+
+/** Whether to store the sequence: at once when it is the query's, through only grasps the
+ * object allows; else the operator is asked (another pair, or a grasp ruled out). */
+function confirmOtherPair() {
+  const { sequence, query } = state;
+  const first = sequence[0];
+  const last = sequence[sequence.length - 1];
+  const novel = sequence.filter((id) => ruledOut().includes(id));
+  const otherPair = query && (first !== query.start || last !== query.goal);
+  if (!otherPair && !novel.length) return Promise.resolve(true);
+  const dialog = document.querySelector("#mismatch-dialog");
+  const says = [];
+  if (otherPair) {
+    says.push(`This sequence goes ${first} → ${last}; the query is ${query.start} → `
+      + `${query.goal}. It will be stored as a demonstration of ${first} → ${last} and teach `
+      + "the parent sets it passes through; the query goes back to the queue.");
+  }
+  if (novel.length) {
+    says.push(`${novel.map((id) => graspLabel(state.catalog.grasp(id))).join(", ")} `
+      + `${novel.length === 1 ? "is" : "are"} ruled out for the ${objectName(currentObject())
+        .toLowerCase()}: the transitions through ${novel.length === 1 ? "it" : "them"} are `
+      + "recorded as novel.");
+  }
+  document.querySelector("#mismatch-title").textContent = otherPair
+    ? "Record another pair than the query?" : "Record a grasp ruled out for this object?";
+  document.querySelector("#mismatch-what").textContent = says.join(" ");
+  dialog.returnValue = "";
+  return new Promise((resolve) => {
+    dialog.onclose = () => {
+      const store = dialog.returnValue === "record";
+      if (!store) palette.search.focus();
+      resolve(store);
+    };
+    dialog.showModal();
+  });
 }
 
 function showResult(recorded, sent) {
@@ -492,7 +545,8 @@ function bindControls() {
     hand.play([query().start, query().goal, query().start], query().object));
   document.querySelector("#undo").addEventListener("click", undo);
   document.querySelector("#clear").addEventListener("click", () => {
-    state.sequence = [];
+    // The start grasp stays: it is the query's, and the sequence begins there again.
+    state.sequence = state.query ? [state.query.start] : [];
     glove.forget();
     sequenceChanged();
   });

@@ -130,3 +130,36 @@ def test_the_plan_table_fits_its_column_at_1024x700(browser: Browser, watch: Pag
         screenshot(page, "plan-1024x700")
     finally:
         page.close()
+
+
+def test_the_page_asks_before_storing_another_pair_or_a_ruled_out_grasp(
+    page: Page, lab: Lab
+) -> None:
+    page.goto(lab.page_url("/"))
+    start, goal = choose_object(page, "phone")
+    excluded = ruled_out(lab, "phone") - {start, goal}
+    novel = min(excluded)
+    page.fill("#subject", "E2E-ask")
+    add_grasps(page, [novel])
+    chip = page.locator(f"#sequence li[data-grasp='{novel}']")
+    expect(chip).to_have_class("chip ruled-out")  # marked before recording
+    expect(chip).to_contain_text("ruled out")
+    page.click("#clear")
+    expect(page.locator("#sequence li")).to_have_count(1)
+    expect(page.locator(f"#sequence li.start[data-grasp='{start}']")).to_be_visible()
+    other = next(g for g in range(1, 34) if g not in {start, goal} | ruled_out(lab, "phone"))
+    add_grasps(page, [other])
+    page.click("#submit")
+    dialog = page.locator("#mismatch-dialog")
+    expect(dialog).to_be_visible()
+    expect(dialog).to_contain_text(f"goes {start} → {other}; the query is {start} → {goal}")
+    dialog.locator("button[value='cancel']").click()
+    expect(dialog).to_be_hidden()
+    expect(page.locator("#result")).to_be_empty()  # nothing stored
+    expect(page.locator("#sequence li")).to_have_count(2)
+    # The query's own pair is stored without a question.
+    page.click("#undo")
+    add_grasps(page, [goal])
+    page.click("#submit")
+    expect(page.locator("#result")).to_contain_text(f"{start} → {goal}, subject E2E-ask")
+    expect(dialog).to_be_hidden()
