@@ -75,7 +75,9 @@ function renderMatrix() {
     + `with ${disagreeing}.`;
   table.addEventListener("click", (event) => {
     const button = event.target.closest("button.cell");
-    if (button) select(Number(button.dataset.from), Number(button.dataset.to), { focus: false });
+    if (!button) return;
+    select(Number(button.dataset.from), Number(button.dataset.to), { focus: false });
+    revealCellCard();
   });
   table.addEventListener("keydown", moveFocus);
   rovingFocus(focusCell.row, focusCell.column, false);
@@ -121,6 +123,15 @@ function inferredText(i, j) {
 
 function describeRule(rule) {
   return el("span", {}, el("code", {}, rule), " — ", matrix.rule_help[rule] ?? "");
+}
+
+/** Scroll the clicked cell's explanation into view when it lies below the fold (the card
+ * stacks under the matrix on narrow screens): else the click looks like it did nothing. */
+function revealCellCard() {
+  const card = document.querySelector(".cell-card");
+  if (card.getBoundingClientRect().top < innerHeight - 120) return;
+  const still = matchMedia("(prefers-reduced-motion: reduce)").matches;
+  card.scrollIntoView({ block: "start", behavior: still ? "auto" : "smooth" });
 }
 
 /** Show one cell: class, deciding rule, movements, the grasps it must pass through, its

@@ -163,3 +163,18 @@ def test_the_page_asks_before_storing_another_pair_or_a_ruled_out_grasp(
     page.click("#submit")
     expect(page.locator("#result")).to_contain_text(f"{start} → {goal}, subject E2E-ask")
     expect(dialog).to_be_hidden()
+
+
+def test_the_clicked_cells_explanation_comes_into_view_at_1024x700(
+    browser: Browser, watch: PageWatch, lab: Lab
+) -> None:
+    page = open_page(browser, watch, width=1024, height=700)
+    try:
+        page.goto(lab.page_url("/expert.html?object=ball"))
+        page.locator("body[data-loaded='ball']").wait_for()
+        page.click("button.cell[data-from='13'][data-to='14']")
+        expect(page.locator("#cell-title")).to_contain_text("13 Precision Sphere → 14 Tripod")
+        expect(page.locator("#cell-title")).to_be_in_viewport(ratio=1)
+        expect(page.locator("#cell-rule")).to_be_in_viewport()
+    finally:
+        page.close()
