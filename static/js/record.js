@@ -87,6 +87,7 @@ async function nextQuery({ skip = false, replay = true } = {}) {
   }
   if (previous && !same(previous, query)) await release(previous);
   const moved = !same(state.query, query);
+  const previousQuery = state.query;
   Object.assign(state, { query, claimed, expires, leaseProblem: claimed ? null : leaseProblem });
   state.sequence = query ? [query.start] : [];
   state.idempotencyKey = null;
@@ -95,7 +96,11 @@ async function nextQuery({ skip = false, replay = true } = {}) {
   renderSequence();
   renderCarried();
   // Start, goal and back once: the hand ends where the subject begins.
-  if (query && (replay || moved)) hand.play([query.start, query.goal, query.start], query.object);
+  if (query && (replay || moved)) {
+    const playing = hand.play([query.start, query.goal, query.start], query.object);
+    // A new query starts from the default camera: a view chosen for one is not carried over.
+    if (moved && previousQuery) playing?.then(() => hand.look("reset"));
+  }
 }
 
 function same(a, b) {

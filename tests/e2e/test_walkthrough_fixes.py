@@ -178,3 +178,18 @@ def test_the_clicked_cells_explanation_comes_into_view_at_1024x700(
         expect(page.locator("#cell-rule")).to_be_in_viewport()
     finally:
         page.close()
+
+
+def test_a_camera_view_chosen_for_one_query_is_not_carried_to_the_next(
+    page: Page, lab: Lab
+) -> None:
+    page.goto(lab.page_url("/"))
+    shown_query(page)
+    page.locator("#hand[data-connected='true']").wait_for(timeout=240_000)
+    with page.expect_request(lambda r: r.url.endswith("/camera")) as chosen:
+        page.click("#hand [data-view='top']")
+    assert chosen.value.post_data_json == {"view": "top"}
+    with page.expect_request(lambda r: r.url.endswith("/camera")
+                             and r.post_data_json == {"view": "reset"}, timeout=60_000):
+        page.click("#skip-query")
+        page.click("#skip-dialog button[value='skip']")
