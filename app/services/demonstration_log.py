@@ -1,11 +1,13 @@
-"""The demonstration log as CSV: every record matching the Data page's filters, oldest first.
+"""The demonstration log as CSV or JSON: every record matching the Data page's filters, oldest
+first.
 
-The columns include `object`, `sequence` (as 22-24-29) and `subject`, so the file can be read
-back by `inhand demo import`.
+The CSV's columns include `object`, `sequence` (as 22-24-29) and `subject`, so the file can be
+read back by `inhand demo import`; the JSON holds the records as GET /demonstrations gives them.
 """
 
 from __future__ import annotations
 
+import json
 from datetime import datetime
 
 from sqlalchemy.orm import Session
@@ -19,13 +21,12 @@ CSV_HEADER = ("id", "created_at", "object", "sequence", "start", "goal", "subjec
 _PAGE = MAX_PAGE_SIZE
 
 
-def export_csv(
+def matching(
     session: Session, *, object_id: str | None = None, subject: str | None = None,
     include_retracted: bool = True, created_from: datetime | None = None,
     created_before: datetime | None = None, subject_prefix: str | None = None,
-) -> bytes:
-    """Given the log's filters, return the matching demonstrations as CSV (UTF-8, header
-    CSV_HEADER, times in ISO 8601)."""
+) -> list[demonstrations.DemonstrationPublic]:
+    """Given the log's filters, return every matching demonstration, oldest first."""
     rows: list[demonstrations.DemonstrationPublic] = []
     while True:
         page = demonstrations.list_page(
@@ -35,8 +36,21 @@ def export_csv(
         rows.extend(page.items)
         if not page.items or len(rows) >= page.total:
             break
+    return rows[::-1]
+
+
+def export_csv(rows: list[demonstrations.DemonstrationPublic]) -> bytes:
+    """Given demonstrations, return them as CSV (UTF-8, header CSV_HEADER, times in ISO
+    8601)."""
     return csv_bytes(CSV_HEADER, (
         (row.id, row.created_at.isoformat(), row.object,
          demonstrations.format_sequence(row.sequence), row.start, row.goal, row.subject,
          row.operator, row.notes, row.retracted_at.isoformat() if row.retracted_at else "")
-        for row in reversed(rows)))
+        for row in rows))
+
+
+def export_json(rows: list[demonstrations.DemonstrationPublic]) -> bytes:
+    """Given demonstrations, return them as a JSON array of the records GET /demonstrations
+    lists (sequence as a list of grasp ids)."""
+    return json.dumps([row.model_dump(mode="json") for row in rows],
+                      ensure_ascii=False).encode()

@@ -1,5 +1,6 @@
 // The one place the pages talk to the REST API: JSON in and out, errors as ApiError, and the
-// API token (Authorization: Bearer ...), kept in sessionStorage. A token is asked for only by
+// API token (Authorization: Bearer ...), kept in localStorage so that every tab of the station
+// shares it (set or forgotten in one, the others follow). A token is asked for only by
 // requests that need one (they pass `askReason`); a token the server refuses is forgotten, and
 // reads that do not need it are sent again without it.
 
@@ -7,7 +8,7 @@ const API = "/api/v1";
 const TOKEN_KEY = "inhand.token";
 /** Fired on window whenever the tab's token is set, changed or forgotten. */
 export const TOKEN_EVENT = "inhand:token";
-const REJECTED = "The token this tab had was not accepted: it is unknown or has been revoked.";
+const REJECTED = "The token this station had was not accepted: it is unknown or has been revoked.";
 let rejected = false; // the last token was refused by the server (and forgotten)
 
 /** An error answer of the API: status and FastAPI's detail list [{loc, msg}]. */
@@ -32,23 +33,28 @@ export class ApiError extends Error {
 }
 
 export function storedToken() {
-  return sessionStorage.getItem(TOKEN_KEY);
+  return localStorage.getItem(TOKEN_KEY);
 }
 
-/** Keep (or with null forget) this tab's token; `refused`: the server did not accept it. */
+/** Keep (or with null forget) the station's token; `refused`: the server did not accept it. */
 export function storeToken(token, { refused = false } = {}) {
-  if (token) sessionStorage.setItem(TOKEN_KEY, token.trim());
-  else sessionStorage.removeItem(TOKEN_KEY);
+  if (token) localStorage.setItem(TOKEN_KEY, token.trim());
+  else localStorage.removeItem(TOKEN_KEY);
   rejected = refused;
   dispatchEvent(new Event(TOKEN_EVENT));
 }
 
-/** Whether the server refused the last token of this tab (so it was forgotten). */
+// Another tab of the station set or forgot the token: this one follows.
+addEventListener("storage", (event) => {
+  if (event.key === TOKEN_KEY || event.key === null) dispatchEvent(new Event(TOKEN_EVENT));
+});
+
+/** Whether the server refused the last token of this station (so it was forgotten). */
 export function tokenRejected() {
   return rejected;
 }
 
-/** `inhand serve` prints a link with #token=...: keep it for this tab, then hide it. */
+/** `inhand serve` prints a link with #token=...: keep it for the station, then hide it. */
 export function adoptTokenFromLink() {
   const params = new URLSearchParams(location.hash.slice(1));
   if (!params.has("token")) return;
@@ -73,7 +79,7 @@ export function askForToken(reason) {
       <input id="token-input" name="token" type="password" autocomplete="off" required>
       <p class="hint">The lab's admin gives each station its token (made with
         <code>inhand token create --role operator</code>; the link <code>inhand serve</code>
-        prints carries one). It is kept in this tab only.</p>
+        prints carries one). It is kept for every tab of this browser until you forget it.</p>
       <div class="actions">
         <button type="button" class="cancel">Cancel</button>
         <button value="save" class="primary">Use token</button>
@@ -118,7 +124,7 @@ async function errorOf(response, sentToken) {
       : "This needs an API token: press “Set token” at the top right.");
   }
   if (response.status === 403) {
-    return new ApiError(403, `The token of this tab may not do this (${error.message}).`);
+    return new ApiError(403, `The token of this station may not do this (${error.message}).`);
   }
   return error;
 }

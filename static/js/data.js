@@ -4,6 +4,7 @@
 
 import { api, ApiError } from "./api.js";
 import { loadCatalog, objectOptions } from "./catalog.js";
+import { markRetracted } from "./session.js";
 import {
   busy, clearErrors, clearFieldError, el, format, initPage, sequenceSteps, showError,
 } from "./ui.js";
@@ -161,6 +162,7 @@ function confirmRetract(item, button) {
     }
     try {
       await api.delete(`/demonstrations/${item.id}`, { askReason: LOG_REASON });
+      markRetracted(item.id); // the Record page's session count (this tab) leaves it out
       message.textContent = `Demonstration #${item.id} retracted; its counts were subtracted.`;
       await load();
       log.querySelector(`tr[data-id="${item.id}"] td`)?.setAttribute("tabindex", "-1");
@@ -216,12 +218,13 @@ async function main() {
     button.addEventListener("click", () => download(button, "/policy/export",
       { format: button.dataset.export, policy: document.querySelector("#export-policy").value }));
   }
-  const logButton = document.querySelector("#download-log");
-  logButton.addEventListener("click", () => {
-    if (checkDates()) {
-      download(logButton, "/demonstrations/export.csv", filters(), { askReason: LOG_REASON });
-    }
-  });
+  for (const [id, path] of [["#download-log", "/demonstrations/export.csv"],
+    ["#download-log-json", "/demonstrations/export.json"]]) {
+    const logButton = document.querySelector(id);
+    logButton.addEventListener("click", () => {
+      if (checkDates()) download(logButton, path, filters(), { askReason: LOG_REASON });
+    });
+  }
   const skipsButton = document.querySelector("#download-skips");
   skipsButton.addEventListener("click", () => {
     if (checkDates()) {

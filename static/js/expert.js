@@ -209,22 +209,33 @@ function renderImpact(impact, heading) {
     + "as they are." : `${impact.parent_sets_changed} parent set`
     + `${impact.parent_sets_changed === 1 ? "" : "s"} of the learned policy and `
     + `${impact.plans_changed} generated plan${impact.plans_changed === 1 ? "" : "s"} change.`));
-  if (impact.policy_changes.length) {
+  // Only rows whose most probable next grasp (or plan) differs: a row whose Now equals its
+  // After is no change, however its q shifts.
+  const moved = impact.policy_changes.filter((c) => c.action_before !== c.action_after);
+  const shifted = impact.policy_changes.length - moved.length;
+  if (moved.length) {
     items.push(el("table", { id: "impact-policy" }, el("caption", {}, "Policy (largest change "
-      + "first): the most probable next grasp"),
+      + "first): where the most probable next grasp changes"),
     el("thead", {}, el("tr", {}, ["In grasp → goal", "Now", "After", "Largest Δq"]
       .map((h) => el("th", {}, h)))),
-    el("tbody", {}, impact.policy_changes.map((c) => el("tr", {},
+    el("tbody", {}, moved.map((c) => el("tr", {},
       el("td", {}, `${c.state} → ${c.goal}`), el("td", {}, moveText(c.action_before)),
       el("td", {}, moveText(c.action_after)), el("td", { class: "number" }, c.shift.toFixed(3)))))));
   }
-  if (impact.plans.length) {
+  if (shifted) {
+    items.push(el("p", { class: "muted", id: "impact-shifted" }, `${shifted} more parent set`
+      + `${shifted === 1 ? "" : "s"} shift their probabilities but keep their most probable `
+      + "next grasp."));
+  }
+  const key = (p) => (p ? p.grasps.join("-") : "");
+  const replanned = impact.plans.filter((p) => key(p.before) !== key(p.after));
+  if (replanned.length) {
     const plan = (p) => (p ? sequenceSteps(p.grasps, catalog.grasp)
       : el("span", { class: "muted" }, "no plan"));
     items.push(el("table", { id: "impact-plans" }, el("caption", {}, "Plans the policy "
-      + "generates (II-D)"),
+      + "generates (II-D) that change"),
     el("thead", {}, el("tr", {}, ["Start → goal", "Now", "After"].map((h) => el("th", {}, h)))),
-    el("tbody", {}, impact.plans.map((p) => el("tr", {},
+    el("tbody", {}, replanned.map((p) => el("tr", {},
       el("td", {}, `${p.start} → ${p.goal}`), el("td", {}, plan(p.before)),
       el("td", {}, plan(p.after)))))));
   }

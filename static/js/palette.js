@@ -9,6 +9,8 @@ import { el } from "./ui.js";
 const CATEGORIES = [["power", "Power"], ["intermediate", "Intermediate"], ["precision", "Precision"]];
 const NOT_EXPECTED = "not expected with this object";
 
+const HELP = "Or pick one below (arrow keys move, Enter adds); it shows on the hand.";
+
 export class GraspPalette {
   constructor(container, grasps, { onPick }) {
     this.container = container;
@@ -18,8 +20,13 @@ export class GraspPalette {
       type: "search", id: "grasp-search", autocomplete: "off",
       placeholder: "number or name, Enter adds it", "aria-describedby": "grasp-search-help",
     });
-    this.search.addEventListener("input", () => this.filter());
+    this.search.addEventListener("input", () => {
+      this.help.textContent = HELP;
+      this.help.classList.remove("problem");
+      this.filter();
+    });
     this.search.addEventListener("keydown", (event) => this.searchKey(event));
+    this.help = el("span", { id: "grasp-search-help", class: "hint", "aria-live": "polite" }, HELP);
     this.buttons = new Map();
     this.empty = el("p", { class: "palette-empty", hidden: true }, "No grasp matches.");
     const groups = CATEGORIES.map(([category, title]) => {
@@ -31,8 +38,8 @@ export class GraspPalette {
           onfocus: () => this.rove(button),
         },
         el("img", { src: thumbnailUrl(grasp.id), alt: "", loading: "lazy", width: 48, height: 48 }),
-        el("span", { class: "number" }, String(grasp.id)),
-        el("span", { class: "name" }, grasp.name),
+        el("span", { class: "label" }, el("span", { class: "number" }, String(grasp.id)),
+          el("span", { class: "name" }, grasp.name)),
         el("span", { class: "ruled-out", hidden: true },
           el("span", { "aria-hidden": "true" }, "⊘"),
           el("span", { class: "visually-hidden" }, `, ${NOT_EXPECTED}`)));
@@ -46,8 +53,7 @@ export class GraspPalette {
       el("div", { class: "palette-search" },
         el("label", { for: "grasp-search" }, "Find a grasp"), this.search,
         el("p", { class: "palette-notes" },
-          el("span", { id: "grasp-search-help", class: "hint" },
-            "Or pick one below (arrow keys move, Enter adds); it shows on the hand."),
+          this.help,
           el("span", { class: "palette-legend" },
             el("span", { class: "swatch", "aria-hidden": "true" }, "⊘"),
             ` ${NOT_EXPECTED} (the expert ruled it out; still recorded, as novel)`))),
@@ -107,7 +113,17 @@ export class GraspPalette {
       this.onPick(match);
       this.search.value = ""; // ready for the next number
       this.filter();
+      return;
     }
+    // Enter found no single grasp: say so beside the search instead of doing nothing.
+    const count = this.visible().length;
+    const typed = this.search.value.trim();
+    if (!typed) return;
+    this.help.textContent = count
+      ? `“${typed}” matches ${count} grasps: type more of the name or its number, or press ↓ to `
+        + "pick one."
+      : `No grasp matches “${typed}”.`;
+    this.help.classList.add("problem");
   }
 
   /** The buttons not filtered out, in page order (the map follows the groups). */

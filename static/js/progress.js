@@ -85,11 +85,15 @@ async function advice(object) {
       + `settled yet (${limit}).`
     : `the last ${stop.window} recordings changed ${stop.changed_plans} of its ${stop.plans} `
       + `generated plans (${limit}).`;
+  // One recording rarely flips a plan on its own, so the expected changes of the next query
+  // and of the next batch are said apart from the rule, which counts over a window.
+  const plans = (count) => (count < 0.005 ? "almost no plan" : `about ${count.toFixed(2)} plans`);
   const next = stop.best_query
-    ? ` The best next query (${stop.best_query.start} → ${stop.best_query.goal}, the queue's, `
-      + `by ${stop.strategy}) is expected to change ${stop.best_plan_changes.toFixed(3)} of the `
-      + `generated plans, the next batch of ${stop.batch_size} `
-      + `${stop.batch_plan_changes.toFixed(2)}.`
+    ? ` One more recording of the queue's next query (${stop.best_query.start} → `
+      + `${stop.best_query.goal}, chosen by ${stop.strategy}) is expected to flip `
+      + `${plans(stop.best_plan_changes)} on its own; the next ${stop.batch_size} recordings `
+      + `together, ${plans(stop.batch_plan_changes)}. Plans settle over many recordings, which `
+      + `is why the rule looks at ${stop.window} at a time.`
     : " No query is left to ask.";
   document.querySelector("#advice").replaceChildren(
     el("p", { class: stop.stop ? "ok" : "" }, `${stop.stop ? "Stop" : "Keep recording"}: `

@@ -472,11 +472,11 @@ function openSkip() {
   const skipForm = document.querySelector("#skip-form");
   const query = state.query;
   if (!query) return advance({ skip: true });
-  const subject = form.subject.value.trim();
   document.querySelector("#skip-what").textContent = `${graspLabel(state.catalog.grasp(query.start))}`
-    + ` → ${graspLabel(state.catalog.grasp(query.goal))} with the ${objectName(query.object).toLowerCase()}`
-    + `, ${subject ? `subject ${subject}` : "no subject entered"}.`;
+    + ` → ${graspLabel(state.catalog.grasp(query.goal))} with the ${objectName(query.object).toLowerCase()}.`;
   clearErrors(skipForm);
+  // The subject can be given here: a reason is stored for a subject.
+  skipForm.subject.value = form.subject.value.trim();
   dialog.showModal();
   return null;
 }
@@ -494,10 +494,10 @@ async function skip(event) {
     return;
   }
   const body = { object: query.object, start: query.start, goal: query.goal, reason,
-    subject: form.subject.value.trim(), notes: skipForm.notes.value.trim() };
+    subject: skipForm.subject.value.trim(), notes: skipForm.notes.value.trim() };
   if (reason !== "other" && !body.subject) {
-    showError(skipForm, new ApiError(422, [{ loc: [], msg: "Enter the subject first: this "
-      + "reason is stored for the subject (Cancel, then fill in Subject)." }]));
+    showError(skipForm, new ApiError(422, [{ loc: ["body", "subject"], msg: "Enter the "
+      + "subject: this reason is stored for the subject." }]));
     return;
   }
   if (reason === "other" && !body.notes) {
@@ -509,6 +509,12 @@ async function skip(event) {
     const stored = await api.post("/queries/skips", body, { askReason: RECORD_REASON });
     dialog.close();
     skipForm.reset();
+    if (body.subject && body.subject !== form.subject.value.trim()) {
+      form.subject.value = body.subject; // the subject at the station now
+      state.carried = null;
+      renderCarried();
+      renderSession();
+    }
     result.replaceChildren(el("p", {}, el("strong", {}, `Skipped ${query.start} → ${query.goal}`),
       ` (${objectName(query.object)})${body.subject ? ` for ${body.subject}` : ""}: `
       + `${SKIP_REASONS[reason]}${body.notes ? ` (${body.notes})` : ""}. Stored as skip #${stored.id}; `

@@ -95,7 +95,7 @@ export const format = {
     { hour: "2-digit", minute: "2-digit", hourCycle: "h23" }),
 };
 
-/** Ask for this tab's token (the header's button, or a page's own "Set token"). */
+/** Ask for the station's token (the header's button, or a page's own "Set token"). */
 export function chooseToken() {
   return askForToken("Enter the token this station should use.");
 }
@@ -111,8 +111,8 @@ export function initPage() {
   if (!button) return;
   const label = () => {
     button.textContent = storedToken() ? "Token ✓" : "Set token";
-    button.title = storedToken() ? "An API token is set for this tab; click to change it"
-      : tokenRejected() ? "The token of this tab was not accepted; click to enter another"
+    button.title = storedToken() ? "An API token is set for this browser's tabs; click to change it"
+      : tokenRejected() ? "The token of this station was not accepted; click to enter another"
         : "Recording and the demonstration log need an API token";
   };
   button.addEventListener("click", chooseToken);

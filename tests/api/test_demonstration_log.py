@@ -49,6 +49,24 @@ def test_text_a_spreadsheet_would_run_is_quoted_in_the_download(client: TestClie
     assert rows[0]["sequence"] == "24-14-27"
 
 
+def test_the_log_downloads_as_json_with_the_same_filters(client: TestClient) -> None:
+    first = _record(client, "S1", notes="=kept as typed")
+    second = _record(client, "S2", obj="pen")
+    response = client.get(f"{API}/demonstrations/export.json")
+    assert response.status_code == 200, response.text
+    assert response.headers["content-type"].startswith("application/json")
+    assert 'filename="inhand-demonstrations-' in response.headers["content-disposition"]
+    records = response.json()
+    assert [r["id"] for r in records] == [first, second]  # oldest first
+    listed = client.get(f"{API}/demonstrations", params={"object": "ball"}).json()["items"]
+    assert records[0] == listed[0] and records[0]["sequence"] == [24, 14, 27]
+    assert records[0]["notes"] == "=kept as typed"  # JSON runs nothing: no quoting
+    pen = client.get(f"{API}/demonstrations/export.json", params={"object": "pen"}).json()
+    assert [r["id"] for r in pen] == [second]
+    bad = client.get(f"{API}/demonstrations/export.json", params={"object": "spoon"})
+    assert bad.status_code == 422 and "object" in bad.text
+
+
 def test_date_filters_on_the_list_and_the_download(client: TestClient) -> None:
     _record(client, "S1")
     now = datetime.now(UTC)

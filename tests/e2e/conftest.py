@@ -320,3 +320,15 @@ def ruled_out(lab: Lab, object_id: str) -> set[int]:
     """The grasps the lab rules out for an object."""
     objects = lab.api.get("/objects").json()
     return set(next(o["infeasible_grasps"] for o in objects if o["id"] == object_id))
+
+
+def submit_confirmed(page: Page) -> None:
+    """Press Record, and if the page asks before storing another pair than the query (or a
+    grasp ruled out for the object), answer Record it; returns once either is settled."""
+    page.click("#submit")
+    confirm = page.locator("#mismatch-dialog button[value='record']")
+    settled = page.locator("#result[data-id], [data-error-for='sequence']:not([hidden]), "
+                           ".form-error:not([hidden])")
+    settled.or_(confirm).first.wait_for()
+    if confirm.is_visible():
+        confirm.click()

@@ -9,7 +9,7 @@ import hashlib
 import pytest
 from playwright.sync_api import Page, expect
 
-from tests.e2e.conftest import Lab, screenshot
+from tests.e2e.conftest import Lab, screenshot, submit_confirmed
 from tests.glove_streams import csv_text, posture_stream
 
 pytestmark = pytest.mark.e2e
@@ -40,7 +40,7 @@ def test_a_glove_recording_proposes_the_sequence_and_one_click_swaps(page: Page,
     expect(chips.nth(0)).to_have_attribute("data-grasp", "24")
     screenshot(page, "record-glove")
 
-    page.click("#submit")
+    submit_confirmed(page)
     result = page.locator("#result[data-id]")
     expect(result).to_contain_text("Recorded demonstration #")
     recorded = lab.api.get(f"/demonstrations/{result.get_attribute('data-id')}").json()

@@ -144,15 +144,14 @@ def test_a_skip_with_a_reason_is_stored_listed_exported_and_shown_as_evidence(
     expect(dialog).to_be_visible()
     page.check("#skip-dialog input[value='could_not_do_it']")
     page.click("#skip-dialog button.primary")
-    expect(dialog.locator(".form-error")).to_contain_text("Enter the subject first")
-    page.click("#skip-dialog .cancel")
-    page.fill("#subject", "K1")
-    page.click("#skip-query")
-    page.check("#skip-dialog input[value='could_not_do_it']")
+    expect(dialog.locator("#skip-subject-error")).to_contain_text("Enter the subject")
+    # The subject is filled in the dialog itself, and the station keeps it.
+    page.fill("#skip-subject", "K1")
     screenshot(page, "record-skip-dialog")
     page.click("#skip-dialog button.primary")
     expect(page.locator("#result")).to_contain_text(
         f"Skipped {start} → {goal} (Phone) for K1: the subject could not do it")
+    expect(page.locator("#subject")).to_have_value("K1")
     page.wait_for_function(  # the queue moved on to another (start, goal)
         "([s, g]) => { const q = document.querySelector('#query');"
         " return q.dataset.start !== s || q.dataset.goal !== g; }", arg=[str(start), str(goal)])
@@ -227,7 +226,13 @@ def test_the_expert_overrides_a_cell_after_seeing_what_it_changes_and_undoes_it(
     expect(page.locator("#impact-counts")).to_contain_text(
         f"{impact['parent_sets_changed']} parent sets of the learned policy and "
         f"{impact['plans_changed']} generated plans change")
-    expect(page.locator("#impact-plans tbody tr")).to_have_count(len(impact["plans"]))
+    changed = [p for p in impact["plans"] if p["before"] != p["after"]]
+    expect(page.locator("#impact-plans tbody tr")).to_have_count(len(changed))
+    moved = [c for c in impact["policy_changes"] if c["action_before"] != c["action_after"]]
+    expect(page.locator("#impact-policy tbody tr")).to_have_count(len(moved))
+    for row in page.locator("#impact-policy tbody tr").all():  # Now differs from After
+        now, after = (row.locator("td").nth(k).inner_text() for k in (1, 2))
+        assert now != after
     page.click("#apply-override")
     expect(page.locator("#reason-error")).to_contain_text("Say why")
     page.fill("#reason", "the ball rolls off the two fingertips")

@@ -22,6 +22,11 @@ def test_progress_page_shows_stopping_advice_and_disagreement(lab: Lab, page: Pa
     page.wait_for_selector("body[data-loaded]", timeout=30000)
     advice = page.locator("#advice").inner_text()
     assert ("Keep recording" in advice or "Stop" in advice) and "subject(s) so far" in advice
+    stopping = lab.api.get("/progress", params={"object": "bottle"}).json()[0]["stopping"]
+    if not stopping["stop"] and stopping["best_query"]:
+        # Said plainly: what one recording flips on its own, what the next batch does together.
+        assert "on its own" in advice and f"the next {stopping['batch_size']} recordings" in advice
+        assert "of the generated plans, the next batch" not in advice
     agreement = page.locator("#agreement").inner_text()
     assert f"{query['start']} → {query['goal']}" in agreement
 
@@ -40,4 +45,4 @@ def test_the_record_queue_and_the_progress_advice_name_the_same_query(
     page.goto(lab.page_url("/progress.html?object=pen"))
     page.wait_for_selector("body[data-loaded]", timeout=30000)
     advice = page.locator("#advice").inner_text()
-    assert f"best next query ({queued}, the queue's, by {strategy})" in advice
+    assert f"the queue's next query ({queued}, chosen by {strategy})" in advice

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 
 import pytest
 from playwright.sync_api import Browser, Locator, Page, expect
@@ -91,6 +92,11 @@ def test_data_filters_retract_and_download(page: Page, lab: Lab) -> None:
     assert [int(r["id"]) for r in rows_csv] == [kept]
     expect(page.locator("#download-status")).to_contain_text("Saved inhand-demonstrations-")
     with page.expect_download() as download:
+        page.click("#download-log-json")
+    assert download.value.suggested_filename.endswith(".json")
+    records = json.loads(download.value.path().read_text())
+    assert [(r["id"], r["sequence"], r["subject"]) for r in records] == [(kept, [16, 17], "D-1")]
+    with page.expect_download() as download:
         page.click("[data-export='npz']")
     assert download.value.suggested_filename.endswith(".npz")
     assert download.value.path().read_bytes()[:2] == b"PK"
@@ -110,7 +116,7 @@ def test_a_page_without_a_token_asks_for_one_once(
         page.keyboard.type(lab.token)
         page.keyboard.press("Enter")
         page.locator("#log-table").wait_for()
-        assert page.evaluate("sessionStorage.getItem('inhand.token')") == lab.token
+        assert page.evaluate("localStorage.getItem('inhand.token')") == lab.token
         page.reload()
         page.locator("#log-table").wait_for()
         expect(page.locator("dialog.token-dialog")).to_have_count(0)

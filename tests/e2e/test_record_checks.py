@@ -81,7 +81,7 @@ def test_the_sequence_is_judged_as_the_server_judges_it(page: Page, lab: Lab) ->
     expect(error).to_be_hidden()
     expect(note).to_have_text("Ready to record.")
     # Reaching the goal before the end: the server refuses it, so the page says so.
-    a, b, *more = _others({start, goal}, horizon + 1)
+    a, b, *more = _others({start, goal} | ruled_out(lab, "phone"), horizon + 1)
     page.click("#clear")
     add_grasps(page, [start, a, goal, b, goal])
     expect(note).not_to_have_text("Ready to record.")

@@ -58,7 +58,7 @@ def test_a_refused_token_is_said_and_asked_for_again(tab: Page, lab: Lab) -> Non
     _enter_token(tab, lab.token)
     expect(tab.locator("#query-lease[data-leased='true']")).to_contain_text("yours until",
                                                                           timeout=SLOW)
-    assert tab.evaluate("sessionStorage.getItem('inhand.token')") == lab.token
+    assert tab.evaluate("localStorage.getItem('inhand.token')") == lab.token
 
 
 def test_the_progress_page_reads_without_a_token_and_never_asks(tab: Page, lab: Lab) -> None:
@@ -71,3 +71,23 @@ def test_the_progress_page_reads_without_a_token_and_never_asks(tab: Page, lab: 
     tab.locator("body[data-loaded='pen']").wait_for()
     expect(tab.locator("dialog.token-dialog")).to_have_count(0)
     expect(tab.locator("#token-button")).to_have_text("Set token")
+
+
+def test_a_token_given_in_one_tab_is_used_by_a_new_tab_of_the_station(
+    browser: Browser, lab: Lab
+) -> None:
+    station = browser.new_context()  # one browser profile: its tabs share localStorage
+    try:
+        first = station.new_page()
+        first.goto(lab.page_url("/data.html"))
+        expect(first.locator("#token-button")).to_have_text("Token ✓", timeout=SLOW)
+        second = station.new_page()
+        refused: list[str] = []
+        second.on("response", lambda r: refused.append(r.url) if r.status == 401 else None)
+        second.goto(f"{lab.base_url}/data.html")  # no #token= in the address
+        expect(second.locator("#token-button")).to_have_text("Token ✓", timeout=SLOW)
+        expect(second.locator("#log > *").first).to_be_visible(timeout=SLOW)
+        expect(second.locator("dialog.token-dialog")).to_have_count(0)
+        assert refused == []
+    finally:
+        station.close()

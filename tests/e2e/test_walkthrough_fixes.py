@@ -10,7 +10,14 @@ import pytest
 from playwright.sync_api import Browser, Locator, Page, expect
 
 from tests.e2e.conftest import (
-    Lab, PageWatch, add_grasps, choose_object, open_page, ruled_out, screenshot, shown_query,
+    Lab,
+    PageWatch,
+    add_grasps,
+    choose_object,
+    open_page,
+    ruled_out,
+    screenshot,
+    shown_query,
 )
 
 pytestmark = pytest.mark.e2e
@@ -55,12 +62,8 @@ def test_messages_stay_visible_above_the_record_bar(laptop: Page, lab: Lab) -> N
     for _ in too_many:
         page.click("#undo")
     add_grasps(page, [goal])
-    page.click("#submit")
-    confirm = page.locator("#mismatch-dialog button[value='record']")
+    page.click("#submit")  # the query's own pair: stored without a question
     result = page.locator("#result .ok")
-    expect(result.or_(confirm)).to_be_visible()
-    if confirm.is_visible():
-        confirm.click()
     expect(result).to_contain_text("Recorded demonstration #")
     assert _seen_whole(page, result), "the recording's message is covered or off screen"
     assert _seen_whole(page, page.locator("#show-goal")), "the goal is cut"
@@ -193,3 +196,46 @@ def test_a_camera_view_chosen_for_one_query_is_not_carried_to_the_next(
                              and r.post_data_json == {"view": "reset"}, timeout=60_000):
         page.click("#skip-query")
         page.click("#skip-dialog button[value='skip']")
+
+
+def test_a_retraction_on_data_counts_in_the_record_header(page: Page, lab: Lab) -> None:
+    page.goto(lab.page_url("/"))
+    _, start, goal = shown_query(page)
+    page.fill("#subject", "E2E-header")
+    add_grasps(page, [goal])
+    page.click("#submit")
+    result = page.locator("#result[data-id]")
+    expect(result).to_contain_text(f"{start} → {goal}")
+    recorded = result.get_attribute("data-id")
+    expect(page.locator("#session-summary")).to_contain_text("Session: 1 recorded")
+    page.goto(f"{lab.base_url}/data.html")  # the same tab
+    page.locator(f"#log-table tr[data-id='{recorded}'] button").click()
+    page.click("#retract-dialog button[value='retract']")
+    expect(page.locator("#data-message")).to_contain_text(f"#{recorded} retracted")
+    page.goto(f"{lab.base_url}/")
+    expect(page.locator("#session-summary")).to_contain_text("Session: 0 recorded, 1 undone")
+
+
+def test_an_ambiguous_search_says_why_enter_added_nothing(page: Page, lab: Lab) -> None:
+    page.goto(lab.page_url("/"))
+    shown_query(page)
+    page.fill("#grasp-search", "pris")
+    page.press("#grasp-search", "Enter")
+    expect(page.locator("#grasp-search-help")).to_contain_text("“pris” matches 3 grasps")
+    expect(page.locator("#sequence li")).to_have_count(1)
+    page.fill("#grasp-search", "prismatic 2")
+    page.press("#grasp-search", "Enter")
+    expect(page.locator("#sequence li")).to_have_count(2)
+    expect(page.locator("#grasp-search-help")).not_to_contain_text("matches")
+
+
+def test_a_date_range_error_keeps_its_fields_width(page: Page, lab: Lab) -> None:
+    page.goto(lab.page_url("/data.html"))
+    page.locator("#log > *").first.wait_for()
+    before = page.locator("#to").bounding_box()
+    page.fill("#from", "2026-05-02")
+    page.fill("#to", "2026-05-01")
+    page.locator("#to").dispatch_event("change")
+    expect(page.locator("#to-error")).to_contain_text("before From")
+    after = page.locator("#to").bounding_box()
+    assert before and after and abs(after["width"] - before["width"]) < 2, (before, after)
