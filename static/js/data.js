@@ -5,6 +5,7 @@
 import { api, ApiError } from "./api.js";
 import { loadCatalog, objectOptions } from "./catalog.js";
 import { markRetracted } from "./session.js";
+import { SKIP_REASONS } from "./skip-reasons.js";
 import {
   busy, clearErrors, clearFieldError, el, format, initPage, sequenceSteps, showError,
 } from "./ui.js";
@@ -13,11 +14,6 @@ const LOG_REASON = "The demonstration log names the subjects: it needs an API to
 
 const PAGE = 50;
 const SKIPS_SHOWN = 100;
-const SKIP_REASONS = {
-  could_not_do_it: "could not do it",
-  dropped_object: "dropped the object",
-  other: "other",
-};
 const form = document.querySelector("#filters");
 const log = document.querySelector("#log");
 const message = document.querySelector("#data-message");

@@ -10,6 +10,7 @@ import { GloveProposal } from "./glove.js";
 import { bindShortcuts } from "./keys.js";
 import { GraspPalette } from "./palette.js";
 import { sequenceProblem } from "./sequence-rules.js";
+import { skipReasonText } from "./skip-reasons.js";
 import {
   lastStanding, lastSubject, markRetracted, perSubject, rememberRecording, sessionRecordings,
 } from "./session.js";
@@ -20,11 +21,6 @@ import { HandView, viewCaption } from "./viewer.js";
 
 const RECORD_REASON = "This station needs an operator token to record demonstrations and to "
   + "hold its queries.";
-const SKIP_REASONS = {
-  could_not_do_it: "the subject could not do it",
-  dropped_object: "the subject dropped the object",
-  other: "other",
-};
 
 const form = document.querySelector("#record-form");
 const objectChoice = document.querySelector("#object-choice");
@@ -69,6 +65,10 @@ async function nextQuery({ skip = false, replay = true } = {}) {
   let expires = null;
   let leaseProblem = "this station has no token yet";
   clearErrors(form);
+  // A change of object gives the held query back first, so that it is not held against this
+  // very station (the queue would hand out the one after it); a skip keeps it until the next
+  // one is leased, which is then another.
+  if (previous && !skip) await release(previous);
   if (storedToken()) {
     try {
       const claim = await api.post("/queries/claim", { object }, { askReason: RECORD_REASON });
@@ -85,7 +85,7 @@ async function nextQuery({ skip = false, replay = true } = {}) {
     const index = skip && state.query ? ranked.findIndex((q) => same(q, state.query)) + 1 : 0;
     query = ranked[index % Math.max(ranked.length, 1)] ?? null;
   }
-  if (previous && !same(previous, query)) await release(previous);
+  if (previous && skip && !same(previous, query)) await release(previous);
   const moved = !same(state.query, query);
   const previousQuery = state.query;
   Object.assign(state, { query, claimed, expires, leaseProblem: claimed ? null : leaseProblem });
@@ -517,7 +517,7 @@ async function skip(event) {
     }
     result.replaceChildren(el("p", {}, el("strong", {}, `Skipped ${query.start} → ${query.goal}`),
       ` (${objectName(query.object)})${body.subject ? ` for ${body.subject}` : ""}: `
-      + `${SKIP_REASONS[reason]}${body.notes ? ` (${body.notes})` : ""}. Stored as skip #${stored.id}; `
+      + `${skipReasonText(reason)}${body.notes ? ` (${body.notes})` : ""}. Stored as skip #${stored.id}; `
       + "the Data page lists it."));
     result.dataset.skip = stored.id;
     await advance({ skip: true });

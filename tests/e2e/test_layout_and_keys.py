@@ -100,8 +100,10 @@ def test_keys_are_shown_on_the_buttons_and_press_them(page: Page, lab: Lab) -> N
     expect(page.locator("#grasp-search")).to_have_value("1")
     expect(page.locator("#sequence li")).to_have_count(1)
     page.fill("#grasp-search", "")
-    page.keyboard.press("Alt+C")
-    expect(page.locator("#sequence li.chip")).to_have_count(0)
+    add_grasps(page, [goal])
+    page.keyboard.press("Alt+C")  # clears back to the start grasp
+    expect(page.locator("#sequence li.chip")).to_have_count(1)
+    expect(page.locator(f"#sequence li.chip.start[data-grasp='{start}']")).to_have_count(1)
     page.keyboard.press("Alt+N")  # asks why; the default is no reason, nothing stored
     page.click("#skip-dialog button.primary")
     page.wait_for_function(

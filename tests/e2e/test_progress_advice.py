@@ -45,4 +45,4 @@ def test_the_record_queue_and_the_progress_advice_name_the_same_query(
     page.goto(lab.page_url("/progress.html?object=pen"))
     page.wait_for_selector("body[data-loaded]", timeout=30000)
     advice = page.locator("#advice").inner_text()
-    assert f"the queue's next query ({queued}, chosen by {strategy})" in advice
+    assert f"the queue's next query ({queued}, chosen by {strategy})" in advice, advice[-400:]
