@@ -100,7 +100,7 @@ def test_the_page_shows_the_hand_and_errors_beside_their_field(page: Page, lab: 
     rendered_view(page, "record-view", until=shows_framed_hand)
     page.fill("#subject", "")
     page.click("#submit")
-    expect(page.locator("[data-error-for='subject']")).to_be_visible()
+    expect(page.locator("#record-form [data-error-for='subject']")).to_be_visible()
     expect(page.locator("#subject")).to_have_attribute("aria-invalid", "true")
     # Longer than the service allows: past the input's own limit, the API's message shows.
     goal = page.locator("#query").get_attribute("data-goal")
@@ -109,7 +109,7 @@ def test_the_page_shows_the_hand_and_errors_beside_their_field(page: Page, lab: 
     page.evaluate("document.querySelector('#subject').removeAttribute('maxlength')")
     page.fill("#subject", "x" * 129)
     page.click("#submit")
-    expect(page.locator("[data-error-for='subject']")).to_contain_text("128")
+    expect(page.locator("#record-form [data-error-for='subject']")).to_contain_text("128")
     page.fill("#subject", "S-docs")
-    expect(page.locator("[data-error-for='subject']")).to_be_hidden()  # stale once changed
+    expect(page.locator("#record-form [data-error-for='subject']")).to_be_hidden()  # stale once changed
     assert_no_sideways_scroll(page)
