@@ -4,6 +4,8 @@
 
 import { api, ApiError } from "./api.js";
 import { loadCatalog, objectOptions } from "./catalog.js";
+import { markRetracted } from "./session.js";
+import { SKIP_REASONS } from "./skip-reasons.js";
 import {
   busy, clearErrors, clearFieldError, el, format, initPage, sequenceSteps, showError,
 } from "./ui.js";
@@ -12,11 +14,6 @@ const LOG_REASON = "The demonstration log names the subjects: it needs an API to
 
 const PAGE = 50;
 const SKIPS_SHOWN = 100;
-const SKIP_REASONS = {
-  could_not_do_it: "could not do it",
-  dropped_object: "dropped the object",
-  other: "other",
-};
 const form = document.querySelector("#filters");
 const log = document.querySelector("#log");
 const message = document.querySelector("#data-message");
@@ -161,6 +158,7 @@ function confirmRetract(item, button) {
     }
     try {
       await api.delete(`/demonstrations/${item.id}`, { askReason: LOG_REASON });
+      markRetracted(item.id); // the Record page's session count (this tab) leaves it out
       message.textContent = `Demonstration #${item.id} retracted; its counts were subtracted.`;
       await load();
       log.querySelector(`tr[data-id="${item.id}"] td`)?.setAttribute("tabindex", "-1");
@@ -216,12 +214,13 @@ async function main() {
     button.addEventListener("click", () => download(button, "/policy/export",
       { format: button.dataset.export, policy: document.querySelector("#export-policy").value }));
   }
-  const logButton = document.querySelector("#download-log");
-  logButton.addEventListener("click", () => {
-    if (checkDates()) {
-      download(logButton, "/demonstrations/export.csv", filters(), { askReason: LOG_REASON });
-    }
-  });
+  for (const [id, path] of [["#download-log", "/demonstrations/export.csv"],
+    ["#download-log-json", "/demonstrations/export.json"]]) {
+    const logButton = document.querySelector(id);
+    logButton.addEventListener("click", () => {
+      if (checkDates()) download(logButton, path, filters(), { askReason: LOG_REASON });
+    });
+  }
   const skipsButton = document.querySelector("#download-skips");
   skipsButton.addEventListener("click", () => {
     if (checkDates()) {

@@ -10,6 +10,7 @@ import { GloveProposal } from "./glove.js";
 import { bindShortcuts } from "./keys.js";
 import { GraspPalette } from "./palette.js";
 import { sequenceProblem } from "./sequence-rules.js";
+import { skipReasonText } from "./skip-reasons.js";
 import {
   lastStanding, lastSubject, markRetracted, perSubject, rememberRecording, sessionRecordings,
 } from "./session.js";
@@ -20,11 +21,6 @@ import { HandView, viewCaption } from "./viewer.js";
 
 const RECORD_REASON = "This station needs an operator token to record demonstrations and to "
   + "hold its queries.";
-const SKIP_REASONS = {
-  could_not_do_it: "the subject could not do it",
-  dropped_object: "the subject dropped the object",
-  other: "other",
-};
 
 const form = document.querySelector("#record-form");
 const objectChoice = document.querySelector("#object-choice");
@@ -69,6 +65,10 @@ async function nextQuery({ skip = false, replay = true } = {}) {
   let expires = null;
   let leaseProblem = "this station has no token yet";
   clearErrors(form);
+  // A change of object gives the held query back first, so that it is not held against this
+  // very station (the queue would hand out the one after it); a skip keeps it until the next
+  // one is leased, which is then another.
+  if (previous && !skip) await release(previous);
   if (storedToken()) {
     try {
       const claim = await api.post("/queries/claim", { object }, { askReason: RECORD_REASON });
@@ -85,8 +85,9 @@ async function nextQuery({ skip = false, replay = true } = {}) {
     const index = skip && state.query ? ranked.findIndex((q) => same(q, state.query)) + 1 : 0;
     query = ranked[index % Math.max(ranked.length, 1)] ?? null;
   }
-  if (previous && !same(previous, query)) await release(previous);
+  if (previous && skip && !same(previous, query)) await release(previous);
   const moved = !same(state.query, query);
+  const previousQuery = state.query;
   Object.assign(state, { query, claimed, expires, leaseProblem: claimed ? null : leaseProblem });
   state.sequence = query ? [query.start] : [];
   state.idempotencyKey = null;
@@ -95,7 +96,11 @@ async function nextQuery({ skip = false, replay = true } = {}) {
   renderSequence();
   renderCarried();
   // Start, goal and back once: the hand ends where the subject begins.
-  if (query && (replay || moved)) hand.play([query.start, query.goal, query.start], query.object);
+  if (query && (replay || moved)) {
+    const playing = hand.play([query.start, query.goal, query.start], query.object);
+    // A new query starts from the default camera: a view chosen for one is not carried over.
+    if (moved && previousQuery) playing?.then(() => hand.look("reset"));
+  }
 }
 
 function same(a, b) {
@@ -124,7 +129,7 @@ function leaseText() {
 function renderQuery() {
   const query = state.query;
   // The palette marks the grasps ruled out for the object of this query (it may have moved).
-  palette.markInfeasible(state.catalog.object(currentObject())?.infeasible_grasps ?? []);
+  palette.markInfeasible(ruledOut());
   document.querySelector("#query-grasps").hidden = !query;
   if (!query) {
     queryBox.replaceChildren(el("p", {}, "Nothing to record: every parent set is decided."));
@@ -154,6 +159,11 @@ function renderQuery() {
   queryBox.dataset.object = query.object;
 }
 
+/** The grasps the expert ruled out for the object being recorded. */
+function ruledOut() {
+  return state.catalog.object(currentObject())?.infeasible_grasps ?? [];
+}
+
 function renderSequence() {
   const { sequence, query } = state;
   sequenceList.replaceChildren(...sequence.map((id, index) => {
@@ -161,7 +171,10 @@ function renderSequence() {
     const marks = [];
     if (index === 0 && query && id === query.start) marks.push("start");
     if (index === sequence.length - 1 && query && id === query.goal && index > 0) marks.push("goal");
-    const chip = el("li", { class: `chip ${marks.join(" ")}`, dataset: { grasp: id } },
+    if (ruledOut().includes(id)) marks.push("ruled out");
+    const chip = el("li", { class: `chip ${marks.join(" ").replace("ruled out", "ruled-out")}`,
+      dataset: { grasp: id }, title: ruledOut().includes(id)
+        ? `${graspLabel(grasp)} is not expected with this object: recorded as novel` : null },
       el("img", { src: thumbnailUrl(id), alt: "", width: 32, height: 32 }),
       el("span", {}, graspLabel(grasp)),
       marks.length ? el("span", { class: "mark" }, marks.join(", ")) : null);
@@ -174,10 +187,11 @@ function renderSequence() {
   form.querySelector(".form-error").hidden = true;
   const problem = sequenceProblem(sequence, state.horizon);
   sequenceNote.textContent = problem ?? sequenceAdvice();
+  if (problem) revealMessage(sequenceNote);
   sequenceNote.classList.toggle("problem", Boolean(problem));
   sequenceNote.dataset.ready = String(!problem && sequenceNote.textContent === READY);
   document.querySelector("#undo").disabled = !sequence.length;
-  document.querySelector("#clear").disabled = !sequence.length;
+  document.querySelector("#clear").disabled = sequence.length <= (query ? 1 : 0);
   document.querySelector("#play-sequence").disabled = sequence.length < 2;
 }
 
@@ -189,12 +203,31 @@ function sequenceAdvice() {
   if (!sequence.length) return `Begin with the start grasp ${query.start}.`;
   const last = sequence[sequence.length - 1];
   if (sequence[0] !== query.start) {
-    return `This sequence starts at ${sequence[0]}, not at the query's ${query.start}: it will be `
-      + "stored, and teach the parent sets it passes through.";
+    return `This sequence starts at ${sequence[0]}, not at the query's ${query.start}: Record `
+      + "asks before storing it.";
   }
   if (sequence.length === 1) return `Add the grasps the subject goes through, up to the goal ${query.goal}.`;
-  if (last !== query.goal) return `The last grasp is taken as the goal; the query's goal is ${query.goal}.`;
+  if (last !== query.goal) {
+    return `It ends at ${last}, not at the query's goal ${query.goal}: Record asks before `
+      + "storing it.";
+  }
+  const novel = sequence.filter((id) => ruledOut().includes(id));
+  if (novel.length) {
+    return `${novel.join(", ")} ${novel.length === 1 ? "is" : "are"} ruled out for this object: `
+      + "Record asks before storing it as novel.";
+  }
   return READY;
+}
+
+/** Scroll the form column so a message shows whole above the sticky Record bar: the column's
+ * scroll padding is the bar's height, however many rows its buttons wrap to. */
+function revealMessage(message) {
+  requestAnimationFrame(() => {
+    const column = message.closest(".record-column");
+    const bar = form.querySelector(".sequence-card .actions");
+    if (column && bar) column.style.scrollPaddingBottom = `${bar.offsetHeight + 8}px`;
+    message.scrollIntoView({ block: "nearest" });
+  });
 }
 
 function sequenceChanged() {
@@ -240,8 +273,10 @@ async function record(event) {
   const problems = formProblems(subject);
   if (problems.length) {
     showError(form, new ApiError(422, problems));
+    revealErrors();
     return;
   }
+  if (!(await confirmOtherPair())) return;
   state.idempotencyKey ??= crypto.getRandomValues(new Uint32Array(4)).join("-");
   const sent = { object: currentObject(), sequence: [...state.sequence], subject,
     notes: form.notes.value, stream_id: glove.streamId ?? undefined };
@@ -250,7 +285,11 @@ async function record(event) {
     try {
       const recorded = await api.post("/demonstrations", sent, {
         headers: { "Idempotency-Key": state.idempotencyKey }, askReason: RECORD_REASON });
-      state.claimed = false; // the lease ends with the submission
+      // The submission ends the lease of the pair it recorded; a recording of another pair
+      // gives the query back here, or it would stay held until its lease ran out.
+      const leased = state.claimed ? state.query : null;
+      state.claimed = false;
+      if (leased && !same(leased, { ...recorded, object: sent.object })) await release(leased);
       rememberRecording({ id: recorded.id, object: sent.object, sequence: sent.sequence,
         subject });
       showResult(recorded, sent);
@@ -265,7 +304,52 @@ async function record(event) {
       if (now === focused || now === submit || now === document.body) palette.search.focus();
     } catch (error) {
       showError(form, error);
+      revealErrors();
     }
+  });
+}
+
+/** Bring the form's first shown error into view above the Record bar; the sequence's error
+ * replaces the note that said the same. */
+function revealErrors() {
+  if (!form.querySelector("[data-error-for='sequence']").hidden) sequenceNote.textContent = "";
+  const shown = [...form.querySelectorAll(".field-error, .form-error")].find((e) => !e.hidden);
+  if (shown) revealMessage(shown);
+}
+
+/** Whether to store the sequence: at once when it is the query's, through only grasps the
+ * object allows; else the operator is asked (another pair, or a grasp ruled out). */
+function confirmOtherPair() {
+  const { sequence, query } = state;
+  const first = sequence[0];
+  const last = sequence[sequence.length - 1];
+  const novel = sequence.filter((id) => ruledOut().includes(id));
+  const otherPair = query && (first !== query.start || last !== query.goal);
+  if (!otherPair && !novel.length) return Promise.resolve(true);
+  const dialog = document.querySelector("#mismatch-dialog");
+  const says = [];
+  if (otherPair) {
+    says.push(`This sequence goes ${first} → ${last}; the query is ${query.start} → `
+      + `${query.goal}. It will be stored as a demonstration of ${first} → ${last} and teach `
+      + "the parent sets it passes through; the query goes back to the queue.");
+  }
+  if (novel.length) {
+    says.push(`${novel.map((id) => graspLabel(state.catalog.grasp(id))).join(", ")} `
+      + `${novel.length === 1 ? "is" : "are"} ruled out for the ${objectName(currentObject())
+        .toLowerCase()}: the transitions through ${novel.length === 1 ? "it" : "them"} are `
+      + "recorded as novel.");
+  }
+  document.querySelector("#mismatch-title").textContent = otherPair
+    ? "Record another pair than the query?" : "Record a grasp ruled out for this object?";
+  document.querySelector("#mismatch-what").textContent = says.join(" ");
+  dialog.returnValue = "";
+  return new Promise((resolve) => {
+    dialog.onclose = () => {
+      const store = dialog.returnValue === "record";
+      if (!store) palette.search.focus();
+      resolve(store);
+    };
+    dialog.showModal();
   });
 }
 
@@ -281,6 +365,7 @@ function showResult(recorded, sent) {
   }
   result.replaceChildren(...items);
   result.dataset.id = recorded.id;
+  revealMessage(result);
 }
 
 /** The warning beside Subject while it holds a subject carried over from a recording. */
@@ -387,11 +472,11 @@ function openSkip() {
   const skipForm = document.querySelector("#skip-form");
   const query = state.query;
   if (!query) return advance({ skip: true });
-  const subject = form.subject.value.trim();
   document.querySelector("#skip-what").textContent = `${graspLabel(state.catalog.grasp(query.start))}`
-    + ` → ${graspLabel(state.catalog.grasp(query.goal))} with the ${objectName(query.object).toLowerCase()}`
-    + `, ${subject ? `subject ${subject}` : "no subject entered"}.`;
+    + ` → ${graspLabel(state.catalog.grasp(query.goal))} with the ${objectName(query.object).toLowerCase()}.`;
   clearErrors(skipForm);
+  // The subject can be given here: a reason is stored for a subject.
+  skipForm.subject.value = form.subject.value.trim();
   dialog.showModal();
   return null;
 }
@@ -409,10 +494,10 @@ async function skip(event) {
     return;
   }
   const body = { object: query.object, start: query.start, goal: query.goal, reason,
-    subject: form.subject.value.trim(), notes: skipForm.notes.value.trim() };
+    subject: skipForm.subject.value.trim(), notes: skipForm.notes.value.trim() };
   if (reason !== "other" && !body.subject) {
-    showError(skipForm, new ApiError(422, [{ loc: [], msg: "Enter the subject first: this "
-      + "reason is stored for the subject (Cancel, then fill in Subject)." }]));
+    showError(skipForm, new ApiError(422, [{ loc: ["body", "subject"], msg: "Enter the "
+      + "subject: this reason is stored for the subject." }]));
     return;
   }
   if (reason === "other" && !body.notes) {
@@ -424,9 +509,15 @@ async function skip(event) {
     const stored = await api.post("/queries/skips", body, { askReason: RECORD_REASON });
     dialog.close();
     skipForm.reset();
+    if (body.subject && body.subject !== form.subject.value.trim()) {
+      form.subject.value = body.subject; // the subject at the station now
+      state.carried = null;
+      renderCarried();
+      renderSession();
+    }
     result.replaceChildren(el("p", {}, el("strong", {}, `Skipped ${query.start} → ${query.goal}`),
       ` (${objectName(query.object)})${body.subject ? ` for ${body.subject}` : ""}: `
-      + `${SKIP_REASONS[reason]}${body.notes ? ` (${body.notes})` : ""}. Stored as skip #${stored.id}; `
+      + `${skipReasonText(reason)}${body.notes ? ` (${body.notes})` : ""}. Stored as skip #${stored.id}; `
       + "the Data page lists it."));
     result.dataset.skip = stored.id;
     await advance({ skip: true });
@@ -465,7 +556,8 @@ function bindControls() {
     hand.play([query().start, query().goal, query().start], query().object));
   document.querySelector("#undo").addEventListener("click", undo);
   document.querySelector("#clear").addEventListener("click", () => {
-    state.sequence = [];
+    // The start grasp stays: it is the query's, and the sequence begins there again.
+    state.sequence = state.query ? [state.query.start] : [];
     glove.forget();
     sequenceChanged();
   });

@@ -1,16 +1,17 @@
-"""The demonstration log as CSV: every record matching the Data page's filters, oldest first.
+"""The demonstration log as CSV or JSON: every record matching the Data page's filters.
 
-The columns include `object`, `sequence` (as 22-24-29) and `subject`, so the file can be read
-back by `inhand demo import`.
+Oldest first. The CSV's columns include `object`, `sequence` (as 22-24-29) and `subject`, so the
+file can be read back by `inhand demo import`; the JSON holds the records as GET /demonstrations
+gives them.
 """
 
 from __future__ import annotations
 
-import csv
-import io
+import json
 
 from sqlalchemy.orm import Session
 
+from app.services.csv_cells import csv_bytes
 from app.services.limits import MAX_PAGE_SIZE
 from app.services.recording import demonstrations
 
@@ -19,23 +20,31 @@ CSV_HEADER = ("id", "created_at", "object", "sequence", "start", "goal", "subjec
 _PAGE = MAX_PAGE_SIZE
 
 
-def export_csv(session: Session, filters: demonstrations.DemonstrationFilter) -> bytes:
-    """Given the log's filters, return the matching demonstrations as CSV.
-
-    UTF-8, header CSV_HEADER, times in ISO 8601.
-    """
+def matching(session: Session, filters: demonstrations.DemonstrationFilter,
+             ) -> list[demonstrations.DemonstrationPublic]:
+    """Given the log's filters, return every matching demonstration, oldest first."""
     rows: list[demonstrations.DemonstrationPublic] = []
     while True:
         page = demonstrations.list_page(session, filters, offset=len(rows), limit=_PAGE)
         rows.extend(page.items)
         if not page.items or len(rows) >= page.total:
             break
-    buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(CSV_HEADER)
-    for row in reversed(rows):
-        writer.writerow((
-            row.id, row.created_at.isoformat(), row.object,
-            demonstrations.format_sequence(row.sequence), row.start, row.goal, row.subject,
-            row.operator, row.notes, row.retracted_at.isoformat() if row.retracted_at else ""))
-    return buffer.getvalue().encode()
+    return rows[::-1]
+
+
+def export_csv(rows: list[demonstrations.DemonstrationPublic]) -> bytes:
+    """Given demonstrations, return them as CSV (UTF-8, header CSV_HEADER, ISO 8601 times)."""
+    return csv_bytes(CSV_HEADER, (
+        (row.id, row.created_at.isoformat(), row.object,
+         demonstrations.format_sequence(row.sequence), row.start, row.goal, row.subject,
+         row.operator, row.notes, row.retracted_at.isoformat() if row.retracted_at else "")
+        for row in rows))
+
+
+def export_json(rows: list[demonstrations.DemonstrationPublic]) -> bytes:
+    """Given demonstrations, return them as the JSON array GET /demonstrations lists.
+
+    Each sequence is a list of grasp ids.
+    """
+    return json.dumps([row.model_dump(mode="json") for row in rows],
+                      ensure_ascii=False).encode()
