@@ -1,15 +1,27 @@
-"""`inhand viewer urdf|thumbnails`: the 3D view's hand model and PNG pictures of its postures."""
+"""`inhand viewer urdf|thumbnails|fit|contact-sheet`: the 3D view's hand model, the postures
+fitted to each allowed (object, grasp) pair, and PNG pictures of them."""
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
+from app.seed import load_seed
+from app.viewer.fitting import Fitter, held_postures_text
 from app.viewer.hand_model import URDF_PATH, write_urdf
-from app.viewer.postures import default_objects
-from app.viewer.thumbnails import render_all
+from app.viewer.holding import default_hand_shapes
+from app.viewer.placement import load_hand
+from app.viewer.postures import (
+    HELD_POSTURES_PATH,
+    default_objects,
+    grasp_posture,
+    hand_object,
+    open_posture,
+)
+from app.viewer.thumbnails import render_all, render_contact_sheet
 
 viewer_app = typer.Typer(help="The 3D view's hand model and grasp pictures.", no_args_is_help=True)
 
@@ -44,6 +56,46 @@ def thumbnails(
         typer.echo(str(path))
 
 
+def allowed_pairs() -> list[tuple[str, int]]:
+    """Return every (object id, grasp id) the seed lab allows, in objects.toml's order."""
+    lab = load_seed()
+    return [(obj.id, grasp.id) for obj in lab.objects for grasp in lab.grasps
+            if grasp.id not in obj.infeasible_grasps]
+
+
+@viewer_app.command("fit")
+def fit(
+    output: Annotated[Path, typer.Option(
+        "--output", "-o", help="TOML file to write")] = HELD_POSTURES_PATH,
+) -> None:
+    """Fit a posture to every allowed (object, grasp) pair and write them with their method."""
+    grasps = {grasp.id: grasp for grasp in load_seed().grasps}
+    fitter = Fitter(load_hand(), default_hand_shapes(), open_posture())
+    fits = []
+    started = time.perf_counter()
+    for object_id, grasp_id in allowed_pairs():
+        fitted = fitter.fit(grasps[grasp_id], grasp_posture(grasp_id), hand_object(object_id))
+        fits.append((object_id, grasp_id, fitted))
+        verdict = "holds" if fitted.check.passed else "; ".join(fitted.check.failures)
+        typer.echo(f"{object_id}-{grasp_id}: {verdict}")
+    passing = sum(fitted.check.passed for *_, fitted in fits)
+    output.write_text(held_postures_text(fits), encoding="utf-8")
+    typer.echo(f"wrote {output}: {passing} of {len(fits)} pairs hold their object "
+               f"({time.perf_counter() - started:.0f} s)")
+
+
+@viewer_app.command("contact-sheet")
+def contact_sheet(
+    output: Annotated[Path, typer.Argument(help="PNG to write, e.g. docs/postures.png")],
+    tile: Annotated[int, typer.Option(min=64, max=512, help="pixels per picture")] = 160,
+) -> None:
+    """Draw every allowed (object, grasp) pair in its fitted posture on one PNG."""
+    grasps = {grasp.id: grasp.name for grasp in load_seed().grasps}
+    pairs = allowed_pairs()
+    labels = {pair: grasps[pair[1]] for pair in pairs}
+    typer.echo(f"wrote {render_contact_sheet(output, pairs, tile=tile, labels=labels)}")
+
+
 def register(app: typer.Typer) -> None:
-    """Add `viewer urdf` and `viewer thumbnails` to the CLI."""
+    """Add the `viewer` commands to the CLI."""
     app.add_typer(viewer_app, name="viewer")

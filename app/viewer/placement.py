@@ -40,7 +40,7 @@ from app.viewer.kinematics import (
     object_signed_distance,
     relative_transforms,
 )
-from app.viewer.postures import HandObject, Posture, grasp_posture, hand_object
+from app.viewer.postures import HandObject, Posture, grasp_posture, hand_object, held_posture
 
 PALM_FRAME = "palm"
 PALM_PAD_FRAME = "palmpad"
@@ -105,7 +105,7 @@ def frame_positions(
     return poses[[tree.index(frame) for frame in frames], :3, 3]
 
 
-def _slide_to_palm(
+def slide_to_palm(
     urdf: yourdfpy.URDF, obj: HandObject, rotation: NDArray[np.float64], centre: NDArray,
     *, touch: bool,
 ) -> NDArray[np.float64]:
@@ -182,12 +182,17 @@ def object_pose(urdf: yourdfpy.URDF, grasp: Posture, obj: HandObject) -> Pose:
         push = max(0.0, obj.half_thickness() - gap / 2)
         centre = centre + push * outward / np.linalg.norm(outward)
     rotation = np.column_stack([x, y, z])
-    centre = _slide_to_palm(urdf, obj, rotation, centre, touch=grasp.palm_contact)
+    centre = slide_to_palm(urdf, obj, rotation, centre, touch=grasp.palm_contact)
     return Pose(position=centre, rotation=rotation)
 
 
 def grasp_object_pose(urdf: yourdfpy.URDF, grasp_id: int, object_id: str) -> Pose:
-    """Given a grasp id and an object id, return the stored object's pose in that grasp."""
+    """Given a grasp id and an object id, return the object's pose in that grasp: the pair's
+    fitted pose (seed_data/hand/held_postures.toml), else by the placement rule."""
+    held = held_posture(grasp_id, object_id)
+    if held is not None:
+        return Pose(position=np.array(held.position),
+                    rotation=vtf.SO3(np.array(held.wxyz)).as_matrix())
     return object_pose(urdf, grasp_posture(grasp_id), hand_object(object_id))
 
 

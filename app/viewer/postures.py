@@ -3,7 +3,10 @@ interpolation between grasps.
 
 The paper (Sec. IV) executes a grasp sequence by interpolating joint angles from one grasp to
 the next; `interpolate` and `sequence_frames` do exactly that, linearly in joint space.
-Postures are stored in degrees in seed_data/hand/postures.toml and returned in radians.
+Postures are stored in degrees in seed_data/hand/postures.toml and returned in radians. The
+postures fitted to each allowed (object, grasp) pair (`inhand viewer fit`, app/viewer/fitting.py)
+are stored with the object's pose in seed_data/hand/held_postures.toml; a grasp shown holding
+an object takes that pair's posture, and its taxonomy posture where the pair has none.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ from typing import Any, Literal
 HAND_DIR = Path(__file__).resolve().parents[2] / "seed_data" / "hand"
 POSTURES_PATH = HAND_DIR / "postures.toml"
 OBJECTS_PATH = HAND_DIR / "objects.toml"
+HELD_POSTURES_PATH = HAND_DIR / "held_postures.toml"
 
 Vec3 = tuple[float, float, float]
 JointConfig = dict[str, float]
@@ -97,14 +101,52 @@ class HandObject:
         return max(abs(part.offset[0]) + part.half_extent(0) for part in self.parts)
 
 
-def _posture(key: str, entry: Mapping[str, Any]) -> Posture:
-    """Given one TOML table, return its Posture with angles converted to radians."""
+@dataclass(frozen=True)
+class HeldPosture:
+    """A posture fitted to one (object, grasp) pair: joints (rad) and the object's pose in the
+    palm frame, position (m) and rotation as a unit quaternion (w, x, y, z)."""
+
+    object_id: str
+    grasp_id: int
+    joints: JointConfig
+    position: Vec3
+    wxyz: tuple[float, float, float, float]
+
+
+def _joint_config(key: str, entry: Mapping[str, Any]) -> JointConfig:
+    """Given one TOML table with a list of degrees per digit, return its joints in radians."""
     joints: JointConfig = {}
     for group, names in JOINT_GROUPS.items():
         values = entry[group]
         if len(values) != len(names):
             raise ValueError(f"posture {key}: '{group}' needs {len(names)} angles")
         joints.update({n: math.radians(float(v)) for n, v in zip(names, values, strict=True)})
+    return joints
+
+
+def joint_table(joints: Mapping[str, float]) -> dict[str, list[float]]:
+    """Given joints in radians, return them as the TOML's lists of degrees per digit."""
+    return {group: [round(math.degrees(joints[name]), 2) for name in names]
+            for group, names in JOINT_GROUPS.items()}
+
+
+def load_held_postures(path: Path = HELD_POSTURES_PATH) -> dict[tuple[str, int], HeldPosture]:
+    """Given a held-postures TOML file, return its postures by (object id, grasp id)."""
+    data = tomllib.loads(path.read_text(encoding="utf-8"))
+    held: dict[tuple[str, int], HeldPosture] = {}
+    for entry in data.get("held", ()):
+        key = (str(entry["object"]), int(entry["grasp"]))
+        x, y, z = (float(v) for v in entry["position"])
+        w, i, j, k = (float(v) for v in entry["wxyz"])
+        held[key] = HeldPosture(object_id=key[0], grasp_id=key[1],
+                                joints=_joint_config(f"{key[0]}-{key[1]}", entry),
+                                position=(x, y, z), wxyz=(w, i, j, k))
+    return held
+
+
+def _posture(key: str, entry: Mapping[str, Any]) -> Posture:
+    """Given one TOML table, return its Posture with angles converted to radians."""
+    joints = _joint_config(key, entry)
     x, y, z = (float(v) for v in entry.get("object_axis", (1.0, 0.0, 0.0)))
     return Posture(
         key=key,
@@ -157,6 +199,24 @@ def default_postures() -> PostureSet:
 def default_objects() -> dict[str, HandObject]:
     """Return the stored object primitives (read once)."""
     return load_objects()
+
+
+@cache
+def default_held_postures() -> dict[tuple[str, int], HeldPosture]:
+    """Return the stored postures fitted to each (object, grasp) pair (read once)."""
+    return load_held_postures()
+
+
+def held_posture(grasp_id: int, object_id: str) -> HeldPosture | None:
+    """Given a grasp id and an object id, return the pair's fitted posture, if it has one."""
+    return default_held_postures().get((object_id, grasp_id))
+
+
+def holding_joints(grasp_id: int, object_id: str | None) -> JointConfig:
+    """Given a grasp and the object it holds (or None), return a copy of the joints to show:
+    the pair's fitted posture, else the grasp's taxonomy posture."""
+    held = None if object_id is None else held_posture(grasp_id, object_id)
+    return dict(held.joints) if held is not None else posture(grasp_id)
 
 
 def grasp_posture(grasp_id: int) -> Posture:

@@ -43,7 +43,7 @@ from app.viewer.placement import (
     load_hand,
 )
 from app.viewer.playback import DEFAULT_HOLD, DEFAULT_MOVE, SPEEDS, Timeline, blend
-from app.viewer.postures import JointConfig, hand_object, posture
+from app.viewer.postures import JointConfig, hand_object, holding_joints
 
 DEFAULT_FRAME_PERIOD = 1.0 / 30.0  # seconds
 #: Opacity of the object: the fingers stay visible through a mug or a book.
@@ -196,7 +196,7 @@ class HandScene:
             with self._lock:
                 self._timeline, self._key_poses, self._shown_position = None, [], None
                 self._clock = 0.0
-                self._apply(posture(grasp_id), pose)
+                self._apply(holding_joints(grasp_id, object_id), pose)
             if changed:
                 self._frame([grasp_id], None)
 
@@ -211,7 +211,7 @@ class HandScene:
             self.stop()
             if object_id != self._object_id:
                 self.set_object(object_id)
-            keyframes = np.array([[posture(g)[name] for name in self.joint_names]
+            keyframes = np.array([[holding_joints(g, object_id)[name] for name in self.joint_names]
                                   for g in grasp_ids])
             poses = [] if object_id is None else [self._object_pose(g, object_id)
                                                   for g in grasp_ids]
@@ -367,7 +367,7 @@ class HandScene:
         clouds = []
         for grasp_id in grasp_ids:
             pose = self._object_pose(grasp_id, self._object_id) if parts else None
-            urdf.update_cfg(posture(grasp_id))  # after placement's own FK of the grasp
+            urdf.update_cfg(holding_joints(grasp_id, self._object_id))  # after placement's FK
             clouds.append(np.array([urdf.get_transform(link)[:3, 3]
                                     for link in self._framed_links]))
             if pose is not None:

@@ -16,13 +16,15 @@ import yourdfpy
 
 from app.viewer.hand_model import URDF_PATH
 from app.viewer.placement import load_hand
-from app.viewer.postures import OBJECTS_PATH, POSTURES_PATH
+from app.viewer.postures import HELD_POSTURES_PATH, OBJECTS_PATH, POSTURES_PATH
 from app.viewer.thumbnails import render_thumbnail
 
 THUMBNAIL_SIZE = 192  # pixels; the palette shows them at about a third of that
 
 
-def model_digest(paths: tuple[Path, ...] = (URDF_PATH, POSTURES_PATH, OBJECTS_PATH)) -> str:
+def model_digest(
+    paths: tuple[Path, ...] = (URDF_PATH, POSTURES_PATH, OBJECTS_PATH, HELD_POSTURES_PATH),
+) -> str:
     """Given the files the pictures are made from, return a short digest of their contents."""
     digest = hashlib.sha256()
     for path in paths:

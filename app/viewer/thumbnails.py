@@ -3,12 +3,14 @@
 The hand's URDF primitives (and optionally an object's) are turned into low-resolution
 triangle meshes, posed by yourdfpy's forward kinematics in the palm frame, Lambert-shaded and
 drawn with matplotlib's Agg backend (painter's algorithm over one depth-sorted collection).
-`inhand viewer thumbnails OUTDIR` writes one per grasp.
+`inhand viewer thumbnails OUTDIR` writes one per grasp; `inhand viewer contact-sheet PNG` one
+sheet of every allowed (object, grasp) pair in its fitted posture.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import tempfile
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -18,9 +20,10 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 from numpy.typing import NDArray
+from PIL import Image, ImageDraw
 
 from app.viewer.placement import PALM_FRAME, Pose, grasp_object_pose, load_hand
-from app.viewer.postures import GRASP_IDS, Primitive, grasp_posture, hand_object
+from app.viewer.postures import GRASP_IDS, Primitive, grasp_posture, hand_object, holding_joints
 
 # A view of the palmar side from the thumb side, slightly from above (palm frame: z = fingers).
 VIEW_ELEVATION, VIEW_AZIMUTH = 15.0, -35.0
@@ -102,8 +105,9 @@ def render_thumbnail(
     size: int = 256,
     object_id: str | None = None,
 ) -> Path:
-    """Given a grasp id, write its PNG thumbnail (hand, and the object if given) to path."""
-    triangles, colors = hand_triangles(urdf, grasp_posture(grasp_id).joints)
+    """Given a grasp id, write its PNG thumbnail (hand, and the object if given, in the pair's
+    fitted posture) to path."""
+    triangles, colors = hand_triangles(urdf, holding_joints(grasp_id, object_id))
     if object_id is not None:
         pose = grasp_object_pose(urdf, grasp_id, object_id)
         extra = object_triangles(hand_object(object_id).parts, pose)
@@ -148,3 +152,30 @@ def render_all(
         )
         for grasp_id in GRASP_IDS
     ]
+
+
+def render_contact_sheet(
+    path: Path, pairs: Sequence[tuple[str, int]], *, tile: int = 160, columns: int = 10,
+    labels: Mapping[tuple[str, int], str] | None = None,
+) -> Path:
+    """Given (object id, grasp id) pairs, write one PNG with each pair's held picture in a grid,
+    labelled "object-grasp" (and the label given for it), and return the path."""
+    urdf = load_hand()
+    rows = -(-len(pairs) // columns)
+    caption = 14
+    sheet = Image.new("RGB", (columns * tile, rows * (tile + caption)), "white")
+    draw = ImageDraw.Draw(sheet)
+    with tempfile.TemporaryDirectory() as scratch:
+        for index, (object_id, grasp_id) in enumerate(pairs):
+            picture = render_thumbnail(urdf, grasp_id, Path(scratch) / "tile.png", size=tile,
+                                       object_id=object_id)
+            left, top = (index % columns) * tile, (index // columns) * (tile + caption)
+            with Image.open(picture) as image:
+                sheet.paste(image.convert("RGB"), (left, top + caption))
+            text = f"{object_id}-{grasp_id}"
+            if labels and (object_id, grasp_id) in labels:
+                text += f" {labels[object_id, grasp_id]}"
+            draw.text((left + 3, top + 1), text, fill="black")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    sheet.save(path)
+    return path

@@ -9,9 +9,16 @@ from app.viewer.placement import (
     grasp_object_pose,
     interpolate_pose,
     load_hand,
+    object_pose,
     sequence_object_poses,
 )
-from app.viewer.postures import GRASP_IDS, default_objects, grasp_posture
+from app.viewer.postures import (
+    GRASP_IDS,
+    default_objects,
+    grasp_posture,
+    hand_object,
+    held_posture,
+)
 
 
 @pytest.fixture(scope="module")
@@ -31,10 +38,19 @@ def test_poses_are_rotations_for_every_grasp_and_object(urdf: yourdfpy.URDF) -> 
 def test_pinched_pen_sits_between_thumb_and_index(urdf: yourdfpy.URDF) -> None:
     grasp = grasp_posture(24)
     thumb, index = frame_positions(urdf, grasp.joints, ["thtip", "fftip"])
-    pose = grasp_object_pose(urdf, 24, "pen")
+    pose = object_pose(urdf, grasp, hand_object("pen"))
     np.testing.assert_allclose(pose.position, (thumb + index) / 2, atol=1e-9)
     opposition = (index - thumb) / np.linalg.norm(index - thumb)
     np.testing.assert_allclose(pose.rotation[:, 0], opposition, atol=1e-9)
+
+
+def test_a_pair_with_a_fitted_posture_takes_its_stored_pose(urdf: yourdfpy.URDF) -> None:
+    fitted = held_posture(24, "pen")
+    assert fitted is not None
+    np.testing.assert_allclose(grasp_object_pose(urdf, 24, "pen").position, fitted.position)
+    assert held_posture(24, "ball") is None  # the ball rules the tip pinch out: by the rule
+    rule = object_pose(urdf, grasp_posture(24), hand_object("ball"))
+    np.testing.assert_allclose(grasp_object_pose(urdf, 24, "ball").position, rule.position)
 
 
 def test_large_object_is_pushed_out_of_a_pinch(urdf: yourdfpy.URDF) -> None:

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import viser
 
-from app.viewer.postures import hand_object, posture
+from app.viewer.postures import hand_object, held_posture, holding_joints, posture
 from app.viewer.scene import OBJECT_OPACITY, HandScene
 from tests.viewer.clients import PATIENCE_SECONDS, wait_for
 
@@ -30,8 +30,8 @@ def _cfg(scene: HandScene) -> np.ndarray:
     return np.array([scene.configuration[name] for name in scene.joint_names])
 
 
-def _expected(grasp_id: int, scene: HandScene) -> np.ndarray:
-    joints = posture(grasp_id)
+def _expected(grasp_id: int, scene: HandScene, object_id: str | None = None) -> np.ndarray:
+    joints = holding_joints(grasp_id, object_id)
     return np.array([joints[name] for name in scene.joint_names])
 
 
@@ -42,8 +42,10 @@ def test_server_binds_a_real_port(server: viser.ViserServer) -> None:
 
 def test_show_grasp_sets_joints_and_object(scene: HandScene) -> None:
     assert len(scene.joint_names) == 24
-    scene.show_grasp(24, "pen")
-    np.testing.assert_allclose(_cfg(scene), _expected(24, scene))
+    scene.show_grasp(24, "pen")  # the posture fitted to the pen, not the taxonomy's
+    fitted = held_posture(24, "pen")
+    assert fitted is not None and fitted.joints != posture(24)
+    np.testing.assert_allclose(_cfg(scene), _expected(24, scene, "pen"))
     assert scene.object_id == "pen"
     scene.show_grasp(1, "mug_handle")
     assert scene.object_id == "mug_handle"
@@ -64,7 +66,7 @@ def test_play_holds_each_grasp_and_runs_to_the_last(scene: HandScene) -> None:
     assert scene.frame_count == 21
     assert scene.join(timeout=PATIENCE_SECONDS)
     assert scene.frame_index == 20 and scene.grasp_position == 2.0
-    np.testing.assert_allclose(_cfg(scene), _expected(29, scene))
+    np.testing.assert_allclose(_cfg(scene), _expected(29, scene, "pen"))
     assert not scene.playing
 
 
@@ -98,7 +100,7 @@ def test_step_grasp_moves_between_the_grasps_of_the_sequence(scene: HandScene) -
     assert scene.grasp_position == 2.0
     scene.step_grasp(-1)
     assert scene.grasp_position == 1.0 and scene.frame_index == 8  # the start of 9's hold
-    np.testing.assert_allclose(_cfg(scene), _expected(9, scene))
+    np.testing.assert_allclose(_cfg(scene), _expected(9, scene, "pen"))
     scene.step_grasp(-1)
     scene.step_grasp(-1)  # stays on the first grasp
     assert scene.grasp_position == 0.0 and scene.frame_index == 0

@@ -12,7 +12,7 @@ import viser
 
 from app.viewer.framing import VIEW_DIRECTIONS
 from app.viewer.placement import PALM_FRAME, grasp_object_pose, load_hand
-from app.viewer.postures import posture
+from app.viewer.postures import holding_joints
 from app.viewer.scene import HandScene
 from app.viewer.sessions import (
     ViewerError,
@@ -166,7 +166,7 @@ def _fingertips_and_object(grasp: int, object_id: str) -> np.ndarray:
     """Fingertips and the placed object's origin (world frame), by the placement module's FK."""
     urdf = load_hand()
     pose = grasp_object_pose(urdf, grasp, object_id)
-    urdf.update_cfg(posture(grasp))
+    urdf.update_cfg(holding_joints(grasp, object_id))
     palm = urdf.get_transform(PALM_FRAME)
     tips = [urdf.get_transform(tip)[:3, 3] for tip in TIPS]
     return np.array([*tips, palm[:3, :3] @ pose.position + palm[:3, 3]])

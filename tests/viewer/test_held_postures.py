@@ -1,0 +1,58 @@
+"""Every allowed (object, grasp) pair's fitted posture holds its object as its grasp says.
+
+The postures are read from seed_data/hand/held_postures.toml (`inhand viewer fit`) and checked
+with the holding check (app/viewer/holding.py); the fitter is run on a few pairs only, to show
+that it reproduces the stored file.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from viser import transforms as vtf
+
+from app.cli.viewer import allowed_pairs
+from app.seed import load_seed
+from app.viewer.fitting import Fitter
+from app.viewer.holding import check_holding, default_hand_shapes, grasp_contacts
+from app.viewer.placement import grasp_object_pose, load_hand
+from app.viewer.postures import (
+    default_held_postures,
+    grasp_posture,
+    hand_object,
+    held_posture,
+    holding_joints,
+    open_posture,
+)
+
+GRASPS = {grasp.id: grasp for grasp in load_seed().grasps}
+PAIRS = allowed_pairs()
+IDS = [f"{object_id}-{grasp_id}" for object_id, grasp_id in PAIRS]
+
+
+def test_the_file_holds_exactly_the_allowed_pairs() -> None:
+    assert sorted(default_held_postures()) == sorted(PAIRS)
+
+
+@pytest.mark.parametrize(("object_id", "grasp_id"), PAIRS, ids=IDS)
+def test_fitted_posture_holds_its_object(object_id: str, grasp_id: int) -> None:
+    pose = grasp_object_pose(load_hand(), grasp_id, object_id)
+    check = check_holding(default_hand_shapes(), grasp_contacts(GRASPS[grasp_id]),
+                          holding_joints(grasp_id, object_id), hand_object(object_id),
+                          pose.rotation, pose.position)
+    assert check.passed, check.failures
+
+
+@pytest.mark.parametrize(("object_id", "grasp_id"), [("pen", 24), ("ball", 11)])
+def test_fitter_reproduces_the_stored_posture(object_id: str, grasp_id: int) -> None:
+    fitter = Fitter(load_hand(), default_hand_shapes(), open_posture())
+    fitted = fitter.fit(GRASPS[grasp_id], grasp_posture(grasp_id), hand_object(object_id))
+    stored = held_posture(grasp_id, object_id)
+    assert stored is not None
+    for name, angle in stored.joints.items():
+        assert math.degrees(abs(fitted.joints[name] - angle)) <= 0.01, name
+    np.testing.assert_allclose(fitted.pose.position, stored.position, atol=2e-6)
+    np.testing.assert_allclose(fitted.pose.rotation,
+                               vtf.SO3(np.array(stored.wxyz)).as_matrix(), atol=1e-5)
