@@ -3,14 +3,16 @@
 Method (after Pollard and Wolf's synthesis from an example posture, and GraspIt!'s auto-grasp):
 1. Place the object by the placement rule (app/viewer/placement.py) on the grasp's taxonomy
    posture (seed_data/hand/postures.toml): between the virtual fingers' frames, its long axis
-   by the posture's hint, slid onto the palm in palm grasps, and slid off it (CLEARANCE) in
-   the others.
-2. Close each digit the grasp holds with (holding.grasp_contacts) until it touches: its joints
-   move from a pre-shape (part way from the taxonomy posture towards the open hand, opened
-   further while the digit is in the object) along the taxonomy posture's direction and on to
-   their limits; when a link meets the object, its joint and those before it stop and the
-   joints after it go on (close-until-contact). The other digits keep the taxonomy posture,
-   curled further or opened, whichever is nearer to it, until they are CLEARANCE off.
+   by the posture's hint, slid onto the palm in palm grasps, to CLEARANCE off it in the
+   others (from afar in the power pad grasps, whose fingers curl round the object).
+2. Close each digit the grasp holds with (holding.grasp_contacts, and the VF3 digits that may
+   touch) until it touches: its joints move from a pre-shape (part way from the taxonomy
+   posture towards the open hand, opened further while the digit is in the object) along the
+   taxonomy posture's direction (every flexion joint alike for a finger curled round the
+   object) and on to their limits; when a link meets the object, its joint and those before
+   it stop and the joints after it go on (close-until-contact). The other digits keep the
+   taxonomy posture, curled further or opened, whichever is nearer to it, until they are
+   CLEARANCE off.
 3. Search the object's pose (a pattern search over moves along the palm frame's axes and turns
    about the object's own axes) for the least violation of the holding check's conditions,
    closing the hand anew at each pose; again from the pose turned half about the opposition
@@ -240,8 +242,9 @@ class Fitter:
         blocked = 0
         for digit in DIGITS:
             chain = self.chains[digit]
-            if digit in contacts.required:
-                angles, stuck = self.close(digit, taxonomy, joints, obj, pose, curled=curled)
+            if digit in contacts.required | contacts.allowed:  # a VF3 digit rests on it too
+                angles, stuck = self.close(digit, taxonomy, joints, obj, pose,
+                                           curled=curled and digit in contacts.required)
                 blocked += stuck
             else:
                 angles = self.clear(digit, taxonomy, joints, obj, pose,
@@ -270,10 +273,13 @@ class Fitter:
                 total += max(0.0, CONTACT_GAP + TARGET - gap)
         return total
 
-    def initial_pose(self, contacts: GraspContacts, taxonomy: Posture, obj: HandObject) -> Pose:
+    def initial_pose(self, contacts: GraspContacts, taxonomy: Posture, obj: HandObject, *,
+                     curled: bool = False) -> Pose:
         """Given the grasp's taxonomy posture, return the object's pose by the placement rule:
         in palm grasps moved along the fingers to face the palm pad and slid onto the palm,
-        in the others slid off the palm by CLEARANCE."""
+        in the others slid off the palm to CLEARANCE, or, where the fingers curl round it (the
+        power pad grasps), slid towards the palm to CLEARANCE: held deep in the hand, not at
+        the fingertips."""
         pose = object_pose(self.urdf, taxonomy, obj)
         geometry = hand_geometry(self.urdf)
         if contacts.palm:
@@ -287,7 +293,7 @@ class Fitter:
             position = pose.position + shift * PALM_NORMAL
             palm = object_signed_distance(obj, pose.rotation, position, geometry.palm_points)
             deficit = CLEARANCE + TARGET - float((palm - geometry.palm_radii).min())
-            if deficit <= 0.0:
+            if (deficit <= 0.0 and not curled) or abs(deficit) < 1e-5:
                 break
             shift += deficit
         return Pose(position=pose.position + shift * PALM_NORMAL, rotation=pose.rotation)
@@ -304,7 +310,7 @@ class Fitter:
             joints, blocked = self.grasp(contacts, taxonomy.joints, obj, pose, curled=curled)
             return self.violation(contacts, joints, obj, pose) + BLOCKED * blocked, joints
 
-        start = self.initial_pose(contacts, taxonomy, obj)
+        start = self.initial_pose(contacts, taxonomy, obj, curled=curled)
         best, best_joints, best_pose = self._search(start, score)
         if best > 0.0:
             flipped = Pose(position=start.position,

@@ -177,5 +177,5 @@ def render_contact_sheet(
                 text += f" {labels[object_id, grasp_id]}"
             draw.text((left + 3, top + 1), text, fill="black")
     path.parent.mkdir(parents=True, exist_ok=True)
-    sheet.save(path)
+    sheet.quantize(colors=256).save(path, optimize=True)  # a palette: a third of the bytes
     return path

@@ -1,4 +1,4 @@
-"""`inhand viewer urdf|thumbnails`."""
+"""`inhand viewer urdf|thumbnails|contact-sheet`."""
 
 from __future__ import annotations
 
@@ -40,3 +40,18 @@ def test_thumbnails_refuse_bad_options_and_write_nothing(tmp_path: Path) -> None
     done = run("viewer", "thumbnails", str(tmp_path / "c"), "--size", "4")
     assert done.exit_code == 2 and "--size" in done.output
     assert not any(tmp_path.iterdir())
+
+
+def test_contact_sheet_draws_every_allowed_pair(tmp_path: Path) -> None:
+    output = tmp_path / "docs" / "postures.png"
+    done = run("viewer", "contact-sheet", str(output), "--tile", "64")
+    assert done.exit_code == 0, done.output
+    assert done.output.strip() == f"wrote {output}"
+    with Image.open(output) as image:
+        pixels = np.asarray(image.convert("RGB"), dtype=float)
+    # 102 pairs in rows of 10: 11 rows of a 14-pixel caption over a 64-pixel picture.
+    assert pixels.shape == (11 * (64 + 14), 10 * 64, 3)
+    first = pixels[14:78, :64]  # key-8, Prismatic 2 Finger: the hand and the gold key
+    assert first.std() > 20
+    last_row_blank = pixels[10 * 78 + 14:, 2 * 64:]  # the eleventh row has two pictures
+    assert last_row_blank.min() == 255
