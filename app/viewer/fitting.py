@@ -274,20 +274,30 @@ class Fitter:
         return total
 
     def initial_pose(self, contacts: GraspContacts, taxonomy: Posture, obj: HandObject, *,
-                     curled: bool = False) -> Pose:
+                     curled: bool = False, flat: bool = True) -> Pose:
         """Given the grasp's taxonomy posture, return the object's pose by the placement rule:
-        in palm grasps moved along the fingers to face the palm pad and slid onto the palm,
-        in the others slid off the palm to CLEARANCE, or, where the fingers curl round it (the
-        power pad grasps), slid towards the palm to CLEARANCE: held deep in the hand, not at
-        the fingertips."""
+        in palm grasps turned to lie against the palm (if `flat`), moved along the fingers to
+        face the palm pad and slid onto it; in the others slid off the palm to CLEARANCE, or,
+        where the fingers curl round it (the power pad grasps), slid towards the palm to
+        CLEARANCE: held deep in the hand, not at the fingertips."""
         pose = object_pose(self.urdf, taxonomy, obj)
         geometry = hand_geometry(self.urdf)
         if contacts.palm:
+            # Against the palm: the opposition (the object's thickness) along the palm's
+            # normal, so a slab lies flat in it and a cylinder's axis runs across it; a disk,
+            # whose axis the hint sets along the normal, keeps the rule's turn.
+            x = PALM_NORMAL
+            hint = np.asarray(taxonomy.object_axis, dtype=float)
+            z = hint - hint.dot(x) * x
+            rotation = pose.rotation
+            if flat and np.linalg.norm(z) > 0.5 * np.linalg.norm(hint):
+                z /= np.linalg.norm(z)
+                rotation = np.column_stack([x, np.cross(z, x), z])
             pad = frame_positions(self.urdf, taxonomy.joints, (PALM_PAD_FRAME,))[0]
             centre = pose.position.copy()
             centre[2] = pad[2] + PALM_REACH
-            centre = slide_to_palm(self.urdf, obj, pose.rotation, centre, touch=True)
-            return Pose(position=centre, rotation=pose.rotation)
+            centre = slide_to_palm(self.urdf, obj, rotation, centre, touch=True)
+            return Pose(position=centre, rotation=rotation)
         shift = 0.0
         for _ in range(12):
             position = pose.position + shift * PALM_NORMAL
@@ -300,9 +310,10 @@ class Fitter:
 
     def fit(self, grasp: Grasp, taxonomy: Posture, obj: HandObject) -> FittedPosture:
         """Given a grasp, its taxonomy posture and an object it is allowed on, return the
-        fitted posture: searched from the placement rule's pose, and if no pose found there
-        passes, from that pose turned half about the opposition axis (the object's far end,
-        a ladle's bowl, on the other side), keeping the better."""
+        fitted posture: searched from the initial pose, and if no pose found there passes,
+        from that pose turned half about the opposition axis (the object's far end, a ladle's
+        bowl, on the other side), keeping the better. A palm grasp that fails from the pose
+        against the palm is fitted again from the placement rule's own turn."""
         contacts = grasp_contacts(grasp)
         curled = grasp.finger_posture == "curled"
 
@@ -310,7 +321,18 @@ class Fitter:
             joints, blocked = self.grasp(contacts, taxonomy.joints, obj, pose, curled=curled)
             return self.violation(contacts, joints, obj, pose) + BLOCKED * blocked, joints
 
-        start = self.initial_pose(contacts, taxonomy, obj, curled=curled)
+        fitted = self._fit_from(self.initial_pose(contacts, taxonomy, obj, curled=curled),
+                                contacts, obj, score)
+        if contacts.palm and not fitted.check.passed:
+            turned = self.initial_pose(contacts, taxonomy, obj, flat=False)
+            other = self._fit_from(turned, contacts, obj, score)
+            if other.check.passed:
+                return other
+        return fitted
+
+    def _fit_from(self, start: Pose, contacts: GraspContacts, obj: HandObject,
+                  score) -> FittedPosture:  # type: ignore[no-untyped-def]
+        """Given a starting pose, return the posture fitted from it (steps 2 and 3)."""
         best, best_joints, best_pose = self._search(start, score)
         if best > 0.0:
             flipped = Pose(position=start.position,

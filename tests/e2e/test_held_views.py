@@ -40,15 +40,17 @@ def _shown(lab: Lab, session: str, object_id: str, grasp_id: int) -> dict:
         time.sleep(0.2)
 
 
-def _object_share(image: np.ndarray) -> float:
-    """The share of pixels in a saturated colour that is not the hand's skin: the object."""
-    saturated = image.max(axis=2) - image.min(axis=2) > 60
-    return float((saturated & ~skin_mask(image)).mean())
+def _ball_share(image: np.ndarray) -> float:
+    """The share of pixels in the ball's yellow-green, however pale the translucent ball is
+    drawn (green at least red's, above blue), which the skin's tones (red over green) are not."""
+    r, g, b = image[..., 0], image[..., 1], image[..., 2]
+    span = image.max(axis=2) - image.min(axis=2)
+    return float(((g >= r - 12) & (g > b) & (span >= 25) & ~skin_mask(image)).mean())
 
 
 def _holds_in_view(image: np.ndarray) -> bool:
-    """Whether the picture shows the hand framed, its fingers in view, and the object."""
-    return hand_in_view(image).framed and _object_share(image) > 0.005
+    """Whether the picture shows the hand framed, its fingers in view, and the ball."""
+    return hand_in_view(image).framed and _ball_share(image) > 0.004
 
 
 @pytest.mark.parametrize(("width", "height"), SIZES)
