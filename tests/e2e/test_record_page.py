@@ -110,6 +110,6 @@ def test_the_page_shows_the_hand_and_errors_beside_their_field(page: Page, lab: 
     page.fill("#subject", "x" * 129)
     page.click("#submit")
     expect(page.locator("#record-form [data-error-for='subject']")).to_contain_text("128")
-    page.fill("#subject", "S-docs")
-    expect(page.locator("#record-form [data-error-for='subject']")).to_be_hidden()  # stale once changed
+    page.fill("#subject", "S-docs")  # the error is stale once the field changes
+    expect(page.locator("#record-form [data-error-for='subject']")).to_be_hidden()
     assert_no_sideways_scroll(page)
