@@ -55,7 +55,7 @@ def test_a_missing_file_is_named(tmp_path: Path) -> None:
 
 
 def test_the_example_in_docs_maps_a_22_sensor_glove() -> None:
-    example = Path(__file__).resolve().parents[2] / "docs" / "glove-mapping.example.toml"
+    example = Path(__file__).resolve().parents[3] / "docs" / "glove-mapping.example.toml"
     mapping = load_mapping(example)
     assert len(mapping.channels) == 22 and mapping.units == "degrees"
     assert {c.joint for c in mapping.channels.values()} >= {"THJ5", "FFJ3", "LFJ5", "WRJ1"}
