@@ -110,8 +110,10 @@ class BestChains:
 
 
 def best_chains(success: NDArray[np.floating], steps: int) -> BestChains:
-    """Given P (M, N, N) with P[m, i, i] = 1, return V_steps (as `mdp.reach_values`) with the
-    first move of every best chain (ties to the hold, then to the lowest grasp index)."""
+    """V_steps (as `mdp.reach_values`) with the first move of every best chain.
+
+    Given P (M, N, N) with P[m, i, i] = 1; ties go to the hold, then to the lowest grasp index.
+    """
     n_objects, n, _ = success.shape
     value = np.broadcast_to(np.eye(n), (n_objects, n, n)).copy()
     moves = np.empty((steps, n_objects, n, n), dtype=np.int64)
@@ -128,9 +130,12 @@ def best_chains(success: NDArray[np.floating], steps: int) -> BestChains:
 
 
 def chain_sums(chains: BestChains, weight: NDArray[np.floating]) -> NDArray[np.float64]:
-    """Given weights (M, N, N), axes object, state, goal, return C (M, N, N), axes object, from,
-    to: C[m, k, l] = the sum of weight[m, j, f] over the (j, f) whose best chain of at most
-    `steps` moves (`best_chains`) takes k -> l (d log V / d log p pushed back)."""
+    """Weights pushed back along best chains: C[m, k, l] sums those whose chain takes k -> l.
+
+    Given weights (M, N, N), axes object, state, goal, return C (M, N, N), axes object, from, to:
+    C[m, k, l] = the sum of weight[m, j, f] over the (j, f) whose best chain of at most `steps`
+    moves (`best_chains`) takes k -> l (d log V / d log p pushed back).
+    """
     steps, n_objects, n, _ = chains.moves.shape
     m, here, goal = np.meshgrid(np.arange(n_objects), np.arange(n), np.arange(n), indexing="ij")
     flat_weight = np.asarray(weight, dtype=np.float64).ravel()
@@ -145,9 +150,11 @@ def chain_sums(chains: BestChains, weight: NDArray[np.floating]) -> NDArray[np.f
 
 
 def start_counts(counts: NDArray[np.integer]) -> NDArray[np.int64]:
-    """Given counts N (M, N, N, N), axes object, state, goal, action, of whole demonstrations,
-    return S (M, N, N), axes object, start, goal: how many started at each grasp (module
-    docstring; 0 at the goal)."""
+    """S (M, N, N): how many whole demonstrations started at each grasp, per object and goal.
+
+    Given counts N (M, N, N, N), axes object, state, goal, action; S's axes are object, start, goal
+    (module docstring; 0 at the goal).
+    """
     counts = np.asarray(counts, dtype=np.int64)
     leaving = counts.sum(axis=3)
     entering = np.swapaxes(counts.sum(axis=1), 1, 2)  # [m, j, f] = sum_k N[m, k, f, j]
@@ -160,8 +167,10 @@ def start_counts(counts: NDArray[np.integer]) -> NDArray[np.int64]:
 def choice_weights(
     success: NDArray[np.floating], value: NDArray[np.floating]
 ) -> NDArray[np.float64]:
-    """Return w (M, N, N, N), axes object, state, goal, action: p_ij V(j, f) for j != i and
-    i != f, else 0 (eq. 16 before normalising)."""
+    """The weights w_ijf = p_ij V(j, f) for j != i and i != f, else 0 (eq. 16 before normalising).
+
+    w is (M, N, N, N), axes object, state, goal, action.
+    """
     n = success.shape[1]
     moves = np.array(success, dtype=np.float64)
     moves[:, np.arange(n), np.arange(n)] = 0.0
@@ -193,8 +202,10 @@ class SuccessPrior:
     def terms(
         self, p: NDArray[np.float64], expert: NDArray[np.float64]
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """Given p (K,) in (0, 1) and the expert's P (K,), return the log prior density of theta,
-        its slope and minus its curvature in theta (K,) each."""
+        """The log prior density of theta, its slope and minus its curvature in theta, each (K,).
+
+        Given p (K,) in (0, 1) and the expert's P (K,).
+        """
         classed = expert > 0
         weak = _beta_terms(p, np.where(classed, expert, 0.5), WEAK_STRENGTH)
         strong = _beta_terms(p, np.where(classed, expert, 0.5), self.strength)
@@ -212,8 +223,10 @@ class SuccessPrior:
 def _beta_terms(
     p: NDArray[np.float64], mean: NDArray[np.float64], strength: float
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """The log density of theta = logit p under p ~ Beta(s m, s (1 - m)), its slope s (m - p)
-    and minus its curvature s p (1 - p), each (K,)."""
+    """The Beta(s m, s (1 - m)) log density of theta = logit p, its slope and minus its curvature.
+
+    The slope is s (m - p) and minus the curvature s p (1 - p), each (K,).
+    """
     alpha, beta = strength * mean, strength * (1.0 - mean)
     log_density = alpha * np.log(p) + beta * np.log1p(-p) - _log_beta(alpha, beta)
     return log_density, strength * (mean - p), strength * p * (1.0 - p)
@@ -267,8 +280,7 @@ def _evaluate(
     theta: NDArray[np.float64], free: NDArray[np.bool_], expert: NDArray[np.float64],
     data: DemonstrationData, horizon: int, prior: SuccessPrior,
 ) -> _Evaluation:
-    """The log posterior of the module docstring and its gradient in theta (0 off the free
-    cells)."""
+    """The module docstring's log posterior and its gradient in theta (0 off the free cells)."""
     success = _success_of(theta, free)
     chains = best_chains(success, horizon - 1)
     weights = choice_weights(success, chains.value)
@@ -308,8 +320,10 @@ def log_posterior(
     success: NDArray[np.floating], free: NDArray[np.bool_], expert: NDArray[np.floating],
     data: DemonstrationData, horizon: int, prior: SuccessPrior = SuccessPrior(),
 ) -> tuple[float, NDArray[np.float64]]:
-    """Given p (M, N, N) in (0, 1) on the free cells, return the log posterior of the module
-    docstring (up to a constant) and its gradient in theta = logit p (M, N, N)."""
+    """The log posterior (up to a constant) and its gradient in theta = logit p (M, N, N).
+
+    Given p (M, N, N) in (0, 1) on the free cells; the posterior is the module docstring's.
+    """
     p = np.clip(np.asarray(success, dtype=np.float64), 1e-300, 1.0 - 1e-16)
     theta = np.where(free, np.log(p) - np.log1p(-p), 0.0)
     found = _evaluate(theta, free, np.asarray(expert, dtype=np.float64), data, horizon, prior)
@@ -318,10 +332,12 @@ def log_posterior(
 
 @dataclass(frozen=True, slots=True)
 class SuccessInference:
-    """The inferred p per object and transition with its uncertainty, all (M, N, N), axes object,
-    from, to: p (the MAP; holds 1, cells that are not free 0), free (inferred, rather than fixed
-    at 0), logit_sd (the Laplace standard deviation of logit p on the free cells, 0 elsewhere),
-    and the ascent's iterations and final log posterior."""
+    """The inferred p per object and transition with its uncertainty, all (M, N, N).
+
+    Axes object, from, to: p (the MAP; holds 1, cells that are not free 0), free (inferred, rather
+    than fixed at 0), logit_sd (the Laplace standard deviation of logit p on the free cells, 0
+    elsewhere), and the ascent's iterations and final log posterior.
+    """
 
     p: NDArray[np.float64]
     free: NDArray[np.bool_]
@@ -330,8 +346,10 @@ class SuccessInference:
     log_posterior: float
 
     def interval(self, z: float = 1.96) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """The (low, high) bounds (M, N, N) of p at +- z standard deviations of its logit
-        (a 95 % interval for z = 1.96); the point p itself where not free."""
+        """The (low, high) bounds (M, N, N) of p at +- z standard deviations of its logit.
+
+        A 95 % interval for z = 1.96; the point p itself where not free.
+        """
         theta = _logit(self.p)
         low = np.where(self.free, _sigmoid(theta - z * self.logit_sd), self.p)
         high = np.where(self.free, _sigmoid(theta + z * self.logit_sd), self.p)
@@ -373,9 +391,11 @@ def infer_success(
     *,
     iterations: int = _ITERATIONS,
 ) -> SuccessInference:
-    """Given the expert's P (M, N, N) (`mdp.success_tensor`), counts N (M, N, N, N) of whole
-    demonstrations, the horizon D and the prior strength s, return the MAP p (module docstring)
-    with its Laplace uncertainty."""
+    """The MAP p (module docstring) with its Laplace uncertainty, from whole demonstrations.
+
+    Given the expert's P (M, N, N) (`mdp.success_tensor`), counts N (M, N, N, N) of whole
+    demonstrations, the horizon D and the prior strength s.
+    """
     if horizon < 1:
         raise ValueError("horizon must be >= 1")
     expert = np.asarray(expert, dtype=np.float64)
@@ -402,8 +422,10 @@ def infer_success(
 
 
 def _lbfgs(objective, x0: NDArray[np.float64], iterations: int):  # type: ignore[no-untyped-def]
-    """Minimise objective(x) -> (value, gradient, payload) by L-BFGS with a backtracking
-    (Armijo) line search; return x, the iterations taken and the payload at x."""
+    """Minimise objective(x) -> (value, gradient, payload) by L-BFGS with an Armijo line search.
+
+    The line search backtracks; return x, the iterations taken and the payload at x.
+    """
     x = np.clip(x0, -_LOGIT_LIMIT, _LOGIT_LIMIT)
     value, gradient, payload = objective(x)
     steps_s: list[NDArray[np.float64]] = []
@@ -492,9 +514,11 @@ def _laplace_sd(
 def _count_information(
     found: _Evaluation, m: int, column: NDArray[np.int64], size: int, data: DemonstrationData,
 ) -> NDArray[np.float64]:
-    """The Fisher information of object m's count multinomials in log p over its free cells
-    (size, size): sum over parent sets of N_if (J^T diag(q) J - (J^T q)(J^T q)^T), J the
-    derivative of log w_ifj in log p (1 at the direct move, 1 on the best chain of (j, f))."""
+    """The Fisher information of object m's count multinomials in log p over its free cells.
+
+    A (size, size) matrix: sum over parent sets of N_if (J^T diag(q) J - (J^T q)(J^T q)^T), J the
+    derivative of log w_ifj in log p (1 at the direct move, 1 on the best chain of (j, f)).
+    """
     n = found.q.shape[1]
     rows = data.counts[m].sum(axis=2)  # N_if
     states, goals = np.nonzero(rows > 0)
@@ -533,9 +557,10 @@ def _count_information(
 
 def inferred_lab_model(expert: LabModel, prior: SuccessPrior = SuccessPrior()) -> tuple[
         SuccessInference, LabModel]:
-    """Given the expert's model with its demonstrations, return the inference of p from them
-    and the model whose P is the inferred p: its initial policy is q ~ Q*(p) (eqs. 13-16), its
-    plans use the inferred p (as `robot.robot_lab_model` does with the robot's).
+    """The inference of p from the expert's demonstrations, and the model planning with it.
+
+    The model's P is the inferred p: its initial policy is q ~ Q*(p) (eqs. 13-16), its plans use the
+    inferred p (as `robot.robot_lab_model` does with the robot's).
 
     Each object's inference is kept with the model (`LabModel.derived`), so a model derived by
     a demonstration re-infers only its object; an object without demonstrations keeps the

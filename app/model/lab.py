@@ -171,8 +171,10 @@ class LabModel:
 
     @property
     def prior(self) -> Policy:
-        """The dense initial policy q0 (M, N, N, N), built on first use (shared with every model
-        derived from this one by `with_observations`)."""
+        """The dense initial policy q0 (M, N, N, N), built on first use.
+
+        Shared with every model derived from this one by `with_observations`.
+        """
         dense = self._prior_cache.get("prior")
         if dense is None:
             dense = self._dense_prior()
@@ -205,9 +207,11 @@ class LabModel:
         return dense
 
     def derived(self, object_index: int, key: Hashable, build: Callable[[], T]) -> T:
-        """`build()`, a value derived from one object's part of the model (such as the query
-        strategies' beliefs), computed once and kept: a model never changes, and the models
-        `with_observations` derives for other objects keep it too."""
+        """`build()`, a value derived from one object's part of the model, computed once and kept.
+
+        Such as the query strategies' beliefs: a model never changes, and the models
+        `with_observations` derives for other objects keep it too.
+        """
         found = self._object_cache.get((object_index, key))
         if found is None:
             found = self._object_cache[object_index, key] = build()
@@ -260,9 +264,11 @@ class LabModel:
                                  start, goal, k, order)
 
     def slice_rows(self, name: PolicyName, object_index: int, goal: int) -> SliceRows:
-        """The rows of one (object, goal) slice of a policy that k-best queries read, kept (the
-        prior's shared by every model derived from this one): they do not depend on the start,
-        and filling them costs a query more than its search."""
+        """The rows of one (object, goal) slice of a policy that k-best queries read, kept.
+
+        The prior's are shared by every model derived from this one: they do not depend on the
+        start, and filling them costs a query more than its search.
+        """
         key = (object_index, goal)
         learned = name == "learned" and key in self.learned_slices
         kept = self._learned_rows if learned else self._prior_rows
@@ -277,9 +283,11 @@ class LabModel:
     def plan_table(
         self, name: PolicyName, order: PlanOrder, object_index: int, goal: int
     ) -> tuple[PlanTable, int]:
-        """The PlanTable of one (object, goal) slice of a policy in an order, and the slice's
-        index in it. Likelihood tables are built with the model; the others on first use, and
-        kept (the prior's shared by every model derived from this one)."""
+        """The PlanTable of one (object, goal) slice of a policy in an order, and the slice's index.
+
+        Likelihood tables are built with the model; the others on first use, and kept (the prior's
+        shared by every model derived from this one).
+        """
         key = (object_index, goal)
         learned = name == "learned" and key in self.learned_slices
         if order == "likelihood":
@@ -292,9 +300,11 @@ class LabModel:
         self, name: PolicyName, order: PlanOrder, object_index: int,
         goals: Sequence[int] | None = None,
     ) -> list[PlanTable]:
-        """The one-slice PlanTables of an object's goals (default: all) in an order other than
-        likelihood, those not kept yet built in one stacked pass (`planning.plan_table`) and
-        kept (the prior's shared by every model derived from this one)."""
+        """The one-slice PlanTables of an object's goals (default: all) in an order but likelihood.
+
+        Those not kept yet are built in one stacked pass (`planning.plan_table`) and kept (the
+        prior's shared by every model derived from this one).
+        """
         if order == "likelihood":
             raise ValueError("likelihood tables are built with the model: use plan_table")
         goals = range(self.n_grasps) if goals is None else goals
@@ -335,16 +345,20 @@ class LabModel:
     def with_observations(
         self, object_index: int, observed: Sequence[Observation], delta: int = 1
     ) -> LabModel:
-        """Return the model after adding (delta=+1) or removing (delta=-1) one demonstration's
-        observations; only the touched (object, goal) slices are recomputed (eq. 17)."""
+        """The model after adding (delta=+1) or removing (delta=-1) one demonstration (eq. 17).
+
+        Only the touched (object, goal) slices are recomputed.
+        """
         return self.with_demonstrations({object_index: observed}, delta)
 
     def with_demonstrations(
         self, observed: Mapping[int, Sequence[Observation]], delta: int = 1
     ) -> LabModel:
-        """Return the model after adding (delta=+1) or removing (delta=-1) the observations
-        given per object index (a batch of demonstrations): each touched (object, goal) slice
-        is recomputed once, all of them in one vectorised pass (eq. 17)."""
+        """The model after adding (delta=+1) or removing (delta=-1) a batch's observations (eq. 17).
+
+        The observations are given per object index (a batch of demonstrations): each touched
+        (object, goal) slice is recomputed once, all of them in one vectorised pass.
+        """
         by_slice: defaultdict[SliceKey, list[Observation]] = defaultdict(list)
         for object_index, observations in observed.items():
             for o in observations:
@@ -446,8 +460,10 @@ def _differing_slices(
 def _slices_plans(
     success: NDArray[np.float64], parts: Mapping[SliceKey, Policy], horizon: int
 ) -> dict[SliceKey, PlanTable]:
-    """The PlanTable of each (object, goal) slice of a policy, built as one stack (one
-    vectorised pass however many slices a batch of demonstrations touched); each a view."""
+    """The PlanTable of each (object, goal) slice of a policy, built as one stack; each a view.
+
+    One vectorised pass however many slices a batch of demonstrations touched.
+    """
     if not parts:
         return {}
     keys = list(parts)
@@ -492,8 +508,10 @@ def _update_learned(
 def _prior_plans(
     success: NDArray[np.float64], continuation: NDArray[np.float64], horizon: int
 ) -> tuple[PlanTable, NDArray[np.int8]]:
-    """The prior's PlanTable over every (object, goal) slice, index m * N + f, and q0's status,
-    one block of objects at a time (the dense q0 is never whole)."""
+    """The prior's PlanTable over every (object, goal) slice, index m * N + f, and q0's status.
+
+    Built one block of objects at a time (the dense q0 is never whole).
+    """
     n_objects, n = success.shape[:2]
     tables, statuses = [], []
     for block in _object_blocks(n_objects, n):
@@ -523,8 +541,7 @@ def build_lab_model(
     prior_strength: float | NDArray[np.floating],
     counts: NDArray[np.integer] | None = None,
 ) -> LabModel:
-    """Given expert p (N, N) or (M, N, N), feasibility (M, N), D, h_i and counts, return the
-    model."""
+    """The model from expert p (N, N) or (M, N, N), feasibility (M, N), D, h_i and counts."""
     if horizon < 1:
         raise ValueError("horizon must be >= 1")
     success = success_tensor(transition_p, feasible)

@@ -108,8 +108,9 @@ class HandChange(NamedTuple):
 
 
 def hand_changes(source: Grasp, target: Grasp) -> tuple[HandChange, ...]:
-    """Given two distinct grasps, return what changes from source to target, one in-hand
-    movement each (III-A.1), in this order:
+    """What changes from one grasp to another, one in-hand movement each (III-A.1).
+
+    Given two distinct grasps, return the changes from source to target in this order:
     - palm: the palm starts or stops touching the object: palmar slide (the object slides
       between the palm and the fingers; the Fixed Hook's object hangs on the fingers, so none
       for it);
@@ -156,11 +157,12 @@ def hand_changes(source: Grasp, target: Grasp) -> tuple[HandChange, ...]:
 
 
 def _posture_movement(source: Grasp, target: Grasp) -> Movement | None:
-    """The movement that changes the fingers' posture besides what the palmar slide and the roll
-    do, if any: the roll moves the object between the index's side and its pad, and the palmar
-    slide carries it between the curled fingers and their pads or tips; moving the contact
-    between the tips and the pads or the side is a pinch, curling or extending the fingers a
-    squeeze."""
+    """The movement that changes the fingers' posture beyond the palmar slide and the roll, if any.
+
+    The roll moves the object between the index's side and its pad, and the palmar slide carries it
+    between the curled fingers and their pads or tips; moving the contact between the tips and the
+    pads or the side is a pinch, curling or extending the fingers a squeeze.
+    """
     postures = {source.finger_posture, target.finger_posture}
     if len(postures) == 1 or postures == {"side", "pads"}:
         return None
@@ -172,21 +174,21 @@ def _posture_movement(source: Grasp, target: Grasp) -> Movement | None:
 
 
 def movements_between(source: Grasp, target: Grasp) -> tuple[Movement, ...]:
-    """Given two distinct grasps, return the in-hand movements from source to target, one per
-    `hand_changes` (III-A.1)."""
+    """The in-hand movements from one grasp to another, one per `hand_changes` (III-A.1)."""
     return tuple(change.movement for change in hand_changes(source, target))
 
 
 def waypoints(
     source: Grasp, target: Grasp, grasps: Sequence[Grasp]
 ) -> dict[int, frozenset[HandChange]]:
-    """Given a transition and the listed grasps, return the grasps the hand may pass through on
-    it, each with the changes that lead there: some of the changes of source -> target lead
-    from source to the grasp and the others from it to target, nothing else changing (no
-    adjustment added). A transition of one movement has none: 9 Palmar Pinch -> 14 Tripod
-    places the middle finger, whatever grasp shares attributes with both; and fingers placed or
-    lifted together are one movement, so 13 Precision Sphere -> 9 Palmar Pinch does not pass
-    through a grasp holding with some of those fingers."""
+    """The listed grasps the hand may pass through on a transition, with the changes leading there.
+
+    Some of the changes of source -> target lead from source to the grasp and the others from it to
+    target, nothing else changing (no adjustment added). A transition of one movement has none: 9
+    Palmar Pinch -> 14 Tripod places the middle finger, whatever grasp shares attributes with both;
+    and fingers placed or lifted together are one movement, so 13 Precision Sphere -> 9 Palmar Pinch
+    does not pass through a grasp holding with some of those fingers.
+    """
     whole = frozenset(hand_changes(source, target))
     if len(whole) < 2:
         return {}
@@ -204,9 +206,11 @@ def waypoints(
 
 
 def every_order_passes(whole: frozenset[HandChange], stops: set[frozenset[HandChange]]) -> bool:
-    """Given a transition's changes and the sets of them that lead to a listed grasp, return
-    whether every order of doing the changes one after another stops at a listed grasp: the
-    paper's "any tentative of transition uses an intermediate grasp" (III-A.1)."""
+    """Whether every order of a transition's changes stops at a listed grasp on the way.
+
+    Given the changes and the sets of them that lead to a listed grasp: the paper's "any tentative
+    of transition uses an intermediate grasp" (III-A.1).
+    """
 
     def avoidable(done: frozenset[HandChange]) -> bool:
         if done == whole:
@@ -220,8 +224,11 @@ def every_order_passes(whole: frozenset[HandChange], stops: set[frozenset[HandCh
 
 @dataclass(frozen=True)
 class TransitionRule:
-    """The class of one transition g_i -> g_j, the movements it takes and what each does, the
-    listed grasps the hand must pass through (`intermediate_grasp`) and the deciding rule."""
+    """The class of one transition g_i -> g_j, with its movements, stops and deciding rule.
+
+    The movements it takes and what each does, the listed grasps the hand must pass through
+    (`intermediate_grasp`) and the rule that decided the class.
+    """
 
     transition_class: TransitionClass
     movements: tuple[Movement, ...]
@@ -243,8 +250,10 @@ STAGED_MOVEMENTS = 3
 def contact_break(
     source: Grasp, target: Grasp, movements: tuple[Movement, ...]
 ) -> TransitionClass | None:
-    """Impossible: nothing holds the object in both grasps (no finger, not the thumb, not the
-    palm), so everything lets go at once: hand-object contact is stopped (III-A.1)."""
+    """Impossible: nothing holds the object in both grasps, so everything lets go at once.
+
+    No finger, not the thumb, not the palm: hand-object contact is stopped (III-A.1).
+    """
     if (source.fingers & target.fingers or source.thumb_contact and target.thumb_contact
             or source.palm_contact and target.palm_contact):
         return None
@@ -254,10 +263,12 @@ def contact_break(
 def unstable_thumb(
     source: Grasp, target: Grasp, movements: tuple[Movement, ...]
 ) -> TransitionClass | None:
-    """Complex: the thumb moves between abducted and adducted while it opposes the fingers (it
-    touches the object in both grasps, the palm in neither), so for a moment the object rests
-    on the fingers' surface alone, unstable (III-A.1). Placing a thumb that did not touch the
-    object (from 23 Adduction Grip) only adds a hold."""
+    """Complex: the thumb swaps abduction and adduction while it opposes the fingers (III-A.1).
+
+    It touches the object in both grasps, the palm in neither, so for a moment the object rests on
+    the fingers' surface alone, unstable. Placing a thumb that did not touch the object (from 23
+    Adduction Grip) only adds a hold.
+    """
     if (source.thumb == target.thumb or not (source.thumb_contact and target.thumb_contact)
             or source.palm_contact or target.palm_contact
             or (source.opposition == "side") != (target.opposition == "side")):
@@ -282,12 +293,14 @@ def thumb_lets_go(
 def palm_to_finger_translation(
     source: Grasp, target: Grasp, movements: tuple[Movement, ...]
 ) -> TransitionClass | None:
-    """Complex: a cylinder leaves the palm for the finger pads (2 Small Diameter -> 6 Prismatic
-    4 Finger). This is Exner's palm-to-finger translation, harder than its reverse (children
-    master it a year later): the fingers push the object out across their surface, and for a
-    moment it lies there without opposition, unstable (III-A.1). A sphere or disk stays
-    enclosed by the fingers round it (11 Power Sphere -> 13 Precision Sphere); finger-to-palm
-    translation is not complex on that account."""
+    """Complex: a cylinder leaves the palm for the finger pads (III-A.1).
+
+    As in 2 Small Diameter -> 6 Prismatic 4 Finger. This is Exner's palm-to-finger translation,
+    harder than its reverse (children master it a year later): the fingers push the object out
+    across their surface, and for a moment it lies there without opposition, unstable. A sphere or
+    disk stays enclosed by the fingers round it (11 Power Sphere -> 13 Precision Sphere); finger-to-
+    palm translation is not complex on that account.
+    """
     if (source.palm_contact and target.finger_posture == "pads"
             and source.object_shape == "cylinder"):
         return TransitionClass.COMPLEX
@@ -319,8 +332,7 @@ def single_movement(
 def several_movements(
     source: Grasp, target: Grasp, movements: tuple[Movement, ...]
 ) -> TransitionClass | None:
-    """Complex: the direct transition combines two movements or more, done together
-    (III-A.1)."""
+    """Complex: the direct transition combines two movements or more, done together (III-A.1)."""
     return TransitionClass.COMPLEX
 
 
@@ -337,8 +349,10 @@ RULES: tuple[Rule, ...] = (
 
 
 def classify_transition(source: Grasp, target: Grasp) -> TransitionRule:
-    """Given two distinct grasps, return the class of the direct transition source -> target
-    by `RULES` (III-A.1)."""
+    """The class of the direct transition source -> target by `RULES` (III-A.1).
+
+    Source and target are two distinct grasps.
+    """
     if source.id == target.id:
         raise ValueError(f"grasp {source.id} -> itself is a hold (eq. 8), not a transition")
     changes = hand_changes(source, target)
@@ -354,13 +368,14 @@ def classify_transition(source: Grasp, target: Grasp) -> TransitionRule:
 def derive_transition_classes(
     grasps: Sequence[Grasp], objects: Sequence[GraspObject]
 ) -> dict[tuple[int, int], TransitionRule]:
-    """Given the grasps and the objects, return for every ordered pair (i, j), i != j, of grasp
-    ids the object-independent class of the direct transition (III-A.1): by `RULES`, unless
-    the hand passes through listed grasps in every order of its movements
-    (`intermediate_grasp`, impossible; the grasps named). A grasp counts as a stop only if
-    every object part holding both grasps holds it too: the class is the easiest over the
-    objects (III-A.1), and on an object without that grasp the direct move exists (for a pair
-    no part holds together, every listed grasp counts)."""
+    """The object-independent class of every direct transition (i, j), i != j (III-A.1).
+
+    By `RULES`, unless the hand passes through listed grasps in every order of its movements
+    (`intermediate_grasp`, impossible; the grasps named). A grasp counts as a stop only if every
+    object part holding both grasps holds it too: the class is the easiest over the objects
+    (III-A.1), and on an object without that grasp the direct move exists (for a pair no part holds
+    together, every listed grasp counts).
+    """
     held = [part.grasps for o in objects for part in o.parts]
     derived: dict[tuple[int, int], TransitionRule] = {}
     for source in grasps:
@@ -394,11 +409,13 @@ OVERRIDE = "override"
 
 @dataclass(frozen=True)
 class ObjectClasses:
-    """The class of every transition for every object (M, N, N), axes object, from, to, as
-    CLASS_CODES, and the rule that decided each cell (an index into `rule_names`: a rule of
-    `RULES`, an override, or an object rule); the diagonal is meaningless. `general` (N, N) is
-    the object-independent table, the easiest over the objects (III-A.1), and `general_rule`
-    its deciding rules."""
+    """The class of every transition for every object, and the rule that decided each (III-A.1).
+
+    `classes` (M, N, N), axes object, from, to, as CLASS_CODES, and the deciding rule of each cell
+    (an index into `rule_names`: a rule of `RULES`, an override, or an object rule); the diagonal is
+    meaningless. `general` (N, N) is the object-independent table, the easiest over the objects, and
+    `general_rule` its deciding rules.
+    """
 
     codes: NDArray[np.int8]
     rule: NDArray[np.int16]
@@ -427,10 +444,12 @@ def object_classes(
     overrides: Mapping[tuple[int, int], TransitionClass],
     object_overrides: Mapping[tuple[str, int, int], TransitionClass],
 ) -> ObjectClasses:
-    """Given the grasp ids in array order, the object-independent classes of
-    `derive_transition_classes`, the objects, the all-object overrides by (from, to) and the
-    per-object ones by (object id, from, to), return the object-independent table (`general`:
-    the derived classes with the all-object overrides) and every object's classes (III-A.1).
+    """The general table and every object's classes, with the overrides applied (III-A.1).
+
+    Given the grasp ids in array order, the object-independent classes of
+    `derive_transition_classes`, the objects, the all-object overrides by (from, to) and the per-
+    object ones by (object id, from, to), return the object-independent table (`general`: the
+    derived classes with the all-object overrides) and every object's classes.
 
     An object only rules grasps in or out (binary, III-A.1), and its parts say where the hand
     is; per object, highest precedence last:

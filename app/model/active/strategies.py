@@ -125,14 +125,15 @@ def kl_values(belief: ObjectBelief) -> NDArray[np.float64]:
 
 
 def kl_path_values(belief: ObjectBelief) -> NDArray[np.float64]:
-    """Expected KL reduction (nats) of a recording of each query over the parent sets it passes
-    through (`path_gain`)."""
+    """Expected KL reduction (nats) of recording each query, over its parent sets (`path_gain`)."""
     return np.where(belief.decided, path_gain(belief.q, kl_values(belief), belief.horizon), 0.0)
 
 
 def plan_change_values(belief: ObjectBelief) -> NDArray[np.float64]:
-    """Expected number of generated plans whose choice flips after one recording of each query:
-    `expected_plan_changes` of every parent set, summed along the recording (`path_gain`)."""
+    """Expected number of generated plans whose choice flips after one recording of each query.
+
+    `expected_plan_changes` of every parent set, summed along the recording (`path_gain`).
+    """
     if belief.traffic is None:
         raise ValueError("this belief was built without the plans' traffic")
     flips = np.zeros(belief.decided.shape)
@@ -146,11 +147,12 @@ LOOKAHEAD_RECORDINGS = 10
 
 
 def plan_change_ahead_values(belief: ObjectBelief) -> NDArray[np.float64]:
-    """Expected plan changes per recording over the next L = LOOKAHEAD_RECORDINGS recordings of
-    each parent set: sum_c traffic_c O_c / L (`overtaking_moves`, the moves L observations put
-    above the plans' move c), summed along a recording of each query (`path_gain`). Where plans
-    may yet change, not only where a single recording changes them; L = 1 is
-    `plan_change_values`."""
+    """Expected plan changes per recording over the next L = LOOKAHEAD_RECORDINGS recordings.
+
+    Per parent set: sum_c traffic_c O_c / L (`overtaking_moves`, the moves L observations put above
+    the plans' move c), summed along a recording of each query (`path_gain`). Where plans may yet
+    change, not only where a single recording changes them; L = 1 is `plan_change_values`.
+    """
     if belief.traffic is None:
         raise ValueError("this belief was built without the plans' traffic")
     changes = np.zeros(belief.decided.shape)
@@ -217,8 +219,11 @@ Pending = Mapping[int, Sequence[tuple[int, int]]]
 
 @dataclass(frozen=True, slots=True)
 class RankedQueries:
-    """Queries of a lab, best first: object, state and goal indices (K,) and each one's value
-    under the strategy (K,), comparable across objects (H', -margin, nats or plan changes)."""
+    """Queries of a lab, best first, with each one's value under the strategy.
+
+    Object, state and goal indices (K,) and values (K,), comparable across objects (H', -margin,
+    nats or plan changes).
+    """
 
     object_index: NDArray[np.int64]
     state: NDArray[np.int64]
@@ -238,8 +243,7 @@ def _beliefs(
     model: LabModel, objects: Sequence[int], pending: Pending, name: str,
     policy: PolicyName = "learned",
 ) -> dict[int, ObjectBelief]:
-    """Each object's belief for the strategy `name` after its pending queries
-    (`ObjectBelief.after`)."""
+    """Each object's belief for strategy `name` after its pending queries (`ObjectBelief.after`)."""
     beliefs = {}
     for m in objects:
         belief = object_belief(model, m, plans=name in PLAN_STRATEGIES, policy=policy)
@@ -254,10 +258,12 @@ def rank_queries(
     objects: Sequence[int] | None = None, pending: Pending | None = None,
     policy: PolicyName = "learned",
 ) -> RankedQueries:
-    """Every decided parent set of the objects (default: all) that is not pending, by the value
-    of the one-at-a-time strategy `name` under the policy (belief strategies: after the pending
-    queries), best first; ties by the tie-breaking value (entropy: H), then object, state and
-    goal ascending."""
+    """Every decided parent set that is not pending, best first by the strategy `name`.
+
+    Over the objects (default: all), by the value of the one-at-a-time strategy under the policy
+    (belief strategies: after the pending queries); ties by the tie-breaking value (entropy: H),
+    then object, state and goal ascending.
+    """
     if name not in BASE_STRATEGIES:
         raise ValueError(f"unknown strategy {name!r}; choose one of {', '.join(BASE_STRATEGIES)}")
     objects = range(model.n_objects) if objects is None else objects
@@ -347,8 +353,11 @@ def joint_queries(
 
 @dataclass(frozen=True, slots=True)
 class Strategy:
-    """A named query strategy: its one-at-a-time ranking (`base`), how many distinct queries it
-    picks at a time, and whether a batch is chosen jointly (``joint-``) or as the top k."""
+    """A named query strategy: its ranking, its batch size, and whether a batch is chosen jointly.
+
+    Its one-at-a-time ranking (`base`), how many distinct queries it picks at a time, and whether a
+    batch is chosen jointly (``joint-``) or as the top k.
+    """
 
     name: str
     base: str
@@ -359,8 +368,10 @@ class Strategy:
         self, model: LabModel, rng: np.random.Generator, k: int | None = None, *,
         objects: Sequence[int] | None = None, pending: Pending | None = None,
     ) -> list[tuple[int, int, int]]:
-        """Return the next batch (k, default self.batch) of distinct (object, state, goal)
-        queries of the objects (default: all), none of them pending."""
+        """The next batch (k, default self.batch) of distinct queries, none of them pending.
+
+        (object, state, goal) queries of the objects (default: all).
+        """
         size = self.batch if k is None else k
         if size < 1:
             raise ValueError("batch size must be >= 1")
@@ -401,8 +412,11 @@ def queue_strategy(name: str, batch: int = 1) -> Strategy:
 
 
 def strategy(name: str, batch: int = PAPER_BATCH) -> Strategy:
-    """Return the strategy called `name`; ``batch-X`` is X choosing its top `batch` queries at a
-    time, ``joint-X`` X choosing `batch` queries jointly (`joint_queries`)."""
+    """The strategy called `name`; ``batch-X`` and ``joint-X`` choose `batch` queries at a time.
+
+    ``batch-X`` is X choosing its top `batch` queries, ``joint-X`` X choosing `batch` queries
+    jointly (`joint_queries`).
+    """
     if name not in STRATEGY_NAMES:
         raise ValueError(f"unknown strategy {name!r}; choose one of {', '.join(STRATEGY_NAMES)}")
     base = name.removeprefix("batch-").removeprefix("joint-")

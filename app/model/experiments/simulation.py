@@ -85,8 +85,7 @@ class HumanPopulation:
 
 
 def perturb_policy(base: Policy, concentration: float, rng: np.random.Generator) -> Policy:
-    """Return a policy drawn per decided parent set from Dir(concentration * base.q), on the
-    support of base.q."""
+    """A policy drawn per decided parent set from Dir(concentration * base.q), on its support."""
     if concentration <= 0:
         raise ValueError("concentration must be > 0")
     shape = np.where(base.q > 0, concentration * base.q, 1.0)
@@ -104,9 +103,12 @@ def add_novel_transitions(
     mass: float,
     rng: np.random.Generator,
 ) -> Policy:
-    """Return the policy where a `fraction` of decided parent sets (i, f, m) moves `mass` of its
-    probability to one move i -> j the expert called impossible (success[m, i, j] == 0) after
-    which the policy can go on (j == f or (j, f, m) decided)."""
+    """The policy with a `fraction` of decided parent sets moving `mass` to one impossible move.
+
+    Each such parent set (i, f, m) moves `mass` of its probability to one move i -> j the expert
+    called impossible (success[m, i, j] == 0) after which the policy can go on (j == f or (j, f, m)
+    decided).
+    """
     if not 0.0 <= fraction <= 1.0 or not 0.0 <= mass < 1.0:
         raise ValueError("novel fraction must lie in [0, 1] and novel mass in [0, 1)")
     n_grasps = policy.q.shape[-1]
@@ -160,8 +162,10 @@ def reach_probability(q: NDArray[np.floating], moves: int) -> NDArray[np.float64
 
 
 def answer_policy(policy: Policy, horizon: int) -> Policy:
-    """Return the law of the first move of a recorded answer: q(j | i, f) R_{D-1}(j, f) / R_D(i, f),
-    the policy walked from i and kept only when it reaches f within D moves."""
+    """The law of a recorded answer's first move: q(j | i, f) R_{D-1}(j, f) / R_D(i, f).
+
+    The policy is walked from i and kept only when it reaches f within D moves.
+    """
     onward = reach_probability(policy.q, horizon - 1)
     weights = policy.q * np.swapaxes(onward, -1, -2)[..., None, :, :]
     return normalize_rows(weights, policy.status == ParentSetStatus.TERMINAL)
@@ -244,8 +248,10 @@ def kl_divergence(
 
 
 def score_policy(learned: Policy, target: Policy, plans: PlanMeasures) -> PolicyScore:
-    """Score a learned policy against the target over the target's decided parent sets, with
-    the plan measures of its generated plans (`plan_measures`)."""
+    """Score a learned policy against the target over the target's decided parent sets.
+
+    With the plan measures of its generated plans (`plan_measures`).
+    """
     decided = target.decided
     kl = kl_divergence(target.q[decided], learned.q[decided])
     missing = np.sum(np.where(learned.q[decided] > 0, 0.0, target.q[decided]), axis=-1)
@@ -261,14 +267,16 @@ def score_policy(learned: Policy, target: Policy, plans: PlanMeasures) -> Policy
 
 @dataclass(frozen=True, slots=True)
 class LearningCurves:
-    """Scores after each checkpoint, arrays (strategies, seeds, checkpoints); `demonstrations`
-    (checkpoints,) counts the recordings made before each checkpoint (0: the prior);
-    `best_plan_change` is the most expected plan changes any next query offers (the stopping
+    """Scores after each checkpoint, arrays (strategies, seeds, checkpoints).
+
+    `demonstrations` (checkpoints,) counts the recordings made before each checkpoint (0: the
+    prior); `best_plan_change` is the most expected plan changes any next query offers (the stopping
     advice's measure), `best_plan_change_ahead` the same per recording over the next
     LOOKAHEAD_RECORDINGS of each parent set, `expected_plan_agreement` the posterior's
     (`stopping.posterior_plan_agreement`), `changed_plans[w]` the stopping rule's measure: the
-    fraction of plans that changed over the last w recordings (`stopping.changed_plans`; NaN
-    before w). object_index None: a whole-lab campaign."""
+    fraction of plans that changed over the last w recordings (`stopping.changed_plans`; NaN before
+    w). object_index None: a whole-lab campaign.
+    """
 
     object_index: int | None
     strategies: tuple[str, ...]
@@ -286,9 +294,11 @@ class LearningCurves:
     def demonstrations_to_reach(
         self, level: float, metric: str = "kl"
     ) -> dict[str, float | None]:
-        """Per strategy, the recordings after which the seed mean of `metric` (falling with
-        learning: kl or plan_regret) first drops to `level` (linear interpolation between
-        checkpoints; None if it never does)."""
+        """Per strategy, the recordings after which the seed mean of `metric` drops to `level`.
+
+        The metric falls with learning (kl or plan_regret); linear interpolation between
+        checkpoints; None if it never does.
+        """
         reached: dict[str, float | None] = {}
         curves = getattr(self, metric).mean(axis=1)
         for name, curve in zip(self.strategies, curves, strict=True):
@@ -340,10 +350,13 @@ def _ground_truth(
 
 
 def _score(learner: LabModel, truth: _GroundTruth) -> tuple[PolicyScore, float, float, float]:
-    """The learner's score against the truth, pooled over the objects' parent sets and pairs,
-    the most plan changes any next query offers, after one recording and per recording over the
-    next few (`plan_change_ahead_values`), and the expected plan agreement (the stopping rule's
-    measure, `stopping.object_plan_agreement`, pooled over the objects' decided pairs)."""
+    """The learner's score against the truth, with the plan-change and plan-agreement measures.
+
+    Pooled over the objects' parent sets and pairs: the most plan changes any next query offers,
+    after one recording and per recording over the next few (`plan_change_ahead_values`), and the
+    expected plan agreement (the stopping rule's measure, `stopping.object_plan_agreement`, pooled
+    over the objects' decided pairs).
+    """
     scores, best_change, best_ahead, expected, pairs = [], 0.0, 0.0, 0.0, 0
     for m, (starts, goals) in enumerate(truth.pairs):
         chains = object_plans(learner, m)[goals, starts]
@@ -368,11 +381,13 @@ def _learning_run(
     base: LabModel, chosen: Strategy, truth: _GroundTruth, budget: int,
     checkpoints: NDArray[np.int64], rng: np.random.Generator, recorded: Callable[[], None],
 ) -> list[tuple[PolicyScore, float, float, float, tuple[float, ...]]]:
-    """One strategy against one population: `budget` recordings, subjects in turn, each batch
-    chosen from the model as it stands over all its objects (III-B.2); the score at every
-    checkpoint, with the fraction of plans that changed over each of CHANGE_WINDOWS recordings
-    before it (NaN where there is no checkpoint that far back). `recorded()` hears of each
-    recording."""
+    """One strategy against one population for `budget` recordings, scored at every checkpoint.
+
+    Subjects take turns, each batch chosen from the model as it stands over all its objects
+    (III-B.2); the score at every checkpoint comes with the fraction of plans that changed over each
+    of CHANGE_WINDOWS recordings before it (NaN where there is no checkpoint that far back).
+    `recorded()` hears of each recording.
+    """
     learner, pending, scores, kept = base, [], [], {}
 
     def checkpoint(done: int) -> tuple[PolicyScore, float, float, float, tuple[float, ...]]:
@@ -421,9 +436,11 @@ def run_learning_loop(
     checkpoint_every: int = 10,
     progress: Callable[[int, int], None] | None = None,
 ) -> LearningCurves:
-    """Run every strategy for `budget` recordings of one object (object_index None: of the
-    whole lab, the strategy picking the object too) against `seeds` simulated populations of
-    `subjects` (the same populations for every strategy) and return the curves.
+    """Run every strategy for `budget` recordings against `seeds` populations; return the curves.
+
+    One object's recordings, or with object_index None the whole lab's (the strategy picking the
+    object too), against `seeds` simulated populations of `subjects` (the same populations for every
+    strategy).
 
     Recordings go to subjects in turn; a checkpoint is scored every `checkpoint_every` recordings
     and at the end. `progress(done, total)` is told the recordings made so far over all runs.

@@ -54,9 +54,11 @@ _SEARCH_FLOOR = (1.0 - TIE_TOLERANCE) * (1.0 - 1e-12)
 
 
 class Children(dict[tuple[int, int], list[_Move]]):
-    """(grasp, r) -> the moves from the grasp as (reach, j, R[grasp, j]) with reach =
-    R[grasp, j] * U_r(j) > 0, highest reach first, listed on first lookup (a dict: a lookup of
-    a listed one costs no Python call)."""
+    """(grasp, r) -> the moves from the grasp that can still reach the goal, highest reach first.
+
+    Each move is (reach, j, R[grasp, j]) with reach = R[grasp, j] * U_r(j) > 0, listed on first
+    lookup (a dict: a lookup of a listed one costs no Python call).
+    """
 
     __slots__ = ("_moves_of", "_levels")
 
@@ -76,9 +78,11 @@ class Children(dict[tuple[int, int], list[_Move]]):
 
 
 class Continuations:
-    """The simple chains from each grasp to the goal within r < D moves, best first by the
-    product of an order's ranking weights R taken right to left, each listed once a query first
-    needs it: the per-slice top-k programme over moves left that every start's search merges.
+    """The simple chains from each grasp to the goal within r < D moves, best first, listed lazily.
+
+    Best by the product of an order's ranking weights R taken right to left, each listed once a
+    query first needs it: the per-slice top-k programme over moves left that every start's search
+    merges.
 
     listed[r][g] : the chains from g listed so far (`_Continuation`). The chains from g within
     r moves are the moves g -> j followed by a chain from j within r - 1 moves that avoids g, so
@@ -136,8 +140,9 @@ class Continuations:
 
 
 class SliceRows:
-    """The rows of one slice's W and P as Python floats, each row read on first use, and per
-    order the chains its k-best queries share (`Continuations`).
+    """The rows of one slice's W and P as Python floats, read on first use, and the shared chains.
+
+    Each row is read on first use; per order, the chains its k-best queries share (`Continuations`).
 
     A k-best query touches ~10 of the N rows, and its heap loop works on Python floats: reading
     those rows beats whole N x N numpy passes (`choice_ratios`, `ranking_weights`) per query.
@@ -185,9 +190,11 @@ class SliceRows:
         return found
 
     def continuations(self, order: PlanOrder, table: PlanTable, index: int) -> Continuations:
-        """The chains of `order` from each (grasp, moves left) to the goal, listed on first use,
-        bounded by slice `index` of the order's PlanTable (a slice's rows serve one table per
-        order)."""
+        """The chains of `order` from each (grasp, moves left) to the goal, listed on first use.
+
+        Bounded by slice `index` of the order's PlanTable (a slice's rows serve one table per
+        order).
+        """
         found = self._continuations.get(order)
         if found is None:
             found = self._continuations[order] = Continuations(
@@ -195,8 +202,11 @@ class SliceRows:
         return found
 
     def score(self, chain: tuple[int, ...]) -> PlannedSequence:
-        """The chain with its policy probability (W), success probability (P) and choice score
-        (`choice_ratios` of W), each the product along it, left to right."""
+        """A chain with its policy probability W, success probability P and choice score.
+
+        The choice score is `choice_ratios` of W; each is the product along the chain, left to
+        right.
+        """
         policy = chance = choice = 1.0
         steps = self._steps  # read inline: the search has listed most of these rows already
         for a, b in zip(chain, chain[1:]):
@@ -228,9 +238,10 @@ def best_sequences(
     table: PlanTable | None = None,
     index: int = 0,
 ) -> list[PlannedSequence]:
-    """Return up to k simple chains start -> goal of at most `horizon` moves in `order`, first
-    the table's chain, then the best others by the order's ranking weights (ties: `tie_broken`);
-    [] if none.
+    """Up to k simple chains start -> goal of at most `horizon` moves in `order`; [] if none.
+
+    First the table's chain, then the best others by the order's ranking weights (ties:
+    `tie_broken`).
 
     weights : (N, N) q(j | i, goal, object) for this goal and object, entries <= 1.
     success : (N, N) P[object] for the success probability of each chain.
@@ -251,9 +262,11 @@ def planned_sequences(
     rows: Callable[[], SliceRows], table: PlanTable, index: int, start: int, goal: int, k: int,
     order: PlanOrder,
 ) -> list[PlannedSequence]:
-    """`best_sequences` from the slice's rows (`rows()`, asked for only when k > 1) and its
-    PlanTable slice `index` of `order` (for the same weights and goal): what a model that
-    keeps both calls per query."""
+    """`best_sequences` from a slice's rows and PlanTable slice, as a model keeping both calls it.
+
+    The rows (`rows()`) are asked for only when k > 1; `index` is the PlanTable slice of `order` for
+    the same weights and goal.
+    """
     if k < 1:
         raise ValueError("k must be >= 1")
     if start == goal:
@@ -300,8 +313,10 @@ _TIE_ROWS: dict[PlanOrder, Callable[[PlannedSequence], _TieRow]] = {
 
 
 def tie_broken(sequences: list[PlannedSequence], order: PlanOrder) -> list[PlannedSequence]:
-    """The sequences best first by their order's number, ties broken by `_TIE_ROWS[order]`,
-    so that the order never falls to float noise or to the search's order."""
+    """The sequences best first by their order's number, ties broken by `_TIE_ROWS[order]`.
+
+    So the order never falls to float noise or to the search's order.
+    """
     column, earlier = _ORDER_COLUMN[order], math.inf
     for sequence in sequences:  # most often best first already and nothing tied: kept as is
         if sequence[column] >= earlier * (1.0 - TIE_TOLERANCE):
@@ -314,8 +329,11 @@ def tie_broken(sequences: list[PlannedSequence], order: PlanOrder) -> list[Plann
 
 
 def _tie_sorted(rows: list[_TieRow], depth: int) -> list[_TieRow]:
-    """`rows` sorted by their field `depth` (higher first), each run of values tied with the
-    run's first ordered by the next field, the last runs by their grasps (lower first)."""
+    """`rows` sorted by their field `depth` (higher first), ties by the next fields, then grasps.
+
+    Each run of values tied with the run's first is ordered by the next field, the last runs by
+    their grasps (lower first).
+    """
     if len(rows) < 2:
         return rows
     if depth == len(rows[0]) - 2:
@@ -342,8 +360,10 @@ def _search(
     k: int,
     skip: tuple[int, ...],
 ) -> list[_Found]:
-    """The simple chains from `start` other than `skip` whose product of the ranking weights R
-    (right to left) is among the k highest or tied with the k-th, best first.
+    """The simple chains from `start` other than `skip` among the k best by R, best first.
+
+    Best by the product of the ranking weights R (right to left): among the k highest or tied with
+    the k-th.
 
     A chain is a move start -> j and a continuation from j that avoids the start, so the
     search merges the moves' continuations (`Continuations`: per slice, shared by every start)
