@@ -52,8 +52,10 @@ class CatalogOrder(Protocol):
 
 
 class Hyperparameters(BaseModel):
-    """Horizon D, the probability of each expert class, the default prior strength h_i and the
-    strength of the expert's guess of each p_ijm against the robot's executions."""
+    """Horizon D, the expert class probabilities, the default prior strength h_i and the robot's.
+
+    The robot's: the strength of the expert's guess of each p_ijm against the robot's executions.
+    """
 
     model_config = ConfigDict(frozen=True)
 
@@ -70,9 +72,12 @@ class Hyperparameters(BaseModel):
 
     @classmethod
     def paper_defaults(cls) -> Hyperparameters:
-        """The paper's: D = 5 (II-A), easy 0.8 / complex 0.2 / impossible 0 (III-A.1),
-        h_i = 30 (IV), the default strength of the robot's Beta prior (V) and the default query
-        strategy (not the paper's entropy: docs/learning.md)."""
+        """The paper's hyperparameters and the robot prior's and query strategy's defaults.
+
+        D = 5 (II-A), easy 0.8 / complex 0.2 / impossible 0 (III-A.1), h_i = 30 (IV), the default
+        strength of the robot's Beta prior (V) and the default query strategy (not the paper's
+        entropy: docs/learning.md).
+        """
         p = PAPER_CLASS_PROBABILITIES
         return cls(horizon=DEFAULT_HORIZON, p_easy=p[TransitionClass.EASY],
                    p_complex=p[TransitionClass.COMPLEX], p_impossible=p[TransitionClass.IMPOSSIBLE],
@@ -118,9 +123,11 @@ def bump_revision(session: Session) -> int:
 
 
 def subtract_counts(session: Session, decrements: Mapping[tuple[str, int, int, int], int]) -> bool:
-    """N[object, state, goal, action] -= n for each ((object, state, goal, action), n), one
-    UPDATE each (a retraction touches a few); False, changing nothing the caller keeps, if a
-    count is missing or smaller than n (the caller rolls back)."""
+    """N[object, state, goal, action] -= n for each ((object, state, goal, action), n).
+
+    One UPDATE each (a retraction touches a few); False, changing nothing the caller keeps, if a
+    count is missing or smaller than n (the caller rolls back).
+    """
     for (m, i, f, j), n in decrements.items():
         key = ((CountRow.object_id == m) & (CountRow.state == i) & (CountRow.goal == f)
                & (CountRow.action == j) & (CountRow.count >= n))
@@ -146,9 +153,10 @@ def _positions(catalog: CatalogOrder) -> tuple[dict[str, int], dict[int, int]]:
 
 
 def read_derived_rules(session: Session) -> dict[tuple[int, int], TransitionRule]:
-    """The stored object-independent class of every (from, to), with its movements and what
-    each does, deciding rule and the grasps it must pass through (transition_classes,
-    III-A.1)."""
+    """The stored object-independent class of every (from, to) (transition_classes, III-A.1).
+
+    With its movements and what each does, deciding rule and the grasps it must pass through.
+    """
     return {
         (row.from_grasp, row.to_grasp): TransitionRule(
             TransitionClass(row.transition_class),
@@ -166,9 +174,11 @@ OverrideChange = tuple[str, int, int, TransitionClass | None]
 def read_object_classes(
     session: Session, catalog: CatalogOrder, *, change: OverrideChange | None = None
 ) -> ObjectClasses:
-    """Every object's classes from the derived rows and the overrides, decided by
-    transition_rules.object_classes (per object beats the object rules beats all objects beats
-    derived); with `change`, as they would be after it (the expert page's preview)."""
+    """Every object's classes from the derived rows and the overrides, optionally after `change`.
+
+    Decided by transition_rules.object_classes (per object beats the object rules beats all objects
+    beats derived); with `change`, as they would be after it (the expert page's preview).
+    """
     overrides = {(r.scope, r.from_grasp, r.to_grasp): TransitionClass(r.transition_class)
                  for r in session.scalars(select(TransitionOverrideRow))}
     if change is not None:
@@ -200,8 +210,10 @@ def read_counts(session: Session, catalog: CatalogOrder) -> NDArray[np.int64]:
 def read_prior_strength(
     session: Session, catalog: CatalogOrder, default: float
 ) -> NDArray[np.float64]:
-    """h_i (M, N, N), axes object, state, goal: `default` unless overridden for the object or,
-    winning over that, for the parent set."""
+    """h_i (M, N, N), axes object, state, goal: `default` unless overridden.
+
+    Overridden for the object or, winning over that, for the parent set.
+    """
     objects, grasps = _positions(catalog)
     n = len(grasps)
     strength = np.full((len(objects), n, n), default, dtype=np.float64)

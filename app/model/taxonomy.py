@@ -95,8 +95,11 @@ def _check_choice(field: str, value: str, allowed: tuple[str, ...]) -> None:
 
 @dataclass(frozen=True)
 class Grasp:
-    """A canonical grasp g_i of the Feix taxonomy (eq. 1) with the object shape and hand
-    opening it is made for and whether the palm and the thumb touch the object (grasps.csv)."""
+    """A canonical grasp g_i of the Feix taxonomy (eq. 1), with its shape, opening and contacts.
+
+    The object shape and hand opening it is made for and whether the palm and the thumb touch the
+    object (grasps.csv).
+    """
 
     id: int
     name: str
@@ -131,8 +134,10 @@ class Grasp:
 
     @property
     def fingers(self) -> frozenset[int]:
-        """Fingers (2 = index .. 5 = little) holding the object: VF2, plus the index in side
-        opposition, where it always touches (its side is VF2, or its pad joins VF1)."""
+        """Fingers holding the object (2 = index .. 5 = little): VF2, and a side-opposing index.
+
+        The index touches in side opposition always: its side is VF2, or its pad joins VF1.
+        """
         digits = vf2_digits(self.virtual_fingers)
         return digits | {_INDEX} if self.opposition == "side" else digits
 
@@ -153,9 +158,11 @@ class Grasp:
 
 @dataclass(frozen=True)
 class ObjectPart:
-    """A part of an object (a bottle's neck, a mug's rim), the grasp ids that hold it, the
-    parts the hand reaches from it by sliding along the object, and the extents in mm a hand
-    closes on (seed_data/objects.toml)."""
+    """A part of an object (a bottle's neck, a mug's rim): its grasps, neighbours and extents.
+
+    The grasp ids that hold it, the parts the hand reaches from it by sliding along the object, and
+    the extents in mm a hand closes on (seed_data/objects.toml).
+    """
 
     name: str
     grasps: frozenset[int]
@@ -179,8 +186,11 @@ class GraspObject:
     parts: tuple[ObjectPart, ...] = ()
 
     def __post_init__(self) -> None:
-        """Reject shapes and sizes outside the classes of [13], parts held by a grasp
-        impossible on the object, a grasp holding two parts and adjacency to unknown parts."""
+        """Reject objects whose shapes, sizes, part grasps or adjacency are not allowed.
+
+        Shapes and sizes outside the classes of [13], parts held by a grasp impossible on the
+        object, a grasp holding two parts and adjacency to unknown parts.
+        """
         _check_choice("shape", self.shape, SHAPES)
         _check_choice("size", self.size, SIZES)
         names = {part.name for part in self.parts}
@@ -252,8 +262,7 @@ class Movement(enum.Enum):
 
 
 def probability_of_code(probabilities: Mapping[TransitionClass, float]) -> NDArray[np.float64]:
-    """(3,) the probability of each class code (index: CLASS_CODES), checked to lie in
-    [0, 1]."""
+    """(3,) the probability of each class code (index: CLASS_CODES), checked to lie in [0, 1]."""
     for transition_class in TransitionClass:
         value = probabilities[transition_class]
         if not 0.0 <= value <= 1.0:
@@ -262,8 +271,10 @@ def probability_of_code(probabilities: Mapping[TransitionClass, float]) -> NDArr
 
 
 def feasibility_matrix(objects: Sequence[GraspObject], n_grasps: int) -> NDArray[np.bool_]:
-    """Given the objects, return feasible (M, N): feasible[m, i] is False iff grasp i + 1 is
-    impossible on object m (III-A.1, second step)."""
+    """feasible (M, N): feasible[m, i] is False iff grasp i + 1 is impossible on object m (III-A.1).
+
+    The second step of III-A.1, from the objects.
+    """
     feasible = np.ones((len(objects), n_grasps), dtype=bool)
     for m, grasp_object in enumerate(objects):
         for infeasible in grasp_object.infeasible_grasps:
@@ -276,9 +287,11 @@ def feasibility_matrix(objects: Sequence[GraspObject], n_grasps: int) -> NDArray
 
 
 def part_holds(objects: Sequence[GraspObject], grasp_ids: Sequence[int]) -> NDArray[np.bool_]:
-    """Given the objects and the grasp ids in array order, return holds (M, N, P):
-    holds[m, i, p] is True when grasp grasp_ids[i] holds part p of object m (P the most parts
-    of any object). An object without parts is one piece held by every grasp possible on it."""
+    """holds (M, N, P): holds[m, i, p] is True when grasp grasp_ids[i] holds part p of object m.
+
+    Given the objects and the grasp ids in array order; P is the most parts of any object. An object
+    without parts is one piece held by every grasp possible on it.
+    """
     n_parts = max((len(o.parts) for o in objects), default=0)
     holds = np.zeros((len(objects), len(grasp_ids), max(n_parts, 1)), dtype=bool)
     for m, grasp_object in enumerate(objects):
@@ -290,9 +303,11 @@ def part_holds(objects: Sequence[GraspObject], grasp_ids: Sequence[int]) -> NDAr
 
 
 def part_adjacency(objects: Sequence[GraspObject]) -> NDArray[np.bool_]:
-    """Given the objects, return adjacent (M, P, P): adjacent[m, p, q] is True when the hand
-    slides from part p of object m to part q without letting go (symmetric; P as in
-    `part_holds`)."""
+    """adjacent (M, P, P): whether the hand slides from part p of object m to part q, holding on.
+
+    adjacent[m, p, q] is True when the hand slides from part p to part q without letting go
+    (symmetric; P as in `part_holds`).
+    """
     n_parts = max(max((len(o.parts) for o in objects), default=0), 1)
     adjacent = np.zeros((len(objects), n_parts, n_parts), dtype=bool)
     for m, grasp_object in enumerate(objects):

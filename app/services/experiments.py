@@ -64,8 +64,10 @@ TARGET_BUDGET = 2000
 
 @dataclass(frozen=True, slots=True)
 class SeedLab:
-    """The seed data and its model with the paper's hyperparameters (D = 5, easy 0.8 / complex
-    0.2 / impossible 0, h_i = 30)."""
+    """The seed data and its model with the paper's hyperparameters.
+
+    D = 5, easy 0.8 / complex 0.2 / impossible 0, h_i = 30.
+    """
 
     seed: SeedData
     model: LabModel
@@ -114,8 +116,10 @@ class SimulationSettings:
 
 
 def check_simulation(lab: SeedLab, settings: SimulationSettings) -> int | None:
-    """The index of the settings' object (None: the campaign, object "all"), once its
-    strategies are known ones (InvalidInput naming the first bad one)."""
+    """The index of the settings' object (None: the campaign, object "all"), strategies checked.
+
+    InvalidInput names the first strategy that is not a known one.
+    """
     for name in settings.strategies:
         if name not in STRATEGY_NAMES:
             raise InvalidInput(f"unknown strategy {name!r}; allowed: "
@@ -129,8 +133,10 @@ def simulate(
     lab: SeedLab, settings: SimulationSettings,
     progress: Callable[[int, int], None] | None = None,
 ) -> LearningCurves:
-    """Run the learning loop of every strategy (`model.experiments.simulation.run_learning_loop`);
-    `progress(done, total)` hears of each recording."""
+    """Run the learning loop of every strategy; `progress(done, total)` hears of each recording.
+
+    The loop is `model.experiments.simulation.run_learning_loop`.
+    """
     return run_learning_loop(
         lab.model, object_index=check_simulation(lab, settings),
         strategies=[strategy(name, settings.batch) for name in settings.strategies],
@@ -207,10 +213,12 @@ def settled_rule(
     curves: LearningCurves, strategy_index: int, window: int = DEFAULT_STOP_WINDOW,
     most_changed: float = DEFAULT_MOST_CHANGED,
 ) -> dict[str, float | None]:
-    """Where the stopping rule (`stopping`: fewer than a fraction `most_changed` of the plans
-    changed over the last `window` recordings) first fires, per seed, and what stopping there
-    costs, as `stopping_rule`. Also what stopping after 70 % of the budget would cost whatever
-    the rule (`fixed_70_agreement_cost`): what any rule saving 30 % there costs."""
+    """Where the stopping rule first fires, per seed, and what stopping there costs.
+
+    The rule (`stopping`): fewer than a fraction `most_changed` of the plans changed over the last
+    `window` recordings; the costs as `stopping_rule`. Also what stopping after 70 % of the budget
+    would cost whatever the rule (`fixed_70_agreement_cost`): what any rule saving 30 % there costs.
+    """
     x = curves.demonstrations
     budget = int(x[-1])
     changed = curves.changed_plans[window][strategy_index]
@@ -236,9 +244,12 @@ def settled_rule(
 
 
 def curve_summary(curves: LearningCurves, stop_threshold: float) -> dict[str, Any]:
-    """Final scores per strategy with paired differences against random (or the first
-    strategy), the recordings each needs to halve the initial plan regret and to reach the KL
-    random reaches with the whole budget, and what the stopping advice saves and costs."""
+    """Final scores per strategy against random, the recordings each needs, and the stopping's cost.
+
+    Paired differences against random (or the first strategy), the recordings each needs to halve
+    the initial plan regret and to reach the KL random reaches with the whole budget, and what the
+    stopping advice saves and costs.
+    """
     reference = "random" if "random" in curves.strategies else curves.strategies[0]
     r = curves.strategies.index(reference)
     target_kl = float(curves.kl[r].mean(axis=0)[-1])
@@ -324,8 +335,10 @@ def infer_in_simulation(
 
 
 def inference_table(curves: InferenceCurves) -> list[dict[str, Any]]:
-    """Per checkpoint: the recordings and each score's mean and standard deviation over seeds,
-    with the ratios of the inferred p's error and success regret to the expert's."""
+    """Per checkpoint: the recordings and each score's mean and standard deviation over seeds.
+
+    With the ratios of the inferred p's error and success regret to the expert's.
+    """
     rows = []
     for c, recordings in enumerate(curves.recordings.tolist()):
         row: dict[str, Any] = {"recordings": recordings}

@@ -50,8 +50,10 @@ _RECIPROCAL_OVERFLOWS = 1.0 / np.finfo(np.float64).max
 
 
 def _log1p_reciprocal(x: NDArray[np.float64], where: NDArray[np.bool_]) -> NDArray[np.float64]:
-    """ln(1 + 1/x) where `where` (0 elsewhere): log1p(1/x), or ln(1 + x) - ln(x) where 1/x
-    would overflow."""
+    """ln(1 + 1/x) where `where` (0 elsewhere), without overflow.
+
+    log1p(1/x), or ln(1 + x) - ln(x) where 1/x would overflow.
+    """
     tiny = where & (x <= _RECIPROCAL_OVERFLOWS)
     normal = where & ~tiny
     result = np.log1p(np.divide(1.0, x, where=normal, out=np.zeros_like(x)), where=normal,
@@ -61,8 +63,9 @@ def _log1p_reciprocal(x: NDArray[np.float64], where: NDArray[np.bool_]) -> NDArr
 
 
 def expected_kl_reduction(alpha: NDArray[np.floating]) -> NDArray[np.float64]:
-    """Given Dirichlet parameters alpha (..., K), return Tong & Koller's expected risk reduction
-    (...) of one more observation, in nats (closed form; 0 where fewer than 2 alpha_k > 0).
+    """Tong & Koller's expected risk reduction (nats) of one more observation, in closed form.
+
+    Given Dirichlet parameters alpha (..., K), return (...); 0 where fewer than 2 alpha_k > 0.
 
     Derivation. Let a = sum_k alpha_k and m = alpha / a the posterior mean (eq. 17). The risk of
     m under KL loss is R(alpha) = E_{theta ~ Dir(alpha)} KL(theta || m). One more observation k,
@@ -116,9 +119,11 @@ def path_gain(
 
 
 def margins(q: NDArray[np.floating]) -> NDArray[np.float64]:
-    """Given q (..., N, N) with the state on the second-last axis and the action last, return
-    q1 - q2 (..., N), the gap between each row's two most probable moves (holds j == i excluded;
-    q2 = 0 for a single move, so the gap is 1 there and 0 for a row without any)."""
+    """q1 - q2 (..., N): the gap between each row's two most probable moves.
+
+    Given q (..., N, N) with the state on the second-last axis and the action last; holds j == i are
+    excluded; q2 = 0 for a single move, so the gap is 1 there and 0 for a row without any.
+    """
     ordered = np.sort(without_holds(q), axis=-1)
     second = ordered[..., -2] if ordered.shape[-1] > 1 else 0.0
     return ordered[..., -1] - second
@@ -153,19 +158,23 @@ def flip_probabilities(alpha: NDArray[np.floating]) -> NDArray[np.float64]:
 def expected_plan_changes(
     alpha: NDArray[np.floating], traffic: NDArray[np.floating]
 ) -> NDArray[np.float64]:
-    """Given alpha (..., K) and traffic (..., K), how many generated plans take each action at
-    each parent set, return sum_c traffic_c F_c (...) (`flip_probabilities`): the expected
-    number of plans whose choice at the parent set flips after one more observation of it."""
+    """The expected number of plans whose choice at a parent set flips after one more observation.
+
+    Given alpha (..., K) and traffic (..., K), how many generated plans take each action at each
+    parent set, return sum_c traffic_c F_c (...) (`flip_probabilities`).
+    """
     return np.sum(np.asarray(traffic, dtype=np.float64) * flip_probabilities(alpha), axis=-1)
 
 
 def overtaking_moves(
     alpha: NDArray[np.floating], traffic: NDArray[np.floating], recordings: int
 ) -> NDArray[np.float64]:
-    """Given alpha (R, K), traffic (R, K) (`plan_traffic`) and a number of recordings s, return
-    sum_c traffic_c O_c (R,): O_c the expected number of moves k != c, not above c now, that s
-    more observations of the parent set put strictly above it (comparisons as in
-    `flip_probabilities`, which is O for s = 1, when at most one move can overtake).
+    """sum_c traffic_c O_c (R,): the plans' moves that s more observations would overtake.
+
+    Given alpha (R, K), traffic (R, K) (`plan_traffic`) and a number of recordings s; O_c is the
+    expected number of moves k != c, not above c now, that s more observations of the parent set put
+    strictly above it (comparisons as in `flip_probabilities`, which is O for s = 1, when at most
+    one move can overtake).
 
     The s observations' counts n follow the posterior predictive, Dirichlet-multinomial
     DirMult(s, alpha); for a pair (c, k) only (n_c, n_k) matter, with the rest r = a - alpha_c -
@@ -211,16 +220,20 @@ def _rising(z: NDArray[np.float64], most: int) -> NDArray[np.float64]:
 def object_plans(
     model: LabModel, object_index: int, policy: PolicyName = "learned"
 ) -> NDArray[np.int64]:
-    """The generated plan (policy order) of every (start, goal) of one object under the policy:
-    (N, N, D + 1), axes goal, start, step, padded with -1 (the PlanTables, cached)."""
+    """The generated plan (policy order) of every (start, goal) of one object under the policy.
+
+    (N, N, D + 1), axes goal, start, step, padded with -1 (the PlanTables, cached).
+    """
     return np.stack([table.chains[0] for table in
                      model.object_plan_tables(policy, "policy", object_index)]).astype(np.int64)
 
 
 def plan_traffic(chains: NDArray[np.integer], pairs: NDArray[np.bool_]) -> NDArray[np.float64]:
-    """Given plans (N, N, D + 1), axes goal, start, step (`object_plans`) and the (start, goal)
-    pairs (N, N) that count, return T (N, N, N), axes state, goal, action: how many of their
-    plans take the action at the parent set."""
+    """T (N, N, N): how many of the counted plans take each action at each parent set.
+
+    Given plans (N, N, D + 1), axes goal, start, step (`object_plans`) and the (start, goal) pairs
+    (N, N) that count; T's axes are state, goal, action.
+    """
     n = chains.shape[0]
     starts, goals = np.nonzero(pairs)
     steps = np.asarray(chains)[goals, starts]

@@ -48,8 +48,11 @@ RULED_OUT_WEIGHT = 0.05
 
 @dataclass(frozen=True, slots=True)
 class Candidates:
-    """What a hold may be: candidate postures (G, J) rad, their log prior weights (G,) and the
-    spread tau (rad) of a held posture around its template."""
+    """What a hold may be: candidate postures, their log prior weights and the spread tau.
+
+    Candidate postures (G, J) rad, their log prior weights (G,) and the spread tau (rad) of a held
+    posture around its template.
+    """
 
     templates: NDArray[np.float64]
     log_prior: NDArray[np.float64]
@@ -66,8 +69,10 @@ class HoldClassifier:
     def log_posterior(
         self, sums: NDArray[np.float64], frames: NDArray[np.int64]
     ) -> NDArray[np.float64]:
-        """Given H holds as angle sums (H, J) over their frames (H,), return log P(g | mean)
-        (H, G), normalised over the candidates."""
+        """log P(g | mean) (H, G), normalised over the candidates, of H holds given as angle sums.
+
+        The sums are (H, J) over their frames (H,).
+        """
         candidates = self.candidates
         means = sums / frames[:, None]
         variance = candidates.spread**2 + self.noise[None, :] ** 2 / frames[:, None]  # (H, J)
@@ -88,9 +93,11 @@ def log_prior(ruled_out: NDArray[np.bool_]) -> NDArray[np.float64]:
 
 @dataclass(frozen=True, slots=True)
 class Hold:
-    """Frames [start, stop) of the stream, held in one posture: its candidate `label`, the
-    posterior over the candidates (G,) and the number of frames averaged (holds pooled across a
-    gap do not count the gap)."""
+    """Frames [start, stop) of the stream held in one posture, with its label and posterior.
+
+    Its candidate `label`, the posterior over the candidates (G,) and the number of frames averaged
+    (holds pooled across a gap do not count the gap).
+    """
 
     start: int
     stop: int
@@ -101,8 +108,10 @@ class Hold:
 
 @dataclass(frozen=True, slots=True)
 class StreamHolds:
-    """A stream's holds in time order (open-hand rests left out, repeats pooled), its rests
-    and the per-joint noise (J,) estimated from it."""
+    """A stream's holds in time order, its rests and the per-joint noise (J,) estimated from it.
+
+    Open-hand rests are left out of the holds, and repeats pooled.
+    """
 
     holds: tuple[Hold, ...]
     rests: tuple[Hold, ...]
@@ -110,8 +119,10 @@ class StreamHolds:
 
 
 def _sums(cumulative: NDArray[np.float64], pieces: NDArray[np.int64]) -> NDArray[np.float64]:
-    """Angle sums (P, J) over frames [start, stop) of each piece (P, 2), given the stream's
-    running sums (F + 1, J)."""
+    """Angle sums (P, J) over frames [start, stop) of each piece (P, 2), from running sums.
+
+    The stream's running sums are (F + 1, J).
+    """
     return cumulative[pieces[:, 1]] - cumulative[pieces[:, 0]]
 
 
@@ -132,9 +143,11 @@ def _split_stretch(
     start: int, stop: int, classifier: HoldClassifier, groups: NDArray[np.int64],
     settings: SegmentationSettings,
 ) -> list[tuple[int, int]]:
-    """Cut frames [start, stop) around their most different piece, recursively, while that
-    difference is significant and the pieces it leaves classify into different groups; return
-    the pieces in order."""
+    """Cut frames [start, stop) recursively around their most different piece; the pieces in order.
+
+    The cut goes on while that difference is significant and the pieces it leaves classify into
+    different groups.
+    """
     threshold = change_threshold(angles.shape[1], settings.split_sigmas)
     pending, pieces = [(start, stop)], []
     while pending:
@@ -155,10 +168,13 @@ def held_pieces(
     times: NDArray[np.float64], angles: NDArray[np.float64], candidates: Candidates,
     settings: SegmentationSettings, *, groups: NDArray[np.int64] | None = None,
 ) -> tuple[NDArray[np.int64], HoldClassifier]:
-    """Given a stream (F,) s, (F, J) rad and candidates on the same joints, return its holds
-    as [start, stop) pieces (P, 2) in time order, not yet pooled, and the classifier with the
-    stream's noise. A still stretch is cut where it changes significantly into a candidate of
-    another group (`groups` (G,): by default each candidate is its own)."""
+    """A stream's holds as [start, stop) pieces (P, 2), not yet pooled, and the classifier.
+
+    Given a stream (F,) s, (F, J) rad and candidates on the same joints; the pieces are in time
+    order and the classifier carries the stream's noise. A still stretch is cut where it changes
+    significantly into a candidate of another group (`groups` (G,): by default each candidate is its
+    own).
+    """
     classifier = HoldClassifier(candidates, noise_scale(angles, settings.noise_floor))
     if groups is None:
         groups = np.arange(len(candidates.templates))
@@ -205,8 +221,11 @@ def recognise(
     times: NDArray[np.float64], angles: NDArray[np.float64], candidates: Candidates,
     rest_label: int | None, settings: SegmentationSettings,
 ) -> StreamHolds:
-    """Given a stream (F,) s, (F, J) rad, candidates on the same joints and the candidate that
-    is the open hand (None if none is), return its holds and rests."""
+    """A stream's holds and rests, given its candidates and the open hand's.
+
+    Given a stream (F,) s, (F, J) rad, candidates on the same joints and the candidate that is the
+    open hand (None if none is).
+    """
     pieces, classifier = held_pieces(times, angles, candidates, settings)
     sums = piece_sums(angles, pieces)
     labels = classifier.labels(sums, pieces[:, 1] - pieces[:, 0])

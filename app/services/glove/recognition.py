@@ -1,7 +1,10 @@
-"""Proposing a demonstration's grasp sequence from a data-glove stream, and per-subject glove
-calibration: app.model.glove.recognition on the stored postures (seed_data/hand/postures.toml, read
-through the viewer's loader) or on the subject's own, with the object's ruled-out grasps
-weighed down. Recognition stores nothing; a calibration replaces the subject's postures."""
+"""A demonstration's grasp sequence proposed from a data-glove stream, and glove calibration.
+
+Per-subject calibration as well: app.model.glove.recognition on the stored postures
+(seed_data/hand/postures.toml, read through the viewer's loader) or on the subject's own, with the
+object's ruled-out grasps weighed down. Recognition stores nothing; a calibration replaces the
+subject's postures.
+"""
 
 from __future__ import annotations
 
@@ -87,9 +90,12 @@ class AlternativePublic(BaseModel):
 
 
 class RecognisedSegmentPublic(BaseModel):
-    """A held grasp: when (s, stream clock), which grasp, its posterior probability
-    (confidence), the next most probable grasps, frames averaged, and whether the object
-    rules the grasp out (kept: the evidence outweighed the prior)."""
+    """A held grasp: when, which, how sure, the runners-up, and whether the object rules it out.
+
+    When (s, stream clock), which grasp, its posterior probability (confidence), the next most
+    probable grasps, frames averaged, and whether the object rules the grasp out (kept: the evidence
+    outweighed the prior).
+    """
 
     start_s: float
     end_s: float
@@ -116,8 +122,10 @@ class JointUsePublic(BaseModel):
 
 
 class RecognitionPublic(BaseModel):
-    """The proposed sequence (repeats collapsed), one segment per grasp of it, the open-hand
-    rests, and what the proposal rests on."""
+    """The proposed sequence (repeats collapsed), its segments, rests and what it rests on.
+
+    One segment per grasp of it, the open-hand rests, and what the proposal rests on.
+    """
 
     stream_id: str
     object: str | None
@@ -209,8 +217,10 @@ def _recognised(stream: JointStream) -> tuple[list[str], NDArray[np.float64]]:
 def _subject_measured(
     session: Session, subject: str, joints: Sequence[str]
 ) -> NDArray[np.float64] | None:
-    """(34, J) the subject's calibrated angles on `joints` (NaN where not measured, always on
-    the open hand), or None without a calibration."""
+    """(34, J) the subject's calibrated angles on `joints`, or None without a calibration.
+
+    NaN where not measured, always on the open hand.
+    """
     rows = session.scalars(select(SubjectPostureRow).where(SubjectPostureRow.subject == subject))
     measured = np.full((OPEN_HAND + 1, len(joints)), np.nan)
     found = False
@@ -279,8 +289,10 @@ def recognise_stream(
 
 
 def parse_grasps(text: str, location: tuple[str, ...]) -> list[int]:
-    """Grasp ids of a list such as '24,14,27' (a query or a CLI option; InvalidInput naming
-    `location`)."""
+    """Grasp ids of a list such as '24,14,27', from a query or a CLI option.
+
+    Bad input raises InvalidInput naming `location`.
+    """
     try:
         return [int(part) for part in text.split(",") if part.strip()]
     except ValueError:
@@ -306,8 +318,10 @@ def calibrate(
     *, session: Session, raw: RawStream, mapping: GloveMapping, subject: str,
     grasps: Sequence[int], identity: Identity | None = None, where: str = "body",
 ) -> SubjectCalibrationPublic:
-    """Store the subject's postures from a stream in which they held `grasps` in that order
-    (open-hand rests between them allowed), replacing any earlier calibration."""
+    """Store the subject's postures from a stream in which they held `grasps` in that order.
+
+    Open-hand rests between them are allowed; this replaces any earlier calibration.
+    """
     subject = clean_text(subject, "subject", limit=MAX_NAME_LENGTH, required=True)
     _check_grasps(grasps, where)
     stream = to_joints(raw, mapping)
