@@ -187,11 +187,13 @@ Admin = Annotated[Identity, Depends(require_admin)]
 
 
 class WriteTransaction:
-    """A write transaction not begun yet, for a token not checked yet: `run(work)` checks the
-    token and its role, then takes the writer lock, runs `work(session, identity)` and commits
-    before it returns, all in one hop to the thread pool (a token check of its own costs a
-    second hop, a quarter of a write's time). The token is checked before the writer
-    lock and BEGIN: a request with a bad one never queues for either."""
+    """A write transaction not begun yet, for a token not checked yet, run in one thread hop.
+
+    `run(work)` checks the token and its role, then takes the writer lock, runs `work(session,
+    identity)` and commits before it returns, all in one hop to the thread pool (a token check of
+    its own costs a second hop, a quarter of a write's time). The token is checked before the writer
+    lock and BEGIN: a request with a bad one never queues for either.
+    """
 
     def __init__(self, database_url: str, authorization: str, roles: tuple[str, ...]) -> None:
         self._database_url = database_url

@@ -134,11 +134,13 @@ class PathMethods:
 
 
 class AllowedMethods:
-    """Answer 405 with an Allow header listing the schema's methods of the path to any other
-    method (OPTIONS, HEAD, PATCH... and a DELETE of a read-only path), before routing: routing
-    alone would pass `DELETE /demonstrations/export.csv` on to `/demonstrations/{id}` (a 422 for
-    the id) and an unknown method to the pages (a 404 or their own Allow). `paths` are in the
-    order the schema's paths match (concrete ones before templated ones, as in OpenAPI)."""
+    """Answer 405, with an Allow header of the path's methods, to any method the schema lacks.
+
+    OPTIONS, HEAD, PATCH... and a DELETE of a read-only path are answered before routing: routing
+    alone would pass `DELETE /demonstrations/export.csv` on to `/demonstrations/{id}` (a 422 for the
+    id) and an unknown method to the pages (a 404 or their own Allow). `paths` are in the order the
+    schema's paths match (concrete ones before templated ones, as in OpenAPI).
+    """
 
     def __init__(self, app: ASGIApp, *, paths: Sequence[PathMethods]) -> None:
         self.app = app

@@ -51,8 +51,10 @@ CATALOG_KEY = "x-inhand-catalog"
 
 
 def catalog_field(kind: Literal["grasp", "object"]) -> dict[str, str]:
-    """json_schema_extra of a field holding a grasp or object id (app/api/contract.py lists the
-    catalog's ids there when the schema is served)."""
+    """json_schema_extra of a field holding a grasp or object id.
+
+    app/api/contract.py lists the catalog's ids there when the schema is served.
+    """
     return {CATALOG_KEY: kind}
 
 
@@ -127,8 +129,10 @@ class SamplesPublic(BaseModel):
 
 
 class DemonstrationCreate(_Strict):
-    """A demonstration: after consecutive repeats collapse, 2 to D + 1 grasps, start != goal,
-    the goal reached only at the end (422 otherwise)."""
+    """A demonstration: 2 to D + 1 grasps, start != goal, the goal reached only at the end.
+
+    Counted after consecutive repeats collapse; 422 otherwise.
+    """
 
     object: ObjectId = Field(examples=["ball"])
     sequence: list[GraspId] = Field(min_length=2, max_length=MAX_SEQUENCE_LENGTH,

@@ -97,9 +97,11 @@ def store_demonstrations(
     session: Session, writes: Sequence[DemonstrationWrite], *, created_at: datetime,
     token_id: int | None, action: str,
 ) -> list[int]:
-    """Store demonstrations in the session's transaction (not committed), after its
-    `bump_revision`, all created at `created_at` by token `token_id`; return their ids in the
-    order given."""
+    """Store demonstrations in the session's transaction (not committed); their ids, in order.
+
+    After its `bump_revision`, all created at `created_at` by token `token_id`; the ids are in the
+    order given.
+    """
     if not writes or any(not w.counts or any(n <= 0 for n in w.counts.values())
                          for w in writes):
         raise ValueError("each demonstration adds at least one count, each n > 0")
@@ -145,8 +147,10 @@ def _store_on_sqlite(
     counts: Mapping[tuple[str, int, int, int], int], stamp: object, token_id: int | None,
     action: str,
 ) -> list[int]:
-    """One INSERT per log row (executemany would not report the ids), then one executemany
-    per table; the demonstrations' ids."""
+    """One INSERT per log row, then one executemany per table; the demonstrations' ids.
+
+    executemany would not report the log rows' ids.
+    """
     ids = []
     for w in writes:
         cursor.execute(_INSERT_DEMONSTRATION, (
@@ -161,8 +165,10 @@ def _store_on_sqlite(
 
 @lru_cache(maxsize=4)
 def _datetime_binder(dialect: Dialect) -> Callable[[datetime], object]:
-    """A datetime as the dialect stores the log's timestamps (`types.UtcDateTime`: UTC; on
-    SQLite the text SQLAlchemy writes there, so both paths store the same)."""
+    """A datetime as the dialect stores the log's timestamps, so that both paths store the same.
+
+    `types.UtcDateTime`: UTC; on SQLite the text SQLAlchemy writes there.
+    """
     column_type = DemonstrationRow.__table__.c.created_at.type
     processor = column_type.dialect_impl(dialect).bind_processor(dialect)
     return processor if processor is not None else (lambda moment: moment)

@@ -1,7 +1,8 @@
-"""One DB-API connection per purpose held outside the pool and outside any transaction, for the
-one-statement reads every request makes (the revision check, the token lookup): a pooled
-connection costs a checkout with its pre-ping, and on PostgreSQL a BEGIN and a ROLLBACK, each a
-round trip, around a statement that is consistent by itself.
+"""One DB-API connection per purpose, held outside the pool, for a request's one-statement reads.
+
+The revision check and the token lookup run outside any transaction: a pooled connection costs a
+checkout with its pre-ping, and on PostgreSQL a BEGIN and a ROLLBACK, each a round trip, around a
+statement that is consistent by itself.
 
 A connection the server dropped (a restart, a network cut) is replaced once, at once.
 """
@@ -64,8 +65,10 @@ class HeldConnection:
             cursor.close()
 
     def _open(self) -> tuple[Any, Any]:
-        """A DB-API connection of the engine's (its connect-time settings applied), taken out
-        of the pool for good and outside any transaction; with its pool wrapper."""
+        """A DB-API connection of the engine's, out of the pool for good; with its pool wrapper.
+
+        Its connect-time settings are applied, and it stands outside any transaction.
+        """
         held = self._engine.raw_connection()
         held.detach()
         connection = held.dbapi_connection
@@ -82,8 +85,11 @@ class HeldConnection:
 
 
 def _close_quietly(connection: Any, error: type[Exception]) -> None:
-    """Close a DB-API connection that may be gone already (a held one dropped or collected: a
-    connection left open is a ResourceWarning, and a server-side session)."""
+    """Close a DB-API connection that may be gone already.
+
+    A held one may be dropped or collected: a connection left open is a ResourceWarning, and a
+    server-side session.
+    """
     try:
         connection.close()
     except error:

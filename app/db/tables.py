@@ -1,5 +1,7 @@
-"""SQLAlchemy tables of a lab: taxonomy seed, hyperparameters, demonstrations and counts,
-the robot's executions."""
+"""SQLAlchemy tables of a lab: taxonomy seed, hyperparameters, demonstrations, counts, robot.
+
+The robot's tables hold its executions.
+"""
 
 from __future__ import annotations
 
@@ -93,8 +95,10 @@ class ObjectPartRow(Base):
 
 
 class PartAdjacencyRow(Base):
-    """Two parts of an object the hand slides between without letting go (the bottle's body
-    and neck), stored both ways."""
+    """Two parts of an object the hand slides between without letting go, stored both ways.
+
+    Such as the bottle's body and neck.
+    """
 
     __tablename__ = "part_adjacency"
 
@@ -104,8 +108,10 @@ class PartAdjacencyRow(Base):
 
 
 class TransitionClassRow(Base):
-    """The class of a direct transition as the rules derive it, and the listed grasps the hand
-    passes through on it (transition_classes.csv)."""
+    """The class of a direct transition as the rules derive it, and the grasps it passes through.
+
+    The listed grasps the hand passes through on it (transition_classes.csv).
+    """
 
     __tablename__ = "transition_classes"
 
@@ -140,8 +146,10 @@ class TransitionOverrideRow(Base):
 
 
 class TransitionOverrideEventRow(Base):
-    """One change of an expert override (set, or undone back to the rule), with its reason and
-    token: the audit of the expert's page, kept when the override itself is undone."""
+    """One change of an expert override (set, or undone back to the rule), with reason and token.
+
+    The audit of the expert's page, kept when the override itself is undone.
+    """
 
     __tablename__ = "transition_override_events"
 

@@ -241,9 +241,11 @@ def _insert(connection: Connection, table: Table | None, batch: list[dict[str, A
 
 
 def load(database_url: str, lines: Iterable[str]) -> TransferResult:
-    """Migrate the database at `database_url` to head and fill it from a dump, all in one
-    transaction; refuse a database that holds any row. A process that caches the lab's model
-    must drop it after (`LabCache.clear`)."""
+    """Migrate the database at `database_url` to head and fill it from a dump, in one transaction.
+
+    It refuses a database that holds any row. A process that caches the lab's model must drop it
+    after (`LabCache.clear`).
+    """
     upgrade(database_url)
     head = _head(database_url)
     tables = {t.name: t for t in Base.metadata.sorted_tables}

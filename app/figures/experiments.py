@@ -1,5 +1,8 @@
-"""The experiments' figures: learning curves of `inhand experiment simulate`, the ball experiment's
-entropy changes (paper Fig. 8) and changed plans (Fig. 9) drawn from its JSON document."""
+"""The experiments' figures: learning curves, and the ball experiment's Figs. 8 and 9.
+
+Learning curves of `inhand experiment simulate`, the ball experiment's entropy changes (paper Fig.
+8) and changed plans (Fig. 9) drawn from its JSON document.
+"""
 
 from __future__ import annotations
 
@@ -37,8 +40,11 @@ def draw_learning_curves(curves: LearningCurves, title: str, path: Path) -> None
 
 
 def draw_entropy_changes(document: dict[str, Any], path: Path) -> None:
-    """Fig. 8: H' before (blue) and after (yellow) learning and the difference (red) for every
-    modified parent set of a ball-experiment document, and the histogram of the differences."""
+    """Fig. 8: H' before and after learning, and their difference, for every modified parent set.
+
+    Before (blue), after (yellow) and the difference (red) for every modified parent set of a ball-
+    experiment document, and the histogram of the differences.
+    """
     modified = sorted((c for c in document["parent_sets"] if c["observations"] > 0),
                       key=lambda c: (-c["normalized_before"], c["start"], c["goal"]))
     x = np.arange(len(modified))

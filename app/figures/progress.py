@@ -44,8 +44,11 @@ def draw_entropy_report(report: EntropyReportPublic, path: Path) -> None:
 
 
 def draw_transition_graph(graph: TransitionGraphPublic, path: Path) -> None:
-    """Fig. 6: the Grasp Transition Graph, its nodes coloured by group (A: the hubs), solid
-    edges where either direction is easy, dashed where both are complex."""
+    """Fig. 6: the Grasp Transition Graph, nodes coloured by group, edges styled by class.
+
+    Nodes coloured by group (A: the hubs), solid edges where either direction is easy, dashed where
+    both are complex.
+    """
     figure = Figure(figsize=(8, 8), layout="constrained")
     axes = figure.add_subplot()
     where = {n.id: (n.x, 1 - n.y) for n in graph.nodes}

@@ -23,8 +23,11 @@ from app.model.policy import DEFAULT_PRIOR_STRENGTH, Policy, posterior_policy
 
 @dataclass(frozen=True, slots=True)
 class SubjectAgreement:
-    """Per parent set (...): JSD of the subjects' posteriors (nats; 0 unless `compared`), how
-    many subjects demonstrated it and how many observations they made there in all."""
+    """Per parent set (...): the JSD of the subjects' posteriors and how much they demonstrated.
+
+    JSD in nats (0 unless `compared`), how many subjects demonstrated it and how many observations
+    they made there in all.
+    """
 
     divergence: NDArray[np.float64]
     subjects: NDArray[np.int64]
@@ -41,8 +44,10 @@ def subject_agreement(
     subject_counts: NDArray[np.integer],
     prior_strength: float | NDArray[np.floating] = DEFAULT_PRIOR_STRENGTH,
 ) -> SubjectAgreement:
-    """Given the prior q0 (..., N) and each subject's counts (S, ..., N) (leading axis: subject),
-    return the weighted JSD of the per-subject posteriors for every parent set (...)."""
+    """The weighted JSD of the per-subject posteriors for every parent set (...).
+
+    Given the prior q0 (..., N) and each subject's counts (S, ..., N) (leading axis: subject).
+    """
     counts = np.asarray(subject_counts)
     if counts.shape[1:] != prior.q.shape:
         raise ValueError(

@@ -148,11 +148,13 @@ def ordered_chains(
     weights: NDArray[np.floating], success: NDArray[np.floating], start: int, goal: int,
     horizon: int, order: str,
 ) -> list[tuple[int, ...]]:
-    """Every chain with W > 0 and P > 0 at each step (no plan takes a move that fails) in the
-    order a plan lists them: "policy", the generated chain then by choice score; "success", by
-    the product of P; "likelihood", by the product of W. Chains whose number is within a
-    relative 1e-9 of the best of their run are tied: for "policy" surer first, then likelier,
-    then shorter; otherwise shorter, then by the other product; last lexicographically."""
+    """Every chain with W > 0 and P > 0 at each step, in the order a plan lists them.
+
+    No plan takes a move that fails. "policy": the generated chain, then by choice score; "success":
+    by the product of P; "likelihood": by the product of W. Chains whose number is within a relative
+    1e-9 of the best of their run are tied: for "policy" surer first, then likelier, then shorter;
+    otherwise shorter, then by the other product; last lexicographically.
+    """
     if start == goal:
         return [(start,)]
     weights = np.where(np.asarray(success) > 0, weights, 0.0)

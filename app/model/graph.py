@@ -38,8 +38,10 @@ class GraspGroups:
 
 @dataclass(frozen=True)
 class GraphEdge:
-    """An edge of the Grasp Transition Graph between grasp ids first < second, with the class
-    of first -> second (forward) and of second -> first (backward)."""
+    """An edge of the Grasp Transition Graph between grasp ids first < second, with both classes.
+
+    The class of first -> second (forward) and of second -> first (backward).
+    """
 
     first: int
     second: int

@@ -43,9 +43,11 @@ router = APIRouter(tags=["glove"], route_class=StrictJsonRoute)
 
 
 class TextConvertor(Convertor[str]):
-    """A path segment of free text, "/" and line breaks included (subject names are free text;
-    Starlette's str stops at "/" and its path at a line break), so that such a subject is
-    routed here and its name checked by the parameter's own rules."""
+    """A path segment of free text, "/" and line breaks included, checked by its parameter's rules.
+
+    Subject names are free text; Starlette's str stops at "/" and its path at a line break, so this
+    routes such a subject here and its name is checked by the parameter's own rules.
+    """
 
     regex = "(?s:.+)"
 
@@ -89,9 +91,11 @@ Body = TypeVar("Body", bound=GloveStreamCreate)
 
 
 def stream_request_body(model: type[BaseModel], csv_query: str) -> dict[str, Any]:
-    """OpenAPI of an operation that reads a stream as JSON (`model`) or as CSV, whose other
-    fields then come from the query (`csv_query` says which): the routes read the body
-    themselves, so FastAPI cannot describe it."""
+    """OpenAPI of an operation that reads a stream as JSON (`model`) or as CSV with query fields.
+
+    As CSV, its other fields come from the query (`csv_query` says which): the routes read the body
+    themselves, so FastAPI cannot describe it.
+    """
     return {"requestBody": {"required": True, "content": {
         "application/json": {"schema": body_component(model)},
         "text/csv": {"schema": {"type": "string", "description":
@@ -167,10 +171,12 @@ def calibrate_subject(
     grasps: Annotated[str | None, Query(max_length=400, description="CSV only: the grasps "
                                         "held, in order, e.g. 24,14,27")] = None,
 ) -> SubjectCalibrationPublic:
-    """Store the subject's own postures from a stream in which they held the named grasps in
-    order (open-hand rests between them allowed), replacing any earlier calibration. Beyond
-    the schema, 422 unless the stream is as POST /recognitions takes it and holds as many
-    postures as grasps are named."""
+    """Store the subject's own postures from a stream in which they held the named grasps in order.
+
+    Open-hand rests between them are allowed; this replaces any earlier calibration. Beyond the
+    schema, 422 unless the stream is as POST /recognitions takes it and holds as many postures as
+    grasps are named.
+    """
     raw, fields = _parse(upload, CalibrationCreate)
     if fields is not None and grasps is not None:
         raise InvalidInput("grasps is given in both the body and the query; give it once",

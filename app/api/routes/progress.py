@@ -43,9 +43,12 @@ def object_progress(
         "window",
     )] = DEFAULT_MOST_CHANGED,
 ) -> list[ObjectProgressPublic]:
-    """Per object: demonstrations so far, the lab strategy's best next query and next batch (the
-    Record queue's) with the plans they are expected to change, the plans the last `window`
-    recordings changed and a recommended stop, and a summary of the subjects' agreement."""
+    """Per object: demonstrations so far, the best next queries, changed plans and a stop advice.
+
+    The lab strategy's best next query and next batch (the Record queue's) with the plans they are
+    expected to change, the plans the last `window` recordings changed and a recommended stop, and a
+    summary of the subjects' agreement.
+    """
     return progress.progress(session, snapshot, object_id=object, batch=batch,
                              threshold=threshold, default_threshold=settings.stop_threshold,
                              window=window, most_changed=most_changed)

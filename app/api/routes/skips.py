@@ -1,5 +1,8 @@
-"""Skipped queries: record why (an operator's write), list and export them (they name
-subjects: a token), and the queries several subjects could not do (open like Progress)."""
+"""Skipped queries: record why, list and export them, and those several subjects could not do.
+
+Recording is an operator's write; listing and export name subjects, so they need a token; the
+queries several subjects could not do are open like Progress.
+"""
 
 from __future__ import annotations
 
@@ -58,8 +61,7 @@ def list_skips(
     offset: Offset = 0, limit: PageSize = 50, created_from: CreatedFrom = None,
     created_before: CreatedBefore = None,
 ) -> SkipPage:
-    """Skipped queries, newest first, filtered by object, subject (its start, any case) and
-    reason."""
+    """Skipped queries, newest first, by object, subject (its start, any case) and reason."""
     return skips.list_page(session, object_id=object, subject_prefix=subject_prefix,
                            reason=reason, offset=offset, limit=limit,
                            created_from=created_from, created_before=created_before)

@@ -77,8 +77,10 @@ def _block_entropies(q: NDArray[np.floating]) -> Entropies:
 
 
 def rank_parent_sets(policy: Policy, object_index: int | None = None) -> RankedParentSets:
-    """Return the decided parent sets (optionally of one object) ordered by H' descending,
-    ties broken by H descending, then object, state and goal ascending (deterministic)."""
+    """The decided parent sets (optionally of one object), by H' descending; deterministic ties.
+
+    Ties are broken by H descending, then object, state and goal ascending.
+    """
     if object_index is None:
         values, decided, first = entropies(policy.q), policy.decided, 0
     else:  # only that object's entropies are needed

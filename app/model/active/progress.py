@@ -26,8 +26,11 @@ _NICE_STEPS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.25, 0.5, 1.0)
 
 @dataclass(frozen=True, slots=True)
 class EntropyHistograms:
-    """Counts of parent sets per bin of H' (edges (B + 1,) on [0, 1]) before and after
-    learning, and of Delta over the changed parent sets (symmetric difference_edges)."""
+    """Counts of parent sets per bin of H' before and after learning, and of Delta.
+
+    H' bins have edges (B + 1,) on [0, 1]; Delta is over the changed parent sets (symmetric
+    difference_edges).
+    """
 
     edges: NDArray[np.float64]
     initial: NDArray[np.int64]
@@ -47,9 +50,10 @@ def _nice_limit(value: float) -> float:
 def entropy_histograms(
     initial: NDArray[np.floating], learned: NDArray[np.floating], bins: int = 10
 ) -> EntropyHistograms:
-    """Given H' (K,) of K parent sets under the initial and the learned policy, return the
-    histograms of Fig. 8 with `bins` bins each (Delta's range is the nearest nice bound of
-    max |Delta|, so small changes stay visible)."""
+    """The histograms of Fig. 8, `bins` bins each, from H' (K,) under the initial and learned q.
+
+    Delta's range is the nearest nice bound of max |Delta|, so small changes stay visible.
+    """
     if bins < 1:
         raise ValueError("bins must be >= 1")
     initial = np.asarray(initial, dtype=np.float64)
@@ -88,10 +92,11 @@ def changed_best_plans(
     success: NDArray[np.floating], horizon: int,
     learned_success: NDArray[np.floating] | None = None,
 ) -> list[ChangedPlan]:
-    """Given one object's policies q (N, N, N) (axes state, goal, action) and P (N, N) (or P
-    before and `learned_success` after, as an expert override changes it), return the
-    (start, goal) pairs whose generated sequence (II-D, `planning.generated_chains`) changed,
-    by goal then start.
+    """The (start, goal) pairs of one object whose generated sequence changed, by goal then start.
+
+    Given one object's policies q (N, N, N) (axes state, goal, action) and P (N, N) (or P before and
+    `learned_success` after, as an expert override changes it); the sequence as II-D generates it
+    (`planning.generated_chains`).
 
     With one P, only goals whose policy slice changed can change a plan: eq. 17 leaves every
     parent set without counts at its prior. Ties between equally probable moves are broken by
@@ -138,9 +143,11 @@ class ChangedParentSets:
 def changed_parent_sets(
     before_q: NDArray[np.floating], after_q: NDArray[np.floating],
 ) -> ChangedParentSets:
-    """Given one object's q (N, N, N) (axes state, goal, action) before and after a change of
-    the model, return the parent sets whose q moved by more than UNCHANGED_TOLERANCE, largest
-    change first (eq. 15: the policy the change gives)."""
+    """The parent sets whose q moved by more than UNCHANGED_TOLERANCE, largest change first.
+
+    Given one object's q (N, N, N) (axes state, goal, action) before and after a change of the model
+    (eq. 15: the policy the change gives).
+    """
     shift = np.abs(np.asarray(after_q, dtype=np.float64) - before_q).max(axis=2)
     state, goal = np.nonzero(shift > UNCHANGED_TOLERANCE)
     order = np.lexsort((state, goal, -shift[state, goal]))
@@ -155,8 +162,10 @@ def changed_parent_sets(
 
 
 def ranked_by_shift(plans: list[ChangedPlan]) -> list[ChangedPlan]:
-    """Given changed plans, return them with the largest change of best policy probability
-    first (a plan that appeared or vanished counts as the full probability)."""
+    """Changed plans, the largest change of best policy probability first.
+
+    A plan that appeared or vanished counts as the full probability.
+    """
     def shift(plan: ChangedPlan) -> float:
         before = plan.initial.policy_probability if plan.initial else 0.0
         after = plan.learned.policy_probability if plan.learned else 0.0

@@ -65,10 +65,12 @@ def leading_probabilities(
     alpha: NDArray[np.floating], moves: NDArray[np.integer], draws: int = AGREEMENT_DRAWS,
     seed: int = 0,
 ) -> NDArray[np.float64]:
-    """Given Dirichlet parameters alpha (K, N) of K parent sets and a move (K,) of each, return
-    P(theta[move] is the largest of theta ~ Dir(alpha)) (K,) from `draws` draws (seeded: the
-    same alpha, the same answer). theta's order is that of independent Gamma(alpha_k) variates,
-    so those are drawn; 0 where alpha[move] = 0."""
+    """P(theta[move] is the largest of theta ~ Dir(alpha)) (K,), estimated from `draws` draws.
+
+    Given Dirichlet parameters alpha (K, N) of K parent sets and a move (K,) of each; seeded: the
+    same alpha, the same answer. theta's order is that of independent Gamma(alpha_k) variates, so
+    those are drawn; 0 where alpha[move] = 0.
+    """
     alpha = np.asarray(alpha, dtype=np.float64)
     moves = np.asarray(moves, dtype=np.int64)
     rng = np.random.default_rng(seed)
@@ -86,9 +88,11 @@ def leading_probabilities(
 def posterior_plan_agreement(
     belief: ObjectBelief, chains: NDArray[np.integer], draws: int = AGREEMENT_DRAWS,
 ) -> float:
-    """Given one object's belief (`strategies.object_belief`) and its plans (N, N, D + 1), axes
-    goal, start, step (`scores.object_plans`), return the expected plan agreement A (module
-    docstring); 1 when no pair is decided."""
+    """The expected plan agreement A (module docstring) of one object; 1 when no pair is decided.
+
+    Given its belief (`strategies.object_belief`) and its plans (N, N, D + 1), axes goal, start,
+    step (`scores.object_plans`).
+    """
     starts, goals = np.nonzero(belief.decided)
     if not starts.size:
         return 1.0
@@ -115,9 +119,11 @@ def object_plan_agreement(model: LabModel, object_index: int) -> float:
 
 
 def changed_plans(model: LabModel, earlier: LabModel, object_index: int) -> tuple[int, int]:
-    """How many of the object's decided (start, goal) pairs have a generated plan (the policy
-    order, `scores.object_plans`) that differs between `earlier` and `model`, and how many
-    pairs there are."""
+    """How many of an object's decided pairs have a generated plan that changed, out of how many.
+
+    The generated plan is the policy order's (`scores.object_plans`), compared between `earlier` and
+    `model`.
+    """
     starts, goals = np.nonzero(model.object_policy("learned", object_index).decided)
     now = object_plans(model, object_index)[goals, starts]
     before = object_plans(earlier, object_index)[goals, starts]
@@ -126,10 +132,13 @@ def changed_plans(model: LabModel, earlier: LabModel, object_index: int) -> tupl
 
 @dataclass(frozen=True, slots=True)
 class StoppingAdvice:
-    """For one object: the strategy's best next query and next batch, their expected plan
-    changes, the most any query offers; the expected plan agreement; the plans changed over
-    the last `window` recordings out of the decided pairs (changed None: fewer recordings) and
-    whether to stop (changed / pairs below `most_changed`, or nothing is left to ask)."""
+    """For one object: the best next queries, the plans they may change, and whether to stop.
+
+    The strategy's best next query and next batch, their expected plan changes, the most any query
+    offers; the expected plan agreement; the plans changed over the last `window` recordings out of
+    the decided pairs (changed None: fewer recordings) and whether to stop (changed / pairs below
+    `most_changed`, or nothing is left to ask).
+    """
 
     object_index: int
     strategy: str
@@ -158,10 +167,12 @@ def stopping_advice(
     window: int = DEFAULT_STOP_WINDOW,
     most_changed: float = DEFAULT_MOST_CHANGED,
 ) -> StoppingAdvice:
-    """Return the best next query and batch of one object by the lab's strategy
-    (`queue_strategy`), the expected plan changes they and the best query bring, the expected
-    plan agreement, and the stopping rule's plans changed since `earlier` (the model without
-    the object's last `window` demonstrations; None: it has fewer)."""
+    """One object's best next query and batch by the lab's strategy, and the stopping measures.
+
+    By `queue_strategy`: the expected plan changes they and the best query bring, the expected plan
+    agreement, and the stopping rule's plans changed since `earlier` (the model without the object's
+    last `window` demonstrations; None: it has fewer).
+    """
     if threshold < 0 or not 0 <= most_changed <= 1:
         raise ValueError("stop threshold must be >= 0 and most_changed within [0, 1]")
     chosen = [(s, g) for _, s, g in queue_strategy(strategy_name, batch).select(

@@ -86,8 +86,10 @@ def plan_success(
     plan_p: NDArray[np.floating], true_p: NDArray[np.floating], horizon: int,
     starts: NDArray[np.integer], goals: NDArray[np.integer],
 ) -> NDArray[np.float64]:
-    """The success under p_true (P,) of the best chain by plan_p (N, N) within D of each pair
-    (`inference.best_chains`); 0 where plan_p has no chain."""
+    """The success under p_true (P,) of each pair's best chain by plan_p (N, N) within D.
+
+    The chains are `inference.best_chains`; 0 where plan_p has no chain.
+    """
     chains = best_chains(np.asarray(plan_p, dtype=np.float64)[None], horizon)
     here = np.asarray(starts, dtype=np.int64).copy()
     goals = np.asarray(goals, dtype=np.int64)
@@ -144,8 +146,10 @@ _PRIOR = SuccessPrior()
 
 @dataclass(frozen=True, slots=True)
 class InferenceCurves:
-    """Scores (seeds, checkpoints) of each `InferenceScores` field after `recordings`
-    (checkpoints,) recordings of one object."""
+    """Scores (seeds, checkpoints) of each `InferenceScores` field after `recordings` recordings.
+
+    `recordings` is (checkpoints,), of one object.
+    """
 
     object_index: int
     recordings: NDArray[np.int64]
@@ -165,8 +169,11 @@ def run_inference_validation(
     prior: SuccessPrior = _PRIOR,
     progress: Callable[[int, int], None] | None = None,
 ) -> InferenceCurves:
-    """For `seeds` hidden p_true of one object, record up to max(recordings) answers and infer p
-    from the first n of them for every n in `recordings`; return the scores."""
+    """Scores of inferring p from the first n recorded answers, for `seeds` hidden p_true.
+
+    For each seed's p_true of one object, record up to max(recordings) answers and infer p from the
+    first n of them for every n in `recordings`.
+    """
     checkpoints = np.unique(np.asarray(recordings, dtype=np.int64))
     if checkpoints.size == 0 or checkpoints[0] < 0 or seeds < 1 or subjects < 1:
         raise ValueError("recordings must be >= 0, seeds and subjects >= 1")

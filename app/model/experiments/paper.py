@@ -120,8 +120,10 @@ def paper_ball_experiment(
     subjects: int = PAPER_SUBJECTS,
     population: PopulationSettings = PAPER_POPULATION,
 ) -> PaperBallResult:
-    """Run the paper's experiment on one object of a model without demonstrations (IV; the
-    paper's model has h_i = 30 everywhere)."""
+    """Run the paper's experiment (IV) on one object of a model without demonstrations.
+
+    The paper's model has h_i = 30 everywhere.
+    """
     if any(m == object_index for m, _ in model.observed):
         raise ValueError("the experiment starts from the initial policy: the object has counts")
     lab = object_model(model, object_index)
@@ -148,8 +150,7 @@ def paper_ball_experiment(
 def _entropy_changes(
     lab: LabModel, learned: LabModel, queried: set[tuple[int, int]]
 ) -> tuple[EntropyChange, ...]:
-    """Return an EntropyChange for every decided parent set of a one-object lab, by state and
-    goal."""
+    """An EntropyChange for every decided parent set of a one-object lab, by state and goal."""
     before = entropies(lab.object_policy("initial", 0).q)
     after_policy = learned.object_policy("learned", 0)
     after = entropies(after_policy.q)

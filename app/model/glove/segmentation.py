@@ -78,8 +78,10 @@ def motion_window(
 
 
 def noise_scale(angles: NDArray[np.float64], floor: float) -> NDArray[np.float64]:
-    """Given angles (F, J), return each joint's noise sigma (J,): 1.4826 median|second
-    difference| / sqrt(6), at least `floor` (and `floor` for fewer than 3 frames)."""
+    """Each joint's noise sigma (J,) from angles (F, J): 1.4826 median|second difference| / sqrt(6).
+
+    At least `floor` (and `floor` for fewer than 3 frames).
+    """
     if angles.shape[0] < 3:
         return np.full(angles.shape[1], floor)
     second = angles[2:] - 2.0 * angles[1:-1] + angles[:-2]
@@ -95,8 +97,10 @@ def _mean_difference_z(
     sums_a: NDArray[np.float64], n_a: NDArray[np.int64],
     sums_b: NDArray[np.float64], n_b: NDArray[np.int64], noise: NDArray[np.float64],
 ) -> NDArray[np.float64]:
-    """z of the difference of two window means given their sums (K, J) and sizes (K,); 0 where
-    a window is empty."""
+    """z of the difference of two window means given their sums (K, J) and sizes (K,).
+
+    0 where a window is empty.
+    """
     filled = (n_a > 0) & (n_b > 0)
     safe_a, safe_b = np.maximum(n_a, 1)[:, None], np.maximum(n_b, 1)[:, None]
     difference = (sums_a / safe_a - sums_b / safe_b) / noise
@@ -108,8 +112,10 @@ def motion_statistic(
     times: NDArray[np.float64], angles: NDArray[np.float64], noise: NDArray[np.float64],
     window_s: float,
 ) -> NDArray[np.float64]:
-    """Given a stream (F,), (F, J) and noise (J,), return z (F,) comparing the frames in
-    (t - window, t] with those in (t, t + window]; 0 where the second window is empty."""
+    """z (F,) comparing the frames in (t - window, t] with those in (t, t + window].
+
+    Given a stream (F,), (F, J) and noise (J,); 0 where the second window is empty.
+    """
     cumulative = cumulative_sums(angles)
     frame = np.arange(len(times))
     before_start = np.searchsorted(times, times - window_s, side="right")
@@ -128,10 +134,12 @@ def _runs(mask: NDArray[np.bool_]) -> NDArray[np.int64]:
 def still_stretches(
     times: NDArray[np.float64], moving: NDArray[np.bool_], margin_s: float, min_hold_s: float
 ) -> NDArray[np.int64]:
-    """Given frame times (F,) and which frames move (F,), return (R, 2) [start, stop) of the
-    stretches that hold still for at least min_hold_s (first to last frame), after each moving
-    stretch is narrowed by margin_s at both ends (the motion test flags frames up to a window
-    before a movement starts and after it ends; a stretch narrower than 2 margins vanishes)."""
+    """(R, 2) [start, stop) of the stretches that hold still for at least min_hold_s.
+
+    Given frame times (F,) and which frames move (F,); held from first to last frame, after each
+    moving stretch is narrowed by margin_s at both ends (the motion test flags frames up to a window
+    before a movement starts and after it ends; a stretch narrower than 2 margins vanishes).
+    """
     movements = _runs(moving)
     starts = np.searchsorted(times, times[movements[:, 0]] + margin_s, side="left")
     stops = np.searchsorted(times, times[movements[:, 1] - 1] - margin_s, side="right")
@@ -158,8 +166,9 @@ def best_segment(
     times: NDArray[np.float64], angles: NDArray[np.float64], noise: NDArray[np.float64],
     min_hold_s: float, most_boundaries: int,
 ) -> tuple[int, int, float]:
-    """Given a still stretch (n,), (n, J) and noise (J,), return the frames [i, j) whose mean
-    differs most (largest z) from the mean of the rest, and that z; (0, 0, 0.0) if none fits.
+    """The frames [i, j) of a still stretch whose mean differs most from the rest's, and that z.
+
+    Given the stretch (n,), (n, J) and noise (J,); (0, 0, 0.0) if none fits.
 
     This is circular binary segmentation (Olshen et al., Biostatistics 2004): i = 0 or j = n is
     a plain split, anything else a middle piece, so a short hold between two holds of one

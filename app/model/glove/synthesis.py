@@ -33,8 +33,10 @@ class StreamSpec:
 
 @dataclass(frozen=True, slots=True)
 class SyntheticStream:
-    """Frame times (F,) s, angles (F, J) rad, the held labels (K,) and each dwell's
-    [start, end] (K, 2) in seconds."""
+    """Frame times (F,) s, angles (F, J) rad, the held labels (K,) and each dwell's span.
+
+    Each dwell's [start, end] (K, 2) is in seconds.
+    """
 
     times: NDArray[np.float64]
     angles: NDArray[np.float64]
@@ -51,8 +53,10 @@ def synthetic_stream(
     templates: NDArray[np.float64], labels: NDArray[np.int64], offset: NDArray[np.float64],
     spec: StreamSpec, rng: np.random.Generator,
 ) -> SyntheticStream:
-    """Given postures (G, J), the labels to hold in order (K,) and the subject's offset (J,),
-    return a stream recorded as `spec` says (at least two frames)."""
+    """A stream recorded as `spec` says, holding the labels in order (at least two frames).
+
+    Given postures (G, J), the labels to hold in order (K,) and the subject's offset (J,).
+    """
     labels = np.asarray(labels, dtype=np.int64)
     dwell = rng.uniform(*spec.dwell_s, size=len(labels))
     moves = rng.uniform(*spec.transition_s, size=len(labels) - 1)
