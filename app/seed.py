@@ -76,9 +76,12 @@ class TransitionOverride:
 
 @dataclass(frozen=True)
 class SeedData:
-    """Grasps by id, objects in the paper's order, the direct classes derived by the rules, the
-    overrides, every object's classes and the object-independent class of every ordered pair
-    of grasp ids (an object held as one piece by every grasp, III-A.1)."""
+    """The seed's grasps, objects, derived and overridden classes, and every pair's general class.
+
+    Grasps by id, objects in the paper's order, the direct classes derived by the rules, the
+    overrides, every object's classes and the object-independent class of every ordered pair of
+    grasp ids (an object held as one piece by every grasp, III-A.1).
+    """
 
     grasps: tuple[Grasp, ...]
     objects: tuple[GraspObject, ...]
@@ -89,9 +92,11 @@ class SeedData:
 
 
 def _csv_rows(path: Path, columns: tuple[str, ...]) -> Iterator[tuple[int, dict[str, str]]]:
-    """Given a CSV file whose leading `#` lines are comments, yield (line number, row) after
-    checking the header is exactly `columns`. The rest is read as one CSV text, so a quoted
-    field may span lines; the line number is the row's first line."""
+    """Yield (line number, row) of a CSV file with leading `#` comments, its header checked.
+
+    The header must be exactly `columns`. The rest is read as one CSV text, so a quoted field may
+    span lines; the line number is the row's first line.
+    """
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as error:
@@ -167,8 +172,11 @@ Text = Field(min_length=1)
 
 
 class PartEntry(BaseModel):
-    """One [[objects.parts]] table: a part, the extents in mm a hand closes on, the grasps that
-    hold it and the parts the hand slides to from it."""
+    """One [[objects.parts]] table: a part, its extents, its grasps and its neighbouring parts.
+
+    The extents in mm a hand closes on, the grasps that hold it and the parts the hand slides to
+    from it.
+    """
 
     model_config = ConfigDict(extra="forbid", strict=True)
 
@@ -360,8 +368,10 @@ def transition_table(grasps: Sequence[Grasp], objects: Sequence[GraspObject]) ->
 
 
 def derive(directory: Path = SEED_DIR) -> Path:
-    """Rewrite transition_classes.csv in `directory` from the grasps.csv and objects.toml beside
-    it (III-A.1); return the file written."""
+    """Rewrite transition_classes.csv in `directory` by the rules (III-A.1); return that file.
+
+    From the grasps.csv and objects.toml beside it.
+    """
     path = directory / CLASSES_FILE
     grasps = read_grasps(directory / GRASPS_FILE)
     objects = read_objects(directory / OBJECTS_FILE, len(grasps))

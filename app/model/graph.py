@@ -58,8 +58,10 @@ def transition_adjacency(probabilities: NDArray[np.float64]) -> NDArray[np.bool_
 
 
 def _components(adjacency: NDArray[np.bool_], nodes: Iterable[int]) -> list[tuple[int, ...]]:
-    """Given adjacency (N, N) and node indices, return the connected components of the graph
-    they induce, each sorted, in order of their lowest index."""
+    """The connected components of the graph that adjacency (N, N) induces on the given nodes.
+
+    Each sorted, in order of their lowest index.
+    """
     remaining = set(nodes)
     components = []
     while remaining:
@@ -111,8 +113,10 @@ def is_clique(adjacency: NDArray[np.bool_], grasp_ids: Iterable[int]) -> bool:
 
 
 def graph_edges(classes: Mapping[tuple[int, int], TransitionClass]) -> tuple[GraphEdge, ...]:
-    """Given the class of ordered pairs of grasp ids (absent pairs count as impossible), return
-    the graph's edges, pairs with a possible transition either way, sorted, for a renderer."""
+    """The graph's edges: pairs with a possible transition either way, sorted, for a renderer.
+
+    Given the class of ordered pairs of grasp ids (absent pairs count as impossible).
+    """
     impossible = TransitionClass.IMPOSSIBLE
     pairs = sorted({(min(pair), max(pair)) for pair in classes if pair[0] != pair[1]})
     edges = []

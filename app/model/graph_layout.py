@@ -24,8 +24,7 @@ def _on_circle(radius: float, angle: float) -> tuple[float, float]:
 
 
 def group_layout(groups: GraspGroups) -> dict[int, tuple[float, float]]:
-    """Given the hubs and groups (grasp ids), return each grasp's position (x, y) in [0, 1]^2,
-    y pointing down as in SVG."""
+    """Each grasp's position (x, y) in [0, 1]^2 from hubs and groups, y pointing down as in SVG."""
     positions: dict[int, tuple[float, float]] = {}
     hubs = groups.hubs
     for k, grasp in enumerate(hubs):

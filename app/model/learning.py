@@ -70,8 +70,10 @@ def observations(sequence: Sequence[int], horizon: int) -> list[Observation]:
 def count_tensor(
     observed: Iterable[tuple[int, Observation]], n_objects: int, n_grasps: int
 ) -> NDArray[np.int64]:
-    """Given (object index, observation) pairs, return N (M, N, N, N), axes object, state, goal,
-    action: how many times each action was observed in each parent set."""
+    """N (M, N, N, N): how many times each action was observed in each parent set.
+
+    Given (object index, observation) pairs; N's axes are object, state, goal, action.
+    """
     counts = np.zeros((n_objects, n_grasps, n_grasps, n_grasps), dtype=np.int64)
     rows = [(m, o.state, o.goal, o.action) for m, o in observed]
     if rows:
@@ -93,8 +95,10 @@ def novel_observations(
 def novel_moves(
     success: NDArray[np.floating], object_index: int, sequence: Sequence[int]
 ) -> list[tuple[int, int]]:
-    """Given a recorded sequence of grasp indices, return its moves (holds collapsed) that the
-    model gives p = 0 for the object, whatever the horizon it was recorded under: the novel
-    transitions it shows."""
+    """The novel transitions a recorded sequence shows: its moves the model gives p = 0.
+
+    Given a sequence of grasp indices: its moves (holds collapsed) that the model gives p = 0 for
+    the object, whatever the horizon it was recorded under.
+    """
     grasps = collapse_holds(sequence)
     return [(a, b) for a, b in zip(grasps, grasps[1:]) if success[object_index, a, b] <= 0.0]

@@ -77,8 +77,9 @@ def max_product(left: NDArray[np.floating], right: NDArray[np.floating]) -> NDAr
 def action_values(
     success: NDArray[np.floating], horizon: int = DEFAULT_HORIZON
 ) -> NDArray[np.float64]:
-    """Given P, return Q[m, i, f, j] = p_ijm * V_{D-1}[m, j, f] for j != i, 0 for j == i
-    (II-D, the optimal action-state value of moving from grasp i to j with goal f).
+    """Q[m, i, f, j] = p_ijm * V_{D-1}[m, j, f] for j != i, 0 for j == i (II-D).
+
+    The optimal action-state value of moving from grasp i to j with goal f, given P.
 
     Returns (M, N, N, N) float64, axes object, state, goal, action.
     """

@@ -54,8 +54,9 @@ def _terminal_mask(shape: tuple[int, ...]) -> NDArray[np.bool_]:
 def normalize_rows(
     weights: NDArray[np.floating], terminal: NDArray[np.bool_], *, in_place: bool = False
 ) -> Policy:
-    """Given non-negative action weights (..., N) and which parent sets (...) are terminal,
-    return the policy normalising each non-terminal parent set over its actions (eq. 16).
+    """The policy normalising each non-terminal parent set's action weights (eq. 16).
+
+    Given non-negative action weights (..., N) and which parent sets (...) are terminal.
 
     in_place=True reuses `weights` (float64) for q: one tensor less at the peak.
     """

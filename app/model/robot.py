@@ -92,8 +92,10 @@ def success_posterior(
     failures: NDArray[np.integer],
     strength: float = DEFAULT_EXECUTION_PRIOR_STRENGTH,
 ) -> SuccessPosterior:
-    """Given the expert P (M, N, N) from `mdp.success_tensor` and the execution counts, return
-    the Beta posterior of every p_ijm (module docstring); holds stay certain successes."""
+    """The Beta posterior of every p_ijm (module docstring); holds stay certain successes.
+
+    Given the expert P (M, N, N) from `mdp.success_tensor` and the execution counts.
+    """
     if strength < 0:
         raise ValueError("execution prior strength must be >= 0")
     prior_mean = np.asarray(expert_success, dtype=np.float64)
@@ -117,8 +119,10 @@ def robot_lab_model(
     failures: NDArray[np.integer],
     strength: float = DEFAULT_EXECUTION_PRIOR_STRENGTH,
 ) -> LabModel:
-    """Given the expert's model and the execution counts (M, N, N), return the model whose P is
-    the posterior mean of p_ijm: its initial policy is `robot_policy`, its plans use learned p.
+    """The model whose P is the posterior mean of p_ijm from the robot's executions.
+
+    Given the expert's model and the execution counts (M, N, N): its initial policy is
+    `robot_policy`, its plans use learned p.
 
     Every grasp is feasible there: a grasp the expert ruled out has prior mean 0 already, and
     only a success of the robot lifts it (as for a transition the expert called impossible)."""

@@ -1,6 +1,8 @@
-"""The expert's page (III-A.1): one object's 33 x 33 transition classes with the movements and
-the rule behind each cell, what an override of a cell would change in the policy and its plans,
-and the audit of the overrides."""
+"""The expert's page (III-A.1): one object's transition classes, what an override would change.
+
+One object's 33 x 33 transition classes with the movements and the rule behind each cell, what an
+override of a cell would change in the policy and its plans, and the audit of the overrides.
+"""
 
 from __future__ import annotations
 
@@ -91,9 +93,11 @@ class OverrideEventPublic(BaseModel):
 
 
 class ExpertMatrixPublic(BaseModel):
-    """One object's classes as rows `from` x columns `to`, in the order of `grasps` (None on
-    the diagonal: a hold), each cell's deciding rule and direct movements, and the overrides
-    that apply to the object."""
+    """One object's classes as rows `from` x columns `to`, with rules, movements and overrides.
+
+    In the order of `grasps` (None on the diagonal: a hold), each cell's deciding rule and direct
+    movements, and the overrides that apply to the object.
+    """
 
     object: str
     grasps: list[int]
@@ -221,9 +225,12 @@ def override_impact(
     session: Session, snapshot: LabSnapshot, *, object_id: str, from_grasp: int, to_grasp: int,
     transition_class: str | None,
 ) -> OverrideImpactPublic:
-    """What overriding the cell for the object with `transition_class` (None: undoing its
-    override) would change in the learned policy (eqs. 15-17) and its generated plans (II-D).
-    The object's model is rebuilt through the same model-input builder as the lab's."""
+    """What overriding the object's cell would change in the learned policy and its plans.
+
+    With `transition_class` (None: undoing its override), in the learned policy (eqs. 15-17) and its
+    generated plans (II-D). The object's model is rebuilt through the same model-input builder as
+    the lab's.
+    """
     catalog = snapshot.catalog
     checked_cell(catalog, from_grasp, to_grasp, object_id, ("query", "object"))
     proposed = None if transition_class is None else checked_class(

@@ -99,9 +99,11 @@ def _derived_model(snapshot: LabSnapshot, name: str) -> LabModel | None:
 def _policy_columns(
     snapshot: LabSnapshot, derived: LabModel | None = None, column: str = ""
 ) -> dict[str, list]:
-    """CSV_HEADER's columns (and `column`, q of a derived model's initial policy, with one)
-    over every non-terminal parent set and action with q_initial > 0, an observed count (or
-    the derived q > 0)."""
+    """CSV_HEADER's columns over every non-terminal parent set and action worth a row.
+
+    And `column`, q of a derived model's initial policy, with one; a row for each action with
+    q_initial > 0, an observed count (or the derived q > 0).
+    """
     model = snapshot.model
     n_grasps = model.n_grasps
     keep = (model.prior.q > 0) | (model.counts > 0)

@@ -1,5 +1,7 @@
-"""The Grasp Transition Graph and its groups (paper Fig. 6), object independent or of one
-object, with a layout to draw it, in ids for the API, the CLI and the figures."""
+"""The Grasp Transition Graph and its groups (paper Fig. 6), with a layout to draw it.
+
+Object independent or of one object, in ids for the API, the CLI and the figures.
+"""
 
 from __future__ import annotations
 
@@ -14,8 +16,10 @@ from app.services.lab.state import LabSnapshot
 
 
 class GraphNodePublic(BaseModel):
-    """A grasp in the drawing: its group ('A' for the hubs, then 'B', 'C', ...) and position
-    (x, y in [0, 1], y downwards)."""
+    """A grasp in the drawing: its group ('A' for the hubs, then 'B', 'C', ...) and position.
+
+    The position is x, y in [0, 1], y downwards.
+    """
 
     id: int
     name: str

@@ -14,10 +14,12 @@ from app.services.lab.state import LabSnapshot
 
 
 class InferredMatrixPublic(BaseModel):
-    """One object's inferred p as rows `from` x columns `to`, in the order of `grasps` (None on
-    the diagonal: a hold), with the expert's p, a 95 % interval, whether it is inferred (else
-    fixed at 0: impossible and never demonstrated) and whether the demonstrations disagree with
-    the expert (the expert's p outside the interval)."""
+    """One object's inferred p, rows `from` x columns `to`, with the expert's p and a 95 % interval.
+
+    In the order of `grasps` (None on the diagonal: a hold), whether it is inferred (else fixed at
+    0: impossible and never demonstrated) and whether the demonstrations disagree with the expert
+    (the expert's p outside the interval).
+    """
 
     object: str
     grasps: list[int]

@@ -30,8 +30,10 @@ REQUIRED_TEXT_PATTERN = r"^[^\x00-\x08\x0b-\x1f]*[^\s\x00-\x1f][^\x00-\x08\x0b-\
 
 
 def clean_text(value: str, field: str, *, limit: int, required: bool = False) -> str:
-    """A free-text field stripped, within `limit`, without control characters (InvalidInput
-    naming the body field)."""
+    """A free-text field stripped, within `limit`, without control characters.
+
+    InvalidInput names the body field otherwise.
+    """
     if not re.match(TEXT_PATTERN, value):
         raise InvalidInput(f"{field} must not contain control characters (tab and newline "
                            "are allowed)", ("body", field))

@@ -1,5 +1,7 @@
-"""Planning queries: the first k grasp sequences for (start, goal, object) under a policy, in
-one of the plan orders."""
+"""Planning queries: the first k grasp sequences for (start, goal, object) in a plan order.
+
+Under a policy, in one of the plan orders.
+"""
 
 from __future__ import annotations
 
@@ -29,8 +31,10 @@ ORDER_HELP = ("policy (default): the policy's generation first (II-D), then the 
 
 
 class PlannedSequencePublic(BaseModel):
-    """A sequence in grasp ids, the part of the object each holds, its policy and success
-    probabilities and choice score."""
+    """A sequence in grasp ids, the part each holds, and its probabilities and choice score.
+
+    The part of the object each holds, its policy and success probabilities and choice score.
+    """
 
     grasps: list[int]
     parts: list[str | None] = Field(
@@ -49,8 +53,10 @@ class PlannedSequencePublic(BaseModel):
 def public_sequence(
     catalog: Catalog, planned: PlannedSequence, object_index: int
 ) -> PlannedSequencePublic:
-    """A planned chain of grasp indices as grasp ids, with the part of the object each holds
-    and its three numbers."""
+    """A planned chain of grasp indices as grasp ids, with the parts held and its three numbers.
+
+    The part of the object each grasp holds.
+    """
     grasps = catalog.grasp_ids(planned.grasps)
     item = catalog.objects[object_index]
     parts = [None if (part := item.part_of(g)) is None else part.name for g in grasps]
@@ -92,9 +98,12 @@ def check_order(order: str) -> PlanOrder:
 
 
 def policy_model(snapshot: LabSnapshot, policy: str) -> tuple[LabModel, PolicyName]:
-    """The model and which of its policies a policy name means: `robot` is the initial policy
-    of the robot's model (P learned from its executions, paper V), `inferred` that of the model
-    whose P is inferred from the demonstrations (q ~ Q*(p), `model.inference`)."""
+    """The model and which of its policies a policy name means.
+
+    `robot` is the initial policy of the robot's model (P learned from its executions, paper V),
+    `inferred` that of the model whose P is inferred from the demonstrations (q ~ Q*(p),
+    `model.inference`).
+    """
     name = check_policy(policy)
     if name == "robot":
         return snapshot.robot_model(), "initial"
@@ -182,7 +191,9 @@ def sample(
 
 
 def compare_orders(snapshot: LabSnapshot, *, policy: str = "initial") -> list[OrderComparison]:
-    """How often each order's first sequence is the surest within D, over every (object,
-    start, goal) of the lab with a plan under the policy (II-D)."""
+    """How often each order's first sequence is the surest within D (II-D).
+
+    Over every (object, start, goal) of the lab with a plan under the policy.
+    """
     model, which = policy_model(snapshot, policy)
     return compare_plan_orders(model, which)

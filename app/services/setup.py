@@ -103,8 +103,10 @@ def prepare_database(database_url: str, seed_dir: Path | None = None) -> bool:
 
 
 def differences_from_shipped(database_url: str, seed_dir: Path | None = None) -> list[str]:
-    """The fact tables of the lab at database_url that differ from the seed in seed_dir
-    (default: the shipped seed_data/), as `fact_differences` names them."""
+    """The fact tables of the lab at database_url that differ from the seed in seed_dir.
+
+    seed_dir defaults to the shipped seed_data/; the tables as `fact_differences` names them.
+    """
     data = load_seed(seed_dir) if seed_dir else load_seed()
     with session_scope(database_url, snapshot=True) as session:
         return fact_differences(session, data)
@@ -146,8 +148,10 @@ def _override_facts(rows: list[TransitionOverrideRow] | list[Any]) -> set[tuple[
 
 
 def fact_differences(session: Session, data: SeedData) -> list[str]:
-    """The fact tables (and `transition_overrides` for the seed's own overrides) whose stored
-    rows differ from the seed facts in `data`; [] when the lab has the shipped facts."""
+    """The fact tables whose stored rows differ from the seed facts in `data`; [] when shipped.
+
+    And `transition_overrides` for the seed's own overrides; [] when the lab has the shipped facts.
+    """
     shipped = fact_rows(data)
     differing = [table.__tablename__ for table in FACT_TABLES
                  if _stored_rows(session, table) != _row_set(shipped[table])]
@@ -159,8 +163,10 @@ def fact_differences(session: Session, data: SeedData) -> list[str]:
 
 @dataclass(frozen=True, slots=True)
 class ReseedResult:
-    """What `reseed` replaced: the tables that differed, the rows written per fact table, the
-    admins' overrides kept, and the lab's new revision."""
+    """What `reseed` replaced, wrote and kept, and the lab's new revision.
+
+    The tables that differed, the rows written per fact table, the admins' overrides kept.
+    """
 
     changed: list[str]
     rows: dict[str, int]
@@ -169,10 +175,12 @@ class ReseedResult:
 
 
 def reseed(session: Session, data: SeedData) -> ReseedResult:
-    """Replace the lab's seed facts (grasps, objects, infeasible grasps, parts, derived classes
-    and the seed's own all-object overrides) by those in `data`, in the session's transaction.
-    Demonstrations, counts, executions, settings, tokens, claims and every override an admin
-    set stay; the revision is bumped so that every worker rebuilds its model."""
+    """Replace the lab's seed facts by those in `data`, in the session's transaction.
+
+    Grasps, objects, infeasible grasps, parts, derived classes and the seed's own all-object
+    overrides. Demonstrations, counts, executions, settings, tokens, claims and every override an
+    admin set stay; the revision is bumped so that every worker rebuilds its model.
+    """
     changed = fact_differences(session, data)
     if not changed:
         return ReseedResult(changed=[], rows={}, kept_overrides=0,

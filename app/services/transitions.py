@@ -93,8 +93,10 @@ def checked_cell(
     catalog: Catalog, from_grasp: int, to_grasp: int, object_id: str | None,
     object_location: tuple[str, ...] = ("body", "object"),
 ) -> str:
-    """The override scope (object id, or ALL_OBJECTS) of a valid cell; InvalidInput naming
-    the bad part otherwise."""
+    """The override scope (object id, or ALL_OBJECTS) of a valid cell.
+
+    InvalidInput naming the bad part otherwise.
+    """
     catalog.index_of_grasp(from_grasp, ("path", "from_grasp"))
     catalog.index_of_grasp(to_grasp, ("path", "to_grasp"))
     if from_grasp == to_grasp:
@@ -228,8 +230,10 @@ class NovelTransitionPublic(BaseModel):
 def novel_transitions(
     session: Session, snapshot: LabSnapshot, *, object_id: str | None = None
 ) -> list[NovelTransitionPublic]:
-    """The novel transitions of the standing demonstrations (of one object, or all), most
-    demonstrated first: the Expert page's review queue."""
+    """The novel transitions of the standing demonstrations, most demonstrated first.
+
+    Of one object, or all: the Expert page's review queue.
+    """
     catalog = snapshot.catalog
     objects = {o.id: m for m, o in enumerate(catalog.objects)}
     if object_id is not None:

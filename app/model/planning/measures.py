@@ -31,8 +31,11 @@ class PlanMeasures:
 
 
 def truth_ratios(truth: Policy) -> NDArray[np.float64]:
-    """Given a one-object truth (N, N, N), axes state, goal, action, return its choice ratios
-    (N, N, N), axes goal, state, action: q*(a | s, goal) / max_a' q*(a' | s, goal), ties -> 1."""
+    """A one-object truth's choice ratios q*(a | s, goal) / max_a' q*(a' | s, goal), ties -> 1.
+
+    Given the truth (N, N, N), axes state, goal, action; the ratios are (N, N, N), axes goal, state,
+    action.
+    """
     ratios = choice_ratios(np.swapaxes(truth.q, 0, 1))
     return np.where(ratios >= 1.0 - TIE_TOLERANCE, 1.0, ratios)
 
@@ -40,8 +43,11 @@ def truth_ratios(truth: Policy) -> NDArray[np.float64]:
 def plan_scores(
     chains: NDArray[np.integer], goals: NDArray[np.integer], ratios: NDArray[np.floating]
 ) -> NDArray[np.float64]:
-    """Given chains (P, D + 1) padded with -1, their goals (P,) and the truth's ratios (N, N, N)
-    (`truth_ratios`), return each chain's score (P,); 0 where a chain does not end at its goal."""
+    """Each chain's score (P,); 0 where a chain does not end at its goal.
+
+    Given chains (P, D + 1) padded with -1, their goals (P,) and the truth's ratios (N, N, N)
+    (`truth_ratios`).
+    """
     chains = np.asarray(chains, dtype=np.int64)
     goals = np.asarray(goals, dtype=np.int64)
     here, there = chains[:, :-1], chains[:, 1:]

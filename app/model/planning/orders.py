@@ -53,8 +53,10 @@ def first_plans(
 
 
 def compare_plan_orders(model: LabModel, name: PolicyName) -> list[OrderComparison]:
-    """Compare every order's first sequence with the surest over all (object, start, goal)
-    whose parent set is decided (a plan exists)."""
+    """Compare every order's first sequence with the surest over all decided (object, start, goal).
+
+    Decided: a plan exists.
+    """
     chains: dict[str, list[NDArray[np.integer]]] = {order: [] for order in PLAN_ORDERS}
     success: dict[str, list[NDArray[np.float64]]] = {order: [] for order in PLAN_ORDERS}
     planned: list[NDArray[np.bool_]] = []

@@ -13,8 +13,10 @@ from app.model.planning.table import PlanOrder
 
 @dataclass(frozen=True, slots=True)
 class SampledSequences:
-    """n sampled chains: grasps (n, D + 1) padded with -1 after the end, and whether each
-    reached the goal within the horizon."""
+    """n sampled chains: grasps (n, D + 1) padded with -1, and whether each reached the goal.
+
+    The goal is reached within the horizon; the padding follows the end.
+    """
 
     grasps: NDArray[np.int64]
     reached_goal: NDArray[np.bool_]
@@ -69,8 +71,11 @@ def ranked_samples(
     success: NDArray[np.floating],
     order: PlanOrder,
 ) -> list[tuple[int, ...]]:
-    """The sampled chains sorted by an order's score, highest first, those that reached the
-    goal before the others; equal scores keep the order they were drawn in."""
+    """The sampled chains sorted by an order's score, highest first, goal-reaching ones first.
+
+    Those that reached the goal come before the others; equal scores keep the order they were drawn
+    in.
+    """
     rows = SliceRows(weights, success)
     chains = sampled.chains()
     score = _ORDER_SCORE[order]

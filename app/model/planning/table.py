@@ -157,9 +157,11 @@ def plan_table(
     horizon: int,
     order: PlanOrder = "policy",
 ) -> PlanTable:
-    """Given a stack of policy slices W (S, N, N), success P (S, N, N) (a broadcast view is
-    fine) and the goal (S,) of each slice, return the PlanTable of `order` (W entries <= 1)
-    over the `plannable` moves."""
+    """The PlanTable of `order` over the `plannable` moves of a stack of policy slices.
+
+    Given a stack of policy slices W (S, N, N) (W entries <= 1), success P (S, N, N) (a broadcast
+    view is fine) and the goal (S,) of each slice.
+    """
     if horizon < 1:
         raise ValueError("horizon must be >= 1")
     n_slices, n_grasps, _ = weights.shape
@@ -194,9 +196,10 @@ def plan_table(
 def _programme(
     rank: NDArray[np.float64], goal: NDArray[np.int64], horizon: int
 ) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
-    """Run the max-product programme with back-pointers on a stack of ranking weights (S, N, N)
-    (holds 0): U_r for r < D (S, D, N), the pointers (D + 1, S, N) and the moves of each best
-    chain (S, N).
+    """Run the max-product programme with back-pointers on a stack of ranking weights (S, N, N).
+
+    Holds weigh 0. Returns U_r for r < D (S, D, N), the pointers (D + 1, S, N) and the moves of each
+    best chain (S, N).
 
     Plain whole-array operations only: the service plans from single slices, where numpy's
     Python-level helpers (take_along_axis, broadcast_to) cost more than the arithmetic.
@@ -321,10 +324,13 @@ def _path_meets(
     in_chain: NDArray[np.bool_],
     count: int,
 ) -> NDArray[np.bool_]:
-    """Per row r and grasp j (R, N): whether the best walk from j to target[r] within `count`
-    moves that the programme's pointers (D + 1, S, N) give passes, after j, through a grasp of
-    the row's chain (in_chain (R, N)). Where it does not, the best completion through free
-    grasps only is the programme's own value: that walk is among them and none is better."""
+    """Per row r and grasp j (R, N): whether j's best walk to target[r] meets the row's chain.
+
+    The walk is the best from j to target[r] within `count` moves that the programme's pointers (D +
+    1, S, N) give; it meets the chain if it passes, after j, through a grasp of the row's chain
+    (in_chain (R, N)). Where it does not, the best completion through free grasps only is the
+    programme's own value: that walk is among them and none is better.
+    """
     n_rows, n_grasps = in_chain.shape
     current = np.tile(np.arange(n_grasps), (n_rows, 1))
     # Flat offsets: np.take is several times faster than indexing with two arrays here.
@@ -381,8 +387,11 @@ def _chain_scores(
     success: NDArray[np.float64],
     ratios: NDArray[np.float64],
 ) -> NDArray[np.float64]:
-    """(S, N, 3) policy probability, success probability and choice score of chains
-    (S, N, D + 1) padded with -1; 0 for a chain that does not end at its slice's goal."""
+    """(S, N, 3) policy probability, success probability and choice score of chains.
+
+    The chains are (S, N, D + 1) padded with -1; 0 for a chain that does not end at its slice's
+    goal.
+    """
     n_slices, n_grasps, width = chains.shape
     scores = np.ones((n_slices, n_grasps, 3))
     slice_index = np.arange(n_slices)[:, None]

@@ -33,10 +33,13 @@ def claim(
     station: str = "", lease_seconds: int | None = None, default_lease_seconds: int,
     now: datetime,
 ) -> ClaimPublic:
-    """Lease the best query nobody holds for `lease_seconds` (default: the lab's
-    `default_lease_seconds`) from `now` on, by the lab's query strategy with the held ones
-    counted as recorded (`queries.ranked`): k stations get k queries chosen jointly. Leases
-    ended by `now` no longer count. The station is named after the token unless given."""
+    """Lease the best query nobody holds for `lease_seconds` from `now` on, by the query strategy.
+
+    The lease lasts `lease_seconds` (default: the lab's `default_lease_seconds`); the lab's query
+    strategy counts the held ones as recorded (`queries.ranked`): k stations get k queries chosen
+    jointly. Leases ended by `now` no longer count. The station is named after the token unless
+    given.
+    """
     station = clean_text(station or (identity.name if identity else ""), "station",
                          limit=MAX_NAME_LENGTH)
     lease_seconds = lease_seconds or default_lease_seconds

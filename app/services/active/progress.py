@@ -50,9 +50,12 @@ class QueryKeyPublic(BaseModel):
 
 
 class StoppingPublic(BaseModel):
-    """The lab strategy's best next query and next batch (what the Record queue gives), the
-    plans they are expected to change, the plans the last `window` recordings changed, and
-    whether to stop (`app.model.active.stopping`)."""
+    """The best next query and batch, the plans they may change, and whether to stop.
+
+    The lab strategy's best next query and next batch (what the Record queue gives), the plans they
+    are expected to change, the plans the last `window` recordings changed, and whether to stop
+    (`app.model.active.stopping`).
+    """
 
     strategy: str = Field(description="the lab's query_strategy, which chose the queries")
     best_query: QueryKeyPublic | None
@@ -129,8 +132,10 @@ class SubjectCountPublic(BaseModel):
 def _earlier_model(
     session: Session, snapshot: LabSnapshot, object_index: int, window: int
 ) -> LabModel | None:
-    """The model without the object's last `window` standing demonstrations (eq. 17 is a
-    function of the counts: the model as it was then); None when it has fewer."""
+    """The model without the object's last `window` standing demonstrations; None if it has fewer.
+
+    Eq. 17 is a function of the counts: this is the model as it was then.
+    """
     catalog = snapshot.catalog
     rows = session.scalars(
         select(DemonstrationRow.sequence)

@@ -74,10 +74,13 @@ def ranked(
     strategy: str | None = None,
     pending: Sequence[tuple[str, int, int]] = (),
 ) -> list[QueryPublic]:
-    """The best `limit` queries by the strategy (default: the lab's query_strategy) under the
-    policy, best first; `pending` (object, start, goal) queries, leased to other stations, are
-    left out and, for the strategies that can, counted as recorded (a joint batch,
-    `strategies.rank_queries`). The demonstrations are the humans' whichever the policy."""
+    """The best `limit` queries by the strategy under the policy, best first.
+
+    The strategy defaults to the lab's query_strategy; `pending` (object, start, goal) queries,
+    leased to other stations, are left out and, for the strategies that can, counted as recorded (a
+    joint batch, `strategies.rank_queries`). The demonstrations are the humans' whichever the
+    policy.
+    """
     if not 1 <= limit <= MAX_LIMIT:
         raise InvalidInput(f"limit must be between 1 and {MAX_LIMIT}", ("query", "limit"))
     name = check_strategy(strategy or snapshot.hyperparameters.query_strategy)
@@ -102,8 +105,10 @@ def ranked(
 def _pending_indices(
     snapshot: LabSnapshot, pending: Sequence[tuple[str, int, int]]
 ) -> dict[int, list[tuple[int, int]]]:
-    """Pending (object id, start id, goal id) queries as indices per object (unknown ones, e.g.
-    of an object since removed, are skipped)."""
+    """Pending (object id, start id, goal id) queries as indices per object; unknown ones skipped.
+
+    Unknown ones are, e.g., of an object since removed.
+    """
     catalog, by_object = snapshot.catalog, defaultdict(list)
     objects = {o.id: m for m, o in enumerate(catalog.objects)}
     grasps = {g.id: i for i, g in enumerate(catalog.grasps)}

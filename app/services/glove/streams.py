@@ -34,8 +34,11 @@ Location = tuple[str | int, ...]
 
 @dataclass(frozen=True, slots=True)
 class RawStream:
-    """A stream as given: channel names (C,), times (F,) s, values (F, C) in glove units, the
-    CSV line of each frame (F,) (None for JSON) and the stream's id."""
+    """A stream as given: channel names, times, values, each frame's CSV line and the stream's id.
+
+    Channel names (C,), times (F,) s, values (F, C) in glove units, the CSV line of each frame (F,)
+    (None for JSON).
+    """
 
     channels: tuple[str, ...]
     times: NDArray[np.float64]
@@ -154,8 +157,7 @@ def _is_number(cell: str) -> bool:
 def from_frames(
     channels: Sequence[str], frames: Sequence[tuple[float, Sequence[float]]], body: bytes
 ) -> RawStream:
-    """Given JSON's channel names and (t, q) frames, return the raw stream; InvalidInput
-    naming the frame."""
+    """The raw stream from JSON's channel names and (t, q) frames; InvalidInput naming the frame."""
     channels = _check_channels(channels, ("body", "joints"))
     if len(frames) > MAX_FRAMES:
         raise TooLarge(f"{len(frames)} frames; at most {MAX_FRAMES} (13 minutes at 120 Hz): "

@@ -28,8 +28,10 @@ class AnswerMemo:
         self._lock = threading.Lock()
 
     def holds_path(self, path: Hashable) -> bool:
-        """Whether answers were ever put under keys (revision, path, ...) (a cheap test that
-        lets requests of other paths pass without a revision check)."""
+        """Whether answers were ever put under keys (revision, path, ...).
+
+        A cheap test that lets requests of other paths pass without a revision check.
+        """
         return path in self._paths
 
     def get(self, key: tuple[Hashable, ...]) -> bytes | None:

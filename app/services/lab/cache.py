@@ -1,6 +1,7 @@
-"""The lab's model as of the last committed write, cached per process and advanced in place of
-a rebuild when this process itself records a demonstration or a robot execution (the robot's
-model is then built again on first use, once per revision).
+"""The lab's model as of the last committed write, cached per process and advanced in place.
+
+Advanced in place of a rebuild when this process itself records a demonstration or a robot execution
+(the robot's model is then built again on first use, once per revision).
 
 Every write that changes the model bumps the stored revision in its own transaction
 (`db.repository.bump_revision`). A request compares the stored revision (read on a held
@@ -66,10 +67,11 @@ class LabCache:
             return self._snapshot
 
     def as_of(self, revision: int) -> LabSnapshot:
-        """The snapshot at `revision`, for a writer whose transaction bumped the stored one to
-        `revision + 1` (nothing else can commit a change to the model before it ends): the
-        cached snapshot when it is at `revision`, without reading the stored one; else
-        `current()`."""
+        """The snapshot at `revision`, for a writer whose transaction bumped it to `revision + 1`.
+
+        Nothing else can commit a change to the model before that transaction ends: the cached
+        snapshot when it is at `revision`, without reading the stored one; else `current()`.
+        """
         snapshot = self._snapshot
         if snapshot is not None and snapshot.revision == revision:
             return snapshot
@@ -78,9 +80,10 @@ class LabCache:
     def _advance_after_commit(
         self, session: Session, revision: int, advance: Callable[[LabSnapshot], LabSnapshot]
     ) -> None:
-        """Once `session` commits revision `revision`, replace the cached snapshot by
-        `advance(snapshot)`, but only if the cache is exactly one revision behind (else the
-        next read rebuilds)."""
+        """Once `session` commits `revision`, replace the cached snapshot by `advance(snapshot)`.
+
+        Only if the cache is exactly one revision behind (else the next read rebuilds).
+        """
 
         def apply() -> None:
             with self._lock:
@@ -102,9 +105,11 @@ class LabCache:
         self, session: Session, revision: int,
         demonstrations: Sequence[tuple[int, Sequence[Observation]]], delta: int,
     ) -> None:
-        """Once `session` commits revision `revision`, apply the observations of each
-        (object index, observations) demonstration to the cache: each touched (object, goal)
-        slice is recomputed once, however many demonstrations touched it, all in one pass."""
+        """Once `session` commits `revision`, apply each demonstration's observations to the cache.
+
+        Each (object index, observations) demonstration: each touched (object, goal) slice is
+        recomputed once, however many demonstrations touched it, all in one pass.
+        """
         by_object: defaultdict[int, list[Observation]] = defaultdict(list)
         for object_index, observed in demonstrations:
             by_object[object_index].extend(observed)

@@ -14,8 +14,10 @@ from app.model.taxonomy import Grasp, GraspObject, ObjectPart
 
 
 class ObjectPartPublic(BaseModel):
-    """A part of an object, the grasps that hold it in ascending order, and the parts the hand
-    slides to from it."""
+    """A part of an object, the grasps that hold it (ascending), and the parts it slides to.
+
+    The parts the hand slides to from it.
+    """
 
     name: str
     grasps: list[int] = Field(description="the grasps that hold this part")

@@ -1,5 +1,8 @@
-"""Changing the lab settings: class probabilities, prior strengths, horizon (the policy's
-hyperparameters) and the strategy ranking the Record queue."""
+"""Changing the lab settings: the policy's hyperparameters and the Record queue's strategy.
+
+Class probabilities, prior strengths, horizon (the policy's hyperparameters) and the strategy
+ranking the Record queue.
+"""
 
 from __future__ import annotations
 
@@ -29,16 +32,20 @@ VALIDITY_RULE = (f"{MIN_HORIZON} <= horizon <= {MAX_HORIZON}; 1 >= p_easy > p_co
 
 def _check_prior_strength(prior_strength: float, name: str = "prior_strength", *,
                           rule: str = "") -> None:
-    """A prior strength is a finite pseudo-count in [0, MAX_PRIOR_STRENGTH] (NaN would pass a
-    plain `< 0` test); `rule` ends the message."""
+    """A prior strength is a finite pseudo-count in [0, MAX_PRIOR_STRENGTH]; `rule` ends the error.
+
+    NaN would pass a plain `< 0` test.
+    """
     if not (math.isfinite(prior_strength) and 0 <= prior_strength <= MAX_PRIOR_STRENGTH):
         raise InvalidInput(f"{name} must be a finite number from 0 to "
                            f"{MAX_PRIOR_STRENGTH:g}{rule}", ("body", name))
 
 
 def _check_valid(settings: Hyperparameters, given: set[str]) -> None:
-    """InvalidInput naming a field (one of those `given`, where the rule involves one) unless
-    `settings` satisfy VALIDITY_RULE."""
+    """InvalidInput naming a field unless `settings` satisfy VALIDITY_RULE.
+
+    The field is one of those `given`, where the rule involves one.
+    """
     def refuse(names: tuple[str, ...], message: str) -> None:
         field = next((name for name in names if name in given), names[0])
         raise InvalidInput(f"{message} ({VALIDITY_RULE})", ("body", field))

@@ -49,9 +49,12 @@ def model_inputs(
     prior_strength: NDArray[np.float64] | None = None,
     counts: NDArray[np.int64] | None = None,
 ) -> ModelInputs:
-    """Given the grasps and objects in array order, the taxonomy.CLASS_CODES (N, N) or
-    (M, N, N) of every transition (`transition_rules.ObjectClasses.codes`) and the hyperparameters,
-    return the model's inputs; h_i is the default prior strength unless given per parent set."""
+    """The model's inputs from the grasps, objects, transition classes and hyperparameters.
+
+    Given the grasps and objects in array order, the taxonomy.CLASS_CODES (N, N) or (M, N, N) of
+    every transition (`transition_rules.ObjectClasses.codes`) and the hyperparameters; h_i is the
+    default prior strength unless given per parent set.
+    """
     feasible = np.array([[g.id not in o.infeasible_grasps for g in grasps] for o in objects],
                         dtype=bool).reshape(len(objects), len(grasps))
     return ModelInputs(

@@ -31,8 +31,10 @@ from app.services.lab.inputs import model_inputs
 
 @dataclass(frozen=True, slots=True, eq=False)
 class RobotExperience:
-    """The robot's executions as successes and failures (M, N, N), axes object, from, to, and
-    the model they give (`robot.robot_lab_model`), built on first use."""
+    """The robot's executions as successes and failures (M, N, N), and the model they give.
+
+    Axes object, from, to; the model is `robot.robot_lab_model`'s, built on first use.
+    """
 
     successes: np.ndarray
     failures: np.ndarray
@@ -57,8 +59,10 @@ class RobotExperience:
 
 @dataclass(frozen=True, slots=True, eq=False)
 class InferredSuccess:
-    """The success probabilities inferred from one revision's demonstrations and the model they
-    give (`inference.inferred_lab_model`), built on first use."""
+    """The success probabilities inferred from one revision's demonstrations, and their model.
+
+    The model they give (`inference.inferred_lab_model`) is built on first use.
+    """
 
     _built: list[tuple[SuccessInference, LabModel]] = field(default_factory=list, repr=False)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)

@@ -189,11 +189,13 @@ def _store(
     session: Session, cache: LabCache, recordings: Sequence[Recording],
     identity: Identity | None, *, batch: bool,
 ) -> list[DemonstrationRecorded]:
-    """Bump the revision, validate the recordings against the model just before it (nothing
-    can move it now: `db.demonstration_write`), then store them in a few driver calls (log
-    rows, counts, claims released, write log); the cache learns of them, in one update, when
-    the session commits. In a batch the first bad recording is named by its index
-    (InvalidInput at ("body", "recordings", index, field...))."""
+    """Bump the revision, validate the recordings, store them; the cache learns at commit.
+
+    Validate against the model just before it (nothing can move it now: `db.demonstration_write`),
+    then store them in a few driver calls (log rows, counts, claims released, write log); the cache
+    learns of them, in one update, when the session commits. In a batch the first bad recording is
+    named by its index (InvalidInput at ("body", "recordings", index, field...)).
+    """
     revision = bump_revision(session)
     snapshot = cache.as_of(revision - 1)
     checked = []
