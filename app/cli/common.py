@@ -35,9 +35,11 @@ NotesOption = Annotated[str, typer.Option(
 
 
 def command_group(summary: str) -> typer.Typer:
-    """A group of commands with plain help: each option shows the name of its value (`--object
-    OBJECT`), not a type tag (`<str>`) as typer's rich panels do, and the list of commands
-    shows each one's one-line summary."""
+    """A group of commands with plain help: value names instead of type tags, one line a command.
+
+    Each option shows the name of its value (`--object OBJECT`), not a type tag (`<str>`) as typer's
+    rich panels do, and the list of commands shows each one's one-line summary.
+    """
     return typer.Typer(help=summary, no_args_is_help=True, rich_markup_mode=None,
                        add_completion=False)
 

@@ -1,5 +1,7 @@
-"""`inhand db`: migrations, integrity, backup, moving a lab between databases and adopting
-newer seed facts."""
+"""`inhand db`: migrations, integrity, backup, moving a lab between databases, newer seed facts.
+
+Adopting newer seed facts is `db reseed`.
+"""
 
 from __future__ import annotations
 

@@ -1,5 +1,7 @@
-"""`inhand figure entropy|graph`: the Progress page's figures as PNG files, from the lab's
-database (the same services as GET /progress/entropy and GET /graph)."""
+"""`inhand figure entropy|graph`: the Progress page's figures as PNG files, from the database.
+
+Drawn by the same services as GET /progress/entropy and GET /graph.
+"""
 
 from __future__ import annotations
 

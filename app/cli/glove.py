@@ -50,8 +50,10 @@ def _inputs(path: Path, mapping_path: Path | None) -> tuple[glove_streams.RawStr
 
 
 def _print_recognition(result: RecognitionPublic, names: dict[int, str]) -> None:
-    """The human-readable report of a recognition: what it rests on, the proposed sequence and
-    a table of its segments with their alternatives."""
+    """The human-readable report of a recognition: its grounds, sequence and segments.
+
+    What it rests on, the proposed sequence and a table of its segments with their alternatives.
+    """
     templates = ("the subject's calibrated postures" if result.templates == "subject"
                  else "the stored postures")
     typer.echo(f"{result.frames} frames over {result.duration_s:.2f} s, noise about "

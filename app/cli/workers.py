@@ -25,9 +25,12 @@ def reuse_port_supported() -> bool:
 
 
 class WorkerListener:
-    """What the supervisor hands each worker it starts: pickled into the worker (uvicorn starts
-    them with multiprocessing's spawn), it arrives as a fresh socket of that worker's own,
-    bound to the address with `SO_REUSEPORT`; the worker's server listens on it."""
+    """What the supervisor hands each worker it starts: a socket bound with `SO_REUSEPORT`.
+
+    Pickled into the worker (uvicorn starts them with multiprocessing's spawn), it arrives as a
+    fresh socket of that worker's own, bound to the address with `SO_REUSEPORT`; the worker's server
+    listens on it.
+    """
 
     def __init__(self, host: str, port: int) -> None:
         self.host, self.port = host, port
@@ -56,9 +59,12 @@ def bind_shared_port(host: str, port: int) -> socket.socket:
 
 
 def reserve_port(host: str, port: int) -> socket.socket:
-    """Hold (host, port) for the workers: refused (EADDRINUSE) when any other socket holds it,
-    another lab's workers included (a first bind without `SO_REUSEPORT` checks that), then
-    bound with `SO_REUSEPORT` and never listening, so that it takes no connections itself."""
+    """Hold (host, port) for the workers, refused when any other socket holds it; never listening.
+
+    Refused (EADDRINUSE) when any other socket holds it, another lab's workers included (a first
+    bind without `SO_REUSEPORT` checks that), then bound with `SO_REUSEPORT` and never listening, so
+    that it takes no connections itself.
+    """
     with _tcp_socket(host) as probe:
         probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         probe.bind((host, port))
