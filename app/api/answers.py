@@ -1,6 +1,6 @@
 """Read answers sent as prebuilt JSON bytes, memoised per (revision, path, query string).
 
-A route computes its answer once per model revision and query (`memoised_json`); from then on
+A route computes its answer once per model revision and query (`AnswerMemo.json`); from then on
 `MemoisedReads`, an ASGI middleware in front of FastAPI's routing, sends the same bytes to the
 same request at the same revision without parsing parameters, solving dependencies or
 validating a response: FastAPI's machinery costs far more than the memo lookup. It checks the
@@ -12,13 +12,17 @@ request when reads need one, go to the route, which checks the token.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Annotated
 
+from fastapi import Depends
 from pydantic import BaseModel
 from starlette.concurrency import run_in_threadpool
 from starlette.requests import Request
 from starlette.responses import Response
 from starlette.types import ASGIApp, Receive, Scope, Send
 
+from app.api.deps import CacheDep, SnapshotDep
 from app.services.lab.cache import LabCache, lab_cache
 from app.services.lab.state import LabSnapshot
 
@@ -29,20 +33,34 @@ def _key(snapshot: LabSnapshot, scope: Scope) -> tuple[int, str, bytes]:
     return snapshot.revision, scope["path"], scope.get("query_string", b"")
 
 
-async def memoised_json(
-    cache: LabCache, snapshot: LabSnapshot, request: Request, answer: Callable[[], BaseModel],
-) -> Response:
-    """The JSON of `answer()` at the snapshot's revision for this request's path and query.
+@dataclass(frozen=True, slots=True)
+class AnswerMemo:
+    """A read route's lab snapshot, with the memo of its answers to this path and query."""
 
-    The bytes sent before if there are any, else computed in the thread pool (a first answer may
-    build the robot's model) and kept. A failing answer (4xx) is not kept.
-    """
-    key = _key(snapshot, request.scope)
-    body = cache.answers.get(key)
-    if body is None:
-        body = await run_in_threadpool(lambda: answer().model_dump_json().encode())
-        cache.answers.put(key, body)
-    return Response(body, media_type="application/json")
+    cache: LabCache
+    snapshot: LabSnapshot
+    request: Request
+
+    async def json(self, answer: Callable[[], BaseModel]) -> Response:
+        """The JSON of `answer()` at the snapshot's revision for this request's path and query.
+
+        The bytes sent before if there are any, else computed in the thread pool (a first answer
+        may build the robot's model) and kept. A failing answer (4xx) is not kept.
+        """
+        key = _key(self.snapshot, self.request.scope)
+        body = self.cache.answers.get(key)
+        if body is None:
+            body = await run_in_threadpool(lambda: answer().model_dump_json().encode())
+            self.cache.answers.put(key, body)
+        return Response(body, media_type="application/json")
+
+
+def get_answer_memo(cache: CacheDep, snapshot: SnapshotDep, request: Request) -> AnswerMemo:
+    """The request's snapshot and answer memo (FastAPI shares the snapshot with the route)."""
+    return AnswerMemo(cache, snapshot, request)
+
+
+AnswerMemoDep = Annotated[AnswerMemo, Depends(get_answer_memo)]
 
 
 class MemoisedReads:

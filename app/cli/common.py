@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import json
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from contextlib import contextmanager
-from typing import Annotated, Any
+from typing import Annotated, Any, TypeVar
 
 import typer
 from pydantic import TypeAdapter
@@ -18,6 +18,7 @@ from rich.table import Column, Table
 from app.config import get_settings
 from app.errors import ServiceError
 from app.services.lab.cache import LabCache, lab_cache
+from app.services.lab.state import LabSnapshot
 from app.services.limits import MAX_TEXT_LENGTH
 from app.services.setup import prepare_database
 
@@ -65,6 +66,16 @@ def user_errors() -> Iterator[None]:
         where = ".".join(str(p) for p in error.location if p not in ("body", "query", "path"))
         typer.echo(f"error: {where + ': ' if where else ''}{error.message}", err=True)
         raise typer.Exit(2) from None
+
+
+Answer = TypeVar("Answer")
+
+
+def read_lab(database_url: str | None, read: Callable[[LabSnapshot], Answer]) -> Answer:
+    """What `read` finds in the lab as it stands, its ServiceError a message and exit status 2."""
+    _, cache = open_lab(database_url)
+    with user_errors():
+        return read(cache.current())
 
 
 #: Serialises whatever it is given by its runtime type (models, dataclasses, datetimes).

@@ -10,7 +10,7 @@ from typing import Annotated
 
 import typer
 
-from app.cli.common import DatabaseOption, command_group, open_lab, user_errors
+from app.cli.common import DatabaseOption, command_group, read_lab
 from app.figures.progress import draw_entropy_report, draw_transition_graph
 from app.services import graph
 from app.services.active import progress
@@ -32,9 +32,8 @@ def entropy_figure(
     """Histograms of H' before and after learning (paper figure 8).
 
     Over the object's parent sets: H' before, after, and their difference."""
-    _, cache = open_lab(database_url)
-    with user_errors():
-        report = progress.entropy_report(cache.current(), object_id=object_id, bins=bins)
+    report = read_lab(database_url, lambda lab: progress.entropy_report(
+        lab, object_id=object_id, bins=bins))
     draw_entropy_report(report, output)
     typer.echo(f"wrote {output}")
 
@@ -50,9 +49,7 @@ def graph_figure(
     """The Grasp Transition Graph, coloured by group (paper figure 6).
 
     Group A holds the hubs."""
-    _, cache = open_lab(database_url)
-    with user_errors():
-        found = graph.transition_graph(cache.current(), object_id=object_id)
+    found = read_lab(database_url, lambda lab: graph.transition_graph(lab, object_id=object_id))
     draw_transition_graph(found, output)
     typer.echo(f"wrote {output}")
 

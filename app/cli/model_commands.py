@@ -15,6 +15,7 @@ from app.cli.common import (
     open_lab,
     print_json,
     print_table,
+    read_lab,
     right,
     user_errors,
 )
@@ -125,10 +126,8 @@ def next_queries(
     """Print the parent sets to demonstrate next (the lab's strategy).
 
     Or by the strategy given; entropy is the paper's (eq. 19)."""
-    _, cache = open_lab(database_url)
-    with user_errors():
-        found = queries.ranked(cache.current(), object_id=object, limit=top, policy=policy,
-                               strategy=strategy)
+    found = read_lab(database_url, lambda lab: queries.ranked(
+        lab, object_id=object, limit=top, policy=policy, strategy=strategy))
     if as_json:
         print_json(found)
         return
@@ -149,9 +148,7 @@ def export(
     database_url: DatabaseOption = None,
 ) -> None:
     """Write the policy tables as JSON, CSV or NPZ (docs/api.md)."""
-    _, cache = open_lab(database_url)
-    with user_errors():
-        body = export_service.export(cache.current(), format, policy)
+    body = read_lab(database_url, lambda lab: export_service.export(lab, format, policy))
     if output is None:
         sys.stdout.buffer.write(body)
         sys.stdout.flush()

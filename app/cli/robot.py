@@ -17,6 +17,7 @@ from app.cli.common import (
     open_lab,
     print_json,
     print_table,
+    read_lab,
     right,
     user_errors,
 )
@@ -86,9 +87,7 @@ def estimates(
     as_json: JsonOption = False,
 ) -> None:
     """Per transition tried: the robot's learned p, the expert's p."""
-    _, cache = open_lab(database_url)
-    with user_errors():
-        found = robot.estimates(cache.current(), object_id=object)
+    found = read_lab(database_url, lambda lab: robot.estimates(lab, object_id=object))
     if as_json:
         print_json(found)
         return

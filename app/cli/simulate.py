@@ -16,10 +16,10 @@ from app.cli.common import (
     DatabaseOption,
     JsonOption,
     command_group,
-    open_lab,
     print_json,
     print_table,
     progress_bar,
+    read_lab,
     right,
     user_errors,
 )
@@ -266,9 +266,7 @@ def plan_orders(
     """How often each plan order's first sequence is the surest.
 
     The plan orders of II-D, over every (object, start, goal) with a plan in the lab."""
-    _, cache = open_lab(database_url)
-    with user_errors():
-        comparisons = planning.compare_orders(cache.current(), policy=policy)
+    comparisons = read_lab(database_url, lambda lab: planning.compare_orders(lab, policy=policy))
     if as_json:
         print_json(comparisons)
         return

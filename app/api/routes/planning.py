@@ -4,11 +4,10 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Query, Request
+from fastapi import APIRouter, Query
 from starlette.responses import Response
 
-from app.api.answers import memoised_json
-from app.api.deps import CacheDep, SnapshotDep
+from app.api.answers import AnswerMemoDep
 from app.api.schemas import GraspParam, ObjectParam, OrderParam, SamplesPublic
 from app.model.planning.table import PlanOrder
 from app.services import planning
@@ -19,9 +18,7 @@ router = APIRouter(tags=["planning"])
 
 @router.get("/plan", response_model=PlanPublic)
 async def plan(
-    snapshot: SnapshotDep,
-    cache: CacheDep,
-    request: Request,
+    memo: AnswerMemoDep,
     start: GraspParam,
     goal: GraspParam,
     object: ObjectParam,
@@ -33,17 +30,13 @@ async def plan(
 
     Then `reason` says why.
     """
-    return await memoised_json(
-        cache, snapshot, request,
-        lambda: planning.plan(snapshot, start=start, goal=goal, object_id=object, k=k,
-                              policy=policy, order=order))
+    return await memo.json(lambda: planning.plan(
+        memo.snapshot, start=start, goal=goal, object_id=object, k=k, policy=policy, order=order))
 
 
 @router.get("/plan/samples", response_model=SamplesPublic)
 async def sample_plans(
-    snapshot: SnapshotDep,
-    cache: CacheDep,
-    request: Request,
+    memo: AnswerMemoDep,
     start: GraspParam,
     goal: GraspParam,
     object: ObjectParam,
@@ -60,10 +53,9 @@ async def sample_plans(
     """
 
     def answer() -> SamplesPublic:
-        sequences = planning.sample(snapshot, start=start, goal=goal, object_id=object, n=n,
+        sequences = planning.sample(memo.snapshot, start=start, goal=goal, object_id=object, n=n,
                                     seed=seed, policy=policy, order=order)
         return SamplesPublic(start=start, goal=goal, object=object, policy=policy, order=order,
                              seed=seed, sequences=sequences)
 
-    return await memoised_json(
-        cache, snapshot, request, answer)
+    return await memo.json(answer)

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Query, Request
+from fastapi import APIRouter, Query
 from starlette.responses import Response
 
-from app.api.answers import memoised_json
+from app.api.answers import AnswerMemoDep
 from app.api.contract import error_responses
-from app.api.deps import CacheDep, SnapshotDep
+from app.api.deps import SnapshotDep
 from app.api.schemas import ObjectFilter
 from app.model.active.strategies import QueryStrategy
 from app.services.active import queries
@@ -40,13 +40,12 @@ def list_queries(
 
 @router.get("/queries/next", response_model=QueryPublic, responses=error_responses(404))
 async def next_query(
-    snapshot: SnapshotDep, cache: CacheDep, request: Request, object: ObjectFilter = None,
-    policy: PolicyChoice = "learned", strategy: StrategyFilter = None,
+    memo: AnswerMemoDep, object: ObjectFilter = None, policy: PolicyChoice = "learned",
+    strategy: StrategyFilter = None,
 ) -> Response:
     """The single most useful demonstration to record next, by the query strategy."""
-    return await memoised_json(
-        cache, snapshot, request,
-        lambda: queries.next_query(snapshot, object_id=object, policy=policy, strategy=strategy))
+    return await memo.json(lambda: queries.next_query(
+        memo.snapshot, object_id=object, policy=policy, strategy=strategy))
 
 
 @router.get("/entropy", response_model=list[ParentSetEntropyPublic])

@@ -326,9 +326,9 @@ def _path_meets(
 ) -> NDArray[np.bool_]:
     """Per row r and grasp j (R, N): whether j's best walk to target[r] meets the row's chain.
 
-    The walk is the best from j to target[r] within `count` moves that the programme's pointers (D +
-    1, S, N) give; it meets the chain if it passes, after j, through a grasp of the row's chain
-    (in_chain (R, N)). Where it does not, the best completion through free grasps only is the
+    The walk is the best from j to target[r] within `count` moves that the programme's pointers
+    (D + 1, S, N) give; it meets the chain if it passes, after j, through a grasp of the row's
+    chain (in_chain (R, N)). Where it does not, the best completion through free grasps only is the
     programme's own value: that walk is among them and none is better.
     """
     n_rows, n_grasps = in_chain.shape
