@@ -28,6 +28,8 @@ DatabaseOption = Annotated[
                  "INHAND_DATABASE_URL or sqlite:///inhand.db)", show_default=False),
 ]
 JsonOption = Annotated[bool, typer.Option("--json", help="Machine-readable JSON output.")]
+ObjectOption = Annotated[str, typer.Option(
+    "--object", metavar="OBJECT", help="Object id, e.g. ball.")]
 ObjectFilterOption = Annotated[str | None, typer.Option(
     "--object", metavar="OBJECT", help="Only this object (default: every object).",
     show_default=False)]

@@ -17,6 +17,7 @@ from app.cli.common import (
     JsonOption,
     NotesOption,
     ObjectFilterOption,
+    ObjectOption,
     command_group,
     open_lab,
     print_json,
@@ -34,7 +35,7 @@ app = command_group("Record demonstrations and choose what to record next.")
 
 @app.command()
 def add(
-    object: Annotated[str, typer.Option("--object", metavar="OBJECT", help="Object id.")],
+    object: ObjectOption,
     sequence: Annotated[str, typer.Option(
         "--sequence", metavar="GRASPS", help="Grasp numbers joined by '-', e.g. 22-24-29.")],
     subject: Annotated[str, typer.Option(

@@ -10,15 +10,13 @@ from typing import Annotated
 
 import typer
 
-from app.cli.common import DatabaseOption, command_group, read_lab
+from app.cli.common import DatabaseOption, ObjectOption, command_group, read_lab
 from app.figures.progress import draw_entropy_report, draw_transition_graph
 from app.services import graph
 from app.services.active import progress
 
 figure_app = command_group("Save the Progress page's figures as PNG.")
 
-ObjectOption = Annotated[str, typer.Option("--object", metavar="OBJECT",
-                                           help="object id, e.g. ball")]
 OutputOption = Annotated[Path, typer.Option("--output", "-o", metavar="FILE",
                                             help="PNG file to write")]
 

@@ -12,6 +12,7 @@ from app.cli.common import (
     DatabaseOption,
     JsonOption,
     ObjectFilterOption,
+    ObjectOption,
     open_lab,
     print_json,
     print_table,
@@ -75,8 +76,7 @@ def _grasp_list(grasps: list[int]) -> str:
 def plan(
     start: Annotated[int, typer.Option(metavar="GRASP", help="Start grasp number (1-33).")],
     goal: Annotated[int, typer.Option(metavar="GRASP", help="Goal grasp number (1-33).")],
-    object: Annotated[str, typer.Option("--object", metavar="OBJECT",
-                                        help="Object id, e.g. ball.")],
+    object: ObjectOption,
     k: Annotated[int, typer.Option("-k", metavar="N", help="How many sequences.")] = 3,
     policy: PolicyOption = "learned",
     order: OrderOption = "policy",

@@ -13,6 +13,7 @@ from app.cli.common import (
     JsonOption,
     NotesOption,
     ObjectFilterOption,
+    ObjectOption,
     command_group,
     open_lab,
     print_json,
@@ -31,8 +32,6 @@ from app.services.active.progress import StoppingPublic
 from app.services.recording import robot
 
 robot_app = command_group("Record the robot's executions and see what they taught.")
-ObjectOption = Annotated[str, typer.Option("--object", metavar="OBJECT",
-                                           help="Object id, e.g. ball.")]
 
 
 @robot_app.command()
