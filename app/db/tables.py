@@ -1,6 +1,6 @@
-"""SQLAlchemy tables of a lab: taxonomy seed, hyperparameters, demonstrations, counts, robot.
+"""SQLAlchemy tables of a lab: taxonomy seed, hyperparameters, demonstrations and counts.
 
-The robot's tables hold its executions.
+Also the robot's executions.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Planning queries: the first k grasp sequences for (start, goal, object) in a plan order.
 
-Under a policy, in one of the plan orders.
+The sequences are those of one policy (learned, initial, robot or inferred).
 """
 
 from __future__ import annotations

@@ -262,7 +262,7 @@ def planned_sequences(
     rows: Callable[[], SliceRows], table: PlanTable, index: int, start: int, goal: int, k: int,
     order: PlanOrder,
 ) -> list[PlannedSequence]:
-    """`best_sequences` from a slice's rows and PlanTable slice, as a model keeping both calls it.
+    """`best_sequences` as a model that keeps a slice's rows and its PlanTable slice calls it.
 
     The rows (`rows()`) are asked for only when k > 1; `index` is the PlanTable slice of `order` for
     the same weights and goal.
