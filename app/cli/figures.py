@@ -1,5 +1,7 @@
-"""`inhand figure entropy|graph`: the Progress page's figures as PNG files, from the lab's
-database (the same services as GET /progress/entropy and GET /graph)."""
+"""`inhand figure entropy|graph`: the Progress page's figures as PNG files, from the database.
+
+Drawn by the same services as GET /progress/entropy and GET /graph.
+"""
 
 from __future__ import annotations
 
@@ -8,15 +10,13 @@ from typing import Annotated
 
 import typer
 
-from app.cli.common import DatabaseOption, command_group, open_lab, user_errors
+from app.cli.common import DatabaseOption, ObjectOption, command_group, read_lab
 from app.figures.progress import draw_entropy_report, draw_transition_graph
 from app.services import graph
 from app.services.active import progress
 
 figure_app = command_group("Save the Progress page's figures as PNG.")
 
-ObjectOption = Annotated[str, typer.Option("--object", metavar="OBJECT",
-                                           help="object id, e.g. ball")]
 OutputOption = Annotated[Path, typer.Option("--output", "-o", metavar="FILE",
                                             help="PNG file to write")]
 
@@ -30,9 +30,8 @@ def entropy_figure(
     """Histograms of H' before and after learning (paper figure 8).
 
     Over the object's parent sets: H' before, after, and their difference."""
-    _, cache = open_lab(database_url)
-    with user_errors():
-        report = progress.entropy_report(cache.current(), object_id=object_id, bins=bins)
+    report = read_lab(database_url, lambda lab: progress.entropy_report(
+        lab, object_id=object_id, bins=bins))
     draw_entropy_report(report, output)
     typer.echo(f"wrote {output}")
 
@@ -48,9 +47,7 @@ def graph_figure(
     """The Grasp Transition Graph, coloured by group (paper figure 6).
 
     Group A holds the hubs."""
-    _, cache = open_lab(database_url)
-    with user_errors():
-        found = graph.transition_graph(cache.current(), object_id=object_id)
+    found = read_lab(database_url, lambda lab: graph.transition_graph(lab, object_id=object_id))
     draw_transition_graph(found, output)
     typer.echo(f"wrote {output}")
 

@@ -12,9 +12,11 @@ from app.cli.common import (
     DatabaseOption,
     JsonOption,
     ObjectFilterOption,
+    ObjectOption,
     open_lab,
     print_json,
     print_table,
+    read_lab,
     right,
     user_errors,
 )
@@ -74,8 +76,7 @@ def _grasp_list(grasps: list[int]) -> str:
 def plan(
     start: Annotated[int, typer.Option(metavar="GRASP", help="Start grasp number (1-33).")],
     goal: Annotated[int, typer.Option(metavar="GRASP", help="Goal grasp number (1-33).")],
-    object: Annotated[str, typer.Option("--object", metavar="OBJECT",
-                                        help="Object id, e.g. ball.")],
+    object: ObjectOption,
     k: Annotated[int, typer.Option("-k", metavar="N", help="How many sequences.")] = 3,
     policy: PolicyOption = "learned",
     order: OrderOption = "policy",
@@ -125,10 +126,8 @@ def next_queries(
     """Print the parent sets to demonstrate next (the lab's strategy).
 
     Or by the strategy given; entropy is the paper's (eq. 19)."""
-    _, cache = open_lab(database_url)
-    with user_errors():
-        found = queries.ranked(cache.current(), object_id=object, limit=top, policy=policy,
-                               strategy=strategy)
+    found = read_lab(database_url, lambda lab: queries.ranked(
+        lab, object_id=object, limit=top, policy=policy, strategy=strategy))
     if as_json:
         print_json(found)
         return
@@ -149,9 +148,7 @@ def export(
     database_url: DatabaseOption = None,
 ) -> None:
     """Write the policy tables as JSON, CSV or NPZ (docs/api.md)."""
-    _, cache = open_lab(database_url)
-    with user_errors():
-        body = export_service.export(cache.current(), format, policy)
+    body = read_lab(database_url, lambda lab: export_service.export(lab, format, policy))
     if output is None:
         sys.stdout.buffer.write(body)
         sys.stdout.flush()

@@ -13,10 +13,12 @@ from app.cli.common import (
     JsonOption,
     NotesOption,
     ObjectFilterOption,
+    ObjectOption,
     command_group,
     open_lab,
     print_json,
     print_table,
+    read_lab,
     right,
     user_errors,
 )
@@ -30,8 +32,6 @@ from app.services.active.progress import StoppingPublic
 from app.services.recording import robot
 
 robot_app = command_group("Record the robot's executions and see what they taught.")
-ObjectOption = Annotated[str, typer.Option("--object", metavar="OBJECT",
-                                           help="Object id, e.g. ball.")]
 
 
 @robot_app.command()
@@ -86,9 +86,7 @@ def estimates(
     as_json: JsonOption = False,
 ) -> None:
     """Per transition tried: the robot's learned p, the expert's p."""
-    _, cache = open_lab(database_url)
-    with user_errors():
-        found = robot.estimates(cache.current(), object_id=object)
+    found = read_lab(database_url, lambda lab: robot.estimates(lab, object_id=object))
     if as_json:
         print_json(found)
         return
