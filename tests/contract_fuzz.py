@@ -131,9 +131,12 @@ def run_schemathesis(base_url: str, tokens: dict[str, tuple[int, str]], *, max_e
                SCHEMATHESIS_HOOKS="tests.fuzz_hooks",
                PYTHONPATH=str(Path(__file__).resolve().parent.parent))
     env[OWN_TOKEN_IDS] = ",".join(str(token_id) for token_id, _ in tokens.values())
+    # One worker: hypothesis describes its filters with ast.parse, and on CPython 3.11 two
+    # threads parsing at once can fail with "AST constructor recursion depth mismatch" (seen
+    # here under load; the error of python/cpython#106905), which no check of ours caused.
     command = [str(Path(sys.executable).parent / "schemathesis"), "--config-file", str(config),
                "run", f"{base_url}/openapi.json", "--checks", ",".join(CHECKS),
-               "--phases", "examples,coverage,fuzzing,stateful", "--workers", "2",
+               "--phases", "examples,coverage,fuzzing,stateful", "--workers", "1",
                "--suppress-health-check", "all", "--no-color", "--report", "ndjson",
                "--report-ndjson-path", str(events)]
     if seed is not None:

@@ -75,7 +75,7 @@ def fit(
     output: Annotated[Path, typer.Option(
         "--output", "-o", metavar="FILE", help="TOML file to write")] = HELD_POSTURES_PATH,
 ) -> None:
-    """Fit a posture to every allowed (object, grasp) pair and write them with their method."""
+    """Fit a posture to each allowed (object, grasp) pair."""
     grasps = {grasp.id: grasp for grasp in load_seed().grasps}
     fitter = Fitter(load_hand(), default_hand_shapes(), open_posture())
     fits = []
@@ -98,7 +98,7 @@ def contact_sheet(
     tile: Annotated[int, typer.Option(min=64, max=512, metavar="PIXELS",
                                       help="pixels per picture")] = 160,
 ) -> None:
-    """Draw every allowed (object, grasp) pair in its fitted posture on one PNG."""
+    """Draw each allowed pair in its fitted posture on one PNG."""
     grasps = {grasp.id: grasp.name for grasp in load_seed().grasps}
     pairs = allowed_pairs()
     labels = {pair: grasps[pair[1]] for pair in pairs}

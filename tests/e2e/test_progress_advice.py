@@ -34,15 +34,17 @@ def test_progress_page_shows_stopping_advice_and_disagreement(lab: Lab, page: Pa
 def test_the_record_queue_and_the_progress_advice_name_the_same_query(
     lab: Lab, page: Page
 ) -> None:
-    # The Progress page and the queue both rank by the lab's query_strategy setting.
+    # The Progress page and the queue both rank by the lab's query_strategy setting. The lab is
+    # shared by the browser tests: the mug handle is an object no other one leases, so the
+    # queue's best query is not held by another station.
     strategy = lab.api.get("/settings").json()["query_strategy"]
     page.goto(lab.page_url("/"))
-    page.select_option("#object-choice", "pen")
-    query = page.locator("#query[data-object='pen']")
+    page.select_option("#object-choice", "mug_handle")
+    query = page.locator("#query[data-object='mug_handle']")
     query.wait_for()
     queued = f"{query.get_attribute('data-start')} → {query.get_attribute('data-goal')}"
     assert page.locator("#query-strategy").inner_text() == strategy
-    page.goto(lab.page_url("/progress.html?object=pen"))
+    page.goto(lab.page_url("/progress.html?object=mug_handle"))
     page.wait_for_selector("body[data-loaded]", timeout=30000)
     advice = page.locator("#advice").inner_text()
     assert f"the queue's next query ({queued}, chosen by {strategy})" in advice, advice[-400:]
