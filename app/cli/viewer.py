@@ -1,5 +1,7 @@
-"""`inhand viewer urdf|thumbnails|fit|contact-sheet`: the 3D view's hand model, the postures
-fitted to each allowed (object, grasp) pair, and PNG pictures of them."""
+"""The `inhand viewer` commands: the 3D view's hand model, fitted postures and pictures.
+
+`urdf`, `thumbnails`, `fit` and `contact-sheet` write the hand model, the postures fitted to each
+allowed (object, grasp) pair, and PNG pictures of them."""
 
 from __future__ import annotations
 

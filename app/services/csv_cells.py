@@ -32,8 +32,9 @@ def restore(text: str) -> str:
 
 
 def csv_bytes(header: Sequence[str], rows: Iterable[Sequence[object]]) -> bytes:
-    """Given a header and rows, return the CSV (UTF-8, "\\n" line ends) with every text cell
-    neutralised."""
+    """Given a header and rows, return the CSV with every text cell neutralised.
+
+    The CSV is UTF-8 with "\\n" line ends."""
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(header)

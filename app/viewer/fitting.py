@@ -83,8 +83,9 @@ PALM_REACH = 0.01  # m; a palm grasp's object centre lies this far beyond the pa
 
 @dataclass(frozen=True)
 class FittedPosture:
-    """A posture fitted to one pair: the joints (rad), the object's pose in the palm frame and
-    the holding check of the two."""
+    """A posture fitted to one pair: the joints, the object's pose and their holding check.
+
+    The joints are in rad, the object's pose in the palm frame."""
 
     joints: JointConfig
     pose: Pose
@@ -130,8 +131,9 @@ class Fitter:
 
     def _digit_gaps(self, digit: str, configs: NDArray[np.float64], base: JointConfig,
                     obj: HandObject, pose: Pose) -> NDArray[np.float64]:
-        """Given (N, J) angles of a digit's joints on top of `base`, return (N, L) link gaps
-        (inf for links of other digits)."""
+        """Given (N, J) angles of a digit's joints on top of `base`, return (N, L) link gaps.
+
+        Links of other digits have gap inf."""
         chain = self.chains[digit]
         tree = self.shapes.tree
         angles = np.repeat(joint_angles(tree, [base]), len(configs), axis=0)
@@ -154,8 +156,9 @@ class Fitter:
 
     def _path(self, chain: _Chain, start: NDArray, rate: NDArray, moving: NDArray
               ) -> NDArray[np.float64]:
-        """Given start angles, rates and which joints move, return the configurations along
-        the way to REACH, STEP apart, clipped at the limits."""
+        """Given start angles, rates and the moving joints, return the configurations to REACH.
+
+        The configurations along the way are STEP apart, clipped at the limits."""
         span = np.abs(rate[moving]).max(initial=0.0)
         if span == 0.0:
             return start[None]
@@ -165,10 +168,12 @@ class Fitter:
 
     def close(self, digit: str, taxonomy: JointConfig, base: JointConfig, obj: HandObject,
               pose: Pose, *, curled: bool) -> tuple[NDArray[np.float64], bool]:
-        """Given a digit the grasp holds with, return its angles closed until contact: along
-        the taxonomy posture's direction, or for a finger curled round the object (grasps.csv
-        finger_posture) every flexion joint at CURL_RATE, as GraspIt! closes a hand; and
-        whether even its most open pre-shape was in the object (then it cannot close)."""
+        """Given a digit the grasp holds with, return its angles closed until contact.
+
+        It closes along the taxonomy posture's direction, or for a finger curled round the object
+        (grasps.csv finger_posture) every flexion joint at CURL_RATE, as GraspIt! closes a hand.
+        Also returned: whether even its most open pre-shape was in the object (then it cannot
+        close)."""
         chain = self.chains[digit]
         target = np.array([taxonomy[n] for n in chain.names])
         opened = np.array([self.open[n] for n in chain.names])
@@ -213,8 +218,10 @@ class Fitter:
 
     def clear(self, digit: str, taxonomy: JointConfig, base: JointConfig, obj: HandObject,
               pose: Pose, *, allowed: bool) -> NDArray[np.float64]:
-        """Given a digit that must not touch (or, if allowed, must not press in), return the
-        angles nearest the taxonomy posture's, curled or opened, that keep it so."""
+        """Given a digit that must not touch, return angles that keep it so.
+
+        A digit allowed to touch must not press in. The angles are the nearest the taxonomy
+        posture's, curled or opened."""
         chain = self.chains[digit]
         target = np.array([taxonomy[n] for n in chain.names])
         opened = np.array([self.open[n] for n in chain.names])
@@ -235,8 +242,9 @@ class Fitter:
 
     def grasp(self, contacts: GraspContacts, taxonomy: JointConfig, obj: HandObject,
               pose: Pose, *, curled: bool = False) -> tuple[JointConfig, int]:
-        """Given the grasp's contacts, its taxonomy posture and the object's pose, return the
-        joints (its digits closed until contact, the others kept clear) and how many of its
+        """Given the grasp's contacts, taxonomy posture and object pose, return the joints.
+
+        Its digits are closed until contact, the others kept clear. Also returned: how many of its
         digits could not close, their every pre-shape being in the object."""
         joints = dict(taxonomy)
         blocked = 0
@@ -254,8 +262,10 @@ class Fitter:
 
     def violation(self, contacts: GraspContacts, joints: JointConfig, obj: HandObject,
                   pose: Pose) -> float:
-        """Given a fitted configuration, return how far (m, summed) it is from passing the
-        holding check's distance conditions with TARGET to spare (0 when it passes)."""
+        """Given a fitted configuration, return how far (m) it is from passing the holding check.
+
+        The shortfalls of the distance conditions, each with TARGET to spare, are summed (0 when it
+        passes)."""
         tree = self.shapes.tree
         poses = link_transforms(tree, joint_angles(tree, [joints]))[0]
         poses = np.linalg.inv(poses[self.palm]) @ poses
@@ -275,11 +285,12 @@ class Fitter:
 
     def initial_pose(self, contacts: GraspContacts, taxonomy: Posture, obj: HandObject, *,
                      curled: bool = False, flat: bool = True) -> Pose:
-        """Given the grasp's taxonomy posture, return the object's pose by the placement rule:
-        in palm grasps turned to lie against the palm (if `flat`), moved along the fingers to
-        face the palm pad and slid onto it; in the others slid off the palm to CLEARANCE, or,
-        where the fingers curl round it (the power pad grasps), slid towards the palm to
-        CLEARANCE: held deep in the hand, not at the fingertips."""
+        """Given the grasp's taxonomy posture, return the object's pose by the placement rule.
+
+        In palm grasps the object is turned to lie against the palm (if `flat`), moved along the
+        fingers to face the palm pad and slid onto it. In the others it is slid off the palm to
+        CLEARANCE, or, where the fingers curl round it (the power pad grasps), slid towards the palm
+        to CLEARANCE: held deep in the hand, not at the fingertips."""
         pose = object_pose(self.urdf, taxonomy, obj)
         geometry = hand_geometry(self.urdf)
         if contacts.palm:
@@ -309,11 +320,12 @@ class Fitter:
         return Pose(position=pose.position + shift * PALM_NORMAL, rotation=pose.rotation)
 
     def fit(self, grasp: Grasp, taxonomy: Posture, obj: HandObject) -> FittedPosture:
-        """Given a grasp, its taxonomy posture and an object it is allowed on, return the
-        fitted posture: searched from the initial pose, and if no pose found there passes,
-        from that pose turned half about the opposition axis (the object's far end, a ladle's
-        bowl, on the other side), keeping the better. A palm grasp that fails from the pose
-        against the palm is fitted again from the placement rule's own turn."""
+        """Given a grasp, its taxonomy posture and an allowed object, return the fitted posture.
+
+        The search starts from the initial pose and, if no pose found there passes, from that pose
+        turned half about the opposition axis (the object's far end, a ladle's bowl, on the other
+        side), keeping the better. A palm grasp that fails from the pose against the palm is fitted
+        again from the placement rule's own turn."""
         contacts = grasp_contacts(grasp)
         curled = grasp.finger_posture == "curled"
 
@@ -348,8 +360,9 @@ class Fitter:
 
     @staticmethod
     def _search(pose: Pose, score) -> tuple[float, JointConfig, Pose]:  # type: ignore[no-untyped-def]
-        """Given a starting pose and the score of a pose, return the least score found by the
-        pattern search with its joints and pose."""
+        """Given a starting pose and a pose's score, return the pattern search's best pose.
+
+        Returned are the least score found, with its joints and pose."""
         best, best_joints = score(pose)
         step = SEARCH_STEP
         for _ in range(SEARCH_ITERATIONS):
@@ -373,10 +386,12 @@ class Fitter:
 
     def _least_hidden(self, pose: Pose, joints: JointConfig, obj: HandObject,
                       score) -> tuple[Pose, JointConfig]:  # type: ignore[no-untyped-def]
-        """Given a passing pose, return it, or if the object hides too much of the hand from
-        the default view: the wrist turned (which moves the hand and object together, so the
-        hold stays as it is), the least turn that shows enough; failing that, the passing turn
-        of the object about its opposition axis that hides the least."""
+        """Given a passing pose, return a passing pose that shows enough of the hand.
+
+        The pose itself, unless the object hides too much of the hand from the default view: then
+        the wrist turned (which moves the hand and object together, so the hold stays as it is), the
+        least turn that shows enough; failing that, the passing turn of the object about its
+        opposition axis that hides the least."""
         hidden = self._hidden(joints, obj, pose)
         if hidden <= MAX_HIDDEN:
             return pose, joints
@@ -410,8 +425,10 @@ def _turn(axis: NDArray[np.float64], angle: float) -> NDArray[np.float64]:
 
 
 def _moves(pose: Pose, step: float) -> Iterable[Pose]:
-    """Given a pose and a step (m), return it moved by the step along the palm frame's axes,
-    and turned by SEARCH_TURN * step about the object's own axes."""
+    """Given a pose and a step (m), return the poses one step away from it.
+
+    Each is moved by the step along one of the palm frame's axes, or turned by SEARCH_TURN * step
+    about one of the object's own axes."""
     for axis in np.eye(3):
         for sign in (1.0, -1.0):
             yield Pose(position=pose.position + sign * step * axis, rotation=pose.rotation)

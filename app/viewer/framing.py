@@ -49,8 +49,10 @@ class CameraPose:
 def box_corners(
     centres: ArrayLike, half_extents: ArrayLike, rotation: ArrayLike, translation: ArrayLike
 ) -> NDArray[np.float64]:
-    """Given boxes in a local frame, centres (P, 3) and half extents (P, 3), and that frame's
-    pose (rotation (3, 3), translation (3,)), return their 8 P corners (8 P, 3) in the world."""
+    """Given boxes in a local frame and that frame's pose, return their corners in the world.
+
+    The boxes are centres (P, 3) and half extents (P, 3), the pose a rotation (3, 3) and translation
+    (3,); the 8 P corners are (8 P, 3)."""
     signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
     local = (np.asarray(centres, float)[:, None, :]
              + signs[None, :, :] * np.asarray(half_extents, float)[:, None, :]).reshape(-1, 3)
@@ -58,8 +60,10 @@ def box_corners(
 
 
 def camera_basis(direction: ArrayLike) -> NDArray[np.float64]:
-    """Given a direction from the centre to the camera, return the rows right, up, towards
-    (3, 3) of the camera's basis with the image's up as close to the world's z as possible."""
+    """Given a direction from the centre to the camera, return the camera's basis (3, 3).
+
+    Its rows are right, up and towards, with the image's up as close to the world's z as
+    possible."""
     towards = np.asarray(direction, dtype=float)
     towards = towards / np.linalg.norm(towards)
     right = np.cross(-towards, UP)
@@ -73,9 +77,11 @@ def frame_points(
     points: ArrayLike, direction: ArrayLike, *, vertical_fov: float, aspect: float,
     margin: float = DEFAULT_MARGIN, padding: float = 0.0,
 ) -> CameraPose:
-    """Given points (N, 3), a direction from them to the camera, the camera's vertical field of
-    view (rad) and aspect (width / height), return the nearest pose that shows every point,
-    each grown by `padding` metres (the radius of a finger), with `margin` to spare."""
+    """Given points (N, 3) and a view, return the nearest camera pose that shows every point.
+
+    The view is a direction from the points to the camera, the camera's vertical field of view (rad)
+    and aspect (width / height). Each point is grown by `padding` metres (the radius of a finger),
+    with `margin` to spare."""
     cloud = np.asarray(points, dtype=float)
     if cloud.ndim != 2 or cloud.shape[1] != 3 or len(cloud) == 0:
         raise ValueError(f"points must be a non-empty (N, 3) array, got shape {cloud.shape}")

@@ -301,8 +301,9 @@ def _finger(w: _UrdfWriter, finger: Finger, parent: str, limits: dict[str, Limit
 
 
 def _thumb(w: _UrdfWriter, dims: HandDimensions) -> None:
-    """Add the thumb: base on THJ5, proximal on THJ4, hub on THJ3, middle on THJ2, distal on
-    THJ1, and its tip frame."""
+    """Add the thumb's links on its five joints, and its tip frame.
+
+    Base on THJ5, proximal on THJ4, hub on THJ3, middle on THJ2, distal on THJ1."""
     limits = dims.limits
     thbase = w.link("thbase")
     w.visual(thbase, "sphere", "knuckle", radius=_fmt(dims.thumb_radii[0] * 1.15))

@@ -91,8 +91,10 @@ def grasp_contacts(grasp: Grasp) -> GraspContacts:
 
 @dataclass(frozen=True)
 class HandShapes:
-    """The hand's primitives for distances: the kinematic tree, link samples, each link's digit
-    (a DIGITS prefix, PALM, or "" for the forearm and wrist) and the visuals by shape."""
+    """The hand's primitives for distances: tree, link samples, link digits and visuals.
+
+    The tree is the kinematic tree; each link's digit is a DIGITS prefix, PALM, or "" for the
+    forearm and wrist; the visuals are by shape."""
 
     tree: KinematicTree
     samples: LinkSamples
@@ -142,9 +144,11 @@ def default_hand_shapes() -> HandShapes:
 
 @dataclass(frozen=True)
 class HoldingCheck:
-    """A holding check's measures: each digit's and the palm's distance to the object (m), the
-    deepest link and its depth (m, negative inside), the share of hand pixels the object hides,
-    and the failed conditions in words (empty when the posture holds the object)."""
+    """A holding check's measures and the conditions it failed, in words.
+
+    The measures are each digit's and the palm's distance to the object (m), the deepest link and
+    its depth (m, negative inside), and the share of hand pixels the object hides. The failed
+    conditions are empty when the posture holds the object."""
 
     gaps: dict[str, float]
     deepest_link: str
@@ -167,8 +171,9 @@ def link_gaps(
     shapes: HandShapes, poses: NDArray[np.float64], obj: HandObject,
     rotation: NDArray[np.float64], position: NDArray[np.float64],
 ) -> NDArray[np.float64]:
-    """Given link poses and the object's pose, both in one frame, return each link's (L,)
-    signed distance to the object (m)."""
+    """Given link poses and the object's pose, return each link's signed distance to it.
+
+    Both poses are in one frame; the distances are (L,), in m."""
     points = posed_points(shapes.samples, poses)
     signed = object_signed_distance(obj, rotation, position, points)
     return link_distances(shapes.samples, len(shapes.tree.links), signed)
@@ -186,8 +191,9 @@ def digit_gaps(shapes: HandShapes, gaps: NDArray[np.float64]) -> dict[str, float
 def hand_signed_distance(
     shapes: HandShapes, poses: NDArray[np.float64], points: NDArray[np.float64]
 ) -> NDArray[np.float64]:
-    """Given link poses (L, 4, 4) and points (P, 3) in one frame, return the hand's signed
-    distance at each point (the wrist and forearm left out: they are not the hand)."""
+    """Given link poses (L, 4, 4) and points (P, 3), return the hand's signed distance at each.
+
+    Both are in one frame; the wrist and forearm are left out: they are not the hand."""
     best = np.full(len(points), np.inf)
     for index, origin, radius in shapes.spheres:
         if shapes.digit_of_link[index]:
@@ -209,8 +215,9 @@ def hand_signed_distance(
 
 def _trace(distance, origins: NDArray[np.float64], direction: NDArray[np.float64],
            far: float) -> NDArray[np.float64]:
-    """Given a signed distance function, ray origins (R, 3) and one direction, return each
-    ray's distance to its first hit (inf where it meets nothing within `far`)."""
+    """Given a signed distance, ray origins (R, 3) and a direction, return each ray's hit.
+
+    The hit is the ray's distance to its first hit, inf where it meets nothing within `far`."""
     travelled = np.zeros(len(origins))
     for _ in range(TRACE_STEPS):
         step = distance(origins + travelled[:, None] * direction)
@@ -223,8 +230,10 @@ def hidden_share(
     shapes: HandShapes, poses: NDArray[np.float64], obj: HandObject,
     rotation: NDArray[np.float64], position: NDArray[np.float64],
 ) -> float:
-    """Given link poses and the object's pose in the root frame, return the share of the
-    hand's pixels, seen along the default view direction, that the object covers."""
+    """Given link poses and the object's pose, return the share of the hand the object hides.
+
+    The poses are in the root frame; the share is of the hand's pixels seen along the default view
+    direction."""
     basis = camera_basis(VIEW_DIRECTIONS["reset"])
     hand_points = posed_points(shapes.samples, poses)
     local = hand_points @ basis.T
@@ -250,8 +259,9 @@ def check_holding(
     shapes: HandShapes, contacts: GraspContacts, joints: JointConfig, obj: HandObject,
     rotation: NDArray[np.float64], position: NDArray[np.float64],
 ) -> HoldingCheck:
-    """Given a configuration and the object's pose in the palm frame, return the holding check
-    of the grasp whose contacts are given."""
+    """Given a configuration and the object's pose, return the grasp's holding check.
+
+    The object's pose is in the palm frame; the grasp is the one whose contacts are given."""
     world = hand_poses(shapes, joints)
     palm = world[shapes.tree.index(PALM)]
     in_palm = np.linalg.inv(palm) @ world

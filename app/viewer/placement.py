@@ -187,8 +187,9 @@ def object_pose(urdf: yourdfpy.URDF, grasp: Posture, obj: HandObject) -> Pose:
 
 
 def grasp_object_pose(urdf: yourdfpy.URDF, grasp_id: int, object_id: str) -> Pose:
-    """Given a grasp id and an object id, return the object's pose in that grasp: the pair's
-    fitted pose (seed_data/hand/held_postures.toml), else by the placement rule."""
+    """Given a grasp id and an object id, return the object's pose in that grasp.
+
+    It is the pair's fitted pose (seed_data/hand/held_postures.toml), else by the placement rule."""
     held = held_posture(grasp_id, object_id)
     if held is not None:
         return Pose(position=np.array(held.position),

@@ -61,8 +61,10 @@ class Timeline:
 
 
 def blend(keyframes: NDArray[np.float64], positions: ArrayLike) -> NDArray[np.float64]:
-    """Given keyframes (n, J) (a row of joint angles per grasp) and grasp positions (...,),
-    return the linearly interpolated rows (..., J): row k at p = k, mixed between k and k+1."""
+    """Given keyframes (n, J) and grasp positions (...,), return the blended rows (..., J).
+
+    A keyframe row holds the joint angles of one grasp; the blend is linear: row k at p = k, mixed
+    between k and k+1."""
     rows = np.asarray(keyframes, dtype=float)
     p = np.clip(np.asarray(positions, dtype=float), 0.0, len(rows) - 1)
     low = np.floor(p).astype(int)

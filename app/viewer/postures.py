@@ -1,5 +1,6 @@
-"""Hand postures for the 33 Feix grasp types, the viewer's object primitives, and joint-space
-interpolation between grasps.
+"""Hand postures for the 33 Feix grasp types and the viewer's object primitives.
+
+Also joint-space interpolation between grasps.
 
 The paper (Sec. IV) executes a grasp sequence by interpolating joint angles from one grasp to
 the next; `interpolate` and `sequence_frames` do exactly that, linearly in joint space.
@@ -105,8 +106,10 @@ class HandObject:
 
 @dataclass(frozen=True)
 class HeldPosture:
-    """A posture fitted to one (object, grasp) pair: joints (rad) and the object's pose in the
-    palm frame, position (m) and rotation as a unit quaternion (w, x, y, z)."""
+    """A posture fitted to one (object, grasp) pair: the joints and the object's pose.
+
+    The joints are in rad; the object's pose is in the palm frame, position (m) and rotation as a
+    unit quaternion (w, x, y, z)."""
 
     object_id: str
     grasp_id: int
@@ -215,8 +218,9 @@ def held_posture(grasp_id: int, object_id: str) -> HeldPosture | None:
 
 
 def holding_joints(grasp_id: int, object_id: str | None) -> JointConfig:
-    """Given a grasp and the object it holds (or None), return a copy of the joints to show:
-    the pair's fitted posture, else the grasp's taxonomy posture."""
+    """Given a grasp and the object it holds (or None), return a copy of the joints to show.
+
+    They are the pair's fitted posture, else the grasp's taxonomy posture."""
     held = None if object_id is None else held_posture(grasp_id, object_id)
     return dict(held.joints) if held is not None else posture(grasp_id)
 

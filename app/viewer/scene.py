@@ -56,11 +56,12 @@ FINGER_RADIUS = 0.012
 
 def dead_write_scope(target: viser.ViserServer | viser.ClientHandle
                      ) -> Callable[[], AbstractContextManager[None]]:
-    """Given a scene's target, return a context in which messages to a client that has just
-    left are expected: viser marks a connection closed before it calls the disconnect
-    callbacks, so a frame can cross the departure however fast the hub stops the playback;
-    viser would warn about it once per connection (`sanctioned_dead_writes`, viser 1.1's
-    per-connection message buffer, is its own scope for such benign writes)."""
+    """Given a scene's target, return a context expecting writes to a client that just left.
+
+    Viser marks a connection closed before it calls the disconnect callbacks, so a frame can cross
+    the departure however fast the hub stops the playback; viser would warn about it once per
+    connection (`sanctioned_dead_writes`, viser 1.1's per-connection message buffer, is its own
+    scope for such benign writes)."""
     if not isinstance(target, viser.ClientHandle):
         return contextlib.nullcontext
     try:
@@ -185,8 +186,9 @@ class HandScene:
                 self._object_nodes.append(node)
 
     def show_grasp(self, grasp_id: int, object_id: str | None = None) -> None:
-        """Given a grasp id and optionally an object id, stop playback and show that grasp;
-        a new object (or the first command) frames the camera on it."""
+        """Given a grasp id and optionally an object id, stop playback and show that grasp.
+
+        A new object (or the first command) frames the camera on it."""
         with self._control:
             self.stop()
             changed = object_id != self._object_id or not self._framed_grasps
@@ -203,8 +205,9 @@ class HandScene:
     def play(
         self, grasp_ids: Sequence[int], object_id: str | None = None, *, loop: bool = False
     ) -> None:
-        """Given a grasp sequence, frame the camera on all its grasps and animate it from a
-        worker thread: each grasp held, then a joint-space move to the next."""
+        """Given a grasp sequence, frame the camera on all its grasps and animate it.
+
+        A worker thread holds each grasp, then moves in joint space to the next."""
         if not grasp_ids:
             raise ValueError("a sequence to play needs at least one grasp")
         with self._control:
@@ -237,8 +240,9 @@ class HandScene:
             self._speed = speed
 
     def pause(self) -> None:
-        """Pause playback; on return no frame is being drawn and none will be until resumed
-        (the worker checks for a pause under the lock it draws under)."""
+        """Pause playback; on return no frame is being drawn and none will be until resumed.
+
+        The worker checks for a pause under the lock it draws under."""
         self._running.clear()
         with self._lock:
             pass
@@ -253,8 +257,9 @@ class HandScene:
             self._running.set()
 
     def step_grasp(self, direction: int = 1) -> None:
-        """Pause playback and show the next grasp of the sequence (the previous one if
-        direction < 0); between two grasps, the one ahead (or behind)."""
+        """Pause playback and show the sequence's next grasp (the previous if direction < 0).
+
+        Between two grasps, it shows the one ahead (or behind)."""
         with self._control:
             self.pause()
             with self._lock:
@@ -304,8 +309,9 @@ class HandScene:
         self._worker.start()
 
     def _run(self, loop: bool) -> None:
-        """Advance the clock by frame period x speed per frame until the end (or forever if
-        looping), honouring pause and stop."""
+        """Advance the clock by frame period x speed per frame, honouring pause and stop.
+
+        It runs until the end of the timeline, or if looping until stopped."""
         with self._lock:
             self._show_clock()
         while not self._stop.is_set():
@@ -327,8 +333,9 @@ class HandScene:
                     return
 
     def _show_clock(self) -> None:
-        """Show the hand where the timeline is (nothing to send while a grasp is held); the
-        caller holds the lock."""
+        """Show the hand where the timeline is; the caller holds the lock.
+
+        Nothing is sent while a grasp is held."""
         if self._timeline is None:
             return
         position = float(self._timeline.grasp_position(self._clock))
@@ -355,13 +362,15 @@ class HandScene:
             self._object_frame.wxyz = vtf.SO3.from_matrix(rotation).wxyz
 
     def _object_pose(self, grasp_id: int, object_id: str) -> Pose:
-        """The object's pose in the palm frame in a grasp (the kinematics copy is shared with
-        framing: callers hold the control lock)."""
+        """The object's pose in the palm frame in a grasp; callers hold the control lock.
+
+        The kinematics copy is shared with framing."""
         return grasp_object_pose(self._kinematics, grasp_id, object_id)
 
     def _frame_points(self, grasp_ids: Sequence[int]) -> NDArray[np.float64]:
-        """The points to keep in view (world frame): the hand's links beyond the wrist and
-        the corners of the object's parts, in each of the grasps."""
+        """The points to keep in view (world frame) in each of the grasps.
+
+        They are the hand's links beyond the wrist and the corners of the object's parts."""
         urdf = self._kinematics
         parts = hand_object(self._object_id).parts if self._object_id is not None else ()
         clouds = []
@@ -379,8 +388,9 @@ class HandScene:
         return np.concatenate(clouds)
 
     def _frame(self, grasp_ids: Sequence[int], view: CameraView | None) -> None:
-        """Aim the client's camera at the hand and object in these grasps, from a view's
-        direction (None: from where the camera is now, so an operator's orbit is kept)."""
+        """Aim the client's camera at the hand and object in these grasps, from a view's direction.
+
+        With no view (None), from where the camera is now, so an operator's orbit is kept."""
         self._framed_grasps = tuple(grasp_ids)
         camera = self._camera
         if camera is None:

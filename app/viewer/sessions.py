@@ -53,9 +53,10 @@ def viser_client_dir() -> Path:
 
 @cache
 def embedded_client_page(stylesheet: str) -> str:
-    """Given the URL of a stylesheet, return viser's client page with it linked last in the
-    head: the pages embed the client and hide, by CSS, what an operator does not need (the
-    software-WebGL notice, the connection panel); viser 1.1 has no option for either."""
+    """Given a stylesheet's URL, return viser's client page with it linked last in the head.
+
+    The pages embed the client and hide, by CSS, what an operator does not need (the software-WebGL
+    notice, the connection panel); viser 1.1 has no option for either."""
     page = (viser_client_dir() / "index.html").read_text(encoding="utf-8")
     head_end = page.rfind("</head>")
     if head_end < 0:
@@ -65,9 +66,10 @@ def embedded_client_page(stylesheet: str) -> str:
 
 
 def live_connections(server: viser.ViserServer) -> dict[int, Any]:
-    """Given a running server, return its websocket connections by client id (private state of
-    viser 1.1: `ViserServer._websock_server._live_connections`, websockets ServerConnection
-    values whose `.request.path` is the URL path the client connected to)."""
+    """Given a running server, return its websocket connections by client id.
+
+    This is private state of viser 1.1: `ViserServer._websock_server._live_connections`, websockets
+    ServerConnection values whose `.request.path` is the URL path the client connected to."""
     try:
         connections = server._websock_server._live_connections
     except AttributeError as error:
@@ -102,8 +104,9 @@ class ViewCommand:
 
 @dataclass(frozen=True, slots=True)
 class ViewStatus:
-    """A session's command and playback state; `grasp_position` counts grasps from 0 (1.5 is
-    half way from the second grasp to the third)."""
+    """A session's command and playback state.
+
+    `grasp_position` counts grasps from 0 (1.5 is half way from the second grasp to the third)."""
 
     session: str
     clients: int
@@ -149,8 +152,9 @@ class ViewerHub:
 
     @classmethod
     def start(cls, *, host: str, port: int) -> ViewerHub:
-        """Start a viser server on exactly host:port (viser silently moves to the next free
-        port; that is an error here, since the pages are told the configured one)."""
+        """Start a viser server on exactly host:port, the one the pages are told.
+
+        Viser silently moves to the next free port; that is an error here."""
         server = viser.ViserServer(host=host, port=port, verbose=False)
         if server.get_port() != port:
             actual = server.get_port()
@@ -277,8 +281,9 @@ class ViewerHub:
         return self.status(session_id)
 
     def _forget_idle(self) -> None:
-        """Drop sessions without clients that were idle too long, then the oldest beyond the
-        cap; the caller holds the lock."""
+        """Drop sessions idle too long without clients, then the oldest beyond the cap.
+
+        The caller holds the lock."""
         now = time.monotonic()
         for key in [k for k, s in self._sessions.items()
                     if not s.scenes and now - s.last_seen > SESSION_IDLE_TIMEOUT]:
@@ -312,8 +317,10 @@ class ViewerHub:
             scene.pause()
 
     async def _disconnect(self, client: viser.ClientHandle) -> None:
-        """Runs on viser's event loop as soon as a client leaves: freeze its playback at once
-        (its connection is closed; frames sent now would only warn), then end it off the loop."""
+        """As a client leaves, freeze its playback at once, then end it off viser's event loop.
+
+        This runs on viser's event loop as soon as the client leaves: its connection is closed, so
+        frames sent now would only warn."""
         with self._lock:
             scene = None
             for session in self._sessions.values():

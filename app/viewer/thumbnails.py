@@ -105,8 +105,9 @@ def render_thumbnail(
     size: int = 256,
     object_id: str | None = None,
 ) -> Path:
-    """Given a grasp id, write its PNG thumbnail (hand, and the object if given, in the pair's
-    fitted posture) to path."""
+    """Given a grasp id, write its PNG thumbnail to path.
+
+    The picture shows the hand, and the object if given, in the pair's fitted posture."""
     triangles, colors = hand_triangles(urdf, holding_joints(grasp_id, object_id))
     if object_id is not None:
         pose = grasp_object_pose(urdf, grasp_id, object_id)
@@ -158,8 +159,10 @@ def render_contact_sheet(
     path: Path, pairs: Sequence[tuple[str, int]], *, tile: int = 160, columns: int = 10,
     labels: Mapping[tuple[str, int], str] | None = None,
 ) -> Path:
-    """Given (object id, grasp id) pairs, write one PNG with each pair's held picture in a grid,
-    labelled "object-grasp" (and the label given for it), and return the path."""
+    """Given (object id, grasp id) pairs, write their held pictures in one PNG grid.
+
+    Each picture is labelled "object-grasp" (and the label given for it); the PNG's path is
+    returned."""
     urdf = load_hand()
     rows = -(-len(pairs) // columns)
     caption = 14
