@@ -2,10 +2,8 @@
 
 One `HandScene` per connected client (or one on `server.scene` for a shared view). Playback
 (app/viewer/playback.py: each grasp held, then a joint-space move to the next, paper Sec. IV)
-runs in a worker thread that paces itself with `threading.Event.wait`, so nothing ever sleeps
-inside viser's event loop; every update of joints and object pose happens under one lock, so
-pause/resume/step from other threads never interleave with a frame, and `pause` returns only
-once no frame is being drawn.
+runs in a worker thread (app/viewer/playback_thread.py); every update of joints and object pose
+happens under one lock, so pause/resume/step from other threads never interleave with a frame.
 
 The camera of a client is framed on the hand and the object (app/viewer/framing.py) when the
 object changes, when a sequence is played and when the operator asks for a view; the object
@@ -43,6 +41,7 @@ from app.viewer.placement import (
     load_hand,
 )
 from app.viewer.playback import DEFAULT_HOLD, DEFAULT_MOVE, SPEEDS, Timeline, blend
+from app.viewer.playback_thread import PlaybackThread
 from app.viewer.postures import JointConfig, hand_object, holding_joints
 
 DEFAULT_FRAME_PERIOD = 1.0 / 30.0  # seconds
@@ -117,9 +116,7 @@ class HandScene:
         self._loop = False
         self._framed_grasps: tuple[int, ...] = ()  # the grasps of the last framing
         self.camera_pose: CameraPose | None = None  # the last framing sent to the camera
-        self._worker: threading.Thread | None = None
-        self._stop = threading.Event()
-        self._running = threading.Event()  # set while not paused
+        self._player = PlaybackThread(self._lock, frame_period=frame_period)
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -162,7 +159,7 @@ class HandScene:
     @property
     def playing(self) -> bool:
         """Return whether a sequence is playing and not paused."""
-        return self._worker is not None and self._worker.is_alive() and self._running.is_set()
+        return self._player.playing
 
     def set_object(self, object_id: str | None) -> None:
         """Given an object id (or None), replace the object primitives shown in the scene."""
@@ -224,7 +221,7 @@ class HandScene:
                 self._clock, self._shown_position = 0.0, None
             self._loop = loop
             self._frame(grasp_ids, None)
-            self._start_worker()
+            self._player.start(self._draw)
 
     def look(self, view: CameraView) -> None:
         """Given a view (reset, palm, side, top), frame the camera on what is shown from it."""
@@ -240,21 +237,17 @@ class HandScene:
             self._speed = speed
 
     def pause(self) -> None:
-        """Pause playback; on return no frame is being drawn and none will be until resumed.
-
-        The worker checks for a pause under the lock it draws under."""
-        self._running.clear()
-        with self._lock:
-            pass
+        """Pause playback; on return no frame is being drawn and none will be until resumed."""
+        self._player.pause()
 
     def resume(self) -> None:
         """Resume a paused playback (or one that ended early through stepping back)."""
         with self._control:
-            ended = self._worker is None or not self._worker.is_alive()
             timeline = self._timeline
-            if ended and timeline is not None and self._clock < timeline.duration:
-                self._start_worker()
-            self._running.set()
+            if (not self._player.alive and timeline is not None
+                    and self._clock < timeline.duration):
+                self._player.start(self._draw)
+            self._player.resume()
 
     def step_grasp(self, direction: int = 1) -> None:
         """Pause playback and show the sequence's next grasp (the previous if direction < 0).
@@ -274,20 +267,12 @@ class HandScene:
 
     def join(self, timeout: float | None = None) -> bool:
         """Wait up to timeout seconds for playback to end; return whether it has ended."""
-        worker = self._worker
-        if worker is not None:
-            worker.join(timeout)
-        return worker is None or not worker.is_alive()
+        return self._player.join(timeout)
 
     def stop(self) -> None:
         """Stop playback and wait for the worker thread to end."""
         with self._control:
-            self._stop.set()
-            self._running.set()  # wake a paused worker so it can see the stop
-            worker, self._worker = self._worker, None
-            if worker is not None and worker is not threading.current_thread():
-                worker.join()
-            self._running.clear()
+            self._player.stop()
 
     def close(self) -> None:
         """Stop playback and remove the hand and the object from the scene."""
@@ -299,38 +284,23 @@ class HandScene:
                 self._object_nodes, self._object_id = [], None
                 self._root_frame.remove()
 
-    def _start_worker(self) -> None:
-        """Start the playback thread from the current time of the timeline."""
-        self._stop.clear()
-        self._running.set()
-        self._worker = threading.Thread(
-            target=self._run, args=(self._loop,), daemon=True, name="hand-scene-playback"
-        )
-        self._worker.start()
+    def _draw(self, advance: bool) -> bool:
+        """Show the next frame (the current one if not `advance`); return whether more follow.
 
-    def _run(self, loop: bool) -> None:
-        """Advance the clock by frame period x speed per frame, honouring pause and stop.
-
-        It runs until the end of the timeline, or if looping until stopped."""
-        with self._lock:
+        The playback thread calls it under the lock; the clock moves by frame period x speed."""
+        timeline = self._timeline
+        if timeline is None:
+            return False
+        if not advance:
             self._show_clock()
-        while not self._stop.is_set():
-            self._running.wait()
-            if self._stop.wait(self._frame_period):
-                return
-            with self._lock:
-                if self._stop.is_set() or self._timeline is None:
-                    return
-                if not self._running.is_set():  # paused (or stepped) while waiting
-                    continue
-                clock = self._clock + self._frame_period * self._speed
-                ended = clock >= self._timeline.duration
-                if ended and loop:
-                    clock = 0.0
-                self._clock = min(clock, self._timeline.duration)
-                self._show_clock()
-                if ended and not loop:
-                    return
+            return True
+        clock = self._clock + self._frame_period * self._speed
+        ended = clock >= timeline.duration
+        if ended and self._loop:
+            clock = 0.0
+        self._clock = min(clock, timeline.duration)
+        self._show_clock()
+        return self._loop or not ended
 
     def _show_clock(self) -> None:
         """Show the hand where the timeline is; the caller holds the lock.

@@ -123,14 +123,14 @@ def test_pause_returns_once_no_frame_is_being_drawn(
 
     # The worker waits on this event for a resume: once it does, it draws nothing more.
     held: list[bool] = []
-    wait_to_run = scene._running.wait
+    wait_to_run = scene._player._running.wait
 
     def wait_while_paused(timeout: float | None = None) -> bool:
-        held.append(not scene._running.is_set())
+        held.append(not scene._player._running.is_set())
         return wait_to_run(timeout)
 
     monkeypatch.setattr(scene.hand, "update_cfg", slow_update)
-    monkeypatch.setattr(scene._running, "wait", wait_while_paused)
+    monkeypatch.setattr(scene._player._running, "wait", wait_while_paused)
     scene.play([1, 24, 29, 2], "ball", loop=True)
     wait_for(lambda: len(drawn) >= 3)
     scene.pause()
