@@ -1,12 +1,13 @@
 """Where the camera goes so that the hand and the object it holds fill the 3D view.
 
-The points to show (the hand's joints and fingertips, the corners of the object's parts, over
-every grasp a command shows) are seen from a chosen direction by a pinhole camera whose image
-"up" is the world's z (the viewer's orbit controls keep it so). In the camera's basis (right r,
-up u, towards the camera w), a point at (x, y, z) relative to the centre looked at, seen from
-distance d, lies at x / (d - z) and y / (d - z) in the image plane; it is inside the image when
-both stay within tan(half field of view) / margin. The centre is put in the middle of the
-points' extent across the image, and d is the least distance at which every point is inside:
+The points to show (samples of the hand's link primitives, each grown by its radius, and the
+corners of the object's parts, over every grasp a command shows) are seen from a chosen
+direction by a pinhole camera whose image "up" is the world's z (the viewer's orbit controls
+keep it so). In the camera's basis (right r, up u, towards the camera w), a point at (x, y, z)
+relative to the centre looked at, seen from distance d, lies at x / (d - z) and y / (d - z) in
+the image plane; it is inside the image when both stay within tan(half field of view) / margin.
+The centre is put in the middle of the points' extent across the image, and d is the least
+distance at which every point is inside:
 
     d = max_i max(z_i + |x_i| / tx, z_i + |y_i| / ty),   tx, ty = tan(fov_x / 2), tan(fov_y / 2)
 
@@ -75,14 +76,15 @@ def camera_basis(direction: ArrayLike) -> NDArray[np.float64]:
 
 def frame_points(
     points: ArrayLike, direction: ArrayLike, *, vertical_fov: float, aspect: float,
-    margin: float = DEFAULT_MARGIN, padding: float = 0.0,
+    margin: float = DEFAULT_MARGIN, padding: ArrayLike = 0.0,
 ) -> CameraPose:
     """Given points (N, 3) and a view, return the nearest camera pose that shows every point.
 
     The view is a direction from the points to the camera, the camera's vertical field of view (rad)
-    and aspect (width / height). Each point is grown by `padding` metres (the radius of a finger),
-    with `margin` to spare."""
+    and aspect (width / height). Each point is grown by `padding` metres (one for all or (N,), the
+    radius of the link it samples), with `margin` to spare."""
     cloud = np.asarray(points, dtype=float)
+    padding = np.broadcast_to(np.asarray(padding, dtype=float), cloud.shape[:1])
     if cloud.ndim != 2 or cloud.shape[1] != 3 or len(cloud) == 0:
         raise ValueError(f"points must be a non-empty (N, 3) array, got shape {cloud.shape}")
     basis = camera_basis(direction)

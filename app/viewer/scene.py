@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import viser
+import yourdfpy
 from numpy.typing import NDArray
 from viser import transforms as vtf
 from viser.extras import ViserUrdf
@@ -33,6 +34,7 @@ from app.viewer.framing import (
     frame_points,
 )
 from app.viewer.hand_model import URDF_PATH
+from app.viewer.kinematics import LinkSamples, link_samples, posed_points
 from app.viewer.placement import (
     PALM_FRAME,
     Pose,
@@ -49,8 +51,6 @@ DEFAULT_FRAME_PERIOD = 1.0 / 30.0  # seconds
 OBJECT_OPACITY = 0.55
 #: Links that are not framed: the forearm stub and the wrist may leave the image.
 UNFRAMED_LINKS = frozenset({"forearm", "wrist"})
-#: The radius of a finger (m): framed points are grown by it.
-FINGER_RADIUS = 0.012
 
 
 def dead_write_scope(target: viser.ViserServer | viser.ClientHandle
@@ -70,6 +70,34 @@ def dead_write_scope(target: viser.ViserServer | viser.ClientHandle
             f"viser {viser.__version__} no longer has ClientHandle._websock_connection"
             ".get_message_buffer().sanctioned_dead_writes; app/viewer/scene.py needs another"
             " way to send frames that may cross a client's departure") from error
+
+
+def held_outline(
+    urdf: yourdfpy.URDF, links: Sequence[str], samples: LinkSamples, grasp_ids: Sequence[int],
+    object_id: str | None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Given the hand, its framed links' samples, grasps and an object, return what to keep in view.
+
+    The points (N, 3, world frame) are the samples of the links' visual primitives, radii (N,) their
+    radii, and the corners of the object's parts (radius 0), in each of the grasps: the hand's
+    outline, not its joints, so that no finger or palm leaves the image. `urdf` is posed in turn."""
+    parts = hand_object(object_id).parts if object_id is not None else ()
+    clouds, radii = [], []
+    for grasp_id in grasp_ids:
+        pose = grasp_object_pose(urdf, grasp_id, object_id) if object_id is not None else None
+        urdf.update_cfg(holding_joints(grasp_id, object_id))  # after placement's FK
+        poses = np.array([urdf.get_transform(link) for link in links])
+        clouds.append(posed_points(samples, poses))
+        radii.append(samples.radii)
+        if pose is not None:
+            palm = urdf.get_transform(PALM_FRAME)
+            centres = [part.offset for part in parts]
+            halves = [[part.half_extent(axis) for axis in range(3)] for part in parts]
+            corners = box_corners(centres, halves, palm[:3, :3] @ pose.rotation,
+                                  palm[:3, :3] @ pose.position + palm[:3, 3])
+            clouds.append(corners)
+            radii.append(np.zeros(len(corners)))
+    return np.concatenate(clouds), np.concatenate(radii)
 
 
 class HandScene:
@@ -105,6 +133,7 @@ class HandScene:
             self._object_frame = self._scene.add_frame(f"{root}/object", show_axes=False)
         self._framed_links = [link for link in self._kinematics.link_map
                               if link not in UNFRAMED_LINKS]
+        self._framed_samples = link_samples(self._kinematics, self._framed_links)
         self._object_nodes: list[viser.SceneNodeHandle] = []
         self._object_id: str | None = None
         self._timeline: Timeline | None = None
@@ -114,7 +143,8 @@ class HandScene:
         self._shown_position: float | None = None
         self._speed = 1.0
         self._loop = False
-        self._framed_grasps: tuple[int, ...] = ()  # the grasps of the last framing
+        # The grasps shown (one, or a sequence played): a view frames all of them.
+        self._shown_grasps: tuple[int, ...] = ()
         self.camera_pose: CameraPose | None = None  # the last framing sent to the camera
         self._player = PlaybackThread(self._lock, frame_period=frame_period)
 
@@ -188,7 +218,7 @@ class HandScene:
         A new object (or the first command) frames the camera on it."""
         with self._control:
             self.stop()
-            changed = object_id != self._object_id or not self._framed_grasps
+            changed = object_id != self._object_id or not self._shown_grasps
             if object_id != self._object_id:
                 self.set_object(object_id)
             pose = None if object_id is None else self._object_pose(grasp_id, object_id)
@@ -196,6 +226,7 @@ class HandScene:
                 self._timeline, self._key_poses, self._shown_position = None, [], None
                 self._clock = 0.0
                 self._apply(holding_joints(grasp_id, object_id), pose)
+            self._shown_grasps = (grasp_id,)
             if changed:
                 self._frame([grasp_id], None)
 
@@ -220,14 +251,15 @@ class HandScene:
                 self._keyframes, self._key_poses = keyframes, poses
                 self._clock, self._shown_position = 0.0, None
             self._loop = loop
+            self._shown_grasps = tuple(grasp_ids)
             self._frame(grasp_ids, None)
             self._player.start(self._draw)
 
     def look(self, view: CameraView) -> None:
         """Given a view (reset, palm, side, top), frame the camera on what is shown from it."""
         with self._control:
-            if self._framed_grasps:
-                self._frame(self._framed_grasps, view)
+            if self._shown_grasps:
+                self._frame(self._shown_grasps, view)
 
     def set_speed(self, speed: float) -> None:
         """Given a speed factor within SPEEDS, play at that speed from the next frame on."""
@@ -337,31 +369,10 @@ class HandScene:
         The kinematics copy is shared with framing."""
         return grasp_object_pose(self._kinematics, grasp_id, object_id)
 
-    def _frame_points(self, grasp_ids: Sequence[int]) -> NDArray[np.float64]:
-        """The points to keep in view (world frame) in each of the grasps.
-
-        They are the hand's links beyond the wrist and the corners of the object's parts."""
-        urdf = self._kinematics
-        parts = hand_object(self._object_id).parts if self._object_id is not None else ()
-        clouds = []
-        for grasp_id in grasp_ids:
-            pose = self._object_pose(grasp_id, self._object_id) if parts else None
-            urdf.update_cfg(holding_joints(grasp_id, self._object_id))  # after placement's FK
-            clouds.append(np.array([urdf.get_transform(link)[:3, 3]
-                                    for link in self._framed_links]))
-            if pose is not None:
-                palm = urdf.get_transform(PALM_FRAME)
-                centres = [part.offset for part in parts]
-                halves = [[part.half_extent(axis) for axis in range(3)] for part in parts]
-                clouds.append(box_corners(centres, halves, palm[:3, :3] @ pose.rotation,
-                                          palm[:3, :3] @ pose.position + palm[:3, 3]))
-        return np.concatenate(clouds)
-
     def _frame(self, grasp_ids: Sequence[int], view: CameraView | None) -> None:
         """Aim the client's camera at the hand and object in these grasps, from a view's direction.
 
         With no view (None), from where the camera is now, so an operator's orbit is kept."""
-        self._framed_grasps = tuple(grasp_ids)
         camera = self._camera
         if camera is None:
             return
@@ -371,8 +382,10 @@ class HandScene:
             if np.linalg.norm(current) > 1e-6:
                 direction = current
         aspect = camera.image_width / camera.image_height if camera.image_height else 1.0
-        pose = frame_points(self._frame_points(grasp_ids), direction,
-                            vertical_fov=camera.fov, aspect=aspect, padding=FINGER_RADIUS)
+        points, radii = held_outline(self._kinematics, self._framed_links, self._framed_samples,
+                                     grasp_ids, self._object_id)
+        pose = frame_points(points, direction, vertical_fov=camera.fov, aspect=aspect,
+                            padding=radii)
         with self._sending():
             camera.up_direction = UP
             camera.position = pose.position  # moves look_at along; set it after

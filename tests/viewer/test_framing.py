@@ -10,7 +10,11 @@ from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from app.viewer.framing import VIEW_DIRECTIONS, box_corners, frame_points
+from app.viewer.framing import VIEW_DIRECTIONS, CameraView, box_corners, frame_points
+from app.viewer.kinematics import link_samples, posed_points
+from app.viewer.placement import load_hand
+from app.viewer.postures import default_held_postures
+from app.viewer.scene import UNFRAMED_LINKS, held_outline
 
 coordinates = st.floats(-0.5, 0.5)
 clouds = arrays(float, st.tuples(st.integers(1, 30), st.just(3)), elements=coordinates)
@@ -78,3 +82,38 @@ def test_bad_points_are_refused() -> None:
     with pytest.raises(ValueError, match="points"):
         frame_points(np.zeros((0, 3)), (1, 0, 0), vertical_fov=1.0, aspect=1.0)
     assert set(VIEW_DIRECTIONS) == {"reset", "palm", "side", "top"}
+
+
+def _outside(points: np.ndarray, radii: np.ndarray, pose, fov: float, aspect: float,
+             share: float) -> int:
+    """Count the points whose sphere reaches beyond `share` of the image's half size."""
+    forward = (pose.look_at - pose.position) / np.linalg.norm(pose.look_at - pose.position)
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    rim = np.concatenate([points + sign * radii[:, None] * axis
+                          for axis in (right, up) for sign in (1.0, -1.0)])
+    offset = rim - pose.position
+    depth = offset @ forward
+    x, y = offset @ right / depth, offset @ up / depth
+    limit_x, limit_y = math.tan(fov / 2) * aspect * share, math.tan(fov / 2) * share
+    return int(np.sum((depth <= 0) | (np.abs(x) > limit_x) | (np.abs(y) > limit_y)))
+
+
+PEN_GRASPS = sorted(grasp for obj, grasp in default_held_postures() if obj == "pen")
+
+
+@pytest.mark.parametrize("view", list(VIEW_DIRECTIONS))
+def test_each_view_shows_the_whole_hand_and_the_pen_it_holds(view: CameraView) -> None:
+    urdf = load_hand()
+    links = [link for link in urdf.link_map if link not in UNFRAMED_LINKS]
+    samples = link_samples(urdf, links)
+    fov, aspect = 1.0, 640 / 480
+    for grasp in PEN_GRASPS:
+        points, radii = held_outline(urdf, links, samples, [grasp], "pen")
+        pose = frame_points(points, VIEW_DIRECTIONS[view], vertical_fov=fov, aspect=aspect,
+                            padding=radii)
+        # The hand's outline: every link's primitives (a sphere round each sample), not its joints.
+        outline = posed_points(samples, np.array([urdf.get_transform(link) for link in links]))
+        assert _outside(outline, samples.radii, pose, fov, aspect, share=0.97) == 0, grasp
+        assert _outside(points, radii, pose, fov, aspect, share=0.97) == 0, grasp

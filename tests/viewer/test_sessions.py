@@ -11,9 +11,10 @@ import pytest
 import viser
 
 from app.viewer.framing import VIEW_DIRECTIONS
+from app.viewer.kinematics import link_samples
 from app.viewer.placement import PALM_FRAME, grasp_object_pose, load_hand
 from app.viewer.postures import holding_joints
-from app.viewer.scene import HandScene
+from app.viewer.scene import UNFRAMED_LINKS, HandScene, held_outline
 from app.viewer.sessions import (
     ViewerError,
     ViewerHub,
@@ -149,17 +150,23 @@ TIPS = ("fftip", "mftip", "rftip", "lftip", "thtip")
 
 def _in_image(camera: viser.CameraHandle, point: np.ndarray) -> bool:
     """Whether a world point projects inside the client's image (pinhole, up = +z)."""
+    return _outside_image(camera, np.asarray(point)[None]) == 0
+
+
+def _outside_image(camera: viser.CameraHandle, points: np.ndarray) -> int:
+    """How many world points (N, 3) project outside the client's image (pinhole, up = +z)."""
     forward = camera.look_at - camera.position
     forward /= np.linalg.norm(forward)
     right = np.cross(forward, (0.0, 0.0, 1.0))
     right /= np.linalg.norm(right)
     up = np.cross(right, forward)
-    offset = point - camera.position
+    offset = points - camera.position
     depth = offset @ forward
     limit = np.tan(camera.fov / 2)
     aspect = camera.image_width / camera.image_height
-    return bool(depth > 0 and abs(offset @ up) / depth <= limit
-                and abs(offset @ right) / depth <= limit * aspect)
+    inside = ((depth > 0) & (np.abs(offset @ up) <= limit * depth)
+              & (np.abs(offset @ right) <= limit * aspect * depth))
+    return int(np.sum(~inside))
 
 
 def _fingertips_and_object(grasp: int, object_id: str) -> np.ndarray:
@@ -228,3 +235,31 @@ def test_a_client_leaving_mid_playback_ends_it_quietly(server: viser.ViserServer
     wait_for(lambda: hub.status(session).clients == 0)
     assert not hub.status(session).playing
     assert scenes[0].join(timeout=PATIENCE_SECONDS), "the playback thread did not end"
+
+
+def _hand_outline(grasp: int, object_id: str) -> np.ndarray:
+    """The hand's outline beyond the wrist (every link primitive's samples, each grown by its
+    radius up, down and sideways) and the held object's corners, world frame."""
+    urdf = load_hand()
+    links = [link for link in urdf.link_map if link not in UNFRAMED_LINKS]
+    samples = link_samples(urdf, links)
+    points, radii = held_outline(urdf, links, samples, [grasp], object_id)
+    offsets = np.array([[1.0, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]])
+    return (points[:, None, :] + radii[:, None, None] * offsets[None]).reshape(-1, 3)
+
+
+def test_each_view_frames_the_grasp_shown_not_the_first_one(
+    recording_hub: ViewerHub, server: viser.ViserServer
+) -> None:
+    session = recording_hub.create_session()
+    with viser_client(server.get_port(), f"?sid={session}"):
+        wait_for(lambda: recording_hub.status(session).clients == 1)
+        camera = next(iter(server.get_clients().values())).camera
+        recording_hub.show(session, 24, "pen")  # a new object: framed on this grasp
+        for grasp in (2, 9, 32):  # the same object: the camera is left where it is
+            recording_hub.show(session, grasp, "pen")
+            outline = _hand_outline(grasp, "pen")
+            for view in VIEW_DIRECTIONS:
+                recording_hub.look(session, view)
+                outside = _outside_image(camera, outline)
+                assert outside == 0, f"grasp {grasp}, view {view}: {outside} points cropped"
