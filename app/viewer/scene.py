@@ -2,10 +2,8 @@
 
 One `HandScene` per connected client (or one on `server.scene` for a shared view). Playback
 (app/viewer/playback.py: each grasp held, then a joint-space move to the next, paper Sec. IV)
-runs in a worker thread that paces itself with `threading.Event.wait`, so nothing ever sleeps
-inside viser's event loop; every update of joints and object pose happens under one lock, so
-pause/resume/step from other threads never interleave with a frame, and `pause` returns only
-once no frame is being drawn.
+runs in a worker thread (app/viewer/playback_thread.py); every update of joints and object pose
+happens under one lock, so pause/resume/step from other threads never interleave with a frame.
 
 The camera of a client is framed on the hand and the object (app/viewer/framing.py) when the
 object changes, when a sequence is played and when the operator asks for a view; the object
@@ -22,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import viser
+import yourdfpy
 from numpy.typing import NDArray
 from viser import transforms as vtf
 from viser.extras import ViserUrdf
@@ -35,6 +34,7 @@ from app.viewer.framing import (
     frame_points,
 )
 from app.viewer.hand_model import URDF_PATH
+from app.viewer.kinematics import LinkSamples, link_samples, posed_points
 from app.viewer.placement import (
     PALM_FRAME,
     Pose,
@@ -43,6 +43,7 @@ from app.viewer.placement import (
     load_hand,
 )
 from app.viewer.playback import DEFAULT_HOLD, DEFAULT_MOVE, SPEEDS, Timeline, blend
+from app.viewer.playback_thread import PlaybackThread
 from app.viewer.postures import JointConfig, hand_object, holding_joints
 
 DEFAULT_FRAME_PERIOD = 1.0 / 30.0  # seconds
@@ -50,17 +51,16 @@ DEFAULT_FRAME_PERIOD = 1.0 / 30.0  # seconds
 OBJECT_OPACITY = 0.55
 #: Links that are not framed: the forearm stub and the wrist may leave the image.
 UNFRAMED_LINKS = frozenset({"forearm", "wrist"})
-#: The radius of a finger (m): framed points are grown by it.
-FINGER_RADIUS = 0.012
 
 
 def dead_write_scope(target: viser.ViserServer | viser.ClientHandle
                      ) -> Callable[[], AbstractContextManager[None]]:
-    """Given a scene's target, return a context in which messages to a client that has just
-    left are expected: viser marks a connection closed before it calls the disconnect
-    callbacks, so a frame can cross the departure however fast the hub stops the playback;
-    viser would warn about it once per connection (`sanctioned_dead_writes`, viser 1.1's
-    per-connection message buffer, is its own scope for such benign writes)."""
+    """Given a scene's target, return a context expecting writes to a client that just left.
+
+    Viser marks a connection closed before it calls the disconnect callbacks, so a frame can cross
+    the departure however fast the hub stops the playback; viser would warn about it once per
+    connection (`sanctioned_dead_writes`, viser 1.1's per-connection message buffer, is its own
+    scope for such benign writes)."""
     if not isinstance(target, viser.ClientHandle):
         return contextlib.nullcontext
     try:
@@ -70,6 +70,34 @@ def dead_write_scope(target: viser.ViserServer | viser.ClientHandle
             f"viser {viser.__version__} no longer has ClientHandle._websock_connection"
             ".get_message_buffer().sanctioned_dead_writes; app/viewer/scene.py needs another"
             " way to send frames that may cross a client's departure") from error
+
+
+def held_outline(
+    urdf: yourdfpy.URDF, links: Sequence[str], samples: LinkSamples, grasp_ids: Sequence[int],
+    object_id: str | None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Given the hand, its framed links' samples, grasps and an object, return what to keep in view.
+
+    The points (N, 3, world frame) are the samples of the links' visual primitives, radii (N,) their
+    radii, and the corners of the object's parts (radius 0), in each of the grasps: the hand's
+    outline, not its joints, so that no finger or palm leaves the image. `urdf` is posed in turn."""
+    parts = hand_object(object_id).parts if object_id is not None else ()
+    clouds, radii = [], []
+    for grasp_id in grasp_ids:
+        pose = grasp_object_pose(urdf, grasp_id, object_id) if object_id is not None else None
+        urdf.update_cfg(holding_joints(grasp_id, object_id))  # after placement's FK
+        poses = np.array([urdf.get_transform(link) for link in links])
+        clouds.append(posed_points(samples, poses))
+        radii.append(samples.radii)
+        if pose is not None:
+            palm = urdf.get_transform(PALM_FRAME)
+            centres = [part.offset for part in parts]
+            halves = [[part.half_extent(axis) for axis in range(3)] for part in parts]
+            corners = box_corners(centres, halves, palm[:3, :3] @ pose.rotation,
+                                  palm[:3, :3] @ pose.position + palm[:3, 3])
+            clouds.append(corners)
+            radii.append(np.zeros(len(corners)))
+    return np.concatenate(clouds), np.concatenate(radii)
 
 
 class HandScene:
@@ -105,6 +133,7 @@ class HandScene:
             self._object_frame = self._scene.add_frame(f"{root}/object", show_axes=False)
         self._framed_links = [link for link in self._kinematics.link_map
                               if link not in UNFRAMED_LINKS]
+        self._framed_samples = link_samples(self._kinematics, self._framed_links)
         self._object_nodes: list[viser.SceneNodeHandle] = []
         self._object_id: str | None = None
         self._timeline: Timeline | None = None
@@ -114,11 +143,10 @@ class HandScene:
         self._shown_position: float | None = None
         self._speed = 1.0
         self._loop = False
-        self._framed_grasps: tuple[int, ...] = ()  # the grasps of the last framing
+        # The grasps shown (one, or a sequence played): a view frames all of them.
+        self._shown_grasps: tuple[int, ...] = ()
         self.camera_pose: CameraPose | None = None  # the last framing sent to the camera
-        self._worker: threading.Thread | None = None
-        self._stop = threading.Event()
-        self._running = threading.Event()  # set while not paused
+        self._player = PlaybackThread(self._lock, frame_period=frame_period)
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -161,7 +189,7 @@ class HandScene:
     @property
     def playing(self) -> bool:
         """Return whether a sequence is playing and not paused."""
-        return self._worker is not None and self._worker.is_alive() and self._running.is_set()
+        return self._player.playing
 
     def set_object(self, object_id: str | None) -> None:
         """Given an object id (or None), replace the object primitives shown in the scene."""
@@ -185,11 +213,12 @@ class HandScene:
                 self._object_nodes.append(node)
 
     def show_grasp(self, grasp_id: int, object_id: str | None = None) -> None:
-        """Given a grasp id and optionally an object id, stop playback and show that grasp;
-        a new object (or the first command) frames the camera on it."""
+        """Given a grasp id and optionally an object id, stop playback and show that grasp.
+
+        A new object (or the first command) frames the camera on it."""
         with self._control:
             self.stop()
-            changed = object_id != self._object_id or not self._framed_grasps
+            changed = object_id != self._object_id or not self._shown_grasps
             if object_id != self._object_id:
                 self.set_object(object_id)
             pose = None if object_id is None else self._object_pose(grasp_id, object_id)
@@ -197,14 +226,16 @@ class HandScene:
                 self._timeline, self._key_poses, self._shown_position = None, [], None
                 self._clock = 0.0
                 self._apply(holding_joints(grasp_id, object_id), pose)
+            self._shown_grasps = (grasp_id,)
             if changed:
                 self._frame([grasp_id], None)
 
     def play(
         self, grasp_ids: Sequence[int], object_id: str | None = None, *, loop: bool = False
     ) -> None:
-        """Given a grasp sequence, frame the camera on all its grasps and animate it from a
-        worker thread: each grasp held, then a joint-space move to the next."""
+        """Given a grasp sequence, frame the camera on all its grasps and animate it.
+
+        A worker thread holds each grasp, then moves in joint space to the next."""
         if not grasp_ids:
             raise ValueError("a sequence to play needs at least one grasp")
         with self._control:
@@ -220,14 +251,15 @@ class HandScene:
                 self._keyframes, self._key_poses = keyframes, poses
                 self._clock, self._shown_position = 0.0, None
             self._loop = loop
+            self._shown_grasps = tuple(grasp_ids)
             self._frame(grasp_ids, None)
-            self._start_worker()
+            self._player.start(self._draw)
 
     def look(self, view: CameraView) -> None:
         """Given a view (reset, palm, side, top), frame the camera on what is shown from it."""
         with self._control:
-            if self._framed_grasps:
-                self._frame(self._framed_grasps, view)
+            if self._shown_grasps:
+                self._frame(self._shown_grasps, view)
 
     def set_speed(self, speed: float) -> None:
         """Given a speed factor within SPEEDS, play at that speed from the next frame on."""
@@ -237,24 +269,22 @@ class HandScene:
             self._speed = speed
 
     def pause(self) -> None:
-        """Pause playback; on return no frame is being drawn and none will be until resumed
-        (the worker checks for a pause under the lock it draws under)."""
-        self._running.clear()
-        with self._lock:
-            pass
+        """Pause playback; on return no frame is being drawn and none will be until resumed."""
+        self._player.pause()
 
     def resume(self) -> None:
         """Resume a paused playback (or one that ended early through stepping back)."""
         with self._control:
-            ended = self._worker is None or not self._worker.is_alive()
             timeline = self._timeline
-            if ended and timeline is not None and self._clock < timeline.duration:
-                self._start_worker()
-            self._running.set()
+            if (not self._player.alive and timeline is not None
+                    and self._clock < timeline.duration):
+                self._player.start(self._draw)
+            self._player.resume()
 
     def step_grasp(self, direction: int = 1) -> None:
-        """Pause playback and show the next grasp of the sequence (the previous one if
-        direction < 0); between two grasps, the one ahead (or behind)."""
+        """Pause playback and show the sequence's next grasp (the previous if direction < 0).
+
+        Between two grasps, it shows the one ahead (or behind)."""
         with self._control:
             self.pause()
             with self._lock:
@@ -269,20 +299,12 @@ class HandScene:
 
     def join(self, timeout: float | None = None) -> bool:
         """Wait up to timeout seconds for playback to end; return whether it has ended."""
-        worker = self._worker
-        if worker is not None:
-            worker.join(timeout)
-        return worker is None or not worker.is_alive()
+        return self._player.join(timeout)
 
     def stop(self) -> None:
         """Stop playback and wait for the worker thread to end."""
         with self._control:
-            self._stop.set()
-            self._running.set()  # wake a paused worker so it can see the stop
-            worker, self._worker = self._worker, None
-            if worker is not None and worker is not threading.current_thread():
-                worker.join()
-            self._running.clear()
+            self._player.stop()
 
     def close(self) -> None:
         """Stop playback and remove the hand and the object from the scene."""
@@ -294,41 +316,28 @@ class HandScene:
                 self._object_nodes, self._object_id = [], None
                 self._root_frame.remove()
 
-    def _start_worker(self) -> None:
-        """Start the playback thread from the current time of the timeline."""
-        self._stop.clear()
-        self._running.set()
-        self._worker = threading.Thread(
-            target=self._run, args=(self._loop,), daemon=True, name="hand-scene-playback"
-        )
-        self._worker.start()
+    def _draw(self, advance: bool) -> bool:
+        """Show the next frame (the current one if not `advance`); return whether more follow.
 
-    def _run(self, loop: bool) -> None:
-        """Advance the clock by frame period x speed per frame until the end (or forever if
-        looping), honouring pause and stop."""
-        with self._lock:
+        The playback thread calls it under the lock; the clock moves by frame period x speed."""
+        timeline = self._timeline
+        if timeline is None:
+            return False
+        if not advance:
             self._show_clock()
-        while not self._stop.is_set():
-            self._running.wait()
-            if self._stop.wait(self._frame_period):
-                return
-            with self._lock:
-                if self._stop.is_set() or self._timeline is None:
-                    return
-                if not self._running.is_set():  # paused (or stepped) while waiting
-                    continue
-                clock = self._clock + self._frame_period * self._speed
-                ended = clock >= self._timeline.duration
-                if ended and loop:
-                    clock = 0.0
-                self._clock = min(clock, self._timeline.duration)
-                self._show_clock()
-                if ended and not loop:
-                    return
+            return True
+        clock = self._clock + self._frame_period * self._speed
+        ended = clock >= timeline.duration
+        if ended and self._loop:
+            clock = 0.0
+        self._clock = min(clock, timeline.duration)
+        self._show_clock()
+        return self._loop or not ended
 
     def _show_clock(self) -> None:
-        """Show the hand where the timeline is (nothing to send while a grasp is held); the
-        caller holds the lock."""
+        """Show the hand where the timeline is; the caller holds the lock.
+
+        Nothing is sent while a grasp is held."""
         if self._timeline is None:
             return
         position = float(self._timeline.grasp_position(self._clock))
@@ -355,33 +364,15 @@ class HandScene:
             self._object_frame.wxyz = vtf.SO3.from_matrix(rotation).wxyz
 
     def _object_pose(self, grasp_id: int, object_id: str) -> Pose:
-        """The object's pose in the palm frame in a grasp (the kinematics copy is shared with
-        framing: callers hold the control lock)."""
+        """The object's pose in the palm frame in a grasp; callers hold the control lock.
+
+        The kinematics copy is shared with framing."""
         return grasp_object_pose(self._kinematics, grasp_id, object_id)
 
-    def _frame_points(self, grasp_ids: Sequence[int]) -> NDArray[np.float64]:
-        """The points to keep in view (world frame): the hand's links beyond the wrist and
-        the corners of the object's parts, in each of the grasps."""
-        urdf = self._kinematics
-        parts = hand_object(self._object_id).parts if self._object_id is not None else ()
-        clouds = []
-        for grasp_id in grasp_ids:
-            pose = self._object_pose(grasp_id, self._object_id) if parts else None
-            urdf.update_cfg(holding_joints(grasp_id, self._object_id))  # after placement's FK
-            clouds.append(np.array([urdf.get_transform(link)[:3, 3]
-                                    for link in self._framed_links]))
-            if pose is not None:
-                palm = urdf.get_transform(PALM_FRAME)
-                centres = [part.offset for part in parts]
-                halves = [[part.half_extent(axis) for axis in range(3)] for part in parts]
-                clouds.append(box_corners(centres, halves, palm[:3, :3] @ pose.rotation,
-                                          palm[:3, :3] @ pose.position + palm[:3, 3]))
-        return np.concatenate(clouds)
-
     def _frame(self, grasp_ids: Sequence[int], view: CameraView | None) -> None:
-        """Aim the client's camera at the hand and object in these grasps, from a view's
-        direction (None: from where the camera is now, so an operator's orbit is kept)."""
-        self._framed_grasps = tuple(grasp_ids)
+        """Aim the client's camera at the hand and object in these grasps, from a view's direction.
+
+        With no view (None), from where the camera is now, so an operator's orbit is kept."""
         camera = self._camera
         if camera is None:
             return
@@ -391,8 +382,10 @@ class HandScene:
             if np.linalg.norm(current) > 1e-6:
                 direction = current
         aspect = camera.image_width / camera.image_height if camera.image_height else 1.0
-        pose = frame_points(self._frame_points(grasp_ids), direction,
-                            vertical_fov=camera.fov, aspect=aspect, padding=FINGER_RADIUS)
+        points, radii = held_outline(self._kinematics, self._framed_links, self._framed_samples,
+                                     grasp_ids, self._object_id)
+        pose = frame_points(points, direction, vertical_fov=camera.fov, aspect=aspect,
+                            padding=radii)
         with self._sending():
             camera.up_direction = UP
             camera.position = pose.position  # moves look_at along; set it after
