@@ -100,13 +100,9 @@ export function chooseToken() {
   return askForToken("Enter the token this station should use.");
 }
 
-/** Header: mark the current page, adopt a #token= link, let the operator set the token. */
+/** Header (drawn by site-header.js): adopt a #token= link, let the operator set the token. */
 export function initPage() {
   adoptTokenFromLink();
-  const current = location.pathname.replace(/\/$/, "/index.html");
-  for (const link of document.querySelectorAll("nav.site a")) {
-    if (new URL(link.href).pathname === current) link.setAttribute("aria-current", "page");
-  }
   const button = document.querySelector("#token-button");
   if (!button) return;
   const label = () => {

@@ -1,0 +1,69 @@
+"""The header every page shares (static/js/site-header.js): brand, the five pages with the
+current one marked, the token button last, reachable from the keyboard, the same at laptop
+sizes, and drawn while the page is parsed (it needs none of the page's modules)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import pytest
+from playwright.sync_api import Browser, Page, Route, expect
+
+from tests.e2e.conftest import Lab, PageWatch, open_page, screenshot, tab_to
+
+pytestmark = pytest.mark.e2e
+
+PAGES = [("/", "Record"), ("/plan.html", "Plan"), ("/progress.html", "Progress"),
+         ("/data.html", "Data"), ("/expert.html", "Expert")]
+
+
+@pytest.fixture(params=[(1366, 768), (1024, 700)], ids=lambda size: f"{size[0]}x{size[1]}")
+def laptop(request: pytest.FixtureRequest, browser: Browser, watch: PageWatch) -> Iterator[Page]:
+    width, height = request.param
+    page = open_page(browser, watch, width=width, height=height)
+    yield page
+    page.close()
+
+
+@pytest.mark.parametrize(("path", "name"), PAGES, ids=[name for _, name in PAGES])
+def test_every_page_has_the_header_with_itself_marked(laptop: Page, lab: Lab, path: str,
+                                                      name: str) -> None:
+    laptop.goto(lab.page_url(path))
+    header = laptop.locator("header.site")
+    expect(header.locator("a.brand")).to_have_attribute("href", "/")
+    links = header.locator("nav.site[aria-label='Pages'] a")
+    expect(links).to_have_text([label for _, label in PAGES])
+    current = header.locator("nav.site a[aria-current='page']")
+    expect(current).to_have_count(1)
+    expect(current).to_have_text(name)
+    expect(current).to_have_attribute("href", path)
+    # The token button closes the header, after a page's own parts (Record's session).
+    expect(header.locator(":scope > :last-child")).to_have_id("token-button")
+    expect(header.locator("script")).to_have_count(0)
+    size = laptop.viewport_size
+    assert size is not None
+    screenshot(laptop, f"header-{name.lower()}-{size['width']}x{size['height']}")
+    tab_to(laptop, f"nav.site a[href='{path}']")
+
+
+def test_index_html_marks_record(page: Page, lab: Lab) -> None:
+    page.goto(lab.page_url("/index.html"))
+    expect(page.locator("nav.site a[aria-current='page']")).to_have_text("Record")
+
+
+def test_the_header_needs_none_of_the_page_modules(browser: Browser, lab: Lab) -> None:
+    # Without its modules the page has its whole header: it is not drawn after them, late.
+    page = browser.new_page()
+    try:
+        def refuse_modules(route: Route) -> None:
+            if route.request.url.endswith("/js/site-header.js"):
+                route.continue_()
+            else:
+                route.abort()
+        page.route("**/js/*.js", refuse_modules)
+        page.goto(lab.page_url("/plan.html"))
+        expect(page.locator("nav.site a")).to_have_count(len(PAGES))
+        expect(page.locator("nav.site a[aria-current='page']")).to_have_text("Plan")
+        expect(page.locator("#token-button")).to_have_text("Set token")
+    finally:
+        page.close()
