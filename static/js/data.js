@@ -7,7 +7,7 @@ import { loadCatalog, objectOptions } from "./catalog.js";
 import { markRetracted } from "./session.js";
 import { SKIP_REASONS } from "./skip-reasons.js";
 import {
-  busy, clearErrors, clearFieldError, el, format, initPage, sequenceSteps, showError,
+  busy, clearErrors, clearFieldError, confirmed, el, format, initPage, sequenceSteps, showError,
 } from "./ui.js";
 
 const LOG_REASON = "The demonstration log names the subjects: it needs an API token of the lab.";
@@ -146,28 +146,21 @@ function row(item) {
     }, "Retract")));
 }
 
-function confirmRetract(item, button) {
+async function confirmRetract(item, button) {
   document.querySelector("#retract-what").textContent = `#${item.id}: `
     + `${catalog.object(item.object)?.name ?? item.object}, ${item.sequence.join(" → ")}, `
     + `subject ${item.subject}, recorded ${format.time(item.created_at)}.`;
-  dialog.returnValue = "";
-  dialog.onclose = async () => {
-    if (dialog.returnValue !== "retract") {
-      button.focus();
-      return;
-    }
-    try {
-      await api.delete(`/demonstrations/${item.id}`, { askReason: LOG_REASON });
-      markRetracted(item.id); // the Record page's session count (this tab) leaves it out
-      message.textContent = `Demonstration #${item.id} retracted; its counts were subtracted.`;
-      await load();
-      log.querySelector(`tr[data-id="${item.id}"] td`)?.setAttribute("tabindex", "-1");
-      log.querySelector(`tr[data-id="${item.id}"] td`)?.focus();
-    } catch (error) {
-      message.textContent = `Could not retract #${item.id}: ${error.message}`;
-    }
-  };
-  dialog.showModal();
+  if (!(await confirmed(dialog, "retract", button))) return;
+  try {
+    await api.delete(`/demonstrations/${item.id}`, { askReason: LOG_REASON });
+    markRetracted(item.id); // the Record page's session count (this tab) leaves it out
+    message.textContent = `Demonstration #${item.id} retracted; its counts were subtracted.`;
+    await load();
+    log.querySelector(`tr[data-id="${item.id}"] td`)?.setAttribute("tabindex", "-1");
+    log.querySelector(`tr[data-id="${item.id}"] td`)?.focus();
+  } catch (error) {
+    message.textContent = `Could not retract #${item.id}: ${error.message}`;
+  }
 }
 
 async function download(button, path, query, options) {

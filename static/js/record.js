@@ -1,31 +1,30 @@
 // Record: the queue says what to demonstrate next (highest normalised entropy, leased to this
-// station), the hand shows its start and goal, the operator picks the grasps the subject
-// goes through and submits; the next query follows. A query can be skipped with a reason
-// (stored), the last recording of the session undone (retracted), and the session's
-// recordings per subject are counted against the lab's target.
+// station: record-lease.js), the hand shows its start and goal, the operator picks the grasps
+// the subject goes through (record-sequence.js) and submits; the next query follows. A query
+// can be skipped with a reason (record-skip.js), the last recording of the session undone
+// (retracted), and the session's recordings per subject are counted against the lab's target.
 
 import { api, ApiError, askForToken, storedToken, TOKEN_EVENT } from "./api.js";
 import { loadCatalog, objectOptions, thumbnailUrl } from "./catalog.js";
 import { GloveProposal } from "./glove.js";
 import { bindShortcuts } from "./keys.js";
 import { GraspPalette } from "./palette.js";
+import { nextLease, RECORD_REASON, releaseQuery, sameQuery } from "./record-lease.js";
+import { renderSequence as showSequence, revealMessage } from "./record-sequence.js";
+import { bindSkipDialog } from "./record-skip.js";
 import { sequenceProblem } from "./sequence-rules.js";
-import { skipReasonText } from "./skip-reasons.js";
 import {
   lastStanding, lastSubject, markRetracted, perSubject, rememberRecording, sessionRecordings,
 } from "./session.js";
 import {
-  busy, chooseToken, clearErrors, clearFieldError, el, format, graspLabel, initPage, showError,
+  busy, chooseToken, clearErrors, clearFieldError, confirmed, el, format, graspLabel, initPage,
+  showError,
 } from "./ui.js";
 import { HandView, viewCaption } from "./viewer.js";
-
-const RECORD_REASON = "This station needs an operator token to record demonstrations and to "
-  + "hold its queries.";
 
 const form = document.querySelector("#record-form");
 const objectChoice = document.querySelector("#object-choice");
 const queryBox = document.querySelector("#query");
-const sequenceList = document.querySelector("#sequence");
 const sequenceNote = document.querySelector("#sequence-note");
 const result = document.querySelector("#result");
 const submit = document.querySelector("#submit");
@@ -60,35 +59,17 @@ function currentObject() {
 async function nextQuery({ skip = false, replay = true } = {}) {
   const previous = state.claimed ? state.query : null;
   const object = objectChoice.value || null;
-  let query = null;
-  let claimed = false;
-  let expires = null;
-  let leaseProblem = "this station has no token yet";
   clearErrors(form);
   // A change of object gives the held query back first, so that it is not held against this
   // very station (the queue would hand out the one after it); a skip keeps it until the next
   // one is leased, which is then another.
-  if (previous && !skip) await release(previous);
-  if (storedToken()) {
-    try {
-      const claim = await api.post("/queries/claim", { object }, { askReason: RECORD_REASON });
-      ({ query } = claim);
-      claimed = true;
-      expires = claim.expires_at;
-    } catch (error) {
-      if (!(error instanceof ApiError) || ![401, 403].includes(error.status)) throw error;
-      leaseProblem = error.message;
-    }
-  }
-  if (!query) {
-    const ranked = await api.get("/queries", { object, limit: skip && state.query ? 50 : 1 });
-    const index = skip && state.query ? ranked.findIndex((q) => same(q, state.query)) + 1 : 0;
-    query = ranked[index % Math.max(ranked.length, 1)] ?? null;
-  }
-  if (previous && skip && !same(previous, query)) await release(previous);
-  const moved = !same(state.query, query);
+  if (previous && !skip) await releaseQuery(previous);
+  const lease = await nextLease(object, { skipPast: skip ? state.query : null });
+  const { query } = lease;
+  if (previous && skip && !sameQuery(previous, query)) await releaseQuery(previous);
+  const moved = !sameQuery(state.query, query);
   const previousQuery = state.query;
-  Object.assign(state, { query, claimed, expires, leaseProblem: claimed ? null : leaseProblem });
+  Object.assign(state, lease, { leaseProblem: lease.claimed ? null : lease.leaseProblem });
   state.sequence = query ? [query.start] : [];
   state.idempotencyKey = null;
   glove.forget();
@@ -101,15 +82,6 @@ async function nextQuery({ skip = false, replay = true } = {}) {
     // A new query starts from the default camera: a view chosen for one is not carried over.
     if (moved && previousQuery) playing?.then(() => hand.look("reset"));
   }
-}
-
-function same(a, b) {
-  return a && b && a.object === b.object && a.start === b.start && a.goal === b.goal;
-}
-
-function release(query, keepalive = false) {
-  return api.delete(`/queries/claims/${query.object}/${query.start}/${query.goal}`, { keepalive })
-    .catch(() => null); // expired already: nothing to give back
 }
 
 /** Fill a query grasp's button: thumbnail (holding the object), name, category. */
@@ -165,69 +137,8 @@ function ruledOut() {
 }
 
 function renderSequence() {
-  const { sequence, query } = state;
-  sequenceList.replaceChildren(...sequence.map((id, index) => {
-    const grasp = state.catalog.grasp(id);
-    const marks = [];
-    if (index === 0 && query && id === query.start) marks.push("start");
-    if (index === sequence.length - 1 && query && id === query.goal && index > 0) marks.push("goal");
-    if (ruledOut().includes(id)) marks.push("ruled out");
-    const chip = el("li", { class: `chip ${marks.join(" ").replace("ruled out", "ruled-out")}`,
-      dataset: { grasp: id }, title: ruledOut().includes(id)
-        ? `${graspLabel(grasp)} is not expected with this object: recorded as novel` : null },
-      el("img", { src: thumbnailUrl(id), alt: "", width: 32, height: 32 }),
-      el("span", {}, graspLabel(grasp)),
-      marks.length ? el("span", { class: "mark" }, marks.join(", ")) : null);
-    glove.decorate(chip, index, id);
-    return chip;
-  }));
-  if (!sequence.length) sequenceList.append(el("li", { class: "empty" }, "No grasp yet."));
-  // An error the server gave for an earlier sequence no longer applies.
-  clearFieldError(form, "sequence");
-  form.querySelector(".form-error").hidden = true;
-  const problem = sequenceProblem(sequence, state.horizon);
-  sequenceNote.textContent = problem ?? sequenceAdvice();
-  if (problem) revealMessage(sequenceNote);
-  sequenceNote.classList.toggle("problem", Boolean(problem));
-  sequenceNote.dataset.ready = String(!problem && sequenceNote.textContent === READY);
-  document.querySelector("#undo").disabled = !sequence.length;
-  document.querySelector("#clear").disabled = sequence.length <= (query ? 1 : 0);
-  document.querySelector("#play-sequence").disabled = sequence.length < 2;
-}
-
-const READY = "Ready to record.";
-
-function sequenceAdvice() {
-  const { sequence, query } = state;
-  if (!query) return "";
-  if (!sequence.length) return `Begin with the start grasp ${query.start}.`;
-  const last = sequence[sequence.length - 1];
-  if (sequence[0] !== query.start) {
-    return `This sequence starts at ${sequence[0]}, not at the query's ${query.start}: Record `
-      + "asks before storing it.";
-  }
-  if (sequence.length === 1) return `Add the grasps the subject goes through, up to the goal ${query.goal}.`;
-  if (last !== query.goal) {
-    return `It ends at ${last}, not at the query's goal ${query.goal}: Record asks before `
-      + "storing it.";
-  }
-  const novel = sequence.filter((id) => ruledOut().includes(id));
-  if (novel.length) {
-    return `${novel.join(", ")} ${novel.length === 1 ? "is" : "are"} ruled out for this object: `
-      + "Record asks before storing it as novel.";
-  }
-  return READY;
-}
-
-/** Scroll the form column so a message shows whole above the sticky Record bar: the column's
- * scroll padding is the bar's height, however many rows its buttons wrap to. */
-function revealMessage(message) {
-  requestAnimationFrame(() => {
-    const column = message.closest(".record-column");
-    const bar = form.querySelector(".sequence-card .actions");
-    if (column && bar) column.style.scrollPaddingBottom = `${bar.offsetHeight + 8}px`;
-    message.scrollIntoView({ block: "nearest" });
-  });
+  showSequence(form, { sequence: state.sequence, query: state.query, horizon: state.horizon,
+    catalog: state.catalog, ruledOut: ruledOut(), glove });
 }
 
 function sequenceChanged() {
@@ -289,7 +200,9 @@ async function record(event) {
       // gives the query back here, or it would stay held until its lease ran out.
       const leased = state.claimed ? state.query : null;
       state.claimed = false;
-      if (leased && !same(leased, { ...recorded, object: sent.object })) await release(leased);
+      if (leased && !sameQuery(leased, { ...recorded, object: sent.object })) {
+        await releaseQuery(leased);
+      }
       rememberRecording({ id: recorded.id, object: sent.object, sequence: sent.sequence,
         subject });
       showResult(recorded, sent);
@@ -342,15 +255,7 @@ function confirmOtherPair() {
   document.querySelector("#mismatch-title").textContent = otherPair
     ? "Record another pair than the query?" : "Record a grasp ruled out for this object?";
   document.querySelector("#mismatch-what").textContent = says.join(" ");
-  dialog.returnValue = "";
-  return new Promise((resolve) => {
-    dialog.onclose = () => {
-      const store = dialog.returnValue === "record";
-      if (!store) palette.search.focus();
-      resolve(store);
-    };
-    dialog.showModal();
-  });
+  return confirmed(dialog, "record", palette.search);
 }
 
 function showResult(recorded, sent) {
@@ -431,111 +336,46 @@ async function loadSubjects() {
 }
 
 /** Retract this session's last standing recording after a confirmation (as the Data page). */
-function confirmUndo() {
+async function confirmUndo() {
   const last = lastStanding();
   if (!last) return;
   const dialog = document.querySelector("#undo-dialog");
+  const button = document.querySelector("#undo-recording");
   document.querySelector("#undo-what").textContent = `#${last.id}: ${objectName(last.object)}, `
     + `${last.sequence.join(" → ")}, subject ${last.subject}, recorded ${format.clock(last.at)}.`;
-  dialog.returnValue = "";
-  dialog.onclose = async () => {
-    const button = document.querySelector("#undo-recording");
-    if (dialog.returnValue !== "retract") {
-      button.focus();
-      return;
-    }
-    try {
-      await api.delete(`/demonstrations/${last.id}`, { askReason: RECORD_REASON });
-      markRetracted(last.id);
-      result.replaceChildren(el("p", { class: "ok" }, el("strong",
-        {}, `Demonstration #${last.id} retracted`),
-      ": its counts were subtracted; the record stays in the log, marked retracted."));
-    } catch (error) {
-      if (error instanceof ApiError && error.status === 409) {
-        markRetracted(last.id); // retracted elsewhere (the Data page) already
-        result.replaceChildren(el("p", {}, `Demonstration #${last.id} was already retracted.`));
-      } else {
-        result.replaceChildren(el("p", { class: "problem" },
-          `Could not retract #${last.id}: ${error.message}`));
-      }
-    }
-    renderSession();
-    loadSubjects();
-    button.focus();
-  };
-  dialog.showModal();
-}
-
-/** Skip the query: with a reason it is stored for the subject; without, just the next one. */
-function openSkip() {
-  const dialog = document.querySelector("#skip-dialog");
-  const skipForm = document.querySelector("#skip-form");
-  const query = state.query;
-  if (!query) return advance({ skip: true });
-  document.querySelector("#skip-what").textContent = `${graspLabel(state.catalog.grasp(query.start))}`
-    + ` → ${graspLabel(state.catalog.grasp(query.goal))} with the ${objectName(query.object).toLowerCase()}.`;
-  clearErrors(skipForm);
-  // The subject can be given here: a reason is stored for a subject.
-  skipForm.subject.value = form.subject.value.trim();
-  dialog.showModal();
-  return null;
-}
-
-async function skip(event) {
-  event.preventDefault();
-  const dialog = document.querySelector("#skip-dialog");
-  const skipForm = event.currentTarget;
-  clearErrors(skipForm);
-  const reason = skipForm.reason.value;
-  const query = state.query;
-  if (!reason) {
-    dialog.close();
-    await advance({ skip: true });
-    return;
-  }
-  const body = { object: query.object, start: query.start, goal: query.goal, reason,
-    subject: skipForm.subject.value.trim(), notes: skipForm.notes.value.trim() };
-  if (reason !== "other" && !body.subject) {
-    showError(skipForm, new ApiError(422, [{ loc: ["body", "subject"], msg: "Enter the "
-      + "subject: this reason is stored for the subject." }]));
-    return;
-  }
-  if (reason === "other" && !body.notes) {
-    showError(skipForm, new ApiError(422, [{ loc: [], msg: "Say what happened beside Other." }]));
-    skipForm.notes.focus();
-    return;
-  }
+  if (!(await confirmed(dialog, "retract", button))) return;
   try {
-    const stored = await api.post("/queries/skips", body, { askReason: RECORD_REASON });
-    dialog.close();
-    skipForm.reset();
-    if (body.subject && body.subject !== form.subject.value.trim()) {
-      form.subject.value = body.subject; // the subject at the station now
-      state.carried = null;
-      renderCarried();
-      renderSession();
-    }
-    result.replaceChildren(el("p", {}, el("strong", {}, `Skipped ${query.start} → ${query.goal}`),
-      ` (${objectName(query.object)})${body.subject ? ` for ${body.subject}` : ""}: `
-      + `${skipReasonText(reason)}${body.notes ? ` (${body.notes})` : ""}. Stored as skip #${stored.id}; `
-      + "the Data page lists it."));
-    result.dataset.skip = stored.id;
-    await advance({ skip: true });
+    await api.delete(`/demonstrations/${last.id}`, { askReason: RECORD_REASON });
+    markRetracted(last.id);
+    result.replaceChildren(el("p", { class: "ok" }, el("strong",
+      {}, `Demonstration #${last.id} retracted`),
+    ": its counts were subtracted; the record stays in the log, marked retracted."));
   } catch (error) {
-    showError(skipForm, error);
+    if (error instanceof ApiError && error.status === 409) {
+      markRetracted(last.id); // retracted elsewhere (the Data page) already
+      result.replaceChildren(el("p", {}, `Demonstration #${last.id} was already retracted.`));
+    } else {
+      result.replaceChildren(el("p", { class: "problem" },
+        `Could not retract #${last.id}: ${error.message}`));
+    }
   }
+  renderSession();
+  loadSubjects();
+  button.focus();
 }
 
 function bindControls() {
   objectChoice.addEventListener("change", () => advance());
-  document.querySelector("#skip-query").addEventListener("click", openSkip);
-  const skipForm = document.querySelector("#skip-form");
-  skipForm.addEventListener("submit", skip);
-  skipForm.querySelector(".cancel").addEventListener("click", () =>
-    document.querySelector("#skip-dialog").close());
-  skipForm.notes.addEventListener("input", () => {
-    if (skipForm.notes.value) skipForm.reason.value = "other";
-  });
+  bindSkipDialog({ catalog: state.catalog, query: () => state.query, subject: form.subject,
+    objectName, result, skipped: (subject) => {
+      if (subject && subject !== form.subject.value.trim()) {
+        form.subject.value = subject; // the subject at the station now
+        state.carried = null;
+        renderCarried();
+        renderSession();
+      }
+      return advance({ skip: true });
+    } });
   document.querySelector("#undo-recording").addEventListener("click", confirmUndo);
   document.querySelector("#same-subject").addEventListener("click", () => {
     state.carried = null;
@@ -628,7 +468,7 @@ async function main() {
   await hand.start();
   bindControls();
   addEventListener("pagehide", () => {
-    if (state.claimed && state.query) release(state.query, true);
+    if (state.claimed && state.query) releaseQuery(state.query, true);
   });
   // Lease as soon as there is a token, unless the operator is already entering a sequence
   // (the next query is leased at its submission).

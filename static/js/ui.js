@@ -74,6 +74,20 @@ export function showError(form, error) {
   (focus || (general.length ? box : null))?.focus?.();
 }
 
+/** Show a modal dialog; resolves whether the operator closed it with the button valued `yes`
+ * (else the focus goes back to `declined`, the control that opened it). */
+export function confirmed(dialog, yes, declined) {
+  dialog.returnValue = "";
+  return new Promise((resolve) => {
+    dialog.onclose = () => {
+      const agreed = dialog.returnValue === yes;
+      if (!agreed) declined?.focus();
+      resolve(agreed);
+    };
+    dialog.showModal();
+  });
+}
+
 /** Run an async action for a button: disabled while it runs, errors shown in the form. */
 export async function busy(button, action) {
   button.disabled = true;
