@@ -74,6 +74,20 @@ export function showError(form, error) {
   (focus || (general.length ? box : null))?.focus?.();
 }
 
+/** Show a modal dialog; resolves whether the operator closed it with the button valued `yes`
+ * (else the focus goes back to `declined`, the control that opened it). */
+export function confirmed(dialog, yes, declined) {
+  dialog.returnValue = "";
+  return new Promise((resolve) => {
+    dialog.onclose = () => {
+      const agreed = dialog.returnValue === yes;
+      if (!agreed) declined?.focus();
+      resolve(agreed);
+    };
+    dialog.showModal();
+  });
+}
+
 /** Run an async action for a button: disabled while it runs, errors shown in the form. */
 export async function busy(button, action) {
   button.disabled = true;
@@ -100,13 +114,9 @@ export function chooseToken() {
   return askForToken("Enter the token this station should use.");
 }
 
-/** Header: mark the current page, adopt a #token= link, let the operator set the token. */
+/** Header (drawn by site-header.js): adopt a #token= link, let the operator set the token. */
 export function initPage() {
   adoptTokenFromLink();
-  const current = location.pathname.replace(/\/$/, "/index.html");
-  for (const link of document.querySelectorAll("nav.site a")) {
-    if (new URL(link.href).pathname === current) link.setAttribute("aria-current", "page");
-  }
   const button = document.querySelector("#token-button");
   if (!button) return;
   const label = () => {
