@@ -112,6 +112,15 @@ def watch() -> Iterator[PageWatch]:
     assert watch.errors == [], f"script errors: {watch.errors}"
 
 
+@pytest.fixture(params=[(1366, 768), (1024, 700)], ids=lambda size: f"{size[0]}x{size[1]}")
+def laptop(request: pytest.FixtureRequest, browser: Browser, watch: PageWatch) -> Iterator[Page]:
+    """A fresh tab at each of the two laptop sizes the operator's pages are made for."""
+    width, height = request.param
+    page = open_page(browser, watch, width=width, height=height)
+    yield page
+    page.close()
+
+
 @pytest.fixture
 def page(browser: Browser, watch: PageWatch) -> Iterator[Page]:
     page = open_page(browser, watch)

@@ -5,17 +5,14 @@ and working, the palette one Tab stop with arrow keys, ruled-out grasps marked r
 from __future__ import annotations
 
 import re
-from collections.abc import Iterator
 
 import pytest
-from playwright.sync_api import Browser, Locator, Page, expect
+from playwright.sync_api import Locator, Page, expect
 
 from tests.e2e.conftest import (
     Lab,
-    PageWatch,
     add_grasps,
     choose_object,
-    open_page,
     ruled_out,
     screenshot,
     shown_query,
@@ -36,14 +33,6 @@ def _on_screen(page: Page, selector: str) -> bool:
     assert size is not None
     return (box["y"] >= 0 and box["y"] + box["height"] <= size["height"]
             and box["x"] >= 0 and box["x"] + box["width"] <= size["width"])
-
-
-@pytest.fixture(params=[(1366, 768), (1024, 700)], ids=lambda size: f"{size[0]}x{size[1]}")
-def laptop(request: pytest.FixtureRequest, browser: Browser, watch: PageWatch) -> Iterator[Page]:
-    width, height = request.param
-    page = open_page(browser, watch, width=width, height=height)
-    yield page
-    page.close()
 
 
 def test_query_sequence_and_record_button_stay_on_screen(laptop: Page, lab: Lab) -> None:

@@ -4,25 +4,15 @@ sizes, and drawn while the page is parsed (it needs none of the page's modules).
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import pytest
 from playwright.sync_api import Browser, Page, Route, expect
 
-from tests.e2e.conftest import Lab, PageWatch, open_page, screenshot, tab_to
+from tests.e2e.conftest import Lab, screenshot, tab_to
 
 pytestmark = pytest.mark.e2e
 
 PAGES = [("/", "Record"), ("/plan.html", "Plan"), ("/progress.html", "Progress"),
          ("/data.html", "Data"), ("/expert.html", "Expert")]
-
-
-@pytest.fixture(params=[(1366, 768), (1024, 700)], ids=lambda size: f"{size[0]}x{size[1]}")
-def laptop(request: pytest.FixtureRequest, browser: Browser, watch: PageWatch) -> Iterator[Page]:
-    width, height = request.param
-    page = open_page(browser, watch, width=width, height=height)
-    yield page
-    page.close()
 
 
 @pytest.mark.parametrize(("path", "name"), PAGES, ids=[name for _, name in PAGES])

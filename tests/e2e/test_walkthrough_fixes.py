@@ -4,8 +4,6 @@ undo offered where there is nothing to undo, messages under the action bar, view
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import pytest
 from playwright.sync_api import Browser, Locator, Page, expect
 
@@ -21,14 +19,6 @@ from tests.e2e.conftest import (
 )
 
 pytestmark = pytest.mark.e2e
-
-
-@pytest.fixture(params=[(1366, 768), (1024, 700)], ids=lambda size: f"{size[0]}x{size[1]}")
-def laptop(request: pytest.FixtureRequest, browser: Browser, watch: PageWatch) -> Iterator[Page]:
-    width, height = request.param
-    page = open_page(browser, watch, width=width, height=height)
-    yield page
-    page.close()
 
 
 def _seen_whole(page: Page, target: Locator) -> bool:

@@ -4,30 +4,18 @@ to be looked at."""
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import pytest
-from playwright.sync_api import Browser, Page, expect
+from playwright.sync_api import Page, expect
 
 from tests.e2e.conftest import (
     Lab,
-    PageWatch,
     add_grasps,
     assert_no_sideways_scroll,
-    open_page,
     screenshot,
     shown_query,
 )
 
 pytestmark = pytest.mark.e2e
-
-
-@pytest.fixture(params=[(1366, 768), (1024, 700)], ids=lambda size: f"{size[0]}x{size[1]}")
-def laptop(request: pytest.FixtureRequest, browser: Browser, watch: PageWatch) -> Iterator[Page]:
-    width, height = request.param
-    page = open_page(browser, watch, width=width, height=height)
-    yield page
-    page.close()
 
 
 def test_record_plan_and_browse_every_page(laptop: Page, lab: Lab) -> None:
