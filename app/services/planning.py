@@ -31,10 +31,7 @@ ORDER_HELP = ("policy (default): the policy's generation first (II-D), then the 
 
 
 class PlannedSequencePublic(BaseModel):
-    """A sequence in grasp ids, the part each holds, and its probabilities and choice score.
-
-    The part of the object each holds, its policy and success probabilities and choice score.
-    """
+    """A sequence in grasp ids, the part each holds, and its probabilities and choice score."""
 
     grasps: list[int]
     parts: list[str | None] = Field(

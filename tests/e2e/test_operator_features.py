@@ -45,6 +45,9 @@ def _record_query(page: Page, subject: str) -> int:
     page.click("#submit")
     page.wait_for_function("(before) => (document.querySelector('#result').dataset.id ?? before)"
                            " !== before", arg=before)
+    # The result shows before the next query is leased and drawn: until the Record button is
+    # no longer busy the query box may still show the pair just recorded.
+    expect(page.locator("#submit")).not_to_have_attribute("aria-busy", "true")
     return int(page.locator("#result").get_attribute("data-id"))
 
 
