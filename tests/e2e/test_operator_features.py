@@ -35,8 +35,11 @@ def patient(page: Page) -> Iterator[None]:
     expect.set_options(timeout=5_000)  # Playwright's default, for the other modules
 
 
-def _record_query(page: Page, subject: str) -> int:
-    """Record the shown query as its direct move start -> goal for `subject`; the new id."""
+def _record_query(page: Page, subject: str, *, until_next: bool = True) -> int:
+    """Record the shown query as its direct move start -> goal for `subject`; the new id.
+
+    With `until_next`, return once the page shows the next query to record.
+    """
     query = page.locator("#query[data-start]")
     query.wait_for(timeout=90_000)  # the first waits for the 3D view (software WebGL)
     before = page.locator("#result").get_attribute("data-id")
@@ -45,9 +48,10 @@ def _record_query(page: Page, subject: str) -> int:
     page.click("#submit")
     page.wait_for_function("(before) => (document.querySelector('#result').dataset.id ?? before)"
                            " !== before", arg=before)
-    # The result shows before the next query is leased and drawn: until the Record button is
-    # no longer busy the query box may still show the pair just recorded.
-    expect(page.locator("#submit")).not_to_have_attribute("aria-busy", "true")
+    if until_next:
+        # The result shows before the next query is leased and drawn: until the Record button
+        # is no longer busy the query box may still show the pair just recorded.
+        expect(page.locator("#submit")).not_to_have_attribute("aria-busy", "true")
     return int(page.locator("#result").get_attribute("data-id"))
 
 
@@ -121,7 +125,7 @@ def test_typing_the_next_subject_while_the_next_query_loads_keeps_the_keys(
     page.locator("#query[data-start]").wait_for(timeout=90_000)
     held: list[Route] = []  # the next query's lease, answered when the test says
     page.route("**/api/v1/queries/claim", held.append)
-    _record_query(page, "K1")
+    _record_query(page, "K1", until_next=False)
     page.fill("#subject", "K2")  # the operator goes on while the next query loads
     page.wait_for_function("() => document.querySelector('#submit').disabled")
     assert held
