@@ -13,7 +13,7 @@ import typer
 
 from app.cli.common import command_group
 from app.seed import load_seed
-from app.viewer.fitting import Fitter, held_postures_text
+from app.viewer.fitting import Fitter, allowed_pairs, held_postures_text
 from app.viewer.hand_model import URDF_PATH, write_urdf
 from app.viewer.holding import default_hand_shapes
 from app.viewer.placement import load_hand
@@ -65,24 +65,18 @@ def thumbnails(
         typer.echo(str(path))
 
 
-def allowed_pairs() -> list[tuple[str, int]]:
-    """Return every (object id, grasp id) the seed lab allows, in objects.toml's order."""
-    lab = load_seed()
-    return [(obj.id, grasp.id) for obj in lab.objects for grasp in lab.grasps
-            if grasp.id not in obj.infeasible_grasps]
-
-
 @viewer_app.command("fit")
 def fit(
     output: Annotated[Path, typer.Option(
         "--output", "-o", metavar="FILE", help="TOML file to write")] = HELD_POSTURES_PATH,
 ) -> None:
     """Fit a posture to each allowed (object, grasp) pair."""
-    grasps = {grasp.id: grasp for grasp in load_seed().grasps}
+    lab = load_seed()
+    grasps = {grasp.id: grasp for grasp in lab.grasps}
     fitter = Fitter(load_hand(), default_hand_shapes(), open_posture())
     fits = []
     started = time.perf_counter()
-    for object_id, grasp_id in allowed_pairs():
+    for object_id, grasp_id in allowed_pairs(lab.objects, lab.grasps):
         fitted = fitter.fit(grasps[grasp_id], grasp_posture(grasp_id), hand_object(object_id))
         fits.append((object_id, grasp_id, fitted))
         verdict = "holds" if fitted.check.passed else "; ".join(fitted.check.failures)
@@ -101,7 +95,8 @@ def contact_sheet(
                                       help="pixels per picture")] = 160,
 ) -> None:
     """Draw each allowed pair in its fitted posture on one PNG."""
-    grasps = {grasp.id: grasp.name for grasp in load_seed().grasps}
-    pairs = allowed_pairs()
+    lab = load_seed()
+    grasps = {grasp.id: grasp.name for grasp in lab.grasps}
+    pairs = allowed_pairs(lab.objects, lab.grasps)
     labels = {pair: grasps[pair[1]] for pair in pairs}
     typer.echo(f"wrote {render_contact_sheet(output, pairs, tile=tile, labels=labels)}")

@@ -23,7 +23,7 @@ Method (after Pollard and Wolf's synthesis from an example posture, and GraspIt!
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,7 +31,7 @@ import yourdfpy
 from numpy.typing import NDArray
 from viser import transforms as vtf
 
-from app.model.taxonomy import Grasp
+from app.model.taxonomy import Grasp, GraspObject
 from app.viewer.holding import (
     CONTACT_GAP,
     DIGITS,
@@ -486,3 +486,9 @@ def _number(value: float, digits: int = 2) -> str:
     """Given a number, return it rounded to `digits` decimals without trailing zeros."""
     text = f"{value:.{digits}f}".rstrip("0").rstrip(".")
     return "0" if text in ("-0", "") else text
+
+
+def allowed_pairs(objects: Sequence[GraspObject], grasps: Sequence[Grasp]) -> list[tuple[str, int]]:
+    """Return every (object id, grasp id) an object allows, in the objects' and grasps' order."""
+    return [(obj.id, grasp.id) for obj in objects for grasp in grasps
+            if grasp.id not in obj.infeasible_grasps]

@@ -13,9 +13,8 @@ import numpy as np
 import pytest
 from viser import transforms as vtf
 
-from app.cli.viewer import allowed_pairs
 from app.seed import load_seed
-from app.viewer.fitting import Fitter
+from app.viewer.fitting import Fitter, allowed_pairs
 from app.viewer.holding import check_holding, default_hand_shapes, grasp_contacts
 from app.viewer.placement import grasp_object_pose, load_hand
 from app.viewer.postures import (
@@ -27,8 +26,9 @@ from app.viewer.postures import (
     open_posture,
 )
 
-GRASPS = {grasp.id: grasp for grasp in load_seed().grasps}
-PAIRS = allowed_pairs()
+LAB = load_seed()
+GRASPS = {grasp.id: grasp for grasp in LAB.grasps}
+PAIRS = allowed_pairs(LAB.objects, LAB.grasps)
 IDS = [f"{object_id}-{grasp_id}" for object_id, grasp_id in PAIRS]
 
 
