@@ -13,7 +13,7 @@ import typer
 
 from app.cli.common import command_group
 from app.seed import load_seed
-from app.viewer.fitting import Fitter, allowed_pairs, held_postures_text
+from app.viewer.fitting import Fitter, allowed_pairs, held_object, held_postures_text
 from app.viewer.hand_model import URDF_PATH, write_urdf
 from app.viewer.holding import default_hand_shapes
 from app.viewer.placement import load_hand
@@ -21,7 +21,7 @@ from app.viewer.postures import (
     HELD_POSTURES_PATH,
     default_objects,
     grasp_posture,
-    hand_object,
+    held_posture,
     open_posture,
 )
 from app.viewer.thumbnails import render_all, render_contact_sheet
@@ -69,6 +69,10 @@ def thumbnails(
 def fit(
     output: Annotated[Path, typer.Option(
         "--output", "-o", metavar="FILE", help="TOML file to write")] = HELD_POSTURES_PATH,
+    only: Annotated[list[str] | None, typer.Option(
+        "--only", metavar="OBJECT[-GRASP]",
+        help="refit only these objects or pairs (e.g. bottle, pen-17); the others keep their "
+             "stored posture, checked anew", show_default=False)] = None,
 ) -> None:
     """Fit a posture to each allowed (object, grasp) pair."""
     lab = load_seed()
@@ -76,8 +80,20 @@ def fit(
     fitter = Fitter(load_hand(), default_hand_shapes(), open_posture())
     fits = []
     started = time.perf_counter()
-    for object_id, grasp_id in allowed_pairs(lab.objects, lab.grasps):
-        fitted = fitter.fit(grasps[grasp_id], grasp_posture(grasp_id), hand_object(object_id))
+    objects = {obj.id: obj for obj in lab.objects}
+    pairs = allowed_pairs(lab.objects, lab.grasps)
+    names = {f"{object_id}-{grasp_id}" for object_id, grasp_id in pairs} | set(objects)
+    unknown = sorted(set(only or ()) - names)
+    if unknown:
+        typer.echo(f"error: --only: {', '.join(unknown)} is no object or allowed pair", err=True)
+        raise typer.Exit(2)
+    for object_id, grasp_id in pairs:
+        obj = held_object(objects[object_id], grasp_id)
+        stored = held_posture(grasp_id, object_id)
+        if only and stored is not None and not {object_id, f"{object_id}-{grasp_id}"} & set(only):
+            fitted = fitter.stored(grasps[grasp_id], obj, stored)
+        else:
+            fitted = fitter.fit(grasps[grasp_id], grasp_posture(grasp_id), obj)
         fits.append((object_id, grasp_id, fitted))
         verdict = "holds" if fitted.check.passed else "; ".join(fitted.check.failures)
         typer.echo(f"{object_id}-{grasp_id}: {verdict}")

@@ -33,6 +33,7 @@ from viser import transforms as vtf
 
 from app.model.taxonomy import Grasp, GraspObject
 from app.viewer.holding import (
+    ALONG_ANGLE,
     CONTACT_GAP,
     DIGITS,
     MAX_HIDDEN,
@@ -41,7 +42,9 @@ from app.viewer.holding import (
     GraspContacts,
     HandShapes,
     HoldingCheck,
+    along_angle,
     check_holding,
+    digit_gaps,
     grasp_contacts,
     hidden_share,
 )
@@ -61,11 +64,20 @@ from app.viewer.placement import (
     object_pose,
     slide_to_palm,
 )
-from app.viewer.postures import JOINT_GROUPS, HandObject, JointConfig, Posture, joint_table
+from app.viewer.postures import (
+    JOINT_GROUPS,
+    HandObject,
+    HeldPosture,
+    JointConfig,
+    Posture,
+    hand_object,
+    joint_table,
+)
 
 TOUCH = 0.0005  # m; a link this close to the object touches it and stops
 CLEARANCE = 0.005  # m; how far a digit (or the palm) that must not touch is kept off
 TARGET = 0.0015  # m; the margin kept inside the check's tolerances
+ALONG_MARGIN = np.radians(5.0)  # the margin kept inside the check's ALONG_ANGLE
 STEP = np.radians(1.0)  # the largest joint move between two tested configurations
 PRESHAPE = 0.5  # the pre-shape lies this share of the way from the taxonomy to the open hand
 CURL_RATE = np.radians(35.0)  # a curling finger's flexion per unit of the closing path
@@ -265,22 +277,27 @@ class Fitter:
         """Given a fitted configuration, return how far (m) it is from passing the holding check.
 
         The shortfalls of the distance conditions, each with TARGET to spare, are summed (0 when it
-        passes)."""
+        passes), with an along digit's shortfall in angle counted as a turn of the search."""
         tree = self.shapes.tree
         poses = link_transforms(tree, joint_angles(tree, [joints]))[0]
         poses = np.linalg.inv(poses[self.palm]) @ poses
         points = posed_points(self.shapes.samples, poses)
         signed = object_signed_distance(obj, pose.rotation, pose.position, points)
         gaps = link_distances(self.shapes.samples, len(tree.links), signed)
+        nearest = digit_gaps(self.shapes, gaps)
+        held = nearest if obj.held is None else digit_gaps(self.shapes, link_distances(
+            self.shapes.samples, len(tree.links),
+            object_signed_distance(obj.held_part(), pose.rotation, pose.position, points)))
         total = float(np.maximum(0.0, -gaps - SKIN_DEPTH + TARGET).sum())
         for digit in (*DIGITS, PALM):
-            gap = min(g for g, d in zip(gaps, self.shapes.digit_of_link, strict=True)
-                      if d == digit)
             required = digit in contacts.required if digit != PALM else contacts.palm
             if required:
-                total += max(0.0, gap - CONTACT_GAP + TARGET)
+                total += max(0.0, held[digit] - CONTACT_GAP + TARGET)
             elif digit not in contacts.allowed:
-                total += max(0.0, CONTACT_GAP + TARGET - gap)
+                total += max(0.0, CONTACT_GAP + TARGET - nearest[digit])
+        if contacts.along is not None:
+            angle = along_angle(self.shapes, poses, contacts.along, pose.rotation)
+            total += max(0.0, angle - ALONG_ANGLE + ALONG_MARGIN) / SEARCH_TURN
         return total
 
     def initial_pose(self, contacts: GraspContacts, taxonomy: Posture, obj: HandObject, *,
@@ -305,10 +322,11 @@ class Fitter:
                 z /= np.linalg.norm(z)
                 rotation = np.column_stack([x, np.cross(z, x), z])
             pad = frame_positions(self.urdf, taxonomy.joints, (PALM_PAD_FRAME,))[0]
-            centre = pose.position.copy()
+            grip = np.asarray(obj.grip_point, dtype=float)
+            centre = pose.position + pose.rotation @ grip
             centre[2] = pad[2] + PALM_REACH
-            centre = slide_to_palm(self.urdf, obj, rotation, centre, touch=True)
-            return Pose(position=centre, rotation=rotation)
+            origin = slide_to_palm(self.urdf, obj, rotation, centre - rotation @ grip, touch=True)
+            return Pose(position=origin, rotation=rotation)
         shift = 0.0
         for _ in range(12):
             position = pose.position + shift * PALM_NORMAL
@@ -342,14 +360,21 @@ class Fitter:
                 return other
         return fitted
 
+    def stored(self, grasp: Grasp, obj: HandObject, held: HeldPosture) -> FittedPosture:
+        """Given a grasp, the held object and a stored posture of the pair, return it checked."""
+        pose = Pose(position=np.array(held.position),
+                    rotation=vtf.SO3(np.array(held.wxyz)).as_matrix())
+        check = check_holding(self.shapes, grasp_contacts(grasp), held.joints, obj,
+                              pose.rotation, pose.position)
+        return FittedPosture(joints=dict(held.joints), pose=pose, check=check)
+
     def _fit_from(self, start: Pose, contacts: GraspContacts, obj: HandObject,
                   score) -> FittedPosture:  # type: ignore[no-untyped-def]
         """Given a starting pose, return the posture fitted from it (steps 2 and 3)."""
-        best, best_joints, best_pose = self._search(start, score)
+        best, best_joints, best_pose = self._search(start, obj, score)
         if best > 0.0:
-            flipped = Pose(position=start.position,
-                           rotation=start.rotation @ _turn(np.array([1.0, 0.0, 0.0]), np.pi))
-            other = self._search(flipped, score)
+            flipped = _turned(start, _turn(np.array([1.0, 0.0, 0.0]), np.pi), obj)
+            other = self._search(flipped, obj, score)
             if other[0] < best:
                 best, best_joints, best_pose = other
         if best == 0.0:
@@ -359,8 +384,9 @@ class Fitter:
         return FittedPosture(joints=best_joints, pose=best_pose, check=check)
 
     @staticmethod
-    def _search(pose: Pose, score) -> tuple[float, JointConfig, Pose]:  # type: ignore[no-untyped-def]
-        """Given a starting pose and a pose's score, return the pattern search's best pose.
+    def _search(pose: Pose, obj: HandObject, score  # type: ignore[no-untyped-def]
+                ) -> tuple[float, JointConfig, Pose]:
+        """Given a starting pose, the object and a pose's score, return the search's best pose.
 
         Returned are the least score found, with its joints and pose."""
         best, best_joints = score(pose)
@@ -368,7 +394,7 @@ class Fitter:
         for _ in range(SEARCH_ITERATIONS):
             if best == 0.0 or step < SEARCH_MIN:
                 break
-            value, joints, moved = min(((v, j, p) for p in _moves(pose, step)
+            value, joints, moved = min(((v, j, p) for p in _moves(pose, step, obj)
                                         for v, j in [score(p)]), key=lambda trial: trial[0])
             if value < best:
                 best, best_joints, pose = value, joints, moved
@@ -407,8 +433,7 @@ class Fitter:
             if share <= MAX_HIDDEN - TARGET_HIDDEN:
                 return pose, turned_joints
         for angle in np.radians([180.0, 90.0, -90.0, 45.0, -45.0, 135.0, -135.0]):
-            turned = Pose(position=pose.position,
-                          rotation=pose.rotation @ _turn(np.array([1.0, 0.0, 0.0]), angle))
+            turned = _turned(pose, _turn(np.array([1.0, 0.0, 0.0]), angle), obj)
             value, turned_joints = score(turned)
             if value == 0.0:
                 share = self._hidden(turned_joints, obj, turned)
@@ -424,16 +449,24 @@ def _turn(axis: NDArray[np.float64], angle: float) -> NDArray[np.float64]:
     return vtf.SO3.exp(axis * angle).as_matrix()
 
 
-def _moves(pose: Pose, step: float) -> Iterable[Pose]:
-    """Given a pose and a step (m), return the poses one step away from it.
+def _turned(pose: Pose, turn: NDArray[np.float64], obj: HandObject) -> Pose:
+    """Given a pose, a turn in the object's frame and the object, return the pose turned about
+    the object's grip point (which stays where it is, between the fingers)."""
+    grip = np.asarray(obj.grip_point, dtype=float)
+    rotation = pose.rotation @ turn
+    return Pose(position=pose.position + pose.rotation @ grip - rotation @ grip,
+                rotation=rotation)
+
+
+def _moves(pose: Pose, step: float, obj: HandObject) -> Iterable[Pose]:
+    """Given a pose, a step (m) and the object, return the poses one step away from it.
 
     Each is moved by the step along one of the palm frame's axes, or turned by SEARCH_TURN * step
-    about one of the object's own axes."""
+    about one of the object's own axes through its grip point."""
     for axis in np.eye(3):
         for sign in (1.0, -1.0):
             yield Pose(position=pose.position + sign * step * axis, rotation=pose.rotation)
-            yield Pose(position=pose.position,
-                       rotation=pose.rotation @ _turn(axis, sign * SEARCH_TURN * step))
+            yield _turned(pose, _turn(axis, sign * SEARCH_TURN * step), obj)
 
 
 HEADER = """\
@@ -486,6 +519,13 @@ def _number(value: float, digits: int = 2) -> str:
     """Given a number, return it rounded to `digits` decimals without trailing zeros."""
     text = f"{value:.{digits}f}".rstrip("0").rstrip(".")
     return "0" if text in ("-0", "") else text
+
+
+def held_object(grasp_object: GraspObject, grasp_id: int) -> HandObject:
+    """Given a seed object and a grasp possible on it, return its primitives held by the part
+    the grasp holds (seed_data/objects.toml's parts, seed_data/hand/objects.toml's grips)."""
+    part = grasp_object.part_of(grasp_id)
+    return hand_object(grasp_object.id).holding(None if part is None else part.name)
 
 
 def allowed_pairs(objects: Sequence[GraspObject], grasps: Sequence[Grasp]) -> list[tuple[str, int]]:

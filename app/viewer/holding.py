@@ -3,11 +3,15 @@
 A posture holds its object in grasp g when, with signed distances from the URDF's primitives
 (app/viewer/kinematics.py):
 - every digit g holds with (grasps.csv: the VF2 digits, the thumb where thumb_contact is yes,
-  the index in side opposition) lies within CONTACT_GAP of the object;
+  the index in side opposition) lies within CONTACT_GAP of the part g holds (the held part's
+  primitives, seed_data/hand/objects.toml's grips: a mug's handle, not its body);
+- a digit the grasp lays along the object (ALONG: the index of Feix 17) touches the held part
+  and its middle phalanx lies within ALONG_ANGLE of the object's long axis (local z);
 - every other digit stays farther than CONTACT_GAP from it, unless it is one of the VF3 digits
   Feix lists in parentheses (those may touch);
 - no link passes deeper than SKIN_DEPTH into it;
-- the palm lies within CONTACT_GAP of it exactly when grasps.csv's palm_contact says so;
+- the palm lies within CONTACT_GAP of it exactly when grasps.csv's palm_contact says so (of the
+  held part when it must touch, of the whole object when it must not);
 - seen from the viewer's default camera direction, the object covers at most MAX_HIDDEN of the
   hand's pixels.
 
@@ -54,15 +58,22 @@ PIXELS = 32  # rays across the hand's outline, each way
 TRACE_STEPS = 40  # sphere-tracing iterations per ray
 HIT = 0.0005  # m; a ray closer than this to a surface has met it
 _PARENTHESES = re.compile(r"\(+([^()]*)\)+")
+# Feix 17, Index Finger Extension: the index lies extended along the tool's handle, on top of
+# it; its middle phalanx within ALONG_ANGLE of the handle's axis.
+ALONG = {17: "ff"}
+ALONG_LINK = {"ff": "ffmiddle"}
+ALONG_ANGLE = np.radians(30.0)
 
 
 @dataclass(frozen=True)
 class GraspContacts:
-    """Where a grasp touches its object: digits that must, digits that may, and the palm."""
+    """Where a grasp touches its object: digits that must, digits that may, the palm, and the
+    digit laid along the object's long axis (None for most grasps)."""
 
     required: frozenset[str]
     allowed: frozenset[str]
     palm: bool
+    along: str | None = None
 
 
 def _digits(numbers: frozenset[int]) -> frozenset[str]:
@@ -82,10 +93,13 @@ def vf3_digits(virtual_fingers: str) -> frozenset[int]:
 def grasp_contacts(grasp: Grasp) -> GraspContacts:
     """Given a taxonomy grasp, return the digits and palm that touch its object."""
     required = set(grasp.fingers) | ({1} if grasp.thumb_contact else set())
+    along = ALONG.get(grasp.id)
+    digits = _digits(frozenset(required)) | ({along} if along else frozenset())
     return GraspContacts(
-        required=_digits(frozenset(required)),
-        allowed=_digits(vf3_digits(grasp.virtual_fingers) - required),
+        required=digits,
+        allowed=_digits(vf3_digits(grasp.virtual_fingers)) - digits,
         palm=grasp.palm_contact,
+        along=along,
     )
 
 
@@ -146,11 +160,12 @@ def default_hand_shapes() -> HandShapes:
 class HoldingCheck:
     """A holding check's measures and the conditions it failed, in words.
 
-    The measures are each digit's and the palm's distance to the object (m), the deepest link and
-    its depth (m, negative inside), and the share of hand pixels the object hides. The failed
-    conditions are empty when the posture holds the object."""
+    The measures are each digit's and the palm's distance to the object and to its held part (m),
+    the deepest link and its depth (m, negative inside), and the share of hand pixels the object
+    hides. The failed conditions are empty when the posture holds the object."""
 
     gaps: dict[str, float]
+    held_gaps: dict[str, float]
     deepest_link: str
     deepest: float
     hidden: float
@@ -177,6 +192,14 @@ def link_gaps(
     points = posed_points(shapes.samples, poses)
     signed = object_signed_distance(obj, rotation, position, points)
     return link_distances(shapes.samples, len(shapes.tree.links), signed)
+
+
+def along_angle(shapes: HandShapes, poses: NDArray[np.float64], digit: str,
+                rotation: NDArray[np.float64]) -> float:
+    """Given link poses and the object's rotation in one frame, return the angle (rad) between
+    the digit's ALONG_LINK phalanx and the object's long axis, either way along it."""
+    phalanx = poses[shapes.tree.index(ALONG_LINK[digit])][:3, 2]
+    return float(np.arccos(min(1.0, abs(float(phalanx @ rotation[:, 2])))))
 
 
 def digit_gaps(shapes: HandShapes, gaps: NDArray[np.float64]) -> dict[str, float]:
@@ -267,17 +290,22 @@ def check_holding(
     in_palm = np.linalg.inv(palm) @ world
     gaps = link_gaps(shapes, in_palm, obj, rotation, position)
     nearest = digit_gaps(shapes, gaps)
+    held = nearest if obj.held is None else digit_gaps(
+        shapes, link_gaps(shapes, in_palm, obj.held_part(), rotation, position))
     failures = []
     for digit in DIGITS:
-        touching = nearest[digit] <= CONTACT_GAP
-        if digit in contacts.required and not touching:
-            failures.append(f"{digit} {1000 * nearest[digit]:.1f} mm off")
-        if digit not in contacts.required | contacts.allowed and touching:
+        if digit in contacts.required and held[digit] > CONTACT_GAP:
+            failures.append(f"{digit} {1000 * held[digit]:.1f} mm off")
+        if digit not in contacts.required | contacts.allowed and nearest[digit] <= CONTACT_GAP:
             failures.append(f"{digit} touches ({1000 * nearest[digit]:.1f} mm)")
-    palm_touching = nearest[PALM] <= CONTACT_GAP
-    if palm_touching != contacts.palm:
-        failures.append(f"palm {1000 * nearest[PALM]:.1f} mm"
-                        f" {'off' if contacts.palm else 'touching'}")
+    if contacts.palm and held[PALM] > CONTACT_GAP:
+        failures.append(f"palm {1000 * held[PALM]:.1f} mm off")
+    if not contacts.palm and nearest[PALM] <= CONTACT_GAP:
+        failures.append(f"palm {1000 * nearest[PALM]:.1f} mm touching")
+    if contacts.along is not None:
+        angle = along_angle(shapes, in_palm, contacts.along, rotation)
+        if angle > ALONG_ANGLE:
+            failures.append(f"{contacts.along} {np.degrees(angle):.0f} deg off the long axis")
     deepest = int(np.argmin(gaps))
     if gaps[deepest] < -SKIN_DEPTH:
         failures.append(f"{shapes.tree.links[deepest]} {-1000 * gaps[deepest]:.1f} mm deep")
@@ -285,5 +313,5 @@ def check_holding(
                           palm[:3, :3] @ position + palm[:3, 3])
     if hidden > MAX_HIDDEN:
         failures.append(f"hides {100 * hidden:.0f}% of the hand")
-    return HoldingCheck(gaps=nearest, deepest_link=shapes.tree.links[deepest],
+    return HoldingCheck(gaps=nearest, held_gaps=held, deepest_link=shapes.tree.links[deepest],
                         deepest=float(gaps[deepest]), hidden=hidden, failures=tuple(failures))

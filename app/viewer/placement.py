@@ -5,12 +5,14 @@ of its two virtual fingers, VF1 (thumb tip or palm pad) and VF2 (the opposing fi
 on a phalanx's axis (a joint frame such as "ffmiddle") stands for the skin facing the other
 virtual finger: it is moved by the phalanx's radius towards the other finger's mean frame
 position (tip frames and the palm pad lie on the surface already). With c1, c2 the mean of
-these contact points in the palm frame, the object's origin is put at (c1 + c2) / 2, its
-local x axis along the opposition c2 - c1, and its local z (the long axis of pens, bottles,
-handles) on the line closest to the posture's `object_axis` hint while orthogonal to x. When the
+these contact points in the palm frame, the object's grip point (the point of the part the
+grasp holds, seed_data/hand/objects.toml's grips; the origin for an object held as one piece)
+is put at (c1 + c2) / 2, its local x axis along the opposition c2 - c1, and its local z (the
+long axis of pens, bottles, handles) on the line closest to the posture's `object_axis` hint
+while orthogonal to x. When the
 centre lies off the palm-pad-to-fingers line (thumb or side opposition), "outward" is the
 direction from the palm pad to the centre orthogonal to x: local y is made to point outward (so
-an object's bulk, offset along +y in its frame, lies outside the hand), and an object thicker
+an object's bulk, offset along +y in its frame, lies outside the hand), and a held part thicker
 along x than the gap |c2 - c1| is pushed outward by the excess, so a large object pinched at the
 fingertips rests against the fingers instead of swallowing them. Last, the palm: the object is
 slid along the palm's normal until it just touches the palm's surface, when it would otherwise
@@ -182,8 +184,9 @@ def object_pose(urdf: yourdfpy.URDF, grasp: Posture, obj: HandObject) -> Pose:
         push = max(0.0, obj.half_thickness() - gap / 2)
         centre = centre + push * outward / np.linalg.norm(outward)
     rotation = np.column_stack([x, y, z])
-    centre = slide_to_palm(urdf, obj, rotation, centre, touch=grasp.palm_contact)
-    return Pose(position=centre, rotation=rotation)
+    origin = centre - rotation @ np.asarray(obj.grip_point, dtype=float)
+    origin = slide_to_palm(urdf, obj, rotation, origin, touch=grasp.palm_contact)
+    return Pose(position=origin, rotation=rotation)
 
 
 def grasp_object_pose(urdf: yourdfpy.URDF, grasp_id: int, object_id: str) -> Pose:

@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 import tomllib
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cache
 from itertools import pairwise
 from pathlib import Path
@@ -92,16 +92,58 @@ class Primitive:
 
 
 @dataclass(frozen=True)
+class Grip:
+    """Where the hand holds one part of an object (seed_data/objects.toml's parts).
+
+    part: the part's name; primitives: the indices of the object's primitives that make it;
+    point: the grip point in the object's frame, the point placed between the virtual fingers."""
+
+    part: str
+    primitives: tuple[int, ...]
+    point: Vec3
+
+
+@dataclass(frozen=True)
 class HandObject:
-    """An object of the paper's Fig. 2 as a compound of primitives in its own frame."""
+    """An object of the paper's Fig. 2 as a compound of primitives in its own frame.
+
+    grips: where each of its parts is held; held: the grip of the part a grasp holds, None for
+    an object held as one piece (its origin the grip point)."""
 
     id: str
     name: str
     parts: tuple[Primitive, ...]
+    grips: tuple[Grip, ...] = ()
+    held: Grip | None = None
+
+    def holding(self, part: str | None) -> HandObject:
+        """Given the name of the part a grasp holds (None: the whole object), return the object
+        held by that part's grip."""
+        if part is None or not self.grips:
+            return replace(self, held=None)
+        for grip in self.grips:
+            if grip.part == part:
+                return replace(self, held=grip)
+        raise ValueError(f"object {self.id!r} has no grip for part {part!r}")
+
+    @property
+    def grip_point(self) -> Vec3:
+        """The point of the object's frame placed between the virtual fingers."""
+        return (0.0, 0.0, 0.0) if self.held is None else self.held.point
+
+    def held_part(self) -> HandObject:
+        """Return the primitives of the held part alone, the whole object if none is held."""
+        if self.held is None:
+            return self
+        return HandObject(id=self.id, name=self.name,
+                          parts=tuple(self.parts[index] for index in self.held.primitives))
 
     def half_thickness(self) -> float:
-        """Return the object's extent along its local x (the opposition axis) from its origin."""
-        return max(abs(part.offset[0]) + part.half_extent(0) for part in self.parts)
+        """Return the held part's extent along its local x (the opposition axis) from the grip
+        point."""
+        x = self.grip_point[0]
+        return max(abs(part.offset[0] - x) + part.half_extent(0)
+                   for part in self.held_part().parts)
 
 
 @dataclass(frozen=True)
@@ -174,6 +216,12 @@ def load_postures(path: Path = POSTURES_PATH) -> PostureSet:
     return PostureSet(open=_posture("open", data["open"]), grasps=grasps)
 
 
+def _vec3(values: Sequence[float]) -> Vec3:
+    """Given three numbers from TOML, return them as a Vec3 of floats."""
+    x, y, z = (float(v) for v in values)
+    return (x, y, z)
+
+
 def load_objects(path: Path = OBJECTS_PATH) -> dict[str, HandObject]:
     """Given an objects TOML file, return its objects by id."""
     data = tomllib.loads(path.read_text(encoding="utf-8"))
@@ -190,7 +238,18 @@ def load_objects(path: Path = OBJECTS_PATH) -> dict[str, HandObject]:
             )
             for part in entry["part"]
         )
-        objects[entry["id"]] = HandObject(id=entry["id"], name=entry["name"], parts=parts)
+        grips = tuple(
+            Grip(part=str(grip["part"]),
+                 primitives=tuple(int(index) for index in grip["primitives"]),
+                 point=_vec3(grip["point"]))
+            for grip in entry.get("grip", ())
+        )
+        for grip in grips:
+            if not grip.primitives or not all(0 <= i < len(parts) for i in grip.primitives):
+                raise ValueError(f"{path}: object {entry['id']}: grip {grip.part!r} names "
+                                 f"primitives {list(grip.primitives)} of {len(parts)}")
+        objects[entry["id"]] = HandObject(id=entry["id"], name=entry["name"], parts=parts,
+                                          grips=grips)
     return objects
 
 

@@ -1,7 +1,8 @@
 """Every allowed (object, grasp) pair's fitted posture holds its object as its grasp says.
 
 The postures are read from seed_data/hand/held_postures.toml (`inhand viewer fit`) and checked
-with the holding check (app/viewer/holding.py); the fitter is run on a few pairs only, to show
+with the holding check (app/viewer/holding.py), against the part of the object each grasp holds
+(a mug's handle, a bottle's neck); the fitter is run on a few pairs only, to show
 that it reproduces the stored file.
 """
 
@@ -14,13 +15,12 @@ import pytest
 from viser import transforms as vtf
 
 from app.seed import load_seed
-from app.viewer.fitting import Fitter, allowed_pairs
+from app.viewer.fitting import Fitter, allowed_pairs, held_object
 from app.viewer.holding import check_holding, default_hand_shapes, grasp_contacts
 from app.viewer.placement import grasp_object_pose, load_hand
 from app.viewer.postures import (
     default_held_postures,
     grasp_posture,
-    hand_object,
     held_posture,
     holding_joints,
     open_posture,
@@ -28,6 +28,7 @@ from app.viewer.postures import (
 
 LAB = load_seed()
 GRASPS = {grasp.id: grasp for grasp in LAB.grasps}
+OBJECTS = {obj.id: obj for obj in LAB.objects}
 PAIRS = allowed_pairs(LAB.objects, LAB.grasps)
 IDS = [f"{object_id}-{grasp_id}" for object_id, grasp_id in PAIRS]
 
@@ -40,15 +41,16 @@ def test_the_file_holds_exactly_the_allowed_pairs() -> None:
 def test_fitted_posture_holds_its_object(object_id: str, grasp_id: int) -> None:
     pose = grasp_object_pose(load_hand(), grasp_id, object_id)
     check = check_holding(default_hand_shapes(), grasp_contacts(GRASPS[grasp_id]),
-                          holding_joints(grasp_id, object_id), hand_object(object_id),
-                          pose.rotation, pose.position)
+                          holding_joints(grasp_id, object_id),
+                          held_object(OBJECTS[object_id], grasp_id), pose.rotation, pose.position)
     assert check.passed, check.failures
 
 
 @pytest.mark.parametrize(("object_id", "grasp_id"), [("pen", 24), ("ball", 11)])
 def test_fitter_reproduces_the_stored_posture(object_id: str, grasp_id: int) -> None:
     fitter = Fitter(load_hand(), default_hand_shapes(), open_posture())
-    fitted = fitter.fit(GRASPS[grasp_id], grasp_posture(grasp_id), hand_object(object_id))
+    fitted = fitter.fit(GRASPS[grasp_id], grasp_posture(grasp_id),
+                        held_object(OBJECTS[object_id], grasp_id))
     stored = held_posture(grasp_id, object_id)
     assert stored is not None
     for name, angle in stored.joints.items():

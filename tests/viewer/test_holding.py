@@ -8,10 +8,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from viser import transforms as vtf
 
 from app.seed import load_seed
 from app.viewer.holding import (
+    ALONG_ANGLE,
     GraspContacts,
+    along_angle,
     check_holding,
     default_hand_shapes,
     grasp_contacts,
@@ -20,8 +23,17 @@ from app.viewer.holding import (
     vf3_digits,
 )
 from app.viewer.kinematics import link_samples, link_signed_distance, posed_points
-from app.viewer.placement import PALM_FRAME, load_hand
-from app.viewer.postures import GRASP_IDS, HandObject, Primitive, grasp_posture, open_posture
+from app.viewer.placement import PALM_FRAME, grasp_object_pose, load_hand
+from app.viewer.postures import (
+    GRASP_IDS,
+    Grip,
+    HandObject,
+    Primitive,
+    grasp_posture,
+    hand_object,
+    holding_joints,
+    open_posture,
+)
 
 URDF = load_hand()
 GRASPS = {grasp.id: grasp for grasp in load_seed().grasps}
@@ -41,11 +53,11 @@ def test_vf3_digits_are_those_in_parentheses(field: str, digits: set[int]) -> No
 
 def test_grasp_contacts_follow_grasps_csv() -> None:
     hook = grasp_contacts(GRASPS[15])
-    assert hook == GraspContacts(frozenset({"ff", "mf", "rf", "lf"}), frozenset(), False)
+    assert hook == GraspContacts(frozenset({"ff", "mf", "rf", "lf"}), frozenset(), False, None)
     adduction = grasp_contacts(GRASPS[23])  # between index and middle finger, thumb off
     assert adduction.required == {"ff", "mf"} and not adduction.palm
-    extension = grasp_contacts(GRASPS[17])  # the index along the object may touch it
-    assert extension.required == {"th", "mf", "rf", "lf"} and extension.allowed == {"ff"}
+    extension = grasp_contacts(GRASPS[17])  # the index lies along the object, touching it
+    assert extension.required == {"th", "ff", "mf", "rf", "lf"} and extension.along == "ff"
     assert grasp_contacts(GRASPS[1]).palm
 
 
@@ -97,3 +109,32 @@ def test_hand_sits_on_the_forearm_without_a_gap(grasp_id: int | None) -> None:
         points = posed_points(samples, poses[[tree.index(upper)]])
         gap = link_signed_distance(URDF, lower, poses[tree.index(lower)], points) - samples.radii
         assert gap.min() <= 0.0, (lower, upper, gap.min())
+
+
+def test_the_digits_must_touch_the_part_the_grasp_holds() -> None:
+    power_sphere = grasp_contacts(GRASPS[11])
+    joints, pose = holding_joints(11, "ball"), grasp_object_pose(URDF, 11, "ball")
+    ball = hand_object("ball").parts[0]
+    far = Primitive("sphere", (0, 0, 0), (0.0, 0.2, 0.0), radius=0.005)
+    grips = (Grip("ball", (0,), (0.0, 0.0, 0.0)), Grip("far", (1,), (0.0, 0.2, 0.0)))
+    two = HandObject("two", "Two", (ball, far), grips=grips)
+    by_ball = check_holding(SHAPES, power_sphere, joints, two.holding("ball"), pose.rotation,
+                            pose.position)
+    by_far = check_holding(SHAPES, power_sphere, joints, two.holding("far"), pose.rotation,
+                           pose.position)
+    assert by_ball.passed, by_ball.failures
+    assert not by_far.passed
+    assert {failure.split()[0] for failure in by_far.failures} >= {"th", "ff", "mf", "palm"}
+
+
+def test_the_index_of_an_index_finger_extension_lies_along_the_handle() -> None:
+    extension = grasp_contacts(GRASPS[17])
+    for object_id in ("pen", "ladle"):
+        pose = grasp_object_pose(URDF, 17, object_id)
+        poses = hand_poses(SHAPES, holding_joints(17, object_id))
+        in_palm = np.linalg.inv(poses[SHAPES.tree.index(PALM_FRAME)]) @ poses
+        assert along_angle(SHAPES, in_palm, "ff", pose.rotation) <= ALONG_ANGLE
+        across = pose.rotation @ vtf.SO3.from_y_radians(np.pi / 2).as_matrix()
+        check = check_holding(SHAPES, extension, holding_joints(17, object_id),
+                              hand_object(object_id), across, pose.position)
+        assert any("long axis" in failure for failure in check.failures)

@@ -72,7 +72,7 @@ def test_nine_objects_made_of_primitives() -> None:
     objects = default_objects()
     assert set(objects) == OBJECT_KEYS
     for obj in objects.values():
-        assert 1 <= len(obj.parts) <= 3
+        assert 1 <= len(obj.parts) <= 4
         for part in obj.parts:
             assert part.shape in {"sphere", "cylinder", "box"}
             assert all(0 <= channel <= 255 for channel in part.color)
