@@ -1,4 +1,4 @@
-"""`inhand viewer urdf|thumbnails|contact-sheet`."""
+"""`inhand viewer urdf|thumbnails|fit|contact-sheet`."""
 
 from __future__ import annotations
 
@@ -55,3 +55,12 @@ def test_contact_sheet_draws_every_allowed_pair(tmp_path: Path) -> None:
     assert first.std() > 20
     last_row_blank = pixels[10 * 78 + 14:, 2 * 64:]  # the eleventh row has two pictures
     assert last_row_blank.min() == 255
+
+
+def test_fit_refuses_an_unknown_object_or_pair_and_writes_nothing(tmp_path: Path) -> None:
+    output = tmp_path / "held.toml"
+    for name in ("teapot", "ball-24"):  # 24 Tip Pinch is impossible on the ball
+        done = run("viewer", "fit", "--only", name, "--output", str(output))
+        assert done.exit_code == 2
+        assert f"--only: {name} is no object or allowed pair" in done.output
+    assert not output.exists()
