@@ -2,9 +2,10 @@
 
 Method (after Pollard and Wolf's synthesis from an example posture, and GraspIt!'s auto-grasp):
 1. Place the object by the placement rule (app/viewer/placement.py) on the grasp's taxonomy
-   posture (seed_data/hand/postures.toml): between the virtual fingers' frames, its long axis
-   by the posture's hint, slid onto the palm in palm grasps, to CLEARANCE off it in the
-   others (from afar in the power pad grasps, whose fingers curl round the object).
+   posture (seed_data/hand/postures.toml): the held part's grip point between the virtual
+   fingers' frames, its long axis by the posture's hint, slid onto the palm in palm grasps, to
+   CLEARANCE off it in the others (from afar in the power pad grasps, whose fingers curl round
+   the object).
 2. Close each digit the grasp holds with (holding.grasp_contacts, and the VF3 digits that may
    touch) until it touches: its joints move from a pre-shape (part way from the taxonomy
    posture towards the open hand, opened further while the digit is in the object) along the
@@ -477,17 +478,19 @@ HEADER = """\
 # seed_data/hand/objects.toml (the objects' primitives), seed_data/grasps.csv (which digits and
 # whether the palm touch) and the pairs seed_data/objects.toml allows (a grasp on an object
 # unless the object rules it out), by the method of app/viewer/fitting.py:
-# 1. the object is placed by the placement rule on the taxonomy posture (between the virtual
-#    fingers' frames, its long axis by the posture's hint, onto the palm in palm grasps, 5 mm
-#    off it in the others);
+# 1. the object is placed by the placement rule on the taxonomy posture (the grip point of the
+#    part the grasp holds, seed_data/objects.toml's parts and seed_data/hand/objects.toml's
+#    grips, between the virtual fingers' frames, its long axis by the posture's hint, onto the
+#    palm in palm grasps, 5 mm off it in the others);
 # 2. each digit the grasp holds with (its VF2 digits, the thumb unless grasps.csv says it does
 #    not touch, the index in side opposition) closes from a pre-shape along the taxonomy
 #    posture's direction until it touches (close-until-contact as GraspIt!'s auto-grasp: a link
 #    that meets the object stops its joint and those before it, the joints after it go on);
 #    the other digits keep the taxonomy posture, curled further or opened until 5 mm off;
 # 3. a pattern search over the object's pose (moves along the palm's axes, turns about the
-#    object's axes) closing the hand anew at each pose, for the pose that passes the holding
-#    check (app/viewer/holding.py) with 1.5 mm to spare (again from the pose turned half about
+#    object's axes through the grip point) closing the hand anew at each pose, for the pose that
+#    passes the holding check (app/viewer/holding.py: the digits touch the held part) with 1.5 mm
+#    to spare (again from the pose turned half about
 #    the opposition axis if none does); where the object hides more than half of the hand from
 #    the viewer's default camera, the wrist turned by the least that shows it.
 # tests/viewer/test_held_postures.py checks every pair with the holding check.
