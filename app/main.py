@@ -23,6 +23,7 @@ from app.api.routes import (
     glove,
     graph,
     health,
+    pages,
     planning,
     policy,
     progress,
@@ -85,7 +86,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(viewer.client_router)
     serve_contract(app, read_access=settings.read_access,
                    catalog=lambda: lab_cache(settings.database_url).current().catalog)
-    app.mount("/", StaticFiles(directory=settings.static_dir, html=True), name="pages")
+    app.include_router(pages.router)
+    app.mount("/", StaticFiles(directory=settings.static_dir), name="static")
     app.add_middleware(AllowedMethods, paths=path_methods(app))
     # Memoised answers (GETs of GET paths) get the security headers and limits too.
     app.add_middleware(MemoisedReads, database_url=settings.database_url,

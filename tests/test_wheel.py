@@ -1,5 +1,6 @@
 """The package as a user installs it: the wheel, in a fresh virtual environment, serving the lab
-from an empty folder (static/, migrations/ and seed_data/ travel inside the wheel)."""
+from an empty folder (static/, templates/, migrations/ and seed_data/ travel inside the
+wheel)."""
 
 from __future__ import annotations
 
@@ -48,12 +49,12 @@ def test_the_wheel_carries_the_package_and_its_folders(fresh_install: Path,
     found = subprocess.run(
         [str(fresh_install / "python"), "-c",
          "import app, app.resources as r; print(app.__file__); "
-         "print(r.STATIC_DIR, r.MIGRATIONS_DIR, r.SEED_DIR, sep='\\n')"],
+         "print(r.STATIC_DIR, r.TEMPLATES_DIR, r.MIGRATIONS_DIR, r.SEED_DIR, sep='\\n')"],
         cwd=tmp_path, check=True, capture_output=True, text=True).stdout.split()
     package = Path(found[0]).parent
     assert package.is_relative_to(fresh_install.parent)
-    assert [Path(p) for p in found[1:]] == [package / "static", package / "migrations",
-                                             package / "seed_data"]
+    assert [Path(p) for p in found[1:]] == [package / "static", package / "templates",
+                                             package / "migrations", package / "seed_data"]
     shown = subprocess.run([str(fresh_install / "inhand"), "--version"], cwd=tmp_path,
                            check=True, capture_output=True, text=True).stdout
     assert shown == "inhand 0.1.0\n"

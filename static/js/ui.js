@@ -114,7 +114,7 @@ export function chooseToken() {
   return askForToken("Enter the token this station should use.");
 }
 
-/** Header (drawn by site-header.js): adopt a #token= link, let the operator set the token. */
+/** Header (templates/layout.html): adopt a #token= link, let the operator set the token. */
 export function initPage() {
   adoptTokenFromLink();
   const button = document.querySelector("#token-button");

@@ -1,6 +1,6 @@
-"""The header every page shares (static/js/site-header.js): brand, the five pages with the
-current one marked, the token button last, reachable from the keyboard, the same at laptop
-sizes, and drawn while the page is parsed (it needs none of the page's modules)."""
+"""The header every page shares (templates/layout.html): brand, the five pages with the current
+one marked, the token button last, reachable from the keyboard, the same at laptop sizes, and
+there before any script runs (the server draws it)."""
 
 from __future__ import annotations
 
@@ -41,16 +41,13 @@ def test_index_html_marks_record(page: Page, lab: Lab) -> None:
     expect(page.locator("nav.site a[aria-current='page']")).to_have_text("Record")
 
 
-def test_the_header_needs_none_of_the_page_modules(browser: Browser, lab: Lab) -> None:
-    # Without its modules the page has its whole header: it is not drawn after them, late.
+def test_the_header_needs_no_script(browser: Browser, lab: Lab) -> None:
+    # Without any script the page has its whole header: it is not drawn after them, late.
     page = browser.new_page()
     try:
-        def refuse_modules(route: Route) -> None:
-            if route.request.url.endswith("/js/site-header.js"):
-                route.continue_()
-            else:
-                route.abort()
-        page.route("**/js/*.js", refuse_modules)
+        def refuse(route: Route) -> None:
+            route.abort()
+        page.route("**/js/*.js", refuse)
         page.goto(lab.page_url("/plan.html"))
         expect(page.locator("nav.site a")).to_have_count(len(PAGES))
         expect(page.locator("nav.site a[aria-current='page']")).to_have_text("Plan")
