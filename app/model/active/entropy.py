@@ -30,18 +30,29 @@ class Entropies:
 
 
 @dataclass(frozen=True, slots=True)
-class RankedParentSets:
-    """Decided parent sets, best query first: 1-D arrays of indices and their entropies."""
+class OrderedParentSets:
+    """Parent sets, best query first, as object, state and goal indices (K,)."""
 
     object_index: NDArray[np.int64]
     state: NDArray[np.int64]
     goal: NDArray[np.int64]
-    normalized_entropy: NDArray[np.float64]
-    entropy: NDArray[np.float64]
-    actions: NDArray[np.int64]
 
     def __len__(self) -> int:
         return len(self.state)
+
+    def first(self, k: int) -> list[tuple[int, int, int]]:
+        """The first k parent sets as (object, state, goal)."""
+        return list(zip(self.object_index[:k].tolist(), self.state[:k].tolist(),
+                        self.goal[:k].tolist(), strict=True))
+
+
+@dataclass(frozen=True, slots=True)
+class RankedParentSets(OrderedParentSets):
+    """Decided parent sets by H' descending, with their entropies and action counts (K,)."""
+
+    normalized_entropy: NDArray[np.float64]
+    entropy: NDArray[np.float64]
+    actions: NDArray[np.int64]
 
 
 def entropies(q: NDArray[np.floating]) -> Entropies:

@@ -38,7 +38,7 @@ from typing import Literal, get_args
 import numpy as np
 from numpy.typing import NDArray
 
-from app.model.active.entropy import entropies
+from app.model.active.entropy import OrderedParentSets, entropies
 from app.model.active.scores import (
     dirichlet_parameters,
     expected_kl_reduction,
@@ -218,25 +218,13 @@ Pending = Mapping[int, Sequence[tuple[int, int]]]
 
 
 @dataclass(frozen=True, slots=True)
-class RankedQueries:
+class RankedQueries(OrderedParentSets):
     """Queries of a lab, best first, with each one's value under the strategy.
 
-    Object, state and goal indices (K,) and values (K,), comparable across objects (H', -margin,
-    nats or plan changes).
+    Values (K,) comparable across objects (H', -margin, nats or plan changes).
     """
 
-    object_index: NDArray[np.int64]
-    state: NDArray[np.int64]
-    goal: NDArray[np.int64]
     score: NDArray[np.float64]
-
-    def __len__(self) -> int:
-        return len(self.state)
-
-    def first(self, k: int) -> list[tuple[int, int, int]]:
-        """The first k queries as (object, state, goal)."""
-        return list(zip(self.object_index[:k].tolist(), self.state[:k].tolist(),
-                        self.goal[:k].tolist(), strict=True))
 
 
 def _beliefs(
