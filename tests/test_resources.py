@@ -13,7 +13,7 @@ def test_a_clone_finds_the_folders_at_its_top_level() -> None:
     top = Path(__file__).resolve().parents[1]
     assert (resources.STATIC_DIR, resources.TEMPLATES_DIR, resources.MIGRATIONS_DIR,
             resources.SEED_DIR) == (
-        top / "static", top / "templates", top / "migrations", top / "seed_data")
+        top / "static", top / "app" / "templates", top / "migrations", top / "seed_data")
 
 
 def test_an_installed_package_prefers_its_own_copy(tmp_path: Path,

@@ -1,6 +1,5 @@
-"""The package as a user installs it: the wheel, in a fresh virtual environment, serving the lab
-from an empty folder (static/, templates/, migrations/ and seed_data/ travel inside the
-wheel)."""
+"""The package as a user installs it: the wheel, in a fresh venv, serving the lab from an empty
+folder (static/, migrations/ and seed_data/ travel inside the wheel)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The header every page shares (templates/layout.html): brand, the five pages with the current
+"""The header every page shares (app/templates/layout.html): brand, the five pages with the current
 one marked, the token button last, reachable from the keyboard, the same at laptop sizes, and
 there before any script runs (the server draws it)."""
 
