@@ -8,6 +8,7 @@ import { el } from "./ui.js";
 
 const CATEGORIES = [["power", "Power"], ["intermediate", "Intermediate"], ["precision", "Precision"]];
 const NOT_EXPECTED = "not expected with this object";
+const WHY_RULED_OUT = "the expert ruled it out; still recorded, as novel";
 
 const HELP = "Or pick one below (arrow keys move, Enter adds); it shows on the hand.";
 
@@ -54,9 +55,10 @@ export class GraspPalette {
         el("label", { for: "grasp-search" }, "Find a grasp"), this.search,
         el("p", { class: "palette-notes" },
           this.help,
-          el("span", { class: "palette-legend" },
+          el("span", { class: "palette-legend", title: WHY_RULED_OUT },
             el("span", { class: "swatch", "aria-hidden": "true" }, "⊘"),
-            ` ${NOT_EXPECTED} (the expert ruled it out; still recorded, as novel)`))),
+            ` ${NOT_EXPECTED} `,
+            el("span", { class: "why" }, `(${WHY_RULED_OUT})`)))),
       ...groups, this.empty);
     container.addEventListener("keydown", (event) => this.arrowKey(event));
     this.current = null;

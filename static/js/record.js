@@ -18,7 +18,7 @@ import {
 } from "./session.js";
 import {
   busy, chooseToken, clearErrors, clearFieldError, confirmed, el, format, graspLabel, initPage,
-  showError,
+  showError, showPicture,
 } from "./ui.js";
 import { HandView, viewCaption } from "./viewer.js";
 
@@ -78,6 +78,7 @@ async function nextQuery({ skip = false, replay = true } = {}) {
   renderCarried();
   // Start, goal and back once: the hand ends where the subject begins.
   if (query && (replay || moved)) {
+    if (moved) hand.forgetShown(); // its caption names the previous query until the answer
     const playing = hand.play([query.start, query.goal, query.start], query.object);
     // A new query starts from the default camera: a view chosen for one is not carried over.
     if (moved && previousQuery) playing?.then(() => hand.look("reset"));
@@ -87,7 +88,7 @@ async function nextQuery({ skip = false, replay = true } = {}) {
 /** Fill a query grasp's button: thumbnail (holding the object), name, category. */
 function showFigure(button, id, object) {
   const grasp = state.catalog.grasp(id);
-  button.querySelector("img").src = thumbnailUrl(id, object);
+  showPicture(button.querySelector("img"), thumbnailUrl(id, object));
   button.querySelector("strong").textContent = graspLabel(grasp);
   button.querySelector(".muted").textContent = `${grasp.category} · ${grasp.opposition}`;
 }

@@ -18,6 +18,19 @@ export function el(tag, attributes = {}, ...children) {
   return node;
 }
 
+/** Point an image at `source`, hidden until that picture has loaded: a browser keeps painting
+ * the old picture while the new one downloads, which would show it beside the new labels. */
+export function showPicture(image, source) {
+  if (image.getAttribute("src") === source) return;
+  image.dataset.loading = "true";
+  const settle = () => {
+    if (image.getAttribute("src") === source) delete image.dataset.loading;
+  };
+  image.addEventListener("load", settle, { once: true });
+  image.addEventListener("error", settle, { once: true });
+  image.src = source;
+}
+
 /** An SVG element with attributes. */
 export function svg(tag, attributes = {}, ...children) {
   const node = document.createElementNS("http://www.w3.org/2000/svg", tag);

@@ -10,7 +10,7 @@
 
 import { api, ApiError } from "./api.js";
 import { thumbnailUrl } from "./catalog.js";
-import { el } from "./ui.js";
+import { el, showPicture } from "./ui.js";
 
 const POLL_MS = 400;
 // After the client connects, the hand's meshes arrive and are drawn within a few frames.
@@ -128,6 +128,16 @@ export class HandView {
     return this.command("play", { grasps, object: object || null, loop: loop || this.repeat.checked });
   }
 
+  /** Blank the caption and the stand-in picture until the next command's answer: what they
+   * show belongs to what the page showed before (answers to earlier requests are dropped). */
+  forgetShown() {
+    clearTimeout(this.timer);
+    this.shown = this.asked;
+    this.status = null;
+    this.render();
+    this.picture.hidden = true;
+  }
+
   /** Frame the camera on the hand and the object from a view: reset, palm, side or top. */
   look(view) {
     return this.command("camera", { view });
@@ -201,7 +211,7 @@ export class HandView {
     if (command?.grasps.length) {
       const source = thumbnailUrl(command.grasps[Math.floor(status.grasp_position)] ?? command.grasps[0],
         command.object);
-      if (this.picture.getAttribute("src") !== source) this.picture.src = source;
+      showPicture(this.picture, source);
       this.picture.hidden = false;
     }
   }
