@@ -6,16 +6,20 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+import numpy as np
 import pytest
 from playwright.sync_api import Page, Route, expect
 
 from tests.e2e.conftest import (
+    ARTIFACTS,
     PATIENCE_SECONDS,
     Lab,
-    add_grasps,
+    changed_share,
     choose_object,
+    pixels,
     screenshot,
     shown_query,
+    view_session,
 )
 
 pytestmark = pytest.mark.e2e
@@ -63,8 +67,9 @@ def test_the_3d_view_is_the_largest_thing_on_the_record_page(laptop: Page, lab: 
     print(f"{_size(page)}: the view {view['width']:.0f}x{view['height']:.0f} px,"
           f" panels {({p: round(a) for p, a in panels.items()})} px²")
     screenshot(page, f"record-layout-{_size(page)}")
-    # Near half the screen's height or more, and more of the screen than any panel beside it.
-    assert view["height"] >= 0.45 * height, f"the view is {view['height']:.0f} of {height} px"
+    # Near half the screen's height or more (a palette under it below 1280px), and more of the
+    # screen than any panel beside it.
+    assert view["height"] >= 0.4 * height, f"the view is {view['height']:.0f} of {height} px"
     larger = {panel: round(area) for panel, area in panels.items()
               if area >= view["width"] * view["height"]}
     assert larger == {}, f"panels larger than the view ({view['width'] * view['height']:.0f})"
@@ -92,38 +97,40 @@ def test_the_palettes_rows_show_without_scrolling(laptop: Page, lab: Lab) -> Non
     assert all(first_row), "the precision grasps' first row is below the fold"
 
 
-#: Whether an image paints a picture other than the one it is pointed at now: while the new
-#: one downloads, the browser keeps painting the old one (its natural size is the old one's).
-SHOWS_OLD_PICTURE = """(image) => image.checkVisibility({ visibilityProperty: true })
-  && !image.complete && image.naturalWidth > 0"""
+def _figures(page: Page, name: str) -> list[np.ndarray]:
+    """What the query's start and goal pictures show now, as pixels."""
+    pictures = []
+    for role in ("start", "goal"):
+        path = ARTIFACTS / f"{name}-{role}.png"
+        page.screenshot(path=str(path),
+                        clip=page.locator(f"#show-{role} img").bounding_box())
+        pictures.append(pixels(path))
+    return pictures
 
 
 def test_a_new_query_never_shows_the_old_querys_pictures_or_caption(page: Page,
                                                                   lab: Lab) -> None:
     page.goto(lab.page_url("/"))
     choose_object(page, "pen")
-    _, start, goal = shown_query(page)
-    figures = page.locator("#query-grasps img")
     page.wait_for_function("() => [...document.querySelectorAll('#query-grasps img')]"
                            ".every((image) => image.complete && image.naturalWidth > 0)",
                            timeout=PATIENCE_SECONDS * 1000)
     caption = page.locator(".viewer-caption")
-    page.fill("#subject", "E2E-stale")
-    add_grasps(page, [goal])
-    expect(caption).to_contain_text(f"({goal}), pen")
+    expect(caption).to_contain_text(", pen: ")
+    view_session(page)  # the 3D view started: the page answers at once again
     old_caption = caption.inner_text()
-    # The new query's pictures and the hand's answer are held until the page has shown it.
+    old_figures = _figures(page, "stale-before")
+    # The next query's pictures and the hand's answer are held until the page has shown it (a
+    # recording and a change of object move to the next query alike).
     held: list[Route] = []
     hold: Callable[[Route], None] = held.append
     page.route("**/thumbnail.png*", hold)
     page.route("**/viewer/sessions/*/play", hold)
-    page.click("#submit")
-    expect(page.locator("#result .ok")).to_contain_text("Recorded demonstration #")
-    query = page.locator(f"#query[data-start]:not([data-start='{start}'][data-goal='{goal}']"
-                         "[data-object='pen'])")
-    query.wait_for()
-    assert [image.evaluate(SHOWS_OLD_PICTURE) for image in figures.all()] == [False, False], (
-        "the old query's thumbnail shows beside the new query's labels")
+    choose_object(page, "ball")
+    # The pictures of a pen's grasps (the old ones) are not painted beside the ball's labels.
+    still = [changed_share(old, new) < 0.01
+             for old, new in zip(old_figures, _figures(page, "stale-held"), strict=True)]
+    assert still == [False, False], "the old query's thumbnail shows beside the new labels"
     assert caption.inner_text() != old_caption, "the old query's caption shows under the view"
     page.unroute("**/thumbnail.png*")
     page.unroute("**/viewer/sessions/*/play")
@@ -133,4 +140,4 @@ def test_a_new_query_never_shows_the_old_querys_pictures_or_caption(page: Page,
                            ".every((image) => image.complete && image.naturalWidth > 0"
                            " && image.checkVisibility({ visibilityProperty: true }))",
                            timeout=PATIENCE_SECONDS * 1000)
-    expect(caption).to_contain_text("(1 of 3)")  # the new query's start, goal and start
+    expect(caption).to_contain_text(", ball: ")
