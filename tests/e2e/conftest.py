@@ -13,12 +13,22 @@ import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TypeVar
 
 import httpx
 import numpy as np
 import pytest
 from PIL import Image
-from playwright.sync_api import Browser, Locator, Page, Playwright, sync_playwright
+from playwright.sync_api import (
+    Browser,
+    BrowserContext,
+    FloatRect,
+    Locator,
+    Page,
+    Playwright,
+    expect,
+    sync_playwright,
+)
 from playwright.sync_api import Error as PlaywrightError
 
 from tests.server import running_server
@@ -32,8 +42,12 @@ CHROMIUM_ARGS = [
 ]
 ARTIFACTS = Path(__file__).resolve().parents[2] / "artifacts" / "e2e"
 #: How long a browser test waits for a condition before it fails (only a failing test waits
-#: this long): software WebGL on a machine loaded on every core takes minutes.
+#: this long): software WebGL on a machine loaded on every core takes minutes. Every wait, action
+#: and `expect` of the browser tests has this one bound (`patient`, and below).
 PATIENCE_SECONDS = 240.0
+expect.set_options(timeout=PATIENCE_SECONDS * 1000)
+#: A tab or a browser profile: what `patient` sets its bound on.
+Tab = TypeVar("Tab", Page, BrowserContext)
 LOOPBACK = re.compile(r"^(https?|wss?)://127\.0\.0\.1[:/]|^(data|blob|about):")
 
 
@@ -91,10 +105,17 @@ class PageWatch:
     errors: list[str] = field(default_factory=list)
 
 
+def patient(target: Tab) -> Tab:
+    """`target` (a tab or a browser profile) waiting up to PATIENCE_SECONDS in every action."""
+    target.set_default_timeout(PATIENCE_SECONDS * 1000)
+    target.set_default_navigation_timeout(PATIENCE_SECONDS * 1000)
+    return target
+
+
 def open_page(browser: Browser, watch: PageWatch, *, width: int = 1280,
               height: int = 800) -> Page:
     """A fresh tab (own sessionStorage) whose off-machine requests are refused and recorded."""
-    page = browser.new_page(viewport={"width": width, "height": height})
+    page = patient(browser.new_page(viewport={"width": width, "height": height}))
     # Recorded, not intercepted: a page.route handler runs only while the test thread is inside
     # a Playwright call, so it would hold the page's requests while a test polls the API. The
     # browser's resolver (CHROMIUM_ARGS) already fails every host but 127.0.0.1.
@@ -129,19 +150,38 @@ def page(browser: Browser, watch: PageWatch) -> Iterator[Page]:
 
 
 def screenshot(target: Page | Locator, name: str) -> Path:
-    """Save a screenshot of the page (or an element) under artifacts/e2e/. Chromium's
+    """Save a screenshot of the page (or an element) under artifacts/e2e/.
+
+    An element is cut out of a screenshot of the viewport, scrolled to it: Playwright's own
+    element screenshot first waits for the element to stay still over two frames, which a page
+    drawing a 3D view in software on a loaded machine may not give it in time. Chromium's
     software compositor now and then answers "Unable to capture screenshot" while the 3D view
-    draws a frame: that is tried once more, a moment later."""
+    draws a frame: that is tried once more, a moment later.
+    """
     ARTIFACTS.mkdir(parents=True, exist_ok=True)
     path = ARTIFACTS / f"{name}.png"
+    page, clip = (target, None) if isinstance(target, Page) else (target.page, _in_view(target))
     try:
-        target.screenshot(path=str(path))
+        page.screenshot(path=str(path), clip=clip)
     except PlaywrightError as error:
         if "Unable to capture screenshot" not in str(error):
             raise
         time.sleep(1.0)
-        target.screenshot(path=str(path))
+        page.screenshot(path=str(path), clip=clip)
     return path
+
+
+def _in_view(element: Locator) -> FloatRect:
+    """The part of the viewport `element` covers once scrolled into view."""
+    element.evaluate("e => e.scrollIntoView({block: 'nearest', inline: 'nearest'})")
+    box = element.bounding_box()
+    assert box is not None, f"{element} is not shown"
+    size = element.page.viewport_size or {"width": box["x"] + box["width"],
+                                           "height": box["y"] + box["height"]}
+    left, top = max(box["x"], 0.0), max(box["y"], 0.0)
+    right = min(box["x"] + box["width"], size["width"])
+    bottom = min(box["y"] + box["height"], size["height"])
+    return {"x": left, "y": top, "width": right - left, "height": bottom - top}
 
 
 def pixels(path: Path) -> np.ndarray:
@@ -162,7 +202,7 @@ def tab_to(page: Page, selector: str, limit: int = 120) -> None:
 def view_session(page: Page, selector: str = "#hand") -> str:
     """The viewer session of the page's 3D view, once its client has connected."""
     view = page.locator(f"{selector}[data-connected='true']")
-    view.wait_for(timeout=PATIENCE_SECONDS * 1000)  # software WebGL on a loaded machine
+    view.wait_for()  # software WebGL on a loaded machine
     return str(view.get_attribute("data-session"))
 
 
@@ -259,7 +299,7 @@ def rendered_view(page: Page, name: str, *,
     if `steady`, once it also equals the picture before it (the camera stopped moving).
     WebGL in SwiftShader draws in its own time, so the view is looked at again until then,
     and the test fails only if it never does within PATIENCE_SECONDS."""
-    page.locator("#hand[data-ready='true']").wait_for(timeout=PATIENCE_SECONDS * 1000)
+    page.locator("#hand[data-ready='true']").wait_for()
     deadline = time.monotonic() + PATIENCE_SECONDS
     ARTIFACTS.mkdir(parents=True, exist_ok=True)
     path = ARTIFACTS / f"{name}.png"

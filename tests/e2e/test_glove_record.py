@@ -24,7 +24,7 @@ def test_a_glove_recording_proposes_the_sequence_and_one_click_swaps(page: Page,
     page.set_input_files("#glove-file", files=[
         {"name": "take.csv", "mimeType": "text/csv", "buffer": text}])
 
-    page.locator("#glove-status[data-state='proposed']").wait_for(timeout=30_000)
+    page.locator("#glove-status[data-state='proposed']").wait_for()
     chips = page.locator("#sequence li.proposed")
     expect(chips).to_have_count(3)
     assert [chips.nth(k).get_attribute("data-grasp") for k in range(3)] == ["24", "14", "27"]
@@ -55,6 +55,6 @@ def test_a_recording_that_cannot_be_read_says_why_and_changes_nothing(page: Page
     before = page.locator("#sequence li").count()
     page.set_input_files("#glove-file", files=[
         {"name": "broken.csv", "mimeType": "text/csv", "buffer": b"t,FFJ3\n0,0.1\n0.1,x\n"}])
-    page.locator("#glove-status[data-state='failed']").wait_for(timeout=30_000)
+    page.locator("#glove-status[data-state='failed']").wait_for()
     expect(page.locator("#glove-status")).to_contain_text("broken.csv: 'x' is not a number")
     expect(page.locator("#sequence li")).to_have_count(before)

@@ -78,9 +78,9 @@ def test_keys_are_shown_on_the_buttons_and_press_them(page: Page, lab: Lab) -> N
     caption = page.locator(".viewer-caption")  # what the hand shows, from its session
     page.locator("#grasp-search").focus()
     page.keyboard.press("Alt+G")
-    expect(caption).to_contain_text(f"({goal}), ", timeout=30_000)  # "Name (goal), object."
+    expect(caption).to_contain_text(f"({goal}), ")  # "Name (goal), object."
     page.keyboard.press("Alt+S")
-    expect(caption).to_contain_text(f"({start}), ", timeout=30_000)
+    expect(caption).to_contain_text(f"({start}), ")
     add_grasps(page, [goal])
     expect(page.locator("#sequence li")).to_have_count(2)
     page.keyboard.press("Backspace")  # in the empty search: undo the last grasp

@@ -7,7 +7,6 @@ from __future__ import annotations
 import csv
 import io
 import re
-from collections.abc import Iterator
 
 import pytest
 from playwright.sync_api import Browser, Page, Route, expect
@@ -26,22 +25,13 @@ pytestmark = pytest.mark.e2e
 SIZES = [(1366, 768), (1024, 700)]
 
 
-@pytest.fixture(autouse=True)
-def patient(page: Page) -> Iterator[None]:
-    """Software WebGL on a shared machine: give every action and check time."""
-    page.set_default_timeout(90_000)
-    expect.set_options(timeout=30_000)
-    yield
-    expect.set_options(timeout=5_000)  # Playwright's default, for the other modules
-
-
 def _record_query(page: Page, subject: str, *, until_next: bool = True) -> int:
     """Record the shown query as its direct move start -> goal for `subject`; the new id.
 
     With `until_next`, return once the page shows the next query to record.
     """
     query = page.locator("#query[data-start]")
-    query.wait_for(timeout=90_000)  # the first waits for the 3D view (software WebGL)
+    query.wait_for()  # the first waits for the 3D view (software WebGL)
     before = page.locator("#result").get_attribute("data-id")
     page.fill("#subject", subject)
     add_grasps(page, [int(query.get_attribute("data-goal"))])
@@ -59,8 +49,7 @@ def test_the_session_counts_per_subject_and_undoes_its_last_recording(
     page: Page, lab: Lab
 ) -> None:
     page.goto(lab.page_url("/"))
-    expect(page.locator("#session-summary")).to_contain_text("Session: none yet (target 20 each)",
-                                                              timeout=30_000)
+    expect(page.locator("#session-summary")).to_contain_text("Session: none yet (target 20 each)")
     expect(page.locator("#undo-recording")).to_be_disabled()
     first = _record_query(page, "U1")
     # The subject carries over to the next query: said beside the field until it is confirmed.
@@ -122,7 +111,7 @@ def test_typing_the_next_subject_while_the_next_query_loads_keeps_the_keys(
     page: Page, lab: Lab
 ) -> None:
     page.goto(lab.page_url("/"))
-    page.locator("#query[data-start]").wait_for(timeout=90_000)
+    page.locator("#query[data-start]").wait_for()
     held: list[Route] = []  # the next query's lease, answered when the test says
     page.route("**/api/v1/queries/claim", held.append)
     _record_query(page, "K1", until_next=False)
@@ -144,7 +133,7 @@ def test_a_skip_with_a_reason_is_stored_listed_exported_and_shown_as_evidence(
     page.goto(lab.page_url("/"))
     page.select_option("#object-choice", "phone")
     query = page.locator("#query[data-object='phone']")
-    query.wait_for(timeout=90_000)
+    query.wait_for()
     start, goal = int(query.get_attribute("data-start")), int(query.get_attribute("data-goal"))
     page.keyboard.press("Alt+n")
     dialog = page.locator("#skip-dialog")

@@ -62,7 +62,7 @@ def test_plan_play_pause_and_step_a_sequence(page: Page, lab: Lab) -> None:
     assert end["grasp_position"] == len(grasps) - 1
     toggle = page.locator(".viewer-controls button").nth(1)
     # The page polls while playing; a page busy with software WebGL may answer late.
-    expect(toggle).to_have_text("Play", timeout=20_000)
+    expect(toggle).to_have_text("Play")
     with page.expect_response(lambda r: r.url.endswith("/step")):
         page.get_by_role("button", name="Previous grasp").click()
     back = _wait(lab, session, lambda s: s["grasp_position"] == len(grasps) - 2)
@@ -76,10 +76,10 @@ def test_plan_play_pause_and_step_a_sequence(page: Page, lab: Lab) -> None:
     page.locator("[data-play='0']").click()
     _wait(lab, session, lambda s: s["command"]["grasps"] == api_plan[0]["grasps"]
           and s["command"]["loop"] and s["playing"])
-    expect(toggle).to_have_text("Pause", timeout=20_000)  # the page's poll, as above
+    expect(toggle).to_have_text("Pause")  # the page's poll, as above
     toggle.click()
     paused = _wait(lab, session, lambda s: s["paused"] and not s["playing"])
-    expect(toggle).to_have_text("Play", timeout=20_000)  # the page has the answer
+    expect(toggle).to_have_text("Play")  # the page has the answer
     # Each grasp is held 0.8 s, so the pause often lands on one; on the last, step back.
     last = len(api_plan[0]["grasps"]) - 1
     button = "Previous grasp" if paused["grasp_position"] == last else "Next grasp"

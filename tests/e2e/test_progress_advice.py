@@ -19,7 +19,7 @@ def test_progress_page_shows_stopping_advice_and_disagreement(lab: Lab, page: Pa
             "object": "bottle", "sequence": planned["grasps"], "subject": subject})
         assert response.status_code == 201
     page.goto(lab.page_url("/progress.html?object=bottle"))
-    page.wait_for_selector("body[data-loaded]", timeout=30000)
+    page.wait_for_selector("body[data-loaded]")
     advice = page.locator("#advice").inner_text()
     assert ("Keep recording" in advice or "Stop" in advice) and "subject(s) so far" in advice
     stopping = lab.api.get("/progress", params={"object": "bottle"}).json()[0]["stopping"]
@@ -45,6 +45,6 @@ def test_the_record_queue_and_the_progress_advice_name_the_same_query(
     queued = f"{query.get_attribute('data-start')} → {query.get_attribute('data-goal')}"
     assert page.locator("#query-strategy").inner_text() == strategy
     page.goto(lab.page_url("/progress.html?object=mug_handle"))
-    page.wait_for_selector("body[data-loaded]", timeout=30000)
+    page.wait_for_selector("body[data-loaded]")
     advice = page.locator("#advice").inner_text()
     assert f"the queue's next query ({queued}, chosen by {strategy})" in advice, advice[-400:]

@@ -141,7 +141,7 @@ def test_laptop_screens_need_no_horizontal_scrolling(
     page = open_page(browser, watch, width=width, height=height)
     try:
         page.goto(lab.page_url(path))
-        page.locator(LAPTOP_PAGES[path]).wait_for(timeout=30_000)
+        page.locator(LAPTOP_PAGES[path]).wait_for()
         assert_no_sideways_scroll(page)
         name = path.split("?")[0].strip("/").removesuffix(".html") or "record"
         screenshot(page, f"laptop-{name}-{width}x{height}")

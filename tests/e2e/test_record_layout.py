@@ -12,7 +12,6 @@ from playwright.sync_api import Page, Route, expect
 
 from tests.e2e.conftest import (
     ARTIFACTS,
-    PATIENCE_SECONDS,
     Lab,
     changed_share,
     choose_object,
@@ -113,8 +112,7 @@ def test_a_new_query_never_shows_the_old_querys_pictures_or_caption(page: Page,
     page.goto(lab.page_url("/"))
     choose_object(page, "pen")
     page.wait_for_function("() => [...document.querySelectorAll('#query-grasps img')]"
-                           ".every((image) => image.complete && image.naturalWidth > 0)",
-                           timeout=PATIENCE_SECONDS * 1000)
+                           ".every((image) => image.complete && image.naturalWidth > 0)")
     caption = page.locator(".viewer-caption")
     expect(caption).to_contain_text(", pen: ")
     view_session(page)  # the 3D view started: the page answers at once again
@@ -138,6 +136,5 @@ def test_a_new_query_never_shows_the_old_querys_pictures_or_caption(page: Page,
         route.continue_()
     page.wait_for_function("() => [...document.querySelectorAll('#query-grasps img')]"
                            ".every((image) => image.complete && image.naturalWidth > 0"
-                           " && image.checkVisibility({ visibilityProperty: true }))",
-                           timeout=PATIENCE_SECONDS * 1000)
+                           " && image.checkVisibility({ visibilityProperty: true }))")
     expect(caption).to_contain_text(", ball: ")

@@ -7,7 +7,7 @@ from __future__ import annotations
 import pytest
 from playwright.sync_api import Browser, Page, Route, expect
 
-from tests.e2e.conftest import Lab, screenshot, tab_to
+from tests.e2e.conftest import Lab, patient, screenshot, tab_to
 
 pytestmark = pytest.mark.e2e
 
@@ -43,7 +43,7 @@ def test_index_html_marks_record(page: Page, lab: Lab) -> None:
 
 def test_the_header_needs_no_script(browser: Browser, lab: Lab) -> None:
     # Without any script the page has its whole header: it is not drawn after them, late.
-    page = browser.new_page()
+    page = patient(browser.new_page())
     try:
         def refuse(route: Route) -> None:
             route.abort()

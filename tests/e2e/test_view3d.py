@@ -165,7 +165,7 @@ def test_the_page_shows_its_content_before_the_view_and_time_to_first_hand(
         page.add_init_script(MILESTONES)
         started = time.monotonic()
         page.goto(lab.page_url(path))
-        page.locator("#hand[data-ready='true']").wait_for(timeout=PATIENCE_SECONDS * 1000)
+        page.locator("#hand[data-ready='true']").wait_for()
         first_hand = None  # the first screenshot of the 3D view with the hand's skin in it
         while first_hand is None and time.monotonic() - started < PATIENCE_SECONDS:
             box = page.locator("#hand .viewer-frame").bounding_box()

@@ -178,12 +178,12 @@ def test_a_camera_view_chosen_for_one_query_is_not_carried_to_the_next(
 ) -> None:
     page.goto(lab.page_url("/"))
     shown_query(page)
-    page.locator("#hand[data-connected='true']").wait_for(timeout=240_000)
+    page.locator("#hand[data-connected='true']").wait_for()
     with page.expect_request(lambda r: r.url.endswith("/camera")) as chosen:
         page.click("#hand [data-view='top']")
     assert chosen.value.post_data_json == {"view": "top"}
     with page.expect_request(lambda r: r.url.endswith("/camera")
-                             and r.post_data_json == {"view": "reset"}, timeout=60_000):
+                             and r.post_data_json == {"view": "reset"}):
         page.click("#skip-query")
         page.click("#skip-dialog button[value='skip']")
 

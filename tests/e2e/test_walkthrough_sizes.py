@@ -27,7 +27,7 @@ def test_record_plan_and_browse_every_page(laptop: Page, lab: Lab) -> None:
     add_grasps(page, [goal])
     page.click("#submit")
     expect(page.locator("#result")).to_contain_text(f"{start} → {goal}")
-    page.locator("#hand[data-ready='true']").wait_for(timeout=240_000)
+    page.locator("#hand[data-ready='true']").wait_for()
     assert_no_sideways_scroll(page)
     screenshot(page, f"walk-record-{size}")
     for path, ready in [("/plan.html?start=24&goal=20&object=pen&k=5", "#plan-table"),
@@ -35,6 +35,6 @@ def test_record_plan_and_browse_every_page(laptop: Page, lab: Lab) -> None:
                         ("/data.html", "#log-table"),
                         ("/expert.html?object=ball", "body[data-loaded='ball']")]:
         page.goto(f"{lab.base_url}{path}")
-        page.locator(ready).first.wait_for(timeout=60_000)
+        page.locator(ready).first.wait_for()
         assert_no_sideways_scroll(page)
         screenshot(page, f"walk-{path[1:].split('.')[0]}-{size}")

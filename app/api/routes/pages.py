@@ -1,4 +1,4 @@
-"""The operator's pages: each a child of app/templates/layout.html, which holds the head and header."""
+"""The operator's pages: each a child of app/templates/layout.html (the head and the header)."""
 
 from __future__ import annotations
 
