@@ -66,7 +66,7 @@ def test_the_3d_view_is_the_largest_thing_on_the_record_page(laptop: Page, lab: 
     print(f"{_size(page)}: the view {view['width']:.0f}x{view['height']:.0f} px,"
           f" panels {({p: round(a) for p, a in panels.items()})} px²")
     screenshot(page, f"record-layout-{_size(page)}")
-    # Near half the screen's height or more (a palette under it below 1280px), and more of the
+    # Near half the screen's height or more (a palette under it below 1320px), and more of the
     # screen than any panel beside it.
     assert view["height"] >= 0.4 * height, f"the view is {view['height']:.0f} of {height} px"
     larger = {panel: round(area) for panel, area in panels.items()
@@ -130,10 +130,12 @@ def test_a_new_query_never_shows_the_old_querys_pictures_or_caption(page: Page,
              for old, new in zip(old_figures, _figures(page, "stale-held"), strict=True)]
     assert still == [False, False], "the old query's thumbnail shows beside the new labels"
     assert caption.inner_text() != old_caption, "the old query's caption shows under the view"
+    # Answered before the handlers go: unrouting hands the requests still held to the browser,
+    # which answers them itself (a later continue_ would find them handled).
+    for route in held:  # those asked meanwhile are appended, and answered too
+        route.continue_()
     page.unroute("**/thumbnail.png*")
     page.unroute("**/viewer/sessions/*/play")
-    for route in held:
-        route.continue_()
     page.wait_for_function("() => [...document.querySelectorAll('#query-grasps img')]"
                            ".every((image) => image.complete && image.naturalWidth > 0"
                            " && image.checkVisibility({ visibilityProperty: true }))")
